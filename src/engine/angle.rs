@@ -1,0 +1,46 @@
+//! Angle helpers shared by every stage, so that wrapping conventions live in one place.
+
+/// Wraps degrees into [0, 360): the range of compass bearings and of a line's α.
+pub fn wrap360(deg: f64) -> f64 {
+    let w = deg.rem_euclid(360.0);
+    // rem_euclid can return 360.0 for tiny negative inputs through rounding.
+    if w >= 360.0 { 0.0 } else { w }
+}
+
+/// Wraps degrees into (−180, 180]: the range of robot-relative angles such as α_r.
+pub fn wrap180(deg: f64) -> f64 {
+    let w = wrap360(deg);
+    if w > 180.0 { w - 360.0 } else { w }
+}
+
+/// Smallest absolute difference of two bearings in degrees, in [0, 180].
+pub fn bearing_diff(a: f64, b: f64) -> f64 {
+    wrap180(a - b).abs()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wrap360_maps_into_range() {
+        assert_eq!(wrap360(-90.0), 270.0);
+        assert_eq!(wrap360(360.0), 0.0);
+        assert_eq!(wrap360(725.0), 5.0);
+        assert!(wrap360(-1e-18) < 360.0);
+    }
+
+    #[test]
+    fn wrap180_is_half_open_at_minus_180() {
+        assert_eq!(wrap180(180.0), 180.0);
+        assert_eq!(wrap180(-180.0), 180.0);
+        assert_eq!(wrap180(190.0), -170.0);
+        assert_eq!(wrap180(-10.0), -10.0);
+    }
+
+    #[test]
+    fn bearing_diff_crosses_north() {
+        assert!((bearing_diff(359.0, 1.0) - 2.0).abs() < 1e-12);
+        assert!((bearing_diff(90.0, 270.0) - 180.0).abs() < 1e-12);
+    }
+}

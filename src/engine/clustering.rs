@@ -1,0 +1,374 @@
+//! Stage 5 — subtractive clustering of the accepted window lines (section 6, Algorithm 3, after
+//! Chiu). Each line (ρ, α) becomes a point of the unit square: ρ scaled into [0, 1] and α as
+//! α/360° on a circle, so lines whose normals point either side of north stay together.
+//!
+//! Potentials are sums of exp(−‖xᵢ − xⱼ‖² / (r²/4)) (eq. 5). Terms of points farther apart than
+//! 1.86 r are below 1e-6 and are skipped with a uniform grid, which makes the initial potentials
+//! linear in the number of lines for a fixed density instead of quadratic.
+
+use super::line_fit::Line;
+use super::params::{ClusterMethod, ClusterParams};
+
+/// Kernel terms below this are ignored: exp(−13.8) = 1e-6.
+const KERNEL_FLOOR_EXPONENT: f64 = 13.815_510_557_964_274;
+
+/// One cluster of window lines.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cluster {
+    /// Index (into the clustered lines) of the centre line.
+    pub center: usize,
+    /// The centre's (ρ, α).
+    pub center_line: Line,
+    /// The centre's potential when it was chosen.
+    pub potential: f64,
+    /// Membership radius in the normalised square.
+    pub radius: f64,
+    /// Indices of the member lines, ascending.
+    pub members: Vec<usize>,
+}
+
+/// Reusable buffers for clustering.
+#[derive(Debug, Default, Clone)]
+pub struct ClusterScratch {
+    u: Vec<f64>,
+    v: Vec<f64>,
+    potential: Vec<f64>,
+    cell_of: Vec<u32>,
+    order: Vec<u32>,
+    cell_start: Vec<u32>,
+}
+
+/// Clusters `lines`; `labels[i]` receives the index in `out` of line i's cluster, or `None` for
+/// a line no cluster took in. Both outputs are cleared first.
+pub fn cluster(
+    lines: &[Line],
+    p: &ClusterParams,
+    s: &mut ClusterScratch,
+    out: &mut Vec<Cluster>,
+    labels: &mut Vec<Option<usize>>,
+) {
+    out.clear();
+    labels.clear();
+    labels.resize(lines.len(), None);
+    if lines.is_empty() {
+        return;
+    }
+    normalise(lines, p.rho_scale_m, s);
+    match p.method {
+        ClusterMethod::Growing => growing(lines, p, s, out, labels),
+        ClusterMethod::Chiu => chiu(lines, p, s, out, labels),
+    }
+}
+
+/// Squared distance in the normalised square, α circular.
+#[inline]
+fn dist2(s: &ClusterScratch, i: usize, j: usize) -> f64 {
+    let du = s.u[i] - s.u[j];
+    let mut dv = (s.v[i] - s.v[j]).abs();
+    if dv > 0.5 {
+        dv = 1.0 - dv;
+    }
+    du * du + dv * dv
+}
+
+fn normalise(lines: &[Line], rho_scale: Option<f64>, s: &mut ClusterScratch) {
+    s.u.clear();
+    s.v.clear();
+    let (lo, span) = match rho_scale {
+        Some(scale) => (0.0, scale),
+        None => {
+            let lo = lines.iter().map(|l| l.rho_m).fold(f64::INFINITY, f64::min);
+            let hi = lines.iter().map(|l| l.rho_m).fold(f64::NEG_INFINITY, f64::max);
+            (lo, if hi - lo > 1e-9 { hi - lo } else { 1.0 })
+        }
+    };
+    for l in lines {
+        s.u.push((l.rho_m - lo) / span);
+        s.v.push(l.alpha_deg / 360.0);
+    }
+}
+
+/// Eq. 5 for every line, with the grid cut-off.
+fn initial_potentials(s: &mut ClusterScratch, radius: f64) {
+    let n = s.u.len();
+    let k = 4.0 / (radius * radius);
+    let cutoff2 = KERNEL_FLOOR_EXPONENT / k;
+    let cell = cutoff2.sqrt();
+    let umin = s.u.iter().copied().fold(f64::INFINITY, f64::min);
+    let umax = s.u.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let nu = (((umax - umin) / cell).floor() as usize + 1).min(4096);
+    let nv = ((1.0 / cell).floor() as usize).clamp(1, 4096);
+    let cu = |u: f64| (((u - umin) / cell) as usize).min(nu - 1);
+    let cv = |v: f64| ((v * nv as f64) as usize).min(nv - 1);
+    // Counting sort of lines by cell.
+    s.cell_of.clear();
+    s.cell_start.clear();
+    s.cell_start.resize(nu * nv + 1, 0);
+    for i in 0..n {
+        let c = (cu(s.u[i]) * nv + cv(s.v[i])) as u32;
+        s.cell_of.push(c);
+        s.cell_start[c as usize + 1] += 1;
+    }
+    for c in 0..nu * nv {
+        s.cell_start[c + 1] += s.cell_start[c];
+    }
+    s.order.clear();
+    s.order.resize(n, 0);
+    let mut fill: Vec<u32> = s.cell_start[..nu * nv].to_vec();
+    for i in 0..n {
+        let c = s.cell_of[i] as usize;
+        s.order[fill[c] as usize] = i as u32;
+        fill[c] += 1;
+    }
+    // Neighbouring columns in v, deduplicated when the circle has fewer than three cells.
+    let mut dvs: Vec<usize> = Vec::with_capacity(3);
+    s.potential.clear();
+    s.potential.resize(n, 0.0);
+    for i in 0..n {
+        let (iu, iv) = ((s.cell_of[i] as usize) / nv, (s.cell_of[i] as usize) % nv);
+        dvs.clear();
+        for d in [nv - 1, 0, 1] {
+            let c = (iv + d) % nv;
+            if !dvs.contains(&c) {
+                dvs.push(c);
+            }
+        }
+        let mut pot = 0.0;
+        for ju in iu.saturating_sub(1)..=(iu + 1).min(nu - 1) {
+            for &jv in &dvs {
+                let c = ju * nv + jv;
+                for &j in &s.order[s.cell_start[c] as usize..s.cell_start[c + 1] as usize] {
+                    let d2 = dist2(s, i, j as usize);
+                    if d2 < cutoff2 {
+                        pot += (-k * d2).exp();
+                    }
+                }
+            }
+        }
+        s.potential[i] = pot;
+    }
+}
+
+/// Eq. 6: removes the chosen centre's influence with kernel radius `radius`.
+fn subtract(s: &mut ClusterScratch, center: usize, center_potential: f64, radius: f64) {
+    let k = 4.0 / (radius * radius);
+    let cutoff2 = KERNEL_FLOOR_EXPONENT / k;
+    for i in 0..s.u.len() {
+        let d2 = dist2(s, i, center);
+        if d2 < cutoff2 {
+            s.potential[i] -= center_potential * (-k * d2).exp();
+        }
+    }
+}
+
+/// Index of the largest potential (first one on ties, for determinism).
+fn argmax(pot: &[f64]) -> usize {
+    let mut best = 0;
+    for (i, &v) in pot.iter().enumerate() {
+        if v > pot[best] {
+            best = i;
+        }
+    }
+    best
+}
+
+/// Labels every unlabelled line within `radius` of the centre and records the cluster; a
+/// cluster that takes in no line (its centre already belongs to another) is not recorded.
+fn take_members(
+    lines: &[Line],
+    s: &ClusterScratch,
+    center: usize,
+    radius: f64,
+    out: &mut Vec<Cluster>,
+    labels: &mut [Option<usize>],
+) {
+    let r2 = radius * radius;
+    let id = out.len();
+    let members: Vec<usize> = (0..lines.len())
+        .filter(|&i| labels[i].is_none() && dist2(s, i, center) <= r2)
+        .collect();
+    if members.is_empty() {
+        return;
+    }
+    for &i in &members {
+        labels[i] = Some(id);
+    }
+    out.push(Cluster { center, center_line: lines[center], potential: s.potential[center], radius, members });
+}
+
+/// Algorithm 3 as intended: the maximum potential is searched afresh each round; the radius
+/// grows by `radius_growth` after each centre and is used both for eq. 6 and for membership;
+/// a line keeps the first cluster that takes it in; the round whose best potential falls to
+/// `stop_ratio` of the first is not turned into a cluster.
+fn growing(
+    lines: &[Line],
+    p: &ClusterParams,
+    s: &mut ClusterScratch,
+    out: &mut Vec<Cluster>,
+    labels: &mut [Option<usize>],
+) {
+    let mut radius = p.start_radius;
+    initial_potentials(s, radius);
+    let mut c = argmax(&s.potential);
+    let first = s.potential[c];
+    if first <= 0.0 {
+        return;
+    }
+    take_members(lines, s, c, radius, out, labels);
+    for _ in 1..p.max_clusters {
+        let prev = s.potential[c];
+        radius *= p.radius_growth;
+        subtract(s, c, prev, radius);
+        c = argmax(&s.potential);
+        if s.potential[c] <= first * p.stop_ratio {
+            break;
+        }
+        take_members(lines, s, c, radius, out, labels);
+    }
+}
+
+/// Chiu's classic subtractive clustering: fixed radius rₐ, subtraction radius squash × rₐ,
+/// accept above `chiu_accept` of the first potential, stop below `chiu_reject`, and in between
+/// accept only a candidate far enough from existing centres (d_min/rₐ + P/P₁ ≥ 1). Each line
+/// joins the nearest centre within the subtraction radius.
+fn chiu(
+    lines: &[Line],
+    p: &ClusterParams,
+    s: &mut ClusterScratch,
+    out: &mut Vec<Cluster>,
+    labels: &mut [Option<usize>],
+) {
+    let ra = p.chiu_radius;
+    let rb = ra * p.chiu_squash;
+    initial_potentials(s, ra);
+    let first = s.potential[argmax(&s.potential)];
+    if first <= 0.0 {
+        return;
+    }
+    let mut centers: Vec<(usize, f64)> = Vec::new();
+    let mut tries = 0;
+    while centers.len() < p.max_clusters && tries <= lines.len() {
+        tries += 1;
+        let c = argmax(&s.potential);
+        let pc = s.potential[c];
+        if pc <= 0.0 || pc < p.chiu_reject * first {
+            break;
+        }
+        let accept = pc > p.chiu_accept * first || {
+            let dmin = centers.iter().map(|&(j, _)| dist2(s, c, j).sqrt()).fold(f64::INFINITY, f64::min);
+            dmin / ra + pc / first >= 1.0
+        };
+        if accept {
+            centers.push((c, pc));
+            subtract(s, c, pc, rb);
+        } else {
+            s.potential[c] = 0.0;
+        }
+    }
+    let rb2 = rb * rb;
+    let mut members: Vec<Vec<usize>> = vec![Vec::new(); centers.len()];
+    for (i, label) in labels.iter_mut().enumerate() {
+        let best = centers
+            .iter()
+            .enumerate()
+            .map(|(k, &(c, _))| (k, dist2(s, i, c)))
+            .filter(|&(_, d2)| d2 <= rb2)
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((k, _)) = best {
+            members[k].push(i);
+            *label = Some(k);
+        }
+    }
+    for ((c, pc), m) in centers.into_iter().zip(members) {
+        out.push(Cluster { center: c, center_line: lines[c], potential: pc, radius: rb, members: m });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn group(rho: f64, alpha: f64, n: usize, spread: f64) -> Vec<Line> {
+        (0..n)
+            .map(|i| {
+                let t = i as f64 / n as f64 - 0.5;
+                Line {
+                    rho_m: rho + spread * t,
+                    alpha_deg: crate::engine::angle::wrap360(alpha + 20.0 * spread * (0.7 - t)),
+                }
+            })
+            .collect()
+    }
+
+    fn run(lines: &[Line], p: &ClusterParams) -> (Vec<Cluster>, Vec<Option<usize>>) {
+        let (mut out, mut labels) = (Vec::new(), Vec::new());
+        cluster(lines, p, &mut ClusterScratch::default(), &mut out, &mut labels);
+        (out, labels)
+    }
+
+    fn three_groups() -> Vec<Line> {
+        let mut lines = group(2.0, 45.0, 20, 0.05);
+        lines.extend(group(5.0, 135.0, 15, 0.05));
+        lines.extend(group(3.5, 260.0, 25, 0.05));
+        lines
+    }
+
+    #[test]
+    fn three_separated_groups_give_three_clusters() {
+        let lines = three_groups();
+        for method in [ClusterMethod::Growing, ClusterMethod::Chiu] {
+            let p = ClusterParams { method, ..Default::default() };
+            let (out, labels) = run(&lines, &p);
+            assert_eq!(out.len(), 3, "{method:?}: {out:?}");
+            // Each group lies wholly in one cluster, and different groups in different ones.
+            let ids: Vec<Option<usize>> = [0, 20, 35].iter().map(|&i| labels[i]).collect();
+            assert!(ids.iter().all(|i| i.is_some()));
+            assert!(ids[0] != ids[1] && ids[1] != ids[2] && ids[0] != ids[2]);
+            for (range, id) in [(0..20, ids[0]), (20..35, ids[1]), (35..60, ids[2])] {
+                assert!(range.clone().all(|i| labels[i] == id), "{method:?} group {range:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_densest_group_is_found_first() {
+        let (out, _) = run(&three_groups(), &ClusterParams::default());
+        assert!((out[0].center_line.alpha_deg - 260.0).abs() < 5.0, "{:?}", out[0]);
+    }
+
+    #[test]
+    fn normals_either_side_of_north_stay_one_cluster() {
+        let mut lines = group(3.0, 358.0, 10, 0.02);
+        lines.extend(group(3.0, 2.0, 10, 0.02));
+        lines.extend(group(6.0, 180.0, 10, 0.02));
+        for method in [ClusterMethod::Growing, ClusterMethod::Chiu] {
+            let p = ClusterParams { method, ..Default::default() };
+            let (out, labels) = run(&lines, &p);
+            assert_eq!(out.len(), 2, "{method:?}: {out:?}");
+            assert!((0..20).all(|i| labels[i] == labels[0]), "{method:?}: {labels:?}");
+        }
+    }
+
+    #[test]
+    fn single_line_and_empty_input() {
+        let (out, labels) = run(&[], &ClusterParams::default());
+        assert!(out.is_empty() && labels.is_empty());
+        let one = [Line { rho_m: 1.0, alpha_deg: 10.0 }];
+        let (out, labels) = run(&one, &ClusterParams::default());
+        assert_eq!(out.len(), 1);
+        assert_eq!(labels, vec![Some(0)]);
+    }
+
+    #[test]
+    fn grid_potentials_equal_brute_force() {
+        let lines = three_groups();
+        let mut s = ClusterScratch::default();
+        normalise(&lines, None, &mut s);
+        initial_potentials(&mut s, 0.05);
+        let k = 4.0 / (0.05f64 * 0.05);
+        for i in 0..lines.len() {
+            let brute: f64 = (0..lines.len()).map(|j| (-k * dist2(&s, i, j)).exp()).sum();
+            assert!((brute - s.potential[i]).abs() < 1e-5 * lines.len() as f64, "{i}");
+        }
+    }
+}

@@ -1,0 +1,24 @@
+//! Pure wall extraction after Simpson (2012), sections 2–7: no I/O, no threads, no UI.
+//!
+//! Stages, each its own module: [`wall_filter`] (Algorithm 1), [`scan_buffer`] (global-bearing
+//! slots, Figure 6), [`window_fit`] with [`line_fit`] (Algorithm 2, eqs. 3–4), [`outlier`]
+//! (eq. 2 check), [`clustering`] (Algorithm 3, eqs. 5–6), [`refit`] and [`target`]. The
+//! [`Engine`] strings them together and publishes a [`Snapshot`].
+
+pub mod angle;
+pub mod clustering;
+pub mod line_fit;
+pub mod outlier;
+pub mod params;
+pub mod pipeline;
+pub mod refit;
+pub mod scan_buffer;
+pub mod snapshot;
+pub mod target;
+pub mod wall_filter;
+pub mod window_fit;
+
+pub use line_fit::Line;
+pub use params::Params;
+pub use pipeline::{Engine, PingIn, PingRejected};
+pub use snapshot::Snapshot;

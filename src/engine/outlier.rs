@@ -1,0 +1,159 @@
+//! Stage 4 — outlier rejection of window fits (end of section 5): each wall point is predicted
+//! on its own bearing by eq. 2, the error is measured in north/east coordinates, and the fit is
+//! reset when one point's error or the mean squared error is too large.
+
+use super::line_fit::{Line, PolarPoint};
+use super::params::OutlierParams;
+
+/// Why a window fit was dropped; kept so the console can show it.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(tag = "reason", rename_all = "snake_case")]
+pub enum RejectReason {
+    /// A beam meets the line too obliquely for eq. 2 to predict a point.
+    Grazing {
+        /// Slot of the offending point.
+        slot: usize,
+        /// Angle between beam and line normal (deg).
+        incidence_deg: f64,
+    },
+    /// One point lies too far from its predicted point.
+    PointError {
+        /// Slot of the worst point.
+        slot: usize,
+        /// Its error (m).
+        error_m: f64,
+    },
+    /// The mean squared error of the window is too large.
+    MeanSquaredError {
+        /// Mean squared error (m²).
+        mse_m2: f64,
+    },
+    /// One point carries too large a share of the squared error.
+    ErrorShare {
+        /// Slot of the worst point.
+        slot: usize,
+        /// Its share of the total squared error (0–1).
+        share: f64,
+    },
+}
+
+/// Outcome of the outlier check.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Assessment {
+    /// `None` when the fit is accepted.
+    pub rejected: Option<RejectReason>,
+    /// Mean squared point error (m²); infinite when a point could not be predicted.
+    pub mse_m2: f64,
+    /// Largest point error (m).
+    pub max_error_m: f64,
+}
+
+/// Applies the paper's rule to a fitted line and the points it was fitted to; `slots[i]` is the
+/// slot of `points[i]`, used only to name the culprit.
+pub fn assess(line: &Line, points: &[PolarPoint], slots: &[usize], p: &OutlierParams) -> Assessment {
+    let min_cos = p.max_incidence_deg.to_radians().cos();
+    let mut sum_sq = 0.0;
+    let (mut worst, mut worst_err) = (0usize, 0.0f64);
+    for (i, pt) in points.iter().enumerate() {
+        let Some(pred) = line.predicted_range(pt.bearing_rad, min_cos) else {
+            let inc = (pt.bearing_rad - line.alpha_deg.to_radians()).cos().clamp(-1.0, 1.0).acos();
+            return Assessment {
+                rejected: Some(RejectReason::Grazing {
+                    slot: slots.get(i).copied().unwrap_or(i),
+                    incidence_deg: inc.to_degrees(),
+                }),
+                mse_m2: f64::INFINITY,
+                max_error_m: f64::INFINITY,
+            };
+        };
+        // Measured and predicted points share a bearing, so their XY distance is |r − r̂|.
+        let err = (pt.range_m - pred).abs();
+        sum_sq += err * err;
+        if err > worst_err {
+            worst_err = err;
+            worst = i;
+        }
+    }
+    let n = points.len().max(1) as f64;
+    let mse = sum_sq / n;
+    let slot = slots.get(worst).copied().unwrap_or(worst);
+    let rejected = if worst_err > p.max_point_error_m {
+        Some(RejectReason::PointError { slot, error_m: worst_err })
+    } else if mse > p.max_mse_m2 {
+        Some(RejectReason::MeanSquaredError { mse_m2: mse })
+    } else {
+        match p.max_error_share {
+            Some(limit) if mse > p.max_mse_m2 / 4.0 && worst_err * worst_err / sum_sq > limit => {
+                Some(RejectReason::ErrorShare { slot, share: worst_err * worst_err / sum_sq })
+            }
+            _ => None,
+        }
+    };
+    Assessment { rejected, mse_m2: mse, max_error_m: worst_err }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pts(ranges: &[f64], bearings: &[f64]) -> Vec<PolarPoint> {
+        ranges.iter().zip(bearings).map(|(&r, &b)| PolarPoint::from_range_bearing(r, b)).collect()
+    }
+
+    #[test]
+    fn clean_points_are_accepted_with_zero_error() {
+        let line = Line { rho_m: 2.0, alpha_deg: 0.0 };
+        let b = [-10.0, 0.0, 10.0];
+        let r: Vec<f64> = b.iter().map(|x: &f64| 2.0 / x.to_radians().cos()).collect();
+        let a = assess(&line, &pts(&r, &b), &[0, 1, 2], &OutlierParams::default());
+        assert_eq!(a.rejected, None);
+        assert!(a.mse_m2 < 1e-24);
+    }
+
+    #[test]
+    fn one_far_point_is_named() {
+        let line = Line { rho_m: 2.0, alpha_deg: 0.0 };
+        // Hand values: errors 0, 0.3, 0 → PointError 0.3 at slot 11.
+        let a = assess(&line, &pts(&[2.0, 1.7, 2.0], &[0.0, 0.0, 0.0]), &[10, 11, 12], &OutlierParams::default());
+        match a.rejected {
+            Some(RejectReason::PointError { slot, error_m }) => {
+                assert_eq!(slot, 11);
+                assert!((error_m - 0.3).abs() < 1e-12);
+            }
+            other => panic!("expected PointError, got {other:?}"),
+        }
+        assert!((a.mse_m2 - 0.03).abs() < 1e-12);
+    }
+
+    #[test]
+    fn spread_errors_trip_the_mean_squared_rule() {
+        let line = Line { rho_m: 2.0, alpha_deg: 0.0 };
+        // Errors ±0.1 everywhere: max 0.1 < 0.15 but mse 0.01 > 0.004.
+        let a = assess(&line, &pts(&[2.1, 1.9, 2.1, 1.9], &[0.0; 4]), &[0, 1, 2, 3], &OutlierParams::default());
+        match a.rejected {
+            Some(RejectReason::MeanSquaredError { mse_m2 }) => assert!((mse_m2 - 0.01).abs() < 1e-12),
+            other => panic!("expected MeanSquaredError, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn beams_along_the_wall_are_grazing() {
+        let line = Line { rho_m: 2.0, alpha_deg: 0.0 };
+        let a = assess(&line, &pts(&[5.0], &[85.0]), &[7], &OutlierParams::default());
+        assert!(matches!(a.rejected, Some(RejectReason::Grazing { slot: 7, .. })));
+    }
+
+    #[test]
+    fn error_share_rule_is_optional() {
+        let line = Line { rho_m: 2.0, alpha_deg: 0.0 };
+        let p0 = OutlierParams::default();
+        let points = pts(&[2.0, 2.0, 2.0, 2.12], &[0.0; 4]);
+        // mse = 0.0036: under 0.004 and max 0.12 < 0.15 → accepted without the share rule.
+        assert_eq!(assess(&line, &points, &[0, 1, 2, 3], &p0).rejected, None);
+        let p1 = OutlierParams { max_error_share: Some(0.9), ..p0 };
+        assert!(matches!(
+            assess(&line, &points, &[0, 1, 2, 3], &p1).rejected,
+            Some(RejectReason::ErrorShare { slot: 3, .. })
+        ));
+    }
+}

@@ -1,0 +1,406 @@
+//! Every tunable of the extraction pipeline in one serialisable struct, so the console's sliders,
+//! a TOML file and the CLI all speak the same language.
+
+use serde::{Deserialize, Serialize};
+
+/// Which bin of the detected run of bright bins becomes the wall point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum WallPick {
+    /// The bin at which the run reached `run_length` (Algorithm 1 line 11, literally).
+    #[default]
+    Paper,
+    /// The first bin of that run: the nearest edge of the echo.
+    LeadingEdge,
+    /// The brightest bin of the contiguous echo containing the candidate.
+    Peak,
+}
+
+/// Which least-squares line fit is used for windows and refits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum FitMethod {
+    /// Arras/Siegwart polar least squares, the paper's eqs. 3–4.
+    #[default]
+    Polar,
+    /// Orthogonal (total) least squares on north/east coordinates.
+    Xy,
+}
+
+/// Which subtractive clustering variant groups the window lines.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ClusterMethod {
+    /// The paper's Algorithm 3: growing radius, stop below a fraction of the first potential.
+    #[default]
+    Growing,
+    /// Chiu's classic form: fixed radius, squash factor, accept and reject ratios.
+    Chiu,
+}
+
+/// Stage 1, Algorithm 1: finding the wall bin in one ping.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FilterParams {
+    /// Initial threshold on intensity (0–255); a bin counts only when strictly above it.
+    pub threshold: u8,
+    /// Initial maxVal (0–255); the threshold becomes maxVal + `threshold_margin` after a run.
+    pub initial_max: u8,
+    /// Number of consecutive bins above threshold that make a wall candidate (bins).
+    pub run_length: u32,
+    /// Added to maxVal to form the new threshold after a run (intensity units).
+    pub threshold_margin: u8,
+    /// Bins closer than this are ignored: the transducer's near-field ringing (m).
+    pub min_range_m: f64,
+    /// Bins farther than this are ignored, when set (m).
+    pub max_range_m: Option<f64>,
+    /// Which bin of the run becomes the wall point.
+    pub pick: WallPick,
+}
+
+impl Default for FilterParams {
+    fn default() -> Self {
+        Self {
+            threshold: 50,
+            initial_max: 55,
+            run_length: 3,
+            threshold_margin: 5,
+            min_range_m: 0.3,
+            max_range_m: None,
+            pick: WallPick::Paper,
+        }
+    }
+}
+
+/// Stage 2: the scan buffer of one wall point per global bearing.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BufferParams {
+    /// Angular width of one slot (deg); unset means the sonar's own step, as each ping reports it.
+    pub slot_deg: Option<f64>,
+    /// Slot width used when neither `slot_deg` nor the sonar gives one (deg): 32/6400 of a circle.
+    pub fallback_slot_deg: f64,
+    /// Points older than this, relative to the newest ping, are dropped, when set (s).
+    pub max_age_s: Option<f64>,
+    /// Added to heading + head angle to form the global bearing: the sonar's mounting yaw (deg).
+    pub mount_offset_deg: f64,
+}
+
+impl Default for BufferParams {
+    fn default() -> Self {
+        Self { slot_deg: None, fallback_slot_deg: 1.8, max_age_s: None, mount_offset_deg: 0.0 }
+    }
+}
+
+/// Stage 3: the small-window line fits.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FitParams {
+    /// Line fit used for windows and for the cluster refits.
+    pub method: FitMethod,
+    /// Number of consecutive slots in a window, centred on its slot (slots).
+    pub window: usize,
+    /// Fewest wall points a window must hold to be fitted (points, at least 2).
+    pub min_points: usize,
+}
+
+impl Default for FitParams {
+    fn default() -> Self {
+        Self { method: FitMethod::Polar, window: 7, min_points: 5 }
+    }
+}
+
+/// Stage 4: the paper's outlier rule on window fits.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OutlierParams {
+    /// A fit is rejected when one point lies farther than this from its eq. 2 prediction (m).
+    pub max_point_error_m: f64,
+    /// A fit is rejected when the mean squared point error exceeds this (m²).
+    pub max_mse_m2: f64,
+    /// A fit is rejected when one point carries more than this share of the squared error (0–1),
+    /// when set; meaningful only with clearly non-zero error, so it applies above `max_mse_m2 / 4`.
+    pub max_error_share: Option<f64>,
+    /// A fit is rejected when a beam meets the line more obliquely than this (deg from normal).
+    pub max_incidence_deg: f64,
+}
+
+impl Default for OutlierParams {
+    fn default() -> Self {
+        Self {
+            max_point_error_m: 0.15,
+            max_mse_m2: 0.004,
+            max_error_share: None,
+            max_incidence_deg: 80.0,
+        }
+    }
+}
+
+/// Stage 5: subtractive clustering of the accepted (ρ, α).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ClusterParams {
+    /// Growing (Algorithm 3) or Chiu's classic form.
+    pub method: ClusterMethod,
+    /// Growing: first radius in the normalised (ρ, α) unit square.
+    pub start_radius: f64,
+    /// Growing: the radius is multiplied by this after each cluster (Chen: 1.5; Chiu: 1.25).
+    pub radius_growth: f64,
+    /// Growing: stop when the best remaining potential is below this fraction of the first (Chen: 0.25).
+    pub stop_ratio: f64,
+    /// Chiu: the fixed neighbourhood radius rₐ in the normalised square.
+    pub chiu_radius: f64,
+    /// Chiu: the subtraction radius is `squash` × rₐ.
+    pub chiu_squash: f64,
+    /// Chiu: a candidate above this fraction of the first potential is always accepted.
+    pub chiu_accept: f64,
+    /// Chiu: clustering stops when the best candidate is below this fraction.
+    pub chiu_reject: f64,
+    /// ρ is divided by this to enter the unit square (m); unset means the data's own ρ range
+    /// (the paper's "bound inside a unit hypercube"). α always enters as α/360°, circularly.
+    pub rho_scale_m: Option<f64>,
+    /// Safety bound on the number of clusters per scan.
+    pub max_clusters: usize,
+    /// Clusters with fewer window fits than this give no wall.
+    pub min_members: usize,
+}
+
+impl Default for ClusterParams {
+    fn default() -> Self {
+        Self {
+            method: ClusterMethod::Growing,
+            start_radius: 0.05,
+            radius_growth: 1.5,
+            stop_ratio: 0.25,
+            chiu_radius: 0.1,
+            chiu_squash: 1.5,
+            chiu_accept: 0.5,
+            chiu_reject: 0.15,
+            rho_scale_m: None,
+            max_clusters: 64,
+            min_members: 1,
+        }
+    }
+}
+
+/// Stage 6: refitting each cluster over all its wall points.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RefitParams {
+    /// Fewest wall points a cluster needs to become a wall (points).
+    pub min_points: usize,
+    /// When set, points farther than this from the first refit are dropped and the line is
+    /// refitted once (m): removes windows' stray points that the clustering swept in.
+    pub trim_m: Option<f64>,
+}
+
+impl Default for RefitParams {
+    fn default() -> Self {
+        Self { min_points: 3, trim_m: None }
+    }
+}
+
+/// Stage 7: choosing the wall the controller follows.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TargetParams {
+    /// Sector start in robot-relative degrees, clockwise from forward, in (−180, 180].
+    pub sector_min_deg: f64,
+    /// Sector end; a sector with min > max wraps through astern.
+    pub sector_max_deg: f64,
+}
+
+impl Default for TargetParams {
+    fn default() -> Self {
+        Self { sector_min_deg: 0.0, sector_max_deg: 90.0 }
+    }
+}
+
+/// The whole pipeline's configuration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct Params {
+    /// Algorithm 1.
+    pub filter: FilterParams,
+    /// Scan buffer.
+    pub buffer: BufferParams,
+    /// Window fits.
+    pub fit: FitParams,
+    /// Outlier rejection.
+    pub outlier: OutlierParams,
+    /// Subtractive clustering.
+    pub cluster: ClusterParams,
+    /// Cluster refits.
+    pub refit: RefitParams,
+    /// Target selection.
+    pub target: TargetParams,
+}
+
+/// Why a parameter set cannot be used.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamsError(pub String);
+
+impl std::fmt::Display for ParamsError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for ParamsError {}
+
+impl Params {
+    /// The paper's values taken literally: every number the paper states, and this crate's
+    /// defaults where the paper states none (window size and outlier limits).
+    pub fn paper() -> Self {
+        Self::default()
+    }
+
+    /// Parses a TOML document; missing keys take their defaults, unknown keys are an error.
+    pub fn from_toml(text: &str) -> Result<Self, ParamsError> {
+        let p: Params = toml::from_str(text).map_err(|e| ParamsError(e.to_string()))?;
+        p.validate()?;
+        Ok(p)
+    }
+
+    /// Renders as TOML, for saving what the operator tuned.
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// Checks ranges that would make a stage meaningless, naming the offending key.
+    pub fn validate(&self) -> Result<(), ParamsError> {
+        let bad = |key: &str, what: &str| Err(ParamsError(format!("{key}: {what}")));
+        let finite_pos = |v: f64| v.is_finite() && v > 0.0;
+        if self.filter.run_length == 0 {
+            return bad("filter.run_length", "must be at least 1");
+        }
+        if !(self.filter.min_range_m.is_finite() && self.filter.min_range_m >= 0.0) {
+            return bad("filter.min_range_m", "must be a non-negative number of metres");
+        }
+        if let Some(m) = self.filter.max_range_m
+            && !finite_pos(m)
+        {
+            return bad("filter.max_range_m", "must be a positive number of metres");
+        }
+        if let Some(s) = self.buffer.slot_deg
+            && !(finite_pos(s) && s <= 90.0)
+        {
+            return bad("buffer.slot_deg", "must be in (0, 90] degrees");
+        }
+        if !(finite_pos(self.buffer.fallback_slot_deg) && self.buffer.fallback_slot_deg <= 90.0) {
+            return bad("buffer.fallback_slot_deg", "must be in (0, 90] degrees");
+        }
+        if let Some(a) = self.buffer.max_age_s
+            && !finite_pos(a)
+        {
+            return bad("buffer.max_age_s", "must be a positive number of seconds");
+        }
+        if !self.buffer.mount_offset_deg.is_finite() {
+            return bad("buffer.mount_offset_deg", "must be a finite angle");
+        }
+        if self.fit.window < 2 {
+            return bad("fit.window", "must be at least 2 slots");
+        }
+        if self.fit.min_points < 2 || self.fit.min_points > self.fit.window {
+            return bad("fit.min_points", "must be between 2 and fit.window");
+        }
+        if !finite_pos(self.outlier.max_point_error_m) {
+            return bad("outlier.max_point_error_m", "must be a positive number of metres");
+        }
+        if !finite_pos(self.outlier.max_mse_m2) {
+            return bad("outlier.max_mse_m2", "must be a positive number of square metres");
+        }
+        if let Some(s) = self.outlier.max_error_share
+            && !(s > 0.0 && s <= 1.0)
+        {
+            return bad("outlier.max_error_share", "must be in (0, 1]");
+        }
+        if !(self.outlier.max_incidence_deg > 0.0 && self.outlier.max_incidence_deg < 90.0) {
+            return bad("outlier.max_incidence_deg", "must be in (0, 90) degrees");
+        }
+        let c = &self.cluster;
+        if !(finite_pos(c.start_radius) && c.start_radius <= 2.0) {
+            return bad("cluster.start_radius", "must be in (0, 2]");
+        }
+        if !(c.radius_growth.is_finite() && c.radius_growth >= 1.0) {
+            return bad("cluster.radius_growth", "must be at least 1");
+        }
+        if !(c.stop_ratio > 0.0 && c.stop_ratio < 1.0) {
+            return bad("cluster.stop_ratio", "must be in (0, 1)");
+        }
+        if !(finite_pos(c.chiu_radius) && c.chiu_radius <= 2.0) {
+            return bad("cluster.chiu_radius", "must be in (0, 2]");
+        }
+        if !(c.chiu_squash.is_finite() && c.chiu_squash >= 1.0) {
+            return bad("cluster.chiu_squash", "must be at least 1");
+        }
+        if !(c.chiu_reject > 0.0 && c.chiu_reject <= c.chiu_accept && c.chiu_accept <= 1.0) {
+            return bad("cluster.chiu_accept", "need 0 < chiu_reject <= chiu_accept <= 1");
+        }
+        if let Some(s) = c.rho_scale_m
+            && !finite_pos(s)
+        {
+            return bad("cluster.rho_scale_m", "must be a positive number of metres");
+        }
+        if c.max_clusters == 0 {
+            return bad("cluster.max_clusters", "must be at least 1");
+        }
+        if self.refit.min_points < 2 {
+            return bad("refit.min_points", "must be at least 2");
+        }
+        if let Some(t) = self.refit.trim_m
+            && !finite_pos(t)
+        {
+            return bad("refit.trim_m", "must be a positive number of metres");
+        }
+        for (key, v) in [
+            ("target.sector_min_deg", self.target.sector_min_deg),
+            ("target.sector_max_deg", self.target.sector_max_deg),
+        ] {
+            if !(v.is_finite() && v > -180.0 - 1e-9 && v <= 180.0) {
+                return bad(key, "must be in [-180, 180] degrees");
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_preset_has_the_papers_numbers() {
+        let p = Params::paper();
+        assert_eq!(p.filter.threshold, 50);
+        assert_eq!(p.filter.initial_max, 55);
+        assert_eq!(p.filter.run_length, 3);
+        assert_eq!(p.filter.threshold_margin, 5);
+        assert_eq!(p.filter.min_range_m, 0.3);
+        assert_eq!(p.filter.pick, WallPick::Paper);
+        assert_eq!(p.cluster.start_radius, 0.05);
+        assert_eq!(p.cluster.radius_growth, 1.5);
+        assert_eq!(p.cluster.stop_ratio, 0.25);
+        assert_eq!((p.target.sector_min_deg, p.target.sector_max_deg), (0.0, 90.0));
+    }
+
+    #[test]
+    fn toml_round_trip_and_partial_files() {
+        let mut p = Params::default();
+        p.fit.method = FitMethod::Xy;
+        p.filter.max_range_m = Some(12.5);
+        let back = Params::from_toml(&p.to_toml()).expect("round trip");
+        assert_eq!(back, p);
+        let partial = Params::from_toml("[fit]\nwindow = 9\n").expect("partial");
+        assert_eq!(partial.fit.window, 9);
+        assert_eq!(partial.filter, FilterParams::default());
+    }
+
+    #[test]
+    fn bad_values_name_their_key() {
+        let e = Params::from_toml("[fit]\nwindow = 9\nmin_points = 12\n").unwrap_err();
+        assert!(e.0.starts_with("fit.min_points"), "{e}");
+        let e = Params::from_toml("[fit]\nwindoww = 9\n").unwrap_err();
+        assert!(e.0.contains("windoww"), "{e}");
+    }
+}

@@ -1,0 +1,323 @@
+//! The `Engine`: takes pings one at a time, keeps the scan buffer, and runs stages 1–7 into a
+//! `Snapshot`. Deterministic: the same pings and parameters give the same snapshot (timings
+//! aside), whatever happened before a `reset`.
+
+use std::time::Instant;
+
+use super::angle::wrap360;
+use super::clustering::{self, ClusterScratch};
+use super::line_fit::{Line, PolarPoint};
+use super::params::{Params, ParamsError};
+use super::refit::{self, RefitScratch};
+use super::scan_buffer::{ScanBuffer, SlotPing};
+use super::snapshot::{Snapshot, StageTimings, WallPoint};
+use super::target;
+use super::wall_filter::{self, WallHit};
+use super::window_fit::{self, FitScratch};
+
+/// One ping as the engine needs it; sources convert their device messages into this.
+#[derive(Debug, Clone, Copy)]
+pub struct PingIn<'a> {
+    /// Receive time (s, any epoch, increasing).
+    pub time_s: f64,
+    /// Head angle θs (deg, clockwise from the vehicle's forward axis).
+    pub head_angle_deg: f64,
+    /// Vehicle heading ψ (deg, compass, clockwise from north).
+    pub heading_deg: f64,
+    /// Range of one bin (m); bin k is at k × bin_length.
+    pub bin_length_m: f64,
+    /// Intensities 0–255, bin 0 first.
+    pub intensities: &'a [u8],
+    /// The sonar's step between pings, when it reports one (deg).
+    pub step_deg: Option<f64>,
+}
+
+/// Why a ping was not taken in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PingRejected {
+    /// Time, angle, heading or bin length is not a finite number (or bin length ≤ 0).
+    NotFinite,
+}
+
+/// The wall-extraction pipeline with its scan buffer.
+#[derive(Debug, Clone)]
+pub struct Engine {
+    params: Params,
+    /// Slot width the buffer was built for, before rounding to divide the circle.
+    requested_slot_deg: f64,
+    sonar_step_deg: Option<f64>,
+    buffer: ScanBuffer,
+    hits: Vec<Option<WallHit>>,
+    slot_points: Vec<Option<PolarPoint>>,
+    snapshot: Snapshot,
+    fit_scratch: FitScratch,
+    cluster_scratch: ClusterScratch,
+    refit_scratch: RefitScratch,
+    accepted: Vec<usize>,
+    lines: Vec<Line>,
+    labels: Vec<Option<usize>>,
+    emptied: Vec<usize>,
+}
+
+impl Engine {
+    /// An engine with an empty scan buffer.
+    pub fn new(params: Params) -> Result<Self, ParamsError> {
+        params.validate()?;
+        let slot = params.buffer.slot_deg.unwrap_or(params.buffer.fallback_slot_deg);
+        let buffer = ScanBuffer::new(slot);
+        let n = buffer.len();
+        let mut e = Self {
+            params,
+            requested_slot_deg: slot,
+            sonar_step_deg: None,
+            buffer,
+            hits: vec![None; n],
+            slot_points: vec![None; n],
+            snapshot: Snapshot::default(),
+            fit_scratch: FitScratch::default(),
+            cluster_scratch: ClusterScratch::default(),
+            refit_scratch: RefitScratch::default(),
+            accepted: Vec::new(),
+            lines: Vec::new(),
+            labels: Vec::new(),
+            emptied: Vec::new(),
+        };
+        e.snapshot.slot_deg = e.buffer.slot_deg();
+        e.snapshot.n_slots = n;
+        Ok(e)
+    }
+
+    /// The parameters in force.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// The latest snapshot.
+    pub fn snapshot(&self) -> &Snapshot {
+        &self.snapshot
+    }
+
+    /// The scan buffer, for views that show raw profiles (the A-scan inspector).
+    pub fn buffer(&self) -> &ScanBuffer {
+        &self.buffer
+    }
+
+    /// Forgets every ping, as after a seek or a new source.
+    pub fn reset(&mut self) {
+        self.buffer.clear();
+        self.hits.iter_mut().for_each(|h| *h = None);
+        self.slot_points.iter_mut().for_each(|p| *p = None);
+        self.sonar_step_deg = None;
+        let slot = self.params.buffer.slot_deg.unwrap_or(self.params.buffer.fallback_slot_deg);
+        if slot != self.requested_slot_deg {
+            self.rebuild(slot);
+        }
+        self.snapshot = Snapshot {
+            slot_deg: self.buffer.slot_deg(),
+            n_slots: self.buffer.len(),
+            ..Snapshot::default()
+        };
+    }
+
+    /// Takes in one ping and re-extracts the scan.
+    pub fn push(&mut self, ping: &PingIn) -> Result<&Snapshot, PingRejected> {
+        let t0 = Instant::now();
+        let finite = ping.time_s.is_finite()
+            && ping.head_angle_deg.is_finite()
+            && ping.heading_deg.is_finite()
+            && ping.bin_length_m.is_finite()
+            && ping.bin_length_m > 0.0;
+        if !finite {
+            return Err(PingRejected::NotFinite);
+        }
+        if let Some(step) = ping.step_deg.filter(|s| s.is_finite() && *s > 0.0 && *s <= 90.0) {
+            self.sonar_step_deg = Some(step);
+        }
+        let wanted = self.wanted_slot_deg();
+        if wanted != self.requested_slot_deg {
+            self.rebuild(wanted);
+        }
+        let b = &self.params.buffer;
+        let slot_ping = SlotPing {
+            time_s: ping.time_s,
+            bearing_deg: wrap360(ping.heading_deg + ping.head_angle_deg + b.mount_offset_deg),
+            head_angle_deg: ping.head_angle_deg,
+            heading_deg: ping.heading_deg,
+            bin_length_m: ping.bin_length_m,
+            intensities: Vec::new(),
+            ping: self.snapshot.pings,
+        };
+        let k = self.insert_borrowed(&slot_ping, ping.intensities);
+        self.refilter_slot(k);
+        if let Some(age) = self.params.buffer.max_age_s {
+            let mut emptied = std::mem::take(&mut self.emptied);
+            self.buffer.expire(ping.time_s, age, &mut emptied);
+            for &e in &emptied {
+                self.hits[e] = None;
+                self.slot_points[e] = None;
+            }
+            self.emptied = emptied;
+        }
+        let filter = t0.elapsed();
+        self.snapshot.pings += 1;
+        self.snapshot.time_s = ping.time_s;
+        self.snapshot.heading_deg = ping.heading_deg;
+        self.snapshot.head_angle_deg = ping.head_angle_deg;
+        self.extract(t0, filter);
+        Ok(&self.snapshot)
+    }
+
+    /// Replaces the parameters and re-extracts the buffered scan at once, re-running Algorithm 1
+    /// on every buffered profile when a filter or geometry setting changed.
+    pub fn set_params(&mut self, params: Params) -> Result<&Snapshot, ParamsError> {
+        params.validate()?;
+        let refilter = params.filter != self.params.filter;
+        let regeometry = params.buffer.mount_offset_deg != self.params.buffer.mount_offset_deg;
+        self.params = params;
+        let t0 = Instant::now();
+        let wanted = self.wanted_slot_deg();
+        if wanted != self.requested_slot_deg || regeometry {
+            self.rebuild(wanted); // refilters every slot
+        } else if refilter {
+            self.refilter_all();
+        }
+        let filter = t0.elapsed();
+        self.extract(t0, filter);
+        Ok(&self.snapshot)
+    }
+
+    /// Re-runs every stage from the buffered raw profiles: what a filter change costs.
+    pub fn reprocess(&mut self) -> &Snapshot {
+        let t0 = Instant::now();
+        self.refilter_all();
+        let filter = t0.elapsed();
+        self.extract(t0, filter);
+        &self.snapshot
+    }
+
+    fn wanted_slot_deg(&self) -> f64 {
+        let b = &self.params.buffer;
+        b.slot_deg.or(self.sonar_step_deg).unwrap_or(b.fallback_slot_deg)
+    }
+
+    /// Stores a ping whose profile is borrowed, reusing the slot's own profile buffer.
+    fn insert_borrowed(&mut self, meta: &SlotPing, intensities: &[u8]) -> usize {
+        let k = self.buffer.insert(meta);
+        self.buffer.set_intensities(k, intensities);
+        k
+    }
+
+    /// New slot width or mount offset: re-bins every ping at its recomputed bearing.
+    fn rebuild(&mut self, slot_deg: f64) {
+        let offset = self.params.buffer.mount_offset_deg;
+        let mut rebuilt = self.buffer.rebinned_with(slot_deg, |p| wrap360(p.heading_deg + p.head_angle_deg + offset));
+        std::mem::swap(&mut self.buffer, &mut rebuilt);
+        self.requested_slot_deg = slot_deg;
+        let n = self.buffer.len();
+        self.hits = vec![None; n];
+        self.slot_points = vec![None; n];
+        self.snapshot.slot_deg = self.buffer.slot_deg();
+        self.snapshot.n_slots = n;
+        self.refilter_all();
+    }
+
+    fn refilter_all(&mut self) {
+        for k in 0..self.buffer.len() {
+            self.refilter_slot(k);
+        }
+    }
+
+    fn refilter_slot(&mut self, k: usize) {
+        let (hit, point) = match self.buffer.get(k) {
+            Some(s) => {
+                let hit = wall_filter::detect(&s.intensities, s.bin_length_m, &self.params.filter);
+                (hit, hit.map(|h| PolarPoint::from_range_bearing(h.range_m, s.bearing_deg)))
+            }
+            None => (None, None),
+        };
+        self.hits[k] = hit;
+        self.slot_points[k] = point;
+    }
+
+    /// Stages 3–7 over the current wall points.
+    fn extract(&mut self, t0: Instant, filter: std::time::Duration) {
+        let p = &self.params;
+        let snap = &mut self.snapshot;
+        snap.points.clear();
+        snap.occupied_slots = 0;
+        for k in 0..self.buffer.len() {
+            let Some(s) = self.buffer.get(k) else { continue };
+            snap.occupied_slots += 1;
+            if let (Some(h), Some(pt)) = (self.hits[k], self.slot_points[k]) {
+                snap.points.push(WallPoint {
+                    slot: k,
+                    bearing_deg: s.bearing_deg,
+                    range_m: h.range_m,
+                    north: pt.north,
+                    east: pt.east,
+                    bin: h.bin,
+                    intensity: h.intensity,
+                    time_s: s.time_s,
+                    ping: s.ping,
+                });
+            }
+        }
+
+        let t1 = Instant::now();
+        window_fit::fit_windows(&self.slot_points, &p.fit, &p.outlier, &mut self.fit_scratch, &mut snap.fits);
+
+        let t2 = Instant::now();
+        self.accepted.clear();
+        self.lines.clear();
+        for (i, f) in snap.fits.iter().enumerate() {
+            if f.rejected.is_none() {
+                self.accepted.push(i);
+                self.lines.push(f.line);
+            }
+        }
+        clustering::cluster(&self.lines, &p.cluster, &mut self.cluster_scratch, &mut snap.clusters, &mut self.labels);
+        // Re-index clusters from accepted lines to fits.
+        snap.fit_cluster.clear();
+        snap.fit_cluster.resize(snap.fits.len(), None);
+        for (line_idx, label) in self.labels.iter().enumerate() {
+            snap.fit_cluster[self.accepted[line_idx]] = *label;
+        }
+        for c in &mut snap.clusters {
+            c.center = self.accepted[c.center];
+            for m in &mut c.members {
+                *m = self.accepted[*m];
+            }
+        }
+
+        let t3 = Instant::now();
+        snap.walls.clear();
+        for (ci, c) in snap.clusters.iter().enumerate() {
+            if c.members.len() < p.cluster.min_members {
+                continue;
+            }
+            let fits = &snap.fits;
+            if let Some(w) = refit::refit_cluster(
+                c.members.iter().map(|&m| &fits[m]),
+                &self.slot_points,
+                p.fit.method,
+                &p.refit,
+                ci,
+                &mut self.refit_scratch,
+            ) {
+                snap.walls.push(w);
+            }
+        }
+
+        let t4 = Instant::now();
+        snap.target = target::select(&snap.walls, snap.heading_deg, &p.target);
+        let t5 = Instant::now();
+        snap.timings = StageTimings {
+            filter,
+            fits: t2 - t1,
+            clustering: t3 - t2,
+            refit: t4 - t3,
+            target: t5 - t4,
+            total: t5 - t0,
+        };
+    }
+}

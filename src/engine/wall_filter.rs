@@ -1,0 +1,243 @@
+//! Stage 1 — wall filtering, the paper's Algorithm 1 (section 4): a single linear pass with a
+//! moving threshold finds the last run of `run_length` bright bins that beat every earlier run.
+
+use super::params::{FilterParams, WallPick};
+
+/// The wall found in one ping.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WallHit {
+    /// Index of the chosen bin.
+    pub bin: usize,
+    /// Range of that bin, `bin × bin_length` (m).
+    pub range_m: f64,
+    /// Intensity of that bin (0–255).
+    pub intensity: u8,
+}
+
+/// Bins skipped at once when all of them are at or below the threshold: exact, because such
+/// bins only reset the run counter, and it lets the compiler vectorise the common case.
+const SKIP_CHUNK: usize = 32;
+
+/// First bin index at or beyond `min_range_m`, and one past the last bin within `max_range_m`.
+pub fn bin_window(n_bins: usize, bin_length_m: f64, p: &FilterParams) -> (usize, usize) {
+    if !(bin_length_m.is_finite() && bin_length_m > 0.0) {
+        return (0, 0);
+    }
+    let first = (p.min_range_m / bin_length_m - 1e-9).ceil().max(0.0);
+    let first = if first >= n_bins as f64 { n_bins } else { first as usize };
+    let last = match p.max_range_m {
+        Some(m) => {
+            let l = (m / bin_length_m + 1e-9).floor() + 1.0;
+            if l >= n_bins as f64 { n_bins } else { l.max(0.0) as usize }
+        }
+        None => n_bins,
+    };
+    (first, last.max(first))
+}
+
+/// Runs Algorithm 1 on one ping. `None` means no run of bright bins: no wall at this bearing.
+pub fn detect(intensities: &[u8], bin_length_m: f64, p: &FilterParams) -> Option<WallHit> {
+    run(intensities, bin_length_m, p, None)
+}
+
+/// As [`detect`], also recording the threshold in force at every bin (for the A-scan plot);
+/// bins outside the range gate get the initial threshold.
+pub fn detect_with_trace(
+    intensities: &[u8],
+    bin_length_m: f64,
+    p: &FilterParams,
+    trace: &mut Vec<u16>,
+) -> Option<WallHit> {
+    trace.clear();
+    trace.resize(intensities.len(), u16::from(p.threshold));
+    run(intensities, bin_length_m, p, Some(trace))
+}
+
+fn run(
+    intensities: &[u8],
+    bin_length_m: f64,
+    p: &FilterParams,
+    mut trace: Option<&mut Vec<u16>>,
+) -> Option<WallHit> {
+    let (first, last) = bin_window(intensities.len(), bin_length_m, p);
+    let bins = &intensities[first..last];
+    let mut threshold: u16 = u16::from(p.threshold);
+    let mut max_val: u16 = u16::from(p.initial_max);
+    let mut count: u32 = 0;
+    // (candidate bin relative to `first`, threshold in force while its run was counted)
+    let mut candidate: Option<(usize, u16)> = None;
+    let mut b = 0;
+    while b < bins.len() {
+        if trace.is_none() && b + SKIP_CHUNK <= bins.len() {
+            let chunk_max = bins[b..b + SKIP_CHUNK].iter().copied().max().unwrap_or(0);
+            if u16::from(chunk_max) <= threshold {
+                count = 0;
+                b += SKIP_CHUNK;
+                continue;
+            }
+        }
+        let v = u16::from(bins[b]);
+        if let Some(t) = trace.as_deref_mut() {
+            t[first + b] = threshold;
+        }
+        if v > threshold {
+            if v > max_val {
+                max_val = v;
+            }
+            count += 1;
+        } else {
+            count = 0;
+        }
+        if count >= p.run_length {
+            candidate = Some((b, threshold));
+            threshold = max_val + u16::from(p.threshold_margin);
+            count = 0;
+        }
+        b += 1;
+    }
+    let (c, run_threshold) = candidate?;
+    let chosen = match p.pick {
+        WallPick::Paper => c,
+        WallPick::LeadingEdge => c + 1 - p.run_length as usize,
+        WallPick::Peak => {
+            let start = c + 1 - p.run_length as usize;
+            let mut end = c + 1;
+            while end < bins.len() && u16::from(bins[end]) > run_threshold {
+                end += 1;
+            }
+            // First index of the maximum, so ties resolve towards the sonar.
+            let mut best = start;
+            for i in start..end {
+                if bins[i] > bins[best] {
+                    best = i;
+                }
+            }
+            best
+        }
+    };
+    let bin = first + chosen;
+    Some(WallHit { bin, range_m: bin as f64 * bin_length_m, intensity: intensities[bin] })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn params() -> FilterParams {
+        FilterParams::default()
+    }
+
+    /// A profile shaped like the paper's Figure 7: 0.05 m bins, ringing near 0 m, background
+    /// noise, the wall around 0.9 m and a weaker multipath echo around 1.0 m.
+    fn figure7_profile() -> Vec<u8> {
+        let mut v = vec![20u8; 40];
+        v[0..5].copy_from_slice(&[200, 180, 150, 120, 90]); // near-field ringing (< 0.3 m)
+        v[8] = 60; // isolated noise spikes above threshold, never three in a row
+        v[12] = 70;
+        v[13] = 30;
+        v[16..21].copy_from_slice(&[80, 120, 160, 140, 90]); // the wall: bins 16–20 (0.80–1.00 m)
+        v[22..25].copy_from_slice(&[100, 110, 95]); // multipath: bright but below maxVal + 5
+        v
+    }
+
+    #[test]
+    fn figure7_finds_the_wall_not_the_ringing_or_multipath() {
+        let v = figure7_profile();
+        let hit = detect(&v, 0.05, &params()).expect("a wall");
+        // Run 80,120,160 reaches 3 at bin 18; threshold becomes 165, nothing beats it after.
+        assert_eq!(hit.bin, 18);
+        assert!((hit.range_m - 0.90).abs() < 1e-12);
+        assert_eq!(hit.intensity, 160);
+    }
+
+    #[test]
+    fn pick_options_choose_edge_or_peak() {
+        let v = figure7_profile();
+        let mut p = params();
+        p.pick = WallPick::LeadingEdge;
+        assert_eq!(detect(&v, 0.05, &p).map(|h| h.bin), Some(16));
+        p.pick = WallPick::Peak;
+        // The echo containing the candidate runs 16..=20 above 50; its peak is bin 18 (160).
+        assert_eq!(detect(&v, 0.05, &p).map(|h| h.bin), Some(18));
+        let mut w = v.clone();
+        w[19] = 190;
+        assert_eq!(detect(&w, 0.05, &p).map(|h| h.bin), Some(19));
+    }
+
+    #[test]
+    fn a_later_stronger_echo_wins_and_a_weaker_one_does_not() {
+        let mut v = vec![0u8; 100];
+        v[20..23].copy_from_slice(&[60, 60, 60]); // run 1 at threshold 50 → candidate 22, thr 65
+        v[50..53].copy_from_slice(&[64, 64, 64]); // not above 65
+        assert_eq!(detect(&v, 0.1, &params()).map(|h| h.bin), Some(22));
+        v[70..73].copy_from_slice(&[66, 67, 66]); // above 65 → candidate 72, thr 72
+        assert_eq!(detect(&v, 0.1, &params()).map(|h| h.bin), Some(72));
+    }
+
+    #[test]
+    fn a_long_run_restarts_counting_at_the_raised_threshold() {
+        // 10 bins of 100: candidate at bin 2 (thr → 105); nothing beats 105 after.
+        let mut v = vec![0u8; 20];
+        for x in v.iter_mut().take(10) {
+            *x = 100;
+        }
+        let mut p = params();
+        p.min_range_m = 0.0;
+        assert_eq!(detect(&v, 0.1, &p).map(|h| h.bin), Some(2));
+        // A ramp keeps beating maxVal + 5 in steps of 10: candidates every 3 bins.
+        let ramp: Vec<u8> = (0..12).map(|i| 60 + 10 * i as u8).collect();
+        assert_eq!(detect(&ramp, 0.1, &p).map(|h| h.bin), Some(11));
+    }
+
+    #[test]
+    fn near_bins_are_ignored_and_no_wall_is_none() {
+        let mut v = vec![0u8; 50];
+        v[0..5].copy_from_slice(&[255, 255, 255, 255, 255]);
+        assert_eq!(detect(&v, 0.1, &params()), None, "ringing inside 0.3 m");
+        // Exactly 0.3 m (bin 3 at 0.1 m) is kept.
+        let mut w = vec![0u8; 50];
+        w[3..6].copy_from_slice(&[90, 90, 90]);
+        assert_eq!(detect(&w, 0.1, &params()).map(|h| h.bin), Some(5));
+        assert_eq!(detect(&[], 0.1, &params()), None);
+        assert_eq!(detect(&w, 0.0, &params()), None, "zero bin length");
+    }
+
+    #[test]
+    fn max_range_gates_far_echoes() {
+        let mut v = vec![0u8; 100];
+        v[80..83].copy_from_slice(&[90, 90, 90]);
+        let mut p = params();
+        p.max_range_m = Some(5.0);
+        assert_eq!(detect(&v, 0.1, &p), None);
+        p.max_range_m = Some(8.2);
+        assert_eq!(detect(&v, 0.1, &p).map(|h| h.bin), Some(82));
+    }
+
+    #[test]
+    fn chunk_skipping_matches_the_plain_loop() {
+        // The trace variant never skips; both must agree on long noisy profiles.
+        let mut seed = 12345u64;
+        let mut trace = Vec::new();
+        for _ in 0..200 {
+            let v: Vec<u8> = (0..700)
+                .map(|_| {
+                    seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                    ((seed >> 33) % 90) as u8
+                })
+                .collect();
+            let a = detect(&v, 0.02, &params());
+            let b = detect_with_trace(&v, 0.02, &params(), &mut trace);
+            assert_eq!(a, b);
+        }
+    }
+
+    #[test]
+    fn trace_shows_the_raised_threshold() {
+        let v = figure7_profile();
+        let mut trace = Vec::new();
+        detect_with_trace(&v, 0.05, &params(), &mut trace);
+        assert_eq!(trace[10], 50);
+        assert_eq!(trace[19], 165);
+        assert_eq!(trace.len(), v.len());
+    }
+}

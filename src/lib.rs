@@ -1,0 +1,4 @@
+//! sonarwall: real-time wall extraction for mechanically scanning imaging sonars, and the
+//! operator console around it.
+
+pub mod engine;
