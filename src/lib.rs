@@ -2,3 +2,6 @@
 //! operator console around it.
 
 pub mod engine;
+pub mod perf;
+pub mod report;
+pub mod source;

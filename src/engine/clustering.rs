@@ -2,15 +2,11 @@
 //! Chiu). Each line (ρ, α) becomes a point of the unit square: ρ scaled into [0, 1] and α as
 //! α/360° on a circle, so lines whose normals point either side of north stay together.
 //!
-//! Potentials are sums of exp(−‖xᵢ − xⱼ‖² / (r²/4)) (eq. 5). Terms of points farther apart than
-//! 1.86 r are below 1e-6 and are skipped with a uniform grid, which makes the initial potentials
-//! linear in the number of lines for a fixed density instead of quadratic.
+//! Potentials are sums of exp(−‖xᵢ − xⱼ‖² / (r²/4)) (eq. 5), computed by [`super::potential`].
 
 use super::line_fit::Line;
 use super::params::{ClusterMethod, ClusterParams};
-
-/// Kernel terms below this are ignored: exp(−13.8) = 1e-6.
-const KERNEL_FLOOR_EXPONENT: f64 = 13.815_510_557_964_274;
+use super::potential::{self, PotentialScratch};
 
 /// One cluster of window lines.
 #[derive(Debug, Clone, PartialEq)]
@@ -33,9 +29,8 @@ pub struct ClusterScratch {
     u: Vec<f64>,
     v: Vec<f64>,
     potential: Vec<f64>,
-    cell_of: Vec<u32>,
-    order: Vec<u32>,
-    cell_start: Vec<u32>,
+    grid: PotentialScratch,
+    row: Vec<f64>,
 }
 
 /// Clusters `lines`; `labels[i]` receives the index in `out` of line i's cluster, or `None` for
@@ -78,7 +73,10 @@ fn normalise(lines: &[Line], rho_scale: Option<f64>, s: &mut ClusterScratch) {
         Some(scale) => (0.0, scale),
         None => {
             let lo = lines.iter().map(|l| l.rho_m).fold(f64::INFINITY, f64::min);
-            let hi = lines.iter().map(|l| l.rho_m).fold(f64::NEG_INFINITY, f64::max);
+            let hi = lines
+                .iter()
+                .map(|l| l.rho_m)
+                .fold(f64::NEG_INFINITY, f64::max);
             (lo, if hi - lo > 1e-9 { hi - lo } else { 1.0 })
         }
     };
@@ -86,78 +84,26 @@ fn normalise(lines: &[Line], rho_scale: Option<f64>, s: &mut ClusterScratch) {
         s.u.push((l.rho_m - lo) / span);
         s.v.push(l.alpha_deg / 360.0);
     }
+    // Padding for the vectorised kernel rows; never counted as lines.
+    for _ in lines.len()..potential::padded(lines.len()) {
+        s.u.push(potential::PAD_VALUE);
+        s.v.push(0.0);
+    }
 }
 
-/// Eq. 5 for every line, with the grid cut-off.
+/// Eq. 5 for every line.
 fn initial_potentials(s: &mut ClusterScratch, radius: f64) {
-    let n = s.u.len();
-    let k = 4.0 / (radius * radius);
-    let cutoff2 = KERNEL_FLOOR_EXPONENT / k;
-    let cell = cutoff2.sqrt();
-    let umin = s.u.iter().copied().fold(f64::INFINITY, f64::min);
-    let umax = s.u.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let nu = (((umax - umin) / cell).floor() as usize + 1).min(4096);
-    let nv = ((1.0 / cell).floor() as usize).clamp(1, 4096);
-    let cu = |u: f64| (((u - umin) / cell) as usize).min(nu - 1);
-    let cv = |v: f64| ((v * nv as f64) as usize).min(nv - 1);
-    // Counting sort of lines by cell.
-    s.cell_of.clear();
-    s.cell_start.clear();
-    s.cell_start.resize(nu * nv + 1, 0);
-    for i in 0..n {
-        let c = (cu(s.u[i]) * nv + cv(s.v[i])) as u32;
-        s.cell_of.push(c);
-        s.cell_start[c as usize + 1] += 1;
-    }
-    for c in 0..nu * nv {
-        s.cell_start[c + 1] += s.cell_start[c];
-    }
-    s.order.clear();
-    s.order.resize(n, 0);
-    let mut fill: Vec<u32> = s.cell_start[..nu * nv].to_vec();
-    for i in 0..n {
-        let c = s.cell_of[i] as usize;
-        s.order[fill[c] as usize] = i as u32;
-        fill[c] += 1;
-    }
-    // Neighbouring columns in v, deduplicated when the circle has fewer than three cells.
-    let mut dvs: Vec<usize> = Vec::with_capacity(3);
-    s.potential.clear();
-    s.potential.resize(n, 0.0);
-    for i in 0..n {
-        let (iu, iv) = ((s.cell_of[i] as usize) / nv, (s.cell_of[i] as usize) % nv);
-        dvs.clear();
-        for d in [nv - 1, 0, 1] {
-            let c = (iv + d) % nv;
-            if !dvs.contains(&c) {
-                dvs.push(c);
-            }
-        }
-        let mut pot = 0.0;
-        for ju in iu.saturating_sub(1)..=(iu + 1).min(nu - 1) {
-            for &jv in &dvs {
-                let c = ju * nv + jv;
-                for &j in &s.order[s.cell_start[c] as usize..s.cell_start[c + 1] as usize] {
-                    let d2 = dist2(s, i, j as usize);
-                    if d2 < cutoff2 {
-                        pot += (-k * d2).exp();
-                    }
-                }
-            }
-        }
-        s.potential[i] = pot;
-    }
+    let n = s.u.len() - (potential::padded(0));
+    potential::potentials(&s.u[..n], &s.v[..n], radius, &mut s.grid, &mut s.potential);
 }
 
 /// Eq. 6: removes the chosen centre's influence with kernel radius `radius`.
 fn subtract(s: &mut ClusterScratch, center: usize, center_potential: f64, radius: f64) {
-    let k = 4.0 / (radius * radius);
-    let cutoff2 = KERNEL_FLOOR_EXPONENT / k;
-    for i in 0..s.u.len() {
-        let d2 = dist2(s, i, center);
-        if d2 < cutoff2 {
-            s.potential[i] -= center_potential * (-k * d2).exp();
-        }
+    let n = s.potential.len();
+    s.row.resize(potential::padded(n), 0.0);
+    potential::kernel_row(s.u[center], s.v[center], &s.u, &s.v, n, radius, &mut s.row);
+    for (p, k) in s.potential.iter_mut().zip(&s.row) {
+        *p -= center_potential * k;
     }
 }
 
@@ -193,7 +139,13 @@ fn take_members(
     for &i in &members {
         labels[i] = Some(id);
     }
-    out.push(Cluster { center, center_line: lines[center], potential: s.potential[center], radius, members });
+    out.push(Cluster {
+        center,
+        center_line: lines[center],
+        potential: s.potential[center],
+        radius,
+        members,
+    });
 }
 
 /// Algorithm 3 as intended: the maximum potential is searched afresh each round; the radius
@@ -255,7 +207,10 @@ fn chiu(
             break;
         }
         let accept = pc > p.chiu_accept * first || {
-            let dmin = centers.iter().map(|&(j, _)| dist2(s, c, j).sqrt()).fold(f64::INFINITY, f64::min);
+            let dmin = centers
+                .iter()
+                .map(|&(j, _)| dist2(s, c, j).sqrt())
+                .fold(f64::INFINITY, f64::min);
             dmin / ra + pc / first >= 1.0
         };
         if accept {
@@ -280,7 +235,13 @@ fn chiu(
         }
     }
     for ((c, pc), m) in centers.into_iter().zip(members) {
-        out.push(Cluster { center: c, center_line: lines[c], potential: pc, radius: rb, members: m });
+        out.push(Cluster {
+            center: c,
+            center_line: lines[c],
+            potential: pc,
+            radius: rb,
+            members: m,
+        });
     }
 }
 
@@ -302,7 +263,13 @@ mod tests {
 
     fn run(lines: &[Line], p: &ClusterParams) -> (Vec<Cluster>, Vec<Option<usize>>) {
         let (mut out, mut labels) = (Vec::new(), Vec::new());
-        cluster(lines, p, &mut ClusterScratch::default(), &mut out, &mut labels);
+        cluster(
+            lines,
+            p,
+            &mut ClusterScratch::default(),
+            &mut out,
+            &mut labels,
+        );
         (out, labels)
     }
 
@@ -317,7 +284,10 @@ mod tests {
     fn three_separated_groups_give_three_clusters() {
         let lines = three_groups();
         for method in [ClusterMethod::Growing, ClusterMethod::Chiu] {
-            let p = ClusterParams { method, ..Default::default() };
+            let p = ClusterParams {
+                method,
+                ..Default::default()
+            };
             let (out, labels) = run(&lines, &p);
             assert_eq!(out.len(), 3, "{method:?}: {out:?}");
             // Each group lies wholly in one cluster, and different groups in different ones.
@@ -325,7 +295,10 @@ mod tests {
             assert!(ids.iter().all(|i| i.is_some()));
             assert!(ids[0] != ids[1] && ids[1] != ids[2] && ids[0] != ids[2]);
             for (range, id) in [(0..20, ids[0]), (20..35, ids[1]), (35..60, ids[2])] {
-                assert!(range.clone().all(|i| labels[i] == id), "{method:?} group {range:?}");
+                assert!(
+                    range.clone().all(|i| labels[i] == id),
+                    "{method:?} group {range:?}"
+                );
             }
         }
     }
@@ -333,7 +306,11 @@ mod tests {
     #[test]
     fn the_densest_group_is_found_first() {
         let (out, _) = run(&three_groups(), &ClusterParams::default());
-        assert!((out[0].center_line.alpha_deg - 260.0).abs() < 5.0, "{:?}", out[0]);
+        assert!(
+            (out[0].center_line.alpha_deg - 260.0).abs() < 5.0,
+            "{:?}",
+            out[0]
+        );
     }
 
     #[test]
@@ -342,10 +319,16 @@ mod tests {
         lines.extend(group(3.0, 2.0, 10, 0.02));
         lines.extend(group(6.0, 180.0, 10, 0.02));
         for method in [ClusterMethod::Growing, ClusterMethod::Chiu] {
-            let p = ClusterParams { method, ..Default::default() };
+            let p = ClusterParams {
+                method,
+                ..Default::default()
+            };
             let (out, labels) = run(&lines, &p);
             assert_eq!(out.len(), 2, "{method:?}: {out:?}");
-            assert!((0..20).all(|i| labels[i] == labels[0]), "{method:?}: {labels:?}");
+            assert!(
+                (0..20).all(|i| labels[i] == labels[0]),
+                "{method:?}: {labels:?}"
+            );
         }
     }
 
@@ -353,7 +336,10 @@ mod tests {
     fn single_line_and_empty_input() {
         let (out, labels) = run(&[], &ClusterParams::default());
         assert!(out.is_empty() && labels.is_empty());
-        let one = [Line { rho_m: 1.0, alpha_deg: 10.0 }];
+        let one = [Line {
+            rho_m: 1.0,
+            alpha_deg: 10.0,
+        }];
         let (out, labels) = run(&one, &ClusterParams::default());
         assert_eq!(out.len(), 1);
         assert_eq!(labels, vec![Some(0)]);
@@ -368,7 +354,11 @@ mod tests {
         let k = 4.0 / (0.05f64 * 0.05);
         for i in 0..lines.len() {
             let brute: f64 = (0..lines.len()).map(|j| (-k * dist2(&s, i, j)).exp()).sum();
-            assert!((brute - s.potential[i]).abs() < 1e-5 * lines.len() as f64, "{i}");
+            // The grid may drop only terms below 1e-6 each.
+            assert!(
+                (brute - s.potential[i]).abs() < 1e-5 * lines.len() as f64,
+                "{i}"
+            );
         }
     }
 }

@@ -25,7 +25,12 @@ impl PolarPoint {
     pub fn from_range_bearing(range_m: f64, bearing_deg: f64) -> Self {
         let t = bearing_deg.to_radians();
         let (s, c) = t.sin_cos();
-        Self { range_m, bearing_rad: t, north: range_m * c, east: range_m * s }
+        Self {
+            range_m,
+            bearing_rad: t,
+            north: range_m * c,
+            east: range_m * s,
+        }
     }
 }
 
@@ -41,8 +46,15 @@ pub struct Line {
 impl Line {
     /// Builds a normalised line from any signed ρ and any angle (radians).
     pub fn from_signed(rho: f64, alpha_rad: f64) -> Self {
-        let (rho, a) = if rho < 0.0 { (-rho, alpha_rad + std::f64::consts::PI) } else { (rho, alpha_rad) };
-        Self { rho_m: rho, alpha_deg: wrap360(a.to_degrees()) }
+        let (rho, a) = if rho < 0.0 {
+            (-rho, alpha_rad + std::f64::consts::PI)
+        } else {
+            (rho, alpha_rad)
+        };
+        Self {
+            rho_m: rho,
+            alpha_deg: wrap360(a.to_degrees()),
+        }
     }
 
     /// Signed perpendicular distance of a point from the line (positive beyond it).
@@ -51,11 +63,21 @@ impl Line {
         north * c + east * s - self.rho_m
     }
 
+    /// (cos α, sin α), for evaluating many points against one line without trigonometry.
+    pub fn normal(&self) -> (f64, f64) {
+        let (s, c) = self.alpha_deg.to_radians().sin_cos();
+        (c, s)
+    }
+
     /// Range at which a beam at bearing θ meets the line, eq. 2 r = ρ / cos(θ − α); `None` when
     /// the beam points away from the line or runs within `min_cos` of parallel to it.
     pub fn predicted_range(&self, bearing_rad: f64, min_cos: f64) -> Option<f64> {
         let c = (bearing_rad - self.alpha_deg.to_radians()).cos();
-        if c > min_cos { Some(self.rho_m / c) } else { None }
+        if c > min_cos {
+            Some(self.rho_m / c)
+        } else {
+            None
+        }
     }
 }
 
@@ -71,24 +93,26 @@ pub fn fit(method: FitMethod, points: &[PolarPoint]) -> Option<Line> {
 /// Arras/Siegwart polar least squares with unit weights, eqs. 3–4 of the paper.
 ///
 /// Eq. 3's double sums factor exactly: ΣᵢΣⱼ ρᵢρⱼ cos αᵢ sin αⱼ = (Σ ρ cos α)(Σ ρ sin α) and
-/// ΣᵢΣⱼ ρᵢρⱼ cos(αᵢ + αⱼ) = (Σ ρ cos α)² − (Σ ρ sin α)², so the fit is O(n). The half-angle of
-/// eq. 3 is the direction of the points' principal axis; the normal is a quarter turn from it,
-/// and eq. 4 then gives ρ (a negative ρ flips α by 180°).
+/// ΣᵢΣⱼ ρᵢρⱼ cos(αᵢ + αⱼ) = (Σ ρ cos α)² − (Σ ρ sin α)², so the fit is O(n); and since
+/// ρ cos α = n, ρ sin α = e, ρ² sin 2α = 2ne and ρ² cos 2α = n² − e², every sum is one of the
+/// point's own coordinates, with no trigonometry per point. The half-angle of eq. 3 is the
+/// direction of the points' principal axis; the normal is a quarter turn from it, and eq. 4
+/// (ρ = Σ ρᵢ cos(αᵢ − α)/‖w‖ = (cos α Σn + sin α Σe)/‖w‖) then gives ρ; a negative ρ flips α.
 pub fn fit_polar(points: &[PolarPoint]) -> Option<Line> {
     let n = points.len();
     if n < 2 {
         return None;
     }
     let w = n as f64;
+    // Σ ρ² sin 2α, Σ ρ² cos 2α, Σ ρ cos α, Σ ρ sin α, Σ ρ².
     let (mut s_sin2, mut s_cos2, mut s_c, mut s_s, mut s_r2) = (0.0, 0.0, 0.0, 0.0, 0.0);
     for p in points {
-        let r2 = p.range_m * p.range_m;
-        s_r2 += r2;
-        let (sin2, cos2) = (2.0 * p.bearing_rad).sin_cos();
-        s_sin2 += r2 * sin2;
-        s_cos2 += r2 * cos2;
-        s_c += p.range_m * p.bearing_rad.cos();
-        s_s += p.range_m * p.bearing_rad.sin();
+        let (x, y) = (p.north, p.east);
+        s_sin2 += 2.0 * x * y;
+        s_cos2 += x * x - y * y;
+        s_c += x;
+        s_s += y;
+        s_r2 += x * x + y * y;
     }
     // Total scatter about the centroid; (almost) none means the points coincide.
     let spread = s_r2 - (s_c * s_c + s_s * s_s) / w;
@@ -98,8 +122,8 @@ pub fn fit_polar(points: &[PolarPoint]) -> Option<Line> {
     let num = s_sin2 - 2.0 / w * s_c * s_s;
     let den = s_cos2 - 1.0 / w * (s_c * s_c - s_s * s_s);
     let alpha = 0.5 * num.atan2(den) + std::f64::consts::FRAC_PI_2;
-    // Eq. 4: ρ = Σ ρᵢ cos(αᵢ − α) / ‖w‖.
-    let rho = points.iter().map(|p| p.range_m * (p.bearing_rad - alpha).cos()).sum::<f64>() / w;
+    let (sa, ca) = alpha.sin_cos();
+    let rho = (ca * s_c + sa * s_s) / w;
     Some(Line::from_signed(rho, alpha))
 }
 
@@ -126,7 +150,11 @@ pub fn fit_xy(points: &[PolarPoint]) -> Option<Line> {
         return None;
     }
     let eig = SymmetricEigen::new(Matrix2::new(snn, sne, sne, see));
-    let i = if eig.eigenvalues[0] <= eig.eigenvalues[1] { 0 } else { 1 };
+    let i = if eig.eigenvalues[0] <= eig.eigenvalues[1] {
+        0
+    } else {
+        1
+    };
     let normal = eig.eigenvectors.column(i);
     let (cn, ce) = (normal[0], normal[1]);
     let alpha = ce.atan2(cn);
@@ -154,7 +182,14 @@ mod tests {
 
     #[test]
     fn polar_fit_recovers_exact_lines() {
-        for &(rho, alpha) in &[(2.0, 30.0), (5.5, 0.0), (1.2, 90.0), (3.0, 181.0), (0.7, 359.5), (4.0, 270.0)] {
+        for &(rho, alpha) in &[
+            (2.0, 30.0),
+            (5.5, 0.0),
+            (1.2, 90.0),
+            (3.0, 181.0),
+            (0.7, 359.5),
+            (4.0, 270.0),
+        ] {
             let bearings: Vec<f64> = (-3..=3).map(|i| alpha + 10.0 + 2.0 * i as f64).collect();
             let pts = exact_points(rho, alpha, &bearings);
             assert_line(fit_polar(&pts).expect("fit"), rho, alpha, 1e-9);
@@ -163,7 +198,13 @@ mod tests {
 
     #[test]
     fn xy_fit_recovers_exact_lines_including_north_south_walls() {
-        for &(rho, alpha) in &[(2.0, 30.0), (5.5, 0.0), (1.2, 90.0), (3.0, 180.0), (0.7, 359.5)] {
+        for &(rho, alpha) in &[
+            (2.0, 30.0),
+            (5.5, 0.0),
+            (1.2, 90.0),
+            (3.0, 180.0),
+            (0.7, 359.5),
+        ] {
             let bearings: Vec<f64> = (-3..=3).map(|i| alpha - 20.0 + 3.0 * i as f64).collect();
             let pts = exact_points(rho, alpha, &bearings);
             assert_line(fit_xy(&pts).expect("fit"), rho, alpha, 1e-9);
@@ -180,7 +221,10 @@ mod tests {
         assert_line(fit_polar(&pts).expect("polar"), 1.0, 0.0, 1e-12);
         assert_line(fit_xy(&pts).expect("xy"), 1.0, 0.0, 1e-12);
         // Points (0, 2), (2, 0): the line n + e = 2, ρ = √2, α = 45°.
-        let pts = vec![PolarPoint::from_range_bearing(2.0, 90.0), PolarPoint::from_range_bearing(2.0, 0.0)];
+        let pts = vec![
+            PolarPoint::from_range_bearing(2.0, 90.0),
+            PolarPoint::from_range_bearing(2.0, 0.0),
+        ];
         assert_line(fit_polar(&pts).expect("polar"), 2f64.sqrt(), 45.0, 1e-12);
     }
 
@@ -195,7 +239,10 @@ mod tests {
 
     #[test]
     fn predicted_range_is_eq2() {
-        let l = Line { rho_m: 2.0, alpha_deg: 30.0 };
+        let l = Line {
+            rho_m: 2.0,
+            alpha_deg: 30.0,
+        };
         let r = l.predicted_range(90f64.to_radians(), 0.1).expect("hits");
         assert!((r - 4.0).abs() < 1e-12); // cos 60° = 0.5
         assert!(l.predicted_range(200f64.to_radians(), 0.1).is_none());

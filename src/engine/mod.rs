@@ -11,6 +11,7 @@ pub mod line_fit;
 pub mod outlier;
 pub mod params;
 pub mod pipeline;
+pub mod potential;
 pub mod refit;
 pub mod scan_buffer;
 pub mod snapshot;

@@ -50,13 +50,25 @@ pub struct Assessment {
 
 /// Applies the paper's rule to a fitted line and the points it was fitted to; `slots[i]` is the
 /// slot of `points[i]`, used only to name the culprit.
-pub fn assess(line: &Line, points: &[PolarPoint], slots: &[usize], p: &OutlierParams) -> Assessment {
+pub fn assess(
+    line: &Line,
+    points: &[PolarPoint],
+    slots: &[usize],
+    p: &OutlierParams,
+) -> Assessment {
     let min_cos = p.max_incidence_deg.to_radians().cos();
+    let (ca, sa) = line.normal();
     let mut sum_sq = 0.0;
     let (mut worst, mut worst_err) = (0usize, 0.0f64);
     for (i, pt) in points.iter().enumerate() {
-        let Some(pred) = line.predicted_range(pt.bearing_rad, min_cos) else {
-            let inc = (pt.bearing_rad - line.alpha_deg.to_radians()).cos().clamp(-1.0, 1.0).acos();
+        // cos(θ − α) = (n cos α + e sin α) / r: eq. 2 without trigonometry per point.
+        let cos_inc = if pt.range_m > 0.0 {
+            (pt.north * ca + pt.east * sa) / pt.range_m
+        } else {
+            0.0
+        };
+        if cos_inc <= min_cos {
+            let inc = cos_inc.clamp(-1.0, 1.0).acos();
             return Assessment {
                 rejected: Some(RejectReason::Grazing {
                     slot: slots.get(i).copied().unwrap_or(i),
@@ -65,7 +77,8 @@ pub fn assess(line: &Line, points: &[PolarPoint], slots: &[usize], p: &OutlierPa
                 mse_m2: f64::INFINITY,
                 max_error_m: f64::INFINITY,
             };
-        };
+        }
+        let pred = line.rho_m / cos_inc;
         // Measured and predicted points share a bearing, so their XY distance is |r − r̂|.
         let err = (pt.range_m - pred).abs();
         sum_sq += err * err;
@@ -78,18 +91,28 @@ pub fn assess(line: &Line, points: &[PolarPoint], slots: &[usize], p: &OutlierPa
     let mse = sum_sq / n;
     let slot = slots.get(worst).copied().unwrap_or(worst);
     let rejected = if worst_err > p.max_point_error_m {
-        Some(RejectReason::PointError { slot, error_m: worst_err })
+        Some(RejectReason::PointError {
+            slot,
+            error_m: worst_err,
+        })
     } else if mse > p.max_mse_m2 {
         Some(RejectReason::MeanSquaredError { mse_m2: mse })
     } else {
         match p.max_error_share {
             Some(limit) if mse > p.max_mse_m2 / 4.0 && worst_err * worst_err / sum_sq > limit => {
-                Some(RejectReason::ErrorShare { slot, share: worst_err * worst_err / sum_sq })
+                Some(RejectReason::ErrorShare {
+                    slot,
+                    share: worst_err * worst_err / sum_sq,
+                })
             }
             _ => None,
         }
     };
-    Assessment { rejected, mse_m2: mse, max_error_m: worst_err }
+    Assessment {
+        rejected,
+        mse_m2: mse,
+        max_error_m: worst_err,
+    }
 }
 
 #[cfg(test)]
@@ -97,12 +120,19 @@ mod tests {
     use super::*;
 
     fn pts(ranges: &[f64], bearings: &[f64]) -> Vec<PolarPoint> {
-        ranges.iter().zip(bearings).map(|(&r, &b)| PolarPoint::from_range_bearing(r, b)).collect()
+        ranges
+            .iter()
+            .zip(bearings)
+            .map(|(&r, &b)| PolarPoint::from_range_bearing(r, b))
+            .collect()
     }
 
     #[test]
     fn clean_points_are_accepted_with_zero_error() {
-        let line = Line { rho_m: 2.0, alpha_deg: 0.0 };
+        let line = Line {
+            rho_m: 2.0,
+            alpha_deg: 0.0,
+        };
         let b = [-10.0, 0.0, 10.0];
         let r: Vec<f64> = b.iter().map(|x: &f64| 2.0 / x.to_radians().cos()).collect();
         let a = assess(&line, &pts(&r, &b), &[0, 1, 2], &OutlierParams::default());
@@ -112,9 +142,17 @@ mod tests {
 
     #[test]
     fn one_far_point_is_named() {
-        let line = Line { rho_m: 2.0, alpha_deg: 0.0 };
+        let line = Line {
+            rho_m: 2.0,
+            alpha_deg: 0.0,
+        };
         // Hand values: errors 0, 0.3, 0 → PointError 0.3 at slot 11.
-        let a = assess(&line, &pts(&[2.0, 1.7, 2.0], &[0.0, 0.0, 0.0]), &[10, 11, 12], &OutlierParams::default());
+        let a = assess(
+            &line,
+            &pts(&[2.0, 1.7, 2.0], &[0.0, 0.0, 0.0]),
+            &[10, 11, 12],
+            &OutlierParams::default(),
+        );
         match a.rejected {
             Some(RejectReason::PointError { slot, error_m }) => {
                 assert_eq!(slot, 11);
@@ -127,30 +165,57 @@ mod tests {
 
     #[test]
     fn spread_errors_trip_the_mean_squared_rule() {
-        let line = Line { rho_m: 2.0, alpha_deg: 0.0 };
+        let line = Line {
+            rho_m: 2.0,
+            alpha_deg: 0.0,
+        };
         // Errors ±0.1 everywhere: max 0.1 < 0.15 but mse 0.01 > 0.004.
-        let a = assess(&line, &pts(&[2.1, 1.9, 2.1, 1.9], &[0.0; 4]), &[0, 1, 2, 3], &OutlierParams::default());
+        let a = assess(
+            &line,
+            &pts(&[2.1, 1.9, 2.1, 1.9], &[0.0; 4]),
+            &[0, 1, 2, 3],
+            &OutlierParams::default(),
+        );
         match a.rejected {
-            Some(RejectReason::MeanSquaredError { mse_m2 }) => assert!((mse_m2 - 0.01).abs() < 1e-12),
+            Some(RejectReason::MeanSquaredError { mse_m2 }) => {
+                assert!((mse_m2 - 0.01).abs() < 1e-12)
+            }
             other => panic!("expected MeanSquaredError, got {other:?}"),
         }
     }
 
     #[test]
     fn beams_along_the_wall_are_grazing() {
-        let line = Line { rho_m: 2.0, alpha_deg: 0.0 };
-        let a = assess(&line, &pts(&[5.0], &[85.0]), &[7], &OutlierParams::default());
-        assert!(matches!(a.rejected, Some(RejectReason::Grazing { slot: 7, .. })));
+        let line = Line {
+            rho_m: 2.0,
+            alpha_deg: 0.0,
+        };
+        let a = assess(
+            &line,
+            &pts(&[5.0], &[85.0]),
+            &[7],
+            &OutlierParams::default(),
+        );
+        assert!(matches!(
+            a.rejected,
+            Some(RejectReason::Grazing { slot: 7, .. })
+        ));
     }
 
     #[test]
     fn error_share_rule_is_optional() {
-        let line = Line { rho_m: 2.0, alpha_deg: 0.0 };
+        let line = Line {
+            rho_m: 2.0,
+            alpha_deg: 0.0,
+        };
         let p0 = OutlierParams::default();
         let points = pts(&[2.0, 2.0, 2.0, 2.12], &[0.0; 4]);
         // mse = 0.0036: under 0.004 and max 0.12 < 0.15 → accepted without the share rule.
         assert_eq!(assess(&line, &points, &[0, 1, 2, 3], &p0).rejected, None);
-        let p1 = OutlierParams { max_error_share: Some(0.9), ..p0 };
+        let p1 = OutlierParams {
+            max_error_share: Some(0.9),
+            ..p0
+        };
         assert!(matches!(
             assess(&line, &points, &[0, 1, 2, 3], &p1).rejected,
             Some(RejectReason::ErrorShare { slot: 3, .. })

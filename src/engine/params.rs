@@ -88,7 +88,12 @@ pub struct BufferParams {
 
 impl Default for BufferParams {
     fn default() -> Self {
-        Self { slot_deg: None, fallback_slot_deg: 1.8, max_age_s: None, mount_offset_deg: 0.0 }
+        Self {
+            slot_deg: None,
+            fallback_slot_deg: 1.8,
+            max_age_s: None,
+            mount_offset_deg: 0.0,
+        }
     }
 }
 
@@ -106,7 +111,11 @@ pub struct FitParams {
 
 impl Default for FitParams {
     fn default() -> Self {
-        Self { method: FitMethod::Polar, window: 7, min_points: 5 }
+        Self {
+            method: FitMethod::Polar,
+            window: 7,
+            min_points: 5,
+        }
     }
 }
 
@@ -196,7 +205,10 @@ pub struct RefitParams {
 
 impl Default for RefitParams {
     fn default() -> Self {
-        Self { min_points: 3, trim_m: None }
+        Self {
+            min_points: 3,
+            trim_m: None,
+        }
     }
 }
 
@@ -212,7 +224,10 @@ pub struct TargetParams {
 
 impl Default for TargetParams {
     fn default() -> Self {
-        Self { sector_min_deg: 0.0, sector_max_deg: 90.0 }
+        Self {
+            sector_min_deg: 0.0,
+            sector_max_deg: 90.0,
+        }
     }
 }
 
@@ -275,7 +290,10 @@ impl Params {
             return bad("filter.run_length", "must be at least 1");
         }
         if !(self.filter.min_range_m.is_finite() && self.filter.min_range_m >= 0.0) {
-            return bad("filter.min_range_m", "must be a non-negative number of metres");
+            return bad(
+                "filter.min_range_m",
+                "must be a non-negative number of metres",
+            );
         }
         if let Some(m) = self.filter.max_range_m
             && !finite_pos(m)
@@ -305,10 +323,16 @@ impl Params {
             return bad("fit.min_points", "must be between 2 and fit.window");
         }
         if !finite_pos(self.outlier.max_point_error_m) {
-            return bad("outlier.max_point_error_m", "must be a positive number of metres");
+            return bad(
+                "outlier.max_point_error_m",
+                "must be a positive number of metres",
+            );
         }
         if !finite_pos(self.outlier.max_mse_m2) {
-            return bad("outlier.max_mse_m2", "must be a positive number of square metres");
+            return bad(
+                "outlier.max_mse_m2",
+                "must be a positive number of square metres",
+            );
         }
         if let Some(s) = self.outlier.max_error_share
             && !(s > 0.0 && s <= 1.0)
@@ -335,7 +359,10 @@ impl Params {
             return bad("cluster.chiu_squash", "must be at least 1");
         }
         if !(c.chiu_reject > 0.0 && c.chiu_reject <= c.chiu_accept && c.chiu_accept <= 1.0) {
-            return bad("cluster.chiu_accept", "need 0 < chiu_reject <= chiu_accept <= 1");
+            return bad(
+                "cluster.chiu_accept",
+                "need 0 < chiu_reject <= chiu_accept <= 1",
+            );
         }
         if let Some(s) = c.rho_scale_m
             && !finite_pos(s)
@@ -381,7 +408,10 @@ mod tests {
         assert_eq!(p.cluster.start_radius, 0.05);
         assert_eq!(p.cluster.radius_growth, 1.5);
         assert_eq!(p.cluster.stop_ratio, 0.25);
-        assert_eq!((p.target.sector_min_deg, p.target.sector_max_deg), (0.0, 90.0));
+        assert_eq!(
+            (p.target.sector_min_deg, p.target.sector_max_deg),
+            (0.0, 90.0)
+        );
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //! `Snapshot`. Deterministic: the same pings and parameters give the same snapshot (timings
 //! aside), whatever happened before a `reset`.
 
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use super::angle::wrap360;
 use super::clustering::{self, ClusterScratch};
@@ -13,7 +13,7 @@ use super::scan_buffer::{ScanBuffer, SlotPing};
 use super::snapshot::{Snapshot, StageTimings, WallPoint};
 use super::target;
 use super::wall_filter::{self, WallHit};
-use super::window_fit::{self, FitScratch};
+use super::window_fit::{self, FitScratch, WindowFit};
 
 /// One ping as the engine needs it; sources convert their device messages into this.
 #[derive(Debug, Clone, Copy)]
@@ -49,6 +49,12 @@ pub struct Engine {
     buffer: ScanBuffer,
     hits: Vec<Option<WallHit>>,
     slot_points: Vec<Option<PolarPoint>>,
+    /// Window fit per centre slot, valid except where `dirty` says a point nearby changed.
+    fit_cache: Vec<Option<WindowFit>>,
+    dirty: Vec<bool>,
+    all_dirty: bool,
+    /// Filter time spent since the last refresh.
+    pending_filter: Duration,
     snapshot: Snapshot,
     fit_scratch: FitScratch,
     cluster_scratch: ClusterScratch,
@@ -63,16 +69,21 @@ impl Engine {
     /// An engine with an empty scan buffer.
     pub fn new(params: Params) -> Result<Self, ParamsError> {
         params.validate()?;
-        let slot = params.buffer.slot_deg.unwrap_or(params.buffer.fallback_slot_deg);
-        let buffer = ScanBuffer::new(slot);
-        let n = buffer.len();
+        let slot = params
+            .buffer
+            .slot_deg
+            .unwrap_or(params.buffer.fallback_slot_deg);
         let mut e = Self {
             params,
             requested_slot_deg: slot,
             sonar_step_deg: None,
-            buffer,
-            hits: vec![None; n],
-            slot_points: vec![None; n],
+            buffer: ScanBuffer::new(slot),
+            hits: Vec::new(),
+            slot_points: Vec::new(),
+            fit_cache: Vec::new(),
+            dirty: Vec::new(),
+            all_dirty: true,
+            pending_filter: Duration::ZERO,
             snapshot: Snapshot::default(),
             fit_scratch: FitScratch::default(),
             cluster_scratch: ClusterScratch::default(),
@@ -82,8 +93,7 @@ impl Engine {
             labels: Vec::new(),
             emptied: Vec::new(),
         };
-        e.snapshot.slot_deg = e.buffer.slot_deg();
-        e.snapshot.n_slots = n;
+        e.size_slot_state();
         Ok(e)
     }
 
@@ -105,22 +115,29 @@ impl Engine {
     /// Forgets every ping, as after a seek or a new source.
     pub fn reset(&mut self) {
         self.buffer.clear();
-        self.hits.iter_mut().for_each(|h| *h = None);
-        self.slot_points.iter_mut().for_each(|p| *p = None);
         self.sonar_step_deg = None;
-        let slot = self.params.buffer.slot_deg.unwrap_or(self.params.buffer.fallback_slot_deg);
+        let slot = self
+            .params
+            .buffer
+            .slot_deg
+            .unwrap_or(self.params.buffer.fallback_slot_deg);
         if slot != self.requested_slot_deg {
-            self.rebuild(slot);
+            self.buffer = ScanBuffer::new(slot);
+            self.requested_slot_deg = slot;
         }
-        self.snapshot = Snapshot {
-            slot_deg: self.buffer.slot_deg(),
-            n_slots: self.buffer.len(),
-            ..Snapshot::default()
-        };
+        self.snapshot = Snapshot::default();
+        self.size_slot_state();
     }
 
-    /// Takes in one ping and re-extracts the scan.
+    /// Takes in one ping and re-extracts the scan: [`Engine::insert`] then [`Engine::refresh`].
     pub fn push(&mut self, ping: &PingIn) -> Result<&Snapshot, PingRejected> {
+        self.insert(ping)?;
+        Ok(self.refresh())
+    }
+
+    /// Takes in one ping without re-extracting: for loading a revolution at once after a seek,
+    /// where only the last ping's snapshot matters. Runs stages 1–2.
+    pub fn insert(&mut self, ping: &PingIn) -> Result<(), PingRejected> {
         let t0 = Instant::now();
         let finite = ping.time_s.is_finite()
             && ping.head_angle_deg.is_finite()
@@ -130,7 +147,10 @@ impl Engine {
         if !finite {
             return Err(PingRejected::NotFinite);
         }
-        if let Some(step) = ping.step_deg.filter(|s| s.is_finite() && *s > 0.0 && *s <= 90.0) {
+        if let Some(step) = ping
+            .step_deg
+            .filter(|s| s.is_finite() && *s > 0.0 && *s <= 90.0)
+        {
             self.sonar_step_deg = Some(step);
         }
         let wanted = self.wanted_slot_deg();
@@ -138,7 +158,7 @@ impl Engine {
             self.rebuild(wanted);
         }
         let b = &self.params.buffer;
-        let slot_ping = SlotPing {
+        let meta = SlotPing {
             time_s: ping.time_s,
             bearing_deg: wrap360(ping.heading_deg + ping.head_angle_deg + b.mount_offset_deg),
             head_angle_deg: ping.head_angle_deg,
@@ -147,24 +167,23 @@ impl Engine {
             intensities: Vec::new(),
             ping: self.snapshot.pings,
         };
-        let k = self.insert_borrowed(&slot_ping, ping.intensities);
+        let k = self.buffer.insert(&meta);
+        self.buffer.set_intensities(k, ping.intensities);
         self.refilter_slot(k);
         if let Some(age) = self.params.buffer.max_age_s {
             let mut emptied = std::mem::take(&mut self.emptied);
             self.buffer.expire(ping.time_s, age, &mut emptied);
             for &e in &emptied {
-                self.hits[e] = None;
-                self.slot_points[e] = None;
+                self.refilter_slot(e);
             }
             self.emptied = emptied;
         }
-        let filter = t0.elapsed();
         self.snapshot.pings += 1;
         self.snapshot.time_s = ping.time_s;
         self.snapshot.heading_deg = ping.heading_deg;
         self.snapshot.head_angle_deg = ping.head_angle_deg;
-        self.extract(t0, filter);
-        Ok(&self.snapshot)
+        self.pending_filter += t0.elapsed();
+        Ok(())
     }
 
     /// Replaces the parameters and re-extracts the buffered scan at once, re-running Algorithm 1
@@ -173,51 +192,56 @@ impl Engine {
         params.validate()?;
         let refilter = params.filter != self.params.filter;
         let regeometry = params.buffer.mount_offset_deg != self.params.buffer.mount_offset_deg;
+        let refit = params.fit != self.params.fit || params.outlier != self.params.outlier;
         self.params = params;
         let t0 = Instant::now();
         let wanted = self.wanted_slot_deg();
         if wanted != self.requested_slot_deg || regeometry {
-            self.rebuild(wanted); // refilters every slot
+            self.rebuild(wanted);
         } else if refilter {
             self.refilter_all();
         }
-        let filter = t0.elapsed();
-        self.extract(t0, filter);
-        Ok(&self.snapshot)
+        self.all_dirty |= refit;
+        self.pending_filter += t0.elapsed();
+        Ok(self.refresh())
     }
 
     /// Re-runs every stage from the buffered raw profiles: what a filter change costs.
     pub fn reprocess(&mut self) -> &Snapshot {
         let t0 = Instant::now();
         self.refilter_all();
-        let filter = t0.elapsed();
-        self.extract(t0, filter);
-        &self.snapshot
+        self.all_dirty = true;
+        self.pending_filter += t0.elapsed();
+        self.refresh()
     }
 
     fn wanted_slot_deg(&self) -> f64 {
         let b = &self.params.buffer;
-        b.slot_deg.or(self.sonar_step_deg).unwrap_or(b.fallback_slot_deg)
+        b.slot_deg
+            .or(self.sonar_step_deg)
+            .unwrap_or(b.fallback_slot_deg)
     }
 
-    /// Stores a ping whose profile is borrowed, reusing the slot's own profile buffer.
-    fn insert_borrowed(&mut self, meta: &SlotPing, intensities: &[u8]) -> usize {
-        let k = self.buffer.insert(meta);
-        self.buffer.set_intensities(k, intensities);
-        k
+    /// Per-slot state sized to the buffer, all empty and due for fitting.
+    fn size_slot_state(&mut self) {
+        let n = self.buffer.len();
+        self.hits = vec![None; n];
+        self.slot_points = vec![None; n];
+        self.fit_cache = vec![None; n];
+        self.dirty = vec![false; n];
+        self.all_dirty = true;
+        self.snapshot.slot_deg = self.buffer.slot_deg();
+        self.snapshot.n_slots = n;
     }
 
     /// New slot width or mount offset: re-bins every ping at its recomputed bearing.
     fn rebuild(&mut self, slot_deg: f64) {
         let offset = self.params.buffer.mount_offset_deg;
-        let mut rebuilt = self.buffer.rebinned_with(slot_deg, |p| wrap360(p.heading_deg + p.head_angle_deg + offset));
-        std::mem::swap(&mut self.buffer, &mut rebuilt);
+        self.buffer = self.buffer.rebinned_with(slot_deg, |p| {
+            wrap360(p.heading_deg + p.head_angle_deg + offset)
+        });
         self.requested_slot_deg = slot_deg;
-        let n = self.buffer.len();
-        self.hits = vec![None; n];
-        self.slot_points = vec![None; n];
-        self.snapshot.slot_deg = self.buffer.slot_deg();
-        self.snapshot.n_slots = n;
+        self.size_slot_state();
         self.refilter_all();
     }
 
@@ -227,46 +251,79 @@ impl Engine {
         }
     }
 
+    /// Algorithm 1 on slot k's profile; marks the slot dirty when its wall point changed.
     fn refilter_slot(&mut self, k: usize) {
         let (hit, point) = match self.buffer.get(k) {
             Some(s) => {
                 let hit = wall_filter::detect(&s.intensities, s.bin_length_m, &self.params.filter);
-                (hit, hit.map(|h| PolarPoint::from_range_bearing(h.range_m, s.bearing_deg)))
+                (
+                    hit,
+                    hit.map(|h| PolarPoint::from_range_bearing(h.range_m, s.bearing_deg)),
+                )
             }
             None => (None, None),
         };
         self.hits[k] = hit;
-        self.slot_points[k] = point;
+        if self.slot_points[k] != point {
+            self.slot_points[k] = point;
+            self.dirty[k] = true;
+        }
+    }
+
+    /// Refits the windows whose slots changed since the last refresh (all after a parameter
+    /// change). Each window depends only on its own slots, so this equals a full refit.
+    fn update_fits(&mut self) {
+        let n = self.buffer.len();
+        let p = &self.params;
+        if self.all_dirty {
+            for c in 0..n {
+                self.fit_cache[c] = window_fit::fit_window_at(
+                    &self.slot_points,
+                    c,
+                    &p.fit,
+                    &p.outlier,
+                    &mut self.fit_scratch,
+                );
+            }
+        } else {
+            let (left, right) = window_fit::reach(p.fit.window, n);
+            for k in 0..n {
+                if !self.dirty[k] {
+                    continue;
+                }
+                // Centres whose window can reach slot k: k − right ..= k + left.
+                for d in 0..=(left + right).min(n - 1) {
+                    let c = (k + n - right + d) % n;
+                    self.fit_cache[c] = window_fit::fit_window_at(
+                        &self.slot_points,
+                        c,
+                        &p.fit,
+                        &p.outlier,
+                        &mut self.fit_scratch,
+                    );
+                }
+            }
+        }
+        self.dirty.iter_mut().for_each(|d| *d = false);
+        self.all_dirty = false;
+        self.snapshot.fits.clear();
+        self.snapshot
+            .fits
+            .extend(self.fit_cache.iter().flatten().copied());
     }
 
     /// Stages 3–7 over the current wall points.
-    fn extract(&mut self, t0: Instant, filter: std::time::Duration) {
-        let p = &self.params;
-        let snap = &mut self.snapshot;
-        snap.points.clear();
-        snap.occupied_slots = 0;
-        for k in 0..self.buffer.len() {
-            let Some(s) = self.buffer.get(k) else { continue };
-            snap.occupied_slots += 1;
-            if let (Some(h), Some(pt)) = (self.hits[k], self.slot_points[k]) {
-                snap.points.push(WallPoint {
-                    slot: k,
-                    bearing_deg: s.bearing_deg,
-                    range_m: h.range_m,
-                    north: pt.north,
-                    east: pt.east,
-                    bin: h.bin,
-                    intensity: h.intensity,
-                    time_s: s.time_s,
-                    ping: s.ping,
-                });
-            }
-        }
+    pub fn refresh(&mut self) -> &Snapshot {
+        let t0 = Instant::now();
+        let filter = std::mem::take(&mut self.pending_filter);
+        self.collect_points();
 
         let t1 = Instant::now();
-        window_fit::fit_windows(&self.slot_points, &p.fit, &p.outlier, &mut self.fit_scratch, &mut snap.fits);
+        self.update_fits();
 
         let t2 = Instant::now();
+        let p = &self.params;
+        let snap = &mut self.snapshot;
         self.accepted.clear();
         self.lines.clear();
         for (i, f) in snap.fits.iter().enumerate() {
@@ -275,7 +332,13 @@ impl Engine {
                 self.lines.push(f.line);
             }
         }
-        clustering::cluster(&self.lines, &p.cluster, &mut self.cluster_scratch, &mut snap.clusters, &mut self.labels);
+        clustering::cluster(
+            &self.lines,
+            &p.cluster,
+            &mut self.cluster_scratch,
+            &mut snap.clusters,
+            &mut self.labels,
+        );
         // Re-index clusters from accepted lines to fits.
         snap.fit_cluster.clear();
         snap.fit_cluster.resize(snap.fits.len(), None);
@@ -317,7 +380,33 @@ impl Engine {
             clustering: t3 - t2,
             refit: t4 - t3,
             target: t5 - t4,
-            total: t5 - t0,
+            total: filter + (t5 - t0),
         };
+        &self.snapshot
+    }
+
+    fn collect_points(&mut self) {
+        let snap = &mut self.snapshot;
+        snap.points.clear();
+        snap.occupied_slots = 0;
+        for k in self.buffer.occupied() {
+            snap.occupied_slots += 1;
+            let (Some(h), Some(pt), Some(s)) =
+                (self.hits[k], self.slot_points[k], self.buffer.get(k))
+            else {
+                continue;
+            };
+            snap.points.push(WallPoint {
+                slot: k,
+                bearing_deg: s.bearing_deg,
+                range_m: h.range_m,
+                north: pt.north,
+                east: pt.east,
+                bin: h.bin,
+                intensity: h.intensity,
+                time_s: s.time_s,
+                ping: s.ping,
+            });
+        }
     }
 }

@@ -72,7 +72,8 @@ pub fn refit_cluster<'a>(
         return None;
     }
     s.points.clear();
-    s.points.extend(s.slots.iter().filter_map(|&k| slot_points[k]));
+    s.points
+        .extend(s.slots.iter().filter_map(|&k| slot_points[k]));
     let mut line = line_fit::fit(method, &s.points)?;
     if let Some(trim) = p.trim_m {
         let before = s.slots.len();
@@ -94,7 +95,11 @@ pub fn refit_cluster<'a>(
             line = line_fit::fit(method, &s.points)?;
         }
     }
-    let rms = (s.points.iter().map(|q| line.signed_distance(q.north, q.east).powi(2)).sum::<f64>()
+    let rms = (s
+        .points
+        .iter()
+        .map(|q| line.signed_distance(q.north, q.east).powi(2))
+        .sum::<f64>()
         / s.points.len() as f64)
         .sqrt();
     // Clockwise order starting after the largest empty arc, so a wall across north is one piece.
@@ -140,11 +145,18 @@ fn project(line: &Line, q: PolarPoint) -> [f64; 2] {
 mod tests {
     use super::*;
 
-    fn slots_on_line(rho: f64, alpha: f64, ks: impl Iterator<Item = usize>) -> Vec<Option<PolarPoint>> {
+    fn slots_on_line(
+        rho: f64,
+        alpha: f64,
+        ks: impl Iterator<Item = usize>,
+    ) -> Vec<Option<PolarPoint>> {
         let mut v = vec![None; 200];
         for k in ks {
             let b = k as f64 * 1.8;
-            v[k] = Some(PolarPoint::from_range_bearing(rho / (b - alpha).to_radians().cos(), b));
+            v[k] = Some(PolarPoint::from_range_bearing(
+                rho / (b - alpha).to_radians().cos(),
+                b,
+            ));
         }
         v
     }
@@ -154,7 +166,10 @@ mod tests {
             center_slot: first,
             first_slot: first,
             len,
-            line: Line { rho_m: 0.0, alpha_deg: 0.0 },
+            line: Line {
+                rho_m: 0.0,
+                alpha_deg: 0.0,
+            },
             mse_m2: 0.0,
             max_error_m: 0.0,
             rejected: None,
@@ -165,8 +180,15 @@ mod tests {
     fn union_of_windows_refits_exactly_with_extent() {
         let pts = slots_on_line(2.0, 90.0, 30..=70);
         let ws = [window(30, 7), window(33, 7), window(60, 11)];
-        let w = refit_cluster(ws.iter(), &pts, FitMethod::Polar, &RefitParams::default(), 0, &mut RefitScratch::default())
-            .expect("wall");
+        let w = refit_cluster(
+            ws.iter(),
+            &pts,
+            FitMethod::Polar,
+            &RefitParams::default(),
+            0,
+            &mut RefitScratch::default(),
+        )
+        .expect("wall");
         assert_eq!(w.points, 7 + 3 + 11);
         assert!((w.line.rho_m - 2.0).abs() < 1e-9 && (w.line.alpha_deg - 90.0).abs() < 1e-9);
         assert!(w.rms_m < 1e-9);
@@ -180,8 +202,15 @@ mod tests {
     fn a_wall_across_north_starts_west_of_it() {
         let pts = slots_on_line(3.0, 0.0, (190..200).chain(0..10));
         let ws = [window(190, 20)];
-        let w = refit_cluster(ws.iter(), &pts, FitMethod::Xy, &RefitParams::default(), 0, &mut RefitScratch::default())
-            .expect("wall");
+        let w = refit_cluster(
+            ws.iter(),
+            &pts,
+            FitMethod::Xy,
+            &RefitParams::default(),
+            0,
+            &mut RefitScratch::default(),
+        )
+        .expect("wall");
         assert_eq!(w.slots.first(), Some(&190));
         assert_eq!(w.slots.last(), Some(&9));
         assert!((w.start_deg - 342.0).abs() < 1e-9 && (w.end_deg - 16.2).abs() < 1e-9);
@@ -193,10 +222,28 @@ mod tests {
         let b = 100.0 * 1.8;
         pts[100] = Some(PolarPoint::from_range_bearing(1.7, b)); // a rock, 0.3 m short
         let ws = [window(95, 11)];
-        let plain = refit_cluster(ws.iter(), &pts, FitMethod::Polar, &RefitParams::default(), 0, &mut RefitScratch::default())
-            .expect("wall");
-        let p = RefitParams { trim_m: Some(0.2), ..RefitParams::default() };
-        let trimmed = refit_cluster(ws.iter(), &pts, FitMethod::Polar, &p, 0, &mut RefitScratch::default()).expect("wall");
+        let plain = refit_cluster(
+            ws.iter(),
+            &pts,
+            FitMethod::Polar,
+            &RefitParams::default(),
+            0,
+            &mut RefitScratch::default(),
+        )
+        .expect("wall");
+        let p = RefitParams {
+            trim_m: Some(0.2),
+            ..RefitParams::default()
+        };
+        let trimmed = refit_cluster(
+            ws.iter(),
+            &pts,
+            FitMethod::Polar,
+            &p,
+            0,
+            &mut RefitScratch::default(),
+        )
+        .expect("wall");
         assert_eq!(trimmed.points, 10);
         assert!(trimmed.rms_m < 1e-9 && plain.rms_m > 0.05);
     }
@@ -205,6 +252,16 @@ mod tests {
     fn too_few_points_is_none() {
         let pts = slots_on_line(2.0, 0.0, 0..2);
         let ws = [window(0, 2)];
-        assert!(refit_cluster(ws.iter(), &pts, FitMethod::Polar, &RefitParams::default(), 0, &mut RefitScratch::default()).is_none());
+        assert!(
+            refit_cluster(
+                ws.iter(),
+                &pts,
+                FitMethod::Polar,
+                &RefitParams::default(),
+                0,
+                &mut RefitScratch::default()
+            )
+            .is_none()
+        );
     }
 }

@@ -35,14 +35,22 @@ pub struct ScanBuffer {
 /// Number of slots for a requested slot width: a whole number per circle, at least 4.
 pub fn slot_count(slot_deg: f64) -> usize {
     let n = (360.0 / slot_deg).round();
-    if n.is_finite() && n >= 4.0 { (n as usize).min(1 << 20) } else { 4 }
+    if n.is_finite() && n >= 4.0 {
+        (n as usize).min(1 << 20)
+    } else {
+        4
+    }
 }
 
 impl ScanBuffer {
     /// An empty buffer whose slots are about `slot_deg` wide (rounded to divide the circle).
     pub fn new(slot_deg: f64) -> Self {
         let n = slot_count(slot_deg);
-        Self { slot_deg: 360.0 / n as f64, slots: vec![SlotPing::default(); n], occupied: vec![false; n] }
+        Self {
+            slot_deg: 360.0 / n as f64,
+            slots: vec![SlotPing::default(); n],
+            occupied: vec![false; n],
+        }
     }
 
     /// Exact width of one slot (deg).
@@ -68,7 +76,11 @@ impl ScanBuffer {
 
     /// The ping held by slot `k`, if any.
     pub fn get(&self, k: usize) -> Option<&SlotPing> {
-        if self.occupied.get(k).copied().unwrap_or(false) { self.slots.get(k) } else { None }
+        if self.occupied.get(k).copied().unwrap_or(false) {
+            self.slots.get(k)
+        } else {
+            None
+        }
     }
 
     /// Stores a ping in its slot, replacing whatever was there; returns the slot index.
@@ -122,7 +134,9 @@ impl ScanBuffer {
     /// As [`ScanBuffer::rebinned`], with each ping's bearing recomputed (a new mount offset).
     pub fn rebinned_with(&self, slot_deg: f64, bearing: impl Fn(&SlotPing) -> f64) -> Self {
         let mut out = Self::new(slot_deg);
-        let mut order: Vec<usize> = (0..self.slots.len()).filter(|&k| self.occupied[k]).collect();
+        let mut order: Vec<usize> = (0..self.slots.len())
+            .filter(|&k| self.occupied[k])
+            .collect();
         order.sort_by(|&a, &b| {
             let (sa, sb) = (&self.slots[a], &self.slots[b]);
             sa.time_s.total_cmp(&sb.time_s).then(sa.ping.cmp(&sb.ping))
@@ -137,7 +151,11 @@ impl ScanBuffer {
 
     /// Occupied slot indices in ascending order.
     pub fn occupied(&self) -> impl Iterator<Item = usize> + '_ {
-        self.occupied.iter().enumerate().filter(|(_, o)| **o).map(|(k, _)| k)
+        self.occupied
+            .iter()
+            .enumerate()
+            .filter(|(_, o)| **o)
+            .map(|(k, _)| k)
     }
 }
 
@@ -175,7 +193,11 @@ mod tests {
         assert_eq!(k1, k2);
         assert_eq!(k1, 50);
         assert_eq!(b.occupied().count(), 1);
-        assert_eq!(b.get(k1).map(|s| s.ping), Some(2), "the newer look replaces the older");
+        assert_eq!(
+            b.get(k1).map(|s| s.ping),
+            Some(2),
+            "the newer look replaces the older"
+        );
     }
 
     #[test]

@@ -52,7 +52,10 @@ mod tests {
 
     fn wall(rho: f64, alpha: f64) -> Wall {
         Wall {
-            line: Line { rho_m: rho, alpha_deg: alpha },
+            line: Line {
+                rho_m: rho,
+                alpha_deg: alpha,
+            },
             points: 10,
             rms_m: 0.0,
             start_deg: 0.0,
@@ -66,7 +69,12 @@ mod tests {
 
     #[test]
     fn nearest_wall_in_front_right() {
-        let walls = [wall(1.0, 200.0), wall(3.0, 120.0), wall(2.0, 150.0), wall(0.5, 10.0)];
+        let walls = [
+            wall(1.0, 200.0),
+            wall(3.0, 120.0),
+            wall(2.0, 150.0),
+            wall(0.5, 10.0),
+        ];
         // Heading 100°: α_r = 100, 20, 50, −90 → in [0, 90]: walls 1 and 2; nearest is 2.
         let t = select(&walls, 100.0, &TargetParams::default()).expect("target");
         assert_eq!(t.wall, 2);
@@ -77,13 +85,25 @@ mod tests {
     #[test]
     fn sector_edges_and_wrap() {
         let walls = [wall(1.0, 90.0)];
-        assert!(select(&walls, 0.0, &TargetParams::default()).is_some(), "90° is inside");
-        assert!(select(&walls, 359.0, &TargetParams::default()).is_none(), "91° is outside");
+        assert!(
+            select(&walls, 0.0, &TargetParams::default()).is_some(),
+            "90° is inside"
+        );
+        assert!(
+            select(&walls, 359.0, &TargetParams::default()).is_none(),
+            "91° is outside"
+        );
         // α_r across ±180: heading 10°, α 350° → −20°.
-        let left = TargetParams { sector_min_deg: -90.0, sector_max_deg: 0.0 };
+        let left = TargetParams {
+            sector_min_deg: -90.0,
+            sector_max_deg: 0.0,
+        };
         let t = select(&[wall(2.0, 350.0)], 10.0, &left).expect("left wall");
         assert!((t.alpha_robot_deg + 20.0).abs() < 1e-12);
-        let astern = TargetParams { sector_min_deg: 170.0, sector_max_deg: -170.0 };
+        let astern = TargetParams {
+            sector_min_deg: 170.0,
+            sector_max_deg: -170.0,
+        };
         assert!(select(&[wall(2.0, 185.0)], 0.0, &astern).is_some());
         assert!(select(&[wall(2.0, 90.0)], 0.0, &astern).is_none());
     }

@@ -24,11 +24,19 @@ pub fn bin_window(n_bins: usize, bin_length_m: f64, p: &FilterParams) -> (usize,
         return (0, 0);
     }
     let first = (p.min_range_m / bin_length_m - 1e-9).ceil().max(0.0);
-    let first = if first >= n_bins as f64 { n_bins } else { first as usize };
+    let first = if first >= n_bins as f64 {
+        n_bins
+    } else {
+        first as usize
+    };
     let last = match p.max_range_m {
         Some(m) => {
             let l = (m / bin_length_m + 1e-9).floor() + 1.0;
-            if l >= n_bins as f64 { n_bins } else { l.max(0.0) as usize }
+            if l >= n_bins as f64 {
+                n_bins
+            } else {
+                l.max(0.0) as usize
+            }
         }
         None => n_bins,
     };
@@ -116,7 +124,11 @@ fn run(
         }
     };
     let bin = first + chosen;
-    Some(WallHit { bin, range_m: bin as f64 * bin_length_m, intensity: intensities[bin] })
+    Some(WallHit {
+        bin,
+        range_m: bin as f64 * bin_length_m,
+        intensity: intensities[bin],
+    })
 }
 
 #[cfg(test)]
@@ -221,7 +233,9 @@ mod tests {
         for _ in 0..200 {
             let v: Vec<u8> = (0..700)
                 .map(|_| {
-                    seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                    seed = seed
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
                     ((seed >> 33) % 90) as u8
                 })
                 .collect();

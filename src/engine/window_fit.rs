@@ -29,7 +29,11 @@ pub struct WindowFit {
 impl WindowFit {
     /// The slots this window covers, in order.
     pub fn slots(&self, n_slots: usize) -> impl Iterator<Item = usize> + '_ {
-        (0..self.len).map(move |i| (self.first_slot + i) % n_slots)
+        // first_slot < n_slots and len ≤ n_slots, so one conditional subtraction wraps.
+        (0..self.len).map(move |i| {
+            let k = self.first_slot + i;
+            if k >= n_slots { k - n_slots } else { k }
+        })
     }
 }
 
@@ -50,53 +54,62 @@ pub fn fit_windows(
     out: &mut Vec<WindowFit>,
 ) {
     out.clear();
-    let n = points.len();
-    if n == 0 {
-        return;
-    }
-    let window = fit.window.min(n);
+    out.extend((0..points.len()).filter_map(|c| fit_window_at(points, c, fit, outliers, scratch)));
+}
+
+/// Slots on each side of the centre that a window reaches: (left, right).
+pub fn reach(window: usize, n_slots: usize) -> (usize, usize) {
+    let window = window.min(n_slots).max(1);
     let left = (window - 1) / 2;
-    let right = window - 1 - left;
-    for c in 0..n {
-        if points[c].is_none() {
-            continue;
-        }
-        let mut l = 0;
-        while l < left && points[(c + n - l - 1) % n].is_some() {
-            l += 1;
-        }
-        let mut r = 0;
-        while r < right && points[(c + r + 1) % n].is_some() {
-            r += 1;
-        }
-        let len = l + r + 1;
-        if len < fit.min_points {
-            continue;
-        }
-        let first = (c + n - l) % n;
-        scratch.points.clear();
-        scratch.slots.clear();
-        for i in 0..len {
-            let k = (first + i) % n;
-            if let Some(p) = points[k] {
-                scratch.points.push(p);
-                scratch.slots.push(k);
-            }
-        }
-        let Some(line) = line_fit::fit(fit.method, &scratch.points) else {
-            continue;
-        };
-        let a = outlier::assess(&line, &scratch.points, &scratch.slots, outliers);
-        out.push(WindowFit {
-            center_slot: c,
-            first_slot: first,
-            len,
-            line,
-            mse_m2: a.mse_m2,
-            max_error_m: a.max_error_m,
-            rejected: a.rejected,
-        });
+    (left, window - 1 - left)
+}
+
+/// The window centred on slot `c`, fitted and assessed; `None` when the slot has no point or
+/// the window holds fewer than `min_points`. Depends only on the slots within [`reach`] of `c`,
+/// which lets the engine refit just the windows a new ping touches.
+pub fn fit_window_at(
+    points: &[Option<PolarPoint>],
+    c: usize,
+    fit: &FitParams,
+    outliers: &OutlierParams,
+    scratch: &mut FitScratch,
+) -> Option<WindowFit> {
+    let n = points.len();
+    points.get(c)?.as_ref()?;
+    let (left, right) = reach(fit.window, n);
+    let mut l = 0;
+    while l < left && points[(c + n - l - 1) % n].is_some() {
+        l += 1;
     }
+    let mut r = 0;
+    while r < right && points[(c + r + 1) % n].is_some() {
+        r += 1;
+    }
+    let len = l + r + 1;
+    if len < fit.min_points {
+        return None;
+    }
+    let first = (c + n - l) % n;
+    scratch.points.clear();
+    scratch.slots.clear();
+    for i in 0..len {
+        let k = (first + i) % n;
+        if let Some(p) = points[k] {
+            scratch.points.push(p);
+            scratch.slots.push(k);
+        }
+    }
+    let line = line_fit::fit(fit.method, &scratch.points)?;
+    let a = outlier::assess(&line, &scratch.points, &scratch.slots, outliers);
+    Some(WindowFit {
+        center_slot: c,
+        first_slot: first,
+        len,
+        line,
+        mse_m2: a.mse_m2,
+        max_error_m: a.max_error_m,
+        rejected: a.rejected,
+    })
 }
 
 #[cfg(test)]
@@ -123,7 +136,13 @@ mod tests {
         let pts = scan(3.0, 45.0, 18.0, 72.0); // slots 10..=40
         let mut out = Vec::new();
         let p = FitParams::default();
-        fit_windows(&pts, &p, &OutlierParams::default(), &mut FitScratch::default(), &mut out);
+        fit_windows(
+            &pts,
+            &p,
+            &OutlierParams::default(),
+            &mut FitScratch::default(),
+            &mut out,
+        );
         // Windows of 7 need 5 points: slots 10 and 11 have only 4 and 5… slot 10 has 4 → skipped.
         assert_eq!(out.first().map(|f| f.center_slot), Some(11));
         assert_eq!(out.last().map(|f| f.center_slot), Some(39));
@@ -141,7 +160,13 @@ mod tests {
         let mut pts = scan(3.0, 45.0, 18.0, 72.0);
         pts[25] = None;
         let mut out = Vec::new();
-        fit_windows(&pts, &FitParams::default(), &OutlierParams::default(), &mut FitScratch::default(), &mut out);
+        fit_windows(
+            &pts,
+            &FitParams::default(),
+            &OutlierParams::default(),
+            &mut FitScratch::default(),
+            &mut out,
+        );
         for f in &out {
             let covered: Vec<usize> = f.slots(200).collect();
             assert!(!covered.contains(&25), "window {f:?} bridges the gap");
@@ -152,12 +177,27 @@ mod tests {
     fn windows_wrap_through_north_in_a_full_circle() {
         let pts = scan(2.0, 0.0, 340.0, 20.0);
         let mut out = Vec::new();
-        let p = FitParams { method: FitMethod::Xy, ..FitParams::default() };
-        fit_windows(&pts, &p, &OutlierParams::default(), &mut FitScratch::default(), &mut out);
-        let at0 = out.iter().find(|f| f.center_slot == 0).expect("window at north");
+        let p = FitParams {
+            method: FitMethod::Xy,
+            ..FitParams::default()
+        };
+        fit_windows(
+            &pts,
+            &p,
+            &OutlierParams::default(),
+            &mut FitScratch::default(),
+            &mut out,
+        );
+        let at0 = out
+            .iter()
+            .find(|f| f.center_slot == 0)
+            .expect("window at north");
         assert_eq!(at0.first_slot, 197);
         assert_eq!(at0.len, 7);
-        assert!(at0.line.rho_m > 1.999 && crate::engine::angle::bearing_diff(at0.line.alpha_deg, 0.0) < 1e-6);
+        assert!(
+            at0.line.rho_m > 1.999
+                && crate::engine::angle::bearing_diff(at0.line.alpha_deg, 0.0) < 1e-6
+        );
     }
 
     #[test]
@@ -166,8 +206,26 @@ mod tests {
         let (mut a, mut b) = (Vec::new(), Vec::new());
         let mut s = FitScratch::default();
         let o = OutlierParams::default();
-        fit_windows(&pts, &FitParams { method: FitMethod::Polar, ..Default::default() }, &o, &mut s, &mut a);
-        fit_windows(&pts, &FitParams { method: FitMethod::Xy, ..Default::default() }, &o, &mut s, &mut b);
+        fit_windows(
+            &pts,
+            &FitParams {
+                method: FitMethod::Polar,
+                ..Default::default()
+            },
+            &o,
+            &mut s,
+            &mut a,
+        );
+        fit_windows(
+            &pts,
+            &FitParams {
+                method: FitMethod::Xy,
+                ..Default::default()
+            },
+            &o,
+            &mut s,
+            &mut b,
+        );
         assert_eq!(a.len(), b.len());
         for (x, y) in a.iter().zip(&b) {
             assert!((x.line.rho_m - y.line.rho_m).abs() < 1e-9);

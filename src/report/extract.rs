@@ -1,0 +1,142 @@
+//! Events in, JSON lines out: the engine driven over a whole recording, as `extract` does it.
+
+use std::io::{self, Write};
+
+use serde::{Deserialize, Serialize};
+
+use super::json::ExtractLine;
+use super::scan_tracker::ScanTracker;
+use crate::engine::{Engine, Params, PingIn};
+use crate::source::Event;
+
+/// How often `extract` writes a line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Every {
+    /// After each revolution or sector sweep, and once at the end.
+    #[default]
+    Scan,
+    /// After every ping.
+    Ping,
+}
+
+/// Counts of what an extraction run saw.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ExtractSummary {
+    /// Pings taken in.
+    pub pings: u64,
+    /// Pings the engine refused (non-finite fields).
+    pub rejected_pings: u64,
+    /// Heading readings.
+    pub headings: u64,
+    /// Lines written.
+    pub lines: u64,
+}
+
+/// Pairs pings with the latest heading (0° until the first reading) and feeds the engine.
+#[derive(Debug)]
+pub struct Extractor {
+    engine: Engine,
+    tracker: ScanTracker,
+    heading_deg: f64,
+    t0: Option<f64>,
+    every: Every,
+    summary: ExtractSummary,
+    dirty: bool,
+}
+
+impl Extractor {
+    /// An extractor with fresh engine state.
+    pub fn new(params: Params, every: Every) -> Result<Self, crate::engine::params::ParamsError> {
+        Ok(Self {
+            engine: Engine::new(params)?,
+            tracker: ScanTracker::new(),
+            heading_deg: 0.0,
+            t0: None,
+            every,
+            summary: ExtractSummary::default(),
+            dirty: false,
+        })
+    }
+
+    /// The engine, for callers that want the full snapshot.
+    pub fn engine(&self) -> &Engine {
+        &self.engine
+    }
+
+    /// What has been seen so far.
+    pub fn summary(&self) -> ExtractSummary {
+        self.summary
+    }
+
+    /// Takes one event; returns a line when one is due.
+    pub fn push(&mut self, ev: &Event) -> Option<ExtractLine> {
+        match ev {
+            Event::Heading(h) => {
+                if h.degrees.is_finite() {
+                    self.heading_deg = h.degrees;
+                }
+                self.summary.headings += 1;
+                None
+            }
+            Event::Ping(p) => {
+                let t0 = *self.t0.get_or_insert(p.time_s);
+                let r = self.engine.push(&PingIn {
+                    time_s: p.time_s,
+                    head_angle_deg: p.head_angle_deg,
+                    heading_deg: self.heading_deg,
+                    bin_length_m: p.bin_length_m,
+                    intensities: &p.intensities,
+                    step_deg: p.device.step_deg,
+                });
+                if r.is_err() {
+                    self.summary.rejected_pings += 1;
+                    return None;
+                }
+                self.summary.pings += 1;
+                self.dirty = true;
+                let due = match self.every {
+                    Every::Ping => true,
+                    Every::Scan => self.tracker.update(p.head_angle_deg),
+                };
+                due.then(|| self.line(t0))
+            }
+        }
+    }
+
+    /// The final line, if anything happened since the last one.
+    pub fn finish(&mut self) -> Option<ExtractLine> {
+        let t0 = self.t0?;
+        self.dirty.then(|| self.line(t0))
+    }
+
+    fn line(&mut self, t0: f64) -> ExtractLine {
+        self.dirty = false;
+        self.summary.lines += 1;
+        ExtractLine::from_snapshot(self.engine.snapshot(), t0)
+    }
+}
+
+/// Runs a whole event stream through the engine and writes JSON lines to `out`.
+pub fn extract_to<E, I>(
+    events: I,
+    params: Params,
+    every: Every,
+    out: &mut impl Write,
+) -> io::Result<ExtractSummary>
+where
+    I: IntoIterator<Item = E>,
+    E: std::borrow::Borrow<Event>,
+{
+    let mut x = Extractor::new(params, every)
+        .map_err(|e| io::Error::new(io::ErrorKind::InvalidInput, e))?;
+    for ev in events {
+        if let Some(line) = x.push(ev.borrow()) {
+            writeln!(out, "{}", line.to_json())?;
+        }
+    }
+    if let Some(line) = x.finish() {
+        writeln!(out, "{}", line.to_json())?;
+    }
+    Ok(x.summary())
+}

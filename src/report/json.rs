@@ -1,0 +1,82 @@
+//! The JSON line format of `extract` and `live --headless`; other tools parse it, so the field
+//! names and meanings are a contract (README, "Output formats").
+
+use serde::Serialize;
+
+use crate::engine::Snapshot;
+
+/// One wall as printed.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct WallLine {
+    /// ρ (m).
+    pub rho_m: f64,
+    /// α, compass bearing of the perpendicular foot (deg).
+    pub alpha_deg: f64,
+    /// Wall points in the refit.
+    pub points: usize,
+    /// RMS perpendicular error (m).
+    pub rms_m: f64,
+    /// Bearing of the first point, clockwise (deg).
+    pub start_deg: f64,
+    /// Bearing of the last point (deg).
+    pub end_deg: f64,
+}
+
+/// The target as printed.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct TargetLine {
+    /// ρ* (m).
+    pub rho_m: f64,
+    /// α* (deg, compass).
+    pub alpha_deg: f64,
+    /// α* relative to the vehicle (deg, (−180, 180]).
+    pub alpha_robot_deg: f64,
+}
+
+/// One line of output.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct ExtractLine {
+    /// Time since the first ping (s).
+    pub time_s: f64,
+    /// Index of the ping this line follows (0-based).
+    pub ping: u64,
+    /// Vehicle heading at that ping (deg).
+    pub heading_deg: f64,
+    /// Walls, in cluster order.
+    pub walls: Vec<WallLine>,
+    /// The wall to follow, or null.
+    pub target: Option<TargetLine>,
+}
+
+impl ExtractLine {
+    /// The printed form of a snapshot; `t0` is the time of the first ping.
+    pub fn from_snapshot(s: &Snapshot, t0: f64) -> Self {
+        Self {
+            time_s: s.time_s - t0,
+            ping: s.pings.saturating_sub(1),
+            heading_deg: s.heading_deg,
+            walls: s
+                .walls
+                .iter()
+                .map(|w| WallLine {
+                    rho_m: w.line.rho_m,
+                    alpha_deg: w.line.alpha_deg,
+                    points: w.points,
+                    rms_m: w.rms_m,
+                    start_deg: w.start_deg,
+                    end_deg: w.end_deg,
+                })
+                .collect(),
+            target: s.target.map(|t| TargetLine {
+                rho_m: t.rho_m,
+                alpha_deg: t.alpha_deg,
+                alpha_robot_deg: t.alpha_robot_deg,
+            }),
+        }
+    }
+
+    /// One JSON line without the newline.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string(self).unwrap_or_else(|_| "{}".into())
+    }
+}

@@ -1,0 +1,7 @@
+//! Turning engine results into the command-line outputs other tools read.
+
+pub mod extract;
+pub mod json;
+pub mod scan_tracker;
+
+pub use extract::{Every, ExtractSummary, Extractor, extract_to};

@@ -1,0 +1,49 @@
+//! The event model every source produces: pings and headings, whatever the wire or file.
+
+/// What a device said about the ping besides its profile, kept for display and re-encoding.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct DeviceMeta {
+    /// Bearing in the device's own units (1/16 gradian for Tritech, gradians for Ping360).
+    pub raw_bearing: Option<u32>,
+    /// Step between pings (deg).
+    pub step_deg: Option<f64>,
+    /// Configured range (m).
+    pub range_m: Option<f64>,
+    /// Receiver gain in the device's own units.
+    pub gain: Option<f64>,
+    /// Sector limits as head angles (deg, clockwise from forward), when not a full circle.
+    pub sector_deg: Option<(f64, f64)>,
+}
+
+/// One sonar ping.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ping {
+    /// Receive time (s since the Unix epoch for live and timestamped logs, else since start).
+    pub time_s: f64,
+    /// Head angle θs (deg, clockwise from the vehicle's forward axis, [0, 360)).
+    pub head_angle_deg: f64,
+    /// Range of one bin (m).
+    pub bin_length_m: f64,
+    /// Intensities 0–255, bin 0 nearest.
+    pub intensities: Vec<u8>,
+    /// Device fields.
+    pub device: DeviceMeta,
+}
+
+/// One compass reading.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Heading {
+    /// Receive time (s, same clock as pings).
+    pub time_s: f64,
+    /// Heading ψ (deg, compass, clockwise from north).
+    pub degrees: f64,
+}
+
+/// Anything a source can report.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Event {
+    /// A sonar ping.
+    Ping(Ping),
+    /// A heading reading.
+    Heading(Heading),
+}

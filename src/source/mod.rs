@@ -1,0 +1,6 @@
+//! Where pings come from. Every source produces the same [`event::Event`]s.
+
+pub mod event;
+pub mod sim;
+
+pub use event::{DeviceMeta, Event, Heading, Ping};
