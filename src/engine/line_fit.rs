@@ -116,7 +116,7 @@ pub fn fit_polar(points: &[PolarPoint]) -> Option<Line> {
     }
     // Total scatter about the centroid; (almost) none means the points coincide.
     let spread = s_r2 - (s_c * s_c + s_s * s_s) / w;
-    if !(spread > 1e-12 * s_r2.max(1e-12)) {
+    if spread.is_nan() || spread <= 1e-12 * s_r2.max(1e-12) {
         return None;
     }
     let num = s_sin2 - 2.0 / w * s_c * s_s;
@@ -146,7 +146,7 @@ pub fn fit_xy(points: &[PolarPoint]) -> Option<Line> {
         sne += dn * de;
     }
     let scale = points.iter().map(|p| p.range_m * p.range_m).sum::<f64>();
-    if !(snn + see > 1e-12 * scale.max(1e-12)) {
+    if (snn + see).is_nan() || snn + see <= 1e-12 * scale.max(1e-12) {
         return None;
     }
     let eig = SymmetricEigen::new(Matrix2::new(snn, sne, sne, see));

@@ -187,7 +187,10 @@ impl Engine {
     }
 
     /// Replaces the parameters and re-extracts the buffered scan at once, re-running Algorithm 1
-    /// on every buffered profile when a filter or geometry setting changed.
+    /// on every buffered profile when a filter or geometry setting changed. A new slot width or
+    /// mount offset re-bins the buffered pings; a ping that a newer one had already displaced
+    /// from its slot is not recovered, so the result can differ from a fresh run until the head
+    /// has swept once more.
     pub fn set_params(&mut self, params: Params) -> Result<&Snapshot, ParamsError> {
         params.validate()?;
         let refilter = params.filter != self.params.filter;

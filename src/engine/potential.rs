@@ -12,7 +12,7 @@ pub const KERNEL_FLOOR_EXPONENT: f64 = 13.815_510_557_964_274;
 /// below −700 give ≈ 0.
 #[inline(always)]
 pub fn exp_neg(x: f64) -> f64 {
-    let x = x.max(-700.0).min(0.0);
+    let x = x.clamp(-700.0, 0.0);
     let t = x * LOG2E + MAGIC;
     let k = t - MAGIC;
     let r = (x - k * LN2_HI) - k * LN2_LO;
@@ -196,11 +196,9 @@ fn walk_pairs(
                 }
             }
             for a in a0..a1 {
-                // Within the cell: every line of the cell, itself included (e⁰ = 1), summed
-                // for a only. Evaluating each in-cell pair twice costs less than scattering
-                // into runs that overlap the previous row's stores.
-                let acc = row(a, a0, a1, false, sp);
-                sp[a] += acc;
+                // Within the cell: the line itself (e⁰ = 1) and the lines after it.
+                let acc = row(a, a + 1, a1, true, sp);
+                sp[a] += 1.0 + acc;
             }
             for &d in neighbours.iter() {
                 let (b0, b1) = (cell_start[d] as usize, cell_start[d + 1] as usize);
@@ -436,13 +434,12 @@ mod tests {
         for radius in [0.02, 0.05, 0.2, 0.9] {
             potentials(&u, &v, radius, &mut s, &mut out);
             let k = 4.0 / (radius * radius);
-            for i in 0..u.len() {
+            for (i, got) in out.iter().enumerate() {
                 let brute: f64 = (0..u.len()).map(|j| (-k * dist2(&u, &v, i, j)).exp()).sum();
                 // Only terms below 1e-6 each may be dropped.
                 assert!(
-                    (brute - out[i]).abs() < 1e-6 * u.len() as f64 + 1e-9 * brute,
-                    "r {radius} i {i}: {brute} vs {}",
-                    out[i]
+                    (brute - got).abs() < 1e-6 * u.len() as f64 + 1e-9 * brute,
+                    "r {radius} i {i}: {brute} vs {got}"
                 );
             }
         }
