@@ -30,7 +30,10 @@ pub struct ClusterScratch {
     v: Vec<f64>,
     potential: Vec<f64>,
     grid: PotentialScratch,
-    row: Vec<f64>,
+    /// Single-precision copies of u and v, padded for the vectorised kernel rows.
+    uf: Vec<f32>,
+    vf: Vec<f32>,
+    row: Vec<f32>,
 }
 
 /// Clusters `lines`; `labels[i]` receives the index in `out` of line i's cluster, or `None` for
@@ -84,26 +87,35 @@ fn normalise(lines: &[Line], rho_scale: Option<f64>, s: &mut ClusterScratch) {
         s.u.push((l.rho_m - lo) / span);
         s.v.push(l.alpha_deg / 360.0);
     }
+    s.uf.clear();
+    s.vf.clear();
+    s.uf.extend(s.u.iter().map(|&x| x as f32));
+    s.vf.extend(s.v.iter().map(|&x| x as f32));
     // Padding for the vectorised kernel rows; never counted as lines.
-    for _ in lines.len()..potential::padded(lines.len()) {
-        s.u.push(potential::PAD_VALUE);
-        s.v.push(0.0);
-    }
+    s.uf.resize(potential::padded(lines.len()), potential::PAD_VALUE);
+    s.vf.resize(potential::padded(lines.len()), 0.0);
 }
 
 /// Eq. 5 for every line.
 fn initial_potentials(s: &mut ClusterScratch, radius: f64) {
-    let n = s.u.len() - (potential::padded(0));
-    potential::potentials(&s.u[..n], &s.v[..n], radius, &mut s.grid, &mut s.potential);
+    potential::potentials(&s.u, &s.v, radius, &mut s.grid, &mut s.potential);
 }
 
 /// Eq. 6: removes the chosen centre's influence with kernel radius `radius`.
 fn subtract(s: &mut ClusterScratch, center: usize, center_potential: f64, radius: f64) {
     let n = s.potential.len();
     s.row.resize(potential::padded(n), 0.0);
-    potential::kernel_row(s.u[center], s.v[center], &s.u, &s.v, n, radius, &mut s.row);
-    for (p, k) in s.potential.iter_mut().zip(&s.row) {
-        *p -= center_potential * k;
+    potential::kernel_row(
+        s.uf[center],
+        s.vf[center],
+        &s.uf,
+        &s.vf,
+        n,
+        radius,
+        &mut s.row,
+    );
+    for (p, &k) in s.potential.iter_mut().zip(&s.row) {
+        *p -= center_potential * f64::from(k);
     }
 }
 

@@ -1,37 +1,39 @@
 //! Eq. 5 of the paper, the potential of every clustered line, computed fast: a uniform grid
 //! skips pairs farther apart than 1.86 r (their kernel term is below 1e-6), each remaining pair is
-//! evaluated once for both lines, and the kernel runs four lanes at a time with AVX2 where the
-//! processor has it. Both code paths perform the same IEEE operations in the same order, so the
-//! potentials are bit-identical on every x86-64 machine.
+//! evaluated once for both lines, and the kernel runs in single precision eight lanes at a time
+//! with AVX2 where the processor has it. Both code paths perform the same IEEE operations in the
+//! same order, so the potentials are bit-identical on every x86-64 machine. Single precision is
+//! ample: a potential only ranks lines and sets the stopping point, and its relative error stays
+//! near 1e-6.
 
 /// Kernel terms below e^−13.8 = 1e-6 are skipped.
 pub const KERNEL_FLOOR_EXPONENT: f64 = 13.815_510_557_964_274;
 
-/// e^x for x ≤ 0, to about 1e-8 relative: range reduction to 2^k · e^r with |r| ≤ ln2/2 and a
-/// degree-7 Taylor polynomial in Estrin's form (short dependency chains), branch-free. Inputs
-/// below −700 give ≈ 0.
+/// e^x for x ≤ 0 in single precision, to about 2e-7 relative: range reduction to 2^k · e^r with
+/// |r| ≤ ln2/2 and a degree-6 Taylor polynomial in Estrin's form, branch-free. Inputs below −87
+/// give e^−87 ≈ 1.6e-38.
 #[inline(always)]
-pub fn exp_neg(x: f64) -> f64 {
-    let x = x.clamp(-700.0, 0.0);
+pub fn exp_neg(x: f32) -> f32 {
+    let x = x.clamp(-87.0, 0.0);
     let t = x * LOG2E + MAGIC;
     let k = t - MAGIC;
     let r = (x - k * LN2_HI) - k * LN2_LO;
     let r2 = r * r;
     let r4 = r2 * r2;
-    let [c0, c1, c2, c3, c4, c5, c6, c7] = POLY;
-    let p = ((c0 + c1 * r) + r2 * (c2 + c3 * r)) + r4 * ((c4 + c5 * r) + r2 * (c6 + c7 * r));
-    // 2^k from the integer in t's mantissa: k ≥ −1010, so the exponent field stays positive.
-    let bits = t.to_bits().wrapping_sub(MAGIC.to_bits().wrapping_sub(1023)) << 52;
-    p * f64::from_bits(bits)
+    let [c0, c1, c2, c3, c4, c5, c6] = POLY;
+    let p = ((c0 + c1 * r) + r2 * (c2 + c3 * r)) + r4 * ((c4 + c5 * r) + r2 * c6);
+    // 2^k from the integer in t's mantissa: k ≥ −126, so the exponent field stays positive.
+    let bits = t.to_bits().wrapping_sub(MAGIC.to_bits().wrapping_sub(127)) << 23;
+    p * f32::from_bits(bits)
 }
 
-const LOG2E: f64 = std::f64::consts::LOG2_E;
-const LN2_HI: f64 = 0.693_147_180_369_123_8;
-const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
-/// 1.5 × 2^52: adding it rounds to an integer held in the low mantissa bits.
-const MAGIC: f64 = 6_755_399_441_055_744.0;
-/// Taylor coefficients 1/i! for i = 0…7.
-const POLY: [f64; 8] = [
+const LOG2E: f32 = std::f32::consts::LOG2_E;
+const LN2_HI: f32 = 0.693_145_75;
+const LN2_LO: f32 = 1.428_606_8e-6;
+/// 1.5 × 2^23: adding it rounds to an integer held in the low mantissa bits.
+const MAGIC: f32 = 12_582_912.0;
+/// Taylor coefficients 1/i! for i = 0…6.
+const POLY: [f32; 7] = [
     1.0,
     1.0,
     0.5,
@@ -39,12 +41,11 @@ const POLY: [f64; 8] = [
     1.0 / 24.0,
     1.0 / 120.0,
     1.0 / 720.0,
-    1.0 / 5_040.0,
 ];
 
 /// exp(−k‖a − b‖²) on the unit square with the second coordinate circular, 0 beyond the cut-off.
 #[inline(always)]
-pub fn kernel(ua: f64, va: f64, ub: f64, vb: f64, k: f64, cutoff2: f64) -> f64 {
+pub fn kernel(ua: f32, va: f32, ub: f32, vb: f32, k: f32, cutoff2: f32) -> f32 {
     let du = ua - ub;
     let dv = (va - vb).abs();
     let dv = dv.min(1.0 - dv);
@@ -61,13 +62,29 @@ pub struct PotentialScratch {
     cell_start: Vec<u32>,
     fill: Vec<u32>,
     /// Coordinates and potentials in cell order, padded by `PAD` far-away entries.
-    su: Vec<f64>,
-    sv: Vec<f64>,
-    sp: Vec<f64>,
+    su: Vec<f32>,
+    sv: Vec<f32>,
+    sp: Vec<f32>,
     neighbours: Vec<usize>,
 }
 
-const PAD: usize = 4;
+/// Lanes per vector, and the padding every coordinate buffer carries past its last point.
+const LANES: usize = 8;
+const PAD: usize = LANES;
+
+/// Value of the padding entries of a coordinate buffer: far outside the unit square.
+pub const PAD_VALUE: f32 = 1e6;
+
+/// Number of entries a buffer for `n` points needs for [`kernel_row`].
+pub fn padded(n: usize) -> usize {
+    n + PAD
+}
+
+/// Kernel parameters for radius r in single precision: (k = 4/r², cut-off distance²).
+fn kernel_constants(radius: f64) -> (f32, f32) {
+    let k = 4.0 / (radius * radius);
+    (k as f32, (KERNEL_FLOOR_EXPONENT / k) as f32)
+}
 
 /// Potentials of all points (u, v) for radius r into `out`: Σⱼ exp(−‖xᵢ − xⱼ‖² / (r²/4)).
 pub fn potentials(u: &[f64], v: &[f64], radius: f64, s: &mut PotentialScratch, out: &mut Vec<f64>) {
@@ -77,9 +94,9 @@ pub fn potentials(u: &[f64], v: &[f64], radius: f64, s: &mut PotentialScratch, o
     if n == 0 {
         return;
     }
-    let k = 4.0 / (radius * radius);
-    let cutoff2 = KERNEL_FLOOR_EXPONENT / k;
-    let cell = cutoff2.sqrt();
+    let (k, cutoff2) = kernel_constants(radius);
+    // Cells a little wider than the cut-off, so rounding to f32 never hides a neighbour.
+    let cell = (KERNEL_FLOOR_EXPONENT * radius * radius / 4.0).sqrt() * (1.0 + 1e-6);
     let umin = u[..n].iter().copied().fold(f64::INFINITY, f64::min);
     let umax = u[..n].iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let nu = (((umax - umin) / cell).floor() as usize + 1).min(4096);
@@ -109,8 +126,8 @@ pub fn potentials(u: &[f64], v: &[f64], radius: f64, s: &mut PotentialScratch, o
     }
     s.su.clear();
     s.sv.clear();
-    s.su.extend(s.order.iter().map(|&i| u[i as usize]));
-    s.sv.extend(s.order.iter().map(|&i| v[i as usize]));
+    s.su.extend(s.order.iter().map(|&i| u[i as usize] as f32));
+    s.sv.extend(s.order.iter().map(|&i| v[i as usize] as f32));
     // Padding far outside the square: reads past a run's end see kernel 0.
     s.su.extend([PAD_VALUE; PAD]);
     s.sv.extend([0.0; PAD]);
@@ -154,28 +171,28 @@ pub fn potentials(u: &[f64], v: &[f64], radius: f64, s: &mut PotentialScratch, o
     );
     s.neighbours = neighbours;
     for (pos, &i) in s.order.iter().enumerate() {
-        out[i as usize] = s.sp[pos];
+        out[i as usize] = f64::from(s.sp[pos]);
     }
 }
 
 struct Grid {
     nu: usize,
     nv: usize,
-    k: f64,
-    cutoff2: f64,
+    k: f32,
+    cutoff2: f32,
 }
 
-/// Walks every cell and its higher-numbered neighbours (each unordered cell pair once; the
-/// α circle is deduplicated when it has fewer than three cells) and calls `row` for each line a
-/// of the cell against the run [b0, b1) of sorted lines; `row` adds to the run's potentials and
-/// returns the sum for a; with `scatter` false it only returns the sum.
+/// Walks every cell and its higher-numbered non-empty neighbours (each unordered cell pair
+/// once; the α circle is deduplicated when it has fewer than three cells) and calls `row` for
+/// each line a of the cell against the run [b0, b1) of sorted lines; `row` adds to the run's
+/// potentials and returns the sum for a.
 #[inline(always)]
 fn walk_pairs(
     g: &Grid,
     cell_start: &[u32],
-    sp: &mut [f64],
+    sp: &mut [f32],
     neighbours: &mut Vec<usize>,
-    mut row: impl FnMut(usize, usize, usize, bool, &mut [f64]) -> f64,
+    mut row: impl FnMut(usize, usize, usize, &mut [f32]) -> f32,
 ) {
     let (nu, nv) = (g.nu, g.nv);
     for iu in 0..nu {
@@ -185,7 +202,6 @@ fn walk_pairs(
             if a0 == a1 {
                 continue;
             }
-            // Non-empty neighbour cells only: an empty run would cost a call for nothing.
             neighbours.clear();
             for ju in iu.saturating_sub(1)..=(iu + 1).min(nu - 1) {
                 for dv in [nv - 1, 0, 1] {
@@ -197,13 +213,13 @@ fn walk_pairs(
             }
             for a in a0..a1 {
                 // Within the cell: the line itself (e⁰ = 1) and the lines after it.
-                let acc = row(a, a + 1, a1, true, sp);
+                let acc = row(a, a + 1, a1, sp);
                 sp[a] += 1.0 + acc;
             }
             for &d in neighbours.iter() {
                 let (b0, b1) = (cell_start[d] as usize, cell_start[d + 1] as usize);
                 for a in a0..a1 {
-                    let acc = row(a, b0, b1, true, sp);
+                    let acc = row(a, b0, b1, sp);
                     sp[a] += acc;
                 }
             }
@@ -211,45 +227,49 @@ fn walk_pairs(
     }
 }
 
-/// One line against a run, four partial sums by position in the run.
+/// Sums eight partial lanes in a fixed tree order.
 #[inline(always)]
+fn reduce(l: [f32; LANES]) -> f32 {
+    ((l[0] + l[1]) + (l[2] + l[3])) + ((l[4] + l[5]) + (l[6] + l[7]))
+}
+
+/// One point (ua, va) against the run [b0, b1): adds each kernel value to `sp[j]` and returns
+/// their sum, kept in eight partial sums by position in the run.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn row_scalar(
     g: &Grid,
-    su: &[f64],
-    sv: &[f64],
-    ua: f64,
-    va: f64,
+    su: &[f32],
+    sv: &[f32],
+    ua: f32,
+    va: f32,
     b0: usize,
     b1: usize,
-    scatter: bool,
-    sp: &mut [f64],
-) -> f64 {
-    let mut lanes = [0.0f64; 4];
+    sp: &mut [f32],
+) -> f32 {
+    let mut lanes = [0.0f32; LANES];
     for j in b0..b1 {
         let t = kernel(ua, va, su[j], sv[j], g.k, g.cutoff2);
-        lanes[(j - b0) % 4] += t;
-        if scatter {
-            sp[j] += t;
-        }
+        lanes[(j - b0) % LANES] += t;
+        sp[j] += t;
     }
-    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3])
+    reduce(lanes)
 }
 
 fn pairs_scalar(
     g: &Grid,
     cell_start: &[u32],
-    su: &[f64],
-    sv: &[f64],
-    sp: &mut [f64],
+    su: &[f32],
+    sv: &[f32],
+    sp: &mut [f32],
     nb: &mut Vec<usize>,
 ) {
-    walk_pairs(g, cell_start, sp, nb, |a, b0, b1, sc, sp| {
-        row_scalar(g, su, sv, su[a], sv[a], b0, b1, sc, sp)
+    walk_pairs(g, cell_start, sp, nb, |a, b0, b1, sp| {
+        row_scalar(g, su, sv, su[a], sv[a], b0, b1, sp)
     });
 }
 
-/// The scalar row, four lanes at a time; lanes past the run's end are masked to +0, which
+/// The scalar row, eight lanes at a time; lanes past the run's end are masked to +0, which
 /// leaves every sum unchanged, so the result equals `row_scalar` bit for bit.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
@@ -257,80 +277,76 @@ fn pairs_scalar(
 #[allow(clippy::too_many_arguments)]
 fn row_avx2(
     g: &Grid,
-    su: &[f64],
-    sv: &[f64],
-    ua: f64,
-    va: f64,
+    su: &[f32],
+    sv: &[f32],
+    ua: f32,
+    va: f32,
     b0: usize,
     b1: usize,
-    scatter: bool,
-    sp: &mut [f64],
-) -> f64 {
+    sp: &mut [f32],
+) -> f32 {
     use std::arch::x86_64::*;
-    let set = _mm256_set1_pd;
+    let set = _mm256_set1_ps;
     let (vua, vva, one, negk, cut) = (set(ua), set(va), set(1.0), set(-g.k), set(g.cutoff2));
     let sign = set(-0.0);
-    let (lo, hi) = (set(-700.0), set(0.0));
+    let (lo, hi) = (set(-87.0), set(0.0));
     let (log2e, magic, ln2hi, ln2lo) = (set(LOG2E), set(MAGIC), set(LN2_HI), set(LN2_LO));
-    let bias = _mm256_set1_epi64x(MAGIC.to_bits().wrapping_sub(1023) as i64);
-    let end = set(b1 as f64);
-    let steps = _mm256_set_pd(3.0, 2.0, 1.0, 0.0);
-    let mut acc = _mm256_setzero_pd();
+    let bias = _mm256_set1_epi32(MAGIC.to_bits().wrapping_sub(127) as i32);
+    let end = _mm256_set1_epi32(b1 as i32);
+    let steps = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    let c: [__m256; 7] = POLY.map(|x| _mm256_set1_ps(x));
+    let mut acc = _mm256_setzero_ps();
     let mut j = b0;
-    // Reads and writes up to j + 3 < b1 + PAD ≤ len, guaranteed by the padding.
-    assert!(b1 + PAD <= su.len() && b1 + PAD <= sv.len() && b1 + PAD <= sp.len());
+    // Reads and writes reach j + 7 < b1 + PAD ≤ len, guaranteed by the padding.
+    assert!(
+        b1 + PAD <= su.len()
+            && b1 + PAD <= sv.len()
+            && b1 + PAD <= sp.len()
+            && b1 < i32::MAX as usize
+    );
     while j < b1 {
-        // SAFETY: j + 4 ≤ b1 + 3 < len for all three slices (asserted above).
-        let (ubv, vbv) = unsafe {
+        // SAFETY: j + 8 ≤ b1 + 7 < len for all three slices (asserted above).
+        let (ubv, vbv, pv) = unsafe {
             (
-                _mm256_loadu_pd(su.as_ptr().add(j)),
-                _mm256_loadu_pd(sv.as_ptr().add(j)),
+                _mm256_loadu_ps(su.as_ptr().add(j)),
+                _mm256_loadu_ps(sv.as_ptr().add(j)),
+                _mm256_loadu_ps(sp.as_ptr().add(j)),
             )
         };
-        let du = _mm256_sub_pd(vua, ubv);
-        let dv = _mm256_andnot_pd(sign, _mm256_sub_pd(vva, vbv));
-        let dv = _mm256_min_pd(dv, _mm256_sub_pd(one, dv));
-        let d2 = _mm256_add_pd(_mm256_mul_pd(du, du), _mm256_mul_pd(dv, dv));
-        let x = _mm256_min_pd(_mm256_max_pd(_mm256_mul_pd(negk, d2), lo), hi);
-        let t = _mm256_add_pd(_mm256_mul_pd(x, log2e), magic);
-        let kf = _mm256_sub_pd(t, magic);
-        let r = _mm256_sub_pd(
-            _mm256_sub_pd(x, _mm256_mul_pd(kf, ln2hi)),
-            _mm256_mul_pd(kf, ln2lo),
+        let du = _mm256_sub_ps(vua, ubv);
+        let dv = _mm256_andnot_ps(sign, _mm256_sub_ps(vva, vbv));
+        let dv = _mm256_min_ps(dv, _mm256_sub_ps(one, dv));
+        let d2 = _mm256_add_ps(_mm256_mul_ps(du, du), _mm256_mul_ps(dv, dv));
+        let x = _mm256_min_ps(_mm256_max_ps(_mm256_mul_ps(negk, d2), lo), hi);
+        let t = _mm256_add_ps(_mm256_mul_ps(x, log2e), magic);
+        let kf = _mm256_sub_ps(t, magic);
+        let r = _mm256_sub_ps(
+            _mm256_sub_ps(x, _mm256_mul_ps(kf, ln2hi)),
+            _mm256_mul_ps(kf, ln2lo),
         );
-        let (add, mul) = (|a, b| _mm256_add_pd(a, b), |a, b| _mm256_mul_pd(a, b));
-        let r2 = mul(r, r);
-        let r4 = mul(r2, r2);
-        let c = |i: usize| set(POLY[i]);
-        let p = add(
-            add(add(c(0), mul(c(1), r)), mul(r2, add(c(2), mul(c(3), r)))),
-            mul(
-                r4,
-                add(add(c(4), mul(c(5), r)), mul(r2, add(c(6), mul(c(7), r)))),
-            ),
-        );
-        let bits = _mm256_slli_epi64(_mm256_sub_epi64(_mm256_castpd_si256(t), bias), 52);
-        let e = _mm256_mul_pd(p, _mm256_castsi256_pd(bits));
-        let idx = _mm256_add_pd(set(j as f64), steps);
-        let keep = _mm256_and_pd(
-            _mm256_cmp_pd(d2, cut, _CMP_LT_OQ),
-            _mm256_cmp_pd(idx, end, _CMP_LT_OQ),
-        );
-        let e = _mm256_and_pd(e, keep);
-        acc = _mm256_add_pd(acc, e);
-        if scatter {
-            // SAFETY: as above.
-            unsafe {
-                let pv = _mm256_loadu_pd(sp.as_ptr().add(j));
-                _mm256_storeu_pd(sp.as_mut_ptr().add(j), _mm256_add_pd(pv, e))
-            };
-        }
-        j += 4;
+        let r2 = _mm256_mul_ps(r, r);
+        let r4 = _mm256_mul_ps(r2, r2);
+        let p01 = _mm256_add_ps(c[0], _mm256_mul_ps(c[1], r));
+        let p23 = _mm256_add_ps(c[2], _mm256_mul_ps(c[3], r));
+        let p45 = _mm256_add_ps(c[4], _mm256_mul_ps(c[5], r));
+        let lo_part = _mm256_add_ps(p01, _mm256_mul_ps(r2, p23));
+        let hi_part = _mm256_add_ps(p45, _mm256_mul_ps(r2, c[6]));
+        let p = _mm256_add_ps(lo_part, _mm256_mul_ps(r4, hi_part));
+        let bits = _mm256_slli_epi32(_mm256_sub_epi32(_mm256_castps_si256(t), bias), 23);
+        let e = _mm256_mul_ps(p, _mm256_castsi256_ps(bits));
+        let idx = _mm256_add_epi32(_mm256_set1_epi32(j as i32), steps);
+        let in_run = _mm256_castsi256_ps(_mm256_cmpgt_epi32(end, idx));
+        let keep = _mm256_and_ps(_mm256_cmp_ps(d2, cut, _CMP_LT_OQ), in_run);
+        let e = _mm256_and_ps(e, keep);
+        acc = _mm256_add_ps(acc, e);
+        // SAFETY: as above.
+        unsafe { _mm256_storeu_ps(sp.as_mut_ptr().add(j), _mm256_add_ps(pv, e)) };
+        j += LANES;
     }
-    let mut lanes = [0.0f64; 4];
-    // SAFETY: `lanes` holds four f64.
-    unsafe { _mm256_storeu_pd(lanes.as_mut_ptr(), acc) };
-    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3])
+    let mut lanes = [0.0f32; LANES];
+    // SAFETY: `lanes` holds eight f32.
+    unsafe { _mm256_storeu_ps(lanes.as_mut_ptr(), acc) };
+    reduce(lanes)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -338,47 +354,39 @@ fn row_avx2(
 fn pairs_avx2(
     g: &Grid,
     cell_start: &[u32],
-    su: &[f64],
-    sv: &[f64],
-    sp: &mut [f64],
+    su: &[f32],
+    sv: &[f32],
+    sp: &mut [f32],
     nb: &mut Vec<usize>,
 ) {
     // Closures inherit the enclosing function's target features, so the call is safe here.
-    walk_pairs(g, cell_start, sp, nb, |a, b0, b1, sc, sp| {
-        row_avx2(g, su, sv, su[a], sv[a], b0, b1, sc, sp)
+    walk_pairs(g, cell_start, sp, nb, |a, b0, b1, sp| {
+        row_avx2(g, su, sv, su[a], sv[a], b0, b1, sp)
     });
 }
 
-/// Kernel values of one point (ua, va) against all points: `out[j] = exp(−‖a − xⱼ‖²/(r²/4))`, 0
-/// beyond the cut-off. `u`, `v` and `out` need `PAD` entries beyond the `n` points (see
-/// [`padded`]); eq. 6 uses this to subtract a centre's influence.
-pub fn kernel_row(ua: f64, va: f64, u: &[f64], v: &[f64], n: usize, radius: f64, out: &mut [f64]) {
-    let k = 4.0 / (radius * radius);
+/// Kernel values of one point (ua, va) against the first `n` points: `out[j] = exp(−‖a − xⱼ‖² /
+/// (r²/4))`, 0 beyond the cut-off. `u`, `v` and `out` need [`padded`]`(n)` entries, the extra
+/// ones set to [`PAD_VALUE`] (u) and 0 (v); eq. 6 uses this to subtract a centre's influence.
+pub fn kernel_row(ua: f32, va: f32, u: &[f32], v: &[f32], n: usize, radius: f64, out: &mut [f32]) {
+    let (k, cutoff2) = kernel_constants(radius);
     let g = Grid {
         nu: 1,
         nv: 1,
         k,
-        cutoff2: KERNEL_FLOOR_EXPONENT / k,
+        cutoff2,
     };
     out.iter_mut().for_each(|x| *x = 0.0);
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: AVX2 was detected at run time just above.
-            unsafe { row_avx2(&g, u, v, ua, va, 0, n, true, out) };
+            unsafe { row_avx2(&g, u, v, ua, va, 0, n, out) };
             return;
         }
     }
-    row_scalar(&g, u, v, ua, va, 0, n, true, out);
+    row_scalar(&g, u, v, ua, va, 0, n, out);
 }
-
-/// Number of entries a buffer for `n` points needs for [`kernel_row`].
-pub fn padded(n: usize) -> usize {
-    n + PAD
-}
-
-/// Value of the padding entries of a coordinate buffer: far outside the unit square.
-pub const PAD_VALUE: f64 = 1e6;
 
 #[cfg(test)]
 mod tests {
@@ -416,13 +424,13 @@ mod tests {
 
     #[test]
     fn fast_exp_matches_std() {
-        let mut x = 0.0;
-        while x > -50.0 {
-            let (a, b) = (exp_neg(x), x.exp());
-            assert!((a - b).abs() <= 1e-8 * b, "{x}: {a} vs {b}");
+        let mut x = 0.0f32;
+        while x > -80.0 {
+            let (a, b) = (f64::from(exp_neg(x)), f64::from(x).exp());
+            assert!((a - b).abs() <= 3e-7 * b, "{x}: {a} vs {b}");
             x -= 0.0137;
         }
-        assert!(exp_neg(-1000.0) < 1e-300);
+        assert!(exp_neg(-1000.0) < 1e-37);
         assert_eq!(exp_neg(0.0), 1.0);
     }
 
@@ -438,7 +446,7 @@ mod tests {
                 let brute: f64 = (0..u.len()).map(|j| (-k * dist2(&u, &v, i, j)).exp()).sum();
                 // Only terms below 1e-6 each may be dropped.
                 assert!(
-                    (brute - got).abs() < 1e-6 * u.len() as f64 + 1e-9 * brute,
+                    (brute - got).abs() < 1e-6 * u.len() as f64 + 1e-5 * brute,
                     "r {radius} i {i}: {brute} vs {got}"
                 );
             }
@@ -452,10 +460,9 @@ mod tests {
         let mut fast = Vec::new();
         potentials(&u, &v, 0.05, &mut s, &mut fast);
         // Recompute with the scalar walker on the same sorted data.
-        let mut sp = vec![0.0; s.sp.len()];
-        let k = 4.0 / (0.05f64 * 0.05);
-        let cutoff2 = KERNEL_FLOOR_EXPONENT / k;
-        let cell = cutoff2.sqrt();
+        let mut sp = vec![0.0f32; s.sp.len()];
+        let (k, cutoff2) = kernel_constants(0.05);
+        let cell = (KERNEL_FLOOR_EXPONENT * 0.05 * 0.05 / 4.0f64).sqrt() * (1.0 + 1e-6);
         let umin = u.iter().copied().fold(f64::INFINITY, f64::min);
         let umax = u.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let g = Grid {
@@ -466,7 +473,11 @@ mod tests {
         };
         pairs_scalar(&g, &s.cell_start, &s.su, &s.sv, &mut sp, &mut Vec::new());
         for (pos, &i) in s.order.iter().enumerate() {
-            assert_eq!(sp[pos].to_bits(), fast[i as usize].to_bits(), "line {i}");
+            assert_eq!(
+                f64::from(sp[pos]).to_bits(),
+                fast[i as usize].to_bits(),
+                "line {i}"
+            );
         }
     }
 }
