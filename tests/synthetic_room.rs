@@ -191,3 +191,30 @@ fn set_params_reextracts_the_same_scan() {
         "restoring the parameters restores the walls exactly"
     );
 }
+
+/// Mean |Δρ| and |Δα| of the four walls (each matched to its nearest extracted wall).
+fn mean_errors(s: &Snapshot) -> (f64, f64) {
+    let mut sums = (0.0, 0.0);
+    for &(rho, alpha) in &WALLS {
+        let w = s
+            .walls
+            .iter()
+            .filter(|w| bearing_diff(w.line.alpha_deg, alpha) < 10.0)
+            .min_by(|a, b| (a.line.rho_m - rho).abs().total_cmp(&(b.line.rho_m - rho).abs()))
+            .expect("every wall found");
+        sums.0 += (w.line.rho_m - rho).abs() / 4.0;
+        sums.1 += bearing_diff(w.line.alpha_deg, alpha) / 4.0;
+    }
+    sums
+}
+
+#[test]
+fn defaults_are_more_accurate_than_the_paper_preset() {
+    // The only default that departs from the paper is the wall bin (echo peak instead of the
+    // third bright bin); ground truth must show it pays.
+    let (paper, _) = run(Params::paper());
+    let (default, _) = run(Params::default());
+    let (pe, de) = (mean_errors(&paper), mean_errors(&default));
+    assert!(de.0 < pe.0, "mean |Δρ|: default {:.4} m vs paper {:.4} m", de.0, pe.0);
+    assert!(de.1 <= pe.1 + 0.05, "mean |Δα|: default {:.3}° vs paper {:.3}°", de.1, pe.1);
+}

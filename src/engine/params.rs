@@ -54,7 +54,7 @@ pub struct FilterParams {
     pub min_range_m: f64,
     /// Bins farther than this are ignored, when set (m).
     pub max_range_m: Option<f64>,
-    /// Which bin of the run becomes the wall point.
+    /// Which bin of the run becomes the wall point (default `peak`; the paper's is `paper`).
     pub pick: WallPick,
 }
 
@@ -67,7 +67,9 @@ impl Default for FilterParams {
             threshold_margin: 5,
             min_range_m: 0.3,
             max_range_m: None,
-            pick: WallPick::Paper,
+            // Deviation from the paper (README, "Defaults"): the echo's peak is an unbiased range
+            // estimate, the third bright bin is biased outwards by about half the echo width.
+            pick: WallPick::Peak,
         }
     }
 }
@@ -267,7 +269,9 @@ impl Params {
     /// The paper's values taken literally: every number the paper states, and this crate's
     /// defaults where the paper states none (window size and outlier limits).
     pub fn paper() -> Self {
-        Self::default()
+        let mut p = Self::default();
+        p.filter.pick = WallPick::Paper;
+        p
     }
 
     /// Parses a TOML document; missing keys take their defaults, unknown keys are an error.
