@@ -200,7 +200,11 @@ fn mean_errors(s: &Snapshot) -> (f64, f64) {
             .walls
             .iter()
             .filter(|w| bearing_diff(w.line.alpha_deg, alpha) < 10.0)
-            .min_by(|a, b| (a.line.rho_m - rho).abs().total_cmp(&(b.line.rho_m - rho).abs()))
+            .min_by(|a, b| {
+                (a.line.rho_m - rho)
+                    .abs()
+                    .total_cmp(&(b.line.rho_m - rho).abs())
+            })
             .expect("every wall found");
         sums.0 += (w.line.rho_m - rho).abs() / 4.0;
         sums.1 += bearing_diff(w.line.alpha_deg, alpha) / 4.0;
@@ -215,6 +219,16 @@ fn defaults_are_more_accurate_than_the_paper_preset() {
     let (paper, _) = run(Params::paper());
     let (default, _) = run(Params::default());
     let (pe, de) = (mean_errors(&paper), mean_errors(&default));
-    assert!(de.0 < pe.0, "mean |Δρ|: default {:.4} m vs paper {:.4} m", de.0, pe.0);
-    assert!(de.1 <= pe.1 + 0.05, "mean |Δα|: default {:.3}° vs paper {:.3}°", de.1, pe.1);
+    assert!(
+        de.0 < pe.0,
+        "mean |Δρ|: default {:.4} m vs paper {:.4} m",
+        de.0,
+        pe.0
+    );
+    assert!(
+        de.1 <= pe.1 + 0.05,
+        "mean |Δα|: default {:.3}° vs paper {:.3}°",
+        de.1,
+        pe.1
+    );
 }

@@ -52,7 +52,11 @@ pub struct Engine {
     /// Window fit per centre slot, valid except where `dirty` says a point nearby changed.
     fit_cache: Vec<Option<WindowFit>>,
     dirty: Vec<bool>,
+    /// Slots whose wall point changed before the latest refresh (the last `dirty`).
+    touched: Vec<bool>,
     all_dirty: bool,
+    /// Walls of the latest refresh with the member fits they were refitted from.
+    refit_cache: Vec<(Vec<WindowFit>, super::refit::Wall)>,
     /// Filter time spent since the last refresh.
     pending_filter: Duration,
     snapshot: Snapshot,
@@ -82,7 +86,9 @@ impl Engine {
             slot_points: Vec::new(),
             fit_cache: Vec::new(),
             dirty: Vec::new(),
+            touched: Vec::new(),
             all_dirty: true,
+            refit_cache: Vec::new(),
             pending_filter: Duration::ZERO,
             snapshot: Snapshot::default(),
             fit_scratch: FitScratch::default(),
@@ -205,6 +211,7 @@ impl Engine {
             self.refilter_all();
         }
         self.all_dirty |= refit;
+        self.refit_cache.clear();
         self.pending_filter += t0.elapsed();
         Ok(self.refresh())
     }
@@ -232,7 +239,9 @@ impl Engine {
         self.slot_points = vec![None; n];
         self.fit_cache = vec![None; n];
         self.dirty = vec![false; n];
+        self.touched = vec![true; n];
         self.all_dirty = true;
+        self.refit_cache.clear();
         self.snapshot.slot_deg = self.buffer.slot_deg();
         self.snapshot.n_slots = n;
     }
@@ -307,6 +316,7 @@ impl Engine {
                 }
             }
         }
+        std::mem::swap(&mut self.dirty, &mut self.touched);
         self.dirty.iter_mut().for_each(|d| *d = false);
         self.all_dirty = false;
         self.snapshot.fits.clear();
@@ -357,22 +367,39 @@ impl Engine {
 
         let t3 = Instant::now();
         snap.walls.clear();
+        let mut cache = std::mem::take(&mut self.refit_cache);
+        let mut next_cache = Vec::with_capacity(snap.clusters.len());
         for (ci, c) in snap.clusters.iter().enumerate() {
             if c.members.len() < p.cluster.min_members {
                 continue;
             }
             let fits = &snap.fits;
-            if let Some(w) = refit::refit_cluster(
-                c.members.iter().map(|&m| &fits[m]),
-                &self.slot_points,
-                p.fit.method,
-                &p.refit,
-                ci,
-                &mut self.refit_scratch,
-            ) {
-                snap.walls.push(w);
+            let members: Vec<WindowFit> = c.members.iter().map(|&m| fits[m]).collect();
+            // A cluster of the very same window fits over unchanged points refits to the very
+            // same wall: reuse it (exact, since the refit depends on nothing else).
+            let n = self.buffer.len();
+            let reused = cache.iter().position(|(m, _)| *m == members).and_then(|i| {
+                let untouched = members.iter().all(|f| f.slots(n).all(|k| !self.touched[k]));
+                untouched.then(|| cache.swap_remove(i).1)
+            });
+            let wall = match reused {
+                Some(w) => Some(w),
+                None => refit::refit_cluster(
+                    members.iter(),
+                    &self.slot_points,
+                    p.fit.method,
+                    &p.refit,
+                    ci,
+                    &mut self.refit_scratch,
+                ),
+            };
+            if let Some(mut w) = wall {
+                w.cluster = ci;
+                snap.walls.push(w.clone());
+                next_cache.push((members, w));
             }
         }
+        self.refit_cache = next_cache;
 
         let t4 = Instant::now();
         snap.target = target::select(&snap.walls, snap.heading_deg, &p.target);

@@ -137,7 +137,10 @@ mod tests {
 
     /// Algorithm 1 literally, as the paper states it.
     fn params() -> FilterParams {
-        FilterParams { pick: WallPick::Paper, ..FilterParams::default() }
+        FilterParams {
+            pick: WallPick::Paper,
+            ..FilterParams::default()
+        }
     }
 
     /// A profile shaped like the paper's Figure 7: 0.05 m bins, ringing near 0 m, background
