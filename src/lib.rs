@@ -3,5 +3,6 @@
 
 pub mod engine;
 pub mod perf;
+pub mod protocol;
 pub mod report;
 pub mod source;
