@@ -4,9 +4,12 @@ use std::io::{self, BufWriter, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Args, Parser, Subcommand, ValueEnum};
 use sonarwall::engine::Params;
+use sonarwall::protocol::tritech::{HeadGeometry, NibbleOrder, PingOptions};
+use sonarwall::report::dump::{self, DumpError};
 use sonarwall::report::{self, Every};
+use sonarwall::source::file::{self, Format, ReadOptions};
 use sonarwall::source::sim::{EchoModel, Scene, Simulator};
 
 #[derive(Parser)]
@@ -32,6 +35,45 @@ enum Preset {
     Paper,
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum FormatArg {
+    V4log,
+    Tritech,
+    Ping,
+    PingViewer,
+    Girona,
+    Udphub,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum NibbleArg {
+    HighFirst,
+    LowFirst,
+}
+
+/// How to read a recording.
+#[derive(Args)]
+struct InputArgs {
+    /// Format of the input; detected from its content when absent.
+    #[arg(long, value_enum)]
+    input_format: Option<FormatArg>,
+    /// Speed of sound (m/s), for bin lengths.
+    #[arg(long, default_value_t = 1500.0)]
+    sound_speed: f64,
+    /// Tritech 4-bit data: which nibble holds the nearer bin.
+    #[arg(long, value_enum, default_value = "high-first")]
+    nibbles: NibbleArg,
+    /// Added to every head angle (deg, clockwise).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    mount_offset: f64,
+    /// The head is mounted reversed: head angles are mirrored.
+    #[arg(long)]
+    reversed: bool,
+    /// Time between pings for inputs without time stamps (raw serial captures) (s).
+    #[arg(long, default_value_t = 0.1)]
+    untimed_interval: f64,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Extract walls and print JSON lines (one per revolution or sweep by default).
@@ -44,6 +86,15 @@ enum Command {
         /// When to print a line.
         #[arg(long, value_enum, default_value = "scan")]
         every: EveryArg,
+        #[command(flatten)]
+        input: InputArgs,
+    },
+    /// Print one CSV row per ping of a recording.
+    Dump {
+        /// Recording to read.
+        file: PathBuf,
+        #[command(flatten)]
+        input: InputArgs,
     },
     /// Print a parameter preset as TOML, to start a parameter file from.
     Params {
@@ -62,12 +113,14 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        None => extract(None, None, EveryArg::Scan),
+        None => extract(None, None, EveryArg::Scan, None),
         Some(Command::Extract {
             file,
             params,
             every,
-        }) => extract(file, params, every),
+            input,
+        }) => extract(file, params, every, Some(input)),
+        Some(Command::Dump { file, input }) => run_dump(file, &input),
         Some(Command::Params { preset }) => {
             let p = match preset {
                 Preset::Default => Params::default(),
@@ -80,22 +133,81 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(msg) => {
+        Err(Failure::Usage(msg)) => {
+            eprintln!("sonarwall: {msg}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Input(msg)) => {
             eprintln!("sonarwall: {msg}");
             ExitCode::from(1)
         }
     }
 }
 
-fn load_params(path: Option<PathBuf>) -> Result<Params, String> {
+enum Failure {
+    Usage(String),
+    Input(String),
+}
+
+fn from_dump(e: DumpError) -> Failure {
+    match e {
+        DumpError::Input(e) => Failure::Input(e.to_string()),
+        DumpError::Output(e) => Failure::Input(format!("output: {e}")),
+    }
+}
+
+fn read_options(a: &InputArgs) -> Result<(Option<Format>, ReadOptions), Failure> {
+    if !(a.sound_speed.is_finite() && (1000.0..=2000.0).contains(&a.sound_speed)) {
+        return Err(Failure::Usage(format!(
+            "--sound-speed {}: expected 1000–2000 m/s",
+            a.sound_speed
+        )));
+    }
+    if !(a.untimed_interval.is_finite() && a.untimed_interval > 0.0) {
+        return Err(Failure::Usage(
+            "--untimed-interval: expected a positive number of seconds".into(),
+        ));
+    }
+    let format = a.input_format.map(|f| match f {
+        FormatArg::V4log => Format::V4log,
+        FormatArg::Tritech => Format::Tritech,
+        FormatArg::Ping => Format::Ping,
+        FormatArg::PingViewer => Format::PingViewer,
+        FormatArg::Girona => Format::Girona,
+        FormatArg::Udphub => Format::UdpHub,
+    });
+    let opts = ReadOptions {
+        tritech: PingOptions {
+            speed_of_sound: a.sound_speed,
+            nibbles: match a.nibbles {
+                NibbleArg::HighFirst => NibbleOrder::HighFirst,
+                NibbleArg::LowFirst => NibbleOrder::LowFirst,
+            },
+            geometry: HeadGeometry {
+                offset_deg: a.mount_offset,
+                reversed: a.reversed,
+            },
+        },
+        untimed_interval_s: a.untimed_interval,
+    };
+    Ok((format, opts))
+}
+
+fn load_params(path: Option<PathBuf>) -> Result<Params, Failure> {
     let Some(path) = path else {
         return Ok(Params::default());
     };
-    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-    Params::from_toml(&text).map_err(|e| format!("{}: {e}", path.display()))
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
+    Params::from_toml(&text).map_err(|e| Failure::Input(format!("{}: {e}", path.display())))
 }
 
-fn extract(file: Option<PathBuf>, params: Option<PathBuf>, every: EveryArg) -> Result<(), String> {
+fn extract(
+    file: Option<PathBuf>,
+    params: Option<PathBuf>,
+    every: EveryArg,
+    input: Option<InputArgs>,
+) -> Result<(), Failure> {
     let params = load_params(params)?;
     let every = match every {
         EveryArg::Scan => Every::Scan,
@@ -103,27 +215,48 @@ fn extract(file: Option<PathBuf>, params: Option<PathBuf>, every: EveryArg) -> R
     };
     let stdout = io::stdout();
     let mut out = BufWriter::new(stdout.lock());
-    let summary = match file {
+    match file {
         None => {
             let sim = Simulator::new(Scene::rectangular_pool(), EchoModel::default(), 1);
-            report::extract_to(sim, params, every, &mut out).map_err(|e| format!("stdout: {e}"))?
+            let s = report::extract_to(sim, params, every, &mut out)
+                .map_err(|e| Failure::Input(format!("output: {e}")))?;
+            eprintln!(
+                "pings {}, headings {}, lines {}",
+                s.pings, s.headings, s.lines
+            );
         }
         Some(path) => {
-            return Err(format!(
-                "{}: reading recordings is not available yet",
-                path.display()
-            ));
+            let (format, opts) = match &input {
+                Some(a) => read_options(a)?,
+                None => (None, ReadOptions::default()),
+            };
+            let mut rec =
+                file::open(&path, format, &opts).map_err(|e| Failure::Input(e.to_string()))?;
+            let result = report::extract::extract_recording(rec.as_mut(), params, every, &mut out);
+            out.flush()
+                .map_err(|e| Failure::Input(format!("output: {e}")))?;
+            let s = result.map_err(from_dump)?;
+            eprintln!("{}; lines {}", dump::summary(&rec.stats()), s.lines);
         }
-    };
-    out.flush().map_err(|e| format!("stdout: {e}"))?;
-    eprintln!(
-        "pings {}, headings {}, lines {}",
-        summary.pings, summary.headings, summary.lines
-    );
+    }
+    out.flush()
+        .map_err(|e| Failure::Input(format!("output: {e}")))
+}
+
+fn run_dump(path: PathBuf, input: &InputArgs) -> Result<(), Failure> {
+    let (format, opts) = read_options(input)?;
+    let mut rec = file::open(&path, format, &opts).map_err(|e| Failure::Input(e.to_string()))?;
+    let stdout = io::stdout();
+    let mut out = BufWriter::new(stdout.lock());
+    let result = dump::dump_to(rec.as_mut(), &mut out);
+    out.flush()
+        .map_err(|e| Failure::Input(format!("output: {e}")))?;
+    let stats = result.map_err(from_dump)?;
+    eprintln!("{} ({})", dump::summary(&stats), rec.format().name());
     Ok(())
 }
 
-fn bench(reps: usize) -> Result<(), String> {
+fn bench(reps: usize) -> Result<(), Failure> {
     println!(
         "{:>6} {:>6} {:>6} {:>12} {:>12} {:>14} {:>10} {:>10} {:>10} {:>10}",
         "slots",

@@ -20,6 +20,12 @@ pub struct DecodeStats {
 }
 
 impl DecodeStats {
+    /// These counts with `bad` inconsistent messages added (from a stage after framing).
+    pub fn with_bad(mut self, bad: u64) -> Self {
+        self.bad_messages += bad;
+        self
+    }
+
     /// Adds another decoder's counts.
     pub fn add(&mut self, o: &DecodeStats) {
         self.frames += o.frames;

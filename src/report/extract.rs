@@ -140,3 +140,26 @@ where
     }
     Ok(x.summary())
 }
+
+/// Runs a recording through the engine and writes JSON lines to `out`; stops at the first
+/// unreadable part of the input, after writing the lines before it.
+pub fn extract_recording(
+    rec: &mut dyn crate::source::file::Recording,
+    params: Params,
+    every: Every,
+    out: &mut impl Write,
+) -> Result<ExtractSummary, super::dump::DumpError> {
+    use super::dump::DumpError;
+    let mut x = Extractor::new(params, every)
+        .map_err(|e| DumpError::Output(io::Error::new(io::ErrorKind::InvalidInput, e)))?;
+    for ev in &mut *rec {
+        let ev = ev.map_err(DumpError::Input)?;
+        if let Some(line) = x.push(&ev) {
+            writeln!(out, "{}", line.to_json()).map_err(DumpError::Output)?;
+        }
+    }
+    if let Some(line) = x.finish() {
+        writeln!(out, "{}", line.to_json()).map_err(DumpError::Output)?;
+    }
+    Ok(x.summary())
+}

@@ -1,5 +1,6 @@
 //! Turning engine results into the command-line outputs other tools read.
 
+pub mod dump;
 pub mod extract;
 pub mod json;
 pub mod scan_tracker;

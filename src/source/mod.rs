@@ -4,3 +4,4 @@ pub mod event;
 pub mod sim;
 
 pub use event::{DeviceMeta, Event, Heading, Ping};
+pub mod file;

@@ -1,0 +1,235 @@
+//! Ping Viewer `.bin` logs: a Qt QDataStream (big-endian). Header: QString "PingViewer sensor
+//! log file", i32 version, QStrings hash, date, tag, OS name, OS version, i32 sensor family,
+//! i32 sensor type; then records of QString time stamp ("hh:mm:ss.zzz") and QByteArray holding
+//! one raw Ping protocol message. A QString is u32 byte length + UTF-16BE, 0xFFFFFFFF for null.
+
+use std::fs::File;
+use std::io::{BufReader, Read};
+use std::path::{Path, PathBuf};
+
+use super::ping_stream::PingPings;
+use super::{Format, InputError, ReadOptions, ReadStats, Recording, open_file};
+use crate::protocol::ping::Framer;
+use crate::source::Event;
+
+/// The magic string of the header.
+pub const MAGIC: &str = "PingViewer sensor log file";
+/// Longest string or message accepted; a longer length field is corruption.
+const MAX_FIELD: u32 = 1 << 20;
+
+/// Header fields worth showing.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct Header {
+    /// Log version.
+    pub version: i32,
+    /// Ping Viewer build hash and date.
+    pub build: (String, String),
+    /// Sensor family and type (1, 2 = Ping360).
+    pub sensor: (i32, i32),
+}
+
+/// Reader of a Ping Viewer log.
+pub struct PingViewerReader {
+    path: PathBuf,
+    file: BufReader<File>,
+    pos: u64,
+    len: u64,
+    header: Header,
+    conv: PingPings,
+    skipped: u64,
+    done: bool,
+}
+
+struct Cursor<'a> {
+    r: &'a mut BufReader<File>,
+    pos: &'a mut u64,
+}
+
+impl Cursor<'_> {
+    fn bytes(&mut self, n: usize) -> Result<Vec<u8>, String> {
+        let mut b = vec![0u8; n];
+        self.r
+            .read_exact(&mut b)
+            .map_err(|_| format!("expected {n} more bytes, found the end of the file"))?;
+        *self.pos += n as u64;
+        Ok(b)
+    }
+    fn u32(&mut self) -> Result<u32, String> {
+        let b = self.bytes(4)?;
+        Ok(u32::from_be_bytes([b[0], b[1], b[2], b[3]]))
+    }
+    fn field_len(&mut self, what: &str) -> Result<Option<usize>, String> {
+        match self.u32()? {
+            0xFFFF_FFFF => Ok(None),
+            n if n > MAX_FIELD => Err(format!("expected a {what} length, found {n}")),
+            n => Ok(Some(n as usize)),
+        }
+    }
+    fn string(&mut self) -> Result<String, String> {
+        let Some(n) = self.field_len("string")? else {
+            return Ok(String::new());
+        };
+        if n % 2 != 0 {
+            return Err(format!("expected an even UTF-16 byte length, found {n}"));
+        }
+        let b = self.bytes(n)?;
+        let units: Vec<u16> = b
+            .chunks_exact(2)
+            .map(|c| u16::from_be_bytes([c[0], c[1]]))
+            .collect();
+        Ok(String::from_utf16_lossy(&units))
+    }
+}
+
+/// "hh:mm:ss.zzz" (hours may exceed 24) to seconds.
+pub fn parse_timestamp(s: &str) -> Option<f64> {
+    let mut parts = s.trim().split(':');
+    let h: f64 = parts.next()?.parse().ok()?;
+    let m: f64 = parts.next()?.parse().ok()?;
+    let sec: f64 = parts.next()?.parse().ok()?;
+    (parts.next().is_none() && h >= 0.0 && m >= 0.0 && sec >= 0.0)
+        .then_some(h * 3600.0 + m * 60.0 + sec)
+}
+
+/// Seconds to "hh:mm:ss.zzz".
+pub fn format_timestamp(t: f64) -> String {
+    let ms = (t * 1000.0).round().max(0.0) as u64;
+    format!(
+        "{:02}:{:02}:{:02}.{:03}",
+        ms / 3_600_000,
+        ms / 60_000 % 60,
+        ms / 1000 % 60,
+        ms % 1000
+    )
+}
+
+impl PingViewerReader {
+    /// Opens a log and reads its header.
+    pub fn open(path: &Path, opts: &ReadOptions) -> Result<Self, InputError> {
+        let f = open_file(path)?;
+        let len = f.metadata().map(|m| m.len()).unwrap_or(0);
+        let mut file = BufReader::new(f);
+        let mut pos = 0u64;
+        let header = {
+            let mut c = Cursor {
+                r: &mut file,
+                pos: &mut pos,
+            };
+            let err = |c: &Cursor, e: String| InputError::at_byte(path, *c.pos, e);
+            let magic = c.string().map_err(|e| err(&c, e))?;
+            if magic != MAGIC {
+                return Err(InputError::at_byte(
+                    path,
+                    0,
+                    format!("expected \"{MAGIC}\", found \"{magic}\""),
+                ));
+            }
+            let version = c.u32().map_err(|e| err(&c, e))? as i32;
+            let mut s = Vec::new();
+            for _ in 0..5 {
+                s.push(c.string().map_err(|e| err(&c, e))?);
+            }
+            let family = c.u32().map_err(|e| err(&c, e))? as i32;
+            let kind = c.u32().map_err(|e| err(&c, e))? as i32;
+            Header {
+                version,
+                build: (s[0].clone(), s[1].clone()),
+                sensor: (family, kind),
+            }
+        };
+        Ok(Self {
+            path: path.to_path_buf(),
+            file,
+            pos,
+            len,
+            header,
+            conv: PingPings::new(opts),
+            skipped: 0,
+            done: false,
+        })
+    }
+
+    /// The header.
+    pub fn header(&self) -> &Header {
+        &self.header
+    }
+}
+
+impl Iterator for PingViewerReader {
+    type Item = Result<Event, InputError>;
+    fn next(&mut self) -> Option<Self::Item> {
+        while !self.done {
+            if self.pos >= self.len {
+                self.done = true;
+                break;
+            }
+            let start = self.pos;
+            let rec = {
+                let mut c = Cursor {
+                    r: &mut self.file,
+                    pos: &mut self.pos,
+                };
+                c.string().and_then(|t| {
+                    let n = c.field_len("message")?.unwrap_or(0);
+                    Ok((t, c.bytes(n)?))
+                })
+            };
+            match rec {
+                Ok((stamp, msg)) => {
+                    let Some(t) = parse_timestamp(&stamp) else {
+                        self.conv.stats.decode.bad_messages += 1;
+                        continue;
+                    };
+                    let mut framer = Framer::new();
+                    framer.push(&msg);
+                    let frame = framer.finish();
+                    let fs = framer.stats();
+                    self.conv.stats.decode.checksum_errors += fs.checksum_errors;
+                    self.skipped += fs.bytes_skipped;
+                    if let Some(f) = frame
+                        && let Some(e) = self.conv.event(&f, Some(t), start)
+                    {
+                        return Some(Ok(e));
+                    }
+                }
+                Err(what) => {
+                    self.done = true;
+                    if self.conv.stats.pings == 0 {
+                        return Some(Err(InputError::at_byte(&self.path, start, what)));
+                    }
+                    // A cut last record (the recorder stopped mid-write): skipped.
+                    self.skipped += self.len - start;
+                }
+            }
+        }
+        None
+    }
+}
+
+impl Recording for PingViewerReader {
+    fn format(&self) -> Format {
+        Format::PingViewer
+    }
+    fn stats(&self) -> ReadStats {
+        let mut s = self.conv.stats;
+        s.decode.frames = s.pings;
+        s.decode.bytes_skipped += self.skipped;
+        s
+    }
+    fn ping_offsets(&self) -> &[u64] {
+        &self.conv.offsets
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn timestamps_round_trip() {
+        assert_eq!(parse_timestamp("00:00:02.103"), Some(2.103));
+        assert_eq!(parse_timestamp("01:02:03.5"), Some(3723.5));
+        assert_eq!(parse_timestamp("x"), None);
+        assert_eq!(format_timestamp(3723.5), "01:02:03.500");
+    }
+}

@@ -1,0 +1,228 @@
+//! Logs of a serial-to-UDP hub: `time;ip;port;hex bytes` per line, time
+//! "YYYY.MM.DD hh.mm.ss.mmm". Ports carrying `'@'` packets are decoded as Tritech (each packet
+//! timed by the line that completed it); lines of printable text are read as NMEA-style heading
+//! sentences (`$ROV,heading,…` and the standard ones).
+
+use std::collections::VecDeque;
+use std::fs::File;
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+
+use super::tritech_raw::TritechPings;
+use super::{Format, InputError, ReadOptions, ReadStats, Recording, open_file};
+use crate::protocol::nmea::LineDecoder;
+use crate::protocol::tritech::Framer;
+use crate::source::{Event, Heading};
+
+/// "YYYY.MM.DD hh.mm.ss.mmm" to Unix seconds (UTC assumed).
+pub fn parse_time(s: &str) -> Option<f64> {
+    let (date, time) = s.trim().split_once(' ')?;
+    let d: Vec<i64> = date
+        .split('.')
+        .map(|x| x.parse().ok())
+        .collect::<Option<_>>()?;
+    let t: Vec<&str> = time.split('.').collect();
+    if d.len() != 3 || t.len() != 4 {
+        return None;
+    }
+    let (h, m, sec, ms): (i64, i64, i64, f64) = (
+        t[0].parse().ok()?,
+        t[1].parse().ok()?,
+        t[2].parse().ok()?,
+        format!("0.{}", t[3]).parse().ok()?,
+    );
+    Some(days_from_civil(d[0], d[1], d[2]) as f64 * 86400.0 + (h * 3600 + m * 60 + sec) as f64 + ms)
+}
+
+/// Days since 1970-01-01 of a proleptic Gregorian date (Howard Hinnant's algorithm).
+fn days_from_civil(y: i64, m: i64, d: i64) -> i64 {
+    let y = if m <= 2 { y - 1 } else { y };
+    let era = y.div_euclid(400);
+    let yoe = y - era * 400;
+    let mp = (m + 9) % 12;
+    let doy = (153 * mp + 2) / 5 + d - 1;
+    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+    era * 146_097 + doe - 719_468
+}
+
+/// Reader of a hub log.
+pub struct UdpHubReader {
+    path: PathBuf,
+    r: BufReader<File>,
+    line_no: u64,
+    line: String,
+    /// Per port: Tritech framer (binary ports) or line decoder (text ports).
+    ports: Vec<(String, Port)>,
+    conv: TritechPings,
+    queue: VecDeque<Event>,
+    headings: u64,
+    bad_lines: u64,
+    done: bool,
+}
+
+enum Port {
+    Tritech(Framer),
+    Text(LineDecoder),
+}
+
+impl UdpHubReader {
+    /// Opens a hub log.
+    pub fn open(path: &Path, opts: &ReadOptions) -> Result<Self, InputError> {
+        Ok(Self {
+            path: path.to_path_buf(),
+            r: BufReader::new(open_file(path)?),
+            line_no: 0,
+            line: String::new(),
+            ports: Vec::new(),
+            conv: TritechPings::new(opts),
+            queue: VecDeque::new(),
+            headings: 0,
+            bad_lines: 0,
+            done: false,
+        })
+    }
+
+    fn take_line(&mut self) -> Result<bool, InputError> {
+        self.line.clear();
+        let n = self.r.read_line(&mut self.line).map_err(|e| {
+            InputError::at_line(&self.path, self.line_no + 1, format!("read failed: {e}"))
+        })?;
+        if n == 0 {
+            return Ok(false);
+        }
+        self.line_no += 1;
+        let fields: Vec<&str> = self.line.trim_end().splitn(4, ';').collect();
+        let parsed = (fields.len() == 4)
+            .then(|| parse_time(fields[0]))
+            .flatten()
+            .and_then(|t| {
+                let bytes: Option<Vec<u8>> = fields[3]
+                    .split_whitespace()
+                    .map(|h| u8::from_str_radix(h, 16).ok())
+                    .collect();
+                bytes.map(|b| (t, fields[2].to_string(), b))
+            });
+        let Some((t, port, bytes)) = parsed else {
+            if self.line_no == 1 {
+                return Err(InputError::at_line(
+                    &self.path,
+                    1,
+                    "expected \"YYYY.MM.DD hh.mm.ss.mmm;ip;port;hex bytes\"",
+                ));
+            }
+            self.bad_lines += 1;
+            return Ok(true);
+        };
+        let idx = match self.ports.iter().position(|(p, _)| *p == port) {
+            Some(i) => i,
+            None => {
+                let kind = if bytes.first() == Some(&b'$')
+                    || bytes
+                        .iter()
+                        .all(|b| b.is_ascii_graphic() || b.is_ascii_whitespace())
+                {
+                    Port::Text(LineDecoder::new())
+                } else {
+                    Port::Tritech(Framer::new())
+                };
+                self.ports.push((port, kind));
+                self.ports.len() - 1
+            }
+        };
+        match &mut self.ports[idx].1 {
+            Port::Tritech(f) => {
+                f.push(&bytes);
+                while let Some(p) = f.next_packet() {
+                    if let Some(e) = self.conv.event(&p, Some(t)) {
+                        self.queue.push_back(e);
+                    }
+                }
+            }
+            Port::Text(d) => {
+                let q = &mut self.queue;
+                let h = &mut self.headings;
+                let mut emit = |fix: crate::protocol::nmea::HeadingFix| {
+                    *h += 1;
+                    q.push_back(Event::Heading(Heading {
+                        time_s: t,
+                        degrees: fix.degrees,
+                    }));
+                };
+                d.push(&bytes, &mut emit);
+                d.finish(&mut emit); // one sentence per datagram
+            }
+        }
+        Ok(true)
+    }
+}
+
+impl Iterator for UdpHubReader {
+    type Item = Result<Event, InputError>;
+    fn next(&mut self) -> Option<Self::Item> {
+        loop {
+            if let Some(e) = self.queue.pop_front() {
+                return Some(Ok(e));
+            }
+            if self.done {
+                return None;
+            }
+            match self.take_line() {
+                Ok(true) => {}
+                Ok(false) => {
+                    self.done = true;
+                    for (_, p) in &mut self.ports {
+                        if let Port::Tritech(f) = p {
+                            while let Some(pk) = f.finish() {
+                                if let Some(e) = self.conv.event(&pk, None) {
+                                    self.queue.push_back(e);
+                                }
+                            }
+                        }
+                    }
+                }
+                Err(e) => {
+                    self.done = true;
+                    return Some(Err(e));
+                }
+            }
+        }
+    }
+}
+
+impl Recording for UdpHubReader {
+    fn format(&self) -> Format {
+        Format::UdpHub
+    }
+    fn stats(&self) -> ReadStats {
+        let mut s = self.conv.stats;
+        s.headings = self.headings;
+        for (_, p) in &self.ports {
+            match p {
+                Port::Tritech(f) => s.decode.add(&f.stats()),
+                Port::Text(d) => {
+                    let mut st = d.stats();
+                    st.frames = 0;
+                    s.decode.add(&st);
+                }
+            }
+        }
+        s.decode.bad_messages += self.bad_lines;
+        s
+    }
+    fn ping_offsets(&self) -> &[u64] {
+        &self.conv.offsets
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hub_times_are_utc_seconds() {
+        // 2017-11-02 08:58:46.814 UTC = 1509613126.814.
+        let t = parse_time("2017.11.02 08.58.46.814").expect("time");
+        assert!((t - 1_509_613_126.814).abs() < 1e-6);
+        assert_eq!(parse_time("nonsense"), None);
+    }
+}

@@ -1,0 +1,243 @@
+//! SeaNet Pro `.V4LOG` files.
+//!
+//! An 80-byte header ("SeaNetV4 Log File V1" padded to 32 bytes ending 0x1A; u32 version,
+//! regOffset, dataOffset, nScanLines, configOffset, extraOffset, indexOffset, checkOffset; f64
+//! open and close times as Delphi TDateTime), a REGEDIT4 settings text, then records
+//! `u16 record length (itself included), f64 time, packet bytes 7, 8, 10 … end−1`, then an index
+//! of u32 record offsets. The packet's `'@'`, both lengths, byte 9 and LF are rebuilt.
+
+use std::fs::File;
+use std::io::{BufReader, Read, Seek, SeekFrom};
+use std::path::{Path, PathBuf};
+
+use super::tritech_raw::TritechPings;
+use super::{Format, InputError, ReadOptions, ReadStats, Recording, open_file};
+use crate::protocol::tritech::{Packet, encode_packet, mt};
+use crate::source::Event;
+
+/// The magic at the start of the header.
+pub const MAGIC: &[u8] = b"SeaNetV4 Log File";
+/// Header length.
+pub const HEADER_LEN: u64 = 80;
+/// Days from the Delphi epoch (1899-12-30) to the Unix epoch.
+const DELPHI_UNIX_DAYS: f64 = 25569.0;
+
+/// Delphi TDateTime (days since 1899-12-30) to Unix seconds.
+pub fn delphi_to_unix(days: f64) -> f64 {
+    (days - DELPHI_UNIX_DAYS) * 86400.0
+}
+
+/// Unix seconds to Delphi TDateTime.
+pub fn unix_to_delphi(secs: f64) -> f64 {
+    secs / 86400.0 + DELPHI_UNIX_DAYS
+}
+
+/// The header fields.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Header {
+    /// Format version.
+    pub version: u32,
+    /// Offset of the first record.
+    pub data_offset: u32,
+    /// Number of scan lines.
+    pub scan_lines: u32,
+    /// Offset of the record index.
+    pub index_offset: u32,
+    /// Log opened (Unix s).
+    pub opened_s: f64,
+}
+
+/// Reader of a V4LOG.
+pub struct V4LogReader {
+    path: PathBuf,
+    file: BufReader<File>,
+    len: u64,
+    /// Record offsets still to read (from the index, or discovered sequentially).
+    index: Option<Vec<u32>>,
+    next_record: usize,
+    pos: u64,
+    end: u64,
+    conv: TritechPings,
+    skipped: u64,
+    bad_records: u64,
+    done: bool,
+}
+
+fn u32_at(b: &[u8], i: usize) -> u32 {
+    u32::from_le_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]])
+}
+
+impl V4LogReader {
+    /// Opens a V4LOG and reads its header and index.
+    pub fn open(path: &Path, opts: &ReadOptions) -> Result<Self, InputError> {
+        let file = open_file(path)?;
+        let len = file
+            .metadata()
+            .map(|m| m.len())
+            .map_err(|e| InputError::file(path, e.to_string()))?;
+        let mut file = BufReader::new(file);
+        let mut h = [0u8; HEADER_LEN as usize];
+        file.read_exact(&mut h).map_err(|_| {
+            InputError::at_byte(
+                path,
+                0,
+                "expected an 80-byte SeaNetV4 log header, found a shorter file",
+            )
+        })?;
+        if !h.starts_with(MAGIC) {
+            return Err(InputError::at_byte(
+                path,
+                0,
+                "expected \"SeaNetV4 Log File\"",
+            ));
+        }
+        let header = Header {
+            version: u32_at(&h, 32),
+            data_offset: u32_at(&h, 40),
+            scan_lines: u32_at(&h, 44),
+            index_offset: u32_at(&h, 56),
+            opened_s: delphi_to_unix(f64::from_le_bytes(h[64..72].try_into().unwrap_or([0; 8]))),
+        };
+        let data = u64::from(header.data_offset);
+        if data < HEADER_LEN || data > len {
+            return Err(InputError::at_byte(
+                path,
+                40,
+                format!("data offset {data} lies outside the file ({len} bytes)"),
+            ));
+        }
+        // The index, when it is where the header says and holds nScanLines offsets in the file.
+        let idx_off = u64::from(header.index_offset);
+        let n = u64::from(header.scan_lines);
+        let index = if idx_off >= data && idx_off + 4 * n <= len && n > 0 {
+            let mut raw = vec![0u8; (4 * n) as usize];
+            file.seek(SeekFrom::Start(idx_off))
+                .and_then(|_| file.read_exact(&mut raw))
+                .ok()
+                .and_then(|_| {
+                    let v: Vec<u32> = raw.chunks_exact(4).map(|c| u32_at(c, 0)).collect();
+                    let sane = v.windows(2).all(|w| w[0] < w[1])
+                        && v.iter()
+                            .all(|&o| u64::from(o) >= data && u64::from(o) < idx_off);
+                    sane.then_some(v)
+                })
+        } else {
+            None
+        };
+        let end = if idx_off >= data && idx_off <= len {
+            idx_off
+        } else {
+            len
+        };
+        file.seek(SeekFrom::Start(data))
+            .map_err(|e| InputError::at_byte(path, data, e.to_string()))?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            file,
+            len,
+            index,
+            next_record: 0,
+            pos: data,
+            end,
+            conv: TritechPings::new(opts),
+            skipped: 0,
+            bad_records: 0,
+            done: false,
+        })
+    }
+
+    /// Reads the record at `pos`: (time, packet) or why not.
+    fn record_at(&mut self, pos: u64) -> Result<(f64, Packet, u64), String> {
+        if pos + 12 > self.end {
+            return Err(
+                "expected a record (u16 length, f64 time, packet), found the end of the data"
+                    .into(),
+            );
+        }
+        self.file
+            .seek(SeekFrom::Start(pos))
+            .map_err(|e| e.to_string())?;
+        let mut head = [0u8; 10];
+        self.file.read_exact(&mut head).map_err(|e| e.to_string())?;
+        let rec_len = u64::from(u16::from_le_bytes([head[0], head[1]]));
+        if rec_len < 10 + 6 || pos + rec_len > self.end {
+            return Err(format!(
+                "record length {rec_len} does not fit the data section"
+            ));
+        }
+        let time = f64::from_le_bytes(head[2..10].try_into().unwrap_or([0; 8]));
+        let mut body = vec![0u8; (rec_len - 10) as usize];
+        self.file.read_exact(&mut body).map_err(|e| e.to_string())?;
+        // body = packet bytes 7, 8, 10 … end−1: rebuild '@', lengths, byte 9 and LF.
+        let (tx, rx, msg_type) = (body[0], body[1], body[2]);
+        let rest = &body[5..]; // after type, sequence, node
+        let count = if msg_type == mt::HEAD_DATA {
+            0
+        } else {
+            (rest.len() + 3).min(255) as u8
+        };
+        let bytes = encode_packet(tx, rx, count, msg_type, body[3], body[4], rest);
+        Ok((delphi_to_unix(time), Packet { offset: pos, bytes }, rec_len))
+    }
+}
+
+impl Iterator for V4LogReader {
+    type Item = Result<Event, InputError>;
+    fn next(&mut self) -> Option<Self::Item> {
+        while !self.done {
+            let pos = match &self.index {
+                Some(ix) => match ix.get(self.next_record) {
+                    Some(&o) => u64::from(o),
+                    None => {
+                        self.done = true;
+                        break;
+                    }
+                },
+                None => self.pos,
+            };
+            if self.index.is_none() && pos >= self.end {
+                self.done = true;
+                break;
+            }
+            self.next_record += 1;
+            match self.record_at(pos) {
+                Ok((t, p, rec_len)) => {
+                    self.pos = pos + rec_len;
+                    if let Some(e) = self.conv.event(&p, Some(t)) {
+                        return Some(Ok(e));
+                    }
+                }
+                Err(what) => {
+                    if self.index.is_some() {
+                        // The index lets us step over a damaged record.
+                        self.bad_records += 1;
+                        continue;
+                    }
+                    self.done = true;
+                    if self.conv.stats.pings == 0 {
+                        return Some(Err(InputError::at_byte(&self.path, pos, what)));
+                    }
+                    // A truncated tail: count what is left as skipped.
+                    self.skipped += self.len.min(self.end).saturating_sub(pos);
+                }
+            }
+        }
+        None
+    }
+}
+
+impl Recording for V4LogReader {
+    fn format(&self) -> Format {
+        Format::V4log
+    }
+    fn stats(&self) -> ReadStats {
+        let mut s = self.conv.stats;
+        s.decode.frames = s.pings;
+        s.decode.bytes_skipped += self.skipped;
+        s.decode.bad_messages += self.bad_records;
+        s
+    }
+    fn ping_offsets(&self) -> &[u64] {
+        &self.conv.offsets
+    }
+}
