@@ -1,0 +1,44 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+use sonarwall::source::file::{self, ReadOptions, ReadStats};
+use sonarwall::source::{Event, Heading, Ping};
+
+/// `../shared/data`, or `None` with a note on stderr when this checkout has no copy of it.
+pub fn shared_data() -> Option<PathBuf> {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
+    if p.is_dir() {
+        Some(p)
+    } else {
+        eprintln!("SKIPPED: ../shared/data is absent, so the real recordings cannot be checked here");
+        None
+    }
+}
+
+/// Reads a whole recording: pings, headings and the reader's counters.
+pub fn read_all(path: &Path) -> (Vec<Ping>, Vec<Heading>, ReadStats) {
+    let mut rec = file::open(path, None, &ReadOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    let (mut pings, mut headings) = (Vec::new(), Vec::new());
+    for ev in &mut *rec {
+        match ev.unwrap_or_else(|e| panic!("{e}")) {
+            Event::Ping(p) => pings.push(p),
+            Event::Heading(h) => headings.push(h),
+        }
+    }
+    (pings, headings, rec.stats())
+}
+
+/// A fresh, empty directory under the system temp dir for one test.
+pub fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sonarwall-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap_or_else(|e| panic!("{}: {e}", d.display()));
+    d
+}
+
+/// Signed head angle in (−180, 180].
+pub fn signed(a: f64) -> f64 {
+    sonarwall::engine::angle::wrap180(a)
+}

@@ -1,0 +1,147 @@
+//! Every recording in ../shared/data decodes with the counts and field values its README states
+//! and with values checked by hand (independently, from the raw bytes).
+
+mod common;
+
+use common::{read_all, shared_data, signed};
+use sonarwall::protocol::tritech::{Framer, HeadData};
+use sonarwall::report::dump;
+use sonarwall::report::extract::{Every, extract_recording};
+use sonarwall::source::file::{self, Format, ReadOptions};
+
+#[test]
+fn v4log_gives_468_pings_of_642_bins_within_45_degrees_of_ahead() {
+    let Some(d) = shared_data() else { return };
+    let path = d.join("tritech_seanet_90deg_target_moving_in.V4LOG");
+    assert_eq!(file::detect(&path).ok(), Some(Format::V4log));
+    let (pings, _, stats) = read_all(&path);
+    assert_eq!(pings.len(), 468);
+    assert_eq!(stats.decode.bytes_skipped, 0);
+    for p in &pings {
+        assert_eq!(p.intensities.len(), 642);
+        // Limits 2400–4000 are ±45°; the head overshoots them by up to one 3.6° step.
+        assert!(signed(p.head_angle_deg).abs() <= 45.0 + 3.6 + 1e-9, "{}", p.head_angle_deg);
+        // ADInterval 33: 33 × 640 ns × 1500 / 2.
+        assert!((p.bin_length_m - 0.01584).abs() < 1e-12);
+        assert_eq!(p.device.range_m, Some(10.0));
+        assert_eq!(p.device.step_deg, Some(3.6)); // step 64
+    }
+    let widest = pings.iter().map(|p| signed(p.head_angle_deg).abs()).fold(0.0, f64::max);
+    assert!(widest >= 45.0, "the sweep reaches its limits: {widest}");
+    // Recorded 2005-05-22 14:53:19–14:54:05 (the log's clock, read as UTC).
+    let (t0, t1) = (pings[0].time_s, pings[467].time_s);
+    assert!((1_116_773_599.0..1_116_773_600.0).contains(&t0), "{t0}");
+    assert!(t1 <= 1_116_773_646.0 && t1 > t0);
+    // First ping, checked from the raw bytes: bearing 3328 with HdCtrl 0x230D (invert set), so
+    // (3328 − 3200) × 360/6400 = 7.2° mirrored to 352.8°; bins sum 16553, max 170 at bin 11.
+    assert_eq!(dump::row(0, &pings[0], t0), "0,0.000,352.800,0.01584,642,16553,170,11");
+}
+
+#[test]
+fn serial_capture_gives_765_pings_and_reports_both_cut_ends() {
+    let Some(d) = shared_data() else { return };
+    let path = d.join("tritech_udphub_2017-11-02_port4002_serial.bin");
+    assert_eq!(file::detect(&path).ok(), Some(Format::Tritech));
+    let (pings, _, stats) = read_all(&path);
+    assert_eq!(pings.len(), 765);
+    assert_eq!(stats.decode.bytes_skipped, 24 + 29, "24 bytes of a cut packet first, 29 last");
+    for p in &pings {
+        assert_eq!(p.intensities.len(), 794);
+        assert!((p.bin_length_m - 133.0 * 640e-9 * 750.0).abs() < 1e-12);
+        assert_eq!(p.device.range_m, Some(50.0));
+        // Sector 1778–4622: ±79.99° about ahead.
+        assert!(signed(p.head_angle_deg).abs() <= 80.0, "{}", p.head_angle_deg);
+    }
+    // HdCtrl alternates 0x238D / 0x2389 as the scan direction flips.
+    let bytes = std::fs::read(&path).expect("read");
+    let mut f = Framer::new();
+    f.push(&bytes);
+    let ctrls: std::collections::BTreeSet<u16> =
+        std::iter::from_fn(|| f.next_packet()).filter_map(|p| HeadData::decode(&p).ok()).map(|h| h.hd_ctrl).collect();
+    assert_eq!(ctrls.into_iter().collect::<Vec<_>>(), vec![0x2389, 0x238D]);
+    // First ping by hand: bearing 3118 → −4.6125° mirrored → 4.613°; sum 22466, max 84 at 38.
+    assert_eq!(dump::row(0, &pings[0], 0.0), "0,0.000,4.613,0.06384,794,22466,84,38");
+}
+
+#[test]
+fn ping360_streams_give_99_and_101_pings() {
+    let Some(d) = shared_data() else { return };
+    for (name, n, period, lo, hi) in [
+        ("ping360_tank_A_reencoded.pingstream", 99, 88.0, 201.0, 251.0),
+        ("ping360_tank_B_reencoded.pingstream", 101, 90.0, 150.0, 250.0),
+    ] {
+        let path = d.join(name);
+        assert_eq!(file::detect(&path).ok(), Some(Format::Ping), "{name}");
+        let (pings, _, stats) = read_all(&path);
+        assert_eq!(pings.len(), n, "{name}");
+        assert_eq!(stats.decode.checksum_errors, 0);
+        for p in &pings {
+            assert_eq!(p.intensities.len(), 1200);
+            assert!((p.bin_length_m - 1500.0 * period * 25e-9 / 2.0).abs() < 1e-12);
+            let grad = p.head_angle_deg / 0.9;
+            assert!(grad >= lo - 1e-6 && grad <= hi + 1e-6, "{name}: {grad}");
+        }
+    }
+    // Tank B, first message by hand: angle 150 gradians = 135°, sum 81326, max 255 at sample 5.
+    let (b, _, _) = read_all(&d.join("ping360_tank_B_reencoded.pingstream"));
+    assert_eq!(dump::row(0, &b[0], 0.0), "0,0.000,135.000,0.00169,1200,81326,255,5");
+}
+
+#[test]
+fn ping_viewer_log_gives_the_same_99_pings_with_its_time_stamps() {
+    let Some(d) = shared_data() else { return };
+    let path = d.join("ping360_tank_A_reconstructed_pingviewer.bin");
+    assert_eq!(file::detect(&path).ok(), Some(Format::PingViewer));
+    let (pv, _, _) = read_all(&path);
+    let (raw, _, _) = read_all(&d.join("ping360_tank_A_reencoded.pingstream"));
+    assert_eq!(pv.len(), 99);
+    for (a, b) in pv.iter().zip(&raw) {
+        assert_eq!(a.intensities, b.intensities);
+        assert_eq!(a.head_angle_deg, b.head_angle_deg);
+    }
+    // The first logged time stamp is "00:00:02.103".
+    assert!((pv[0].time_s - 2.103).abs() < 1e-9);
+    assert!(pv.windows(2).all(|w| w[1].time_s >= w[0].time_s));
+}
+
+#[test]
+fn udp_hub_log_pairs_the_tritech_stream_with_its_navigation_headings() {
+    let Some(d) = shared_data() else { return };
+    let path = d.join("tritech_udphub_2017-11-02.csv");
+    assert_eq!(file::detect(&path).ok(), Some(Format::UdpHub));
+    let (pings, headings, stats) = read_all(&path);
+    assert_eq!(pings.len(), 765);
+    assert_eq!(headings.len(), 588);
+    assert_eq!(stats.decode.bytes_skipped, 24 + 29);
+    assert_eq!(headings[0].degrees, 72.4);
+    // 2017-11-02 08:58:46.814 UTC, the first navigation line.
+    assert!((headings[0].time_s - 1_509_613_126.814).abs() < 1e-6);
+    let (serial, _, _) = read_all(&d.join("tritech_udphub_2017-11-02_port4002_serial.bin"));
+    for (a, b) in pings.iter().zip(&serial) {
+        assert_eq!(a.intensities, b.intensities);
+    }
+}
+
+#[test]
+fn extract_runs_on_every_recording() {
+    let Some(d) = shared_data() else { return };
+    for name in [
+        "tritech_seanet_90deg_target_moving_in.V4LOG",
+        "tritech_udphub_2017-11-02_port4002_serial.bin",
+        "tritech_udphub_2017-11-02.csv",
+        "ping360_tank_A_reencoded.pingstream",
+        "ping360_tank_B_reencoded.pingstream",
+        "ping360_tank_A_reconstructed_pingviewer.bin",
+    ] {
+        let mut rec = file::open(&d.join(name), None, &ReadOptions::default()).expect("opens");
+        let mut out = Vec::new();
+        let s = extract_recording(rec.as_mut(), Default::default(), Every::Scan, &mut out).unwrap_or_else(|_| panic!("{name}"));
+        let text = String::from_utf8(out).expect("utf8");
+        let lines: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).expect("json")).collect();
+        assert!(!lines.is_empty(), "{name}");
+        assert_eq!(lines.len() as u64, s.lines);
+        for l in &lines {
+            assert!(l["walls"].is_array() && l.get("target").is_some() && l["time_s"].is_number(), "{name}: {l}");
+        }
+    }
+}
