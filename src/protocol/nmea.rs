@@ -56,7 +56,8 @@ pub fn parse(line: &str) -> Result<HeadingFix, NmeaError> {
     let kind = if tag == "ROV" {
         "ROV"
     } else if tag.len() == 5 {
-        match &tag[2..] {
+        // get(): a 5-byte tag of arbitrary bytes may split a UTF-8 character.
+        match tag.get(2..).unwrap_or("") {
             "HDT" => "HDT",
             "HDG" => "HDG",
             "HDM" => "HDM",

@@ -1,0 +1,50 @@
+//! A Girona-format dataset written by the test (known walls, the vehicle yawing during the scan)
+//! read back and extracted: every wall within 0.15 m and 3°.
+
+mod common;
+
+use common::temp_dir;
+use sonarwall::engine::angle::bearing_diff;
+use sonarwall::report::extract::{Every, extract_recording};
+use sonarwall::source::file::{self, ReadOptions, write};
+use sonarwall::source::sim::{EchoModel, Scene, Simulator};
+use sonarwall::source::{Event, Heading, Ping};
+
+#[test]
+fn extract_recovers_the_walls_of_a_girona_scene() {
+    let mut scene = Scene::rectangular_pool();
+    scene.heading_deg = 300.0;
+    scene.turn_rate_dps = 6.0; // yawing 60° per revolution
+    scene.duration_s = 25.0;
+    let truth = scene.truth(0.0);
+    let (mut pings, mut headings): (Vec<Ping>, Vec<Heading>) = (Vec::new(), Vec::new());
+    for ev in Simulator::new(scene, EchoModel::default(), 3) {
+        match ev {
+            Event::Ping(mut p) => {
+                p.time_s += 1_200_000_000.0;
+                pings.push(p);
+            }
+            Event::Heading(mut h) => {
+                h.time_s += 1_200_000_000.0;
+                h.degrees += 720.0; // the MTi's yaw is not wrapped
+                headings.push(h);
+            }
+        }
+    }
+    let dir = temp_dir("girona-scene");
+    let is = write::girona(&dir, "sim_", &pings, &headings).expect("write");
+    let mut rec = file::open(&is, None, &ReadOptions::default()).expect("opens as Girona");
+    let mut out = Vec::new();
+    extract_recording(rec.as_mut(), Default::default(), Every::Scan, &mut out).expect("extract");
+    let last: serde_json::Value =
+        serde_json::from_str(String::from_utf8(out).expect("utf8").lines().last().expect("a line")).expect("json");
+    let walls = last["walls"].as_array().expect("walls");
+    for t in &truth {
+        let hit = walls.iter().any(|w| {
+            let (rho, alpha) = (w["rho_m"].as_f64().unwrap_or(f64::NAN), w["alpha_deg"].as_f64().unwrap_or(f64::NAN));
+            (rho - t.line.rho_m).abs() <= 0.15 && bearing_diff(alpha, t.line.alpha_deg) <= 3.0
+        });
+        assert!(hit, "wall {:?} not found in {walls:?}", t.line);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
