@@ -88,6 +88,9 @@ enum Command {
         every: EveryArg,
         #[command(flatten)]
         input: InputArgs,
+        /// Print this process's peak resident memory on stderr at the end (Linux).
+        #[arg(long, hide = true)]
+        report_peak_rss: bool,
     },
     /// Print one CSV row per ping of a recording.
     Dump {
@@ -102,11 +105,15 @@ enum Command {
         #[arg(value_enum, default_value = "default")]
         preset: Preset,
     },
-    /// Time the engine on simulated scans of several sizes.
+    /// Time the engine on simulated scans of several sizes, and decoding; with --rss, measure
+    /// the memory `extract` needs for a 100 MB recording.
     Bench {
         /// Re-extractions per size.
         #[arg(long, default_value_t = 30)]
         reps: usize,
+        /// Also write a 100 MB raw Tritech log to the temp dir and report extract's peak RSS.
+        #[arg(long)]
+        rss: bool,
     },
 }
 
@@ -119,7 +126,14 @@ fn main() -> ExitCode {
             params,
             every,
             input,
-        }) => extract(file, params, every, Some(input)),
+            report_peak_rss,
+        }) => {
+            let r = extract(file, params, every, Some(input));
+            if report_peak_rss && let Some(kb) = sonarwall::perf::peak_rss_kb() {
+                eprintln!("peak RSS {kb} kB");
+            }
+            r
+        }
         Some(Command::Dump { file, input }) => run_dump(file, &input),
         Some(Command::Params { preset }) => {
             let p = match preset {
@@ -129,7 +143,7 @@ fn main() -> ExitCode {
             print!("{}", p.to_toml());
             Ok(())
         }
-        Some(Command::Bench { reps }) => bench(reps),
+        Some(Command::Bench { reps, rss }) => bench(reps, rss),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -256,7 +270,16 @@ fn run_dump(path: PathBuf, input: &InputArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-fn bench(reps: usize) -> Result<(), Failure> {
+fn bench(reps: usize, rss: bool) -> Result<(), Failure> {
+    let capture = sonarwall::perf::tritech_capture(64 << 20);
+    println!(
+        "raw Tritech decoding: {:.0} MB/s (64 MB, best of 3)",
+        sonarwall::perf::tritech_decode_mb_s(&capture, 3)
+    );
+    drop(capture);
+    if rss {
+        bench_rss()?;
+    }
     println!(
         "{:>6} {:>6} {:>6} {:>12} {:>12} {:>14} {:>10} {:>10} {:>10} {:>10}",
         "slots",
@@ -294,5 +317,41 @@ fn bench(reps: usize) -> Result<(), Failure> {
             ms(r.stages[3]),
         );
     }
+    Ok(())
+}
+
+/// Writes a 100 MB raw Tritech log, runs `extract` on it as a child process and prints its
+/// peak resident memory.
+fn bench_rss() -> Result<(), Failure> {
+    let path = std::env::temp_dir().join(format!("sonarwall-rss-{}.tritech", std::process::id()));
+    let fail = |e: std::io::Error| Failure::Input(format!("{}: {e}", path.display()));
+    {
+        let mut f = BufWriter::new(std::fs::File::create(&path).map_err(fail)?);
+        let chunk = sonarwall::perf::tritech_capture(10 << 20);
+        while f.get_ref().metadata().map(|m| m.len()).unwrap_or(0) < 100_000_000 {
+            f.write_all(&chunk).map_err(fail)?;
+            f.flush().map_err(fail)?;
+        }
+    }
+    let exe = std::env::current_exe().map_err(fail)?;
+    let t = std::time::Instant::now();
+    let out = std::process::Command::new(exe)
+        .args(["extract", "--report-peak-rss"])
+        .arg(&path)
+        .stdout(std::process::Stdio::null())
+        .output()
+        .map_err(fail)?;
+    let size = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+    let _ = std::fs::remove_file(&path);
+    let err = String::from_utf8_lossy(&out.stderr);
+    let rss = err
+        .lines()
+        .find_map(|l| l.strip_prefix("peak RSS "))
+        .unwrap_or("unknown");
+    println!(
+        "extract on a {:.0} MB raw Tritech log: peak RSS {rss}, {:.1} s",
+        size as f64 / 1e6,
+        t.elapsed().as_secs_f64()
+    );
     Ok(())
 }

@@ -36,12 +36,21 @@ fn extract_recovers_the_walls_of_a_girona_scene() {
     let mut rec = file::open(&is, None, &ReadOptions::default()).expect("opens as Girona");
     let mut out = Vec::new();
     extract_recording(rec.as_mut(), Default::default(), Every::Scan, &mut out).expect("extract");
-    let last: serde_json::Value =
-        serde_json::from_str(String::from_utf8(out).expect("utf8").lines().last().expect("a line")).expect("json");
+    let last: serde_json::Value = serde_json::from_str(
+        String::from_utf8(out)
+            .expect("utf8")
+            .lines()
+            .last()
+            .expect("a line"),
+    )
+    .expect("json");
     let walls = last["walls"].as_array().expect("walls");
     for t in &truth {
         let hit = walls.iter().any(|w| {
-            let (rho, alpha) = (w["rho_m"].as_f64().unwrap_or(f64::NAN), w["alpha_deg"].as_f64().unwrap_or(f64::NAN));
+            let (rho, alpha) = (
+                w["rho_m"].as_f64().unwrap_or(f64::NAN),
+                w["alpha_deg"].as_f64().unwrap_or(f64::NAN),
+            );
             (rho - t.line.rho_m).abs() <= 0.15 && bearing_diff(alpha, t.line.alpha_deg) <= 3.0
         });
         assert!(hit, "wall {:?} not found in {walls:?}", t.line);

@@ -20,13 +20,20 @@ fn v4log_gives_468_pings_of_642_bins_within_45_degrees_of_ahead() {
     for p in &pings {
         assert_eq!(p.intensities.len(), 642);
         // Limits 2400–4000 are ±45°; the head overshoots them by up to one 3.6° step.
-        assert!(signed(p.head_angle_deg).abs() <= 45.0 + 3.6 + 1e-9, "{}", p.head_angle_deg);
+        assert!(
+            signed(p.head_angle_deg).abs() <= 45.0 + 3.6 + 1e-9,
+            "{}",
+            p.head_angle_deg
+        );
         // ADInterval 33: 33 × 640 ns × 1500 / 2.
         assert!((p.bin_length_m - 0.01584).abs() < 1e-12);
         assert_eq!(p.device.range_m, Some(10.0));
         assert_eq!(p.device.step_deg, Some(3.6)); // step 64
     }
-    let widest = pings.iter().map(|p| signed(p.head_angle_deg).abs()).fold(0.0, f64::max);
+    let widest = pings
+        .iter()
+        .map(|p| signed(p.head_angle_deg).abs())
+        .fold(0.0, f64::max);
     assert!(widest >= 45.0, "the sweep reaches its limits: {widest}");
     // Recorded 2005-05-22 14:53:19–14:54:05 (the log's clock, read as UTC).
     let (t0, t1) = (pings[0].time_s, pings[467].time_s);
@@ -34,7 +41,10 @@ fn v4log_gives_468_pings_of_642_bins_within_45_degrees_of_ahead() {
     assert!(t1 <= 1_116_773_646.0 && t1 > t0);
     // First ping, checked from the raw bytes: bearing 3328 with HdCtrl 0x230D (invert set), so
     // (3328 − 3200) × 360/6400 = 7.2° mirrored to 352.8°; bins sum 16553, max 170 at bin 11.
-    assert_eq!(dump::row(0, &pings[0], t0), "0,0.000,352.800,0.01584,642,16553,170,11");
+    assert_eq!(
+        dump::row(0, &pings[0], t0),
+        "0,0.000,352.800,0.01584,642,16553,170,11"
+    );
 }
 
 #[test]
@@ -44,31 +54,56 @@ fn serial_capture_gives_765_pings_and_reports_both_cut_ends() {
     assert_eq!(file::detect(&path).ok(), Some(Format::Tritech));
     let (pings, _, stats) = read_all(&path);
     assert_eq!(pings.len(), 765);
-    assert_eq!(stats.decode.bytes_skipped, 24 + 29, "24 bytes of a cut packet first, 29 last");
+    assert_eq!(
+        stats.decode.bytes_skipped,
+        24 + 29,
+        "24 bytes of a cut packet first, 29 last"
+    );
     for p in &pings {
         assert_eq!(p.intensities.len(), 794);
         assert!((p.bin_length_m - 133.0 * 640e-9 * 750.0).abs() < 1e-12);
         assert_eq!(p.device.range_m, Some(50.0));
         // Sector 1778–4622: ±79.99° about ahead.
-        assert!(signed(p.head_angle_deg).abs() <= 80.0, "{}", p.head_angle_deg);
+        assert!(
+            signed(p.head_angle_deg).abs() <= 80.0,
+            "{}",
+            p.head_angle_deg
+        );
     }
     // HdCtrl alternates 0x238D / 0x2389 as the scan direction flips.
     let bytes = std::fs::read(&path).expect("read");
     let mut f = Framer::new();
     f.push(&bytes);
-    let ctrls: std::collections::BTreeSet<u16> =
-        std::iter::from_fn(|| f.next_packet()).filter_map(|p| HeadData::decode(&p).ok()).map(|h| h.hd_ctrl).collect();
+    let ctrls: std::collections::BTreeSet<u16> = std::iter::from_fn(|| f.next_packet())
+        .filter_map(|p| HeadData::decode(&p).ok())
+        .map(|h| h.hd_ctrl)
+        .collect();
     assert_eq!(ctrls.into_iter().collect::<Vec<_>>(), vec![0x2389, 0x238D]);
     // First ping by hand: bearing 3118 → −4.6125° mirrored → 4.613°; sum 22466, max 84 at 38.
-    assert_eq!(dump::row(0, &pings[0], 0.0), "0,0.000,4.613,0.06384,794,22466,84,38");
+    assert_eq!(
+        dump::row(0, &pings[0], 0.0),
+        "0,0.000,4.613,0.06384,794,22466,84,38"
+    );
 }
 
 #[test]
 fn ping360_streams_give_99_and_101_pings() {
     let Some(d) = shared_data() else { return };
     for (name, n, period, lo, hi) in [
-        ("ping360_tank_A_reencoded.pingstream", 99, 88.0, 201.0, 251.0),
-        ("ping360_tank_B_reencoded.pingstream", 101, 90.0, 150.0, 250.0),
+        (
+            "ping360_tank_A_reencoded.pingstream",
+            99,
+            88.0,
+            201.0,
+            251.0,
+        ),
+        (
+            "ping360_tank_B_reencoded.pingstream",
+            101,
+            90.0,
+            150.0,
+            250.0,
+        ),
     ] {
         let path = d.join(name);
         assert_eq!(file::detect(&path).ok(), Some(Format::Ping), "{name}");
@@ -84,7 +119,10 @@ fn ping360_streams_give_99_and_101_pings() {
     }
     // Tank B, first message by hand: angle 150 gradians = 135°, sum 81326, max 255 at sample 5.
     let (b, _, _) = read_all(&d.join("ping360_tank_B_reencoded.pingstream"));
-    assert_eq!(dump::row(0, &b[0], 0.0), "0,0.000,135.000,0.00169,1200,81326,255,5");
+    assert_eq!(
+        dump::row(0, &b[0], 0.0),
+        "0,0.000,135.000,0.00169,1200,81326,255,5"
+    );
 }
 
 #[test]
@@ -135,13 +173,20 @@ fn extract_runs_on_every_recording() {
     ] {
         let mut rec = file::open(&d.join(name), None, &ReadOptions::default()).expect("opens");
         let mut out = Vec::new();
-        let s = extract_recording(rec.as_mut(), Default::default(), Every::Scan, &mut out).unwrap_or_else(|_| panic!("{name}"));
+        let s = extract_recording(rec.as_mut(), Default::default(), Every::Scan, &mut out)
+            .unwrap_or_else(|_| panic!("{name}"));
         let text = String::from_utf8(out).expect("utf8");
-        let lines: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).expect("json")).collect();
+        let lines: Vec<serde_json::Value> = text
+            .lines()
+            .map(|l| serde_json::from_str(l).expect("json"))
+            .collect();
         assert!(!lines.is_empty(), "{name}");
         assert_eq!(lines.len() as u64, s.lines);
         for l in &lines {
-            assert!(l["walls"].is_array() && l.get("target").is_some() && l["time_s"].is_number(), "{name}: {l}");
+            assert!(
+                l["walls"].is_array() && l.get("target").is_some() && l["time_s"].is_number(),
+                "{name}: {l}"
+            );
         }
     }
 }

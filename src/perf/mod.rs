@@ -112,3 +112,55 @@ pub fn measure(slots: usize, bins: usize, reps: usize) -> BenchRow {
         stages: stages.map(|mut v| percentile(&mut v, 0.5)),
     }
 }
+
+/// A raw Tritech capture of about `bytes` bytes: 794-bin scan lines like the offshore capture.
+pub fn tritech_capture(bytes: usize) -> Vec<u8> {
+    use crate::protocol::tritech::HeadData;
+    let pings = scan_pings(200, 794);
+    let mut out = Vec::with_capacity(bytes + 1000);
+    let mut i = 0;
+    while out.len() < bytes {
+        let (p, _) = &pings[i % pings.len()];
+        out.extend_from_slice(&HeadData::from_ping(p, 1500.0).encode());
+        i += 1;
+    }
+    out
+}
+
+/// Frames, decodes and converts every scan line of a raw Tritech capture into pings, as the
+/// readers do; returns the number of pings.
+pub fn decode_tritech(bytes: &[u8]) -> usize {
+    use crate::protocol::tritech::{Framer, HeadData, PingOptions};
+    let mut f = Framer::new();
+    let opts = PingOptions::default();
+    let mut n = 0;
+    for chunk in bytes.chunks(1 << 16) {
+        f.push(chunk);
+        while let Some(p) = f.next_packet() {
+            if let Ok(h) = HeadData::decode(&p) {
+                let ping = h.to_ping(0.0, &opts);
+                n += usize::from(!ping.intensities.is_empty());
+            }
+        }
+    }
+    n
+}
+
+/// Decoding throughput of raw Tritech bytes (MB/s, 1 MB = 10⁶ bytes), best of `reps` passes.
+pub fn tritech_decode_mb_s(bytes: &[u8], reps: usize) -> f64 {
+    let mut best = f64::INFINITY;
+    for _ in 0..reps.max(1) {
+        let t = Instant::now();
+        std::hint::black_box(decode_tritech(bytes));
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    bytes.len() as f64 / best / 1e6
+}
+
+/// Peak resident set size of this process (kB), from /proc (Linux); `None` elsewhere.
+pub fn peak_rss_kb() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    s.lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+}

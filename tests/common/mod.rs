@@ -12,7 +12,9 @@ pub fn shared_data() -> Option<PathBuf> {
     if p.is_dir() {
         Some(p)
     } else {
-        eprintln!("SKIPPED: ../shared/data is absent, so the real recordings cannot be checked here");
+        eprintln!(
+            "SKIPPED: ../shared/data is absent, so the real recordings cannot be checked here"
+        );
         None
     }
 }

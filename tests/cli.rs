@@ -1,0 +1,138 @@
+//! The command-line contract: outputs, exit codes and error messages naming file and place.
+
+mod common;
+
+use std::process::Command;
+
+fn run(args: &[&str]) -> (i32, String, String) {
+    let o = Command::new(env!("CARGO_BIN_EXE_sonarwall"))
+        .args(args)
+        .output()
+        .expect("runs");
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn bad_usage_exits_2() {
+    let (code, _, err) = run(&["dump", "--no-such-flag", "x"]);
+    assert_eq!(code, 2, "{err}");
+    let (code, _, _) = run(&["frobnicate"]);
+    assert_eq!(code, 2);
+    let (code, _, err) = run(&["dump", "x", "--sound-speed", "5"]);
+    assert_eq!(code, 2, "{err}");
+}
+
+#[test]
+fn unreadable_inputs_exit_1_naming_file_and_place() {
+    let dir = common::temp_dir("cli-errors");
+    let garbage = dir.join("garbage.dat");
+    std::fs::write(&garbage, b"hello, this is not sonar data at all").expect("write");
+    let (code, out, err) = run(&["dump", garbage.to_str().expect("utf8")]);
+    assert_eq!(code, 1);
+    assert!(out.is_empty());
+    assert!(
+        err.starts_with(&format!(
+            "sonarwall: {}: byte 0: not a recognised recording",
+            garbage.display()
+        )),
+        "{err}"
+    );
+
+    let short = dir.join("short.V4LOG");
+    std::fs::write(&short, b"SeaNetV4 Log File V1 but cut").expect("write");
+    let (code, _, err) = run(&["dump", short.to_str().expect("utf8")]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("short.V4LOG: byte 0: expected an 80-byte SeaNetV4 log header"),
+        "{err}"
+    );
+
+    let mut header = b"SeaNetV4 Log File V1           \x1a".to_vec();
+    header.resize(80, 0);
+    header[40..44].copy_from_slice(&1_000_000u32.to_le_bytes());
+    let bad = dir.join("bad_offset.V4LOG");
+    std::fs::write(&bad, &header).expect("write");
+    let (code, _, err) = run(&["extract", bad.to_str().expect("utf8")]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains(
+            "bad_offset.V4LOG: byte 40: data offset 1000000 lies outside the file (80 bytes)"
+        ),
+        "{err}"
+    );
+
+    let (code, _, err) = run(&["dump", dir.join("missing.bin").to_str().expect("utf8")]);
+    assert_eq!(code, 1);
+    assert!(err.contains("missing.bin: cannot open"), "{err}");
+
+    let is = dir.join("dive_IS.log");
+    std::fs::write(&is, "% comment\n1.0 2 0.5 1 2 3\n").expect("write");
+    let (code, _, err) = run(&["dump", is.to_str().expect("utf8")]);
+    assert_eq!(code, 1);
+    assert!(err.contains("dive_SETUP.log: cannot open"), "{err}");
+    std::fs::write(dir.join("dive_SETUP.log"), "20 0.1 0.0314\n").expect("write");
+    std::fs::write(&is, "% comment\nnot numbers here\n").expect("write");
+    let (code, _, err) = run(&["dump", is.to_str().expect("utf8")]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("dive_IS.log: line 2: expected \"unix_time sensor_time_ms head_angle_rad"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn dump_prints_the_contract_csv_and_a_summary() {
+    let Some(d) = common::shared_data() else {
+        return;
+    };
+    let path = d.join("tritech_udphub_2017-11-02_port4002_serial.bin");
+    let (code, out, err) = run(&["dump", path.to_str().expect("utf8")]);
+    assert_eq!(code, 0, "{err}");
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(
+        lines[0],
+        "index,time_s,angle_deg,bin_length_m,n_bins,sum,max,argmax"
+    );
+    assert_eq!(lines.len(), 766);
+    assert!(
+        err.contains("pings 765")
+            && err.contains("bytes skipped 53")
+            && err.contains("checksum errors 0"),
+        "{err}"
+    );
+}
+
+#[test]
+fn extract_without_arguments_runs_the_built_in_scan() {
+    let (code, out, err) = run(&["extract", "--every", "scan"]);
+    assert_eq!(code, 0, "{err}");
+    let lines: Vec<serde_json::Value> = out
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("json"))
+        .collect();
+    assert!(lines.len() >= 2);
+    let last = lines.last().expect("a line");
+    for key in ["time_s", "ping", "heading_deg", "walls", "target"] {
+        assert!(last.get(key).is_some(), "{key} missing in {last}");
+    }
+    let w = &last["walls"][0];
+    for key in [
+        "rho_m",
+        "alpha_deg",
+        "points",
+        "rms_m",
+        "start_deg",
+        "end_deg",
+    ] {
+        assert!(w.get(key).is_some(), "{key} missing in {w}");
+    }
+    let t = &last["target"];
+    for key in ["rho_m", "alpha_deg", "alpha_robot_deg"] {
+        assert!(t.get(key).is_some(), "{key} missing in {t}");
+    }
+}
