@@ -13,8 +13,9 @@ use sonarwall::source::{Event, Heading, Ping};
 #[test]
 fn extract_recovers_the_walls_of_a_girona_scene() {
     let mut scene = Scene::rectangular_pool();
-    scene.heading_deg = 300.0;
-    scene.turn_rate_dps = 6.0; // yawing 60° per revolution
+    // Yawing 6°/s: 60° per revolution.
+    scene.trajectory[0].heading_deg = 300.0;
+    scene.trajectory[1].heading_deg = 300.0 + 6.0 * scene.trajectory[1].t_s;
     scene.duration_s = 25.0;
     let truth = scene.truth(0.0);
     let (mut pings, mut headings): (Vec<Ping>, Vec<Heading>) = (Vec::new(), Vec::new());

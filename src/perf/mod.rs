@@ -11,11 +11,11 @@ use crate::source::{Event, Ping};
 /// over 10 m, with the vehicle turning slowly.
 pub fn scan_pings(slots: usize, bins: usize) -> Vec<(Ping, f64)> {
     let mut scene = Scene::rectangular_pool();
-    scene.step_deg = 360.0 / slots as f64;
-    scene.bins = bins;
-    scene.bin_length_m = 10.0 / bins as f64;
-    scene.ping_rate_hz = slots as f64 / 10.0;
-    scene.turn_rate_dps = 1.0;
+    scene.sonar.step_deg = 360.0 / slots as f64;
+    scene.sonar.bins = bins;
+    scene.sonar.range_m = 10.0;
+    scene.sonar.ping_rate_hz = slots as f64 / 10.0;
+    scene.trajectory[1].heading_deg = scene.trajectory[0].heading_deg + 30.0; // 1°/s
     scene.duration_s = 10.0 * (slots as f64 - 0.5) / slots as f64;
     let mut heading = 0.0;
     let mut out = Vec::with_capacity(slots);

@@ -1,81 +1,91 @@
-//! The ping model: what one beam's profile looks like for a wall at a given range and incidence.
+//! The ping model: what one beam's profile looks like. The beam is several rays across its width
+//! (so an oblique wall spreads in range), echoes weaken with incidence and range, rough walls
+//! jitter the range, smooth walls add multipath ghosts behind them, every ping has near-field
+//! ringing, speckle and background noise, and some pings drop out.
 
-use super::{Rng, Scene};
+use serde::{Deserialize, Serialize};
 
-/// Echo and noise levels of the simulated sonar (intensity units 0–255).
-#[derive(Debug, Clone, PartialEq)]
+use super::Rng;
+use super::scene::{Scene, Segment};
+
+/// Echo and noise levels (intensity units 0–255 at gain 1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct EchoModel {
-    /// Mean background level.
+    /// Background floor.
     pub background: f64,
-    /// Background speckle amplitude (uniform spread above the mean).
+    /// Background speckle: uniform spread above the floor.
     pub speckle: f64,
-    /// Peak of the near-field ringing at bin 0.
+    /// Near-field ringing at bin 0.
     pub ringing_peak: f64,
     /// Range over which the ringing decays (m).
     pub ringing_range_m: f64,
-    /// Peak of a wall echo at normal incidence.
+    /// Echo peak at normal incidence, 1 m.
     pub echo_peak: f64,
-    /// Echo width (standard deviation, m).
+    /// Echo length (standard deviation, m) before beam spreading.
     pub echo_width_m: f64,
-    /// Range jitter of the echo (standard deviation, m): wall roughness.
-    pub range_jitter_m: f64,
-    /// Strength of the multipath ghost relative to the echo.
+    /// Absorption and spreading (fraction lost per metre).
+    pub attenuation_per_m: f64,
+    /// Multipath ghost strength behind smooth walls, relative to the echo.
     pub ghost_ratio: f64,
     /// Ghost range as a multiple of the wall range.
     pub ghost_range_factor: f64,
-    /// Probability that a ping returns no echo at all.
+    /// Probability that a ping returns no echo.
     pub dropout: f64,
+    /// Rays across the beam.
+    pub rays: usize,
 }
 
 impl Default for EchoModel {
     fn default() -> Self {
         Self {
-            background: 18.0,
-            speckle: 22.0,
+            background: 4.0,
+            speckle: 14.0,
             ringing_peak: 230.0,
             ringing_range_m: 0.25,
-            echo_peak: 200.0,
-            echo_width_m: 0.035,
-            range_jitter_m: 0.015,
+            echo_peak: 190.0,
+            echo_width_m: 0.03,
+            attenuation_per_m: 0.02,
             ghost_ratio: 0.4,
             ghost_range_factor: 1.35,
             dropout: 0.01,
+            rays: 5,
         }
     }
 }
 
 impl EchoModel {
-    /// One beam's profile from (n, e) at a global bearing.
-    pub fn profile(
-        &self,
-        scene: &Scene,
-        n: f64,
-        e: f64,
-        bearing_deg: f64,
-        rng: &mut Rng,
-    ) -> Vec<u8> {
-        let bl = scene.bin_length_m;
-        let mut v: Vec<f64> = (0..scene.bins)
+    /// One beam's profile from (n, e) at a global bearing, with gain `gain` and beam width.
+    #[allow(clippy::too_many_arguments)]
+    pub fn profile(&self, scene: &Scene, segs: &[Segment], n: f64, e: f64, bearing_deg: f64, rng: &mut Rng) -> Vec<u8> {
+        let s = &scene.sonar;
+        let bl = s.bin_length_m();
+        let mut v: Vec<f64> = (0..s.bins)
             .map(|b| {
                 let r = b as f64 * bl;
                 let ring = self.ringing_peak * (-r / (self.ringing_range_m / 3.0)).exp();
                 self.background + self.speckle * rng.uniform() + ring
             })
             .collect();
-        if rng.uniform() >= self.dropout
-            && let Some((r, inc, _)) = scene.ray(n, e, bearing_deg)
-        {
-            let amp =
-                self.echo_peak * inc.to_radians().cos().powf(0.7) * (0.8 + 0.2 * rng.uniform());
-            let r = r + self.range_jitter_m * rng.gauss();
-            add_echo(&mut v, bl, r, amp, self.echo_width_m);
-            add_echo(
-                &mut v,
-                bl,
-                r * self.ghost_range_factor,
-                amp * self.ghost_ratio,
-                self.echo_width_m * 1.3,
-            );
+        if rng.uniform() >= self.dropout {
+            let rays = self.rays.max(1);
+            for k in 0..rays {
+                // Offsets across the beam with a Gaussian beam pattern.
+                let f = if rays == 1 { 0.0 } else { k as f64 / (rays - 1) as f64 - 0.5 };
+                let w = (-0.5 * (f / 0.3).powi(2)).exp();
+                let Some((r, inc, si)) = scene.ray(segs, n, e, bearing_deg + f * s.beam_width_deg) else { continue };
+                let seg = &segs[si];
+                let cos = inc.to_radians().cos();
+                let amp = self.echo_peak * s.gain * w / rays as f64 * 2.2
+                    * cos.powf(0.7)
+                    * (1.0 - self.attenuation_per_m).powf(r)
+                    * (0.6 + 0.8 * rng.uniform());
+                let rr = r + seg.roughness_m * rng.gauss();
+                add_echo(&mut v, bl, rr, amp, self.echo_width_m);
+                if seg.smooth {
+                    add_echo(&mut v, bl, rr * self.ghost_range_factor, amp * self.ghost_ratio, self.echo_width_m * 1.5);
+                }
+            }
         }
         v.into_iter().map(|x| x.clamp(0.0, 255.0) as u8).collect()
     }

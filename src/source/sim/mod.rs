@@ -1,12 +1,14 @@
-//! A scanning-sonar simulator: a scene of wall segments, a turning vehicle and a ping model
-//! with the artefacts that make real data hard (near-field ringing, speckle, echoes that weaken
-//! at oblique incidence, multipath ghosts). It drives demos, benchmarks and ground-truth tests.
+//! A scanning-sonar simulator: a scene of walls and rocks, a vehicle trajectory and a ping model
+//! with the artefacts that make real data hard. Its pings are quantised exactly as the chosen
+//! wire protocol carries them, so encoding and decoding them is lossless and ground truth holds
+//! for what a decoder sees. It drives the demo, benchmarks and ground-truth tests.
 
 mod echo;
 mod scene;
+pub mod truth;
 
 pub use echo::EchoModel;
-pub use scene::{Scene, TruthWall};
+pub use scene::{Hit, Pose, Rock, Scene, Segment, SimProtocol, SonarSetup, TruthWall, Waypoint, WallSpec};
 
 use super::event::{DeviceMeta, Event, Heading, Ping};
 use crate::engine::angle::wrap360;
@@ -22,10 +24,7 @@ impl Rng {
     }
     /// Uniform in [0, 1).
     pub fn uniform(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         (self.0 >> 11) as f64 / (1u64 << 53) as f64
     }
     /// Approximately standard normal (sum of 12 uniforms).
@@ -34,30 +33,55 @@ impl Rng {
     }
 }
 
+/// Bin length and angle grid of a protocol: (bin length representable exactly, angle unit deg).
+pub fn quantise(setup: &SonarSetup, speed_of_sound: f64) -> (f64, f64) {
+    let want = setup.bin_length_m();
+    match setup.protocol {
+        SimProtocol::Tritech => {
+            let unit = 640e-9 * speed_of_sound / 2.0;
+            ((want / unit).round().max(1.0) * unit, 360.0 / 6400.0)
+        }
+        SimProtocol::Ping360 => {
+            let unit = 25e-9 * speed_of_sound / 2.0;
+            ((want / unit).round().max(1.0) * unit, 0.9)
+        }
+    }
+}
+
 /// Produces the events of a scene in time order: a heading, then a ping, at every step.
 #[derive(Debug, Clone)]
 pub struct Simulator {
     scene: Scene,
+    segments: Vec<Segment>,
     model: EchoModel,
     rng: Rng,
     step: u64,
     head_deg: f64,
     direction: f64,
+    bin_length_m: f64,
+    angle_unit: f64,
     pending: Option<Ping>,
+    /// Segment hit by the centre ray of the last ping, for ground truth.
+    last_hit: Option<usize>,
 }
 
 impl Simulator {
-    /// A simulator of `scene` with the given echo model and seed.
+    /// A simulator of `scene` with the given echo model and seed (speed of sound 1500 m/s).
     pub fn new(scene: Scene, model: EchoModel, seed: u64) -> Self {
-        let head = scene.sector_deg.map(|(a, _)| a).unwrap_or(0.0);
+        let head = scene.sonar.sector_deg.map(|s| s[0]).unwrap_or(0.0);
+        let (bl, unit) = quantise(&scene.sonar, 1500.0);
         Self {
+            segments: scene.segments(),
             scene,
             model,
             rng: Rng::new(seed),
             step: 0,
             head_deg: head,
             direction: 1.0,
+            bin_length_m: bl,
+            angle_unit: unit,
             pending: None,
+            last_hit: None,
         }
     }
 
@@ -68,35 +92,41 @@ impl Simulator {
 
     /// Time of the next ping (s).
     pub fn time_s(&self) -> f64 {
-        self.step as f64 / self.scene.ping_rate_hz
+        self.step as f64 / self.scene.sonar.ping_rate_hz
+    }
+
+    /// Segment the centre ray of the latest ping hit.
+    pub fn last_hit(&self) -> Option<usize> {
+        self.last_hit
     }
 
     fn next_ping(&mut self) -> (Heading, Ping) {
         let t = self.time_s();
         let pose = self.scene.pose(t);
-        let head = self.head_deg;
+        let head = wrap360((self.head_deg / self.angle_unit).round() * self.angle_unit);
         let bearing = wrap360(pose.heading_deg + head);
-        let intensities =
-            self.model
-                .profile(&self.scene, pose.north, pose.east, bearing, &mut self.rng);
-        let s = &self.scene;
+        self.last_hit = self.scene.ray(&self.segments, pose.north, pose.east, bearing).map(|h| h.2);
+        let mut scene_q = self.scene.clone();
+        scene_q.sonar.range_m = self.bin_length_m * scene_q.sonar.bins as f64;
+        let intensities = self.model.profile(&scene_q, &self.segments, pose.north, pose.east, bearing, &mut self.rng);
+        let s = &self.scene.sonar;
         let ping = Ping {
             time_s: t,
-            head_angle_deg: wrap360(head),
-            bin_length_m: s.bin_length_m,
+            head_angle_deg: head,
+            bin_length_m: self.bin_length_m,
             intensities,
             device: DeviceMeta {
-                raw_bearing: Some((wrap360(head + 180.0) / 360.0 * 6400.0).round() as u32 % 6400),
+                raw_bearing: None,
                 step_deg: Some(s.step_deg),
-                range_m: Some(s.bin_length_m * s.bins as f64),
+                range_m: Some((self.bin_length_m * s.bins as f64 * 10.0).round() / 10.0),
                 gain: None,
-                sector_deg: s.sector_deg,
+                sector_deg: s.sector_deg.map(|x| (wrap360(x[0]), wrap360(x[1]))),
             },
         };
         // Advance the head: continuous rotation, or back and forth across a sector.
         match s.sector_deg {
             None => self.head_deg = wrap360(self.head_deg + s.step_deg),
-            Some((lo, hi)) => {
+            Some([lo, hi]) => {
                 let next = self.head_deg + self.direction * s.step_deg;
                 if next > hi + 1e-9 || next < lo - 1e-9 {
                     self.direction = -self.direction;
@@ -105,13 +135,7 @@ impl Simulator {
             }
         }
         self.step += 1;
-        (
-            Heading {
-                time_s: t,
-                degrees: wrap360(pose.heading_deg),
-            },
-            ping,
-        )
+        (Heading { time_s: t, degrees: pose.heading_deg }, ping)
     }
 }
 
