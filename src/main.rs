@@ -43,6 +43,7 @@ enum FormatArg {
     PingViewer,
     Girona,
     Udphub,
+    Mcap,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -189,6 +190,7 @@ fn read_options(a: &InputArgs) -> Result<(Option<Format>, ReadOptions), Failure>
         FormatArg::PingViewer => Format::PingViewer,
         FormatArg::Girona => Format::Girona,
         FormatArg::Udphub => Format::UdpHub,
+        FormatArg::Mcap => Format::Mcap,
     });
     let opts = ReadOptions {
         tritech: PingOptions {

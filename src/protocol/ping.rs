@@ -331,6 +331,7 @@ impl DeviceData {
                         )
                     })
                 }),
+                frame: None,
             },
         }
     }

@@ -1,5 +1,45 @@
 //! The event model every source produces: pings and headings, whatever the wire or file.
 
+use std::sync::Arc;
+
+/// The wire protocol a ping's frame was decoded from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WireProtocol {
+    /// Tritech SeaNet.
+    Tritech,
+    /// Blue Robotics Ping protocol.
+    Ping360,
+}
+
+impl WireProtocol {
+    /// Its name in recordings and on the command line.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Tritech => "tritech",
+            Self::Ping360 => "ping360",
+        }
+    }
+
+    /// The protocol called `name`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "tritech" => Some(Self::Tritech),
+            "ping360" => Some(Self::Ping360),
+            _ => None,
+        }
+    }
+}
+
+/// The bytes a ping arrived in, kept so a recording can store exactly what was received.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct WireFrame {
+    /// Protocol of the bytes.
+    pub protocol: WireProtocol,
+    /// One complete frame.
+    pub bytes: Arc<[u8]>,
+}
+
 /// What a device said about the ping besides its profile, kept for display and re-encoding.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct DeviceMeta {
@@ -13,6 +53,8 @@ pub struct DeviceMeta {
     pub gain: Option<f64>,
     /// Sector limits as head angles (deg, clockwise from forward), when not a full circle.
     pub sector_deg: Option<(f64, f64)>,
+    /// The wire frame the ping was decoded from, when it came over a wire protocol.
+    pub frame: Option<WireFrame>,
 }
 
 /// One sonar ping.

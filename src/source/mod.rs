@@ -3,5 +3,6 @@
 pub mod event;
 pub mod sim;
 
-pub use event::{DeviceMeta, Event, Heading, Ping};
+pub use event::{DeviceMeta, Event, Heading, Ping, WireFrame, WireProtocol};
 pub mod file;
+pub mod record;

@@ -276,6 +276,7 @@ impl HeadData {
                 range_m: Some(self.range_m()),
                 gain: Some(f64::from(self.gain)),
                 sector_deg: sector,
+                frame: None,
             },
         }
     }

@@ -35,6 +35,9 @@ pub fn detect(path: &Path) -> Result<Format, InputError> {
 
 /// The format a sample of a file's first bytes belongs to.
 pub fn detect_bytes(sample: &[u8], path: &Path) -> Option<Format> {
+    if crate::source::record::is_mcap(sample) {
+        return Some(Format::Mcap);
+    }
     if sample.starts_with(v4log::MAGIC) {
         return Some(Format::V4log);
     }

@@ -35,6 +35,8 @@ pub enum Format {
     Girona,
     /// A serial-to-UDP hub log, `time;ip;port;hex bytes` per line.
     UdpHub,
+    /// An MCAP recording (sonarwall's own, or unchunked/uncompressed from other tools).
+    Mcap,
 }
 
 impl Format {
@@ -47,6 +49,7 @@ impl Format {
             Self::PingViewer => "ping-viewer",
             Self::Girona => "girona",
             Self::UdpHub => "udphub",
+            Self::Mcap => "mcap",
         }
     }
 }
@@ -168,6 +171,7 @@ pub fn open(
         Format::PingViewer => Box::new(pingviewer::PingViewerReader::open(path, opts)?),
         Format::Girona => Box::new(girona::GironaReader::open(path)?),
         Format::UdpHub => Box::new(udphub::UdpHubReader::open(path, opts)?),
+        Format::Mcap => Box::new(crate::source::record::McapReader::open(path, opts)?),
     })
 }
 

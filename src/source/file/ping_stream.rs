@@ -6,14 +6,14 @@ use std::path::{Path, PathBuf};
 
 use super::{CHUNK, Format, InputError, ReadOptions, ReadStats, Recording, open_file};
 use crate::protocol::ping::{DeviceData, Frame, Framer};
-use crate::source::Event;
+use crate::source::{Event, WireFrame, WireProtocol};
 
 /// Turns Ping frames into pings; shared with the Ping Viewer reader.
 #[derive(Debug, Clone)]
 pub struct PingPings {
     opts: ReadOptions,
-    pub(super) stats: ReadStats,
-    pub(super) offsets: Vec<u64>,
+    pub(crate) stats: ReadStats,
+    pub(crate) offsets: Vec<u64>,
     last_angle: Option<u16>,
 }
 
@@ -42,11 +42,13 @@ impl PingPings {
                 self.last_angle = Some(d.angle);
                 self.stats.pings += 1;
                 self.offsets.push(offset);
-                Some(Event::Ping(d.to_ping(
+                let mut ping = d.to_ping(
                     t,
                     self.opts.tritech.speed_of_sound,
                     step,
-                )))
+                );
+                ping.device.frame = Some(WireFrame { protocol: WireProtocol::Ping360, bytes: f.bytes.as_slice().into() });
+                Some(Event::Ping(ping))
             }
             Ok(None) => None,
             Err(_) => {

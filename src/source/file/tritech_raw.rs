@@ -7,15 +7,15 @@ use std::path::{Path, PathBuf};
 
 use super::{CHUNK, Format, InputError, ReadOptions, ReadStats, Recording, open_file};
 use crate::protocol::tritech::{Framer, HeadData, Packet, mt};
-use crate::source::Event;
+use crate::source::{Event, WireFrame, WireProtocol};
 
 /// Turns framed packets into pings, counting inconsistent head data; shared by every reader
 /// that carries SeaNet packets.
 #[derive(Debug, Clone)]
 pub struct TritechPings {
     opts: ReadOptions,
-    pub(super) stats: ReadStats,
-    pub(super) offsets: Vec<u64>,
+    pub(crate) stats: ReadStats,
+    pub(crate) offsets: Vec<u64>,
 }
 
 impl TritechPings {
@@ -38,7 +38,9 @@ impl TritechPings {
                 let t = time_s.unwrap_or(self.stats.pings as f64 * self.opts.untimed_interval_s);
                 self.stats.pings += 1;
                 self.offsets.push(p.offset);
-                Some(Event::Ping(h.to_ping(t, &self.opts.tritech)))
+                let mut ping = h.to_ping(t, &self.opts.tritech);
+                ping.device.frame = Some(WireFrame { protocol: WireProtocol::Tritech, bytes: p.bytes.as_slice().into() });
+                Some(Event::Ping(ping))
             }
             Err(_) => {
                 self.stats.decode.bad_messages += 1;

@@ -121,6 +121,7 @@ impl Simulator {
                 range_m: Some((self.bin_length_m * s.bins as f64 * 10.0).round() / 10.0),
                 gain: None,
                 sector_deg: s.sector_deg.map(|x| (wrap360(x[0]), wrap360(x[1]))),
+                frame: None,
             },
         };
         // Advance the head: continuous rotation, or back and forth across a sector.

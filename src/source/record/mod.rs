@@ -1,0 +1,83 @@
+//! Recording and replay in MCAP, so sessions open in Foxglove and other robotics tools.
+//!
+//! Channels (topic — encoding — content):
+//! - `/sonar/raw` — `application/octet-stream` — one message per decoded frame, exactly the bytes
+//!   received; channel metadata `protocol` = `tritech` | `ping360`.
+//! - `/sonar/skipped` — `application/octet-stream` — bytes a decoder skipped (garbage, cut frames).
+//! - `/sonar/ping` — `json` — pings from sources without a wire frame (Girona text, simulator
+//!   in-process): `{time_s, head_angle_deg, bin_length_m, intensities, step_deg, range_m}`.
+//! - `/heading` — `json` — `{"degrees": …}`, the heading paired with the pings.
+//! - `/params` — `json` — the full engine parameters whenever the operator changes them.
+//! - `/extraction` — `json` with a JSON Schema — the `extract` line of each update.
+//!
+//! Messages are written unchunked and the file is flushed as it goes, so a recording cut at any
+//! byte (power loss topside) still replays up to its last complete message. Log times are
+//! nanoseconds of the sources' clock.
+
+mod reader;
+mod writer;
+
+pub use reader::{McapReader, is_mcap};
+pub use writer::Recorder;
+
+/// The MCAP magic bytes.
+pub const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
+
+/// Topic of raw wire frames.
+pub const RAW: &str = "/sonar/raw";
+/// Topic of skipped bytes.
+pub const SKIPPED: &str = "/sonar/skipped";
+/// Topic of pings without a wire frame.
+pub const PING: &str = "/sonar/ping";
+/// Topic of headings.
+pub const HEADING: &str = "/heading";
+/// Topic of parameter changes.
+pub const PARAMS: &str = "/params";
+/// Topic of extraction results.
+pub const EXTRACTION: &str = "/extraction";
+
+/// Seconds to MCAP nanoseconds (negative and non-finite times clamp to 0).
+pub fn to_ns(t_s: f64) -> u64 {
+    if t_s.is_finite() && t_s > 0.0 { (t_s * 1e9).round() as u64 } else { 0 }
+}
+
+/// MCAP nanoseconds to seconds.
+pub fn from_ns(ns: u64) -> f64 {
+    ns as f64 / 1e9
+}
+
+/// A ping as JSON on `/sonar/ping`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PingJson {
+    /// Time (s).
+    pub time_s: f64,
+    /// Head angle (deg).
+    pub head_angle_deg: f64,
+    /// Bin length (m).
+    pub bin_length_m: f64,
+    /// Intensities.
+    pub intensities: Vec<u8>,
+    /// Step (deg).
+    pub step_deg: Option<f64>,
+    /// Range (m).
+    pub range_m: Option<f64>,
+}
+
+/// JSON Schema of the `/extraction` messages.
+pub const EXTRACTION_SCHEMA: &str = r#"{
+  "$schema": "https://json-schema.org/draft/2020-12/schema",
+  "title": "sonarwall extraction",
+  "type": "object",
+  "required": ["time_s", "ping", "heading_deg", "walls", "target"],
+  "properties": {
+    "time_s": {"type": "number", "description": "seconds since the first ping"},
+    "ping": {"type": "integer"},
+    "heading_deg": {"type": "number"},
+    "walls": {"type": "array", "items": {"type": "object",
+      "required": ["rho_m", "alpha_deg", "points", "rms_m", "start_deg", "end_deg"],
+      "properties": {"rho_m": {"type": "number"}, "alpha_deg": {"type": "number"}, "points": {"type": "integer"},
+        "rms_m": {"type": "number"}, "start_deg": {"type": "number"}, "end_deg": {"type": "number"}}}},
+    "target": {"oneOf": [{"type": "null"}, {"type": "object", "required": ["rho_m", "alpha_deg", "alpha_robot_deg"],
+      "properties": {"rho_m": {"type": "number"}, "alpha_deg": {"type": "number"}, "alpha_robot_deg": {"type": "number"}}}]}
+  }
+}"#;

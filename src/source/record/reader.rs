@@ -1,0 +1,298 @@
+//! Replays MCAP recordings as events. Unchunked files (what sonarwall writes) are streamed
+//! record by record and stop cleanly at a cut; chunked files from other tools (uncompressed
+//! chunks) are read whole through the `mcap` crate.
+
+use std::collections::{HashMap, VecDeque};
+use std::fs::File;
+use std::io::{BufReader, Read};
+use std::path::{Path, PathBuf};
+
+use super::{HEADING, MAGIC, PING, PingJson, RAW, from_ns};
+use crate::engine::Params;
+use crate::protocol::{ping, tritech};
+use crate::source::file::{Format, InputError, ReadOptions, ReadStats, Recording};
+use crate::source::file::ping_stream::PingPings;
+use crate::source::file::tritech_raw::TritechPings;
+use crate::source::{DeviceMeta, Event, Heading, Ping, WireProtocol};
+
+/// True when `sample` starts like an MCAP file.
+pub fn is_mcap(sample: &[u8]) -> bool {
+    sample.starts_with(MAGIC)
+}
+
+#[derive(Debug, Clone)]
+enum Kind {
+    Raw(WireProtocol),
+    Ping,
+    Heading,
+    Params,
+    Other,
+}
+
+/// Longest record accepted; a longer length field is corruption.
+const MAX_RECORD: u64 = 1 << 28;
+
+/// Reader of an MCAP recording.
+pub struct McapReader {
+    path: PathBuf,
+    r: Option<BufReader<File>>,
+    pos: u64,
+    channels: HashMap<u16, Kind>,
+    tritech: TritechPings,
+    ping360: PingPings,
+    json_pings: u64,
+    headings: u64,
+    params: Vec<(f64, Params)>,
+    offsets: Vec<u64>,
+    queue: VecDeque<Event>,
+    skipped: u64,
+    done: bool,
+}
+
+impl McapReader {
+    /// Opens a recording.
+    pub fn open(path: &Path, opts: &ReadOptions) -> Result<Self, InputError> {
+        let f = File::open(path).map_err(|e| InputError::file(path, format!("cannot open: {e}")))?;
+        let mut r = BufReader::new(f);
+        let mut magic = [0u8; 8];
+        let mut got = 0;
+        while got < 8 {
+            match r.read(&mut magic[got..]) {
+                Ok(0) => break,
+                Ok(n) => got += n,
+                Err(e) => return Err(InputError::at_byte(path, got as u64, e.to_string())),
+            }
+        }
+        if magic[..got] != MAGIC[..got] || got == 0 {
+            return Err(InputError::at_byte(path, 0, "expected the MCAP magic \\x89MCAP0\\r\\n"));
+        }
+        let mut me = Self {
+            path: path.to_path_buf(),
+            r: Some(r),
+            pos: got as u64,
+            channels: HashMap::new(),
+            tritech: TritechPings::new(opts),
+            ping360: PingPings::new(opts),
+            json_pings: 0,
+            headings: 0,
+            params: Vec::new(),
+            offsets: Vec::new(),
+            queue: VecDeque::new(),
+            skipped: 0,
+            done: got < 8, // a file cut inside its magic holds no messages
+        };
+        if me.done {
+            me.skipped = got as u64;
+        }
+        Ok(me)
+    }
+
+    /// Parameter changes seen so far (time, parameters).
+    pub fn params(&self) -> &[(f64, Params)] {
+        &self.params
+    }
+
+    /// Reads one record: Ok(None) at a clean or cut end.
+    fn record(&mut self) -> Result<Option<(u8, Vec<u8>, u64)>, InputError> {
+        let Some(r) = self.r.as_mut() else { return Ok(None) };
+        let start = self.pos;
+        let mut head = [0u8; 9];
+        if r.read_exact(&mut head).is_err() {
+            return Ok(None);
+        }
+        let len = u64::from_le_bytes(head[1..9].try_into().unwrap_or([0; 8]));
+        if len > MAX_RECORD {
+            return Err(InputError::at_byte(&self.path, start, format!("expected an MCAP record, found a length of {len}")));
+        }
+        let mut body = vec![0u8; len as usize];
+        if r.read_exact(&mut body).is_err() {
+            // Cut mid-record: everything before it has been replayed.
+            self.skipped += 9 + len;
+            return Ok(None);
+        }
+        self.pos += 9 + len;
+        Ok(Some((head[0], body, start)))
+    }
+
+    fn channel(&mut self, b: &[u8]) {
+        let mut c = Fields(b);
+        let (Some(id), Some(_schema), Some(topic), Some(_enc)) = (c.u16(), c.u16(), c.string(), c.string()) else { return };
+        let mut meta = HashMap::new();
+        if let Some(map_len) = c.u32() {
+            let mut m = Fields(c.take(map_len as usize).unwrap_or(&[]));
+            while let (Some(k), Some(v)) = (m.string(), m.string()) {
+                meta.insert(k, v);
+            }
+        }
+        let kind = match topic.as_str() {
+            RAW => match meta.get("protocol").and_then(|p| WireProtocol::from_name(p)) {
+                Some(p) => Kind::Raw(p),
+                None => Kind::Other,
+            },
+            PING => Kind::Ping,
+            HEADING => Kind::Heading,
+            super::PARAMS => Kind::Params,
+            _ => Kind::Other,
+        };
+        self.channels.insert(id, kind);
+    }
+
+    fn message(&mut self, channel: u16, log_time: u64, data: &[u8], offset: u64) {
+        let t = from_ns(log_time);
+        match self.channels.get(&channel).cloned().unwrap_or(Kind::Other) {
+            Kind::Raw(WireProtocol::Tritech) => {
+                let mut f = tritech::Framer::new();
+                f.push(data);
+                if let Some(mut p) = f.finish() {
+                    p.offset = offset;
+                    if let Some(e) = self.tritech.event(&p, Some(t)) {
+                        self.offsets.push(offset);
+                        self.queue.push_back(e);
+                    }
+                } else {
+                    self.tritech.stats.decode.bad_messages += 1;
+                }
+            }
+            Kind::Raw(WireProtocol::Ping360) => {
+                let mut f = ping::Framer::new();
+                f.push(data);
+                match f.finish() {
+                    Some(fr) => {
+                        if let Some(e) = self.ping360.event(&fr, Some(t), offset) {
+                            self.offsets.push(offset);
+                            self.queue.push_back(e);
+                        }
+                    }
+                    None => self.ping360.stats.decode.bad_messages += 1,
+                }
+            }
+            Kind::Ping => match serde_json::from_slice::<PingJson>(data) {
+                Ok(j) => {
+                    self.json_pings += 1;
+                    self.offsets.push(offset);
+                    self.queue.push_back(Event::Ping(Ping {
+                        time_s: j.time_s,
+                        head_angle_deg: j.head_angle_deg,
+                        bin_length_m: j.bin_length_m,
+                        intensities: j.intensities,
+                        device: DeviceMeta { step_deg: j.step_deg, range_m: j.range_m, ..DeviceMeta::default() },
+                    }));
+                }
+                Err(_) => self.skipped += data.len() as u64,
+            },
+            Kind::Heading => {
+                let deg = serde_json::from_slice::<serde_json::Value>(data).ok().and_then(|v| v["degrees"].as_f64());
+                if let Some(d) = deg {
+                    self.headings += 1;
+                    self.queue.push_back(Event::Heading(Heading { time_s: t, degrees: d }));
+                }
+            }
+            Kind::Params => {
+                if let Ok(p) = serde_json::from_slice::<Params>(data) {
+                    self.params.push((t, p));
+                }
+            }
+            Kind::Other => {}
+        }
+    }
+
+    /// A chunked file: read it whole through the mcap crate.
+    fn read_chunked(&mut self) -> Result<(), InputError> {
+        let buf = std::fs::read(&self.path).map_err(|e| InputError::file(&self.path, e.to_string()))?;
+        let stream = mcap::MessageStream::new(&buf).map_err(|e| InputError::at_byte(&self.path, 0, e.to_string()))?;
+        for m in stream {
+            let Ok(m) = m else { break };
+            if !self.channels.contains_key(&m.channel.id) {
+                let kind = match m.channel.topic.as_str() {
+                    RAW => m.channel.metadata.get("protocol").and_then(|p| WireProtocol::from_name(p)).map(Kind::Raw).unwrap_or(Kind::Other),
+                    PING => Kind::Ping,
+                    HEADING => Kind::Heading,
+                    super::PARAMS => Kind::Params,
+                    _ => Kind::Other,
+                };
+                self.channels.insert(m.channel.id, kind);
+            }
+            let id = m.channel.id;
+            self.message(id, m.log_time, &m.data, m.log_time);
+        }
+        Ok(())
+    }
+}
+
+struct Fields<'a>(&'a [u8]);
+
+impl<'a> Fields<'a> {
+    fn take(&mut self, n: usize) -> Option<&'a [u8]> {
+        if self.0.len() < n {
+            return None;
+        }
+        let (a, b) = self.0.split_at(n);
+        self.0 = b;
+        Some(a)
+    }
+    fn u16(&mut self) -> Option<u16> {
+        self.take(2).map(|b| u16::from_le_bytes([b[0], b[1]]))
+    }
+    fn u32(&mut self) -> Option<u32> {
+        self.take(4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+    }
+    fn string(&mut self) -> Option<String> {
+        let n = self.u32()? as usize;
+        self.take(n).map(|b| String::from_utf8_lossy(b).into_owned())
+    }
+}
+
+impl Iterator for McapReader {
+    type Item = Result<Event, InputError>;
+    fn next(&mut self) -> Option<Self::Item> {
+        loop {
+            if let Some(e) = self.queue.pop_front() {
+                return Some(Ok(e));
+            }
+            if self.done {
+                return None;
+            }
+            match self.record() {
+                Ok(Some((op, body, start))) => match op {
+                    0x04 => self.channel(&body),
+                    0x05 if body.len() >= 22 => {
+                        let ch = u16::from_le_bytes([body[0], body[1]]);
+                        let log = u64::from_le_bytes(body[6..14].try_into().unwrap_or([0; 8]));
+                        self.message(ch, log, &body[22..], start);
+                    }
+                    0x06 => {
+                        self.done = true;
+                        self.r = None;
+                        if let Err(e) = self.read_chunked() {
+                            return Some(Err(e));
+                        }
+                    }
+                    0x0F | 0x02 => self.done = true, // data end, footer
+                    _ => {}
+                },
+                Ok(None) => self.done = true,
+                Err(e) => {
+                    self.done = true;
+                    return Some(Err(e));
+                }
+            }
+        }
+    }
+}
+
+impl Recording for McapReader {
+    fn format(&self) -> Format {
+        Format::Mcap
+    }
+    fn stats(&self) -> ReadStats {
+        let (t, p) = (self.tritech.stats, self.ping360.stats);
+        let mut s = ReadStats { pings: t.pings + p.pings + self.json_pings, headings: self.headings, ..ReadStats::default() };
+        s.decode.frames = s.pings;
+        s.decode.bad_messages = t.decode.bad_messages + p.decode.bad_messages;
+        s.decode.bytes_skipped = self.skipped;
+        s
+    }
+    fn ping_offsets(&self) -> &[u64] {
+        &self.offsets
+    }
+}

@@ -1,0 +1,149 @@
+//! Writes MCAP recordings.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufWriter, Seek, Write};
+use std::path::Path;
+
+use mcap::records::MessageHeader;
+use mcap::{WriteOptions, Writer};
+
+use super::{EXTRACTION, EXTRACTION_SCHEMA, HEADING, PARAMS, PING, PingJson, RAW, SKIPPED, to_ns};
+use crate::engine::Params;
+use crate::report::json::ExtractLine;
+use crate::source::{Event, Ping, WireProtocol};
+
+/// An open recording.
+pub struct Recorder<W: Write + Seek> {
+    w: Writer<W>,
+    raw: BTreeMap<&'static str, u16>,
+    skipped: Option<u16>,
+    ping: Option<u16>,
+    heading: u16,
+    params: u16,
+    extraction: u16,
+    seq: u32,
+    /// Flush the underlying file after every message (live sessions).
+    pub flush_each: bool,
+}
+
+fn err(e: mcap::McapError) -> std::io::Error {
+    std::io::Error::other(e.to_string())
+}
+
+impl Recorder<BufWriter<File>> {
+    /// Creates a recording file.
+    pub fn create(path: &Path) -> std::io::Result<Self> {
+        Self::new(BufWriter::new(File::create(path)?))
+    }
+}
+
+impl<W: Write + Seek> Recorder<W> {
+    /// A recording on any seekable writer.
+    pub fn new(w: W) -> std::io::Result<Self> {
+        let opts = WriteOptions::new().use_chunks(false).profile("").library("sonarwall");
+        let mut w = Writer::with_options(w, opts).map_err(err)?;
+        let none = BTreeMap::new();
+        let heading = w.add_channel(0, HEADING, "json", &none).map_err(err)?;
+        let params = w.add_channel(0, PARAMS, "json", &none).map_err(err)?;
+        let schema = w.add_schema("sonarwall.Extraction", "jsonschema", EXTRACTION_SCHEMA.as_bytes()).map_err(err)?;
+        let extraction = w.add_channel(schema, EXTRACTION, "json", &none).map_err(err)?;
+        Ok(Self { w, raw: BTreeMap::new(), skipped: None, ping: None, heading, params, extraction, seq: 0, flush_each: false })
+    }
+
+    fn put(&mut self, channel_id: u16, t_s: f64, data: &[u8]) -> std::io::Result<()> {
+        let t = to_ns(t_s);
+        self.seq = self.seq.wrapping_add(1);
+        let h = MessageHeader { channel_id, sequence: self.seq, log_time: t, publish_time: t };
+        self.w.write_to_known_channel(&h, data).map_err(err)?;
+        if self.flush_each {
+            self.w.flush().map_err(err)?;
+        }
+        Ok(())
+    }
+
+    /// One frame exactly as received.
+    pub fn frame(&mut self, protocol: WireProtocol, t_s: f64, bytes: &[u8]) -> std::io::Result<()> {
+        let name = protocol.name();
+        let id = match self.raw.get(name) {
+            Some(&id) => id,
+            None => {
+                let meta = BTreeMap::from([("protocol".to_string(), name.to_string())]);
+                let id = self.w.add_channel(0, RAW, "application/octet-stream", &meta).map_err(err)?;
+                self.raw.insert(name, id);
+                id
+            }
+        };
+        self.put(id, t_s, bytes)
+    }
+
+    /// Bytes a decoder skipped.
+    pub fn skipped(&mut self, t_s: f64, bytes: &[u8]) -> std::io::Result<()> {
+        let id = match self.skipped {
+            Some(id) => id,
+            None => {
+                let id = self.w.add_channel(0, SKIPPED, "application/octet-stream", &BTreeMap::new()).map_err(err)?;
+                self.skipped = Some(id);
+                id
+            }
+        };
+        self.put(id, t_s, bytes)
+    }
+
+    /// A ping: its wire frame when it has one, else as JSON.
+    pub fn ping(&mut self, p: &Ping) -> std::io::Result<()> {
+        if let Some(f) = &p.device.frame {
+            return self.frame(f.protocol, p.time_s, &f.bytes);
+        }
+        let id = match self.ping {
+            Some(id) => id,
+            None => {
+                let id = self.w.add_channel(0, PING, "json", &BTreeMap::new()).map_err(err)?;
+                self.ping = Some(id);
+                id
+            }
+        };
+        let j = PingJson {
+            time_s: p.time_s,
+            head_angle_deg: p.head_angle_deg,
+            bin_length_m: p.bin_length_m,
+            intensities: p.intensities.clone(),
+            step_deg: p.device.step_deg,
+            range_m: p.device.range_m,
+        };
+        let data = serde_json::to_vec(&j).map_err(std::io::Error::other)?;
+        self.put(id, p.time_s, &data)
+    }
+
+    /// A heading reading.
+    pub fn heading(&mut self, t_s: f64, degrees: f64) -> std::io::Result<()> {
+        let data = serde_json::to_vec(&serde_json::json!({ "degrees": degrees })).map_err(std::io::Error::other)?;
+        self.put(self.heading, t_s, &data)
+    }
+
+    /// Any event.
+    pub fn event(&mut self, ev: &Event) -> std::io::Result<()> {
+        match ev {
+            Event::Ping(p) => self.ping(p),
+            Event::Heading(h) => self.heading(h.time_s, h.degrees),
+        }
+    }
+
+    /// The operator changed the parameters.
+    pub fn params(&mut self, t_s: f64, p: &Params) -> std::io::Result<()> {
+        let data = serde_json::to_vec(p).map_err(std::io::Error::other)?;
+        self.put(self.params, t_s, &data)
+    }
+
+    /// An extraction result.
+    pub fn extraction(&mut self, t_s: f64, line: &ExtractLine) -> std::io::Result<()> {
+        let data = serde_json::to_vec(line).map_err(std::io::Error::other)?;
+        self.put(self.extraction, t_s, &data)
+    }
+
+    /// Writes the summary and closes the recording.
+    pub fn finish(mut self) -> std::io::Result<()> {
+        self.w.finish().map_err(err)?;
+        Ok(())
+    }
+}
