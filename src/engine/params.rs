@@ -151,7 +151,7 @@ impl Default for OutlierParams {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ClusterParams {
-    /// Growing (Algorithm 3) or Chiu's classic form.
+    /// Growing (Algorithm 3, the paper's) or Chiu's classic form (the default).
     pub method: ClusterMethod,
     /// Growing: first radius in the normalised (ρ, α) unit square.
     pub start_radius: f64,
@@ -179,11 +179,13 @@ pub struct ClusterParams {
 impl Default for ClusterParams {
     fn default() -> Self {
         Self {
-            method: ClusterMethod::Growing,
+            // Deviation from the paper (README, "Defaults"): with many walls (the well scene) the
+            // growing radius reaches across walls and swallows them; Chiu's fixed radius does not.
+            method: ClusterMethod::Chiu,
             start_radius: 0.05,
             radius_growth: 1.5,
             stop_ratio: 0.25,
-            chiu_radius: 0.1,
+            chiu_radius: 0.05,
             chiu_squash: 1.5,
             chiu_accept: 0.5,
             chiu_reject: 0.15,
@@ -209,7 +211,10 @@ impl Default for RefitParams {
     fn default() -> Self {
         Self {
             min_points: 3,
-            trim_m: None,
+            // Deviation from the paper (README, "Defaults"): windows that straddle a corner
+            // bring the neighbouring wall's first points into the union; dropping points over
+            // 8 cm from the first refit removes that bias.
+            trim_m: Some(0.08),
         }
     }
 }
@@ -271,6 +276,8 @@ impl Params {
     pub fn paper() -> Self {
         let mut p = Self::default();
         p.filter.pick = WallPick::Paper;
+        p.refit.trim_m = None;
+        p.cluster.method = ClusterMethod::Growing;
         p
     }
 
@@ -412,6 +419,8 @@ mod tests {
         assert_eq!(p.cluster.start_radius, 0.05);
         assert_eq!(p.cluster.radius_growth, 1.5);
         assert_eq!(p.cluster.stop_ratio, 0.25);
+        assert_eq!(p.cluster.method, ClusterMethod::Growing);
+        assert_eq!(p.refit.trim_m, None);
         assert_eq!(
             (p.target.sector_min_deg, p.target.sector_max_deg),
             (0.0, 90.0)

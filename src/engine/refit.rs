@@ -226,7 +226,7 @@ mod tests {
             ws.iter(),
             &pts,
             FitMethod::Polar,
-            &RefitParams::default(),
+            &RefitParams { trim_m: None, ..RefitParams::default() },
             0,
             &mut RefitScratch::default(),
         )

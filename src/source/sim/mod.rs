@@ -5,7 +5,9 @@
 
 mod echo;
 mod scene;
+pub mod output;
 pub mod truth;
+pub mod wire;
 
 pub use echo::EchoModel;
 pub use scene::{Hit, Pose, Rock, Scene, Segment, SimProtocol, SonarSetup, TruthWall, Waypoint, WallSpec};
