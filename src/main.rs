@@ -47,6 +47,12 @@ enum FormatArg {
 }
 
 #[derive(Clone, Copy, ValueEnum)]
+enum SimProtocolArg {
+    Tritech,
+    Ping360,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
 enum NibbleArg {
     HighFirst,
     LowFirst,
@@ -100,6 +106,38 @@ enum Command {
         #[command(flatten)]
         input: InputArgs,
     },
+    /// Simulate a scene: an MCAP recording, or with --protocol a raw byte stream.
+    Simulate {
+        /// A shipped scene (pool, cistern, tunnel, well) or a scene TOML file.
+        #[arg(long)]
+        scene: String,
+        /// Length (s); the scene's own when absent.
+        #[arg(long)]
+        seconds: Option<f64>,
+        /// Output file.
+        #[arg(long)]
+        out: PathBuf,
+        /// Write a raw stream in this protocol instead of MCAP.
+        #[arg(long, value_enum)]
+        protocol: Option<SimProtocolArg>,
+        /// Ground truth (JSON): every wall's ρ, α per revolution, beams that hit it, the target.
+        #[arg(long)]
+        truth: Option<PathBuf>,
+        /// Random seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
+    /// Record a source into MCAP (today: a recording, with --from).
+    Record {
+        /// The recording to copy.
+        #[arg(long)]
+        from: PathBuf,
+        /// Output MCAP file.
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        input: InputArgs,
+    },
     /// Print a parameter preset as TOML, to start a parameter file from.
     Params {
         /// Which preset.
@@ -136,6 +174,15 @@ fn main() -> ExitCode {
             r
         }
         Some(Command::Dump { file, input }) => run_dump(file, &input),
+        Some(Command::Simulate {
+            scene,
+            seconds,
+            out,
+            protocol,
+            truth,
+            seed,
+        }) => simulate(&scene, seconds, &out, protocol, truth, seed),
+        Some(Command::Record { from, out, input }) => record(&from, &out, &input),
         Some(Command::Params { preset }) => {
             let p = match preset {
                 Preset::Default => Params::default(),
@@ -355,5 +402,46 @@ fn bench_rss() -> Result<(), Failure> {
         size as f64 / 1e6,
         t.elapsed().as_secs_f64()
     );
+    Ok(())
+}
+
+fn simulate(
+    scene: &str,
+    seconds: Option<f64>,
+    out: &std::path::Path,
+    protocol: Option<SimProtocolArg>,
+    truth: Option<PathBuf>,
+    seed: u64,
+) -> Result<(), Failure> {
+    use sonarwall::source::sim::SimProtocol;
+    use sonarwall::source::sim::output::{SimOutput, simulate_to_file};
+    if let Some(s) = seconds
+        && !(s.is_finite() && s > 0.0 && s <= 86_400.0)
+    {
+        return Err(Failure::Usage(format!("--seconds {s}: expected 0–86400")));
+    }
+    let sc = sonarwall::source::sim::wire::load_scene(scene).map_err(Failure::Input)?;
+    let output = match protocol {
+        Some(SimProtocolArg::Tritech) => SimOutput::Raw(SimProtocol::Tritech),
+        Some(SimProtocolArg::Ping360) => SimOutput::Raw(SimProtocol::Ping360),
+        None => SimOutput::Mcap,
+    };
+    let s = simulate_to_file(sc, seconds, seed, output, out, truth.as_deref())
+        .map_err(|e| Failure::Input(format!("{}: {e}", out.display())))?;
+    eprintln!(
+        "{}: {} pings, {} headings, {} revolutions of truth",
+        out.display(),
+        s.pings,
+        s.headings,
+        s.truth.len()
+    );
+    Ok(())
+}
+
+fn record(from: &std::path::Path, out: &std::path::Path, input: &InputArgs) -> Result<(), Failure> {
+    let (format, opts) = read_options(input)?;
+    let mut rec = file::open(from, format, &opts).map_err(|e| Failure::Input(e.to_string()))?;
+    let stats = sonarwall::source::record::record_from(rec.as_mut(), out).map_err(from_dump)?;
+    eprintln!("{}: {}", out.display(), dump::summary(&stats));
     Ok(())
 }

@@ -13,7 +13,13 @@ use sonarwall::source::sim::truth::MIN_BEAMS;
 use sonarwall::source::sim::wire::{SCENES, load_scene};
 
 /// Simulates a scene into MCAP and extracts it; returns (truth, extract lines).
-fn run_scene(name: &str, params: Params) -> (Vec<sonarwall::source::sim::truth::TruthRevolution>, Vec<serde_json::Value>) {
+fn run_scene(
+    name: &str,
+    params: Params,
+) -> (
+    Vec<sonarwall::source::sim::truth::TruthRevolution>,
+    Vec<serde_json::Value>,
+) {
     let dir = common::temp_dir(&format!("scene-{name}-{}", params.cluster.chiu_radius));
     let path = dir.join(format!("{name}.mcap"));
     let scene = load_scene(name).expect("shipped scene");
@@ -22,7 +28,11 @@ fn run_scene(name: &str, params: Params) -> (Vec<sonarwall::source::sim::truth::
     let mut out = Vec::new();
     extract_recording(rec.as_mut(), params, Every::Scan, &mut out).expect("extract");
     let _ = std::fs::remove_dir_all(&dir);
-    let lines = String::from_utf8(out).expect("utf8").lines().map(|l| serde_json::from_str(l).expect("json")).collect();
+    let lines = String::from_utf8(out)
+        .expect("utf8")
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("json"))
+        .collect();
     (sum.truth, lines)
 }
 
@@ -36,10 +46,20 @@ fn missed(name: &str, params: Params) -> usize {
     let (truth, lines) = run_scene(name, params);
     truth
         .iter()
-        .filter_map(|t| lines.iter().find(|l| l["ping"].as_u64() == Some(t.ping)).map(|l| (t, l)))
+        .filter_map(|t| {
+            lines
+                .iter()
+                .find(|l| l["ping"].as_u64() == Some(t.ping))
+                .map(|l| (t, l))
+        })
         .map(|(t, l)| {
             let walls = l["walls"].as_array().cloned().unwrap_or_default();
-            t.walls.iter().filter(|tw| tw.beams >= MIN_BEAMS && !walls.iter().any(|w| near(tw.rho_m, tw.alpha_deg, w))).count()
+            t.walls
+                .iter()
+                .filter(|tw| {
+                    tw.beams >= MIN_BEAMS && !walls.iter().any(|w| near(tw.rho_m, tw.alpha_deg, w))
+                })
+                .count()
         })
         .sum()
 }
@@ -49,7 +69,9 @@ fn check_scene(name: &str) {
     let sum = Sum { truth };
     let mut checked = 0;
     for t in &sum.truth {
-        let Some(l) = lines.iter().find(|l| l["ping"].as_u64() == Some(t.ping)) else { continue };
+        let Some(l) = lines.iter().find(|l| l["ping"].as_u64() == Some(t.ping)) else {
+            continue;
+        };
         let walls = l["walls"].as_array().expect("walls");
         for tw in t.walls.iter().filter(|w| w.beams >= MIN_BEAMS) {
             assert!(
@@ -62,7 +84,12 @@ fn check_scene(name: &str) {
             );
         }
         match (&t.target, l["target"].is_null()) {
-            (Some(tt), false) => assert!(near(tt.rho_m, tt.alpha_deg, &l["target"]), "{name}, ping {}: target {} vs {tt:?}", t.ping, l["target"]),
+            (Some(tt), false) => assert!(
+                near(tt.rho_m, tt.alpha_deg, &l["target"]),
+                "{name}, ping {}: target {} vs {tt:?}",
+                t.ping,
+                l["target"]
+            ),
             (None, true) => {}
             (tt, _) => panic!("{name}, ping {}: target {} vs {tt:?}", t.ping, l["target"]),
         }
@@ -79,9 +106,15 @@ struct Sum {
 fn default_clustering_and_refit_beat_the_paper_preset_on_many_walls() {
     // The well's eight faces: the paper's growing radius reaches across faces and the corner
     // windows bias the refits; the defaults (Chiu's fixed radius, refit trimming) find them all.
-    let (paper, default) = (missed("well", Params::paper()), missed("well", Params::default()));
+    let (paper, default) = (
+        missed("well", Params::paper()),
+        missed("well", Params::default()),
+    );
     assert_eq!(default, 0);
-    assert!(paper > default, "paper preset missed {paper}, defaults {default}");
+    assert!(
+        paper > default,
+        "paper preset missed {paper}, defaults {default}"
+    );
 }
 
 #[test]

@@ -192,6 +192,33 @@ impl Engine {
         Ok(())
     }
 
+    /// The slot `ping` would land in if inserted now (the slot width it would bring included).
+    pub fn slot_for(&self, ping: &PingIn) -> usize {
+        let b = &self.params.buffer;
+        let step = ping
+            .step_deg
+            .filter(|s| s.is_finite() && *s > 0.0 && *s <= 90.0)
+            .or(self.sonar_step_deg);
+        let width = b.slot_deg.or(step).unwrap_or(b.fallback_slot_deg);
+        let n = super::scan_buffer::slot_count(width);
+        let w = 360.0 / n as f64;
+        let bearing = wrap360(ping.heading_deg + ping.head_angle_deg + b.mount_offset_deg);
+        ((bearing / w).round() as usize) % n
+    }
+
+    /// Rebuilds the scan from scratch out of `pings` (ping number, ping) in time order and
+    /// extracts once, as if `total` pings had been played: the seek path. Given the pings that
+    /// won each slot, the result equals playing every ping.
+    pub fn load_scan(&mut self, pings: &[(u64, PingIn)], total: u64) -> &Snapshot {
+        self.reset();
+        for (number, p) in pings {
+            self.snapshot.pings = *number;
+            let _ = self.insert(p);
+        }
+        self.snapshot.pings = total;
+        self.refresh()
+    }
+
     /// Replaces the parameters and re-extracts the buffered scan at once, re-running Algorithm 1
     /// on every buffered profile when a filter or geometry setting changed. A new slot width or
     /// mount offset re-bins the buffered pings; a ping that a newer one had already displaced

@@ -226,7 +226,10 @@ mod tests {
             ws.iter(),
             &pts,
             FitMethod::Polar,
-            &RefitParams { trim_m: None, ..RefitParams::default() },
+            &RefitParams {
+                trim_m: None,
+                ..RefitParams::default()
+            },
             0,
             &mut RefitScratch::default(),
         )

@@ -36,7 +36,7 @@ pub struct TargetLine {
 /// One line of output.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct ExtractLine {
-    /// Time since the first ping (s).
+    /// Time since the first ping (s, rounded to the microsecond).
     pub time_s: f64,
     /// Index of the ping this line follows (0-based).
     pub ping: u64,
@@ -52,7 +52,8 @@ impl ExtractLine {
     /// The printed form of a snapshot; `t0` is the time of the first ping.
     pub fn from_snapshot(s: &Snapshot, t0: f64) -> Self {
         Self {
-            time_s: s.time_s - t0,
+            // Microseconds: enough for any sonar, and stable across recording and replay.
+            time_s: ((s.time_s - t0) * 1e6).round() / 1e6,
             ping: s.pings.saturating_sub(1),
             heading_deg: s.heading_deg,
             walls: s

@@ -6,3 +6,4 @@ pub mod sim;
 pub use event::{DeviceMeta, Event, Heading, Ping, WireFrame, WireProtocol};
 pub mod file;
 pub mod record;
+pub mod replay;

@@ -42,12 +42,11 @@ impl PingPings {
                 self.last_angle = Some(d.angle);
                 self.stats.pings += 1;
                 self.offsets.push(offset);
-                let mut ping = d.to_ping(
-                    t,
-                    self.opts.tritech.speed_of_sound,
-                    step,
-                );
-                ping.device.frame = Some(WireFrame { protocol: WireProtocol::Ping360, bytes: f.bytes.as_slice().into() });
+                let mut ping = d.to_ping(t, self.opts.tritech.speed_of_sound, step);
+                ping.device.frame = Some(WireFrame {
+                    protocol: WireProtocol::Ping360,
+                    bytes: f.bytes.as_slice().into(),
+                });
                 Some(Event::Ping(ping))
             }
             Ok(None) => None,

@@ -39,7 +39,10 @@ impl TritechPings {
                 self.stats.pings += 1;
                 self.offsets.push(p.offset);
                 let mut ping = h.to_ping(t, &self.opts.tritech);
-                ping.device.frame = Some(WireFrame { protocol: WireProtocol::Tritech, bytes: p.bytes.as_slice().into() });
+                ping.device.frame = Some(WireFrame {
+                    protocol: WireProtocol::Tritech,
+                    bytes: p.bytes.as_slice().into(),
+                });
                 Some(Event::Ping(ping))
             }
             Err(_) => {

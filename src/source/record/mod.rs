@@ -36,14 +36,39 @@ pub const PARAMS: &str = "/params";
 /// Topic of extraction results.
 pub const EXTRACTION: &str = "/extraction";
 
-/// Seconds to MCAP nanoseconds (negative and non-finite times clamp to 0).
+/// Seconds to MCAP nanoseconds (negative and non-finite times clamp to 0). Whole seconds and the
+/// fraction are converted apart, so Unix times survive the round trip through [`from_ns`]
+/// exactly (their f64 spacing is far above a nanosecond).
 pub fn to_ns(t_s: f64) -> u64 {
-    if t_s.is_finite() && t_s > 0.0 { (t_s * 1e9).round() as u64 } else { 0 }
+    if !(t_s.is_finite() && t_s > 0.0) {
+        return 0;
+    }
+    let secs = t_s.floor();
+    let frac = ((t_s - secs) * 1e9).round() as u64;
+    (secs as u64)
+        .saturating_mul(1_000_000_000)
+        .saturating_add(frac)
 }
 
 /// MCAP nanoseconds to seconds.
 pub fn from_ns(ns: u64) -> f64 {
-    ns as f64 / 1e9
+    (ns / 1_000_000_000) as f64 + (ns % 1_000_000_000) as f64 / 1e9
+}
+
+/// Copies a whole recording into an MCAP file (pings as their wire frames where they have one);
+/// returns the source's counters.
+pub fn record_from(
+    rec: &mut dyn crate::source::file::Recording,
+    out: &std::path::Path,
+) -> Result<crate::source::file::ReadStats, crate::report::dump::DumpError> {
+    use crate::report::dump::DumpError;
+    let mut w = Recorder::create(out).map_err(DumpError::Output)?;
+    for ev in &mut *rec {
+        w.event(&ev.map_err(DumpError::Input)?)
+            .map_err(DumpError::Output)?;
+    }
+    w.finish().map_err(DumpError::Output)?;
+    Ok(rec.stats())
 }
 
 /// A ping as JSON on `/sonar/ping`.

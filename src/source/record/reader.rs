@@ -10,9 +10,9 @@ use std::path::{Path, PathBuf};
 use super::{HEADING, MAGIC, PING, PingJson, RAW, from_ns};
 use crate::engine::Params;
 use crate::protocol::{ping, tritech};
-use crate::source::file::{Format, InputError, ReadOptions, ReadStats, Recording};
 use crate::source::file::ping_stream::PingPings;
 use crate::source::file::tritech_raw::TritechPings;
+use crate::source::file::{Format, InputError, ReadOptions, ReadStats, Recording};
 use crate::source::{DeviceMeta, Event, Heading, Ping, WireProtocol};
 
 /// True when `sample` starts like an MCAP file.
@@ -52,7 +52,8 @@ pub struct McapReader {
 impl McapReader {
     /// Opens a recording.
     pub fn open(path: &Path, opts: &ReadOptions) -> Result<Self, InputError> {
-        let f = File::open(path).map_err(|e| InputError::file(path, format!("cannot open: {e}")))?;
+        let f =
+            File::open(path).map_err(|e| InputError::file(path, format!("cannot open: {e}")))?;
         let mut r = BufReader::new(f);
         let mut magic = [0u8; 8];
         let mut got = 0;
@@ -63,8 +64,12 @@ impl McapReader {
                 Err(e) => return Err(InputError::at_byte(path, got as u64, e.to_string())),
             }
         }
-        if magic[..got] != MAGIC[..got] || got == 0 {
-            return Err(InputError::at_byte(path, 0, "expected the MCAP magic \\x89MCAP0\\r\\n"));
+        if magic[..got] != MAGIC[..got] {
+            return Err(InputError::at_byte(
+                path,
+                0,
+                "expected the MCAP magic \\x89MCAP0\\r\\n",
+            ));
         }
         let mut me = Self {
             path: path.to_path_buf(),
@@ -79,7 +84,7 @@ impl McapReader {
             offsets: Vec::new(),
             queue: VecDeque::new(),
             skipped: 0,
-            done: got < 8, // a file cut inside its magic holds no messages
+            done: got < 8, // a file cut inside (or before) its magic holds no messages
         };
         if me.done {
             me.skipped = got as u64;
@@ -94,7 +99,9 @@ impl McapReader {
 
     /// Reads one record: Ok(None) at a clean or cut end.
     fn record(&mut self) -> Result<Option<(u8, Vec<u8>, u64)>, InputError> {
-        let Some(r) = self.r.as_mut() else { return Ok(None) };
+        let Some(r) = self.r.as_mut() else {
+            return Ok(None);
+        };
         let start = self.pos;
         let mut head = [0u8; 9];
         if r.read_exact(&mut head).is_err() {
@@ -102,7 +109,11 @@ impl McapReader {
         }
         let len = u64::from_le_bytes(head[1..9].try_into().unwrap_or([0; 8]));
         if len > MAX_RECORD {
-            return Err(InputError::at_byte(&self.path, start, format!("expected an MCAP record, found a length of {len}")));
+            return Err(InputError::at_byte(
+                &self.path,
+                start,
+                format!("expected an MCAP record, found a length of {len}"),
+            ));
         }
         let mut body = vec![0u8; len as usize];
         if r.read_exact(&mut body).is_err() {
@@ -116,7 +127,11 @@ impl McapReader {
 
     fn channel(&mut self, b: &[u8]) {
         let mut c = Fields(b);
-        let (Some(id), Some(_schema), Some(topic), Some(_enc)) = (c.u16(), c.u16(), c.string(), c.string()) else { return };
+        let (Some(id), Some(_schema), Some(topic), Some(_enc)) =
+            (c.u16(), c.u16(), c.string(), c.string())
+        else {
+            return;
+        };
         let mut meta = HashMap::new();
         if let Some(map_len) = c.u32() {
             let mut m = Fields(c.take(map_len as usize).unwrap_or(&[]));
@@ -125,7 +140,10 @@ impl McapReader {
             }
         }
         let kind = match topic.as_str() {
-            RAW => match meta.get("protocol").and_then(|p| WireProtocol::from_name(p)) {
+            RAW => match meta
+                .get("protocol")
+                .and_then(|p| WireProtocol::from_name(p))
+            {
                 Some(p) => Kind::Raw(p),
                 None => Kind::Other,
             },
@@ -175,16 +193,25 @@ impl McapReader {
                         head_angle_deg: j.head_angle_deg,
                         bin_length_m: j.bin_length_m,
                         intensities: j.intensities,
-                        device: DeviceMeta { step_deg: j.step_deg, range_m: j.range_m, ..DeviceMeta::default() },
+                        device: DeviceMeta {
+                            step_deg: j.step_deg,
+                            range_m: j.range_m,
+                            ..DeviceMeta::default()
+                        },
                     }));
                 }
                 Err(_) => self.skipped += data.len() as u64,
             },
             Kind::Heading => {
-                let deg = serde_json::from_slice::<serde_json::Value>(data).ok().and_then(|v| v["degrees"].as_f64());
+                let deg = serde_json::from_slice::<serde_json::Value>(data)
+                    .ok()
+                    .and_then(|v| v["degrees"].as_f64());
                 if let Some(d) = deg {
                     self.headings += 1;
-                    self.queue.push_back(Event::Heading(Heading { time_s: t, degrees: d }));
+                    self.queue.push_back(Event::Heading(Heading {
+                        time_s: t,
+                        degrees: d,
+                    }));
                 }
             }
             Kind::Params => {
@@ -198,19 +225,29 @@ impl McapReader {
 
     /// A chunked file: read it whole through the mcap crate.
     fn read_chunked(&mut self) -> Result<(), InputError> {
-        let buf = std::fs::read(&self.path).map_err(|e| InputError::file(&self.path, e.to_string()))?;
-        let stream = mcap::MessageStream::new(&buf).map_err(|e| InputError::at_byte(&self.path, 0, e.to_string()))?;
+        let buf =
+            std::fs::read(&self.path).map_err(|e| InputError::file(&self.path, e.to_string()))?;
+        let stream = mcap::MessageStream::new(&buf)
+            .map_err(|e| InputError::at_byte(&self.path, 0, e.to_string()))?;
         for m in stream {
             let Ok(m) = m else { break };
-            if !self.channels.contains_key(&m.channel.id) {
+            if let std::collections::hash_map::Entry::Vacant(slot) =
+                self.channels.entry(m.channel.id)
+            {
                 let kind = match m.channel.topic.as_str() {
-                    RAW => m.channel.metadata.get("protocol").and_then(|p| WireProtocol::from_name(p)).map(Kind::Raw).unwrap_or(Kind::Other),
+                    RAW => m
+                        .channel
+                        .metadata
+                        .get("protocol")
+                        .and_then(|p| WireProtocol::from_name(p))
+                        .map(Kind::Raw)
+                        .unwrap_or(Kind::Other),
                     PING => Kind::Ping,
                     HEADING => Kind::Heading,
                     super::PARAMS => Kind::Params,
                     _ => Kind::Other,
                 };
-                self.channels.insert(m.channel.id, kind);
+                slot.insert(kind);
             }
             let id = m.channel.id;
             self.message(id, m.log_time, &m.data, m.log_time);
@@ -234,11 +271,13 @@ impl<'a> Fields<'a> {
         self.take(2).map(|b| u16::from_le_bytes([b[0], b[1]]))
     }
     fn u32(&mut self) -> Option<u32> {
-        self.take(4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+        self.take(4)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
     }
     fn string(&mut self) -> Option<String> {
         let n = self.u32()? as usize;
-        self.take(n).map(|b| String::from_utf8_lossy(b).into_owned())
+        self.take(n)
+            .map(|b| String::from_utf8_lossy(b).into_owned())
     }
 }
 
@@ -286,7 +325,11 @@ impl Recording for McapReader {
     }
     fn stats(&self) -> ReadStats {
         let (t, p) = (self.tritech.stats, self.ping360.stats);
-        let mut s = ReadStats { pings: t.pings + p.pings + self.json_pings, headings: self.headings, ..ReadStats::default() };
+        let mut s = ReadStats {
+            pings: t.pings + p.pings + self.json_pings,
+            headings: self.headings,
+            ..ReadStats::default()
+        };
         s.decode.frames = s.pings;
         s.decode.bad_messages = t.decode.bad_messages + p.decode.bad_messages;
         s.decode.bytes_skipped = self.skipped;

@@ -41,20 +41,46 @@ impl Recorder<BufWriter<File>> {
 impl<W: Write + Seek> Recorder<W> {
     /// A recording on any seekable writer.
     pub fn new(w: W) -> std::io::Result<Self> {
-        let opts = WriteOptions::new().use_chunks(false).profile("").library("sonarwall");
+        let opts = WriteOptions::new()
+            .use_chunks(false)
+            .profile("")
+            .library("sonarwall");
         let mut w = Writer::with_options(w, opts).map_err(err)?;
         let none = BTreeMap::new();
         let heading = w.add_channel(0, HEADING, "json", &none).map_err(err)?;
         let params = w.add_channel(0, PARAMS, "json", &none).map_err(err)?;
-        let schema = w.add_schema("sonarwall.Extraction", "jsonschema", EXTRACTION_SCHEMA.as_bytes()).map_err(err)?;
-        let extraction = w.add_channel(schema, EXTRACTION, "json", &none).map_err(err)?;
-        Ok(Self { w, raw: BTreeMap::new(), skipped: None, ping: None, heading, params, extraction, seq: 0, flush_each: false })
+        let schema = w
+            .add_schema(
+                "sonarwall.Extraction",
+                "jsonschema",
+                EXTRACTION_SCHEMA.as_bytes(),
+            )
+            .map_err(err)?;
+        let extraction = w
+            .add_channel(schema, EXTRACTION, "json", &none)
+            .map_err(err)?;
+        Ok(Self {
+            w,
+            raw: BTreeMap::new(),
+            skipped: None,
+            ping: None,
+            heading,
+            params,
+            extraction,
+            seq: 0,
+            flush_each: false,
+        })
     }
 
     fn put(&mut self, channel_id: u16, t_s: f64, data: &[u8]) -> std::io::Result<()> {
         let t = to_ns(t_s);
         self.seq = self.seq.wrapping_add(1);
-        let h = MessageHeader { channel_id, sequence: self.seq, log_time: t, publish_time: t };
+        let h = MessageHeader {
+            channel_id,
+            sequence: self.seq,
+            log_time: t,
+            publish_time: t,
+        };
         self.w.write_to_known_channel(&h, data).map_err(err)?;
         if self.flush_each {
             self.w.flush().map_err(err)?;
@@ -69,7 +95,10 @@ impl<W: Write + Seek> Recorder<W> {
             Some(&id) => id,
             None => {
                 let meta = BTreeMap::from([("protocol".to_string(), name.to_string())]);
-                let id = self.w.add_channel(0, RAW, "application/octet-stream", &meta).map_err(err)?;
+                let id = self
+                    .w
+                    .add_channel(0, RAW, "application/octet-stream", &meta)
+                    .map_err(err)?;
                 self.raw.insert(name, id);
                 id
             }
@@ -82,7 +111,10 @@ impl<W: Write + Seek> Recorder<W> {
         let id = match self.skipped {
             Some(id) => id,
             None => {
-                let id = self.w.add_channel(0, SKIPPED, "application/octet-stream", &BTreeMap::new()).map_err(err)?;
+                let id = self
+                    .w
+                    .add_channel(0, SKIPPED, "application/octet-stream", &BTreeMap::new())
+                    .map_err(err)?;
                 self.skipped = Some(id);
                 id
             }
@@ -98,7 +130,10 @@ impl<W: Write + Seek> Recorder<W> {
         let id = match self.ping {
             Some(id) => id,
             None => {
-                let id = self.w.add_channel(0, PING, "json", &BTreeMap::new()).map_err(err)?;
+                let id = self
+                    .w
+                    .add_channel(0, PING, "json", &BTreeMap::new())
+                    .map_err(err)?;
                 self.ping = Some(id);
                 id
             }
@@ -117,7 +152,8 @@ impl<W: Write + Seek> Recorder<W> {
 
     /// A heading reading.
     pub fn heading(&mut self, t_s: f64, degrees: f64) -> std::io::Result<()> {
-        let data = serde_json::to_vec(&serde_json::json!({ "degrees": degrees })).map_err(std::io::Error::other)?;
+        let data = serde_json::to_vec(&serde_json::json!({ "degrees": degrees }))
+            .map_err(std::io::Error::other)?;
         self.put(self.heading, t_s, &data)
     }
 

@@ -57,7 +57,15 @@ impl Default for EchoModel {
 impl EchoModel {
     /// One beam's profile from (n, e) at a global bearing, with gain `gain` and beam width.
     #[allow(clippy::too_many_arguments)]
-    pub fn profile(&self, scene: &Scene, segs: &[Segment], n: f64, e: f64, bearing_deg: f64, rng: &mut Rng) -> Vec<u8> {
+    pub fn profile(
+        &self,
+        scene: &Scene,
+        segs: &[Segment],
+        n: f64,
+        e: f64,
+        bearing_deg: f64,
+        rng: &mut Rng,
+    ) -> Vec<u8> {
         let s = &scene.sonar;
         let bl = s.bin_length_m();
         let mut v: Vec<f64> = (0..s.bins)
@@ -71,19 +79,33 @@ impl EchoModel {
             let rays = self.rays.max(1);
             for k in 0..rays {
                 // Offsets across the beam with a Gaussian beam pattern.
-                let f = if rays == 1 { 0.0 } else { k as f64 / (rays - 1) as f64 - 0.5 };
+                let f = if rays == 1 {
+                    0.0
+                } else {
+                    k as f64 / (rays - 1) as f64 - 0.5
+                };
                 let w = (-0.5 * (f / 0.3).powi(2)).exp();
-                let Some((r, inc, si)) = scene.ray(segs, n, e, bearing_deg + f * s.beam_width_deg) else { continue };
+                let Some((r, inc, si)) = scene.ray(segs, n, e, bearing_deg + f * s.beam_width_deg)
+                else {
+                    continue;
+                };
                 let seg = &segs[si];
                 let cos = inc.to_radians().cos();
-                let amp = self.echo_peak * s.gain * w / rays as f64 * 2.2
+                let amp = self.echo_peak * s.gain * w / rays as f64
+                    * 2.2
                     * cos.powf(0.7)
                     * (1.0 - self.attenuation_per_m).powf(r)
                     * (0.6 + 0.8 * rng.uniform());
                 let rr = r + seg.roughness_m * rng.gauss();
                 add_echo(&mut v, bl, rr, amp, self.echo_width_m);
                 if seg.smooth {
-                    add_echo(&mut v, bl, rr * self.ghost_range_factor, amp * self.ghost_ratio, self.echo_width_m * 1.5);
+                    add_echo(
+                        &mut v,
+                        bl,
+                        rr * self.ghost_range_factor,
+                        amp * self.ghost_ratio,
+                        self.echo_width_m * 1.5,
+                    );
                 }
             }
         }

@@ -4,13 +4,15 @@
 //! for what a decoder sees. It drives the demo, benchmarks and ground-truth tests.
 
 mod echo;
-mod scene;
 pub mod output;
+mod scene;
 pub mod truth;
 pub mod wire;
 
 pub use echo::EchoModel;
-pub use scene::{Hit, Pose, Rock, Scene, Segment, SimProtocol, SonarSetup, TruthWall, Waypoint, WallSpec};
+pub use scene::{
+    Hit, Pose, Rock, Scene, Segment, SimProtocol, SonarSetup, TruthWall, WallSpec, Waypoint,
+};
 
 use super::event::{DeviceMeta, Event, Heading, Ping};
 use crate::engine::angle::wrap360;
@@ -26,7 +28,10 @@ impl Rng {
     }
     /// Uniform in [0, 1).
     pub fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (self.0 >> 11) as f64 / (1u64 << 53) as f64
     }
     /// Approximately standard normal (sum of 12 uniforms).
@@ -107,10 +112,20 @@ impl Simulator {
         let pose = self.scene.pose(t);
         let head = wrap360((self.head_deg / self.angle_unit).round() * self.angle_unit);
         let bearing = wrap360(pose.heading_deg + head);
-        self.last_hit = self.scene.ray(&self.segments, pose.north, pose.east, bearing).map(|h| h.2);
+        self.last_hit = self
+            .scene
+            .ray(&self.segments, pose.north, pose.east, bearing)
+            .map(|h| h.2);
         let mut scene_q = self.scene.clone();
         scene_q.sonar.range_m = self.bin_length_m * scene_q.sonar.bins as f64;
-        let intensities = self.model.profile(&scene_q, &self.segments, pose.north, pose.east, bearing, &mut self.rng);
+        let intensities = self.model.profile(
+            &scene_q,
+            &self.segments,
+            pose.north,
+            pose.east,
+            bearing,
+            &mut self.rng,
+        );
         let s = &self.scene.sonar;
         let ping = Ping {
             time_s: t,
@@ -138,7 +153,13 @@ impl Simulator {
             }
         }
         self.step += 1;
-        (Heading { time_s: t, degrees: pose.heading_deg }, ping)
+        (
+            Heading {
+                time_s: t,
+                degrees: pose.heading_deg,
+            },
+            ping,
+        )
     }
 }
 

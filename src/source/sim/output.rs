@@ -49,7 +49,8 @@ pub fn simulate_to_file(
         SimOutput::Mcap => scene.sonar.protocol,
     };
     scene.sonar.protocol = protocol;
-    let (events, revs) = simulate_with_truth(scene, EchoModel::default(), seed, &TargetParams::default());
+    let (events, revs) =
+        simulate_with_truth(scene, EchoModel::default(), seed, &TargetParams::default());
     let (mut pings, mut headings) = (0u64, 0u64);
     match output {
         SimOutput::Raw(p) => {
@@ -84,7 +85,14 @@ pub fn simulate_to_file(
         }
     }
     if let Some(t) = truth {
-        std::fs::write(t, serde_json::to_vec_pretty(&revs).map_err(std::io::Error::other)?)?;
+        std::fs::write(
+            t,
+            serde_json::to_vec_pretty(&revs).map_err(std::io::Error::other)?,
+        )?;
     }
-    Ok(SimSummary { pings, headings, truth: revs })
+    Ok(SimSummary {
+        pings,
+        headings,
+        truth: revs,
+    })
 }

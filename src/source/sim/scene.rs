@@ -77,7 +77,12 @@ pub struct WallSpec {
 
 impl Default for WallSpec {
     fn default() -> Self {
-        Self { points: Vec::new(), closed: false, roughness_m: 0.01, smooth: false }
+        Self {
+            points: Vec::new(),
+            closed: false,
+            roughness_m: 0.01,
+            smooth: false,
+        }
     }
 }
 
@@ -129,7 +134,11 @@ impl Default for Scene {
             sonar: SonarSetup::default(),
             walls: Vec::new(),
             rocks: Vec::new(),
-            trajectory: vec![Waypoint { t_s: 0.0, ne: [0.0, 0.0], heading_deg: 0.0 }],
+            trajectory: vec![Waypoint {
+                t_s: 0.0,
+                ne: [0.0, 0.0],
+                heading_deg: 0.0,
+            }],
             duration_s: 30.0,
         }
     }
@@ -187,7 +196,11 @@ impl Scene {
         if !(s.range_m > 0.0 && s.range_m <= 300.0) || s.bins == 0 || s.bins > 4000 {
             return Err("sonar: range_m must be in (0, 300] and bins in 1–4000".into());
         }
-        if !(s.step_deg > 0.0 && s.step_deg <= 45.0 && s.ping_rate_hz > 0.0 && s.ping_rate_hz <= 1000.0) {
+        if !(s.step_deg > 0.0
+            && s.step_deg <= 45.0
+            && s.ping_rate_hz > 0.0
+            && s.ping_rate_hz <= 1000.0)
+        {
             return Err("sonar: step_deg must be in (0, 45] and ping_rate_hz in (0, 1000]".into());
         }
         if self.trajectory.is_empty() || self.trajectory.windows(2).any(|w| w[1].t_s <= w[0].t_s) {
@@ -213,8 +226,16 @@ impl Scene {
                 smooth: true,
             }],
             trajectory: vec![
-                Waypoint { t_s: 0.0, ne: [0.0, 0.0], heading_deg: 20.0 },
-                Waypoint { t_s: 30.0, ne: [0.0, 0.0], heading_deg: 80.0 },
+                Waypoint {
+                    t_s: 0.0,
+                    ne: [0.0, 0.0],
+                    heading_deg: 20.0,
+                },
+                Waypoint {
+                    t_s: 30.0,
+                    ne: [0.0, 0.0],
+                    heading_deg: 80.0,
+                },
             ],
             ..Self::default()
         }
@@ -239,8 +260,19 @@ impl Scene {
         for r in &self.rocks {
             for k in 0..8 {
                 let t = |k: usize| (k as f64) * std::f64::consts::TAU / 8.0;
-                let p = |k: usize| [r.center[0] + r.radius_m * t(k).cos(), r.center[1] + r.radius_m * t(k).sin()];
-                out.push(Segment { a: p(k), b: p(k + 1), roughness_m: 0.02, smooth: false, wall: None });
+                let p = |k: usize| {
+                    [
+                        r.center[0] + r.radius_m * t(k).cos(),
+                        r.center[1] + r.radius_m * t(k).sin(),
+                    ]
+                };
+                out.push(Segment {
+                    a: p(k),
+                    b: p(k + 1),
+                    roughness_m: 0.02,
+                    smooth: false,
+                    wall: None,
+                });
             }
         }
         out
@@ -251,12 +283,20 @@ impl Scene {
         let tr = &self.trajectory;
         let (a, b) = match tr.iter().position(|w| w.t_s > t_s) {
             Some(0) | None => {
-                let w = if tr.first().is_some_and(|w| w.t_s > t_s) { tr[0] } else { tr[tr.len() - 1] };
+                let w = if tr.first().is_some_and(|w| w.t_s > t_s) {
+                    tr[0]
+                } else {
+                    tr[tr.len() - 1]
+                };
                 (w, w)
             }
             Some(i) => (tr[i - 1], tr[i]),
         };
-        let f = if b.t_s > a.t_s { ((t_s - a.t_s) / (b.t_s - a.t_s)).clamp(0.0, 1.0) } else { 0.0 };
+        let f = if b.t_s > a.t_s {
+            ((t_s - a.t_s) / (b.t_s - a.t_s)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         let lerp = |x: f64, y: f64| x + (y - x) * f;
         Pose {
             north: lerp(a.ne[0], b.ne[0]),
@@ -299,7 +339,10 @@ impl Scene {
                 let len = dn.hypot(de).max(1e-12);
                 let (nn, ne) = (-de / len, dn / len);
                 let rho = (s.a[0] - p.north) * nn + (s.a[1] - p.east) * ne;
-                TruthWall { line: Line::from_signed(rho, ne.atan2(nn)), segment: i }
+                TruthWall {
+                    line: Line::from_signed(rho, ne.atan2(nn)),
+                    segment: i,
+                }
             })
             .collect()
     }
@@ -324,10 +367,17 @@ mod tests {
     #[test]
     fn truth_lines_follow_the_convention() {
         let s = Scene::rectangular_pool();
-        let got: Vec<(f64, f64)> = s.truth(0.0).iter().map(|w| (w.line.rho_m, w.line.alpha_deg)).collect();
+        let got: Vec<(f64, f64)> = s
+            .truth(0.0)
+            .iter()
+            .map(|w| (w.line.rho_m, w.line.alpha_deg))
+            .collect();
         let want = [(5.0, 0.0), (6.0, 90.0), (3.0, 180.0), (4.0, 270.0)];
         for (g, w) in got.iter().zip(want) {
-            assert!((g.0 - w.0).abs() < 1e-9 && crate::engine::angle::bearing_diff(g.1, w.1) < 1e-9, "{g:?} vs {w:?}");
+            assert!(
+                (g.0 - w.0).abs() < 1e-9 && crate::engine::angle::bearing_diff(g.1, w.1) < 1e-9,
+                "{g:?} vs {w:?}"
+            );
         }
     }
 
@@ -335,8 +385,16 @@ mod tests {
     fn trajectory_interpolates_and_turns_past_north() {
         let mut s = Scene::rectangular_pool();
         s.trajectory = vec![
-            Waypoint { t_s: 0.0, ne: [0.0, 0.0], heading_deg: 350.0 },
-            Waypoint { t_s: 10.0, ne: [1.0, 2.0], heading_deg: 370.0 },
+            Waypoint {
+                t_s: 0.0,
+                ne: [0.0, 0.0],
+                heading_deg: 350.0,
+            },
+            Waypoint {
+                t_s: 10.0,
+                ne: [1.0, 2.0],
+                heading_deg: 370.0,
+            },
         ];
         let p = s.pose(5.0);
         assert!((p.north - 0.5).abs() < 1e-12 && (p.east - 1.0).abs() < 1e-12);
@@ -347,7 +405,8 @@ mod tests {
 
     #[test]
     fn toml_scenes_parse_and_bad_ones_are_refused() {
-        let s = Scene::from_toml(&toml::to_string(&Scene::rectangular_pool()).expect("ser")).expect("parse");
+        let s = Scene::from_toml(&toml::to_string(&Scene::rectangular_pool()).expect("ser"))
+            .expect("parse");
         assert_eq!(s, Scene::rectangular_pool());
         assert!(Scene::from_toml("duration_s = -1").is_err());
         assert!(Scene::from_toml("[sonar]\nbins = 0").is_err());

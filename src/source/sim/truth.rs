@@ -54,7 +54,12 @@ pub struct TruthRevolution {
 }
 
 /// Runs a scene, returning its events and the truth of every revolution (and of the end).
-pub fn simulate_with_truth(scene: Scene, model: EchoModel, seed: u64, sector: &TargetParams) -> (Vec<Event>, Vec<TruthRevolution>) {
+pub fn simulate_with_truth(
+    scene: Scene,
+    model: EchoModel,
+    seed: u64,
+    sector: &TargetParams,
+) -> (Vec<Event>, Vec<TruthRevolution>) {
     let mut sim = Simulator::new(scene, model, seed);
     let n_segments = sim.segments.len();
     let mut counts = vec![0usize; n_segments];
@@ -72,7 +77,14 @@ pub fn simulate_with_truth(scene: Scene, model: EchoModel, seed: u64, sector: &T
                 }
                 last_time = p.time_s;
                 if tracker.update(p.head_angle_deg) {
-                    truth.push(revolution(sim.scene(), &counts, last_time, ping, heading, sector));
+                    truth.push(revolution(
+                        sim.scene(),
+                        &counts,
+                        last_time,
+                        ping,
+                        heading,
+                        sector,
+                    ));
                     counts.iter_mut().for_each(|c| *c = 0);
                 }
                 ping += 1;
@@ -81,12 +93,26 @@ pub fn simulate_with_truth(scene: Scene, model: EchoModel, seed: u64, sector: &T
         events.push(ev);
     }
     if counts.iter().any(|&c| c > 0) {
-        truth.push(revolution(sim.scene(), &counts, last_time, ping.saturating_sub(1), heading, sector));
+        truth.push(revolution(
+            sim.scene(),
+            &counts,
+            last_time,
+            ping.saturating_sub(1),
+            heading,
+            sector,
+        ));
     }
     (events, truth)
 }
 
-fn revolution(scene: &Scene, counts: &[usize], t: f64, ping: u64, heading: f64, sector: &TargetParams) -> TruthRevolution {
+fn revolution(
+    scene: &Scene,
+    counts: &[usize],
+    t: f64,
+    ping: u64,
+    heading: f64,
+    sector: &TargetParams,
+) -> TruthRevolution {
     let walls: Vec<TruthWallLine> = scene
         .truth(t)
         .iter()
@@ -101,6 +127,16 @@ fn revolution(scene: &Scene, counts: &[usize], t: f64, ping: u64, heading: f64, 
         .iter()
         .filter(|w| w.beams >= MIN_BEAMS && in_sector(wrap180(w.alpha_deg - heading), sector))
         .min_by(|a, b| a.rho_m.total_cmp(&b.rho_m))
-        .map(|w| TruthTarget { rho_m: w.rho_m, alpha_deg: w.alpha_deg, alpha_robot_deg: wrap180(w.alpha_deg - heading) });
-    TruthRevolution { time_s: t, ping, heading_deg: heading, walls, target }
+        .map(|w| TruthTarget {
+            rho_m: w.rho_m,
+            alpha_deg: w.alpha_deg,
+            alpha_robot_deg: wrap180(w.alpha_deg - heading),
+        });
+    TruthRevolution {
+        time_s: t,
+        ping,
+        heading_deg: heading,
+        walls,
+        target,
+    }
 }

@@ -12,7 +12,10 @@ use crate::source::{Event, Ping};
 /// The shipped scenes: (name, TOML text).
 pub const SCENES: [(&str, &str); 4] = [
     ("pool", include_str!("../../../assets/scenes/pool.toml")),
-    ("cistern", include_str!("../../../assets/scenes/cistern.toml")),
+    (
+        "cistern",
+        include_str!("../../../assets/scenes/cistern.toml"),
+    ),
     ("tunnel", include_str!("../../../assets/scenes/tunnel.toml")),
     ("well", include_str!("../../../assets/scenes/well.toml")),
 ];
@@ -50,7 +53,12 @@ impl WireSimulator {
     pub fn new(scene: Scene, model: EchoModel, seed: u64) -> Self {
         let protocol = scene.sonar.protocol;
         let opts = ReadOptions::default();
-        Self { sim: Simulator::new(scene, model, seed), protocol, tritech: TritechPings::new(&opts), ping: PingPings::new(&opts) }
+        Self {
+            sim: Simulator::new(scene, model, seed),
+            protocol,
+            tritech: TritechPings::new(&opts),
+            ping: PingPings::new(&opts),
+        }
     }
 
     /// Decodes wire bytes of one simulated ping, stamping it with `time_s`.

@@ -1,0 +1,146 @@
+//! A recording held in memory for the console's timeline: play, step, scrub and seek to any
+//! ping, with the picture after a seek equal to what continuous play shows at that ping.
+
+use crate::engine::{Engine, PingIn, Snapshot};
+use crate::report::scan_tracker::ScanTracker;
+use crate::source::file::{InputError, ReadStats, Recording};
+use crate::source::{Event, Heading, Ping};
+
+/// All pings of a recording, each with the heading it is paired with.
+#[derive(Debug, Clone, Default)]
+pub struct Timeline {
+    /// Pings in order.
+    pub pings: Vec<Ping>,
+    /// Heading paired with each ping (the latest reading before it; 0 before the first).
+    pub heading_at: Vec<f64>,
+    /// Every heading reading.
+    pub headings: Vec<Heading>,
+    /// Index of the first ping of each revolution or sweep.
+    pub revolutions: Vec<usize>,
+    /// Reader counters.
+    pub stats: ReadStats,
+}
+
+impl Timeline {
+    /// Reads a whole recording.
+    pub fn load(rec: &mut dyn Recording) -> Result<Self, InputError> {
+        let mut t = Timeline::default();
+        let mut heading = 0.0;
+        let mut tracker = ScanTracker::new();
+        t.revolutions.push(0);
+        for ev in &mut *rec {
+            match ev? {
+                Event::Heading(h) => {
+                    if h.degrees.is_finite() {
+                        heading = h.degrees;
+                    }
+                    t.headings.push(h);
+                }
+                Event::Ping(p) => {
+                    if tracker.update(p.head_angle_deg) {
+                        t.revolutions.push(t.pings.len());
+                    }
+                    t.pings.push(p);
+                    t.heading_at.push(heading);
+                }
+            }
+        }
+        t.stats = rec.stats();
+        Ok(t)
+    }
+
+    /// Events in recorded order (pings with their headings), for re-recording.
+    pub fn from_events(events: impl IntoIterator<Item = Event>) -> Self {
+        struct Mem<I: Iterator<Item = Event>>(I);
+        impl<I: Iterator<Item = Event>> Iterator for Mem<I> {
+            type Item = Result<Event, InputError>;
+            fn next(&mut self) -> Option<Self::Item> {
+                self.0.next().map(Ok)
+            }
+        }
+        impl<I: Iterator<Item = Event>> Recording for Mem<I> {
+            fn format(&self) -> crate::source::file::Format {
+                crate::source::file::Format::Mcap
+            }
+            fn stats(&self) -> ReadStats {
+                ReadStats::default()
+            }
+            fn ping_offsets(&self) -> &[u64] {
+                &[]
+            }
+        }
+        Self::load(&mut Mem(events.into_iter())).unwrap_or_default()
+    }
+
+    /// Number of pings.
+    pub fn len(&self) -> usize {
+        self.pings.len()
+    }
+
+    /// True without pings.
+    pub fn is_empty(&self) -> bool {
+        self.pings.is_empty()
+    }
+
+    /// Ping `i` as the engine takes it.
+    pub fn ping_in(&self, i: usize) -> PingIn<'_> {
+        let p = &self.pings[i];
+        PingIn {
+            time_s: p.time_s,
+            head_angle_deg: p.head_angle_deg,
+            heading_deg: self.heading_at[i],
+            bin_length_m: p.bin_length_m,
+            intensities: &p.intensities,
+            step_deg: p.device.step_deg,
+        }
+    }
+
+    /// The revolution ping `i` belongs to (index into `revolutions`).
+    pub fn revolution_of(&self, i: usize) -> usize {
+        self.revolutions
+            .partition_point(|&r| r <= i)
+            .saturating_sub(1)
+    }
+
+    /// Puts the engine in the state continuous play reaches after ping `i`: only the pings that
+    /// still own a slot at that point are inserted (searched backwards from `i`), then one
+    /// extraction runs.
+    pub fn seek<'e>(&self, engine: &'e mut Engine, i: usize) -> Option<&'e Snapshot> {
+        if i >= self.pings.len() {
+            return None;
+        }
+        engine.reset();
+        let step = self.pings[i].device.step_deg;
+        let max_age = engine.params().buffer.max_age_s;
+        let t_now = self.pings[i].time_s;
+        let mut owned = std::collections::HashSet::new();
+        let mut winners = Vec::new();
+        let mut same_step = true;
+        // The engine sizes its slots from the newest step; probe with ping i's.
+        for j in (0..=i).rev() {
+            if self.pings[j].device.step_deg != step {
+                same_step = false;
+                break;
+            }
+            if max_age.is_some_and(|a| self.pings[j].time_s < t_now - a) {
+                break;
+            }
+            let mut probe = self.ping_in(j);
+            probe.step_deg = step;
+            if owned.insert(engine.slot_for(&probe)) {
+                winners.push(j);
+            }
+        }
+        if !same_step {
+            // The step changed on the way: replay everything (still only one extraction).
+            winners = (0..=i).collect();
+            winners.reverse();
+        }
+        winners.reverse();
+        let list: Vec<(u64, PingIn)> = winners
+            .iter()
+            .map(|&j| (j as u64, self.ping_in(j)))
+            .collect();
+        Some(engine.load_scan(&list, i as u64 + 1))
+    }
+}
