@@ -1,0 +1,9 @@
+//! The console's state, apart from its drawing: which source is open, where playback stands,
+//! the engine and what it produced, and the sweep image being painted. `src/ui` renders this
+//! and sends it commands; nothing here knows about egui.
+
+pub mod session;
+pub mod sweep_image;
+
+pub use session::{Command, Session, SourceInfo};
+pub use sweep_image::SweepImage;
