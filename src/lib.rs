@@ -7,3 +7,4 @@ pub mod perf;
 pub mod protocol;
 pub mod report;
 pub mod source;
+pub mod ui;

@@ -138,6 +138,23 @@ enum Command {
         #[command(flatten)]
         input: InputArgs,
     },
+    /// Open the console on a recording (the bundled demo without one) or the simulator.
+    View {
+        /// Recording to open.
+        file: Option<PathBuf>,
+        /// Open the simulator on this shipped scene (or scene file) instead.
+        #[arg(long)]
+        simulate: Option<String>,
+        /// Start playing at this speed (×).
+        #[arg(long)]
+        play: Option<f64>,
+        /// Save a screenshot here after --frames frames, then quit (for CI).
+        #[arg(long)]
+        screenshot: Option<PathBuf>,
+        /// Frames before the automatic screenshot.
+        #[arg(long, default_value_t = 30)]
+        frames: u32,
+    },
     /// Print a parameter preset as TOML, to start a parameter file from.
     Params {
         /// Which preset.
@@ -159,7 +176,8 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        None => extract(None, None, EveryArg::Scan, None),
+        None => view(None, None, None, None, 30),
+        Some(Command::View { file, simulate, play, screenshot, frames }) => view(file, simulate, play, screenshot, frames),
         Some(Command::Extract {
             file,
             params,
@@ -444,4 +462,14 @@ fn record(from: &std::path::Path, out: &std::path::Path, input: &InputArgs) -> R
     let stats = sonarwall::source::record::record_from(rec.as_mut(), out).map_err(from_dump)?;
     eprintln!("{}: {}", out.display(), dump::summary(&stats));
     Ok(())
+}
+
+fn view(file: Option<PathBuf>, simulate: Option<String>, play: Option<f64>, screenshot: Option<PathBuf>, frames: u32) -> Result<(), Failure> {
+    use sonarwall::ui::{AutoRun, StartSource};
+    let start = match (file, simulate) {
+        (Some(f), _) => StartSource::File(f),
+        (None, Some(s)) => StartSource::Simulator(s),
+        (None, None) => StartSource::Demo,
+    };
+    sonarwall::ui::run(start, AutoRun { screenshot, frames, play_speed: play }).map_err(Failure::Input)
 }

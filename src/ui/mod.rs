@@ -1,0 +1,45 @@
+//! The operator console (egui/eframe): it renders the console state and sends commands.
+
+pub mod app;
+pub mod inspector;
+pub mod palette;
+pub mod settings;
+pub mod status;
+pub mod sweep;
+pub mod timeline;
+pub mod tuning;
+
+pub use app::{AutoRun, ConsoleApp, StartSource};
+
+/// Writes an egui image as PNG.
+pub fn save_png(path: &std::path::Path, img: &egui::ColorImage) -> Result<(), String> {
+    let f = std::fs::File::create(path).map_err(|e| e.to_string())?;
+    let mut enc = png::Encoder::new(std::io::BufWriter::new(f), img.size[0] as u32, img.size[1] as u32);
+    enc.set_color(png::ColorType::Rgba);
+    enc.set_depth(png::BitDepth::Eight);
+    let mut w = enc.write_header().map_err(|e| e.to_string())?;
+    let data: Vec<u8> = img.pixels.iter().flat_map(|c| c.to_srgba_unmultiplied()).collect();
+    w.write_image_data(&data).map_err(|e| e.to_string())
+}
+
+/// Opens the console window.
+pub fn run(start: StartSource, auto: AutoRun) -> Result<(), String> {
+    let options = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default().with_inner_size([1366.0, 768.0]).with_min_inner_size([900.0, 600.0]).with_title("sonarwall"),
+        ..Default::default()
+    };
+    eframe::run_native(
+        "sonarwall",
+        options,
+        Box::new(move |cc| {
+            cc.egui_ctx.set_visuals(egui::Visuals::dark());
+            let settings: settings::Settings = if auto.screenshot.is_some() {
+                settings::Settings::default()
+            } else {
+                cc.storage.and_then(|s| eframe::get_value(s, eframe::APP_KEY)).unwrap_or_default()
+            };
+            Ok(Box::new(ConsoleApp::new(settings, start, auto)))
+        }),
+    )
+    .map_err(|e| e.to_string())
+}

@@ -1,0 +1,289 @@
+//! The sweep view: the polar image as a texture, range rings and bearing ticks, the vehicle, and
+//! the extraction overlays, with zoom, pan, hover read-out, measuring and bearing selection.
+
+use egui::{Align2, Color32, FontId, Mesh, Pos2, Rect, Sense, Shape, Stroke, TextureHandle, TextureOptions, Ui, Vec2, pos2, vec2};
+
+use super::palette::{Palette, cluster_color};
+use super::settings::Settings;
+use crate::console::Session;
+use crate::engine::angle::{wrap180, wrap360};
+
+/// View state that is not saved: zoom, pan, selection, measuring.
+#[derive(Clone, Default)]
+pub struct SweepState {
+    /// Zoom (1 = range fills the view).
+    pub zoom: f32,
+    /// Pan offset (m, north/east).
+    pub pan_ne: [f64; 2],
+    /// Selected global bearing for the A-scan.
+    pub selected_bearing: Option<f64>,
+    /// Measuring from this world point to the pointer.
+    pub measure: Option<([f64; 2], [f64; 2])>,
+    texture: Option<TextureHandle>,
+    lut_key: Option<(Palette, u32, u32)>,
+    lut: Vec<Color32>,
+}
+
+struct Xf {
+    center: Pos2,
+    px_per_m: f32,
+    rot: f32, // screen rotation (rad): head-up turns the world by −heading
+    pan: [f64; 2],
+}
+
+impl Xf {
+    /// World (north, east) relative to the sonar → screen.
+    fn to_screen(&self, n: f64, e: f64) -> Pos2 {
+        let (n, e) = ((n - self.pan[0]) as f32, (e - self.pan[1]) as f32);
+        let (s, c) = self.rot.sin_cos();
+        let x = e * c - n * s;
+        let y = -(e * s + n * c);
+        self.center + vec2(x, y) * self.px_per_m
+    }
+    /// Screen → world (north, east).
+    fn to_world(&self, p: Pos2) -> [f64; 2] {
+        let d = (p - self.center) / self.px_per_m;
+        let (s, c) = self.rot.sin_cos();
+        // Inverse of the rotation above.
+        let e = d.x * c - d.y * s;
+        let n = -(d.x * s + d.y * c);
+        [f64::from(n) + self.pan[0], f64::from(e) + self.pan[1]]
+    }
+}
+
+fn nice_step(range: f64) -> f64 {
+    let raw = range / 4.0;
+    let p = 10f64.powf(raw.log10().floor());
+    [1.0, 2.0, 5.0, 10.0].iter().map(|m| m * p).find(|s| *s >= raw).unwrap_or(p * 10.0)
+}
+
+/// Draws the sweep view filling the available space.
+pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut SweepState) {
+    if st.zoom <= 0.0 {
+        st.zoom = 1.0;
+    }
+    let (rect, resp) = ui.allocate_exact_size(ui.available_size(), Sense::click_and_drag());
+    let painter = ui.painter_at(rect);
+    painter.rect_filled(rect, 0.0, Color32::from_rgb(8, 10, 14));
+    update_texture(ui, session, settings, st);
+
+    let heading = session.snapshot().heading_deg;
+    let range = session.image_mut().range_m;
+    let px_per_m = rect.width().min(rect.height()) / 2.0 / range as f32 * st.zoom * 0.95;
+    let rot = if settings.north_up { 0.0 } else { -(heading as f32).to_radians() };
+    let xf = Xf { center: rect.center(), px_per_m, rot, pan: st.pan_ne };
+
+    // Interaction: wheel zooms about the pointer, drag pans, right-drag measures, click selects.
+    if resp.hovered() {
+        let zoom = ui.input(|i| i.zoom_delta() * (1.0 + i.smooth_scroll_delta().y * 0.002));
+        if (zoom - 1.0).abs() > 1e-4
+            && let Some(p) = resp.hover_pos()
+        {
+            let before = xf.to_world(p);
+            st.zoom = (st.zoom * zoom).clamp(0.3, 40.0);
+            let xf2 = Xf { px_per_m: rect.width().min(rect.height()) / 2.0 / range as f32 * st.zoom * 0.95, ..xf };
+            let after = xf2.to_world(p);
+            st.pan_ne[0] += before[0] - after[0];
+            st.pan_ne[1] += before[1] - after[1];
+        }
+    }
+    if resp.dragged_by(egui::PointerButton::Primary) {
+        let d = resp.drag_delta();
+        let a = xf.to_world(rect.center());
+        let b = xf.to_world(rect.center() + d);
+        st.pan_ne[0] -= b[0] - a[0];
+        st.pan_ne[1] -= b[1] - a[1];
+    }
+    if resp.drag_started_by(egui::PointerButton::Secondary)
+        && let Some(p) = resp.interact_pointer_pos()
+    {
+        let w = xf.to_world(p);
+        st.measure = Some((w, w));
+    }
+    if resp.dragged_by(egui::PointerButton::Secondary)
+        && let (Some(p), Some(m)) = (resp.interact_pointer_pos(), st.measure.as_mut())
+    {
+        m.1 = xf.to_world(p);
+    }
+    if resp.clicked()
+        && let Some(p) = resp.interact_pointer_pos()
+    {
+        let w = xf.to_world(p);
+        st.selected_bearing = Some(wrap360(w[1].atan2(w[0]).to_degrees()));
+    }
+    if resp.double_clicked() {
+        st.zoom = 1.0;
+        st.pan_ne = [0.0, 0.0];
+    }
+
+    // The image: a quad with the texture's corners at ±range, rotated with the view.
+    if let Some(tex) = &st.texture {
+        let mut mesh = Mesh::with_texture(tex.id());
+        let corners = [(range, -range, 0.0, 0.0), (range, range, 1.0, 0.0), (-range, range, 1.0, 1.0), (-range, -range, 0.0, 1.0)];
+        for (n, e, u, v) in corners {
+            mesh.vertices.push(egui::epaint::Vertex { pos: xf.to_screen(n, e), uv: pos2(u, v), color: Color32::WHITE });
+        }
+        mesh.add_triangle(0, 1, 2);
+        mesh.add_triangle(0, 2, 3);
+        painter.add(Shape::mesh(mesh));
+    }
+
+    let ov = settings.overlays;
+    let snap = session.snapshot();
+    let font = FontId::proportional(12.0);
+    if ov.grid {
+        let step = nice_step(range);
+        let grid = Color32::from_rgba_unmultiplied(120, 160, 200, 70);
+        let label = Color32::from_rgb(150, 180, 210);
+        let center = xf.to_screen(0.0, 0.0);
+        let mut r = step;
+        while r <= range + 1e-9 {
+            painter.circle_stroke(center, r as f32 * px_per_m, Stroke::new(1.0, grid));
+            let p = xf.to_screen(r * 0.7071, r * 0.7071);
+            painter.text(p, Align2::LEFT_BOTTOM, format!("{r:.0} m"), font.clone(), label);
+            r += step;
+        }
+        for b in (0..360).step_by(30) {
+            let t = f64::from(b).to_radians();
+            let (s, c) = t.sin_cos();
+            let a = xf.to_screen(range * c * 0.97, range * s * 0.97);
+            let z = xf.to_screen(range * c, range * s);
+            painter.line_segment([a, z], Stroke::new(1.5, label));
+            let txt = match b {
+                0 => "N".to_string(),
+                90 => "E".to_string(),
+                180 => "S".to_string(),
+                270 => "W".to_string(),
+                _ => format!("{b}°"),
+            };
+            let lp = xf.to_screen(range * c * 1.04, range * s * 1.04);
+            painter.text(lp, Align2::CENTER_CENTER, txt, font.clone(), label);
+        }
+    }
+    if ov.fits {
+        let n = snap.n_slots.max(1);
+        for (i, f) in snap.fits.iter().enumerate() {
+            if f.rejected.is_some() && !ov.rejected {
+                continue;
+            }
+            let color = match (f.rejected, snap.fit_cluster.get(i).copied().flatten()) {
+                (Some(_), _) => Color32::from_rgba_unmultiplied(140, 140, 140, 90),
+                (None, Some(c)) => cluster_color(c).gamma_multiply(0.6),
+                (None, None) => Color32::from_rgba_unmultiplied(200, 200, 200, 120),
+            };
+            let slot_deg = 360.0 / n as f64;
+            let a = f.first_slot as f64 * slot_deg;
+            let b = (f.first_slot + f.len - 1) as f64 * slot_deg;
+            let ends: Vec<Pos2> = [a, b]
+                .iter()
+                .filter_map(|&t| {
+                    let c = (t - f.line.alpha_deg).to_radians().cos();
+                    (c > 0.05).then(|| {
+                        let r = f.line.rho_m / c;
+                        xf.to_screen(r * t.to_radians().cos(), r * t.to_radians().sin())
+                    })
+                })
+                .collect();
+            if let [p, q] = ends[..] {
+                painter.line_segment([p, q], Stroke::new(1.0, color));
+            }
+        }
+    }
+    if ov.points {
+        for p in &snap.points {
+            painter.circle_filled(xf.to_screen(p.north, p.east), 2.0, Color32::from_rgb(255, 240, 120));
+        }
+    }
+    if ov.walls {
+        for w in &snap.walls {
+            let a = xf.to_screen(w.start_ne[0], w.start_ne[1]);
+            let b = xf.to_screen(w.end_ne[0], w.end_ne[1]);
+            painter.line_segment([a, b], Stroke::new(3.0, cluster_color(w.cluster)));
+        }
+    }
+    if ov.target
+        && let Some(t) = snap.target
+        && let Some(w) = snap.walls.get(t.wall)
+    {
+        let a = xf.to_screen(w.start_ne[0], w.start_ne[1]);
+        let b = xf.to_screen(w.end_ne[0], w.end_ne[1]);
+        painter.line_segment([a, b], Stroke::new(7.0, Color32::from_rgba_unmultiplied(255, 255, 255, 70)));
+        painter.line_segment([a, b], Stroke::new(3.0, Color32::WHITE));
+        let (s, c) = t.alpha_deg.to_radians().sin_cos();
+        let foot = xf.to_screen(t.rho_m * c, t.rho_m * s);
+        let o = xf.to_screen(0.0, 0.0);
+        let dashes = Shape::dashed_line(&[o, foot], Stroke::new(1.5, Color32::WHITE), 6.0, 4.0);
+        painter.extend(dashes);
+        painter.text(
+            foot + vec2(6.0, -6.0),
+            Align2::LEFT_BOTTOM,
+            format!("ρ* {:.2} m   α* {:.1}° ({:+.1}° robot)", t.rho_m, t.alpha_deg, t.alpha_robot_deg),
+            FontId::proportional(13.0),
+            Color32::WHITE,
+        );
+    }
+    // Vehicle: a triangle along the heading, and the current beam.
+    let o = xf.to_screen(0.0, 0.0);
+    let h = heading.to_radians();
+    let tip = xf.to_screen(0.5 * h.cos(), 0.5 * h.sin());
+    let l = xf.to_screen(0.25 * (h + 2.5).cos(), 0.25 * (h + 2.5).sin());
+    let r = xf.to_screen(0.25 * (h - 2.5).cos(), 0.25 * (h - 2.5).sin());
+    painter.add(Shape::convex_polygon(vec![tip, l, o, r], Color32::from_rgb(90, 200, 255), Stroke::new(1.0, Color32::BLACK)));
+    let beam = (heading + snap.head_angle_deg).to_radians();
+    painter.line_segment([o, xf.to_screen(range * beam.cos(), range * beam.sin())], Stroke::new(1.0, Color32::from_rgba_unmultiplied(90, 200, 255, 90)));
+    if let Some(b) = st.selected_bearing {
+        let t = b.to_radians();
+        painter.line_segment([o, xf.to_screen(range * t.cos(), range * t.sin())], Stroke::new(1.0, Color32::from_rgb(255, 120, 200)));
+    }
+    if let Some((a, b)) = st.measure {
+        let (pa, pb) = (xf.to_screen(a[0], a[1]), xf.to_screen(b[0], b[1]));
+        painter.line_segment([pa, pb], Stroke::new(2.0, Color32::from_rgb(120, 255, 160)));
+        let d = (b[0] - a[0]).hypot(b[1] - a[1]);
+        let brg = wrap360((b[1] - a[1]).atan2(b[0] - a[0]).to_degrees());
+        painter.text(pb + vec2(8.0, 0.0), Align2::LEFT_CENTER, format!("{d:.2} m  {brg:.1}°"), font.clone(), Color32::from_rgb(120, 255, 160));
+    }
+    // Read-out of the pointer position, and the display mode.
+    let mut info = format!(
+        "{}   range {:.0} m   zoom {:.1}×   heading {:.1}°",
+        if settings.north_up { "north up" } else { "head up" },
+        range,
+        st.zoom,
+        heading
+    );
+    if let Some(p) = resp.hover_pos() {
+        let w = xf.to_world(p);
+        let r = w[0].hypot(w[1]);
+        let b = wrap360(w[1].atan2(w[0]).to_degrees());
+        info += &format!("   pointer {r:.2} m at {b:.1}° ({:+.1}° rel.)", wrap180(b - heading));
+    }
+    painter.text(rect.left_top() + vec2(8.0, 6.0), Align2::LEFT_TOP, info, font, Color32::from_rgb(190, 200, 210));
+    let _ = Rect::NOTHING;
+}
+
+fn update_texture(ui: &Ui, session: &mut Session, settings: &Settings, st: &mut SweepState) {
+    let key = (settings.palette, (settings.gain * 100.0) as u32, (settings.contrast * 100.0) as u32);
+    let full = st.lut_key != Some(key) || st.texture.is_none();
+    if st.lut_key != Some(key) {
+        st.lut = settings.palette.table(settings.gain, settings.contrast).to_vec();
+        st.lut_key = Some(key);
+    }
+    let img = session.image_mut();
+    let size = img.size;
+    let dirty = img.take_dirty();
+    let (x0, y0, x1, y1) = if full { (0, 0, size, size) } else if let Some(d) = dirty { d } else { return };
+    if x1 <= x0 || y1 <= y0 {
+        return;
+    }
+    let mut px = Vec::with_capacity((x1 - x0) * (y1 - y0));
+    for y in y0..y1 {
+        for x in x0..x1 {
+            px.push(st.lut[img.pixels[y * size + x] as usize]);
+        }
+    }
+    let part = egui::ColorImage::new([x1 - x0, y1 - y0], px);
+    match &mut st.texture {
+        Some(t) if !full || t.size() == [size, size] => t.set_partial([x0, y0], part, TextureOptions::LINEAR),
+        _ => st.texture = Some(ui.ctx().load_texture("sweep", part, TextureOptions::LINEAR)),
+    }
+    let _ = Vec2::ZERO;
+}
