@@ -154,6 +154,9 @@ enum Command {
         /// Frames before the automatic screenshot.
         #[arg(long, default_value_t = 30)]
         frames: u32,
+        /// Turn every overlay on.
+        #[arg(long)]
+        all_overlays: bool,
     },
     /// Print a parameter preset as TOML, to start a parameter file from.
     Params {
@@ -176,8 +179,15 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        None => view(None, None, None, None, 30),
-        Some(Command::View { file, simulate, play, screenshot, frames }) => view(file, simulate, play, screenshot, frames),
+        None => view(None, None, None, None, 30, false),
+        Some(Command::View {
+            file,
+            simulate,
+            play,
+            screenshot,
+            frames,
+            all_overlays,
+        }) => view(file, simulate, play, screenshot, frames, all_overlays),
         Some(Command::Extract {
             file,
             params,
@@ -464,12 +474,28 @@ fn record(from: &std::path::Path, out: &std::path::Path, input: &InputArgs) -> R
     Ok(())
 }
 
-fn view(file: Option<PathBuf>, simulate: Option<String>, play: Option<f64>, screenshot: Option<PathBuf>, frames: u32) -> Result<(), Failure> {
+fn view(
+    file: Option<PathBuf>,
+    simulate: Option<String>,
+    play: Option<f64>,
+    screenshot: Option<PathBuf>,
+    frames: u32,
+    all_overlays: bool,
+) -> Result<(), Failure> {
     use sonarwall::ui::{AutoRun, StartSource};
     let start = match (file, simulate) {
         (Some(f), _) => StartSource::File(f),
         (None, Some(s)) => StartSource::Simulator(s),
         (None, None) => StartSource::Demo,
     };
-    sonarwall::ui::run(start, AutoRun { screenshot, frames, play_speed: play }).map_err(Failure::Input)
+    sonarwall::ui::run(
+        start,
+        AutoRun {
+            screenshot,
+            frames,
+            play_speed: play,
+            all_overlays,
+        },
+    )
+    .map_err(Failure::Input)
 }

@@ -37,7 +37,7 @@ pub enum Command {
     /// Playback speed (× real time, 0.1–50).
     Speed(f64),
     /// New engine parameters (re-extracts the current scan at once).
-    Params(Params),
+    Params(Box<Params>),
 }
 
 /// What is open.
@@ -94,7 +94,11 @@ const HISTORY: usize = 4000;
 
 impl Session {
     /// A session over an in-memory timeline.
-    pub fn from_timeline(info: SourceInfo, timeline: Timeline, params: Params) -> Result<Self, String> {
+    pub fn from_timeline(
+        info: SourceInfo,
+        timeline: Timeline,
+        params: Params,
+    ) -> Result<Self, String> {
         let engine = Engine::new(params).map_err(|e| e.to_string())?;
         let range = timeline
             .pings
@@ -122,8 +126,15 @@ impl Session {
         let mut rec = file::open(path, None, &ReadOptions::default()).map_err(|e| e.to_string())?;
         let format = rec.format().name().to_string();
         let timeline = Timeline::load(rec.as_mut()).map_err(|e| e.to_string())?;
-        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let info = SourceInfo { name, format, stats: timeline.stats };
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let info = SourceInfo {
+            name,
+            format,
+            stats: timeline.stats,
+        };
         Self::from_timeline(info, timeline, params)
     }
 
@@ -143,7 +154,11 @@ impl Session {
         let sc = load_scene(scene)?;
         let name = format!("simulator: {}", sc.name);
         let timeline = Timeline::from_events(WireSimulator::new(sc, Default::default(), 1));
-        let info = SourceInfo { name, format: "simulator".into(), stats: timeline.stats };
+        let info = SourceInfo {
+            name,
+            format: "simulator".into(),
+            stats: timeline.stats,
+        };
         Self::from_timeline(info, timeline, params)
     }
 
@@ -164,12 +179,19 @@ impl Session {
 
     /// Time of ping `i` since the first ping (s).
     pub fn time_of(&self, i: usize) -> f64 {
-        self.timeline.pings.get(i).map(|p| p.time_s - self.t0).unwrap_or(0.0)
+        self.timeline
+            .pings
+            .get(i)
+            .map(|p| p.time_s - self.t0)
+            .unwrap_or(0.0)
     }
 
     /// Length of the recording (s).
     pub fn duration_s(&self) -> f64 {
-        self.len().checked_sub(1).map(|i| self.time_of(i)).unwrap_or(0.0)
+        self.len()
+            .checked_sub(1)
+            .map(|i| self.time_of(i))
+            .unwrap_or(0.0)
     }
 
     /// The latest extraction.
@@ -199,12 +221,17 @@ impl Session {
 
     /// Pings per second and revolution time (s) of the recording around the current ping.
     pub fn rates(&self) -> (f64, f64) {
-        let Some(i) = self.index else { return (0.0, 0.0) };
+        let Some(i) = self.index else {
+            return (0.0, 0.0);
+        };
         let j = i.saturating_sub(50);
         let dt = self.time_of(i) - self.time_of(j);
         let pps = if dt > 0.0 { (i - j) as f64 / dt } else { 0.0 };
         let r = self.timeline.revolution_of(i);
-        let rev = match (self.timeline.revolutions.get(r), self.timeline.revolutions.get(r.wrapping_sub(1))) {
+        let rev = match (
+            self.timeline.revolutions.get(r),
+            self.timeline.revolutions.get(r.wrapping_sub(1)),
+        ) {
             (Some(&a), Some(&b)) if r > 0 => self.time_of(a) - self.time_of(b),
             _ => 0.0,
         };
@@ -213,7 +240,12 @@ impl Session {
 
     /// Index of the revolution the current ping belongs to, and how many there are.
     pub fn revolution(&self) -> (usize, usize) {
-        (self.index.map(|i| self.timeline.revolution_of(i)).unwrap_or(0), self.timeline.revolutions.len())
+        (
+            self.index
+                .map(|i| self.timeline.revolution_of(i))
+                .unwrap_or(0),
+            self.timeline.revolutions.len(),
+        )
     }
 
     /// The A-scan of the slot nearest a global bearing.
@@ -222,7 +254,12 @@ impl Session {
         let k = buf.slot_of(bearing_deg);
         let s = buf.get(k)?;
         let mut threshold = Vec::new();
-        let hit = wall_filter::detect_with_trace(&s.intensities, s.bin_length_m, &self.engine.params().filter, &mut threshold);
+        let hit = wall_filter::detect_with_trace(
+            &s.intensities,
+            s.bin_length_m,
+            &self.engine.params().filter,
+            &mut threshold,
+        );
         Some(AScan {
             slot: k,
             bearing_deg: s.bearing_deg,
@@ -245,7 +282,11 @@ impl Session {
             }
             Command::Pause => self.playing = false,
             Command::TogglePlay => {
-                let c = if self.playing { Command::Pause } else { Command::Play };
+                let c = if self.playing {
+                    Command::Pause
+                } else {
+                    Command::Play
+                };
                 self.command(c);
             }
             Command::Step(n) => {
@@ -261,7 +302,10 @@ impl Session {
             Command::StepRevolution(n) => {
                 self.playing = false;
                 let revs = &self.timeline.revolutions;
-                let r = self.index.map(|i| self.timeline.revolution_of(i)).unwrap_or(0) as i64;
+                let r = self
+                    .index
+                    .map(|i| self.timeline.revolution_of(i))
+                    .unwrap_or(0) as i64;
                 let target = (r + n).clamp(0, revs.len() as i64 - 1) as usize;
                 let to = revs.get(target).copied().unwrap_or(0);
                 self.seek(to.min(last));
@@ -271,8 +315,9 @@ impl Session {
             Command::End => self.seek(last),
             Command::Speed(s) => self.speed = s.clamp(0.1, 50.0),
             Command::Params(p) => {
-                let geometry = p.buffer.mount_offset_deg != self.engine.params().buffer.mount_offset_deg;
-                if self.engine.set_params(p).is_ok() && geometry {
+                let geometry =
+                    p.buffer.mount_offset_deg != self.engine.params().buffer.mount_offset_deg;
+                if self.engine.set_params(*p).is_ok() && geometry {
                     self.repaint_image();
                 }
             }
@@ -286,7 +331,12 @@ impl Session {
         }
         self.clock += dt_s.clamp(0.0, 0.5) * self.speed;
         let mut n = 0;
-        while let Some(next) = self.index.map(|i| i + 1).or(Some(0)).filter(|&i| i < self.len()) {
+        while let Some(next) = self
+            .index
+            .map(|i| i + 1)
+            .or(Some(0))
+            .filter(|&i| i < self.len())
+        {
             let t = self.timeline.pings[next].time_s;
             if t > self.clock {
                 // A long gap in the recording is skipped rather than waited out.
@@ -317,7 +367,11 @@ impl Session {
         let p = self.timeline.ping_in(i);
         if let Ok(s) = self.engine.push(&p) {
             let us = s.timings.total.as_secs_f64() * 1e6;
-            self.engine_us = if self.engine_us == 0.0 { us } else { 0.95 * self.engine_us + 0.05 * us };
+            self.engine_us = if self.engine_us == 0.0 {
+                us
+            } else {
+                0.95 * self.engine_us + 0.05 * us
+            };
             let t = p.time_s - self.t0;
             if let Some(tg) = s.target {
                 self.history.push_back((t, tg.rho_m, tg.alpha_robot_deg));
@@ -326,9 +380,15 @@ impl Session {
                 }
             }
         }
-        let bearing = wrap360(p.heading_deg + p.head_angle_deg + self.engine.params().buffer.mount_offset_deg);
-        let width = p.step_deg.unwrap_or(self.engine.snapshot().slot_deg).max(self.engine.snapshot().slot_deg);
-        self.image.paint(bearing, width, p.bin_length_m, p.intensities);
+        let bearing = wrap360(
+            p.heading_deg + p.head_angle_deg + self.engine.params().buffer.mount_offset_deg,
+        );
+        let width = p
+            .step_deg
+            .unwrap_or(self.engine.snapshot().slot_deg)
+            .max(self.engine.snapshot().slot_deg);
+        self.image
+            .paint(bearing, width, p.bin_length_m, p.intensities);
         self.index = Some(i);
         self.clock = self.clock.max(p.time_s);
     }
@@ -356,7 +416,8 @@ impl Session {
         let mut slots: Vec<_> = buf.occupied().filter_map(|k| buf.get(k)).collect();
         slots.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
         for s in slots {
-            self.image.paint(s.bearing_deg, width, s.bin_length_m, &s.intensities);
+            self.image
+                .paint(s.bearing_deg, width, s.bin_length_m, &s.intensities);
         }
     }
 }

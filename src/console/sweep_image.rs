@@ -17,7 +17,12 @@ pub struct SweepImage {
 impl SweepImage {
     /// A blank image.
     pub fn new(size: usize, range_m: f64) -> Self {
-        Self { size, range_m: range_m.max(0.1), pixels: vec![0; size * size], dirty: Some((0, 0, size, size)) }
+        Self {
+            size,
+            range_m: range_m.max(0.1),
+            pixels: vec![0; size * size],
+            dirty: Some((0, 0, size, size)),
+        }
     }
 
     /// Clears to black (e.g. after a seek or a new range).
@@ -40,51 +45,55 @@ impl SweepImage {
     }
 
     /// Paints one ping: the wedge `bearing ± width/2` (deg, compass) out to the image edge.
+    /// Samples the wedge in polar steps of 0.7 pixel (radially and across), so the work is
+    /// proportional to the wedge's area, with no holes at any range.
     pub fn paint(&mut self, bearing_deg: f64, width_deg: f64, bin_length_m: f64, bins: &[u8]) {
-        if bins.is_empty() || !(bin_length_m > 0.0) || !bearing_deg.is_finite() {
+        if bins.is_empty()
+            || bin_length_m.is_nan()
+            || bin_length_m <= 0.0
+            || !bearing_deg.is_finite()
+            || !width_deg.is_finite()
+        {
             return;
         }
         let n = self.size as f64;
         let c = n / 2.0;
         let scale = c / self.range_m; // pixels per metre
-        let max_r_m = (bins.len() as f64 * bin_length_m).min(self.range_m);
+        let r_max = (bins.len() as f64 * bin_length_m).min(self.range_m) * scale;
         let half = (width_deg.clamp(0.05, 30.0) / 2.0 + 0.05).to_radians();
         let b = bearing_deg.to_radians();
-        // Bounding box of the wedge: centre and the two far corners and the mid arc.
-        let mut xs = vec![c];
-        let mut ys = vec![c];
-        for a in [b - half, b, b + half] {
-            xs.push(c + a.sin() * max_r_m * scale);
-            ys.push(c - a.cos() * max_r_m * scale);
-        }
-        let clampi = |v: f64| v.clamp(0.0, n - 1.0) as usize;
-        let x0 = clampi(xs.iter().copied().fold(f64::INFINITY, f64::min).floor());
-        let x1 = clampi(xs.iter().copied().fold(f64::NEG_INFINITY, f64::max).ceil()) + 1;
-        let y0 = clampi(ys.iter().copied().fold(f64::INFINITY, f64::min).floor());
-        let y1 = clampi(ys.iter().copied().fold(f64::NEG_INFINITY, f64::max).ceil()) + 1;
-        let (x1, y1) = (x1.min(self.size), y1.min(self.size));
-        let cos_half = half.cos();
-        let (sb, cb) = b.sin_cos();
-        let r_px_max = max_r_m * scale;
-        for y in y0..y1 {
-            let dy = c - (y as f64 + 0.5); // north
-            for x in x0..x1 {
-                let dx = x as f64 + 0.5 - c; // east
-                let r = (dx * dx + dy * dy).sqrt();
-                if r > r_px_max || r < 0.5 {
+        let m = ((r_max * 2.0 * half / 0.7).ceil() as usize + 2).min(4096);
+        let dirs: Vec<(f64, f64)> = (0..m)
+            .map(|j| {
+                let t = b - half + 2.0 * half * j as f64 / (m - 1) as f64;
+                let (s, co) = t.sin_cos();
+                (s, co)
+            })
+            .collect();
+        let (mut x0, mut y0, mut x1, mut y1) = (self.size, self.size, 0usize, 0usize);
+        let px_per_bin = bin_length_m * scale;
+        let mut r = 0.7;
+        while r <= r_max {
+            let k = (r / px_per_bin) as usize;
+            let Some(&v) = bins.get(k) else { break };
+            for &(s, co) in &dirs {
+                let x = c + s * r;
+                let y = c - co * r;
+                if x < 0.0 || y < 0.0 || x >= n || y >= n {
                     continue;
                 }
-                // Inside the wedge when the angle to the beam axis is below half the width.
-                if (dx * sb + dy * cb) / r < cos_half {
-                    continue;
-                }
-                let k = ((r / scale) / bin_length_m) as usize;
-                if let Some(&v) = bins.get(k) {
-                    self.pixels[y * self.size + x] = v;
-                }
+                let (xi, yi) = (x as usize, y as usize);
+                self.pixels[yi * self.size + xi] = v;
+                x0 = x0.min(xi);
+                y0 = y0.min(yi);
+                x1 = x1.max(xi + 1);
+                y1 = y1.max(yi + 1);
             }
+            r += 0.7;
         }
-        self.mark(x0, y0, x1, y1);
+        if x1 > x0 && y1 > y0 {
+            self.mark(x0, y0, x1, y1);
+        }
     }
 }
 

@@ -36,6 +36,8 @@ pub struct AutoRun {
     pub frames: u32,
     /// Start playing at this speed.
     pub play_speed: Option<f64>,
+    /// Turn every overlay on (for measuring the frame time).
+    pub all_overlays: bool,
 }
 
 /// The console application.
@@ -51,6 +53,8 @@ pub struct ConsoleApp {
     path_field: String,
     scene: String,
     frame_ms: VecDeque<f32>,
+    /// Frame build times while playing (the figure the README reports).
+    play_frame_ms: VecDeque<f32>,
     last_frame: Option<Instant>,
     last_ping_wall: Option<Instant>,
     last_index: Option<usize>,
@@ -60,6 +64,7 @@ pub struct ConsoleApp {
     shot_requested: bool,
     /// Where the last screenshot went (status message).
     pub shot_message: Option<String>,
+    ports: Option<(Instant, Vec<String>)>,
 }
 
 impl ConsoleApp {
@@ -73,6 +78,7 @@ impl ConsoleApp {
             sweep: SweepState::default(),
             scene: "cistern".into(),
             frame_ms: VecDeque::new(),
+            play_frame_ms: VecDeque::new(),
             last_frame: None,
             last_ping_wall: None,
             last_index: None,
@@ -81,7 +87,13 @@ impl ConsoleApp {
             shot: Arc::new(Mutex::new(None)),
             shot_requested: false,
             shot_message: None,
+            ports: None,
         };
+        if app.auto.all_overlays {
+            let o = &mut app.settings.overlays;
+            (o.points, o.fits, o.rejected, o.walls, o.target, o.grid) =
+                (true, true, true, true, true, true);
+        }
         app.open(start);
         if let (Some(s), Some(speed)) = (app.session.as_mut(), app.auto.play_speed) {
             s.command(Command::Speed(speed));
@@ -123,13 +135,27 @@ impl ConsoleApp {
     fn frame_stats(&self) -> FrameStats {
         let mut v: Vec<f32> = self.frame_ms.iter().copied().collect();
         v.sort_by(f32::total_cmp);
-        let p95 = v.get(((v.len() as f32 - 1.0) * 0.95).round() as usize).copied().unwrap_or(0.0);
-        FrameStats { last_ms: self.frame_ms.back().copied().unwrap_or(0.0), p95_ms: p95 }
+        let p95 = v
+            .get(((v.len() as f32 - 1.0) * 0.95).round() as usize)
+            .copied()
+            .unwrap_or(0.0);
+        FrameStats {
+            last_ms: self.frame_ms.back().copied().unwrap_or(0.0),
+            p95_ms: p95,
+        }
     }
 
-    /// The 95th-percentile frame build time over recent frames (ms).
-    pub fn frame_p95_ms(&self) -> f32 {
-        self.frame_stats().p95_ms
+    /// The 95th-percentile frame build time over recent frames during playback (ms), and how
+    /// many frames that covers.
+    pub fn playing_frame_p95_ms(&self) -> (f32, usize) {
+        let mut v: Vec<f32> = self.play_frame_ms.iter().copied().collect();
+        v.sort_by(f32::total_cmp);
+        (
+            v.get(((v.len() as f32 - 1.0) * 0.95).round() as usize)
+                .copied()
+                .unwrap_or(0.0),
+            v.len(),
+        )
     }
 
     fn keyboard(&mut self, ui: &Ui) {
@@ -143,10 +169,18 @@ impl ConsoleApp {
                 cmds.push(Command::TogglePlay);
             }
             if i.key_pressed(Key::ArrowRight) {
-                cmds.push(if shift { Command::StepRevolution(1) } else { Command::Step(1) });
+                cmds.push(if shift {
+                    Command::StepRevolution(1)
+                } else {
+                    Command::Step(1)
+                });
             }
             if i.key_pressed(Key::ArrowLeft) {
-                cmds.push(if shift { Command::StepRevolution(-1) } else { Command::Step(-1) });
+                cmds.push(if shift {
+                    Command::StepRevolution(-1)
+                } else {
+                    Command::Step(-1)
+                });
             }
             if i.key_pressed(Key::Home) {
                 cmds.push(Command::Home);
@@ -165,7 +199,11 @@ impl ConsoleApp {
             ui.strong("sonarwall");
             ui.separator();
             ui.label("file");
-            ui.add(egui::TextEdit::singleline(&mut self.path_field).desired_width(260.0).hint_text("path to a recording"));
+            ui.add(
+                egui::TextEdit::singleline(&mut self.path_field)
+                    .desired_width(260.0)
+                    .hint_text("path to a recording"),
+            );
             if ui.button("Open").clicked() {
                 let p = PathBuf::from(self.path_field.trim());
                 self.open(StartSource::File(p));
@@ -173,28 +211,57 @@ impl ConsoleApp {
             if ui.button("Demo").clicked() {
                 self.open(StartSource::Demo);
             }
-            egui::ComboBox::from_id_salt("scene").selected_text(&self.scene).show_ui(ui, |ui| {
-                for (n, _) in SCENES {
-                    ui.selectable_value(&mut self.scene, n.to_string(), n);
-                }
-            });
-            if ui.button("Simulate").on_hover_text("run the simulator on the chosen scene").clicked() {
+            egui::ComboBox::from_label("scene")
+                .selected_text(&self.scene)
+                .show_ui(ui, |ui| {
+                    for (n, _) in SCENES {
+                        ui.selectable_value(&mut self.scene, n.to_string(), n);
+                    }
+                });
+            if ui
+                .button("Simulate")
+                .on_hover_text("run the simulator on the chosen scene")
+                .clicked()
+            {
                 let s = self.scene.clone();
                 self.open(StartSource::Simulator(s));
             }
             ui.separator();
-            let ports = serialport::available_ports().map(|p| p.len()).unwrap_or(0);
-            ui.label(format!("serial ports: {ports}")).on_hover_text("live serial sources: `sonarwall live`");
+            // Enumerating ports touches sysfs: refresh every few seconds, not every frame.
+            if self
+                .ports
+                .as_ref()
+                .is_none_or(|(t, _)| t.elapsed().as_secs_f64() > 3.0)
+            {
+                let names = serialport::available_ports()
+                    .map(|v| v.into_iter().map(|p| p.port_name).collect())
+                    .unwrap_or_default();
+                self.ports = Some((Instant::now(), names));
+            }
+            let names = self
+                .ports
+                .as_ref()
+                .map(|p| p.1.join(", "))
+                .unwrap_or_default();
+            let count = self.ports.as_ref().map(|p| p.1.len()).unwrap_or(0);
+            ui.label(format!("serial ports: {count}"))
+                .on_hover_text(format!("{names}\nlive serial sources: `sonarwall live`"));
             ui.separator();
-            egui::ComboBox::from_id_salt("palette").selected_text(self.settings.palette.name()).show_ui(ui, |ui| {
-                for p in palette::Palette::ALL {
-                    ui.selectable_value(&mut self.settings.palette, p, p.name());
-                }
-            });
-            ui.add(egui::Slider::new(&mut self.settings.gain, 0.2..=5.0).logarithmic(true).text("gain"));
+            egui::ComboBox::from_label("palette")
+                .selected_text(self.settings.palette.name())
+                .show_ui(ui, |ui| {
+                    for p in palette::Palette::ALL {
+                        ui.selectable_value(&mut self.settings.palette, p, p.name());
+                    }
+                });
+            ui.add(
+                egui::Slider::new(&mut self.settings.gain, 0.2..=5.0)
+                    .logarithmic(true)
+                    .text("gain"),
+            );
             ui.add(egui::Slider::new(&mut self.settings.contrast, 0.3..=3.0).text("contrast"));
             ui.checkbox(&mut self.settings.north_up, "north up");
-            if ui.button("📷 Screenshot").clicked() {
+            if ui.button("Screenshot").clicked() {
                 self.shot_requested = true;
                 ui.ctx().request_screenshot({
                     let slot = self.shot.clone();
@@ -229,12 +296,22 @@ impl ConsoleApp {
         });
     }
 
-    /// Builds one frame (eframe calls this through [`eframe::App::ui`]; tests call it directly).
+    /// Builds one frame (eframe calls this through [`eframe::App::ui`]), with playback advanced
+    /// by the wall time since the last frame.
     pub fn show(&mut self, ui: &mut Ui) {
-        let start = Instant::now();
         let now = Instant::now();
-        let dt = self.last_frame.map(|t| (now - t).as_secs_f64()).unwrap_or(0.0);
+        let dt = self
+            .last_frame
+            .map(|t| (now - t).as_secs_f64())
+            .unwrap_or(0.0);
         self.last_frame = Some(now);
+        self.show_with_dt(ui, dt);
+    }
+
+    /// Builds one frame with playback advanced by `dt` seconds (tests and benchmarks).
+    pub fn show_with_dt(&mut self, ui: &mut Ui, dt: f64) {
+        let start = Instant::now();
+        let now = start;
         self.keyboard(ui);
         if let Some(s) = self.session.as_mut() {
             s.tick(dt);
@@ -248,11 +325,20 @@ impl ConsoleApp {
         }
         Panel::top("top").show(ui, |ui| self.top_bar(ui));
         let frames = self.frame_stats();
-        let age = self.session.as_ref().filter(|s| s.playing).and(self.last_ping_wall).map(|t| t.elapsed().as_secs_f64());
-        Panel::bottom("status").show(ui, |ui| status::show(ui, self.session.as_ref(), frames, age));
+        let age = self
+            .session
+            .as_ref()
+            .filter(|s| s.playing)
+            .and(self.last_ping_wall)
+            .map(|t| t.elapsed().as_secs_f64());
+        Panel::bottom("status").show(ui, |ui| {
+            status::show(ui, self.session.as_ref(), frames, age)
+        });
         if let Some(s) = self.session.as_ref() {
             let mut speed = s.speed;
-            let cmds = Panel::bottom("timeline").show(ui, |ui| timeline::show(ui, s, &mut speed)).inner;
+            let cmds = Panel::bottom("timeline")
+                .show(ui, |ui| timeline::show(ui, s, &mut speed))
+                .inner;
             self.settings.speed = speed;
             for c in cmds {
                 self.command(c);
@@ -263,23 +349,32 @@ impl ConsoleApp {
             let changed = Panel::left("tuning")
                 .resizable(true)
                 .default_size(300.0)
-                .show(ui, |ui| egui::ScrollArea::vertical().show(ui, |ui| tuning::show(ui, &mut p)).inner)
+                .show(ui, |ui| {
+                    egui::ScrollArea::vertical()
+                        .show(ui, |ui| tuning::show(ui, &mut p))
+                        .inner
+                })
                 .inner;
             if changed {
                 self.settings.params = p.clone();
-                self.command(Command::Params(p));
+                self.command(Command::Params(Box::new(p)));
             }
         }
         if self.settings.show_inspector
             && let Some(s) = self.session.as_ref()
         {
             let sel = self.sweep.selected_bearing;
-            Panel::right("inspector").resizable(true).default_size(360.0).show(ui, |ui| inspector::show(ui, s, sel));
+            Panel::right("inspector")
+                .resizable(true)
+                .default_size(360.0)
+                .show(ui, |ui| inspector::show(ui, s, sel));
         }
         egui::CentralPanel::default().show(ui, |ui| match self.session.as_mut() {
             Some(s) => sweep::show(ui, s, &self.settings, &mut self.sweep),
             None => {
-                ui.centered_and_justified(|ui| ui.label("open a recording, the demo or the simulator"));
+                ui.centered_and_justified(|ui| {
+                    ui.label("open a recording, the demo or the simulator")
+                });
             }
         });
         self.save_screenshot();
@@ -298,9 +393,16 @@ impl ConsoleApp {
         if self.auto.screenshot.is_some() {
             ui.ctx().request_repaint();
         }
-        self.frame_ms.push_back(start.elapsed().as_secs_f32() * 1000.0);
+        let ms = start.elapsed().as_secs_f32() * 1000.0;
+        self.frame_ms.push_back(ms);
         while self.frame_ms.len() > 300 {
             self.frame_ms.pop_front();
+        }
+        if self.session.as_ref().is_some_and(|s| s.playing) {
+            self.play_frame_ms.push_back(ms);
+            while self.play_frame_ms.len() > 2000 {
+                self.play_frame_ms.pop_front();
+            }
         }
     }
 
@@ -311,12 +413,19 @@ impl ConsoleApp {
         let path = match &self.auto.screenshot {
             Some(p) => p.clone(),
             None => {
-                let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
+                let secs = std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .map(|d| d.as_secs())
+                    .unwrap_or(0);
                 PathBuf::from(&self.settings.screenshot_dir).join(format!("sonarwall-{secs}.png"))
             }
         };
+        let (p95, n) = self.playing_frame_p95_ms();
         self.shot_message = Some(match super::save_png(&path, &img) {
-            Ok(()) => format!("screenshot saved: {}", path.display()),
+            Ok(()) => format!(
+                "screenshot saved: {} (frame build p95 {p95:.2} ms over {n} frames of playback)",
+                path.display()
+            ),
             Err(e) => format!("screenshot failed: {}: {e}", path.display()),
         });
         if self.auto.screenshot.is_some() {

@@ -14,17 +14,48 @@ pub fn show(ui: &mut Ui, session: &Session, selected_bearing: Option<f64>) {
     ui.strong("A-scan");
     match selected_bearing.and_then(|b| session.a_scan(b)) {
         Some(a) => {
-            ui.label(format!("slot {} at {:.1}°, {} bins of {:.1} mm", a.slot, a.bearing_deg, a.intensities.len(), a.bin_length_m * 1000.0));
+            ui.label(format!(
+                "slot {} at {:.1}°, {} bins of {:.1} mm",
+                a.slot,
+                a.bearing_deg,
+                a.intensities.len(),
+                a.bin_length_m * 1000.0
+            ));
             let r = |k: usize| k as f64 * a.bin_length_m;
-            let prof: Vec<[f64; 2]> = a.intensities.iter().enumerate().map(|(k, &v)| [r(k), f64::from(v)]).collect();
-            let thr: Vec<[f64; 2]> = a.threshold.iter().enumerate().map(|(k, &v)| [r(k), f64::from(v)]).collect();
-            Plot::new("ascan").height(h).legend(Legend::default()).x_axis_label("range (m)").y_axis_label("intensity").include_y(0.0).include_y(255.0).show(ui, |p| {
-                p.line(Line::new("intensity", PlotPoints::from(prof)).color(Color32::from_rgb(120, 200, 255)));
-                p.line(Line::new("threshold", PlotPoints::from(thr)).color(Color32::from_rgb(255, 160, 60)));
-                if let Some(b) = a.wall_bin {
-                    p.vline(VLine::new("wall bin", r(b)).color(Color32::from_rgb(255, 240, 120)));
-                }
-            });
+            let prof: Vec<[f64; 2]> = a
+                .intensities
+                .iter()
+                .enumerate()
+                .map(|(k, &v)| [r(k), f64::from(v)])
+                .collect();
+            let thr: Vec<[f64; 2]> = a
+                .threshold
+                .iter()
+                .enumerate()
+                .map(|(k, &v)| [r(k), f64::from(v)])
+                .collect();
+            Plot::new("ascan")
+                .height(h)
+                .legend(Legend::default())
+                .x_axis_label("range (m)")
+                .y_axis_label("intensity")
+                .include_y(0.0)
+                .include_y(255.0)
+                .show(ui, |p| {
+                    p.line(
+                        Line::new("intensity", PlotPoints::from(prof))
+                            .color(Color32::from_rgb(120, 200, 255)),
+                    );
+                    p.line(
+                        Line::new("threshold", PlotPoints::from(thr))
+                            .color(Color32::from_rgb(255, 160, 60)),
+                    );
+                    if let Some(b) = a.wall_bin {
+                        p.vline(
+                            VLine::new("wall bin", r(b)).color(Color32::from_rgb(255, 240, 120)),
+                        );
+                    }
+                });
         }
         None => {
             ui.label("click the sweep to pick a bearing");
@@ -33,37 +64,94 @@ pub fn show(ui: &mut Ui, session: &Session, selected_bearing: Option<f64>) {
     }
     ui.strong("Window fits (ρ, α)");
     let snap = session.snapshot();
-    Plot::new("rho_alpha").height(h).x_axis_label("α (°)").y_axis_label("ρ (m)").include_x(0.0).include_x(360.0).include_y(0.0).show(ui, |p| {
-        let rejected: Vec<[f64; 2]> =
-            snap.fits.iter().filter(|f| f.rejected.is_some()).map(|f| [f.line.alpha_deg, f.line.rho_m]).collect();
-        p.points(Points::new("rejected", PlotPoints::from(rejected)).color(Color32::from_gray(90)).radius(1.5));
-        let unclustered: Vec<[f64; 2]> = snap
-            .fits
-            .iter()
-            .enumerate()
-            .filter(|(i, f)| f.rejected.is_none() && snap.fit_cluster.get(*i).copied().flatten().is_none())
-            .map(|(_, f)| [f.line.alpha_deg, f.line.rho_m])
-            .collect();
-        p.points(Points::new("no cluster", PlotPoints::from(unclustered)).color(Color32::from_gray(200)).radius(1.5));
-        for (ci, c) in snap.clusters.iter().enumerate() {
-            let pts: Vec<[f64; 2]> = c.members.iter().map(|&m| [snap.fits[m].line.alpha_deg, snap.fits[m].line.rho_m]).collect();
-            p.points(Points::new(format!("cluster {ci}"), PlotPoints::from(pts)).color(cluster_color(ci)).radius(2.0));
+    Plot::new("rho_alpha")
+        .height(h)
+        .x_axis_label("α (°)")
+        .y_axis_label("ρ (m)")
+        .include_x(0.0)
+        .include_x(360.0)
+        .include_y(0.0)
+        .show(ui, |p| {
+            let rejected: Vec<[f64; 2]> = snap
+                .fits
+                .iter()
+                .filter(|f| f.rejected.is_some())
+                .map(|f| [f.line.alpha_deg, f.line.rho_m])
+                .collect();
             p.points(
-                Points::new(format!("centre {ci}"), PlotPoints::from(vec![[c.center_line.alpha_deg, c.center_line.rho_m]]))
+                Points::new("rejected", PlotPoints::from(rejected))
+                    .color(Color32::from_gray(90))
+                    .radius(1.5),
+            );
+            let unclustered: Vec<[f64; 2]> = snap
+                .fits
+                .iter()
+                .enumerate()
+                .filter(|(i, f)| {
+                    f.rejected.is_none() && snap.fit_cluster.get(*i).copied().flatten().is_none()
+                })
+                .map(|(_, f)| [f.line.alpha_deg, f.line.rho_m])
+                .collect();
+            p.points(
+                Points::new("no cluster", PlotPoints::from(unclustered))
+                    .color(Color32::from_gray(200))
+                    .radius(1.5),
+            );
+            for (ci, c) in snap.clusters.iter().enumerate() {
+                let pts: Vec<[f64; 2]> = c
+                    .members
+                    .iter()
+                    .map(|&m| [snap.fits[m].line.alpha_deg, snap.fits[m].line.rho_m])
+                    .collect();
+                p.points(
+                    Points::new(format!("cluster {ci}"), PlotPoints::from(pts))
+                        .color(cluster_color(ci))
+                        .radius(2.0),
+                );
+                p.points(
+                    Points::new(
+                        format!("centre {ci}"),
+                        PlotPoints::from(vec![[c.center_line.alpha_deg, c.center_line.rho_m]]),
+                    )
                     .shape(MarkerShape::Cross)
                     .radius(6.0)
                     .color(Color32::WHITE),
+                );
+            }
+            let walls: Vec<[f64; 2]> = snap
+                .walls
+                .iter()
+                .map(|w| [w.line.alpha_deg, w.line.rho_m])
+                .collect();
+            p.points(
+                Points::new("refitted walls", PlotPoints::from(walls))
+                    .shape(MarkerShape::Diamond)
+                    .radius(5.0)
+                    .color(Color32::from_rgb(255, 80, 80)),
             );
-        }
-        let walls: Vec<[f64; 2]> = snap.walls.iter().map(|w| [w.line.alpha_deg, w.line.rho_m]).collect();
-        p.points(Points::new("refitted walls", PlotPoints::from(walls)).shape(MarkerShape::Diamond).radius(5.0).color(Color32::from_rgb(255, 80, 80)));
-    });
+        });
     ui.strong("Target over time");
+    // At most ~600 points per series: enough for the eye, cheap to draw every frame.
     let hist = session.history();
-    let rho: Vec<[f64; 2]> = hist.iter().map(|h| [h.0, h.1]).collect();
-    let alpha: Vec<[f64; 2]> = hist.iter().map(|h| [h.0, h.2 / 10.0]).collect();
-    Plot::new("target").height(h).legend(Legend::default()).x_axis_label("time (s)").y_axis_label("ρ* (m), α*/10 (°)").show(ui, |p| {
-        p.line(Line::new("ρ* (m)", PlotPoints::from(rho)).color(Color32::from_rgb(120, 255, 160)));
-        p.line(Line::new("α* robot (°/10)", PlotPoints::from(alpha)).color(Color32::from_rgb(255, 120, 200)));
-    });
+    let step = (hist.len() / 600).max(1);
+    let rho: Vec<[f64; 2]> = hist.iter().step_by(step).map(|h| [h.0, h.1]).collect();
+    let alpha: Vec<[f64; 2]> = hist
+        .iter()
+        .step_by(step)
+        .map(|h| [h.0, h.2 / 10.0])
+        .collect();
+    Plot::new("target")
+        .height(h)
+        .legend(Legend::default())
+        .x_axis_label("time (s)")
+        .y_axis_label("ρ* (m), α*/10 (°)")
+        .show(ui, |p| {
+            p.line(
+                Line::new("ρ* (m)", PlotPoints::from(rho)).color(Color32::from_rgb(120, 255, 160)),
+            );
+            p.line(
+                Line::new("α* robot (°/10)", PlotPoints::from(alpha))
+                    .color(Color32::from_rgb(255, 120, 200)),
+            );
+        });
 }

@@ -14,18 +14,29 @@ pub use app::{AutoRun, ConsoleApp, StartSource};
 /// Writes an egui image as PNG.
 pub fn save_png(path: &std::path::Path, img: &egui::ColorImage) -> Result<(), String> {
     let f = std::fs::File::create(path).map_err(|e| e.to_string())?;
-    let mut enc = png::Encoder::new(std::io::BufWriter::new(f), img.size[0] as u32, img.size[1] as u32);
+    let mut enc = png::Encoder::new(
+        std::io::BufWriter::new(f),
+        img.size[0] as u32,
+        img.size[1] as u32,
+    );
     enc.set_color(png::ColorType::Rgba);
     enc.set_depth(png::BitDepth::Eight);
     let mut w = enc.write_header().map_err(|e| e.to_string())?;
-    let data: Vec<u8> = img.pixels.iter().flat_map(|c| c.to_srgba_unmultiplied()).collect();
+    let data: Vec<u8> = img
+        .pixels
+        .iter()
+        .flat_map(|c| c.to_srgba_unmultiplied())
+        .collect();
     w.write_image_data(&data).map_err(|e| e.to_string())
 }
 
 /// Opens the console window.
 pub fn run(start: StartSource, auto: AutoRun) -> Result<(), String> {
     let options = eframe::NativeOptions {
-        viewport: egui::ViewportBuilder::default().with_inner_size([1366.0, 768.0]).with_min_inner_size([900.0, 600.0]).with_title("sonarwall"),
+        viewport: egui::ViewportBuilder::default()
+            .with_inner_size([1366.0, 768.0])
+            .with_min_inner_size([900.0, 600.0])
+            .with_title("sonarwall"),
         ..Default::default()
     };
     eframe::run_native(
@@ -36,7 +47,9 @@ pub fn run(start: StartSource, auto: AutoRun) -> Result<(), String> {
             let settings: settings::Settings = if auto.screenshot.is_some() {
                 settings::Settings::default()
             } else {
-                cc.storage.and_then(|s| eframe::get_value(s, eframe::APP_KEY)).unwrap_or_default()
+                cc.storage
+                    .and_then(|s| eframe::get_value(s, eframe::APP_KEY))
+                    .unwrap_or_default()
             };
             Ok(Box::new(ConsoleApp::new(settings, start, auto)))
         }),

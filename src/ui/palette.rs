@@ -32,7 +32,9 @@ impl Palette {
     pub fn table(&self, gain: f32, contrast: f32) -> [Color32; 256] {
         let mut t = [Color32::BLACK; 256];
         for (i, c) in t.iter_mut().enumerate() {
-            let x = ((i as f32 / 255.0) * gain).clamp(0.0, 1.0).powf(1.0 / contrast.max(0.05));
+            let x = ((i as f32 / 255.0) * gain)
+                .clamp(0.0, 1.0)
+                .powf(1.0 / contrast.max(0.05));
             *c = self.color(x);
         }
         t
@@ -40,9 +42,17 @@ impl Palette {
 
     fn color(&self, x: f32) -> Color32 {
         let lerp = |stops: &[(f32, [f32; 3])]| {
-            let i = stops.iter().position(|s| s.0 >= x).unwrap_or(stops.len() - 1).max(1);
+            let i = stops
+                .iter()
+                .position(|s| s.0 >= x)
+                .unwrap_or(stops.len() - 1)
+                .max(1);
             let (a, b) = (stops[i - 1], stops[i]);
-            let f = if b.0 > a.0 { ((x - a.0) / (b.0 - a.0)).clamp(0.0, 1.0) } else { 0.0 };
+            let f = if b.0 > a.0 {
+                ((x - a.0) / (b.0 - a.0)).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
             let ch = |k: usize| ((a.1[k] + (b.1[k] - a.1[k]) * f) * 255.0) as u8;
             Color32::from_rgb(ch(0), ch(1), ch(2))
         };

@@ -24,7 +24,14 @@ pub struct Overlays {
 
 impl Default for Overlays {
     fn default() -> Self {
-        Self { points: true, fits: false, rejected: false, walls: true, target: true, grid: true }
+        Self {
+            points: true,
+            fits: false,
+            rejected: false,
+            walls: true,
+            target: true,
+            grid: true,
+        }
     }
 }
 

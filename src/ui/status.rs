@@ -27,11 +27,17 @@ pub fn show(ui: &mut Ui, session: Option<&Session>, frames: FrameStats, age_s: O
         ui.label(format!("{pps:.1} pings/s · revolution {rev:.1} s"));
         ui.separator();
         let d = s.info.stats.decode;
-        ui.label(format!("skipped {} B · checksum errors {} · bad {} · dropped 0", d.bytes_skipped, d.checksum_errors, d.bad_messages));
+        ui.label(format!(
+            "skipped {} B · checksum errors {} · bad {} · dropped 0",
+            d.bytes_skipped, d.checksum_errors, d.bad_messages
+        ));
         ui.separator();
         match age_s {
             Some(a) if a > 2.0 => {
-                ui.label(RichText::new(format!("⚠ last ping {a:.1} s ago")).color(Color32::from_rgb(255, 170, 60)));
+                ui.label(
+                    RichText::new(format!("⚠ last ping {a:.1} s ago"))
+                        .color(Color32::from_rgb(255, 170, 60)),
+                );
             }
             Some(a) => {
                 ui.label(format!("last ping {a:.1} s ago"));
@@ -43,6 +49,11 @@ pub fn show(ui: &mut Ui, session: Option<&Session>, frames: FrameStats, age_s: O
         ui.separator();
         ui.label(format!("heading {:.1}°", s.snapshot().heading_deg));
         ui.separator();
-        ui.label(format!("engine {:.1} µs/ping · frame {:.2} ms (p95 {:.2} ms)", s.engine_us(), frames.last_ms, frames.p95_ms));
+        ui.label(format!(
+            "engine {:.1} µs/ping · frame {:.2} ms (p95 {:.2} ms)",
+            s.engine_us(),
+            frames.last_ms,
+            frames.p95_ms
+        ));
     });
 }

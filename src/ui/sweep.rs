@@ -1,7 +1,10 @@
 //! The sweep view: the polar image as a texture, range rings and bearing ticks, the vehicle, and
 //! the extraction overlays, with zoom, pan, hover read-out, measuring and bearing selection.
 
-use egui::{Align2, Color32, FontId, Mesh, Pos2, Rect, Sense, Shape, Stroke, TextureHandle, TextureOptions, Ui, Vec2, pos2, vec2};
+use egui::{
+    Align2, Color32, FontId, Mesh, Pos2, Rect, Sense, Shape, Stroke, TextureHandle, TextureOptions,
+    Ui, Vec2, pos2, vec2,
+};
 
 use super::palette::{Palette, cluster_color};
 use super::settings::Settings;
@@ -54,7 +57,11 @@ impl Xf {
 fn nice_step(range: f64) -> f64 {
     let raw = range / 4.0;
     let p = 10f64.powf(raw.log10().floor());
-    [1.0, 2.0, 5.0, 10.0].iter().map(|m| m * p).find(|s| *s >= raw).unwrap_or(p * 10.0)
+    [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|m| m * p)
+        .find(|s| *s >= raw)
+        .unwrap_or(p * 10.0)
 }
 
 /// Draws the sweep view filling the available space.
@@ -70,8 +77,17 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
     let heading = session.snapshot().heading_deg;
     let range = session.image_mut().range_m;
     let px_per_m = rect.width().min(rect.height()) / 2.0 / range as f32 * st.zoom * 0.95;
-    let rot = if settings.north_up { 0.0 } else { -(heading as f32).to_radians() };
-    let xf = Xf { center: rect.center(), px_per_m, rot, pan: st.pan_ne };
+    let rot = if settings.north_up {
+        0.0
+    } else {
+        -(heading as f32).to_radians()
+    };
+    let xf = Xf {
+        center: rect.center(),
+        px_per_m,
+        rot,
+        pan: st.pan_ne,
+    };
 
     // Interaction: wheel zooms about the pointer, drag pans, right-drag measures, click selects.
     if resp.hovered() {
@@ -81,7 +97,10 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
         {
             let before = xf.to_world(p);
             st.zoom = (st.zoom * zoom).clamp(0.3, 40.0);
-            let xf2 = Xf { px_per_m: rect.width().min(rect.height()) / 2.0 / range as f32 * st.zoom * 0.95, ..xf };
+            let xf2 = Xf {
+                px_per_m: rect.width().min(rect.height()) / 2.0 / range as f32 * st.zoom * 0.95,
+                ..xf
+            };
             let after = xf2.to_world(p);
             st.pan_ne[0] += before[0] - after[0];
             st.pan_ne[1] += before[1] - after[1];
@@ -119,9 +138,18 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
     // The image: a quad with the texture's corners at ±range, rotated with the view.
     if let Some(tex) = &st.texture {
         let mut mesh = Mesh::with_texture(tex.id());
-        let corners = [(range, -range, 0.0, 0.0), (range, range, 1.0, 0.0), (-range, range, 1.0, 1.0), (-range, -range, 0.0, 1.0)];
+        let corners = [
+            (range, -range, 0.0, 0.0),
+            (range, range, 1.0, 0.0),
+            (-range, range, 1.0, 1.0),
+            (-range, -range, 0.0, 1.0),
+        ];
         for (n, e, u, v) in corners {
-            mesh.vertices.push(egui::epaint::Vertex { pos: xf.to_screen(n, e), uv: pos2(u, v), color: Color32::WHITE });
+            mesh.vertices.push(egui::epaint::Vertex {
+                pos: xf.to_screen(n, e),
+                uv: pos2(u, v),
+                color: Color32::WHITE,
+            });
         }
         mesh.add_triangle(0, 1, 2);
         mesh.add_triangle(0, 2, 3);
@@ -139,8 +167,17 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
         let mut r = step;
         while r <= range + 1e-9 {
             painter.circle_stroke(center, r as f32 * px_per_m, Stroke::new(1.0, grid));
-            let p = xf.to_screen(r * 0.7071, r * 0.7071);
-            painter.text(p, Align2::LEFT_BOTTOM, format!("{r:.0} m"), font.clone(), label);
+            let p = xf.to_screen(
+                r * std::f64::consts::FRAC_1_SQRT_2,
+                r * std::f64::consts::FRAC_1_SQRT_2,
+            );
+            painter.text(
+                p,
+                Align2::LEFT_BOTTOM,
+                format!("{r:.0} m"),
+                font.clone(),
+                label,
+            );
             r += step;
         }
         for b in (0..360).step_by(30) {
@@ -191,7 +228,11 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
     }
     if ov.points {
         for p in &snap.points {
-            painter.circle_filled(xf.to_screen(p.north, p.east), 2.0, Color32::from_rgb(255, 240, 120));
+            painter.circle_filled(
+                xf.to_screen(p.north, p.east),
+                2.0,
+                Color32::from_rgb(255, 240, 120),
+            );
         }
     }
     if ov.walls {
@@ -207,7 +248,10 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
     {
         let a = xf.to_screen(w.start_ne[0], w.start_ne[1]);
         let b = xf.to_screen(w.end_ne[0], w.end_ne[1]);
-        painter.line_segment([a, b], Stroke::new(7.0, Color32::from_rgba_unmultiplied(255, 255, 255, 70)));
+        painter.line_segment(
+            [a, b],
+            Stroke::new(7.0, Color32::from_rgba_unmultiplied(255, 255, 255, 70)),
+        );
         painter.line_segment([a, b], Stroke::new(3.0, Color32::WHITE));
         let (s, c) = t.alpha_deg.to_radians().sin_cos();
         let foot = xf.to_screen(t.rho_m * c, t.rho_m * s);
@@ -217,7 +261,10 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
         painter.text(
             foot + vec2(6.0, -6.0),
             Align2::LEFT_BOTTOM,
-            format!("ρ* {:.2} m   α* {:.1}° ({:+.1}° robot)", t.rho_m, t.alpha_deg, t.alpha_robot_deg),
+            format!(
+                "ρ* {:.2} m   α* {:.1}° ({:+.1}° robot)",
+                t.rho_m, t.alpha_deg, t.alpha_robot_deg
+            ),
             FontId::proportional(13.0),
             Color32::WHITE,
         );
@@ -228,24 +275,44 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
     let tip = xf.to_screen(0.5 * h.cos(), 0.5 * h.sin());
     let l = xf.to_screen(0.25 * (h + 2.5).cos(), 0.25 * (h + 2.5).sin());
     let r = xf.to_screen(0.25 * (h - 2.5).cos(), 0.25 * (h - 2.5).sin());
-    painter.add(Shape::convex_polygon(vec![tip, l, o, r], Color32::from_rgb(90, 200, 255), Stroke::new(1.0, Color32::BLACK)));
+    painter.add(Shape::convex_polygon(
+        vec![tip, l, o, r],
+        Color32::from_rgb(90, 200, 255),
+        Stroke::new(1.0, Color32::BLACK),
+    ));
     let beam = (heading + snap.head_angle_deg).to_radians();
-    painter.line_segment([o, xf.to_screen(range * beam.cos(), range * beam.sin())], Stroke::new(1.0, Color32::from_rgba_unmultiplied(90, 200, 255, 90)));
+    painter.line_segment(
+        [o, xf.to_screen(range * beam.cos(), range * beam.sin())],
+        Stroke::new(1.0, Color32::from_rgba_unmultiplied(90, 200, 255, 90)),
+    );
     if let Some(b) = st.selected_bearing {
         let t = b.to_radians();
-        painter.line_segment([o, xf.to_screen(range * t.cos(), range * t.sin())], Stroke::new(1.0, Color32::from_rgb(255, 120, 200)));
+        painter.line_segment(
+            [o, xf.to_screen(range * t.cos(), range * t.sin())],
+            Stroke::new(1.0, Color32::from_rgb(255, 120, 200)),
+        );
     }
     if let Some((a, b)) = st.measure {
         let (pa, pb) = (xf.to_screen(a[0], a[1]), xf.to_screen(b[0], b[1]));
         painter.line_segment([pa, pb], Stroke::new(2.0, Color32::from_rgb(120, 255, 160)));
         let d = (b[0] - a[0]).hypot(b[1] - a[1]);
         let brg = wrap360((b[1] - a[1]).atan2(b[0] - a[0]).to_degrees());
-        painter.text(pb + vec2(8.0, 0.0), Align2::LEFT_CENTER, format!("{d:.2} m  {brg:.1}°"), font.clone(), Color32::from_rgb(120, 255, 160));
+        painter.text(
+            pb + vec2(8.0, 0.0),
+            Align2::LEFT_CENTER,
+            format!("{d:.2} m  {brg:.1}°"),
+            font.clone(),
+            Color32::from_rgb(120, 255, 160),
+        );
     }
     // Read-out of the pointer position, and the display mode.
     let mut info = format!(
         "{}   range {:.0} m   zoom {:.1}×   heading {:.1}°",
-        if settings.north_up { "north up" } else { "head up" },
+        if settings.north_up {
+            "north up"
+        } else {
+            "head up"
+        },
         range,
         st.zoom,
         heading
@@ -254,23 +321,45 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
         let w = xf.to_world(p);
         let r = w[0].hypot(w[1]);
         let b = wrap360(w[1].atan2(w[0]).to_degrees());
-        info += &format!("   pointer {r:.2} m at {b:.1}° ({:+.1}° rel.)", wrap180(b - heading));
+        info += &format!(
+            "   pointer {r:.2} m at {b:.1}° ({:+.1}° rel.)",
+            wrap180(b - heading)
+        );
     }
-    painter.text(rect.left_top() + vec2(8.0, 6.0), Align2::LEFT_TOP, info, font, Color32::from_rgb(190, 200, 210));
+    painter.text(
+        rect.left_top() + vec2(8.0, 6.0),
+        Align2::LEFT_TOP,
+        info,
+        font,
+        Color32::from_rgb(190, 200, 210),
+    );
     let _ = Rect::NOTHING;
 }
 
 fn update_texture(ui: &Ui, session: &mut Session, settings: &Settings, st: &mut SweepState) {
-    let key = (settings.palette, (settings.gain * 100.0) as u32, (settings.contrast * 100.0) as u32);
+    let key = (
+        settings.palette,
+        (settings.gain * 100.0) as u32,
+        (settings.contrast * 100.0) as u32,
+    );
     let full = st.lut_key != Some(key) || st.texture.is_none();
     if st.lut_key != Some(key) {
-        st.lut = settings.palette.table(settings.gain, settings.contrast).to_vec();
+        st.lut = settings
+            .palette
+            .table(settings.gain, settings.contrast)
+            .to_vec();
         st.lut_key = Some(key);
     }
     let img = session.image_mut();
     let size = img.size;
     let dirty = img.take_dirty();
-    let (x0, y0, x1, y1) = if full { (0, 0, size, size) } else if let Some(d) = dirty { d } else { return };
+    let (x0, y0, x1, y1) = if full {
+        (0, 0, size, size)
+    } else if let Some(d) = dirty {
+        d
+    } else {
+        return;
+    };
     if x1 <= x0 || y1 <= y0 {
         return;
     }
@@ -282,7 +371,9 @@ fn update_texture(ui: &Ui, session: &mut Session, settings: &Settings, st: &mut 
     }
     let part = egui::ColorImage::new([x1 - x0, y1 - y0], px);
     match &mut st.texture {
-        Some(t) if !full || t.size() == [size, size] => t.set_partial([x0, y0], part, TextureOptions::LINEAR),
+        Some(t) if !full || t.size() == [size, size] => {
+            t.set_partial([x0, y0], part, TextureOptions::LINEAR)
+        }
         _ => st.texture = Some(ui.ctx().load_texture("sweep", part, TextureOptions::LINEAR)),
     }
     let _ = Vec2::ZERO;

@@ -10,30 +10,62 @@ pub fn show(ui: &mut Ui, session: &Session, speed: &mut f64) -> Vec<Command> {
     let n = session.len();
     let idx = session.index().unwrap_or(0);
     ui.horizontal(|ui| {
-        if ui.button("⏮").on_hover_text("first ping (Home)").clicked() {
+        if ui
+            .button("|< Home")
+            .on_hover_text("first ping (Home)")
+            .clicked()
+        {
             out.push(Command::Home);
         }
-        if ui.button("⏪").on_hover_text("one revolution back (Shift+←)").clicked() {
+        if ui
+            .button("<< Rev")
+            .on_hover_text("one revolution back (Shift+←)")
+            .clicked()
+        {
             out.push(Command::StepRevolution(-1));
         }
-        if ui.button("◀").on_hover_text("one ping back (←)").clicked() {
+        if ui
+            .button("< Ping")
+            .on_hover_text("one ping back (←)")
+            .clicked()
+        {
             out.push(Command::Step(-1));
         }
-        let play = if session.playing { "⏸ Pause" } else { "▶ Play" };
+        let play = if session.playing { "Pause" } else { "Play" };
         if ui.button(play).on_hover_text("Space").clicked() {
             out.push(Command::TogglePlay);
         }
-        if ui.button("▶|").on_hover_text("one ping forward (→)").clicked() {
+        if ui
+            .button("Ping >")
+            .on_hover_text("one ping forward (→)")
+            .clicked()
+        {
             out.push(Command::Step(1));
         }
-        if ui.button("⏩").on_hover_text("one revolution forward (Shift+→)").clicked() {
+        if ui
+            .button("Rev >>")
+            .on_hover_text("one revolution forward (Shift+→)")
+            .clicked()
+        {
             out.push(Command::StepRevolution(1));
         }
-        if ui.button("⏭").on_hover_text("last ping (End)").clicked() {
+        if ui
+            .button("End >|")
+            .on_hover_text("last ping (End)")
+            .clicked()
+        {
             out.push(Command::End);
         }
         ui.separator();
-        if ui.add(Slider::new(speed, 0.1..=50.0).logarithmic(true).text("speed").suffix("×")).changed() {
+        if ui
+            .add(
+                Slider::new(speed, 0.1..=50.0)
+                    .logarithmic(true)
+                    .text("speed")
+                    .suffix("×"),
+            )
+            .changed()
+        {
             out.push(Command::Speed(*speed));
         }
         ui.separator();
@@ -50,11 +82,16 @@ pub fn show(ui: &mut Ui, session: &Session, speed: &mut f64) -> Vec<Command> {
     });
     if n > 0 {
         let mut pos = idx;
-        ui.spacing_mut().slider_width = ui.available_width() - 20.0;
-        let r = ui.add(Slider::new(&mut pos, 0..=n - 1).show_value(false));
-        if r.changed() && pos != idx {
-            out.push(Command::Seek(pos));
-        }
+        ui.horizontal(|ui| {
+            let l = ui.label("position");
+            ui.spacing_mut().slider_width = ui.available_width() - 20.0;
+            let r = ui
+                .add(Slider::new(&mut pos, 0..=n - 1).show_value(false))
+                .labelled_by(l.id);
+            if r.changed() && pos != idx {
+                out.push(Command::Seek(pos));
+            }
+        });
     }
     out
 }

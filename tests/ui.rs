@@ -1,0 +1,113 @@
+//! The console driven through its widgets with egui_kittest, on the real app state.
+
+use egui::accesskit::Role;
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use sonarwall::ui::settings::Settings;
+use sonarwall::ui::{AutoRun, ConsoleApp, StartSource};
+
+/// Every test builds the app the same way: the bundled demo, default settings, 1366×768.
+fn harness() -> Harness<'static, ConsoleApp> {
+    let app = ConsoleApp::new(Settings::default(), StartSource::Demo, AutoRun::default());
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1366.0, 768.0))
+        .build_ui_state(
+            |ui, app: &mut ConsoleApp| app.show_with_dt(ui, 1.0 / 60.0),
+            app,
+        );
+    h.run_steps(10); // let the panels settle into their sizes
+    h
+}
+
+#[test]
+fn the_demo_loads_with_walls_and_a_target() {
+    let h = harness();
+    let s = h.state().session.as_ref().expect("demo opened");
+    assert!(s.len() > 1000);
+    assert!(s.index().is_some());
+    assert!(!s.snapshot().walls.is_empty());
+    assert!(s.snapshot().target.is_some());
+    assert!(h.state().error.is_none());
+}
+
+#[test]
+fn moving_a_slider_changes_the_walls_at_once() {
+    let mut h = harness();
+    let before = h
+        .state()
+        .session
+        .as_ref()
+        .map(|s| s.snapshot().walls.len())
+        .unwrap_or(0);
+    assert!(before > 0);
+    h.get_by_role_and_label(Role::Slider, "threshold")
+        .set_value_accesskit(250.0);
+    h.run_steps(2);
+    let s = h.state().session.as_ref().expect("session");
+    assert_eq!(s.params().filter.threshold, 250);
+    assert!(
+        s.snapshot().walls.is_empty(),
+        "nothing passes a threshold of 250"
+    );
+    h.get_by_label("Defaults").click();
+    h.run_steps(2);
+    let after = h
+        .state()
+        .session
+        .as_ref()
+        .map(|s| s.snapshot().walls.len())
+        .unwrap_or(0);
+    assert_eq!(after, before, "back to the default walls");
+}
+
+#[test]
+fn stepping_the_timeline_changes_the_ping_index() {
+    let mut h = harness();
+    let i = h
+        .state()
+        .session
+        .as_ref()
+        .and_then(|s| s.index())
+        .expect("index");
+    h.get_by_label("Ping >").click();
+    h.run_steps(2);
+    assert_eq!(
+        h.state().session.as_ref().and_then(|s| s.index()),
+        Some(i + 1)
+    );
+    h.get_by_label("< Ping").click();
+    h.run_steps(2);
+    assert_eq!(h.state().session.as_ref().and_then(|s| s.index()), Some(i));
+    h.get_by_label("End >|").click();
+    h.run_steps(2);
+    let s = h.state().session.as_ref().expect("session");
+    assert_eq!(s.index(), Some(s.len() - 1));
+    h.get_by_label("Play").click();
+    h.run_steps(1);
+    assert!(
+        h.state().session.as_ref().is_some_and(|s| s.playing),
+        "Play at the end restarts from the first ping"
+    );
+}
+
+#[test]
+fn overlays_toggle() {
+    let mut h = harness();
+    assert!(!h.state().settings.overlays.fits);
+    h.get_by_label("window fits").click();
+    h.run_steps(1);
+    assert!(h.state().settings.overlays.fits);
+    assert!(h.state().settings.overlays.walls);
+    h.get_by_label("walls").click();
+    h.run_steps(1);
+    assert!(!h.state().settings.overlays.walls);
+}
+
+#[test]
+fn the_simulator_opens_from_the_ui() {
+    let mut h = harness();
+    h.get_by_label("Simulate").click();
+    h.run_steps(2);
+    let s = h.state().session.as_ref().expect("session");
+    assert!(s.info.name.starts_with("simulator"), "{}", s.info.name);
+}
