@@ -8,11 +8,20 @@ fn load(path: &str) -> (usize, usize, Vec<[u8; 4]>) {
     dec.set_transformations(png::Transformations::EXPAND);
     let mut r = dec.read_info().unwrap_or_else(|e| panic!("{path}: {e}"));
     let mut buf = vec![0; r.output_buffer_size().unwrap_or(0)];
-    let info = r.next_frame(&mut buf).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let info = r
+        .next_frame(&mut buf)
+        .unwrap_or_else(|e| panic!("{path}: {e}"));
     let ch = info.color_type.samples();
     let px = buf[..info.buffer_size()]
         .chunks(ch)
-        .map(|c| [c[0], c.get(1).copied().unwrap_or(c[0]), c.get(2).copied().unwrap_or(c[0]), 255])
+        .map(|c| {
+            [
+                c[0],
+                c.get(1).copied().unwrap_or(c[0]),
+                c.get(2).copied().unwrap_or(c[0]),
+                255,
+            ]
+        })
         .collect();
     (info.width as usize, info.height as usize, px)
 }
@@ -26,11 +35,18 @@ fn the_console_screenshot_shows_the_sweep() {
     let (w, h, px) = load(&path);
     assert!(w >= 1000 && h >= 600, "{w}×{h}");
     // Not blank: many distinct colours and a real spread of brightness.
-    let luma: Vec<f64> = px.iter().map(|p| 0.3 * f64::from(p[0]) + 0.59 * f64::from(p[1]) + 0.11 * f64::from(p[2])).collect();
+    let luma: Vec<f64> = px
+        .iter()
+        .map(|p| 0.3 * f64::from(p[0]) + 0.59 * f64::from(p[1]) + 0.11 * f64::from(p[2]))
+        .collect();
     let mean = luma.iter().sum::<f64>() / luma.len() as f64;
     let sd = (luma.iter().map(|l| (l - mean).powi(2)).sum::<f64>() / luma.len() as f64).sqrt();
     let distinct: std::collections::HashSet<[u8; 4]> = px.iter().step_by(7).copied().collect();
-    assert!(sd > 8.0 && distinct.len() > 200, "looks blank: sd {sd:.1}, {} colours", distinct.len());
+    assert!(
+        sd > 8.0 && distinct.len() > 200,
+        "looks blank: sd {sd:.1}, {} colours",
+        distinct.len()
+    );
     // The sweep sits between the tuning panel and the inspector: its centre region is dark, and
     // saturated overlay colours (walls, points) appear on it.
     let (x0, x1, y0, y1) = (w * 3 / 10, w * 7 / 10, h / 5, h * 4 / 5);
@@ -50,7 +66,16 @@ fn the_console_screenshot_shows_the_sweep() {
             }
         }
     }
-    assert!(dark * 2 > total, "the sweep background should dominate the centre ({dark}/{total} dark)");
-    assert!(vivid > 150, "walls and points should be drawn on the sweep ({vivid} vivid pixels)");
-    println!("screenshot {path}: {w}×{h}, luma sd {sd:.1}, {} colours, {vivid} overlay pixels", distinct.len());
+    assert!(
+        dark * 2 > total,
+        "the sweep background should dominate the centre ({dark}/{total} dark)"
+    );
+    assert!(
+        vivid > 150,
+        "walls and points should be drawn on the sweep ({vivid} vivid pixels)"
+    );
+    println!(
+        "screenshot {path}: {w}×{h}, luma sd {sd:.1}, {} colours, {vivid} overlay pixels",
+        distinct.len()
+    );
 }
