@@ -78,15 +78,15 @@ fn stepping_the_timeline_changes_the_ping_index() {
     h.get_by_label("< Ping").click();
     h.run_steps(2);
     assert_eq!(h.state().session.as_ref().and_then(|s| s.index()), Some(i));
-    h.get_by_label("End >|").click();
+    h.key_press(egui::Key::End);
     h.run_steps(2);
     let s = h.state().session.as_ref().expect("session");
     assert_eq!(s.index(), Some(s.len() - 1));
-    h.get_by_label("Play").click();
+    h.key_press(egui::Key::Space);
     h.run_steps(1);
     assert!(
         h.state().session.as_ref().is_some_and(|s| s.playing),
-        "Play at the end restarts from the first ping"
+        "Space at the end plays again from the first ping"
     );
 }
 

@@ -5,5 +5,6 @@ pub mod sim;
 
 pub use event::{DeviceMeta, Event, Heading, Ping, WireFrame, WireProtocol};
 pub mod file;
+pub mod live;
 pub mod record;
 pub mod replay;

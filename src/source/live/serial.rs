@@ -1,0 +1,372 @@
+//! A reader thread per serial port: opens the port, keeps the head talking, decodes what it
+//! sends and forwards pings as events. When the port disappears (cable pulled, USB adapter
+//! re-enumerating) it reports the state and retries with back-off until the port returns.
+
+use std::io::{Read, Write};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use super::channel::EventSender;
+use super::now_s;
+use super::sonar_control::{LiveProtocol, Ping360Control, ScanConfig, TritechControl};
+use crate::protocol::DecodeStats;
+use crate::protocol::{ping, tritech};
+use crate::source::file::ReadOptions;
+use crate::source::file::ping_stream::PingPings;
+use crate::source::file::tritech_raw::TritechPings;
+
+/// Where a live source stands.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SourceState {
+    /// Opening the port.
+    Connecting,
+    /// Pings arriving.
+    Streaming,
+    /// Port open, the head silent for over 2 s.
+    Stalled,
+    /// The port is gone; the next attempt is after `wait_s`.
+    Reconnecting {
+        /// Attempt number.
+        attempt: u32,
+        /// Back-off before it (s).
+        wait_s: f64,
+    },
+    /// Stopped by the operator.
+    Stopped,
+}
+
+/// What a reader reports.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SourceStatus {
+    /// State.
+    pub state: SourceState,
+    /// Pings forwarded.
+    pub pings: u64,
+    /// Bytes read.
+    pub bytes: u64,
+    /// Decoder counters (current connection and earlier ones).
+    pub decode: DecodeStats,
+    /// Receive time of the last ping (Unix s).
+    pub last_ping_s: Option<f64>,
+    /// Last error message (open or read failure).
+    pub last_error: Option<String>,
+    /// Times the port was (re)opened.
+    pub connections: u32,
+}
+
+/// How to run a serial source.
+#[derive(Debug, Clone)]
+pub struct SerialConfig {
+    /// Port path, e.g. /dev/ttyUSB0 (a stable /dev/serial/by-id link survives re-enumeration).
+    pub port: String,
+    /// Baud rate.
+    pub baud: u32,
+    /// Protocol.
+    pub protocol: LiveProtocol,
+    /// Scan configuration to send (Tritech: mtHeadCommand; Ping360: always used for stepping).
+    pub configure: Option<ScanConfig>,
+    /// Decoding options.
+    pub options: ReadOptions,
+}
+
+/// A running reader.
+pub struct SerialHandle {
+    stop: Arc<AtomicBool>,
+    /// Shared status.
+    pub status: Arc<Mutex<SourceStatus>>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl SerialHandle {
+    /// A copy of the status.
+    pub fn status(&self) -> SourceStatus {
+        self.status
+            .lock()
+            .map(|s| s.clone())
+            .unwrap_or_else(|e| e.into_inner().clone())
+    }
+
+    /// Stops the thread and waits for it.
+    pub fn stop(mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+impl Drop for SerialHandle {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+    }
+}
+
+enum Driver {
+    Tritech {
+        framer: tritech::Framer,
+        control: TritechControl,
+        conv: TritechPings,
+    },
+    Ping360 {
+        framer: ping::Framer,
+        control: Ping360Control,
+        conv: PingPings,
+    },
+}
+
+impl Driver {
+    fn new(cfg: &SerialConfig) -> Self {
+        match cfg.protocol {
+            LiveProtocol::Tritech => Driver::Tritech {
+                framer: tritech::Framer::new(),
+                control: TritechControl::new(cfg.configure),
+                conv: TritechPings::new(&cfg.options),
+            },
+            LiveProtocol::Ping360 => Driver::Ping360 {
+                framer: ping::Framer::new(),
+                control: Ping360Control::new(cfg.configure.unwrap_or_default()),
+                conv: PingPings::new(&cfg.options),
+            },
+        }
+    }
+    fn on_connect(&mut self) -> Vec<u8> {
+        match self {
+            Driver::Tritech {
+                control, framer, ..
+            } => {
+                *framer = tritech::Framer::new();
+                control.on_connect()
+            }
+            Driver::Ping360 {
+                control, framer, ..
+            } => {
+                *framer = ping::Framer::new();
+                control.on_connect()
+            }
+        }
+    }
+    fn on_quiet(&mut self) -> Vec<u8> {
+        match self {
+            Driver::Tritech { control, .. } => control.on_quiet(),
+            Driver::Ping360 { control, .. } => control.on_quiet(),
+        }
+    }
+    fn stats(&self) -> DecodeStats {
+        match self {
+            Driver::Tritech { framer, conv, .. } => {
+                framer.stats().with_bad(conv.stats.decode.bad_messages)
+            }
+            Driver::Ping360 { framer, conv, .. } => {
+                framer.stats().with_bad(conv.stats.decode.bad_messages)
+            }
+        }
+    }
+    /// Feeds bytes; returns (replies to send, pings forwarded, any frame seen).
+    fn feed(&mut self, bytes: &[u8], tx: &EventSender) -> (Vec<u8>, u64, bool) {
+        let mut reply = Vec::new();
+        let mut pings = 0;
+        let mut frames = false;
+        let t = now_s();
+        match self {
+            Driver::Tritech {
+                framer,
+                control,
+                conv,
+            } => {
+                framer.push(bytes);
+                while let Some(p) = framer.next_packet() {
+                    frames = true;
+                    reply.extend(control.on_packet(&p));
+                    if let Some(e) = conv.event(&p, Some(t)) {
+                        pings += 1;
+                        tx.send(e);
+                    }
+                }
+            }
+            Driver::Ping360 {
+                framer,
+                control,
+                conv,
+            } => {
+                framer.push(bytes);
+                while let Some(f) = framer.next_frame() {
+                    frames = true;
+                    reply.extend(control.on_frame(&f));
+                    if let Some(e) = conv.event(&f, Some(t), 0) {
+                        pings += 1;
+                        tx.send(e);
+                    }
+                }
+            }
+        }
+        (reply, pings, frames)
+    }
+}
+
+/// Starts a reader thread for `cfg`, sending pings on `tx`.
+pub fn spawn_serial(cfg: SerialConfig, tx: EventSender) -> SerialHandle {
+    let stop = Arc::new(AtomicBool::new(false));
+    let status = Arc::new(Mutex::new(SourceStatus {
+        state: SourceState::Connecting,
+        pings: 0,
+        bytes: 0,
+        decode: DecodeStats::default(),
+        last_ping_s: None,
+        last_error: None,
+        connections: 0,
+    }));
+    let (s2, st2) = (stop.clone(), status.clone());
+    let thread = std::thread::Builder::new()
+        .name(format!("serial {}", cfg.port))
+        .spawn(move || run(cfg, tx, s2, st2))
+        .ok();
+    SerialHandle {
+        stop,
+        status,
+        thread,
+    }
+}
+
+fn set(status: &Mutex<SourceStatus>, f: impl FnOnce(&mut SourceStatus)) {
+    match status.lock() {
+        Ok(mut s) => f(&mut s),
+        Err(e) => f(&mut e.into_inner()),
+    }
+}
+
+fn run(
+    cfg: SerialConfig,
+    tx: EventSender,
+    stop: Arc<AtomicBool>,
+    status: Arc<Mutex<SourceStatus>>,
+) {
+    let mut attempt = 0u32;
+    let mut earlier = DecodeStats::default();
+    let mut buf = vec![0u8; 4096];
+    while !stop.load(Ordering::Relaxed) {
+        set(&status, |s| s.state = SourceState::Connecting);
+        let port = serialport::new(&cfg.port, cfg.baud)
+            .timeout(Duration::from_millis(20))
+            .open();
+        let mut port = match port {
+            Ok(p) => p,
+            Err(e) => {
+                attempt += 1;
+                let wait = (0.25 * 2f64.powi(attempt.min(5) as i32 - 1)).min(4.0);
+                set(&status, |s| {
+                    s.state = SourceState::Reconnecting {
+                        attempt,
+                        wait_s: wait,
+                    };
+                    s.last_error = Some(format!("{}: {e}", cfg.port));
+                });
+                sleep_unless_stopped(&stop, wait);
+                continue;
+            }
+        };
+        attempt = 0;
+        set(&status, |s| s.connections += 1);
+        let mut driver = Driver::new(&cfg);
+        let _ = port.write_all(&driver.on_connect());
+        let mut last_frame = Instant::now();
+        let mut last_poke = Instant::now();
+        loop {
+            if stop.load(Ordering::Relaxed) {
+                set(&status, |s| s.state = SourceState::Stopped);
+                return;
+            }
+            match port.read(&mut buf) {
+                Ok(0) => {}
+                Ok(n) => {
+                    let (reply, pings, frames) = driver.feed(&buf[..n], &tx);
+                    if !reply.is_empty() && port.write_all(&reply).is_err() {
+                        break;
+                    }
+                    if frames {
+                        last_frame = Instant::now();
+                    }
+                    let d = driver.stats();
+                    set(&status, |s| {
+                        s.bytes += n as u64;
+                        s.pings += pings;
+                        let mut total = earlier;
+                        total.add(&d);
+                        s.decode = total;
+                        if pings > 0 {
+                            s.state = SourceState::Streaming;
+                            s.last_ping_s = Some(now_s());
+                        }
+                    });
+                }
+                Err(e)
+                    if e.kind() == std::io::ErrorKind::TimedOut
+                        || e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => {
+                    set(&status, |s| {
+                        s.last_error = Some(format!("{}: {e}", cfg.port))
+                    });
+                    break;
+                }
+            }
+            // A quiet head is asked again; after 2 s it is reported stalled.
+            let quiet = last_frame.elapsed();
+            if quiet > Duration::from_millis(1000)
+                && last_poke.elapsed() > Duration::from_millis(1000)
+            {
+                last_poke = Instant::now();
+                if port.write_all(&driver.on_quiet()).is_err() {
+                    break;
+                }
+                if quiet > Duration::from_secs(2) {
+                    set(&status, |s| s.state = SourceState::Stalled);
+                }
+            }
+        }
+        earlier.add(&driver.stats());
+        attempt += 1;
+        set(&status, |s| {
+            s.state = SourceState::Reconnecting {
+                attempt,
+                wait_s: 0.25,
+            }
+        });
+        sleep_unless_stopped(&stop, 0.25);
+    }
+    set(&status, |s| s.state = SourceState::Stopped);
+}
+
+fn sleep_unless_stopped(stop: &AtomicBool, secs: f64) {
+    let end = Instant::now() + Duration::from_secs_f64(secs);
+    while Instant::now() < end && !stop.load(Ordering::Relaxed) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Serial ports present, with USB vendor/product where the system knows them.
+pub fn list_ports() -> Vec<String> {
+    let mut out = Vec::new();
+    for p in serialport::available_ports().unwrap_or_default() {
+        let name = p.port_name;
+        let dev = name.rsplit('/').next().unwrap_or("").to_string();
+        // USB ids from sysfs: /sys/class/tty/<dev>/device/../idVendor (and ../../ for some).
+        let base = std::path::PathBuf::from(format!("/sys/class/tty/{dev}/device"));
+        let read = |f: &str| -> Option<String> {
+            for up in ["..", "../.."] {
+                if let Ok(s) = std::fs::read_to_string(base.join(up).join(f)) {
+                    return Some(s.trim().to_string());
+                }
+            }
+            None
+        };
+        match (read("idVendor"), read("idProduct")) {
+            (Some(v), Some(pr)) => {
+                let product = read("product").unwrap_or_default();
+                out.push(format!("{name}\tUSB {v}:{pr} {product}"));
+            }
+            _ => out.push(name),
+        }
+    }
+    out
+}
