@@ -6,5 +6,6 @@ pub mod engine;
 pub mod perf;
 pub mod protocol;
 pub mod report;
+pub mod runtime;
 pub mod source;
 pub mod ui;

@@ -158,6 +158,53 @@ enum Command {
         #[arg(long)]
         all_overlays: bool,
     },
+    /// Run a live sonar on a serial port: keep it talking, extract walls, feed the controller.
+    Live {
+        /// Serial port (a /dev/serial/by-id link survives a USB adapter re-enumerating).
+        #[arg(long)]
+        sonar: String,
+        /// Protocol of the head.
+        #[arg(long, value_enum)]
+        protocol: SimProtocolArg,
+        /// Baud rate.
+        #[arg(long, default_value_t = 115_200)]
+        baud: u32,
+        /// Heading: none, fixed:DEG, udp://HOST:PORT (NMEA) or serial:PATH:BAUD (NMEA).
+        #[arg(long, default_value = "none")]
+        heading: String,
+        /// Send the target to the controller: udp://HOST:PORT.
+        #[arg(long)]
+        controller: Option<String>,
+        /// Record everything to this MCAP file.
+        #[arg(long)]
+        record: Option<PathBuf>,
+        /// Print JSON lines instead of opening the console.
+        #[arg(long)]
+        headless: bool,
+        /// When to print a line.
+        #[arg(long, value_enum, default_value = "scan")]
+        every: EveryArg,
+        /// Parameter file (TOML).
+        #[arg(long)]
+        params: Option<PathBuf>,
+        /// Configure the head (Tritech mtHeadCommand): range (m).
+        #[arg(long)]
+        range: Option<f64>,
+        /// Bins per ping (with --range).
+        #[arg(long, default_value_t = 500)]
+        bins: u16,
+        /// Gain (device units).
+        #[arg(long, default_value_t = 60)]
+        gain: u8,
+        /// Step (deg).
+        #[arg(long, default_value_t = 1.8)]
+        step: f64,
+        /// Stop after this many seconds (tests, unattended runs).
+        #[arg(long)]
+        seconds: Option<f64>,
+    },
+    /// List serial ports, with USB vendor and product where known.
+    Ports,
     /// Print a parameter preset as TOML, to start a parameter file from.
     Params {
         /// Which preset.
@@ -211,6 +258,46 @@ fn main() -> ExitCode {
             seed,
         }) => simulate(&scene, seconds, &out, protocol, truth, seed),
         Some(Command::Record { from, out, input }) => record(&from, &out, &input),
+        Some(Command::Ports) => {
+            for p in sonarwall::source::live::serial::list_ports() {
+                println!("{p}");
+            }
+            Ok(())
+        }
+        Some(Command::Live {
+            sonar,
+            protocol,
+            baud,
+            heading,
+            controller,
+            record,
+            headless,
+            every,
+            params,
+            range,
+            bins,
+            gain,
+            step,
+            seconds,
+        }) => {
+            let cfg = LiveArgs {
+                sonar,
+                protocol,
+                baud,
+                heading,
+                controller,
+                record,
+                headless,
+                every,
+                params,
+                range,
+                bins,
+                gain,
+                step,
+                seconds,
+            };
+            live(cfg)
+        }
         Some(Command::Params { preset }) => {
             let p = match preset {
                 Preset::Default => Params::default(),
@@ -498,4 +585,126 @@ fn view(
         },
     )
     .map_err(Failure::Input)
+}
+
+struct LiveArgs {
+    sonar: String,
+    protocol: SimProtocolArg,
+    baud: u32,
+    heading: String,
+    controller: Option<String>,
+    record: Option<PathBuf>,
+    headless: bool,
+    every: EveryArg,
+    params: Option<PathBuf>,
+    range: Option<f64>,
+    bins: u16,
+    gain: u8,
+    step: f64,
+    seconds: Option<f64>,
+}
+
+fn live(a: LiveArgs) -> Result<(), Failure> {
+    use sonarwall::runtime::{LiveOptions, spawn_engine};
+    use sonarwall::source::live::heading::{HeadingInput, spawn_heading};
+    use sonarwall::source::live::{
+        LiveProtocol, ScanConfig, SerialConfig, event_channel, spawn_serial,
+    };
+    if !a.headless {
+        return Err(Failure::Usage(
+            "the console does not drive live sources yet; run with --headless".into(),
+        ));
+    }
+    let params = load_params(a.params)?;
+    let heading = HeadingInput::parse(&a.heading).map_err(Failure::Usage)?;
+    let protocol = match a.protocol {
+        SimProtocolArg::Tritech => LiveProtocol::Tritech,
+        SimProtocolArg::Ping360 => LiveProtocol::Ping360,
+    };
+    let configure = a.range.map(|r| ScanConfig {
+        range_m: r,
+        bins: a.bins,
+        gain: a.gain,
+        step_deg: a.step,
+        ..ScanConfig::default()
+    });
+    let configure = match protocol {
+        LiveProtocol::Ping360 => Some(configure.unwrap_or(ScanConfig {
+            gain: a.gain.min(2),
+            step_deg: a.step,
+            ..ScanConfig::default()
+        })),
+        LiveProtocol::Tritech => configure,
+    };
+    let (tx, rx) = event_channel(4096);
+    let (line_tx, line_rx) = crossbeam_channel::unbounded();
+    let every = match a.every {
+        EveryArg::Scan => Every::Scan,
+        EveryArg::Ping => Every::Ping,
+    };
+    let engine = spawn_engine(
+        rx,
+        params,
+        LiveOptions {
+            every,
+            controller: a.controller,
+            record: a.record,
+        },
+        line_tx,
+    )
+    .map_err(Failure::Input)?;
+    let _heading = spawn_heading(&heading, tx.clone()).map_err(Failure::Input)?;
+    let serial = spawn_serial(
+        SerialConfig {
+            port: a.sonar,
+            baud: a.baud,
+            protocol,
+            configure,
+            options: ReadOptions::default(),
+        },
+        tx.clone(),
+    );
+    let start = std::time::Instant::now();
+    let stdout = io::stdout();
+    let mut out = stdout.lock();
+    let mut last_state = None;
+    loop {
+        if let Ok(line) = line_rx.recv_timeout(std::time::Duration::from_millis(100)) {
+            if writeln!(out, "{}", line.to_json())
+                .and_then(|_| out.flush())
+                .is_err()
+            {
+                break;
+            }
+        }
+        let st = serial.status();
+        if last_state != Some(st.state) {
+            eprintln!(
+                "sonarwall: {:?}{}",
+                st.state,
+                st.last_error
+                    .as_deref()
+                    .map(|e| format!(" ({e})"))
+                    .unwrap_or_default()
+            );
+            last_state = Some(st.state);
+        }
+        if a.seconds
+            .is_some_and(|s| start.elapsed().as_secs_f64() >= s)
+        {
+            break;
+        }
+    }
+    let st = serial.status();
+    serial.stop();
+    drop(tx);
+    engine.stop().map_err(Failure::Input)?;
+    while let Ok(line) = line_rx.try_recv() {
+        let _ = writeln!(out, "{}", line.to_json());
+    }
+    eprintln!(
+        "pings {}, bytes {}, skipped {}, checksum errors {}, connections {}",
+        st.pings, st.bytes, st.decode.bytes_skipped, st.decode.checksum_errors, st.connections
+    );
+    Ok(())
 }

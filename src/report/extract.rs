@@ -64,6 +64,11 @@ impl Extractor {
         &self.engine
     }
 
+    /// Replaces the engine parameters (re-extracts the buffered scan).
+    pub fn set_params(&mut self, p: Params) {
+        let _ = self.engine.set_params(p);
+    }
+
     /// What has been seen so far.
     pub fn summary(&self) -> ExtractSummary {
         self.summary

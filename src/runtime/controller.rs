@@ -1,0 +1,74 @@
+//! Controller output: one UDP datagram per extraction update, only to the address the user gave.
+//! JSON: `{"time_s", "valid", "rho_m", "alpha_deg", "alpha_robot_deg", "walls"}` (null values
+//! when no wall lies in the target sector).
+
+use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
+
+use serde::Serialize;
+
+use crate::engine::Snapshot;
+
+/// The datagram.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct ControllerMessage {
+    /// Receive time of the ping (Unix s, or the recording's clock).
+    pub time_s: f64,
+    /// True when a target exists.
+    pub valid: bool,
+    /// ρ* (m).
+    pub rho_m: Option<f64>,
+    /// α* (deg, compass).
+    pub alpha_deg: Option<f64>,
+    /// α* relative to the vehicle (deg).
+    pub alpha_robot_deg: Option<f64>,
+    /// Walls extracted.
+    pub walls: usize,
+}
+
+impl ControllerMessage {
+    /// The message for a snapshot.
+    pub fn from_snapshot(s: &Snapshot) -> Self {
+        Self {
+            time_s: s.time_s,
+            valid: s.target.is_some(),
+            rho_m: s.target.map(|t| t.rho_m),
+            alpha_deg: s.target.map(|t| t.alpha_deg),
+            alpha_robot_deg: s.target.map(|t| t.alpha_robot_deg),
+            walls: s.walls.len(),
+        }
+    }
+}
+
+/// A UDP sender to one address.
+pub struct Controller {
+    sock: UdpSocket,
+    to: SocketAddr,
+    /// Datagrams sent.
+    pub sent: u64,
+}
+
+impl Controller {
+    /// Parses `udp://HOST:PORT` and opens a socket.
+    pub fn open(spec: &str) -> Result<Self, String> {
+        let addr = spec
+            .strip_prefix("udp://")
+            .ok_or_else(|| format!("{spec}: expected udp://HOST:PORT"))?;
+        let to = addr
+            .to_socket_addrs()
+            .map_err(|e| format!("{spec}: {e}"))?
+            .next()
+            .ok_or_else(|| format!("{spec}: no address"))?;
+        let bind = if to.is_ipv6() { "[::]:0" } else { "0.0.0.0:0" };
+        let sock = UdpSocket::bind(bind).map_err(|e| format!("{spec}: {e}"))?;
+        Ok(Self { sock, to, sent: 0 })
+    }
+
+    /// Sends the message for a snapshot (a send failure is counted, never fatal).
+    pub fn send(&mut self, s: &Snapshot) {
+        if let Ok(data) = serde_json::to_vec(&ControllerMessage::from_snapshot(s))
+            && self.sock.send_to(&data, self.to).is_ok()
+        {
+            self.sent += 1;
+        }
+    }
+}

@@ -1,0 +1,165 @@
+//! The engine on its own thread: events in, extraction lines and snapshots out.
+
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+
+use crossbeam_channel::{Receiver, Sender, select};
+
+use super::controller::Controller;
+use crate::engine::{Params, Snapshot};
+use crate::report::extract::{Every, Extractor};
+use crate::report::json::ExtractLine;
+use crate::source::Event;
+use crate::source::record::Recorder;
+
+/// Commands to the engine thread.
+#[derive(Debug, Clone)]
+pub enum EngineCommand {
+    /// New parameters.
+    Params(Box<Params>),
+    /// Finish (flush the recording) and stop.
+    Stop,
+}
+
+/// What the engine thread does besides extracting.
+#[derive(Debug, Clone, Default)]
+pub struct LiveOptions {
+    /// When to publish a line.
+    pub every: Every,
+    /// Controller address (`udp://HOST:PORT`).
+    pub controller: Option<String>,
+    /// Record every event and extraction here (MCAP).
+    pub record: Option<PathBuf>,
+}
+
+/// The running engine thread.
+pub struct EngineHandle {
+    /// Commands.
+    pub commands: Sender<EngineCommand>,
+    /// Latest snapshot, for a UI to read without blocking the engine.
+    pub latest: Arc<Mutex<Option<Arc<Snapshot>>>>,
+    thread: Option<JoinHandle<Result<(), String>>>,
+}
+
+impl EngineHandle {
+    /// Stops the thread (after the events already queued) and waits for it.
+    pub fn stop(mut self) -> Result<(), String> {
+        let _ = self.commands.send(EngineCommand::Stop);
+        self.thread
+            .take()
+            .map(|t| {
+                t.join()
+                    .unwrap_or_else(|_| Err("engine thread panicked".into()))
+            })
+            .unwrap_or(Ok(()))
+    }
+}
+
+/// Starts the engine thread: reads `events`, sends lines on `lines`.
+pub fn spawn_engine(
+    events: Receiver<Event>,
+    params: Params,
+    opts: LiveOptions,
+    lines: Sender<ExtractLine>,
+) -> Result<EngineHandle, String> {
+    let x = Extractor::new(params, opts.every).map_err(|e| e.to_string())?;
+    let controller = opts
+        .controller
+        .as_deref()
+        .map(Controller::open)
+        .transpose()?;
+    let recorder = match &opts.record {
+        Some(p) => {
+            let mut r = Recorder::create(p).map_err(|e| format!("{}: {e}", p.display()))?;
+            r.flush_each = true;
+            Some(r)
+        }
+        None => None,
+    };
+    let (cmd_tx, cmd_rx) = crossbeam_channel::unbounded();
+    let latest = Arc::new(Mutex::new(None));
+    let mut w = Worker {
+        x,
+        recorder,
+        controller,
+        latest: latest.clone(),
+        lines,
+    };
+    let thread = std::thread::Builder::new()
+        .name("engine".into())
+        .spawn(move || {
+            loop {
+                select! {
+                    recv(events) -> ev => match ev {
+                        Ok(ev) => w.handle(ev)?,
+                        Err(_) => break,
+                    },
+                    recv(cmd_rx) -> c => match c {
+                        Ok(EngineCommand::Params(p)) => {
+                            let t = w.x.engine().snapshot().time_s;
+                            if let Some(r) = w.recorder.as_mut() {
+                                r.params(t, &p).map_err(|e| e.to_string())?;
+                            }
+                            w.x.set_params(*p);
+                        }
+                        Ok(EngineCommand::Stop) | Err(_) => {
+                            // Drain what is already queued, then stop.
+                            while let Ok(ev) = events.try_recv() {
+                                w.handle(ev)?;
+                            }
+                            break;
+                        }
+                    },
+                }
+            }
+            if let Some(line) = w.x.finish() {
+                let _ = w.lines.send(line);
+            }
+            if let Some(r) = w.recorder.take() {
+                r.finish().map_err(|e| e.to_string())?;
+            }
+            Ok(())
+        })
+        .map_err(|e| e.to_string())?;
+    Ok(EngineHandle {
+        commands: cmd_tx,
+        latest,
+        thread: Some(thread),
+    })
+}
+
+struct Worker {
+    x: Extractor,
+    recorder: Option<Recorder<std::io::BufWriter<std::fs::File>>>,
+    controller: Option<Controller>,
+    latest: Arc<Mutex<Option<Arc<Snapshot>>>>,
+    lines: Sender<ExtractLine>,
+}
+
+impl Worker {
+    fn handle(&mut self, ev: Event) -> Result<(), String> {
+        if let Some(r) = self.recorder.as_mut() {
+            r.event(&ev).map_err(|e| e.to_string())?;
+        }
+        let is_ping = matches!(ev, Event::Ping(_));
+        let line = self.x.push(&ev);
+        if is_ping {
+            let snap = self.x.engine().snapshot();
+            if let Some(c) = self.controller.as_mut() {
+                c.send(snap);
+            }
+            if let Ok(mut l) = self.latest.lock() {
+                *l = Some(Arc::new(snap.clone()));
+            }
+        }
+        if let Some(line) = line {
+            if let Some(r) = self.recorder.as_mut() {
+                r.extraction(self.x.engine().snapshot().time_s, &line)
+                    .map_err(|e| e.to_string())?;
+            }
+            let _ = self.lines.send(line);
+        }
+        Ok(())
+    }
+}

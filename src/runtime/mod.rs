@@ -1,0 +1,8 @@
+//! Live pipeline glue: the engine on its own thread, taking events and parameter commands and
+//! publishing extraction lines, snapshots for a UI, controller datagrams and a recording.
+
+pub mod controller;
+pub mod engine_thread;
+
+pub use controller::{Controller, ControllerMessage};
+pub use engine_thread::{EngineCommand, EngineHandle, LiveOptions, spawn_engine};
