@@ -211,3 +211,210 @@ fn a_fake_tritech_head_over_a_pty_gives_the_walls_and_survives_a_reconnect() {
     let _ = std::fs::remove_dir_all(&dir);
     let _ = tritech::mt_send_version();
 }
+
+/// A fake Ping360 on the master side: answers each 2601 transducer command with a device_data
+/// profile at the commanded angle (from the simulated pool, rendered per angle).
+fn fake_ping360(
+    mut master: TTYPort,
+    profiles: Arc<Vec<Ping>>,
+    stop: Arc<AtomicBool>,
+) -> std::thread::JoinHandle<usize> {
+    use sonarwall::protocol::ping::{DeviceData, Framer as PingFramer, Transducer};
+    std::thread::spawn(move || {
+        let _ = master.set_timeout(Duration::from_millis(10));
+        let mut f = PingFramer::new();
+        let mut buf = [0u8; 512];
+        let mut answered = 0;
+        while !stop.load(Ordering::Relaxed) {
+            let n = match master.read(&mut buf) {
+                Ok(n) => n,
+                Err(e) if e.kind() == std::io::ErrorKind::TimedOut => continue,
+                Err(_) => break,
+            };
+            f.push(&buf[..n]);
+            while let Some(fr) = f.next_frame() {
+                let Some(t) = Transducer::decode(&fr) else {
+                    continue;
+                };
+                // The profile of the simulated ping nearest the commanded angle.
+                let want = f64::from(t.angle) * 0.9;
+                let p = profiles.iter().min_by(|a, b| {
+                    bearing_diff(a.head_angle_deg, want)
+                        .total_cmp(&bearing_diff(b.head_angle_deg, want))
+                });
+                let Some(p) = p else { continue };
+                let mut p = p.clone();
+                p.head_angle_deg = want;
+                let mut d = DeviceData::from_ping(&p, 1500.0);
+                d.angle = t.angle;
+                if master.write_all(&d.encode()).is_err() {
+                    return answered;
+                }
+                answered += 1;
+            }
+        }
+        answered
+    })
+}
+
+#[test]
+fn a_fake_ping360_over_a_pty_is_stepped_round_and_gives_the_walls() {
+    use sonarwall::source::live::ScanConfig;
+    use sonarwall::source::sim::SimProtocol;
+    let mut scene = load_scene("pool").expect("scene");
+    for w in &mut scene.trajectory {
+        w.heading_deg = 0.0;
+        w.ne = [0.0, 0.0];
+    }
+    scene.sonar.protocol = SimProtocol::Ping360;
+    scene.sonar.step_deg = 1.8;
+    scene.duration_s = 10.0;
+    let truth = scene.truth(0.0);
+    let profiles: Vec<Ping> = Simulator::new(scene, EchoModel::default(), 5)
+        .filter_map(|e| {
+            if let Event::Ping(p) = e {
+                Some(p)
+            } else {
+                None
+            }
+        })
+        .collect();
+    let (master, slave) = TTYPort::pair().expect("pty pair");
+    let stop = Arc::new(AtomicBool::new(false));
+    let head = fake_ping360(master, Arc::new(profiles), stop.clone());
+    let (tx, rx) = event_channel(100_000);
+    let (line_tx, line_rx) = crossbeam_channel::unbounded();
+    let engine = spawn_engine(
+        rx,
+        Default::default(),
+        LiveOptions {
+            every: Every::Scan,
+            ..Default::default()
+        },
+        line_tx,
+    )
+    .expect("engine");
+    let cfg = SerialConfig {
+        port: slave.name().expect("name"),
+        baud: 115_200,
+        protocol: LiveProtocol::Ping360,
+        configure: Some(ScanConfig {
+            range_m: 10.0,
+            bins: 600,
+            gain: 0,
+            step_deg: 1.8,
+            sector_deg: None,
+            eight_bit: true,
+        }),
+        options: Default::default(),
+    };
+    let serial = spawn_serial(cfg, tx.clone());
+    wait_for("two revolutions", 60.0, || serial.status().pings >= 420);
+    serial.stop();
+    stop.store(true, Ordering::Relaxed);
+    let answered = head.join().unwrap_or(0);
+    assert!(answered >= 420);
+    drop(slave);
+    drop(tx);
+    engine.stop().expect("engine");
+    let lines: Vec<_> = line_rx.try_iter().collect();
+    let last = lines
+        .iter()
+        .rev()
+        .find(|l| l.walls.len() >= 4)
+        .expect("a line with the four walls");
+    for t in &truth {
+        assert!(
+            last.walls
+                .iter()
+                .any(|w| (w.rho_m - t.line.rho_m).abs() <= 0.10
+                    && bearing_diff(w.alpha_deg, t.line.alpha_deg) <= 2.0),
+            "wall {:?} missing from {:?}",
+            t.line,
+            last.walls
+        );
+    }
+}
+
+#[test]
+fn headings_over_udp_keep_the_walls_put_while_the_vehicle_turns() {
+    use sonarwall::protocol::nmea::encode_hdt;
+    use sonarwall::source::live::heading::{HeadingInput, spawn_heading};
+    // A turning vehicle: each ping's head angle is relative to a heading that changes 20°/s,
+    // sent as NMEA HDT over UDP just before the ping.
+    let mut scene = load_scene("pool").expect("scene");
+    scene.duration_s = 12.0;
+    scene.trajectory = vec![
+        sonarwall::source::sim::Waypoint {
+            t_s: 0.0,
+            ne: [0.0, 0.0],
+            heading_deg: 0.0,
+        },
+        sonarwall::source::sim::Waypoint {
+            t_s: 12.0,
+            ne: [0.0, 0.0],
+            heading_deg: 240.0,
+        },
+    ];
+    let truth = scene.truth(0.0);
+    let events: Vec<Event> = Simulator::new(scene, EchoModel::default(), 6).collect();
+    let port = 20_000 + (std::process::id() % 20_000) as u16;
+    let addr = format!("127.0.0.1:{port}");
+    let (tx, rx) = event_channel(100_000);
+    let (line_tx, line_rx) = crossbeam_channel::unbounded();
+    let engine = spawn_engine(
+        rx,
+        Default::default(),
+        LiveOptions {
+            every: Every::Scan,
+            ..Default::default()
+        },
+        line_tx,
+    )
+    .expect("engine");
+    let _h = spawn_heading(&HeadingInput::Udp(addr.clone()), tx.clone())
+        .expect("udp heading")
+        .expect("a thread");
+    let sock = std::net::UdpSocket::bind("127.0.0.1:0").expect("bind");
+    let mut sent_headings = 0;
+    for ev in events {
+        match ev {
+            Event::Heading(h) => {
+                sock.send_to(encode_hdt(h.degrees).as_bytes(), &addr)
+                    .expect("send");
+                sent_headings += 1;
+                // Let the heading thread deliver it before the ping that follows.
+                let t = Instant::now();
+                while t.elapsed() < Duration::from_millis(2) {
+                    std::hint::spin_loop();
+                }
+            }
+            Event::Ping(mut p) => {
+                p.time_s = sonarwall::source::live::now_s();
+                tx.send(Event::Ping(p));
+            }
+        }
+    }
+    drop(tx);
+    std::thread::sleep(Duration::from_millis(100));
+    engine.stop().expect("engine");
+    assert!(sent_headings > 200);
+    let lines: Vec<_> = line_rx.try_iter().collect();
+    let last = lines.last().expect("lines");
+    assert!(
+        last.heading_deg > 200.0,
+        "the vehicle turned: heading {}",
+        last.heading_deg
+    );
+    for t in &truth {
+        assert!(
+            last.walls
+                .iter()
+                .any(|w| (w.rho_m - t.line.rho_m).abs() <= 0.10
+                    && bearing_diff(w.alpha_deg, t.line.alpha_deg) <= 2.0),
+            "wall {:?} moved: {:?}",
+            t.line,
+            last.walls
+        );
+    }
+}
