@@ -220,6 +220,9 @@ enum Command {
         /// Also write a 100 MB raw Tritech log to the temp dir and report extract's peak RSS.
         #[arg(long)]
         rss: bool,
+        /// Also measure live latency (pty byte → controller datagram) over this many pings.
+        #[arg(long)]
+        latency: Option<usize>,
     },
 }
 
@@ -306,7 +309,7 @@ fn main() -> ExitCode {
             print!("{}", p.to_toml());
             Ok(())
         }
-        Some(Command::Bench { reps, rss }) => bench(reps, rss),
+        Some(Command::Bench { reps, rss, latency }) => bench(reps, rss, latency),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -434,7 +437,20 @@ fn run_dump(path: PathBuf, input: &InputArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-fn bench(reps: usize, rss: bool) -> Result<(), Failure> {
+fn bench(reps: usize, rss: bool, latency: Option<usize>) -> Result<(), Failure> {
+    if let Some(n) = latency {
+        use sonarwall::perf::latency::measure_latency;
+        let r = measure_latency(n, std::time::Duration::from_millis(2)).map_err(Failure::Input)?;
+        println!(
+            "live latency (pty last byte → controller datagram), {} pings at 500/s: p50 {:.3} ms, p99 {:.3} ms",
+            r.pings, r.p50_ms, r.p99_ms
+        );
+        let t = measure_latency(n, std::time::Duration::ZERO).map_err(Failure::Input)?;
+        println!(
+            "live throughput, head answering at once: {:.0} pings/s sustained over {} pings",
+            t.pings_per_s, t.pings
+        );
+    }
     let capture = sonarwall::perf::tritech_capture(64 << 20);
     println!(
         "raw Tritech decoding: {:.0} MB/s (64 MB, best of 3)",

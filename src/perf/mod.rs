@@ -1,6 +1,8 @@
 //! Workloads and measurements for `sonarwall bench` and the criterion benchmarks: both time the
 //! same scans, so the README's figures can be reproduced either way.
 
+pub mod latency;
+
 use std::time::{Duration, Instant};
 
 use crate::engine::{Engine, Params, PingIn};
