@@ -652,6 +652,18 @@ fn live(a: LiveArgs) -> Result<(), Failure> {
         })),
         LiveProtocol::Tritech => configure,
     };
+    if !a.headless {
+        let cfg = SerialConfig {
+            port: a.sonar,
+            baud: a.baud,
+            protocol,
+            configure,
+            options: ReadOptions::default(),
+        };
+        let start = sonarwall::ui::StartSource::Live(Box::new(cfg), heading, a.record);
+        return sonarwall::ui::run(start, sonarwall::ui::AutoRun::default())
+            .map_err(Failure::Input);
+    }
     let (tx, rx) = event_channel(4096);
     let (line_tx, line_rx) = crossbeam_channel::unbounded();
     let every = match a.every {

@@ -47,11 +47,23 @@ fn pool_pings() -> (Vec<Ping>, Vec<sonarwall::source::sim::TruthWall>) {
 
 /// A fake head on the master side: answers the host's commands until `stop`.
 fn fake_head(
+    master: TTYPort,
+    pings: Arc<Vec<Ping>>,
+    next: Arc<AtomicUsize>,
+    garbage: bool,
+    stop: Arc<AtomicBool>,
+) -> std::thread::JoinHandle<()> {
+    fake_head_paced(master, pings, next, garbage, stop, Duration::ZERO)
+}
+
+/// As [`fake_head`], waiting `pace` before each scan line (a head's real ping rate).
+fn fake_head_paced(
     mut master: TTYPort,
     pings: Arc<Vec<Ping>>,
     next: Arc<AtomicUsize>,
     garbage: bool,
     stop: Arc<AtomicBool>,
+    pace: Duration,
 ) -> std::thread::JoinHandle<()> {
     std::thread::spawn(move || {
         let _ = master.set_timeout(Duration::from_millis(10));
@@ -77,6 +89,9 @@ fn fake_head(
                     }
                     .encode(),
                     mt::SEND_DATA => {
+                        if !pace.is_zero() {
+                            std::thread::sleep(pace);
+                        }
                         let i = next.fetch_add(1, Ordering::Relaxed);
                         let mut out = Vec::new();
                         if garbage {
@@ -417,4 +432,67 @@ fn headings_over_udp_keep_the_walls_put_while_the_vehicle_turns() {
             last.walls
         );
     }
+}
+
+#[test]
+fn the_console_follows_a_live_head() {
+    use sonarwall::source::live::heading::HeadingInput;
+    use sonarwall::ui::settings::Settings;
+    use sonarwall::ui::{AutoRun, ConsoleApp, StartSource};
+    let (pings, _) = pool_pings();
+    let (master, slave) = TTYPort::pair().expect("pty pair");
+    let stop = Arc::new(AtomicBool::new(false));
+    // 200 pings/s: ten times a real head, slow enough for the unoptimised test build.
+    let head = fake_head_paced(
+        master,
+        Arc::new(pings),
+        Arc::new(AtomicUsize::new(0)),
+        false,
+        stop.clone(),
+        Duration::from_millis(5),
+    );
+    let dir = common::temp_dir("live-console");
+    let rec = dir.join("live.mcap");
+    let cfg = SerialConfig {
+        port: slave.name().expect("name"),
+        baud: 115_200,
+        protocol: LiveProtocol::Tritech,
+        configure: None,
+        options: Default::default(),
+    };
+    let app = ConsoleApp::new(
+        Settings::default(),
+        StartSource::Live(Box::new(cfg), HeadingInput::None, Some(rec.clone())),
+        AutoRun::default(),
+    );
+    let mut h = egui_kittest::Harness::builder()
+        .with_size(egui::vec2(1366.0, 768.0))
+        .build_ui_state(
+            |ui, app: &mut ConsoleApp| app.show_with_dt(ui, 1.0 / 60.0),
+            app,
+        );
+    let t = Instant::now();
+    while h.state().session.as_ref().map(|s| s.len()).unwrap_or(0) < 300 {
+        assert!(t.elapsed().as_secs() < 60, "no live pings in the console");
+        h.run_steps(1);
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    h.run_steps(2);
+    let s = h.state().session.as_ref().expect("session");
+    let (st, dropped) = s.live_status().expect("live");
+    assert_eq!(st.state, SourceState::Streaming);
+    assert_eq!(dropped, 0);
+    assert!(
+        s.index().is_some_and(|i| i + 50 > s.len()),
+        "following the newest ping"
+    );
+    assert!(!s.snapshot().walls.is_empty());
+    drop(h);
+    stop.store(true, Ordering::Relaxed);
+    let _ = head.join();
+    drop(slave);
+    // What the console recorded replays.
+    let replayed = common::read_all(&rec).0.len();
+    assert!(replayed >= 300, "{replayed} pings recorded");
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -71,6 +71,15 @@ pub struct AScan {
 /// One target over time: (time since start s, ρ* m, α* relative deg).
 pub type TargetSample = (f64, f64, f64);
 
+/// A live source feeding the session: its reader threads and the events they send.
+pub struct LiveFeed {
+    rx: crossbeam_channel::Receiver<crate::source::Event>,
+    serial: crate::source::live::SerialHandle,
+    _heading: Option<crate::source::live::heading::HeadingHandle>,
+    dropped: std::sync::Arc<std::sync::atomic::AtomicU64>,
+    recorder: Option<crate::source::record::Recorder<std::io::BufWriter<std::fs::File>>>,
+}
+
 /// An open recording on a timeline with its engine.
 pub struct Session {
     /// What is open.
@@ -87,6 +96,7 @@ pub struct Session {
     history: VecDeque<TargetSample>,
     engine_us: f64,
     t0: f64,
+    live: Option<LiveFeed>,
 }
 
 /// Longest target history kept for the strip chart.
@@ -118,7 +128,99 @@ impl Session {
             history: VecDeque::new(),
             engine_us: 0.0,
             t0,
+            live: None,
         })
+    }
+
+    /// A live sonar on a serial port: the timeline grows as pings arrive, and playing follows
+    /// the newest ping; pausing keeps receiving, and the history can be stepped and scrubbed.
+    pub fn live(
+        cfg: crate::source::live::SerialConfig,
+        heading: &crate::source::live::heading::HeadingInput,
+        record: Option<&Path>,
+        params: Params,
+    ) -> Result<Self, String> {
+        use crate::source::live::{event_channel, heading::spawn_heading, spawn_serial};
+        let (tx, rx) = event_channel(20_000);
+        let heading = spawn_heading(heading, tx.clone())?;
+        let recorder = match record {
+            Some(p) => {
+                let mut r = crate::source::record::Recorder::create(p)
+                    .map_err(|e| format!("{}: {e}", p.display()))?;
+                r.flush_each = true;
+                Some(r)
+            }
+            None => None,
+        };
+        let name = format!("live: {} ({:?})", cfg.port, cfg.protocol);
+        let range = cfg.configure.map(|c| c.range_m).unwrap_or(30.0);
+        let dropped = tx.dropped_counter();
+        let serial = spawn_serial(cfg, tx);
+        let mut s = Self::from_timeline(
+            SourceInfo {
+                name,
+                format: "serial".into(),
+                stats: ReadStats::default(),
+            },
+            Timeline::default(),
+            params,
+        )?;
+        s.image = SweepImage::new(768, range);
+        s.live = Some(LiveFeed {
+            rx,
+            serial,
+            _heading: heading,
+            dropped,
+            recorder,
+        });
+        s.playing = true;
+        Ok(s)
+    }
+
+    /// The live source's state, events dropped and last error, when live.
+    pub fn live_status(&self) -> Option<(crate::source::live::SourceStatus, u64)> {
+        self.live.as_ref().map(|l| {
+            (
+                l.serial.status(),
+                l.dropped.load(std::sync::atomic::Ordering::Relaxed),
+            )
+        })
+    }
+
+    /// Takes in what a live source has sent; returns the number of pings.
+    fn drain_live(&mut self) -> usize {
+        let Some(live) = self.live.as_mut() else {
+            return 0;
+        };
+        let mut n = 0;
+        for ev in live.rx.try_iter().take(20_000) {
+            if let Some(r) = live.recorder.as_mut() {
+                let _ = r.event(&ev);
+            }
+            if self.timeline.push(ev).is_some() {
+                n += 1;
+            }
+        }
+        let st = live.serial.status();
+        self.info.stats.pings = st.pings;
+        self.info.stats.decode = st.decode;
+        if self.t0 == 0.0
+            && let Some(p) = self.timeline.pings.first()
+        {
+            self.t0 = p.time_s;
+        }
+        if self.playing && !self.is_empty() {
+            let behind = self.len() - self.index.map(|i| i + 1).unwrap_or(0);
+            if behind > 400 {
+                // Far behind (a burst, a slow frame): jump to the newest ping in one extraction.
+                self.seek(self.len() - 1);
+            } else {
+                for _ in 0..behind {
+                    self.advance();
+                }
+            }
+        }
+        n
     }
 
     /// Opens a recording of any supported format.
@@ -274,6 +376,7 @@ impl Session {
     pub fn command(&mut self, c: Command) {
         let last = self.len().saturating_sub(1);
         match c {
+            Command::Play if self.live.is_some() => self.playing = true,
             Command::Play => {
                 if self.index == Some(last) {
                     self.seek(0);
@@ -326,6 +429,9 @@ impl Session {
 
     /// Advances playback by `dt_s` of wall time; returns the number of pings taken in.
     pub fn tick(&mut self, dt_s: f64) -> usize {
+        if self.live.is_some() {
+            return self.drain_live();
+        }
         if !self.playing || self.is_empty() {
             return 0;
         }

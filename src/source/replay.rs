@@ -19,34 +19,43 @@ pub struct Timeline {
     pub revolutions: Vec<usize>,
     /// Reader counters.
     pub stats: ReadStats,
+    heading: f64,
+    tracker: ScanTracker,
 }
 
 impl Timeline {
     /// Reads a whole recording.
     pub fn load(rec: &mut dyn Recording) -> Result<Self, InputError> {
         let mut t = Timeline::default();
-        let mut heading = 0.0;
-        let mut tracker = ScanTracker::new();
-        t.revolutions.push(0);
         for ev in &mut *rec {
-            match ev? {
-                Event::Heading(h) => {
-                    if h.degrees.is_finite() {
-                        heading = h.degrees;
-                    }
-                    t.headings.push(h);
-                }
-                Event::Ping(p) => {
-                    if tracker.update(p.head_angle_deg) {
-                        t.revolutions.push(t.pings.len());
-                    }
-                    t.pings.push(p);
-                    t.heading_at.push(heading);
-                }
-            }
+            t.push(ev?);
         }
         t.stats = rec.stats();
         Ok(t)
+    }
+
+    /// Appends one event (a live source's timeline grows this way); returns the new ping's index.
+    pub fn push(&mut self, ev: Event) -> Option<usize> {
+        if self.revolutions.is_empty() {
+            self.revolutions.push(0);
+        }
+        match ev {
+            Event::Heading(h) => {
+                if h.degrees.is_finite() {
+                    self.heading = h.degrees;
+                }
+                self.headings.push(h);
+                None
+            }
+            Event::Ping(p) => {
+                if self.tracker.update(p.head_angle_deg) {
+                    self.revolutions.push(self.pings.len());
+                }
+                self.pings.push(p);
+                self.heading_at.push(self.heading);
+                Some(self.pings.len() - 1)
+            }
+        }
     }
 
     /// Events in recorded order (pings with their headings), for re-recording.

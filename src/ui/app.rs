@@ -17,7 +17,7 @@ use crate::console::{Command, Session};
 use crate::source::sim::wire::SCENES;
 
 /// What to open at start.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub enum StartSource {
     /// The bundled demo dive.
     Demo,
@@ -25,6 +25,12 @@ pub enum StartSource {
     File(PathBuf),
     /// A shipped scene in the simulator.
     Simulator(String),
+    /// A live sonar: serial configuration, heading input, optional recording.
+    Live(
+        Box<crate::source::live::SerialConfig>,
+        crate::source::live::heading::HeadingInput,
+        Option<PathBuf>,
+    ),
 }
 
 /// Options for automated runs (CI screenshots).
@@ -109,11 +115,16 @@ impl ConsoleApp {
             StartSource::Demo => Session::demo(params),
             StartSource::File(p) => Session::open(p, params),
             StartSource::Simulator(s) => Session::simulated(s, params),
+            StartSource::Live(cfg, heading, record) => {
+                Session::live((**cfg).clone(), heading, record.as_deref(), params)
+            }
         };
         match r {
             Ok(mut s) => {
                 s.command(Command::Speed(self.settings.speed));
-                s.command(Command::StepRevolution(1)); // show the first full revolution
+                if !matches!(start, StartSource::Live(..)) {
+                    s.command(Command::StepRevolution(1)); // show the first full revolution
+                }
                 self.session = Some(s);
                 self.error = None;
                 self.sweep.selected_bearing = Some(45.0);

@@ -20,7 +20,18 @@ pub fn show(ui: &mut Ui, session: Option<&Session>, frames: FrameStats, age_s: O
             ui.label("no source");
             return;
         };
-        let state = if s.playing { "playing" } else { "paused" };
+        let state = match s.live_status() {
+            Some((st, _)) => format!(
+                "{:?}{}",
+                st.state,
+                if s.playing {
+                    " · following"
+                } else {
+                    " · paused"
+                }
+            ),
+            None => (if s.playing { "playing" } else { "paused" }).to_string(),
+        };
         ui.label(format!("{} ({}) · {state}", s.info.name, s.info.format));
         ui.separator();
         let (pps, rev) = s.rates();
@@ -35,7 +46,7 @@ pub fn show(ui: &mut Ui, session: Option<&Session>, frames: FrameStats, age_s: O
         match age_s {
             Some(a) if a > 2.0 => {
                 ui.label(
-                    RichText::new(format!("⚠ last ping {a:.1} s ago"))
+                    RichText::new(format!("STALE: last ping {a:.1} s ago"))
                         .color(Color32::from_rgb(255, 170, 60)),
                 );
             }
