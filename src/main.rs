@@ -127,11 +127,27 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
-    /// Record a source into MCAP (today: a recording, with --from).
+    /// Record a source into MCAP: a live head (--sonar, as `live --headless --record`) or a
+    /// recording (--from).
     Record {
         /// The recording to copy.
+        #[arg(long, conflicts_with = "sonar")]
+        from: Option<PathBuf>,
+        /// A live head on this serial port.
+        #[arg(long, required_unless_present = "from")]
+        sonar: Option<String>,
+        /// Protocol of the live head.
+        #[arg(long, value_enum, default_value = "tritech")]
+        protocol: SimProtocolArg,
+        /// Baud rate of the live head.
+        #[arg(long, default_value_t = 115_200)]
+        baud: u32,
+        /// Heading input for the live head.
+        #[arg(long, default_value = "none")]
+        heading: String,
+        /// Stop after this many seconds.
         #[arg(long)]
-        from: PathBuf,
+        seconds: Option<f64>,
         /// Output MCAP file.
         #[arg(long)]
         out: PathBuf,
@@ -260,7 +276,37 @@ fn main() -> ExitCode {
             truth,
             seed,
         }) => simulate(&scene, seconds, &out, protocol, truth, seed),
-        Some(Command::Record { from, out, input }) => record(&from, &out, &input),
+        Some(Command::Record {
+            from,
+            sonar,
+            protocol,
+            baud,
+            heading,
+            seconds,
+            out,
+            input,
+        }) => match (from, sonar) {
+            (Some(f), _) => record(&f, &out, &input),
+            (None, Some(port)) => live(LiveArgs {
+                sonar: port,
+                protocol,
+                baud,
+                heading,
+                controller: None,
+                record: Some(out),
+                headless: true,
+                every: EveryArg::Scan,
+                params: None,
+                range: None,
+                bins: 500,
+                gain: 60,
+                step: 1.8,
+                seconds,
+            }),
+            (None, None) => Err(Failure::Usage(
+                "record: give --from FILE or --sonar PORT".into(),
+            )),
+        },
         Some(Command::Ports) => {
             for p in sonarwall::source::live::serial::list_ports() {
                 println!("{p}");
@@ -451,6 +497,12 @@ fn bench(reps: usize, rss: bool, latency: Option<usize>) -> Result<(), Failure> 
             t.pings_per_s, t.pings
         );
     }
+    let (p50, worst) = sonarwall::perf::demo_seek_times(200).map_err(Failure::Input)?;
+    println!(
+        "seek to any ping of the demo (1801 pings): median {:.2} ms, worst {:.2} ms (target < 50 ms)",
+        p50.as_secs_f64() * 1e3,
+        worst.as_secs_f64() * 1e3
+    );
     let capture = sonarwall::perf::tritech_capture(64 << 20);
     println!(
         "raw Tritech decoding: {:.0} MB/s (64 MB, best of 3)",

@@ -166,3 +166,26 @@ pub fn peak_rss_kb() -> Option<u64> {
         .find_map(|l| l.strip_prefix("VmHWM:"))
         .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
 }
+
+/// Seek times on the bundled demo: (median, worst) over `n` seeks to spread-out pings.
+pub fn demo_seek_times(n: usize) -> Result<(Duration, Duration), String> {
+    use crate::console::session::DEMO_MCAP;
+    use crate::source::file::{self, ReadOptions};
+    use crate::source::replay::Timeline;
+    let path =
+        std::env::temp_dir().join(format!("sonarwall-bench-demo-{}.mcap", std::process::id()));
+    std::fs::write(&path, DEMO_MCAP).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut rec = file::open(&path, None, &ReadOptions::default()).map_err(|e| e.to_string())?;
+    let t = Timeline::load(rec.as_mut()).map_err(|e| e.to_string())?;
+    let _ = std::fs::remove_file(&path);
+    let mut engine = Engine::new(Params::default()).map_err(|e| e.to_string())?;
+    let mut times = Vec::with_capacity(n);
+    for k in 0..n.max(1) {
+        let i = (k * 7919) % t.len().max(1);
+        let s = Instant::now();
+        let _ = t.seek(&mut engine, i);
+        times.push(s.elapsed());
+    }
+    times.sort_unstable();
+    Ok((times[times.len() / 2], times[times.len() - 1]))
+}

@@ -71,6 +71,10 @@ pub struct ConsoleApp {
     /// Where the last screenshot went (status message).
     pub shot_message: Option<String>,
     ports: Option<(Instant, Vec<String>)>,
+    params_file: tuning::ParamsFile,
+    serial_port: String,
+    serial_protocol: crate::source::live::LiveProtocol,
+    serial_baud: u32,
 }
 
 impl ConsoleApp {
@@ -94,6 +98,13 @@ impl ConsoleApp {
             shot_requested: false,
             shot_message: None,
             ports: None,
+            params_file: tuning::ParamsFile {
+                path: "params.toml".into(),
+                message: None,
+            },
+            serial_port: String::new(),
+            serial_protocol: crate::source::live::LiveProtocol::Tritech,
+            serial_baud: 115_200,
         };
         if app.auto.all_overlays {
             let o = &mut app.settings.overlays;
@@ -249,15 +260,65 @@ impl ConsoleApp {
                     .unwrap_or_default();
                 self.ports = Some((Instant::now(), names));
             }
-            let names = self
-                .ports
-                .as_ref()
-                .map(|p| p.1.join(", "))
-                .unwrap_or_default();
-            let count = self.ports.as_ref().map(|p| p.1.len()).unwrap_or(0);
-            ui.label(format!("serial ports: {count}"))
-                .on_hover_text(format!("{names}\nlive serial sources: `sonarwall live`"));
+            let names: Vec<String> = self.ports.as_ref().map(|p| p.1.clone()).unwrap_or_default();
+            if self.serial_port.is_empty()
+                && let Some(first) = names.first()
+            {
+                self.serial_port = first.clone();
+            }
             ui.separator();
+            egui::ComboBox::from_label("port")
+                .selected_text(&self.serial_port)
+                .show_ui(ui, |ui| {
+                    for n in &names {
+                        ui.selectable_value(&mut self.serial_port, n.clone(), n);
+                    }
+                });
+            use crate::source::live::LiveProtocol;
+            egui::ComboBox::from_label("protocol")
+                .selected_text(format!("{:?}", self.serial_protocol))
+                .show_ui(ui, |ui| {
+                    ui.selectable_value(
+                        &mut self.serial_protocol,
+                        LiveProtocol::Tritech,
+                        "Tritech",
+                    );
+                    ui.selectable_value(
+                        &mut self.serial_protocol,
+                        LiveProtocol::Ping360,
+                        "Ping360",
+                    );
+                });
+            egui::ComboBox::from_label("baud")
+                .selected_text(self.serial_baud.to_string())
+                .show_ui(ui, |ui| {
+                    for b in [9600u32, 38_400, 57_600, 115_200, 230_400, 460_800] {
+                        ui.selectable_value(&mut self.serial_baud, b, b.to_string());
+                    }
+                });
+            if ui
+                .add_enabled(!self.serial_port.is_empty(), egui::Button::new("Connect"))
+                .on_hover_text("open the port as a live source")
+                .clicked()
+            {
+                let configure = (self.serial_protocol == LiveProtocol::Ping360)
+                    .then(crate::source::live::ScanConfig::default);
+                let cfg = crate::source::live::SerialConfig {
+                    port: self.serial_port.clone(),
+                    baud: self.serial_baud,
+                    protocol: self.serial_protocol,
+                    configure,
+                    options: Default::default(),
+                };
+                self.open(StartSource::Live(
+                    Box::new(cfg),
+                    crate::source::live::heading::HeadingInput::None,
+                    None,
+                ));
+            }
+        });
+        ui.horizontal(|ui| {
+            ui.label("display:");
             egui::ComboBox::from_label("palette")
                 .selected_text(self.settings.palette.name())
                 .show_ui(ui, |ui| {
@@ -357,12 +418,13 @@ impl ConsoleApp {
         }
         if self.settings.show_tuning {
             let mut p = self.settings.params.clone();
+            let file = &mut self.params_file;
             let changed = Panel::left("tuning")
                 .resizable(true)
                 .default_size(300.0)
                 .show(ui, |ui| {
                     egui::ScrollArea::vertical()
-                        .show(ui, |ui| tuning::show(ui, &mut p))
+                        .show(ui, |ui| tuning::show(ui, &mut p, file))
                         .inner
                 })
                 .inner;

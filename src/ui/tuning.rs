@@ -53,9 +53,51 @@ fn slider_u8(ui: &mut Ui, label: &str, v: &mut u8, tip: &str) -> bool {
         .changed()
 }
 
+/// Where parameter files are loaded from and saved to, and the last outcome.
+#[derive(Debug, Clone, Default)]
+pub struct ParamsFile {
+    /// Path field.
+    pub path: String,
+    /// Outcome of the last load or save.
+    pub message: Option<String>,
+}
+
 /// Draws the panel; returns true when a parameter changed.
-pub fn show(ui: &mut Ui, p: &mut Params) -> bool {
+pub fn show(ui: &mut Ui, p: &mut Params, file: &mut ParamsFile) -> bool {
     let mut c = false;
+    ui.horizontal(|ui| {
+        let l = ui.label("TOML");
+        ui.add(
+            egui::TextEdit::singleline(&mut file.path)
+                .desired_width(150.0)
+                .hint_text("params.toml"),
+        )
+        .labelled_by(l.id);
+        if ui.button("Load").clicked() {
+            file.message = Some(
+                match std::fs::read_to_string(&file.path)
+                    .map_err(|e| e.to_string())
+                    .and_then(|t| Params::from_toml(&t).map_err(|e| e.to_string()))
+                {
+                    Ok(np) => {
+                        *p = np;
+                        c = true;
+                        format!("loaded {}", file.path)
+                    }
+                    Err(e) => format!("{}: {e}", file.path),
+                },
+            );
+        }
+        if ui.button("Save").clicked() {
+            file.message = Some(match std::fs::write(&file.path, p.to_toml()) {
+                Ok(()) => format!("saved {}", file.path),
+                Err(e) => format!("{}: {e}", file.path),
+            });
+        }
+    });
+    if let Some(m) = &file.message {
+        ui.small(m.as_str());
+    }
     ui.horizontal(|ui| {
         if ui
             .button("Defaults")
