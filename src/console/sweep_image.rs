@@ -10,8 +10,8 @@ pub struct SweepImage {
     pub range_m: f64,
     /// Intensities, row-major, row 0 at the north edge.
     pub pixels: Vec<u8>,
-    /// Pixel rectangle changed since the last [`SweepImage::take_dirty`]: (x0, y0, x1, y1).
-    dirty: Option<(usize, usize, usize, usize)>,
+    /// Pixel rectangles changed since the last [`SweepImage::take_dirty`]: (x0, y0, x1, y1).
+    dirty: Vec<(usize, usize, usize, usize)>,
 }
 
 impl SweepImage {
@@ -21,7 +21,7 @@ impl SweepImage {
             size,
             range_m: range_m.max(0.1),
             pixels: vec![0; size * size],
-            dirty: Some((0, 0, size, size)),
+            dirty: vec![(0, 0, size, size)],
         }
     }
 
@@ -29,19 +29,24 @@ impl SweepImage {
     pub fn clear(&mut self, range_m: f64) {
         self.range_m = range_m.max(0.1);
         self.pixels.iter_mut().for_each(|p| *p = 0);
-        self.dirty = Some((0, 0, self.size, self.size));
+        self.dirty = vec![(0, 0, self.size, self.size)];
     }
 
-    /// The changed rectangle since the last call, if any.
-    pub fn take_dirty(&mut self) -> Option<(usize, usize, usize, usize)> {
-        self.dirty.take()
+    /// The rectangles changed since the last call: one per painted wedge (each small, so
+    /// uploading them is cheap), or their union once there are many.
+    pub fn take_dirty(&mut self) -> Vec<(usize, usize, usize, usize)> {
+        std::mem::take(&mut self.dirty)
     }
 
     fn mark(&mut self, x0: usize, y0: usize, x1: usize, y1: usize) {
-        self.dirty = Some(match self.dirty {
-            Some((a, b, c, d)) => (a.min(x0), b.min(y0), c.max(x1), d.max(y1)),
-            None => (x0, y0, x1, y1),
-        });
+        if self.dirty.len() >= 32 {
+            let u = self.dirty.iter().fold((x0, y0, x1, y1), |(a, b, c, d), r| {
+                (a.min(r.0), b.min(r.1), c.max(r.2), d.max(r.3))
+            });
+            self.dirty = vec![u];
+        } else {
+            self.dirty.push((x0, y0, x1, y1));
+        }
     }
 
     /// Paints one ping: the wedge `bearing ± width/2` (deg, compass) out to the image edge.
@@ -106,7 +111,9 @@ mod tests {
         let mut im = SweepImage::new(101, 10.0);
         im.take_dirty();
         im.paint(90.0, 4.0, 0.1, &[200; 100]);
-        let (x0, _, x1, _) = im.take_dirty().expect("dirty");
+        let d = im.take_dirty();
+        assert_eq!(d.len(), 1);
+        let (x0, _, x1, _) = d[0];
         assert!(x0 >= 49 && x1 == 101, "{x0} {x1}");
         assert_eq!(im.pixels[50 * 101 + 90], 200, "on the beam axis east");
         assert_eq!(im.pixels[50 * 101 + 10], 0, "nothing west");

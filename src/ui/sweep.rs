@@ -353,28 +353,30 @@ fn update_texture(ui: &Ui, session: &mut Session, settings: &Settings, st: &mut 
     let img = session.image_mut();
     let size = img.size;
     let dirty = img.take_dirty();
-    let (x0, y0, x1, y1) = if full {
-        (0, 0, size, size)
-    } else if let Some(d) = dirty {
-        d
+    let rects = if full {
+        vec![(0, 0, size, size)]
     } else {
-        return;
+        dirty
     };
-    if x1 <= x0 || y1 <= y0 {
-        return;
-    }
-    let mut px = Vec::with_capacity((x1 - x0) * (y1 - y0));
-    for y in y0..y1 {
-        for x in x0..x1 {
-            px.push(st.lut[img.pixels[y * size + x] as usize]);
+    for (x0, y0, x1, y1) in rects {
+        if x1 <= x0 || y1 <= y0 {
+            continue;
         }
-    }
-    let part = egui::ColorImage::new([x1 - x0, y1 - y0], px);
-    match &mut st.texture {
-        Some(t) if !full || t.size() == [size, size] => {
-            t.set_partial([x0, y0], part, TextureOptions::LINEAR)
+        let mut px = Vec::with_capacity((x1 - x0) * (y1 - y0));
+        for y in y0..y1 {
+            px.extend(
+                img.pixels[y * size + x0..y * size + x1]
+                    .iter()
+                    .map(|&v| st.lut[v as usize]),
+            );
         }
-        _ => st.texture = Some(ui.ctx().load_texture("sweep", part, TextureOptions::LINEAR)),
+        let part = egui::ColorImage::new([x1 - x0, y1 - y0], px);
+        match &mut st.texture {
+            Some(t) if t.size() == [size, size] && !(full && x1 - x0 != size) => {
+                t.set_partial([x0, y0], part, TextureOptions::LINEAR)
+            }
+            _ => st.texture = Some(ui.ctx().load_texture("sweep", part, TextureOptions::LINEAR)),
+        }
     }
     let _ = Vec2::ZERO;
 }
