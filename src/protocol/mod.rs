@@ -4,6 +4,7 @@
 
 pub mod nmea;
 pub mod ping;
+pub mod stream_buf;
 pub mod tritech;
 
 /// What a streaming decoder has seen, for the status bar and the `dump` summary.

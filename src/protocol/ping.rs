@@ -3,6 +3,7 @@
 //! little-endian.
 
 use super::DecodeStats;
+use super::stream_buf::StreamBuf;
 use crate::engine::angle::wrap360;
 use crate::source::{DeviceMeta, Ping};
 
@@ -74,10 +75,9 @@ pub fn encode(id: u16, src: u8, dst: u8, payload: &[u8]) -> Vec<u8> {
 /// Incremental Ping protocol framer.
 #[derive(Debug, Clone, Default)]
 pub struct Framer {
-    buf: Vec<u8>,
-    pos: usize,
-    base: u64,
-    stats: DecodeStats,
+    buf: StreamBuf,
+    frames: u64,
+    checksum_errors: u64,
 }
 
 enum Check {
@@ -95,57 +95,54 @@ impl Framer {
 
     /// What has been framed and skipped so far.
     pub fn stats(&self) -> DecodeStats {
-        self.stats
+        DecodeStats {
+            frames: self.frames,
+            bytes_skipped: self.buf.skipped,
+            checksum_errors: self.checksum_errors,
+            ..DecodeStats::default()
+        }
     }
 
     /// Restarts at stream offset `offset` with nothing buffered.
     pub fn reset_at(&mut self, offset: u64) {
-        self.buf.clear();
-        self.pos = 0;
-        self.base = offset;
+        self.buf.reset_at(offset);
     }
 
     /// Appends received bytes.
     pub fn push(&mut self, bytes: &[u8]) {
-        if self.pos > 0 && self.pos >= self.buf.len() / 2 {
-            self.buf.drain(..self.pos);
-            self.base += self.pos as u64;
-            self.pos = 0;
-        }
-        self.buf.extend_from_slice(bytes);
+        self.buf.push(bytes);
     }
 
     /// The next complete message with a valid checksum.
     pub fn next_frame(&mut self) -> Option<Frame> {
         loop {
-            let rest = &self.buf[self.pos..];
+            let rest = self.buf.rest();
             let Some(at) = rest.windows(2).position(|w| w == b"BR") else {
                 // Keep a trailing 'B': it may start the next message.
                 let keep = usize::from(rest.last() == Some(&b'B'));
-                self.skip(rest.len() - keep);
+                let n = rest.len() - keep;
+                self.buf.skip(n);
                 return None;
             };
-            self.skip(at);
+            self.buf.skip(at);
             match self.check() {
                 Check::Valid(n) => {
-                    let b = &self.buf[self.pos..self.pos + n];
-                    let f = Frame {
-                        offset: self.base + self.pos as u64,
-                        id: u16::from_le_bytes([b[4], b[5]]),
-                        src: b[6],
-                        dst: b[7],
-                        bytes: b.to_vec(),
-                    };
-                    self.pos += n;
-                    self.stats.frames += 1;
-                    return Some(f);
+                    let (offset, bytes) = self.buf.take(n);
+                    self.frames += 1;
+                    return Some(Frame {
+                        offset,
+                        id: u16::from_le_bytes([bytes[4], bytes[5]]),
+                        src: bytes[6],
+                        dst: bytes[7],
+                        bytes,
+                    });
                 }
                 Check::NeedMore => return None,
                 Check::BadChecksum => {
-                    self.stats.checksum_errors += 1;
-                    self.skip(1);
+                    self.checksum_errors += 1;
+                    self.buf.skip(1);
                 }
-                Check::Invalid => self.skip(1),
+                Check::Invalid => self.buf.skip(1),
             }
         }
     }
@@ -156,20 +153,15 @@ impl Framer {
             if let Some(f) = self.next_frame() {
                 return Some(f);
             }
-            if self.pos >= self.buf.len() {
+            if self.buf.is_empty() {
                 return None;
             }
-            self.skip(1);
+            self.buf.skip(1);
         }
     }
 
-    fn skip(&mut self, n: usize) {
-        self.pos += n;
-        self.stats.bytes_skipped += n as u64;
-    }
-
     fn check(&self) -> Check {
-        let b = &self.buf[self.pos..];
+        let b = self.buf.rest();
         if b.len() < 8 {
             return Check::NeedMore;
         }

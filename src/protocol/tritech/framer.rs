@@ -1,6 +1,7 @@
 //! Finds SeaNet packets in a byte stream, resynchronising after garbage.
 
 use super::super::DecodeStats;
+use super::super::stream_buf::StreamBuf;
 
 /// Shortest possible packet length field: header bytes 7–12 plus the terminator.
 const MIN_LEN: usize = 8;
@@ -39,13 +40,9 @@ impl Packet {
 /// Incremental SeaNet framer.
 #[derive(Debug, Clone)]
 pub struct Framer {
-    buf: Vec<u8>,
-    /// Index in `buf` of the first unexamined byte.
-    pos: usize,
-    /// Stream offset of `buf[0]`.
-    base: u64,
+    buf: StreamBuf,
     max_len: usize,
-    stats: DecodeStats,
+    frames: u64,
 }
 
 impl Default for Framer {
@@ -69,60 +66,53 @@ impl Framer {
     /// A framer accepting packets whose length field is at most `max_len`.
     pub fn with_max_len(max_len: usize) -> Self {
         Self {
-            buf: Vec::new(),
-            pos: 0,
-            base: 0,
+            buf: StreamBuf::default(),
             max_len: max_len.clamp(MIN_LEN, 0xFFFF),
-            stats: DecodeStats::default(),
+            frames: 0,
         }
     }
 
     /// What has been framed and skipped so far.
     pub fn stats(&self) -> DecodeStats {
-        self.stats
+        DecodeStats {
+            frames: self.frames,
+            bytes_skipped: self.buf.skipped,
+            ..DecodeStats::default()
+        }
     }
 
     /// Stream offset of the next byte `push` will receive.
     pub fn stream_offset(&self) -> u64 {
-        self.base + self.buf.len() as u64
+        self.buf.end_offset()
     }
 
     /// Restarts at stream offset `offset` with nothing buffered (after a seek).
     pub fn reset_at(&mut self, offset: u64) {
-        self.buf.clear();
-        self.pos = 0;
-        self.base = offset;
+        self.buf.reset_at(offset);
     }
 
     /// Appends received bytes.
     pub fn push(&mut self, bytes: &[u8]) {
-        if self.pos > 0 && self.pos >= self.buf.len() / 2 {
-            self.buf.drain(..self.pos);
-            self.base += self.pos as u64;
-            self.pos = 0;
-        }
-        self.buf.extend_from_slice(bytes);
+        self.buf.push(bytes);
     }
 
     /// The next complete packet, if the buffered bytes hold one.
     pub fn next_packet(&mut self) -> Option<Packet> {
         loop {
-            let rest = &self.buf[self.pos..];
-            let Some(at) = rest.iter().position(|&b| b == b'@') else {
-                self.skip(rest.len());
+            let Some(at) = self.buf.rest().iter().position(|&b| b == b'@') else {
+                let n = self.buf.rest().len();
+                self.buf.skip(n);
                 return None;
             };
-            self.skip(at);
-            match self.check(self.pos) {
+            self.buf.skip(at);
+            match self.check() {
                 Check::Valid(n) => {
-                    let bytes = self.buf[self.pos..self.pos + n].to_vec();
-                    let offset = self.base + self.pos as u64;
-                    self.pos += n;
-                    self.stats.frames += 1;
+                    let (offset, bytes) = self.buf.take(n);
+                    self.frames += 1;
                     return Some(Packet { offset, bytes });
                 }
                 Check::NeedMore => return None,
-                Check::Invalid => self.skip(1),
+                Check::Invalid => self.buf.skip(1),
             }
         }
     }
@@ -134,20 +124,15 @@ impl Framer {
             if let Some(p) = self.next_packet() {
                 return Some(p);
             }
-            if self.pos >= self.buf.len() {
+            if self.buf.is_empty() {
                 return None;
             }
-            self.skip(1);
+            self.buf.skip(1);
         }
     }
 
-    fn skip(&mut self, n: usize) {
-        self.pos += n;
-        self.stats.bytes_skipped += n as u64;
-    }
-
-    fn check(&self, i: usize) -> Check {
-        let b = &self.buf[i..];
+    fn check(&self) -> Check {
+        let b = self.buf.rest();
         if b.len() < 7 {
             return Check::NeedMore;
         }
