@@ -175,50 +175,7 @@ enum Command {
         all_overlays: bool,
     },
     /// Run a live sonar on a serial port: keep it talking, extract walls, feed the controller.
-    Live {
-        /// Serial port (a /dev/serial/by-id link survives a USB adapter re-enumerating).
-        #[arg(long)]
-        sonar: String,
-        /// Protocol of the head.
-        #[arg(long, value_enum)]
-        protocol: SimProtocolArg,
-        /// Baud rate.
-        #[arg(long, default_value_t = 115_200)]
-        baud: u32,
-        /// Heading: none, fixed:DEG, udp://HOST:PORT (NMEA) or serial:PATH:BAUD (NMEA).
-        #[arg(long, default_value = "none")]
-        heading: String,
-        /// Send the target to the controller: udp://HOST:PORT.
-        #[arg(long)]
-        controller: Option<String>,
-        /// Record everything to this MCAP file.
-        #[arg(long)]
-        record: Option<PathBuf>,
-        /// Print JSON lines instead of opening the console.
-        #[arg(long)]
-        headless: bool,
-        /// When to print a line.
-        #[arg(long, value_enum, default_value = "scan")]
-        every: EveryArg,
-        /// Parameter file (TOML).
-        #[arg(long)]
-        params: Option<PathBuf>,
-        /// Configure the head (Tritech mtHeadCommand): range (m).
-        #[arg(long)]
-        range: Option<f64>,
-        /// Bins per ping (with --range).
-        #[arg(long, default_value_t = 500)]
-        bins: u16,
-        /// Gain (device units).
-        #[arg(long, default_value_t = 60)]
-        gain: u8,
-        /// Step (deg).
-        #[arg(long, default_value_t = 1.8)]
-        step: f64,
-        /// Stop after this many seconds (tests, unattended runs).
-        #[arg(long)]
-        seconds: Option<f64>,
-    },
+    Live(LiveArgs),
     /// List serial ports, with USB vendor and product where known.
     Ports,
     /// Print a parameter preset as TOML, to start a parameter file from.
@@ -313,40 +270,7 @@ fn main() -> ExitCode {
             }
             Ok(())
         }
-        Some(Command::Live {
-            sonar,
-            protocol,
-            baud,
-            heading,
-            controller,
-            record,
-            headless,
-            every,
-            params,
-            range,
-            bins,
-            gain,
-            step,
-            seconds,
-        }) => {
-            let cfg = LiveArgs {
-                sonar,
-                protocol,
-                baud,
-                heading,
-                controller,
-                record,
-                headless,
-                every,
-                params,
-                range,
-                bins,
-                gain,
-                step,
-                seconds,
-            };
-            live(cfg)
-        }
+        Some(Command::Live(a)) => live(a),
         Some(Command::Params { preset }) => {
             let p = match preset {
                 Preset::Default => Params::default(),
@@ -655,20 +579,50 @@ fn view(
     .map_err(Failure::Input)
 }
 
+/// `live` options.
+#[derive(Args)]
 struct LiveArgs {
+    /// Serial port (a /dev/serial/by-id link survives a USB adapter re-enumerating).
+    #[arg(long)]
     sonar: String,
+    /// Protocol of the head.
+    #[arg(long, value_enum)]
     protocol: SimProtocolArg,
+    /// Baud rate.
+    #[arg(long, default_value_t = 115_200)]
     baud: u32,
+    /// Heading: none, fixed:DEG, udp://HOST:PORT (NMEA) or serial:PATH:BAUD (NMEA).
+    #[arg(long, default_value = "none")]
     heading: String,
+    /// Send the target to the controller: udp://HOST:PORT.
+    #[arg(long)]
     controller: Option<String>,
+    /// Record everything to this MCAP file.
+    #[arg(long)]
     record: Option<PathBuf>,
+    /// Print JSON lines instead of opening the console.
+    #[arg(long)]
     headless: bool,
+    /// When to print a line.
+    #[arg(long, value_enum, default_value = "scan")]
     every: EveryArg,
+    /// Parameter file (TOML).
+    #[arg(long)]
     params: Option<PathBuf>,
+    /// Configure the head (Tritech mtHeadCommand): range (m).
+    #[arg(long)]
     range: Option<f64>,
+    /// Bins per ping (with --range).
+    #[arg(long, default_value_t = 500)]
     bins: u16,
+    /// Gain (device units).
+    #[arg(long, default_value_t = 60)]
     gain: u8,
+    /// Step (deg).
+    #[arg(long, default_value_t = 1.8)]
     step: f64,
+    /// Stop after this many seconds (tests, unattended runs).
+    #[arg(long)]
     seconds: Option<f64>,
 }
 

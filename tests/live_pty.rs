@@ -113,6 +113,22 @@ fn fake_head_paced(
     })
 }
 
+/// Every true wall appears among `walls` within 0.10 m and 2°.
+fn assert_walls(
+    walls: &[sonarwall::report::json::WallLine],
+    truth: &[sonarwall::source::sim::TruthWall],
+    what: &str,
+) {
+    for t in truth {
+        assert!(
+            walls.iter().any(|w| (w.rho_m - t.line.rho_m).abs() <= 0.10
+                && bearing_diff(w.alpha_deg, t.line.alpha_deg) <= 2.0),
+            "{what}: wall {:?} not in {walls:?}",
+            t.line
+        );
+    }
+}
+
 fn wait_for(what: &str, secs: f64, mut f: impl FnMut() -> bool) {
     let t = Instant::now();
     while !f() {
@@ -206,17 +222,7 @@ fn a_fake_tritech_head_over_a_pty_gives_the_walls_and_survives_a_reconnect() {
     let lines: Vec<_> = line_rx.try_iter().collect();
     assert!(lines.len() >= 3, "{} lines", lines.len());
     let last = lines.last().expect("a line");
-    for t in &truth {
-        assert!(
-            last.walls
-                .iter()
-                .any(|w| (w.rho_m - t.line.rho_m).abs() <= 0.10
-                    && bearing_diff(w.alpha_deg, t.line.alpha_deg) <= 2.0),
-            "wall {:?} missing from {:?}",
-            t.line,
-            last.walls
-        );
-    }
+    assert_walls(&last.walls, &truth, "tritech over a pty");
     // The pool's east wall (α 90°) is the front-right target for a vehicle heading north.
     let target = last.target.as_ref().expect("a target");
     assert!(
@@ -338,17 +344,7 @@ fn a_fake_ping360_over_a_pty_is_stepped_round_and_gives_the_walls() {
         .rev()
         .find(|l| l.walls.len() >= 4)
         .expect("a line with the four walls");
-    for t in &truth {
-        assert!(
-            last.walls
-                .iter()
-                .any(|w| (w.rho_m - t.line.rho_m).abs() <= 0.10
-                    && bearing_diff(w.alpha_deg, t.line.alpha_deg) <= 2.0),
-            "wall {:?} missing from {:?}",
-            t.line,
-            last.walls
-        );
-    }
+    assert_walls(&last.walls, &truth, "ping360 over a pty");
 }
 
 #[test]
@@ -421,17 +417,7 @@ fn headings_over_udp_keep_the_walls_put_while_the_vehicle_turns() {
         "the vehicle turned: heading {}",
         last.heading_deg
     );
-    for t in &truth {
-        assert!(
-            last.walls
-                .iter()
-                .any(|w| (w.rho_m - t.line.rho_m).abs() <= 0.10
-                    && bearing_diff(w.alpha_deg, t.line.alpha_deg) <= 2.0),
-            "wall {:?} moved: {:?}",
-            t.line,
-            last.walls
-        );
-    }
+    assert_walls(&last.walls, &truth, "turning with UDP headings");
 }
 
 #[test]
