@@ -30,6 +30,7 @@ fn extract_recovers_the_walls_of_a_girona_scene() {
                 h.degrees += 720.0; // the MTi's yaw is not wrapped
                 headings.push(h);
             }
+            Event::Skipped(_) => {}
         }
     }
     let dir = temp_dir("girona-scene");

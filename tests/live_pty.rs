@@ -404,6 +404,7 @@ fn headings_over_udp_keep_the_walls_put_while_the_vehicle_turns() {
                 p.time_s = sonarwall::source::live::now_s();
                 tx.send(Event::Ping(p));
             }
+            Event::Skipped(_) => {}
         }
     }
     drop(tx);

@@ -117,6 +117,32 @@ fn message_ends(bytes: &[u8]) -> Vec<(usize, u16)> {
 }
 
 #[test]
+fn skipped_bytes_are_recorded_and_replayed() {
+    let Some(d) = common::shared_data() else {
+        return;
+    };
+    let src = d.join("tritech_udphub_2017-11-02_port4002_serial.bin");
+    let dir = temp_dir("mcap-skipped");
+    let mcap = dir.join("serial.mcap");
+    copy_to_mcap(&src, &mcap);
+    let mut rec = file::open(&mcap, None, &ReadOptions::default()).expect("opens");
+    let mut skipped = Vec::new();
+    for ev in &mut *rec {
+        if let sonarwall::source::Event::Skipped(s) = ev.expect("event") {
+            skipped.push(s.bytes);
+        }
+    }
+    assert_eq!(rec.stats().decode.bytes_skipped, 53);
+    let raw = std::fs::read(&src).expect("read");
+    assert_eq!(
+        skipped,
+        vec![raw[..24].to_vec(), raw[raw.len() - 29..].to_vec()],
+        "the cut packets at both ends, byte for byte"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn a_recording_cut_at_any_byte_replays_up_to_its_last_complete_message() {
     let dir = temp_dir("mcap-cut");
     let path = dir.join("sim.mcap");

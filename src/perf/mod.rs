@@ -25,6 +25,7 @@ pub fn scan_pings(slots: usize, bins: usize) -> Vec<(Ping, f64)> {
         match ev {
             Event::Heading(h) => heading = h.degrees,
             Event::Ping(p) => out.push((p, heading)),
+            Event::Skipped(_) => {}
         }
     }
     out

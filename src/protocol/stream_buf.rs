@@ -11,7 +11,13 @@ pub struct StreamBuf {
     base: u64,
     /// Bytes skipped (consumed without being part of a frame).
     pub skipped: u64,
+    /// Keep the skipped bytes themselves (for recordings).
+    pub keep_skipped: bool,
+    kept: Vec<u8>,
 }
+
+/// Skipped bytes kept between two takes, at most (older ones are only counted).
+const MAX_KEPT: usize = 1 << 20;
 
 impl StreamBuf {
     /// Appends received bytes, compacting first when over half the buffer is consumed.
@@ -54,8 +60,17 @@ impl StreamBuf {
     /// Consumes `n` bytes that belong to no frame.
     pub fn skip(&mut self, n: usize) {
         let n = n.min(self.buf.len() - self.pos);
+        if self.keep_skipped && self.kept.len() + n <= MAX_KEPT {
+            self.kept
+                .extend_from_slice(&self.buf[self.pos..self.pos + n]);
+        }
         self.pos += n;
         self.skipped += n as u64;
+    }
+
+    /// The skipped bytes kept since the last call.
+    pub fn take_skipped(&mut self) -> Vec<u8> {
+        std::mem::take(&mut self.kept)
     }
 
     /// Consumes `n` bytes of a frame: (stream offset, bytes).

@@ -57,7 +57,7 @@ pub fn dump_to(rec: &mut dyn Recording, out: &mut impl Write) -> Result<ReadStat
                 writeln!(out, "{}", row(index, &p, t)).map_err(DumpError::Output)?;
                 index += 1;
             }
-            crate::source::Event::Heading(_) => {}
+            crate::source::Event::Heading(_) | crate::source::Event::Skipped(_) => {}
         }
     }
     Ok(rec.stats())

@@ -77,6 +77,7 @@ impl Extractor {
     /// Takes one event; returns a line when one is due.
     pub fn push(&mut self, ev: &Event) -> Option<ExtractLine> {
         match ev {
+            Event::Skipped(_) => None,
             Event::Heading(h) => {
                 if h.degrees.is_finite() {
                     self.heading_deg = h.degrees;

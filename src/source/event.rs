@@ -81,6 +81,15 @@ pub struct Heading {
     pub degrees: f64,
 }
 
+/// Bytes a decoder skipped (garbage, cut frames), kept so a recording holds everything received.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SkippedBytes {
+    /// Receive time (ns resolution as recorded; s).
+    pub time_ns: u64,
+    /// The bytes.
+    pub bytes: Vec<u8>,
+}
+
 /// Anything a source can report.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Event {
@@ -88,4 +97,6 @@ pub enum Event {
     Ping(Ping),
     /// A heading reading.
     Heading(Heading),
+    /// Bytes that were not part of any frame.
+    Skipped(SkippedBytes),
 }

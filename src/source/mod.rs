@@ -3,7 +3,7 @@
 pub mod event;
 pub mod sim;
 
-pub use event::{DeviceMeta, Event, Heading, Ping, WireFrame, WireProtocol};
+pub use event::{DeviceMeta, Event, Heading, Ping, SkippedBytes, WireFrame, WireProtocol};
 pub mod file;
 pub mod live;
 pub mod record;

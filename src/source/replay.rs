@@ -47,6 +47,10 @@ impl Timeline {
                 self.headings.push(h);
                 None
             }
+            Event::Skipped(s) => {
+                self.stats.decode.bytes_skipped += s.bytes.len() as u64;
+                None
+            }
             Event::Ping(p) => {
                 if self.tracker.update(p.head_angle_deg) {
                     self.revolutions.push(self.pings.len());

@@ -96,6 +96,16 @@ impl Framer {
         self.buf.push(bytes);
     }
 
+    /// Keep the bytes skipped from now on, for [`Self::take_skipped`].
+    pub fn keep_skipped(&mut self, on: bool) {
+        self.buf.keep_skipped = on;
+    }
+
+    /// Skipped bytes kept since the last call.
+    pub fn take_skipped(&mut self) -> Vec<u8> {
+        self.buf.take_skipped()
+    }
+
     /// The next complete packet, if the buffered bytes hold one.
     pub fn next_packet(&mut self) -> Option<Packet> {
         loop {

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use super::{CHUNK, Format, InputError, ReadOptions, ReadStats, Recording, open_file};
 use crate::protocol::tritech::{Framer, HeadData, Packet, mt};
-use crate::source::{Event, WireFrame, WireProtocol};
+use crate::source::{Event, SkippedBytes, WireFrame, WireProtocol};
 
 /// Turns framed packets into pings, counting inconsistent head data; shared by every reader
 /// that carries SeaNet packets.
@@ -19,6 +19,11 @@ pub struct TritechPings {
 }
 
 impl TritechPings {
+    /// Spacing assumed between untimed pings (s).
+    pub fn untimed_interval_s(&self) -> f64 {
+        self.opts.untimed_interval_s
+    }
+
     /// A converter with the given options.
     pub fn new(opts: &ReadOptions) -> Self {
         Self {
@@ -61,6 +66,7 @@ pub struct TritechReader {
     conv: TritechPings,
     queue: VecDeque<Event>,
     buf: Vec<u8>,
+    reported_skipped: u64,
     done: bool,
 }
 
@@ -70,10 +76,15 @@ impl TritechReader {
         Ok(Self {
             path: path.to_path_buf(),
             file: open_file(path)?,
-            framer: Framer::new(),
+            framer: {
+                let mut f = Framer::new();
+                f.keep_skipped(true);
+                f
+            },
             conv: TritechPings::new(opts),
             queue: VecDeque::new(),
             buf: vec![0u8; CHUNK],
+            reported_skipped: 0,
             done: false,
         })
     }
@@ -86,6 +97,16 @@ impl Iterator for TritechReader {
             if let Some(e) = self.queue.pop_front() {
                 return Some(Ok(e));
             }
+            let skipped = self.framer.take_skipped();
+            self.reported_skipped = self.framer.stats().bytes_skipped;
+            if !skipped.is_empty() {
+                let t =
+                    self.conv.stats.pings.saturating_sub(1) as f64 * self.conv.untimed_interval_s();
+                return Some(Ok(Event::Skipped(SkippedBytes {
+                    time_ns: crate::source::record::to_ns(t),
+                    bytes: skipped,
+                })));
+            }
             if let Some(p) = self.framer.next_packet() {
                 if let Some(e) = self.conv.event(&p, None) {
                     return Some(Ok(e));
@@ -93,9 +114,15 @@ impl Iterator for TritechReader {
                 continue;
             }
             if self.done {
-                let p = self.framer.finish()?;
-                if let Some(e) = self.conv.event(&p, None) {
-                    self.queue.push_back(e);
+                match self.framer.finish() {
+                    Some(p) => {
+                        if let Some(e) = self.conv.event(&p, None) {
+                            self.queue.push_back(e);
+                        }
+                    }
+                    // The cut packet at the end, if any, comes out as skipped bytes first.
+                    None if self.framer.stats().bytes_skipped > self.reported_skipped => {}
+                    None => return None,
                 }
                 continue;
             }

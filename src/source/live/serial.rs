@@ -120,12 +120,12 @@ impl Driver {
     fn new(cfg: &SerialConfig) -> Self {
         match cfg.protocol {
             LiveProtocol::Tritech => Driver::Tritech {
-                framer: tritech::Framer::new(),
+                framer: kept(tritech::Framer::new()),
                 control: TritechControl::new(cfg.configure),
                 conv: TritechPings::new(&cfg.options),
             },
             LiveProtocol::Ping360 => Driver::Ping360 {
-                framer: ping::Framer::new(),
+                framer: kept_ping(ping::Framer::new()),
                 control: Ping360Control::new(cfg.configure.unwrap_or_default()),
                 conv: PingPings::new(&cfg.options),
             },
@@ -136,13 +136,13 @@ impl Driver {
             Driver::Tritech {
                 control, framer, ..
             } => {
-                *framer = tritech::Framer::new();
+                *framer = kept(tritech::Framer::new());
                 control.on_connect()
             }
             Driver::Ping360 {
                 control, framer, ..
             } => {
-                *framer = ping::Framer::new();
+                *framer = kept_ping(ping::Framer::new());
                 control.on_connect()
             }
         }
@@ -201,8 +201,28 @@ impl Driver {
                 }
             }
         }
+        let skipped = match self {
+            Driver::Tritech { framer, .. } => framer.take_skipped(),
+            Driver::Ping360 { framer, .. } => framer.take_skipped(),
+        };
+        if !skipped.is_empty() {
+            tx.send(crate::source::Event::Skipped(crate::source::SkippedBytes {
+                time_ns: crate::source::record::to_ns(t),
+                bytes: skipped,
+            }));
+        }
         (reply, pings, frames)
     }
+}
+
+fn kept(mut f: tritech::Framer) -> tritech::Framer {
+    f.keep_skipped(true);
+    f
+}
+
+fn kept_ping(mut f: ping::Framer) -> ping::Framer {
+    f.keep_skipped(true);
+    f
 }
 
 /// Starts a reader thread for `cfg`, sending pings on `tx`.

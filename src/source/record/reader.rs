@@ -23,6 +23,7 @@ pub fn is_mcap(sample: &[u8]) -> bool {
 #[derive(Debug, Clone)]
 enum Kind {
     Raw(WireProtocol),
+    Skipped,
     Ping,
     Heading,
     Params,
@@ -150,6 +151,7 @@ impl McapReader {
             PING => Kind::Ping,
             HEADING => Kind::Heading,
             super::PARAMS => Kind::Params,
+            super::SKIPPED => Kind::Skipped,
             _ => Kind::Other,
         };
         self.channels.insert(id, kind);
@@ -213,6 +215,14 @@ impl McapReader {
                         degrees: d,
                     }));
                 }
+            }
+            Kind::Skipped => {
+                self.skipped += data.len() as u64;
+                self.queue
+                    .push_back(Event::Skipped(crate::source::SkippedBytes {
+                        time_ns: log_time,
+                        bytes: data.to_vec(),
+                    }));
             }
             Kind::Params => {
                 if let Ok(p) = serde_json::from_slice::<Params>(data) {

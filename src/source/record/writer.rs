@@ -106,6 +106,11 @@ impl<W: Write + Seek> Recorder<W> {
         self.put(id, t_s, bytes)
     }
 
+    /// Bytes a decoder skipped, at a receive time in nanoseconds.
+    pub fn skipped_ns(&mut self, t_ns: u64, bytes: &[u8]) -> std::io::Result<()> {
+        self.skipped(super::from_ns(t_ns), bytes)
+    }
+
     /// Bytes a decoder skipped.
     pub fn skipped(&mut self, t_s: f64, bytes: &[u8]) -> std::io::Result<()> {
         let id = match self.skipped {
@@ -162,6 +167,7 @@ impl<W: Write + Seek> Recorder<W> {
         match ev {
             Event::Ping(p) => self.ping(p),
             Event::Heading(h) => self.heading(h.time_s, h.degrees),
+            Event::Skipped(s) => self.skipped_ns(s.time_ns, &s.bytes),
         }
     }
 

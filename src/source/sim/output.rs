@@ -79,6 +79,7 @@ pub fn simulate_to_file(
                         rec.heading(h.time_s, h.degrees)?;
                         headings += 1;
                     }
+                    Event::Skipped(_) => {}
                 }
             }
             rec.finish()?;
