@@ -156,13 +156,15 @@ impl Session {
         let range = cfg.configure.map(|c| c.range_m).unwrap_or(30.0);
         let dropped = tx.dropped_counter();
         let serial = spawn_serial(cfg, tx);
+        let mut timeline = Timeline::default();
+        timeline.extrapolate_heading(true);
         let mut s = Self::from_timeline(
             SourceInfo {
                 name,
                 format: "serial".into(),
                 stats: ReadStats::default(),
             },
-            Timeline::default(),
+            timeline,
             params,
         )?;
         s.image = SweepImage::new(768, range);

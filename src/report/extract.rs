@@ -33,12 +33,12 @@ pub struct ExtractSummary {
     pub lines: u64,
 }
 
-/// Pairs pings with the latest heading (0° until the first reading) and feeds the engine.
+/// Pairs pings with headings ([`crate::source::heading_track`]) and feeds the engine.
 #[derive(Debug)]
 pub struct Extractor {
     engine: Engine,
     tracker: ScanTracker,
-    heading_deg: f64,
+    headings: crate::source::heading_track::HeadingTrack,
     t0: Option<f64>,
     every: Every,
     summary: ExtractSummary,
@@ -51,7 +51,7 @@ impl Extractor {
         Ok(Self {
             engine: Engine::new(params)?,
             tracker: ScanTracker::new(),
-            heading_deg: 0.0,
+            headings: Default::default(),
             t0: None,
             every,
             summary: ExtractSummary::default(),
@@ -62,6 +62,11 @@ impl Extractor {
     /// The engine, for callers that want the full snapshot.
     pub fn engine(&self) -> &Engine {
         &self.engine
+    }
+
+    /// Pair pings with the heading extrapolated to their receive time (live sources).
+    pub fn extrapolate_heading(&mut self, on: bool) {
+        self.headings.extrapolate = on;
     }
 
     /// Replaces the engine parameters (re-extracts the buffered scan).
@@ -79,9 +84,7 @@ impl Extractor {
         match ev {
             Event::Skipped(_) => None,
             Event::Heading(h) => {
-                if h.degrees.is_finite() {
-                    self.heading_deg = h.degrees;
-                }
+                self.headings.update(*h);
                 self.summary.headings += 1;
                 None
             }
@@ -90,7 +93,7 @@ impl Extractor {
                 let r = self.engine.push(&PingIn {
                     time_s: p.time_s,
                     head_angle_deg: p.head_angle_deg,
-                    heading_deg: self.heading_deg,
+                    heading_deg: self.headings.at(p.time_s),
                     bin_length_m: p.bin_length_m,
                     intensities: &p.intensities,
                     step_deg: p.device.step_deg,

@@ -63,7 +63,8 @@ pub fn spawn_engine(
     opts: LiveOptions,
     lines: Sender<ExtractLine>,
 ) -> Result<EngineHandle, String> {
-    let x = Extractor::new(params, opts.every).map_err(|e| e.to_string())?;
+    let mut x = Extractor::new(params, opts.every).map_err(|e| e.to_string())?;
+    x.extrapolate_heading(true);
     let controller = opts
         .controller
         .as_deref()

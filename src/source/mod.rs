@@ -5,6 +5,7 @@ pub mod sim;
 
 pub use event::{DeviceMeta, Event, Heading, Ping, SkippedBytes, WireFrame, WireProtocol};
 pub mod file;
+pub mod heading_track;
 pub mod live;
 pub mod record;
 pub mod replay;

@@ -11,7 +11,7 @@ use crate::source::{Event, Heading, Ping};
 pub struct Timeline {
     /// Pings in order.
     pub pings: Vec<Ping>,
-    /// Heading paired with each ping (the latest reading before it; 0 before the first).
+    /// Heading paired with each ping (see [`crate::source::heading_track`]).
     pub heading_at: Vec<f64>,
     /// Every heading reading.
     pub headings: Vec<Heading>,
@@ -19,7 +19,7 @@ pub struct Timeline {
     pub revolutions: Vec<usize>,
     /// Reader counters.
     pub stats: ReadStats,
-    heading: f64,
+    track: crate::source::heading_track::HeadingTrack,
     tracker: ScanTracker,
 }
 
@@ -34,6 +34,12 @@ impl Timeline {
         Ok(t)
     }
 
+    /// Pair the pings pushed from now on with the heading extrapolated to their receive time
+    /// (live sources).
+    pub fn extrapolate_heading(&mut self, on: bool) {
+        self.track.extrapolate = on;
+    }
+
     /// Appends one event (a live source's timeline grows this way); returns the new ping's index.
     pub fn push(&mut self, ev: Event) -> Option<usize> {
         if self.revolutions.is_empty() {
@@ -41,9 +47,7 @@ impl Timeline {
         }
         match ev {
             Event::Heading(h) => {
-                if h.degrees.is_finite() {
-                    self.heading = h.degrees;
-                }
+                self.track.update(h);
                 self.headings.push(h);
                 None
             }
@@ -55,8 +59,8 @@ impl Timeline {
                 if self.tracker.update(p.head_angle_deg) {
                     self.revolutions.push(self.pings.len());
                 }
+                self.heading_at.push(self.track.at(p.time_s));
                 self.pings.push(p);
-                self.heading_at.push(self.heading);
                 Some(self.pings.len() - 1)
             }
         }
