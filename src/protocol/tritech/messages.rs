@@ -156,6 +156,37 @@ impl VersionData {
     }
 }
 
+/// mtBBUserData, the reply to mtSendBBUser: the head's user block (baud rates, system
+/// settings). Its layout varies with firmware, so the block is kept whole; the console shows its
+/// length and the recorder stores it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct BbUserData {
+    /// The block (bytes 13 up to the terminator).
+    pub block: Vec<u8>,
+}
+
+impl BbUserData {
+    /// Reads an mtBBUserData packet.
+    pub fn decode(p: &Packet) -> Option<Self> {
+        (p.msg_type() == mt::BB_USER_DATA).then(|| Self {
+            block: p.payload().to_vec(),
+        })
+    }
+
+    /// The packet a head would send.
+    pub fn encode(&self) -> Vec<u8> {
+        encode_packet(
+            SONAR_NODE,
+            HOST_NODE,
+            (self.block.len() + 3).min(255) as u8,
+            mt::BB_USER_DATA,
+            0x80,
+            SONAR_NODE,
+            &self.block,
+        )
+    }
+}
+
 /// mtHeadCommand: the scan configuration (range, gain, step, sector, resolution).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct HeadCommand {
@@ -318,6 +349,16 @@ mod tests {
             let p = frame(&b);
             assert_eq!(p.bytes, b);
         }
+    }
+
+    #[test]
+    fn bb_user_data_round_trip() {
+        let b = BbUserData {
+            block: (0..40).collect(),
+        };
+        let bytes = b.encode();
+        assert_eq!(BbUserData::decode(&frame(&bytes)), Some(b));
+        assert_eq!(mt_send_bb_user()[10], mt::SEND_BB_USER);
     }
 
     #[test]

@@ -11,8 +11,8 @@ mod messages;
 pub use framer::{Framer, Packet};
 pub use head_data::{HeadData, HeadGeometry, NibbleOrder, PingOptions, hd_ctrl};
 pub use messages::{
-    Alive, HeadCommand, VersionData, encode_packet, mt_reboot, mt_send_bb_user, mt_send_data,
-    mt_send_version,
+    Alive, BbUserData, HeadCommand, VersionData, encode_packet, mt_reboot, mt_send_bb_user,
+    mt_send_data, mt_send_version,
 };
 
 /// Message types (byte 10).

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use super::{CHUNK, Format, InputError, ReadOptions, ReadStats, Recording, open_file};
 use crate::protocol::ping::{DeviceData, Frame, Framer};
-use crate::source::{Event, WireFrame, WireProtocol};
+use crate::source::{Event, SkippedBytes, WireFrame, WireProtocol};
 
 /// Turns Ping frames into pings; shared with the Ping Viewer reader.
 #[derive(Debug, Clone)]
@@ -18,6 +18,11 @@ pub struct PingPings {
 }
 
 impl PingPings {
+    /// Spacing assumed between untimed pings (s).
+    pub fn untimed_interval_s(&self) -> f64 {
+        self.opts.untimed_interval_s
+    }
+
     /// A converter with the given options.
     pub fn new(opts: &ReadOptions) -> Self {
         Self {
@@ -66,6 +71,7 @@ pub struct PingReader {
     conv: PingPings,
     buf: Vec<u8>,
     read: u64,
+    pending: Option<Frame>,
     done: bool,
 }
 
@@ -75,10 +81,15 @@ impl PingReader {
         Ok(Self {
             path: path.to_path_buf(),
             file: open_file(path)?,
-            framer: Framer::new(),
+            framer: {
+                let mut f = Framer::new();
+                f.keep_skipped(true);
+                f
+            },
             conv: PingPings::new(opts),
             buf: vec![0u8; CHUNK],
             read: 0,
+            pending: None,
             done: false,
         })
     }
@@ -88,11 +99,25 @@ impl Iterator for PingReader {
     type Item = Result<Event, InputError>;
     fn next(&mut self) -> Option<Self::Item> {
         loop {
-            let frame = if self.done {
+            let frame = if let Some(f) = self.pending.take() {
+                Some(f)
+            } else if self.done {
                 self.framer.finish()
             } else {
                 self.framer.next_frame()
             };
+            // Skipped bytes come out before the frame that followed them.
+            let skipped = self.framer.take_skipped();
+            if !skipped.is_empty() {
+                self.pending = frame;
+                let t =
+                    self.conv.stats.pings.saturating_sub(1) as f64 * self.conv.untimed_interval_s();
+                return Some(Ok(Event::Skipped(SkippedBytes {
+                    time_ns: crate::source::record::to_ns(t),
+                    bytes: skipped,
+                })));
+            }
+            let frame = frame.or_else(|| self.pending.take());
             if let Some(f) = frame {
                 if let Some(e) = self.conv.event(&f, None, f.offset) {
                     return Some(Ok(e));

@@ -12,7 +12,7 @@ use super::tritech_raw::TritechPings;
 use super::{Format, InputError, ReadOptions, ReadStats, Recording, open_file};
 use crate::protocol::nmea::LineDecoder;
 use crate::protocol::tritech::Framer;
-use crate::source::{Event, Heading};
+use crate::source::{Event, Heading, SkippedBytes};
 
 /// "YYYY.MM.DD hh.mm.ss.mmm" to Unix seconds (UTC assumed).
 pub fn parse_time(s: &str) -> Option<f64> {
@@ -57,6 +57,7 @@ pub struct UdpHubReader {
     queue: VecDeque<Event>,
     headings: u64,
     bad_lines: u64,
+    last_time: f64,
     done: bool,
 }
 
@@ -78,6 +79,7 @@ impl UdpHubReader {
             queue: VecDeque::new(),
             headings: 0,
             bad_lines: 0,
+            last_time: 0.0,
             done: false,
         })
     }
@@ -123,7 +125,9 @@ impl UdpHubReader {
                 {
                     Port::Text(LineDecoder::new())
                 } else {
-                    Port::Tritech(Framer::new())
+                    let mut f = Framer::new();
+                    f.keep_skipped(true);
+                    Port::Tritech(f)
                 };
                 self.ports.push((port, kind));
                 self.ports.len() - 1
@@ -133,10 +137,18 @@ impl UdpHubReader {
             Port::Tritech(f) => {
                 f.push(&bytes);
                 while let Some(p) = f.next_packet() {
+                    let skipped = f.take_skipped();
+                    if !skipped.is_empty() {
+                        self.queue.push_back(Event::Skipped(SkippedBytes {
+                            time_ns: crate::source::record::to_ns(t),
+                            bytes: skipped,
+                        }));
+                    }
                     if let Some(e) = self.conv.event(&p, Some(t)) {
                         self.queue.push_back(e);
                     }
                 }
+                self.last_time = t;
             }
             Port::Text(d) => {
                 let q = &mut self.queue;
@@ -176,6 +188,14 @@ impl Iterator for UdpHubReader {
                                 if let Some(e) = self.conv.event(&pk, None) {
                                     self.queue.push_back(e);
                                 }
+                            }
+                            let skipped = f.take_skipped();
+                            if !skipped.is_empty() {
+                                let time_ns = crate::source::record::to_ns(self.last_time);
+                                self.queue.push_back(Event::Skipped(SkippedBytes {
+                                    time_ns,
+                                    bytes: skipped,
+                                }));
                             }
                         }
                     }
