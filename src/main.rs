@@ -259,6 +259,7 @@ fn main() -> ExitCode {
                 gain: 60,
                 step: 1.8,
                 seconds,
+                auto_transmit: false,
             }),
             (None, None) => Err(Failure::Usage(
                 "record: give --from FILE or --sonar PORT".into(),
@@ -624,6 +625,9 @@ struct LiveArgs {
     /// Stop after this many seconds (tests, unattended runs).
     #[arg(long)]
     seconds: Option<f64>,
+    /// Ping360: let the head sweep by itself (2602 auto_transmit).
+    #[arg(long)]
+    auto_transmit: bool,
 }
 
 fn live(a: LiveArgs) -> Result<(), Failure> {
@@ -648,12 +652,14 @@ fn live(a: LiveArgs) -> Result<(), Failure> {
         bins: a.bins,
         gain: a.gain,
         step_deg: a.step,
+        auto_transmit: a.auto_transmit,
         ..ScanConfig::default()
     });
     let configure = match protocol {
         LiveProtocol::Ping360 => Some(configure.unwrap_or(ScanConfig {
             gain: a.gain.min(2),
             step_deg: a.step,
+            auto_transmit: a.auto_transmit,
             ..ScanConfig::default()
         })),
         LiveProtocol::Tritech => configure,

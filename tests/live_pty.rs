@@ -240,13 +240,37 @@ fn fake_ping360(
     profiles: Arc<Vec<Ping>>,
     stop: Arc<AtomicBool>,
 ) -> std::thread::JoinHandle<usize> {
-    use sonarwall::protocol::ping::{DeviceData, Framer as PingFramer, Transducer};
+    use sonarwall::protocol::ping::{
+        AutoTransmit, DeviceData, Framer as PingFramer, Transducer, id,
+    };
     std::thread::spawn(move || {
         let _ = master.set_timeout(Duration::from_millis(10));
         let mut f = PingFramer::new();
         let mut buf = [0u8; 512];
         let mut answered = 0;
+        // Auto-transmit: (next angle, step), sweeping by itself until told otherwise.
+        let mut auto: Option<(u16, u16, AutoTransmit)> = None;
         while !stop.load(Ordering::Relaxed) {
+            if let Some((angle, step, at)) = auto.as_mut() {
+                let want = f64::from(*angle) * 0.9;
+                if let Some(p) = profiles.iter().min_by(|a, b| {
+                    bearing_diff(a.head_angle_deg, want)
+                        .total_cmp(&bearing_diff(b.head_angle_deg, want))
+                }) {
+                    let mut p = p.clone();
+                    p.head_angle_deg = want;
+                    let mut d = DeviceData::from_ping(&p, 1500.0);
+                    d.id = id::AUTO_DEVICE_DATA;
+                    d.angle = *angle;
+                    d.auto = Some(at.sweep);
+                    if master.write_all(&d.encode()).is_err() {
+                        return answered;
+                    }
+                    answered += 1;
+                }
+                *angle = (*angle + *step) % 400;
+                std::thread::sleep(Duration::from_millis(1));
+            }
             let n = match master.read(&mut buf) {
                 Ok(n) => n,
                 Err(e) if e.kind() == std::io::ErrorKind::TimedOut => continue,
@@ -254,6 +278,14 @@ fn fake_ping360(
             };
             f.push(&buf[..n]);
             while let Some(fr) = f.next_frame() {
+                if let Some(at) = AutoTransmit::decode(&fr) {
+                    auto = Some((
+                        at.sweep.start_angle,
+                        u16::from(at.sweep.num_steps.max(1)),
+                        at,
+                    ));
+                    continue;
+                }
                 let Some(t) = Transducer::decode(&fr) else {
                     continue;
                 };
@@ -280,6 +312,15 @@ fn fake_ping360(
 
 #[test]
 fn a_fake_ping360_over_a_pty_is_stepped_round_and_gives_the_walls() {
+    ping360_over_a_pty(false);
+}
+
+#[test]
+fn a_fake_ping360_in_auto_transmit_gives_the_walls() {
+    ping360_over_a_pty(true);
+}
+
+fn ping360_over_a_pty(auto_transmit: bool) {
     use sonarwall::source::live::ScanConfig;
     use sonarwall::source::sim::SimProtocol;
     let mut scene = load_scene("pool").expect("scene");
@@ -326,6 +367,7 @@ fn a_fake_ping360_over_a_pty_is_stepped_round_and_gives_the_walls() {
             step_deg: 1.8,
             sector_deg: None,
             eight_bit: true,
+            auto_transmit,
         }),
         options: Default::default(),
     };

@@ -4,7 +4,7 @@
 //! configuration, mtHeadCommand; then mtSendData, and another after every mtHeadData. Ping360: a
 //! 2601 transducer command per step across the configured sector (or the full circle).
 
-use crate::protocol::ping::{self, Transducer};
+use crate::protocol::ping::{self, AutoSweep, AutoTransmit, Transducer};
 use crate::protocol::tritech::{self, HeadCommand, Packet, mt};
 
 /// The wire protocol of a live sonar.
@@ -31,6 +31,9 @@ pub struct ScanConfig {
     pub sector_deg: Option<(f64, f64)>,
     /// 8-bit samples (Tritech; else 4-bit).
     pub eight_bit: bool,
+    /// Ping360: let the head sweep by itself (2602 auto_transmit) instead of commanding each
+    /// step with 2601 transducer.
+    pub auto_transmit: bool,
 }
 
 impl Default for ScanConfig {
@@ -42,6 +45,7 @@ impl Default for ScanConfig {
             step_deg: 1.8,
             sector_deg: None,
             eight_bit: true,
+            auto_transmit: false,
         }
     }
 }
@@ -143,12 +147,44 @@ impl Ping360Control {
         ((self.config.step_deg / 0.9).round() as i32).max(1)
     }
 
-    fn transducer(&self) -> Vec<u8> {
+    /// Samples and sample period for the configured range.
+    fn sampling(&self) -> (u16, u16) {
         let c = self.config;
         let samples = c.bins.clamp(200, 1200);
         let period = (2.0 * c.range_m / 1500.0 / f64::from(samples) / 25e-9)
             .round()
             .clamp(80.0, 40000.0) as u16;
+        (samples, period)
+    }
+
+    fn auto_transmit(&self) -> Vec<u8> {
+        let c = self.config;
+        let (samples, period) = self.sampling();
+        let grad = |a: f64| ((a / 0.9).round() as i32).rem_euclid(400) as u16;
+        let (start, stop) = c
+            .sector_deg
+            .map(|(l, r)| (grad(l), grad(r)))
+            .unwrap_or((0, 399));
+        AutoTransmit {
+            mode: 1,
+            gain_setting: c.gain.min(2),
+            transmit_duration: 20,
+            sample_period: period,
+            transmit_frequency: 750,
+            number_of_samples: samples,
+            sweep: AutoSweep {
+                start_angle: start,
+                stop_angle: stop,
+                num_steps: self.step().clamp(1, 255) as u8,
+                delay: 0,
+            },
+        }
+        .encode(0, 2)
+    }
+
+    fn transducer(&self) -> Vec<u8> {
+        let c = self.config;
+        let (samples, period) = self.sampling();
         Transducer {
             mode: 1,
             gain_setting: c.gain.min(2),
@@ -162,14 +198,18 @@ impl Ping360Control {
         .encode(0, 2)
     }
 
-    /// Bytes to send on connect: the first transmission.
+    /// Bytes to send on connect: the first transmission, or the auto-transmit command.
     pub fn on_connect(&mut self) -> Vec<u8> {
-        self.transducer()
+        if self.config.auto_transmit {
+            self.auto_transmit()
+        } else {
+            self.transducer()
+        }
     }
 
-    /// After a profile: move to the next angle and transmit.
+    /// After a profile: move to the next angle and transmit (auto-transmit needs nothing).
     pub fn on_frame(&mut self, f: &ping::Frame) -> Vec<u8> {
-        if f.id != ping::id::DEVICE_DATA {
+        if f.id != ping::id::DEVICE_DATA || self.config.auto_transmit {
             return Vec::new();
         }
         let s = self.step();
@@ -187,9 +227,13 @@ impl Ping360Control {
         self.transducer()
     }
 
-    /// Quiet too long: transmit again at the same angle.
+    /// Quiet too long: transmit again at the same angle (or restart the automatic sweep).
     pub fn on_quiet(&mut self) -> Vec<u8> {
-        self.transducer()
+        if self.config.auto_transmit {
+            self.auto_transmit()
+        } else {
+            self.transducer()
+        }
     }
 }
 
