@@ -689,6 +689,7 @@ fn live(a: LiveArgs) -> Result<(), Failure> {
             every,
             controller: a.controller,
             record: a.record,
+            forward: None,
         },
         line_tx,
     )

@@ -515,6 +515,15 @@ fn the_console_follows_a_live_head() {
         s.index().is_some_and(|i| i + 50 > s.len()),
         "following the newest ping"
     );
+    assert!(
+        !s.snapshot().walls.is_empty(),
+        "the engine thread's snapshot is shown"
+    );
+    // Pausing hands the picture to the console's own engine at the same ping.
+    let at = s.index();
+    h.state_mut().command(sonarwall::console::Command::Pause);
+    let s = h.state().session.as_ref().expect("session");
+    assert_eq!(s.index(), at);
     assert!(!s.snapshot().walls.is_empty());
     drop(h);
     stop.store(true, Ordering::Relaxed);

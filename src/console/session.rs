@@ -7,7 +7,7 @@ use std::path::Path;
 use super::sweep_image::SweepImage;
 use crate::engine::angle::wrap360;
 use crate::engine::wall_filter;
-use crate::engine::{Engine, Params, Snapshot};
+use crate::engine::{Engine, Params, PingIn, Snapshot};
 use crate::source::file::{self, ReadOptions, ReadStats};
 use crate::source::replay::Timeline;
 use crate::source::sim::wire::{WireSimulator, load_scene};
@@ -71,13 +71,16 @@ pub struct AScan {
 /// One target over time: (time since start s, ρ* m, α* relative deg).
 pub type TargetSample = (f64, f64, f64);
 
-/// A live source feeding the session: its reader threads and the events they send.
+/// A live source feeding the session: its reader threads, its engine thread and the events
+/// passed on from it.
 pub struct LiveFeed {
     rx: crossbeam_channel::Receiver<crate::source::Event>,
     serial: crate::source::live::SerialHandle,
     _heading: Option<crate::source::live::heading::HeadingHandle>,
     dropped: std::sync::Arc<std::sync::atomic::AtomicU64>,
-    recorder: Option<crate::source::record::Recorder<std::io::BufWriter<std::fs::File>>>,
+    engine: crate::runtime::EngineHandle,
+    /// The engine thread's latest snapshot while following.
+    latest: Option<std::sync::Arc<Snapshot>>,
 }
 
 /// An open recording on a timeline with its engine.
@@ -132,54 +135,56 @@ impl Session {
         })
     }
 
-    /// A live sonar on a serial port: the timeline grows as pings arrive, and playing follows
-    /// the newest ping; pausing keeps receiving, and the history can be stepped and scrubbed.
+    /// A live sonar on a serial port. The engine runs on its own thread (as in `live
+    /// --headless`) and the console shows its latest snapshot while following; every event is
+    /// passed on to the console's timeline, so pausing, stepping and scrubbing work on the
+    /// history with the console's own engine.
     pub fn live(
         cfg: crate::source::live::SerialConfig,
         heading: &crate::source::live::heading::HeadingInput,
         record: Option<&Path>,
         params: Params,
     ) -> Result<Self, String> {
+        use crate::runtime::{LiveOptions, spawn_engine};
         use crate::source::live::{event_channel, heading::spawn_heading, spawn_serial};
         let (tx, rx) = event_channel(20_000);
-        let heading = spawn_heading(heading, tx.clone())?;
-        let recorder = match record {
-            Some(p) => {
-                let mut r = crate::source::record::Recorder::create(p)
-                    .map_err(|e| format!("{}: {e}", p.display()))?;
-                r.flush_each = true;
-                Some(r)
-            }
-            None => None,
+        let (fwd_tx, fwd_rx) = event_channel(50_000);
+        // Extraction lines are for headless use; the console reads snapshots.
+        let (line_tx, _) = crossbeam_channel::bounded(1);
+        let opts = LiveOptions {
+            every: crate::report::Every::Scan,
+            controller: None,
+            record: record.map(Path::to_path_buf),
+            forward: Some(fwd_tx),
         };
+        let engine = spawn_engine(rx, params.clone(), opts, line_tx)?;
+        let heading = spawn_heading(heading, tx.clone())?;
         let name = format!("live: {} ({:?})", cfg.port, cfg.protocol);
         let range = cfg.configure.map(|c| c.range_m).unwrap_or(30.0);
         let dropped = tx.dropped_counter();
         let serial = spawn_serial(cfg, tx);
         let mut timeline = Timeline::default();
         timeline.extrapolate_heading(true);
-        let mut s = Self::from_timeline(
-            SourceInfo {
-                name,
-                format: "serial".into(),
-                stats: ReadStats::default(),
-            },
-            timeline,
-            params,
-        )?;
+        let info = SourceInfo {
+            name,
+            format: "serial".into(),
+            stats: ReadStats::default(),
+        };
+        let mut s = Self::from_timeline(info, timeline, params)?;
         s.image = SweepImage::new(768, range);
         s.live = Some(LiveFeed {
-            rx,
+            rx: fwd_rx,
             serial,
             _heading: heading,
             dropped,
-            recorder,
+            engine,
+            latest: None,
         });
         s.playing = true;
         Ok(s)
     }
 
-    /// The live source's state, events dropped and last error, when live.
+    /// The live source's state and events dropped, when live.
     pub fn live_status(&self) -> Option<(crate::source::live::SourceStatus, u64)> {
         self.live.as_ref().map(|l| {
             (
@@ -189,40 +194,70 @@ impl Session {
         })
     }
 
+    /// True while a live source is shown as it arrives (its engine thread's snapshots).
+    fn following_live(&self) -> bool {
+        self.playing && self.live.as_ref().is_some_and(|l| l.latest.is_some())
+    }
+
     /// Takes in what a live source has sent; returns the number of pings.
     fn drain_live(&mut self) -> usize {
         let Some(live) = self.live.as_mut() else {
             return 0;
         };
-        let mut n = 0;
-        for ev in live.rx.try_iter().take(20_000) {
-            if let Some(r) = live.recorder.as_mut() {
-                let _ = r.event(&ev);
-            }
-            if self.timeline.push(ev).is_some() {
-                n += 1;
-            }
-        }
+        let events: Vec<crate::source::Event> = live.rx.try_iter().take(20_000).collect();
         let st = live.serial.status();
+        let latest = if self.playing {
+            live.engine.latest.lock().ok().and_then(|l| l.clone())
+        } else {
+            None
+        };
+        live.latest = latest.clone();
         self.info.stats.pings = st.pings;
         self.info.stats.decode = st.decode;
+        let mut painted = Vec::new();
+        for ev in events {
+            if let Some(i) = self.timeline.push(ev) {
+                painted.push(i);
+            }
+        }
         if self.t0 == 0.0
             && let Some(p) = self.timeline.pings.first()
         {
             self.t0 = p.time_s;
         }
-        if self.playing && !self.is_empty() {
-            let behind = self.len() - self.index.map(|i| i + 1).unwrap_or(0);
-            if behind > 400 {
-                // Far behind (a burst, a slow frame): jump to the newest ping in one extraction.
-                self.seek(self.len() - 1);
-            } else {
-                for _ in 0..behind {
-                    self.advance();
+        if self.playing && !self.timeline.is_empty() {
+            if let Some(snap) = &latest {
+                let us = snap.timings.total.as_secs_f64() * 1e6;
+                self.engine_us = if self.engine_us == 0.0 {
+                    us
+                } else {
+                    0.95 * self.engine_us + 0.05 * us
+                };
+                if !painted.is_empty()
+                    && let Some(t) = snap.target
+                {
+                    self.history
+                        .push_back((snap.time_s - self.t0, t.rho_m, t.alpha_robot_deg));
+                    while self.history.len() > HISTORY {
+                        self.history.pop_front();
+                    }
                 }
             }
+            let offset = self.engine.params().buffer.mount_offset_deg;
+            let width = self.engine.snapshot().slot_deg.max(0.05);
+            for &i in &painted {
+                let p = self.timeline.ping_in(i);
+                let bearing = wrap360(p.heading_deg + p.head_angle_deg + offset);
+                self.image.paint(
+                    bearing,
+                    p.step_deg.unwrap_or(width).max(width),
+                    p.bin_length_m,
+                    p.intensities,
+                );
+            }
+            self.index = Some(self.timeline.len() - 1);
         }
-        n
+        painted.len()
     }
 
     /// Opens a recording of any supported format.
@@ -300,7 +335,10 @@ impl Session {
 
     /// The latest extraction.
     pub fn snapshot(&self) -> &Snapshot {
-        self.engine.snapshot()
+        match self.live.as_ref().and_then(|l| l.latest.as_deref()) {
+            Some(s) if self.playing => s,
+            _ => self.engine.snapshot(),
+        }
     }
 
     /// The parameters in force.
@@ -354,6 +392,9 @@ impl Session {
 
     /// The A-scan of the slot nearest a global bearing.
     pub fn a_scan(&self, bearing_deg: f64) -> Option<AScan> {
+        if self.following_live() {
+            return self.a_scan_from_timeline(bearing_deg);
+        }
         let buf = self.engine.buffer();
         let k = buf.slot_of(bearing_deg);
         let s = buf.get(k)?;
@@ -374,11 +415,51 @@ impl Session {
         })
     }
 
+    /// The A-scan of the newest ping at a global bearing, searched in the timeline (while the
+    /// engine thread, not the console's engine, holds the live scan).
+    fn a_scan_from_timeline(&self, bearing_deg: f64) -> Option<AScan> {
+        let last = self.len().checked_sub(1)?;
+        let offset = self.engine.params().buffer.mount_offset_deg;
+        let probe = self.timeline.ping_in(last);
+        // The slot of that global bearing: heading + head angle + offset = bearing.
+        let want = self.engine.slot_for(&PingIn {
+            heading_deg: bearing_deg - offset,
+            head_angle_deg: 0.0,
+            ..probe
+        });
+        let i = (last.saturating_sub(20_000)..=last)
+            .rev()
+            .find(|&i| self.engine.slot_for(&self.timeline.ping_in(i)) == want)?;
+        let p = self.timeline.ping_in(i);
+        let mut threshold = Vec::new();
+        let hit = wall_filter::detect_with_trace(
+            p.intensities,
+            p.bin_length_m,
+            &self.engine.params().filter,
+            &mut threshold,
+        );
+        Some(AScan {
+            slot: want,
+            bearing_deg: wrap360(p.heading_deg + p.head_angle_deg + offset),
+            bin_length_m: p.bin_length_m,
+            intensities: p.intensities.to_vec(),
+            threshold,
+            wall_bin: hit.map(|h| h.bin),
+        })
+    }
+
     /// Carries out a command.
     pub fn command(&mut self, c: Command) {
         let last = self.len().saturating_sub(1);
         match c {
             Command::Play if self.live.is_some() => self.playing = true,
+            Command::Pause if self.live.is_some() => {
+                // Leave the engine thread's picture for the console's own, at the same ping.
+                self.playing = false;
+                if let Some(i) = self.index {
+                    self.seek(i);
+                }
+            }
             Command::Play => {
                 if self.index == Some(last) {
                     self.seek(0);
@@ -420,6 +501,12 @@ impl Session {
             Command::End => self.seek(last),
             Command::Speed(s) => self.speed = s.clamp(0.1, 50.0),
             Command::Params(p) => {
+                if let Some(l) = &self.live {
+                    let _ = l
+                        .engine
+                        .commands
+                        .send(crate::runtime::EngineCommand::Params(p.clone()));
+                }
                 let geometry =
                     p.buffer.mount_offset_deg != self.engine.params().buffer.mount_offset_deg;
                 if self.engine.set_params(*p).is_ok() && geometry {

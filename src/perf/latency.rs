@@ -49,6 +49,7 @@ pub fn measure_latency(n: usize, interval: Duration) -> Result<LatencyReport, St
             every: Every::Scan,
             controller: Some(ctrl),
             record: None,
+            forward: None,
         },
         line_tx,
     )?;

@@ -31,6 +31,8 @@ pub struct LiveOptions {
     pub controller: Option<String>,
     /// Record every event and extraction here (MCAP).
     pub record: Option<PathBuf>,
+    /// Pass every event on here once it is extracted (a console keeps its timeline this way).
+    pub forward: Option<crate::source::live::EventSender>,
 }
 
 /// The running engine thread.
@@ -40,6 +42,13 @@ pub struct EngineHandle {
     /// Latest snapshot, for a UI to read without blocking the engine.
     pub latest: Arc<Mutex<Option<Arc<Snapshot>>>>,
     thread: Option<JoinHandle<Result<(), String>>>,
+}
+
+impl Drop for EngineHandle {
+    fn drop(&mut self) {
+        // A dropped handle (a closed console) stops the thread; `stop` also waits for it.
+        let _ = self.commands.send(EngineCommand::Stop);
+    }
 }
 
 impl EngineHandle {
@@ -86,6 +95,7 @@ pub fn spawn_engine(
         controller,
         latest: latest.clone(),
         lines,
+        forward: opts.forward,
     };
     let thread = std::thread::Builder::new()
         .name("engine".into())
@@ -136,6 +146,7 @@ struct Worker {
     controller: Option<Controller>,
     latest: Arc<Mutex<Option<Arc<Snapshot>>>>,
     lines: Sender<ExtractLine>,
+    forward: Option<crate::source::live::EventSender>,
 }
 
 impl Worker {
@@ -160,6 +171,9 @@ impl Worker {
                     .map_err(|e| e.to_string())?;
             }
             let _ = self.lines.send(line);
+        }
+        if let Some(f) = &self.forward {
+            f.send(ev);
         }
         Ok(())
     }

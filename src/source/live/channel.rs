@@ -9,7 +9,7 @@ use crossbeam_channel::{Receiver, Sender, TrySendError, bounded};
 use crate::source::Event;
 
 /// The sending side, cloneable for every reader thread.
-#[derive(Clone)]
+#[derive(Clone, Debug)]
 pub struct EventSender {
     tx: Sender<Event>,
     rx: Receiver<Event>,
