@@ -54,5 +54,5 @@ pub fn run(start: StartSource, auto: AutoRun) -> Result<(), String> {
             Ok(Box::new(ConsoleApp::new(settings, start, auto)))
         }),
     )
-    .map_err(|e| e.to_string())
+    .map_err(|e| format!("cannot open the console window ({e}); without a display use `sonarwall extract FILE` or `sonarwall live --headless`"))
 }
