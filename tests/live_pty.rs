@@ -129,6 +129,37 @@ fn assert_walls(
     }
 }
 
+/// The live pipeline of `live --headless`: a serial reader on `port` feeding an engine thread.
+fn pipeline(
+    port: String,
+    protocol: LiveProtocol,
+    configure: Option<sonarwall::source::live::ScanConfig>,
+) -> (
+    sonarwall::source::live::SerialHandle,
+    sonarwall::runtime::EngineHandle,
+    crossbeam_channel::Receiver<sonarwall::report::json::ExtractLine>,
+    sonarwall::source::live::EventSender,
+) {
+    let (tx, rx) = event_channel(100_000);
+    let (line_tx, line_rx) = crossbeam_channel::unbounded();
+    let opts = LiveOptions {
+        every: Every::Scan,
+        ..Default::default()
+    };
+    let engine = spawn_engine(rx, Default::default(), opts, line_tx).expect("engine");
+    let serial = spawn_serial(
+        SerialConfig {
+            port,
+            baud: 115_200,
+            protocol,
+            configure,
+            options: Default::default(),
+        },
+        tx.clone(),
+    );
+    (serial, engine, line_rx, tx)
+}
+
 fn wait_for(what: &str, secs: f64, mut f: impl FnMut() -> bool) {
     let t = Instant::now();
     while !f() {
@@ -153,26 +184,8 @@ fn a_fake_tritech_head_over_a_pty_gives_the_walls_and_survives_a_reconnect() {
     let stop = Arc::new(AtomicBool::new(false));
     let head = fake_head(master, pings.clone(), next.clone(), true, stop.clone());
 
-    let (tx, rx) = event_channel(100_000);
-    let (line_tx, line_rx) = crossbeam_channel::unbounded();
-    let engine = spawn_engine(
-        rx,
-        Default::default(),
-        LiveOptions {
-            every: Every::Scan,
-            ..Default::default()
-        },
-        line_tx,
-    )
-    .expect("engine");
-    let cfg = SerialConfig {
-        port: link.display().to_string(),
-        baud: 115_200,
-        protocol: LiveProtocol::Tritech,
-        configure: None,
-        options: Default::default(),
-    };
-    let serial = spawn_serial(cfg, tx.clone());
+    let (serial, engine, line_rx, tx) =
+        pipeline(link.display().to_string(), LiveProtocol::Tritech, None);
     wait_for("two revolutions of pings", 60.0, || {
         serial.status().pings >= 400
     });
@@ -344,23 +357,10 @@ fn ping360_over_a_pty(auto_transmit: bool) {
     let (master, slave) = TTYPort::pair().expect("pty pair");
     let stop = Arc::new(AtomicBool::new(false));
     let head = fake_ping360(master, Arc::new(profiles), stop.clone());
-    let (tx, rx) = event_channel(100_000);
-    let (line_tx, line_rx) = crossbeam_channel::unbounded();
-    let engine = spawn_engine(
-        rx,
-        Default::default(),
-        LiveOptions {
-            every: Every::Scan,
-            ..Default::default()
-        },
-        line_tx,
-    )
-    .expect("engine");
-    let cfg = SerialConfig {
-        port: slave.name().expect("name"),
-        baud: 115_200,
-        protocol: LiveProtocol::Ping360,
-        configure: Some(ScanConfig {
+    let (serial, engine, line_rx, tx) = pipeline(
+        slave.name().expect("name"),
+        LiveProtocol::Ping360,
+        Some(ScanConfig {
             range_m: 10.0,
             bins: 600,
             gain: 0,
@@ -369,9 +369,7 @@ fn ping360_over_a_pty(auto_transmit: bool) {
             eight_bit: true,
             auto_transmit,
         }),
-        options: Default::default(),
-    };
-    let serial = spawn_serial(cfg, tx.clone());
+    );
     wait_for("two revolutions", 60.0, || serial.status().pings >= 420);
     serial.stop();
     stop.store(true, Ordering::Relaxed);
