@@ -5,6 +5,7 @@ pub mod detect;
 pub mod girona;
 pub mod ping_stream;
 pub mod pingviewer;
+pub mod raw_stream;
 pub mod tritech_raw;
 pub mod udphub;
 pub mod v4log;
@@ -166,8 +167,12 @@ pub fn open(
     };
     Ok(match format {
         Format::V4log => Box::new(v4log::V4LogReader::open(path, opts)?),
-        Format::Tritech => Box::new(tritech_raw::TritechReader::open(path, opts)?),
-        Format::Ping => Box::new(ping_stream::PingReader::open(path, opts)?),
+        Format::Tritech => {
+            Box::new(raw_stream::RawStreamReader::<raw_stream::TritechStream>::open(path, opts)?)
+        }
+        Format::Ping => Box::new(raw_stream::RawStreamReader::<raw_stream::PingStream>::open(
+            path, opts,
+        )?),
         Format::PingViewer => Box::new(pingviewer::PingViewerReader::open(path, opts)?),
         Format::Girona => Box::new(girona::GironaReader::open(path)?),
         Format::UdpHub => Box::new(udphub::UdpHubReader::open(path, opts)?),

@@ -1,12 +1,9 @@
-//! A raw Ping protocol byte stream (Ping360), no time stamps.
+//! Ping protocol frames (Ping360) to pings: shared by the raw-stream, Ping Viewer, MCAP and
+//! live readers.
 
-use std::fs::File;
-use std::io::Read;
-use std::path::{Path, PathBuf};
-
-use super::{CHUNK, Format, InputError, ReadOptions, ReadStats, Recording, open_file};
-use crate::protocol::ping::{DeviceData, Frame, Framer};
-use crate::source::{Event, SkippedBytes, WireFrame, WireProtocol};
+use super::{ReadOptions, ReadStats};
+use crate::protocol::ping::{DeviceData, Frame};
+use crate::source::{Event, WireFrame, WireProtocol};
 
 /// Turns Ping frames into pings; shared with the Ping Viewer reader.
 #[derive(Debug, Clone)]
@@ -60,106 +57,5 @@ impl PingPings {
                 None
             }
         }
-    }
-}
-
-/// Reader of a raw Ping stream.
-pub struct PingReader {
-    path: PathBuf,
-    file: File,
-    framer: Framer,
-    conv: PingPings,
-    buf: Vec<u8>,
-    read: u64,
-    pending: Option<Frame>,
-    done: bool,
-}
-
-impl PingReader {
-    /// Opens the stream.
-    pub fn open(path: &Path, opts: &ReadOptions) -> Result<Self, InputError> {
-        Ok(Self {
-            path: path.to_path_buf(),
-            file: open_file(path)?,
-            framer: {
-                let mut f = Framer::new();
-                f.keep_skipped(true);
-                f
-            },
-            conv: PingPings::new(opts),
-            buf: vec![0u8; CHUNK],
-            read: 0,
-            pending: None,
-            done: false,
-        })
-    }
-}
-
-impl Iterator for PingReader {
-    type Item = Result<Event, InputError>;
-    fn next(&mut self) -> Option<Self::Item> {
-        loop {
-            let frame = if let Some(f) = self.pending.take() {
-                Some(f)
-            } else if self.done {
-                self.framer.finish()
-            } else {
-                self.framer.next_frame()
-            };
-            // Skipped bytes come out before the frame that followed them.
-            let skipped = self.framer.take_skipped();
-            if !skipped.is_empty() {
-                self.pending = frame;
-                let t =
-                    self.conv.stats.pings.saturating_sub(1) as f64 * self.conv.untimed_interval_s();
-                return Some(Ok(Event::Skipped(SkippedBytes {
-                    time_ns: crate::source::record::to_ns(t),
-                    bytes: skipped,
-                })));
-            }
-            let frame = frame.or_else(|| self.pending.take());
-            if let Some(f) = frame {
-                if let Some(e) = self.conv.event(&f, None, f.offset) {
-                    return Some(Ok(e));
-                }
-                continue;
-            }
-            if self.done {
-                return None;
-            }
-            match self.file.read(&mut self.buf) {
-                Ok(0) => self.done = true,
-                Ok(n) => {
-                    self.read += n as u64;
-                    self.framer.push(&self.buf[..n]);
-                }
-                Err(e) => {
-                    self.done = true;
-                    return Some(Err(InputError::at_byte(
-                        &self.path,
-                        self.read,
-                        format!("read failed: {e}"),
-                    )));
-                }
-            }
-        }
-    }
-}
-
-impl Recording for PingReader {
-    fn format(&self) -> Format {
-        Format::Ping
-    }
-    fn stats(&self) -> ReadStats {
-        ReadStats {
-            decode: self
-                .framer
-                .stats()
-                .with_bad(self.conv.stats.decode.bad_messages),
-            ..self.conv.stats
-        }
-    }
-    fn ping_offsets(&self) -> &[u64] {
-        &self.conv.offsets
     }
 }
