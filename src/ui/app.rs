@@ -75,6 +75,8 @@ pub struct ConsoleApp {
     serial_port: String,
     serial_protocol: crate::source::live::LiveProtocol,
     serial_baud: u32,
+    /// Record live sessions opened from the UI to this MCAP file (empty: do not record).
+    record_path: String,
 }
 
 impl ConsoleApp {
@@ -105,6 +107,7 @@ impl ConsoleApp {
             serial_port: String::new(),
             serial_protocol: crate::source::live::LiveProtocol::Tritech,
             serial_baud: 115_200,
+            record_path: String::new(),
         };
         if app.auto.all_overlays {
             let o = &mut app.settings.overlays;
@@ -223,7 +226,7 @@ impl ConsoleApp {
             ui.label("file");
             ui.add(
                 egui::TextEdit::singleline(&mut self.path_field)
-                    .desired_width(260.0)
+                    .desired_width(190.0)
                     .hint_text("path to a recording"),
             );
             if ui.button("Open").clicked() {
@@ -296,6 +299,14 @@ impl ConsoleApp {
                         ui.selectable_value(&mut self.serial_baud, b, b.to_string());
                     }
                 });
+            let l = ui.label("record");
+            ui.add(
+                egui::TextEdit::singleline(&mut self.record_path)
+                    .desired_width(90.0)
+                    .hint_text("dive.mcap"),
+            )
+            .labelled_by(l.id)
+            .on_hover_text("record the live session to this MCAP file (empty: no recording)");
             if ui
                 .add_enabled(!self.serial_port.is_empty(), egui::Button::new("Connect"))
                 .on_hover_text("open the port as a live source")
@@ -310,10 +321,12 @@ impl ConsoleApp {
                     configure,
                     options: Default::default(),
                 };
+                let record = (!self.record_path.trim().is_empty())
+                    .then(|| PathBuf::from(self.record_path.trim()));
                 self.open(StartSource::Live(
                     Box::new(cfg),
                     crate::source::live::heading::HeadingInput::None,
-                    None,
+                    record,
                 ));
             }
         });
