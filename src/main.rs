@@ -490,6 +490,8 @@ fn bench_rss() -> Result<(), Failure> {
             f.flush().map_err(fail)?;
         }
     }
+    let (pings, mb_s) = sonarwall::perf::tritech_file_read_mb_s(&path).map_err(Failure::Input)?;
+    println!("reading the raw Tritech log: {pings} pings, {mb_s:.0} MB/s");
     let exe = std::env::current_exe().map_err(fail)?;
     let t = std::time::Instant::now();
     let out = std::process::Command::new(exe)

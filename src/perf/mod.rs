@@ -160,6 +160,28 @@ pub fn tritech_decode_mb_s(bytes: &[u8], reps: usize) -> f64 {
     bytes.len() as f64 / best / 1e6
 }
 
+/// Throughput of the file reader on a raw Tritech log (file → framer → pings with their wire
+/// frames, no extraction): (pings, MB/s). Tells whether disk reading or extraction bounds
+/// `extract` on long dives.
+pub fn tritech_file_read_mb_s(path: &std::path::Path) -> Result<(usize, f64), String> {
+    use crate::source::file::{self, Format, ReadOptions};
+    let size = std::fs::metadata(path)
+        .map_err(|e| format!("{}: {e}", path.display()))?
+        .len();
+    let t = Instant::now();
+    let rec = file::open(path, Some(Format::Tritech), &ReadOptions::default())
+        .map_err(|e| e.to_string())?;
+    let mut pings = 0;
+    for ev in rec {
+        match ev {
+            Ok(Event::Ping(_)) => pings += 1,
+            Ok(_) => {}
+            Err(e) => return Err(e.to_string()),
+        }
+    }
+    Ok((pings, size as f64 / t.elapsed().as_secs_f64() / 1e6))
+}
+
 /// Peak resident set size of this process (kB), from /proc (Linux); `None` elsewhere.
 pub fn peak_rss_kb() -> Option<u64> {
     let s = std::fs::read_to_string("/proc/self/status").ok()?;
