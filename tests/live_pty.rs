@@ -423,7 +423,11 @@ fn headings_over_udp_keep_the_walls_put_while_the_vehicle_turns() {
         line_tx,
     )
     .expect("engine");
-    let _h = spawn_heading(&HeadingInput::Udp(addr.clone()), tx.clone())
+    // The heading thread gets its own channel so the test can wait for each heading to come
+    // out of it before sending the next ping: on a loaded machine a fixed sleep is not enough,
+    // and the order of heading and ping is what this test is about.
+    let (heading_tx, heading_rx) = event_channel(1_000);
+    let _h = spawn_heading(&HeadingInput::Udp(addr.clone()), heading_tx)
         .expect("udp heading")
         .expect("a thread");
     let sock = std::net::UdpSocket::bind("127.0.0.1:0").expect("bind");
@@ -434,10 +438,17 @@ fn headings_over_udp_keep_the_walls_put_while_the_vehicle_turns() {
                 sock.send_to(encode_hdt(h.degrees).as_bytes(), &addr)
                     .expect("send");
                 sent_headings += 1;
-                // Let the heading thread deliver it before the ping that follows.
-                let t = Instant::now();
-                while t.elapsed() < Duration::from_millis(2) {
-                    std::hint::spin_loop();
+                match heading_rx.recv_timeout(Duration::from_secs(5)) {
+                    Ok(Event::Heading(got)) => {
+                        assert!(
+                            (got.degrees - h.degrees).abs() < 0.05,
+                            "sent {} got {}",
+                            h.degrees,
+                            got.degrees
+                        );
+                        tx.send(Event::Heading(got));
+                    }
+                    other => panic!("expected the heading from UDP, got {other:?}"),
                 }
             }
             Event::Ping(mut p) => {
