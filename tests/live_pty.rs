@@ -432,6 +432,7 @@ fn headings_over_udp_keep_the_walls_put_while_the_vehicle_turns() {
         .expect("a thread");
     let sock = std::net::UdpSocket::bind("127.0.0.1:0").expect("bind");
     let mut sent_headings = 0;
+    let mut last_heading_time = sonarwall::source::live::now_s();
     for ev in events {
         match ev {
             Event::Heading(h) => {
@@ -446,20 +447,23 @@ fn headings_over_udp_keep_the_walls_put_while_the_vehicle_turns() {
                             h.degrees,
                             got.degrees
                         );
+                        last_heading_time = got.time_s;
                         tx.send(Event::Heading(got));
                     }
                     other => panic!("expected the heading from UDP, got {other:?}"),
                 }
             }
             Event::Ping(mut p) => {
-                p.time_s = sonarwall::source::live::now_s();
+                // Stamped with the receive time of the heading just before it, so that the live
+                // extrapolation (tested on its own in heading_track) cannot turn a scheduling
+                // stall of this thread into a heading error.
+                p.time_s = last_heading_time;
                 tx.send(Event::Ping(p));
             }
             Event::Skipped(_) => {}
         }
     }
     drop(tx);
-    std::thread::sleep(Duration::from_millis(100));
     engine.stop().expect("engine");
     assert!(sent_headings > 200);
     let lines: Vec<_> = line_rx.try_iter().collect();
