@@ -61,7 +61,7 @@ pub fn show(ui: &mut Ui, session: Option<&Session>, frames: FrameStats, age_s: O
         ui.label(format!("heading {:.1}°", s.snapshot().heading_deg));
         ui.separator();
         ui.label(format!(
-            "engine {:.1} µs/ping · frame {:.2} ms, p95 {:.2}",
+            "engine {:.1} µs/ping · frame {:.1} ms (p95 {:.1} ms)",
             s.engine_us(),
             frames.last_ms,
             frames.p95_ms
