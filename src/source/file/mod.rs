@@ -134,6 +134,15 @@ impl Default for ReadOptions {
     }
 }
 
+impl ReadOptions {
+    /// Time given to the `n`-th (from 0) ping of a stream without time stamps: the one rule
+    /// every converter applies, so the same bytes get the same times whichever reader decodes
+    /// them (s).
+    pub fn untimed_time_s(&self, n: u64) -> f64 {
+        n as f64 * self.untimed_interval_s
+    }
+}
+
 /// What a reader has seen so far.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct ReadStats {

@@ -15,9 +15,9 @@ pub struct PingPings {
 }
 
 impl PingPings {
-    /// Spacing assumed between untimed pings (s).
-    pub fn untimed_interval_s(&self) -> f64 {
-        self.opts.untimed_interval_s
+    /// Time of the latest untimed ping (0 before the first) (s).
+    pub fn untimed_now(&self) -> f64 {
+        self.opts.untimed_time_s(self.stats.pings.saturating_sub(1))
     }
 
     /// A converter with the given options.
@@ -35,7 +35,7 @@ impl PingPings {
     pub fn event(&mut self, f: &Frame, time_s: Option<f64>, offset: u64) -> Option<Event> {
         match DeviceData::decode(f) {
             Ok(Some(d)) => {
-                let t = time_s.unwrap_or(self.stats.pings as f64 * self.opts.untimed_interval_s);
+                let t = time_s.unwrap_or(self.opts.untimed_time_s(self.stats.pings));
                 let step = self.last_angle.and_then(|a| {
                     let d = (i32::from(d.angle) - i32::from(a)).rem_euclid(400);
                     let d = d.min(400 - d);

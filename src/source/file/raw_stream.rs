@@ -64,7 +64,7 @@ impl StreamDecoder for TritechStream {
         self.framer.take_skipped()
     }
     fn untimed_now(&self) -> f64 {
-        self.conv.stats.pings.saturating_sub(1) as f64 * self.conv.untimed_interval_s()
+        self.conv.untimed_now()
     }
     fn stats(&self) -> ReadStats {
         ReadStats {
@@ -111,7 +111,7 @@ impl StreamDecoder for PingStream {
         self.framer.take_skipped()
     }
     fn untimed_now(&self) -> f64 {
-        self.conv.stats.pings.saturating_sub(1) as f64 * self.conv.untimed_interval_s()
+        self.conv.untimed_now()
     }
     fn stats(&self) -> ReadStats {
         ReadStats {

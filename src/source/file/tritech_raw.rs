@@ -14,9 +14,9 @@ pub struct TritechPings {
 }
 
 impl TritechPings {
-    /// Spacing assumed between untimed pings (s).
-    pub fn untimed_interval_s(&self) -> f64 {
-        self.opts.untimed_interval_s
+    /// Time of the latest untimed ping (0 before the first) (s).
+    pub fn untimed_now(&self) -> f64 {
+        self.opts.untimed_time_s(self.stats.pings.saturating_sub(1))
     }
 
     /// A converter with the given options.
@@ -35,7 +35,7 @@ impl TritechPings {
         }
         match HeadData::decode(p) {
             Ok(h) => {
-                let t = time_s.unwrap_or(self.stats.pings as f64 * self.opts.untimed_interval_s);
+                let t = time_s.unwrap_or(self.opts.untimed_time_s(self.stats.pings));
                 self.stats.pings += 1;
                 self.offsets.push(p.offset);
                 let mut ping = h.to_ping(t, &self.opts.tritech);
