@@ -1,24 +1,25 @@
 //! Criterion benchmarks of each engine stage and of whole-scan extraction at the sizes the
-//! README reports: 200, 800 and 6400 slots × 500 and 1500 bins.
+//! README reports: 200, 800, 1600 and 6400 pings per revolution × 500 and 1500 bins.
 
 use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use sonarwall::engine::clustering::{self, ClusterScratch};
-use sonarwall::engine::line_fit::PolarPoint;
 use sonarwall::engine::params::{FitMethod, FitParams, OutlierParams};
-use sonarwall::engine::refit::{self, RefitScratch};
+use sonarwall::engine::refit::{self, RefitScratch, SegmentRule};
 use sonarwall::engine::wall_filter;
 use sonarwall::engine::window_fit::{self, FitScratch};
 use sonarwall::engine::{Engine, Params};
 use sonarwall::perf::{feed, ping_in, scan_pings};
 
-const SIZES: [(usize, usize); 6] = [
+const SIZES: [(usize, usize); 8] = [
     (200, 500),
     (200, 1500),
     (800, 500),
     (800, 1500),
+    (1600, 500),
+    (1600, 1500),
     (6400, 500),
     (6400, 1500),
 ];
@@ -28,15 +29,6 @@ fn loaded(slots: usize, bins: usize) -> (Engine, Vec<(sonarwall::source::Ping, f
     let mut e = Engine::new(Params::default()).expect("defaults are valid");
     feed(&mut e, &pings);
     (e, pings)
-}
-
-fn slot_points(e: &Engine) -> Vec<Option<PolarPoint>> {
-    let s = e.snapshot();
-    let mut v = vec![None; s.n_slots];
-    for p in &s.points {
-        v[p.slot] = Some(PolarPoint::from_range_bearing(p.range_m, p.bearing_deg));
-    }
-    v
 }
 
 fn stages(c: &mut Criterion) {
@@ -59,9 +51,10 @@ fn stages(c: &mut Criterion) {
             })
         });
     }
-    for slots in [200, 800, 6400] {
+    for slots in [200, 800, 1600, 6400] {
         let (e, _) = loaded(slots, 500);
-        let pts = slot_points(&e);
+        let seq = e.point_sequence().to_vec();
+        let step = e.step_deg();
         for method in [FitMethod::Polar, FitMethod::Xy] {
             let fp = FitParams {
                 method,
@@ -74,9 +67,10 @@ fn stages(c: &mut Criterion) {
                 |b| {
                     b.iter(|| {
                         window_fit::fit_windows(
-                            &pts,
+                            &seq,
                             &fp,
                             &OutlierParams::default(),
+                            step,
                             &mut scratch,
                             &mut out,
                         );
@@ -100,14 +94,29 @@ fn stages(c: &mut Criterion) {
             })
         });
         let mut rs = RefitScratch::default();
+        let mut union = Vec::new();
+        let pos_of = |entry: usize| seq.iter().position(|q| q.entry == entry).unwrap_or(0);
+        let fit_pos: Vec<usize> = s.fits.iter().map(|f| pos_of(f.center)).collect();
+        let rule = SegmentRule {
+            step_deg: step,
+            gap_factor: p.fit.gap_factor,
+            min_gap_deg: p.fit.window_deg / 2.0,
+        };
         g.bench_function(BenchmarkId::new("refit", slots), |b| {
             b.iter(|| {
                 for (ci, cl) in s.clusters.iter().enumerate() {
-                    black_box(refit::refit_cluster(
-                        cl.members.iter().map(|&m| &s.fits[m]),
-                        &pts,
+                    refit::union_of_windows(
+                        cl.members.iter().map(|&m| (fit_pos[m], &s.fits[m])),
+                        seq.len(),
+                        &mut rs,
+                        &mut union,
+                    );
+                    black_box(refit::refit_points(
+                        &seq,
+                        &union,
                         p.fit.method,
                         &p.refit,
+                        &rule,
                         ci,
                         &mut rs,
                     ));

@@ -2,11 +2,22 @@
 //! refits versus a full refit, continuous play versus loading a revolution at once (a seek),
 //! and parameter changes versus a fresh engine with the new parameters.
 
-use sonarwall::engine::line_fit::PolarPoint;
 use sonarwall::engine::params::FitMethod;
+use sonarwall::engine::refit::Wall;
+use sonarwall::engine::target::Target;
 use sonarwall::engine::window_fit::{FitScratch, fit_windows};
 use sonarwall::engine::{Engine, Params, Snapshot};
 use sonarwall::perf::{ping_in, scan_pings};
+
+/// Walls without their ids: ids depend on which extractions ran, geometry must not.
+fn geometry(s: &Snapshot) -> (Vec<Wall>, Option<Target>) {
+    let walls = s
+        .walls
+        .iter()
+        .map(|w| Wall { id: 0, ..w.clone() })
+        .collect();
+    (walls, s.target.map(|t| Target { id: 0, ..t }))
+}
 
 fn same_result(a: &Snapshot, b: &Snapshot) {
     assert_eq!(a.points.len(), b.points.len());
@@ -14,8 +25,7 @@ fn same_result(a: &Snapshot, b: &Snapshot) {
     assert!(a.fits == b.fits, "fits differ");
     assert_eq!(a.clusters, b.clusters);
     assert_eq!(a.fit_cluster, b.fit_cluster);
-    assert_eq!(a.walls, b.walls);
-    assert_eq!(a.target, b.target);
+    assert_eq!(geometry(a), geometry(b));
 }
 
 #[test]
@@ -26,14 +36,11 @@ fn incremental_fits_equal_a_full_refit_at_every_ping() {
     let mut full = Vec::new();
     for (i, (p, h)) in pings.iter().chain(pings.iter()).enumerate() {
         let s = e.push(&ping_in(p, *h)).expect("ping").clone();
-        let mut pts: Vec<Option<PolarPoint>> = vec![None; s.n_slots];
-        for w in &s.points {
-            pts[w.slot] = Some(PolarPoint::from_range_bearing(w.range_m, w.bearing_deg));
-        }
         fit_windows(
-            &pts,
+            e.point_sequence(),
             &e.params().fit,
             &e.params().outlier,
+            e.step_deg(),
             &mut scratch,
             &mut full,
         );
@@ -62,7 +69,8 @@ fn set_params_equals_a_fresh_engine() {
     let pings = scan_pings(200, 300);
     let mut p2 = Params::default();
     p2.fit.method = FitMethod::Xy;
-    p2.fit.window = 9;
+    p2.fit.window_points = 9;
+    p2.fit.window_deg = 20.0;
     p2.filter.threshold = 60;
     p2.cluster.radius_growth = 1.25;
     let mut a = Engine::new(Params::default()).expect("params");

@@ -80,6 +80,11 @@ proptest! {
         pick in 0u8..3,
         age in prop::option::of(0.1f64..10.0),
         steps in prop::option::of(0.05f64..10.0),
+        wdeg in 0.0f64..30.0,
+        gap in 1.0f64..6.0,
+        ringing in any::<bool>(),
+        merge in any::<bool>(),
+        margin_m in 0.0f64..1.0,
     ) {
         let mut p = Params::default();
         p.filter.threshold = threshold;
@@ -87,10 +92,15 @@ proptest! {
         p.filter.threshold_margin = margin;
         p.filter.run_length = run_length;
         p.filter.pick = [WallPick::Paper, WallPick::LeadingEdge, WallPick::Peak][pick as usize];
-        p.fit.window = window;
+        p.fit.window_points = window;
+        p.fit.window_deg = wdeg;
+        p.fit.gap_factor = gap;
         p.fit.min_points = 2 + ((window - 2) as f64 * min_frac) as usize;
         p.fit.method = if xy { FitMethod::Xy } else { FitMethod::Polar };
-        p.buffer.slot_deg = slot;
+        p.buffer.step_deg = slot;
+        p.filter.skip_ringing = ringing;
+        p.merge.enabled = merge;
+        p.target.switch_margin_m = margin_m;
         p.buffer.max_age_s = age;
         p.cluster.start_radius = radius;
         p.cluster.radius_growth = growth;
@@ -107,9 +117,16 @@ proptest! {
                 step_deg: steps,
             }).expect("finite");
             prop_assert!(s.walls.len() <= s.clusters.len());
+            let mut ids: Vec<u64> = s.walls.iter().map(|w| w.id).collect();
+            ids.sort_unstable();
+            ids.dedup();
+            prop_assert_eq!(ids.len(), s.walls.len(), "wall ids are unique");
             for w in &s.walls {
                 prop_assert!(w.line.rho_m >= 0.0 && (0.0..360.0).contains(&w.line.alpha_deg));
+                prop_assert!(w.id > 0 && !w.segments.is_empty());
+                prop_assert_eq!(w.segments.iter().map(|g| g.points).sum::<usize>(), w.points);
             }
+            prop_assert!(s.points.windows(2).all(|p| p[0].bearing_deg <= p[1].bearing_deg));
         }
         p.filter.threshold = p.filter.threshold.wrapping_add(1);
         engine.set_params(p).expect("valid");

@@ -7,7 +7,7 @@ use std::path::Path;
 use super::sweep_image::SweepImage;
 use crate::engine::angle::wrap360;
 use crate::engine::wall_filter;
-use crate::engine::{Engine, Params, PingIn, Snapshot};
+use crate::engine::{Engine, Params, Snapshot};
 use crate::source::file::{self, ReadOptions, ReadStats};
 use crate::source::replay::Timeline;
 use crate::source::sim::wire::{WireSimulator, load_scene};
@@ -51,11 +51,11 @@ pub struct SourceInfo {
     pub stats: ReadStats,
 }
 
-/// The A-scan of one slot: its profile, Algorithm 1's threshold along it and the wall bin.
+/// The A-scan of one ping: its profile, Algorithm 1's threshold along it and the wall bin.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AScan {
-    /// Slot index.
-    pub slot: usize,
+    /// Running number of the ping.
+    pub ping: u64,
     /// Global bearing (deg).
     pub bearing_deg: f64,
     /// Range of one bin (m).
@@ -244,7 +244,7 @@ impl Session {
                 }
             }
             let offset = self.engine.params().buffer.mount_offset_deg;
-            let width = self.engine.snapshot().slot_deg.max(0.05);
+            let width = self.engine.snapshot().step_deg.max(0.05);
             for &i in &painted {
                 let p = self.timeline.ping_in(i);
                 let bearing = wrap360(p.heading_deg + p.head_angle_deg + offset);
@@ -390,13 +390,13 @@ impl Session {
         )
     }
 
-    /// The A-scan of the slot nearest a global bearing.
+    /// The A-scan of the buffered ping nearest a global bearing.
     pub fn a_scan(&self, bearing_deg: f64) -> Option<AScan> {
         if self.following_live() {
             return self.a_scan_from_timeline(bearing_deg);
         }
         let buf = self.engine.buffer();
-        let k = buf.slot_of(bearing_deg);
+        let k = buf.nearest(bearing_deg)?;
         let s = buf.get(k)?;
         let mut threshold = Vec::new();
         let hit = wall_filter::detect_with_trace(
@@ -406,7 +406,7 @@ impl Session {
             &mut threshold,
         );
         Some(AScan {
-            slot: k,
+            ping: s.ping,
             bearing_deg: s.bearing_deg,
             bin_length_m: s.bin_length_m,
             intensities: s.intensities.clone(),
@@ -420,16 +420,12 @@ impl Session {
     fn a_scan_from_timeline(&self, bearing_deg: f64) -> Option<AScan> {
         let last = self.len().checked_sub(1)?;
         let offset = self.engine.params().buffer.mount_offset_deg;
-        let probe = self.timeline.ping_in(last);
-        // The slot of that global bearing: heading + head angle + offset = bearing.
-        let want = self.engine.slot_for(&PingIn {
-            heading_deg: bearing_deg - offset,
-            head_angle_deg: 0.0,
-            ..probe
-        });
-        let i = (last.saturating_sub(20_000)..=last)
-            .rev()
-            .find(|&i| self.engine.slot_for(&self.timeline.ping_in(i)) == want)?;
+        // The newest ping within half a step of that global bearing.
+        let half = 0.5 * self.engine.step_deg();
+        let i = (last.saturating_sub(20_000)..=last).rev().find(|&i| {
+            let b = self.engine.bearing_of(&self.timeline.ping_in(i));
+            crate::engine::angle::bearing_diff(b, bearing_deg) <= half
+        })?;
         let p = self.timeline.ping_in(i);
         let mut threshold = Vec::new();
         let hit = wall_filter::detect_with_trace(
@@ -439,7 +435,7 @@ impl Session {
             &mut threshold,
         );
         Some(AScan {
-            slot: want,
+            ping: i as u64,
             bearing_deg: wrap360(p.heading_deg + p.head_angle_deg + offset),
             bin_length_m: p.bin_length_m,
             intensities: p.intensities.to_vec(),
@@ -580,8 +576,8 @@ impl Session {
         );
         let width = p
             .step_deg
-            .unwrap_or(self.engine.snapshot().slot_deg)
-            .max(self.engine.snapshot().slot_deg);
+            .unwrap_or(self.engine.snapshot().step_deg)
+            .max(self.engine.snapshot().step_deg);
         self.image
             .paint(bearing, width, p.bin_length_m, p.intensities);
         self.index = Some(i);
@@ -607,10 +603,8 @@ impl Session {
         let range = self.image.range_m;
         self.image.clear(range);
         let buf = self.engine.buffer();
-        let width = self.engine.snapshot().slot_deg;
-        let mut slots: Vec<_> = buf.occupied().filter_map(|k| buf.get(k)).collect();
-        slots.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
-        for s in slots {
+        let width = self.engine.snapshot().step_deg;
+        for s in buf.in_time_order() {
             self.image
                 .paint(s.bearing_deg, width, s.bin_length_m, &s.intensities);
         }
@@ -640,7 +634,7 @@ mod tests {
         assert!(!s.snapshot().walls.is_empty());
         s.command(Command::StepRevolution(-1));
         assert!(s.index().is_some_and(|j| j < s.len() - 1));
-        let a = s.a_scan(90.0).expect("a slot to the east");
+        let a = s.a_scan(90.0).expect("a ping to the east");
         assert_eq!(a.intensities.len(), a.threshold.len());
     }
 }

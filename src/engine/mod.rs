@@ -1,13 +1,15 @@
 //! Pure wall extraction after Simpson (2012), sections 2–7: no I/O, no threads, no UI.
 //!
-//! Stages, each its own module: [`wall_filter`] (Algorithm 1), [`scan_buffer`] (global-bearing
-//! slots, Figure 6), [`window_fit`] with [`line_fit`] (Algorithm 2, eqs. 3–4), [`outlier`]
-//! (eq. 2 check), [`clustering`] (Algorithm 3, eqs. 5–6), [`refit`] and [`target`]. The
+//! Stages, each its own module: [`wall_filter`] (Algorithm 1), [`scan_buffer`] (pings at their
+//! exact global bearings, Figure 6), [`window_fit`] with [`line_fit`] (Algorithm 2, eqs. 3–4,
+//! windows by angle), [`outlier`] (eq. 2 check), [`clustering`] (Algorithm 3, eqs. 5–6),
+//! [`refit`], [`merge`] (one line, one wall), [`track`] (wall ids) and [`target`]. The
 //! [`Engine`] strings them together and publishes a [`Snapshot`].
 
 pub mod angle;
 pub mod clustering;
 pub mod line_fit;
+pub mod merge;
 pub mod outlier;
 pub mod params;
 pub mod pipeline;
@@ -16,6 +18,7 @@ pub mod refit;
 pub mod scan_buffer;
 pub mod snapshot;
 pub mod target;
+pub mod track;
 pub mod wall_filter;
 pub mod window_fit;
 

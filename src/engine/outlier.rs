@@ -11,15 +11,15 @@ use super::params::OutlierParams;
 pub enum RejectReason {
     /// A beam meets the line too obliquely for eq. 2 to predict a point.
     Grazing {
-        /// Slot of the offending point.
-        slot: usize,
+        /// Buffer entry of the offending point.
+        entry: usize,
         /// Angle between beam and line normal (deg).
         incidence_deg: f64,
     },
     /// One point lies too far from its predicted point.
     PointError {
-        /// Slot of the worst point.
-        slot: usize,
+        /// Buffer entry of the worst point.
+        entry: usize,
         /// Its error (m).
         error_m: f64,
     },
@@ -30,8 +30,8 @@ pub enum RejectReason {
     },
     /// One point carries too large a share of the squared error.
     ErrorShare {
-        /// Slot of the worst point.
-        slot: usize,
+        /// Buffer entry of the worst point.
+        entry: usize,
         /// Its share of the total squared error (0–1).
         share: f64,
     },
@@ -48,12 +48,12 @@ pub struct Assessment {
     pub max_error_m: f64,
 }
 
-/// Applies the paper's rule to a fitted line and the points it was fitted to; `slots[i]` is the
-/// slot of `points[i]`, used only to name the culprit.
+/// Applies the paper's rule to a fitted line and the points it was fitted to; `entries[i]` is the buffer entry of
+/// `points[i]`, used only to name the culprit.
 pub fn assess(
     line: &Line,
     points: &[PolarPoint],
-    slots: &[usize],
+    entries: &[usize],
     p: &OutlierParams,
 ) -> Assessment {
     let min_cos = p.max_incidence_deg.to_radians().cos();
@@ -71,7 +71,7 @@ pub fn assess(
             let inc = cos_inc.clamp(-1.0, 1.0).acos();
             return Assessment {
                 rejected: Some(RejectReason::Grazing {
-                    slot: slots.get(i).copied().unwrap_or(i),
+                    entry: entries.get(i).copied().unwrap_or(i),
                     incidence_deg: inc.to_degrees(),
                 }),
                 mse_m2: f64::INFINITY,
@@ -89,10 +89,10 @@ pub fn assess(
     }
     let n = points.len().max(1) as f64;
     let mse = sum_sq / n;
-    let slot = slots.get(worst).copied().unwrap_or(worst);
+    let entry = entries.get(worst).copied().unwrap_or(worst);
     let rejected = if worst_err > p.max_point_error_m {
         Some(RejectReason::PointError {
-            slot,
+            entry,
             error_m: worst_err,
         })
     } else if mse > p.max_mse_m2 {
@@ -101,7 +101,7 @@ pub fn assess(
         match p.max_error_share {
             Some(limit) if mse > p.max_mse_m2 / 4.0 && worst_err * worst_err / sum_sq > limit => {
                 Some(RejectReason::ErrorShare {
-                    slot,
+                    entry,
                     share: worst_err * worst_err / sum_sq,
                 })
             }
@@ -146,7 +146,7 @@ mod tests {
             rho_m: 2.0,
             alpha_deg: 0.0,
         };
-        // Hand values: errors 0, 0.3, 0 → PointError 0.3 at slot 11.
+        // Hand values: errors 0, 0.3, 0 → PointError 0.3 at entry 11.
         let a = assess(
             &line,
             &pts(&[2.0, 1.7, 2.0], &[0.0, 0.0, 0.0]),
@@ -154,8 +154,8 @@ mod tests {
             &OutlierParams::default(),
         );
         match a.rejected {
-            Some(RejectReason::PointError { slot, error_m }) => {
-                assert_eq!(slot, 11);
+            Some(RejectReason::PointError { entry, error_m }) => {
+                assert_eq!(entry, 11);
                 assert!((error_m - 0.3).abs() < 1e-12);
             }
             other => panic!("expected PointError, got {other:?}"),
@@ -198,7 +198,7 @@ mod tests {
         );
         assert!(matches!(
             a.rejected,
-            Some(RejectReason::Grazing { slot: 7, .. })
+            Some(RejectReason::Grazing { entry: 7, .. })
         ));
     }
 
@@ -218,7 +218,7 @@ mod tests {
         };
         assert!(matches!(
             assess(&line, &points, &[0, 1, 2, 3], &p1).rejected,
-            Some(RejectReason::ErrorShare { slot: 3, .. })
+            Some(RejectReason::ErrorShare { entry: 3, .. })
         ));
     }
 }

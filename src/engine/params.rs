@@ -56,6 +56,9 @@ pub struct FilterParams {
     pub max_range_m: Option<f64>,
     /// Which bin of the run becomes the wall point (default `peak`; the paper's is `paper`).
     pub pick: WallPick,
+    /// Skip near-field ringing: a bright run that starts at the first bin considered and
+    /// decays is not a wall (default on; the paper has no such rule).
+    pub skip_ringing: bool,
 }
 
 impl Default for FilterParams {
@@ -70,18 +73,24 @@ impl Default for FilterParams {
             // Deviation from the paper (README, "Defaults"): the echo's peak is an unbiased range
             // estimate, the third bright bin is biased outwards by about half the echo width.
             pick: WallPick::Peak,
+            // Deviation from the paper (README, "Defaults"): on the real V4LOG the ringing
+            // reaches past the 0.3 m gate and becomes a wall at ρ ≈ 0.15 m.
+            skip_ringing: true,
         }
     }
 }
 
-/// Stage 2: the scan buffer of one wall point per global bearing.
+/// Stage 2: the scan buffer of pings at their exact global bearings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct BufferParams {
-    /// Angular width of one slot (deg); unset means the sonar's own step, as each ping reports it.
-    pub slot_deg: Option<f64>,
-    /// Slot width used when neither `slot_deg` nor the sonar gives one (deg): 32/6400 of a circle.
-    pub fallback_slot_deg: f64,
+    /// The head's step between pings (deg); unset means the step each ping reports, or the
+    /// change of head angle between pings. It scales the replacement tolerance and gap limit.
+    #[serde(alias = "slot_deg")]
+    pub step_deg: Option<f64>,
+    /// Step used when neither `step_deg`, the sonar nor the head angles give one (deg).
+    #[serde(alias = "fallback_slot_deg")]
+    pub fallback_step_deg: f64,
     /// Points older than this, relative to the newest ping, are dropped, when set (s).
     pub max_age_s: Option<f64>,
     /// Added to heading + head angle to form the global bearing: the sonar's mounting yaw (deg).
@@ -91,32 +100,48 @@ pub struct BufferParams {
 impl Default for BufferParams {
     fn default() -> Self {
         Self {
-            slot_deg: None,
-            fallback_slot_deg: 1.8,
+            step_deg: None,
+            fallback_step_deg: 1.8,
             max_age_s: None,
             mount_offset_deg: 0.0,
         }
     }
 }
 
-/// Stage 3: the small-window line fits.
+/// Stage 3: the small-window line fits. A window is centred on a wall point and gathers its
+/// nearest neighbours in bearing: at least `window_points` of them (the paper's WindowSize of
+/// consecutive readings), and every point within ±`window_deg`/2, never further than
+/// ±`max_window_deg`/2 and never across a gap.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct FitParams {
     /// Line fit used for windows and for the cluster refits.
     pub method: FitMethod,
-    /// Number of consecutive slots in a window, centred on its slot (slots).
-    pub window: usize,
-    /// Fewest wall points a window must hold to be fitted (points, at least 2).
+    /// Points a window gathers, nearest in bearing first (points).
+    #[serde(alias = "window")]
+    pub window_points: usize,
+    /// A window also takes every point within this angular width, centred (deg); 0 = count only.
+    pub window_deg: f64,
+    /// A window never reaches further than this angular width, centred (deg).
+    pub max_window_deg: f64,
+    /// Fewest wall points for a fit when a gap or `max_window_deg` cuts a window short.
     pub min_points: usize,
+    /// Two neighbouring points farther apart than this many times the beam's advance per ping
+    /// (or the step, if larger) are separated by a gap (×).
+    pub gap_factor: f64,
 }
 
 impl Default for FitParams {
     fn default() -> Self {
         Self {
             method: FitMethod::Polar,
-            window: 7,
+            window_points: 7,
+            // README, "Windows by angle": 12° holds the paper's 7 points at 1.8° steps and
+            // averages over the same arc at finer steps, where 7 points span only 1.6°.
+            window_deg: 12.0,
+            max_window_deg: 30.0,
             min_points: 5,
+            gap_factor: 2.5,
         }
     }
 }
@@ -219,6 +244,52 @@ impl Default for RefitParams {
     }
 }
 
+/// Stage 6b: merging refitted walls that are one line.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MergeParams {
+    /// Merge walls that are the same line (off = the paper: one wall per cluster).
+    pub enabled: bool,
+    /// Two walls are one line when their normals differ by at most this (deg) …
+    pub max_alpha_deg: f64,
+    /// … and every segment end of each lies within this of the other's line (m).
+    pub max_distance_m: f64,
+}
+
+impl Default for MergeParams {
+    fn default() -> Self {
+        Self {
+            // Deviation from the paper (README, "Defaults"): one line may fall into several
+            // clusters, which become duplicate walls.
+            enabled: true,
+            max_alpha_deg: 4.0,
+            max_distance_m: 0.12,
+        }
+    }
+}
+
+/// Wall identity from one extraction to the next.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrackParams {
+    /// A wall keeps the id of a wall of the last extraction within this ρ distance (m) …
+    pub max_rho_m: f64,
+    /// … and this α difference (deg).
+    pub max_alpha_deg: f64,
+    /// A wall not seen for this long loses its id (s).
+    pub keep_s: f64,
+}
+
+impl Default for TrackParams {
+    fn default() -> Self {
+        Self {
+            max_rho_m: 0.4,
+            max_alpha_deg: 8.0,
+            keep_s: 20.0,
+        }
+    }
+}
+
 /// Stage 7: choosing the wall the controller follows.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -227,6 +298,9 @@ pub struct TargetParams {
     pub sector_min_deg: f64,
     /// Sector end; a sector with min > max wraps through astern.
     pub sector_max_deg: f64,
+    /// Hysteresis: the current target stays the target while its ρ is within this of the
+    /// nearest wall's (m); 0 = the paper's rule, always the nearest.
+    pub switch_margin_m: f64,
 }
 
 impl Default for TargetParams {
@@ -234,6 +308,7 @@ impl Default for TargetParams {
         Self {
             sector_min_deg: 0.0,
             sector_max_deg: 90.0,
+            switch_margin_m: 0.0,
         }
     }
 }
@@ -254,6 +329,10 @@ pub struct Params {
     pub cluster: ClusterParams,
     /// Cluster refits.
     pub refit: RefitParams,
+    /// Merging walls that are one line.
+    pub merge: MergeParams,
+    /// Wall ids.
+    pub track: TrackParams,
     /// Target selection.
     pub target: TargetParams,
 }
@@ -272,12 +351,16 @@ impl std::error::Error for ParamsError {}
 
 impl Params {
     /// The paper's values taken literally: every number the paper states, and this crate's
-    /// defaults where the paper states none (window size and outlier limits).
+    /// defaults where the paper states none (window size and outlier limits). Windows are the
+    /// paper's "consecutive readings": a count, no angular width; no ringing rule, no merging.
     pub fn paper() -> Self {
         let mut p = Self::default();
         p.filter.pick = WallPick::Paper;
+        p.filter.skip_ringing = false;
+        p.fit.window_deg = 0.0;
         p.refit.trim_m = None;
         p.cluster.method = ClusterMethod::Growing;
+        p.merge.enabled = false;
         p
     }
 
@@ -311,13 +394,13 @@ impl Params {
         {
             return bad("filter.max_range_m", "must be a positive number of metres");
         }
-        if let Some(s) = self.buffer.slot_deg
+        if let Some(s) = self.buffer.step_deg
             && !(finite_pos(s) && s <= 90.0)
         {
-            return bad("buffer.slot_deg", "must be in (0, 90] degrees");
+            return bad("buffer.step_deg", "must be in (0, 90] degrees");
         }
-        if !(finite_pos(self.buffer.fallback_slot_deg) && self.buffer.fallback_slot_deg <= 90.0) {
-            return bad("buffer.fallback_slot_deg", "must be in (0, 90] degrees");
+        if !(finite_pos(self.buffer.fallback_step_deg) && self.buffer.fallback_step_deg <= 90.0) {
+            return bad("buffer.fallback_step_deg", "must be in (0, 90] degrees");
         }
         if let Some(a) = self.buffer.max_age_s
             && !finite_pos(a)
@@ -327,11 +410,24 @@ impl Params {
         if !self.buffer.mount_offset_deg.is_finite() {
             return bad("buffer.mount_offset_deg", "must be a finite angle");
         }
-        if self.fit.window < 2 {
-            return bad("fit.window", "must be at least 2 slots");
+        let f = &self.fit;
+        if !(2..=10_000).contains(&f.window_points) {
+            return bad("fit.window_points", "must be between 2 and 10000 points");
         }
-        if self.fit.min_points < 2 || self.fit.min_points > self.fit.window {
-            return bad("fit.min_points", "must be between 2 and fit.window");
+        if f.min_points < 2 || f.min_points > f.window_points {
+            return bad("fit.min_points", "must be between 2 and fit.window_points");
+        }
+        if !(f.max_window_deg.is_finite() && f.max_window_deg > 0.0 && f.max_window_deg <= 180.0) {
+            return bad("fit.max_window_deg", "must be in (0, 180] degrees");
+        }
+        if !(f.window_deg.is_finite() && f.window_deg >= 0.0 && f.window_deg <= f.max_window_deg) {
+            return bad(
+                "fit.window_deg",
+                "must be in [0, fit.max_window_deg] degrees",
+            );
+        }
+        if !(f.gap_factor.is_finite() && f.gap_factor >= 1.0 && f.gap_factor <= 100.0) {
+            return bad("fit.gap_factor", "must be in [1, 100]");
         }
         if !finite_pos(self.outlier.max_point_error_m) {
             return bad(
@@ -391,6 +487,32 @@ impl Params {
         {
             return bad("refit.trim_m", "must be a positive number of metres");
         }
+        let m = &self.merge;
+        if !(m.max_alpha_deg.is_finite() && m.max_alpha_deg >= 0.0 && m.max_alpha_deg <= 90.0) {
+            return bad("merge.max_alpha_deg", "must be in [0, 90] degrees");
+        }
+        if !(m.max_distance_m.is_finite() && m.max_distance_m >= 0.0) {
+            return bad(
+                "merge.max_distance_m",
+                "must be a non-negative number of metres",
+            );
+        }
+        let t = &self.track;
+        if !finite_pos(t.max_rho_m) {
+            return bad("track.max_rho_m", "must be a positive number of metres");
+        }
+        if !(finite_pos(t.max_alpha_deg) && t.max_alpha_deg <= 180.0) {
+            return bad("track.max_alpha_deg", "must be in (0, 180] degrees");
+        }
+        if !(t.keep_s.is_finite() && t.keep_s >= 0.0) {
+            return bad("track.keep_s", "must be a non-negative number of seconds");
+        }
+        if !(self.target.switch_margin_m.is_finite() && self.target.switch_margin_m >= 0.0) {
+            return bad(
+                "target.switch_margin_m",
+                "must be a non-negative number of metres",
+            );
+        }
         for (key, v) in [
             ("target.sector_min_deg", self.target.sector_min_deg),
             ("target.sector_max_deg", self.target.sector_max_deg),
@@ -421,6 +543,9 @@ mod tests {
         assert_eq!(p.cluster.stop_ratio, 0.25);
         assert_eq!(p.cluster.method, ClusterMethod::Growing);
         assert_eq!(p.refit.trim_m, None);
+        assert!(!p.filter.skip_ringing && !p.merge.enabled);
+        assert_eq!(p.fit.window_deg, 0.0, "windows of consecutive readings");
+        assert_eq!(p.target.switch_margin_m, 0.0);
         assert_eq!(
             (p.target.sector_min_deg, p.target.sector_max_deg),
             (0.0, 90.0)
@@ -434,14 +559,17 @@ mod tests {
         p.filter.max_range_m = Some(12.5);
         let back = Params::from_toml(&p.to_toml()).expect("round trip");
         assert_eq!(back, p);
-        let partial = Params::from_toml("[fit]\nwindow = 9\n").expect("partial");
-        assert_eq!(partial.fit.window, 9);
+        let partial = Params::from_toml("[fit]\nwindow_points = 9\n").expect("partial");
+        assert_eq!(partial.fit.window_points, 9);
+        // Files written before windows were angular still load.
+        let old = Params::from_toml("[buffer]\nslot_deg = 0.9\n").expect("alias");
+        assert_eq!(old.buffer.step_deg, Some(0.9));
         assert_eq!(partial.filter, FilterParams::default());
     }
 
     #[test]
     fn bad_values_name_their_key() {
-        let e = Params::from_toml("[fit]\nwindow = 9\nmin_points = 12\n").unwrap_err();
+        let e = Params::from_toml("[fit]\nwindow_points = 9\nmin_points = 12\n").unwrap_err();
         assert!(e.0.starts_with("fit.min_points"), "{e}");
         let e = Params::from_toml("[fit]\nwindoww = 9\n").unwrap_err();
         assert!(e.0.contains("windoww"), "{e}");

@@ -1,19 +1,24 @@
-//! The `Engine`: takes pings one at a time, keeps the scan buffer, and runs stages 1–7 into a
+//! The `Engine`: takes pings one at a time, keeps the scan buffer, and runs the stages into a
 //! `Snapshot`. Deterministic: the same pings and parameters give the same snapshot (timings
-//! aside), whatever happened before a `reset`.
+//! aside), whatever happened before a `reset`. Geometry (points, fits, clusters, walls, target
+//! with `switch_margin_m = 0`) depends only on the buffered pings and the parameters, so
+//! extracting once per scan gives what extracting after every ping gives at that ping; wall ids
+//! depend on which extractions ran (they are matched from one extraction to the next).
 
 use std::time::{Duration, Instant};
 
-use super::angle::wrap360;
+use super::angle::{wrap180, wrap360};
 use super::clustering::{self, ClusterScratch};
 use super::line_fit::{Line, PolarPoint};
+use super::merge;
 use super::params::{Params, ParamsError};
-use super::refit::{self, RefitScratch};
-use super::scan_buffer::{ScanBuffer, SlotPing};
+use super::refit::{self, RefitScratch, SegmentRule};
+use super::scan_buffer::{self, Coverage, Look, ScanBuffer};
 use super::snapshot::{Snapshot, StageTimings, WallPoint};
 use super::target;
+use super::track::WallTracker;
 use super::wall_filter::{self, WallHit};
-use super::window_fit::{self, FitScratch, WindowFit};
+use super::window_fit::{self, FitScratch, SeqPoint, WindowFit};
 
 /// One ping as the engine needs it; sources convert their device messages into this.
 #[derive(Debug, Clone, Copy)]
@@ -39,24 +44,42 @@ pub enum PingRejected {
     NotFinite,
 }
 
+/// A usable step: finite, positive, at most 90°.
+fn valid_step(s: f64) -> Option<f64> {
+    (s.is_finite() && s > 0.0 && s <= 90.0).then_some(s)
+}
+
+/// The step a head angle change suggests (deg), when it looks like one step.
+fn step_from_heads(prev: f64, next: f64) -> Option<f64> {
+    let d = wrap180(next - prev).abs();
+    (d > 1e-6 && d <= 10.0).then_some(d)
+}
+
 /// The wall-extraction pipeline with its scan buffer.
 #[derive(Debug, Clone)]
 pub struct Engine {
     params: Params,
-    /// Slot width the buffer was built for, before rounding to divide the circle.
-    requested_slot_deg: f64,
-    sonar_step_deg: Option<f64>,
     buffer: ScanBuffer,
-    hits: Vec<Option<WallHit>>,
-    slot_points: Vec<Option<PolarPoint>>,
-    /// Window fit per centre slot, valid except where `dirty` says a point nearby changed.
-    fit_cache: Vec<Option<WindowFit>>,
-    dirty: Vec<bool>,
-    /// Slots whose wall point changed before the latest refresh (the last `dirty`).
-    touched: Vec<bool>,
+    /// The step the last ping reported.
+    reported_step: Option<f64>,
+    /// The step the last two head angles suggest.
+    estimated_step: Option<f64>,
+    last_head: Option<f64>,
+    /// The step the cached fits were computed with.
+    fitted_step: f64,
+    /// Algorithm 1's result and the wall point, per buffer entry.
+    hits: Vec<Option<(WallHit, PolarPoint)>>,
+    /// Bearings where a wall point appeared or vanished since the last refresh.
+    changed: Vec<f64>,
     all_dirty: bool,
-    /// Walls of the latest refresh with the member fits they were refitted from.
-    refit_cache: Vec<(Vec<WindowFit>, super::refit::Wall)>,
+    /// Window fit per centre entry, valid except near `changed`.
+    fit_cache: Vec<Option<WindowFit>>,
+    seq: Vec<SeqPoint>,
+    /// Sequence position of each snapshot fit's centre.
+    fit_pos: Vec<usize>,
+    dirty: Vec<bool>,
+    removed: Vec<(usize, f64)>,
+    tracker: WallTracker,
     /// Filter time spent since the last refresh.
     pending_filter: Duration,
     snapshot: Snapshot,
@@ -66,41 +89,45 @@ pub struct Engine {
     accepted: Vec<usize>,
     lines: Vec<Line>,
     labels: Vec<Option<usize>>,
-    emptied: Vec<usize>,
+    union: Vec<usize>,
 }
 
 impl Engine {
     /// An engine with an empty scan buffer.
     pub fn new(params: Params) -> Result<Self, ParamsError> {
         params.validate()?;
-        let slot = params
+        let step = params
             .buffer
-            .slot_deg
-            .unwrap_or(params.buffer.fallback_slot_deg);
-        let mut e = Self {
+            .step_deg
+            .unwrap_or(params.buffer.fallback_step_deg);
+        let mut snapshot = Snapshot::default();
+        snapshot.step_deg = step;
+        Ok(Self {
             params,
-            requested_slot_deg: slot,
-            sonar_step_deg: None,
-            buffer: ScanBuffer::new(slot),
+            buffer: ScanBuffer::new(),
+            reported_step: None,
+            estimated_step: None,
+            last_head: None,
+            fitted_step: step,
             hits: Vec::new(),
-            slot_points: Vec::new(),
-            fit_cache: Vec::new(),
-            dirty: Vec::new(),
-            touched: Vec::new(),
+            changed: Vec::new(),
             all_dirty: true,
-            refit_cache: Vec::new(),
+            fit_cache: Vec::new(),
+            seq: Vec::new(),
+            fit_pos: Vec::new(),
+            dirty: Vec::new(),
+            removed: Vec::new(),
+            tracker: WallTracker::new(),
             pending_filter: Duration::ZERO,
-            snapshot: Snapshot::default(),
+            snapshot,
             fit_scratch: FitScratch::default(),
             cluster_scratch: ClusterScratch::default(),
             refit_scratch: RefitScratch::default(),
             accepted: Vec::new(),
             lines: Vec::new(),
             labels: Vec::new(),
-            emptied: Vec::new(),
-        };
-        e.size_slot_state();
-        Ok(e)
+            union: Vec::new(),
+        })
     }
 
     /// The parameters in force.
@@ -118,21 +145,40 @@ impl Engine {
         &self.buffer
     }
 
-    /// Forgets every ping, as after a seek or a new source.
+    /// The wall points of the latest refresh in bearing order, as windows saw them (with the
+    /// beam's advance per ping), for checking the incremental fits against a full refit.
+    pub fn point_sequence(&self) -> &[SeqPoint] {
+        &self.seq
+    }
+
+    /// The nominal step between pings in force (deg): the parameter, else what the sonar
+    /// reports, else what its head angles show, else the fallback.
+    pub fn step_deg(&self) -> f64 {
+        let b = &self.params.buffer;
+        b.step_deg
+            .or(self.reported_step)
+            .or(self.estimated_step)
+            .unwrap_or(b.fallback_step_deg)
+    }
+
+    /// The global bearing of a ping under the current mount offset (deg, [0, 360)).
+    pub fn bearing_of(&self, ping: &PingIn) -> f64 {
+        wrap360(ping.heading_deg + ping.head_angle_deg + self.params.buffer.mount_offset_deg)
+    }
+
+    /// Forgets every ping and every wall id, as after a seek or a new source.
     pub fn reset(&mut self) {
         self.buffer.clear();
-        self.sonar_step_deg = None;
-        let slot = self
-            .params
-            .buffer
-            .slot_deg
-            .unwrap_or(self.params.buffer.fallback_slot_deg);
-        if slot != self.requested_slot_deg {
-            self.buffer = ScanBuffer::new(slot);
-            self.requested_slot_deg = slot;
-        }
+        self.reported_step = None;
+        self.estimated_step = None;
+        self.last_head = None;
+        self.hits.clear();
+        self.fit_cache.clear();
+        self.changed.clear();
+        self.all_dirty = true;
+        self.tracker.reset();
         self.snapshot = Snapshot::default();
-        self.size_slot_state();
+        self.snapshot.step_deg = self.step_deg();
     }
 
     /// Takes in one ping and re-extracts the scan: [`Engine::insert`] then [`Engine::refresh`].
@@ -141,8 +187,8 @@ impl Engine {
         Ok(self.refresh())
     }
 
-    /// Takes in one ping without re-extracting: for loading a revolution at once after a seek,
-    /// where only the last ping's snapshot matters. Runs stages 1–2.
+    /// Takes in one ping without re-extracting (stages 1–2): for batch extraction once per scan
+    /// and for loading a scan at once after a seek.
     pub fn insert(&mut self, ping: &PingIn) -> Result<(), PingRejected> {
         let t0 = Instant::now();
         let finite = ping.time_s.is_finite()
@@ -153,37 +199,38 @@ impl Engine {
         if !finite {
             return Err(PingRejected::NotFinite);
         }
-        if let Some(step) = ping
-            .step_deg
-            .filter(|s| s.is_finite() && *s > 0.0 && *s <= 90.0)
+        if let Some(s) = ping.step_deg.and_then(valid_step) {
+            self.reported_step = Some(s);
+        }
+        if let Some(prev) = self.last_head
+            && let Some(s) = step_from_heads(prev, ping.head_angle_deg)
         {
-            self.sonar_step_deg = Some(step);
+            self.estimated_step = Some(s);
         }
-        let wanted = self.wanted_slot_deg();
-        if wanted != self.requested_slot_deg {
-            self.rebuild(wanted);
-        }
-        let b = &self.params.buffer;
-        let meta = SlotPing {
+        self.last_head = Some(ping.head_angle_deg);
+        let step = self.step_deg();
+        let look = Look {
             time_s: ping.time_s,
-            bearing_deg: wrap360(ping.heading_deg + ping.head_angle_deg + b.mount_offset_deg),
+            bearing_deg: self.bearing_of(ping),
             head_angle_deg: ping.head_angle_deg,
             heading_deg: ping.heading_deg,
             bin_length_m: ping.bin_length_m,
-            intensities: Vec::new(),
             ping: self.snapshot.pings,
         };
-        let k = self.buffer.insert(&meta);
-        self.buffer.set_intensities(k, ping.intensities);
-        self.refilter_slot(k);
+        let mut removed = std::mem::take(&mut self.removed);
+        removed.clear();
+        let id = self
+            .buffer
+            .insert(&look, ping.intensities, step, &mut removed);
         if let Some(age) = self.params.buffer.max_age_s {
-            let mut emptied = std::mem::take(&mut self.emptied);
-            self.buffer.expire(ping.time_s, age, &mut emptied);
-            for &e in &emptied {
-                self.refilter_slot(e);
-            }
-            self.emptied = emptied;
+            self.buffer.expire(ping.time_s, age, &mut removed);
         }
+        for &(r, _) in &removed {
+            self.forget(r);
+        }
+        self.removed = removed;
+        self.size_entry_state();
+        self.refilter(id);
         self.snapshot.pings += 1;
         self.snapshot.time_s = ping.time_s;
         self.snapshot.heading_deg = ping.heading_deg;
@@ -192,23 +239,44 @@ impl Engine {
         Ok(())
     }
 
-    /// The slot `ping` would land in if inserted now (the slot width it would bring included).
-    pub fn slot_for(&self, ping: &PingIn) -> usize {
+    /// Where a replay must start so that replaying pings `start..=last` leaves the buffer as
+    /// continuous play leaves it after `last` (the seek path): far enough back that the arcs
+    /// the later pings swept cover the whole circle, or the oldest ping still within
+    /// `buffer.max_age_s`, or 0. `ping(j)` gives ping j.
+    pub fn replay_start<'a>(&self, last: usize, ping: impl Fn(usize) -> PingIn<'a>) -> usize {
         let b = &self.params.buffer;
-        let step = ping
-            .step_deg
-            .filter(|s| s.is_finite() && *s > 0.0 && *s <= 90.0)
-            .or(self.sonar_step_deg);
-        let width = b.slot_deg.or(step).unwrap_or(b.fallback_slot_deg);
-        let n = super::scan_buffer::slot_count(width);
-        let w = 360.0 / n as f64;
-        let bearing = wrap360(ping.heading_deg + ping.head_angle_deg + b.mount_offset_deg);
-        ((bearing / w).round() as usize) % n
+        let step_of = |j: usize, prev: &PingIn| {
+            let p = ping(j);
+            b.step_deg
+                .or(p.step_deg.and_then(valid_step))
+                .or(step_from_heads(prev.head_angle_deg, p.head_angle_deg))
+                .unwrap_or(b.fallback_step_deg)
+        };
+        let t_last = ping(last).time_s;
+        let mut cov = Coverage::new();
+        let mut added = 0usize;
+        let mut j = last;
+        while j > 0 {
+            let (p, q) = (ping(j - 1), ping(j));
+            if b.max_age_s.is_some_and(|a| q.time_s < t_last - a) {
+                return j;
+            }
+            let (bp, bq) = (self.bearing_of(&p), self.bearing_of(&q));
+            if let Some(d) = scan_buffer::link(bp, p.time_s, bq, q.time_s, step_of(j, &p)) {
+                cov.add(bp, d);
+                added += 1;
+                if added % 16 == 0 && cov.complete() {
+                    return j - 1;
+                }
+            }
+            j -= 1;
+        }
+        0
     }
 
-    /// Rebuilds the scan from scratch out of `pings` (ping number, ping) in time order and
-    /// extracts once, as if `total` pings had been played: the seek path. Given the pings that
-    /// won each slot, the result equals playing every ping.
+    /// Rebuilds the scan from `pings` (ping number, ping) in time order and extracts once, as
+    /// if `total` pings had been played: the seek path, with the pings from
+    /// [`Engine::replay_start`] on.
     pub fn load_scan(&mut self, pings: &[(u64, PingIn)], total: u64) -> &Snapshot {
         self.reset();
         for (number, p) in pings {
@@ -220,25 +288,20 @@ impl Engine {
     }
 
     /// Replaces the parameters and re-extracts the buffered scan at once, re-running Algorithm 1
-    /// on every buffered profile when a filter or geometry setting changed. A new slot width or
-    /// mount offset re-bins the buffered pings; a ping that a newer one had already displaced
-    /// from its slot is not recovered, so the result can differ from a fresh run until the head
-    /// has swept once more.
+    /// on every buffered profile when a filter setting changed. A new mount offset re-inserts
+    /// the buffered pings at their new bearings, oldest first. Wall ids carry over.
     pub fn set_params(&mut self, params: Params) -> Result<&Snapshot, ParamsError> {
         params.validate()?;
         let refilter = params.filter != self.params.filter;
-        let regeometry = params.buffer.mount_offset_deg != self.params.buffer.mount_offset_deg;
-        let refit = params.fit != self.params.fit || params.outlier != self.params.outlier;
+        let regeometry = params.buffer != self.params.buffer;
         self.params = params;
         let t0 = Instant::now();
-        let wanted = self.wanted_slot_deg();
-        if wanted != self.requested_slot_deg || regeometry {
-            self.rebuild(wanted);
+        if regeometry {
+            self.rebuild();
         } else if refilter {
             self.refilter_all();
         }
-        self.all_dirty |= refit;
-        self.refit_cache.clear();
+        self.all_dirty = true;
         self.pending_filter += t0.elapsed();
         Ok(self.refresh())
     }
@@ -252,104 +315,183 @@ impl Engine {
         self.refresh()
     }
 
-    fn wanted_slot_deg(&self) -> f64 {
-        let b = &self.params.buffer;
-        b.slot_deg
-            .or(self.sonar_step_deg)
-            .unwrap_or(b.fallback_slot_deg)
+    /// Per-entry state sized to the buffer's ids.
+    fn size_entry_state(&mut self) {
+        let n = self.buffer.capacity();
+        if self.hits.len() < n {
+            self.hits.resize(n, None);
+            self.fit_cache.resize(n, None);
+        }
     }
 
-    /// Per-slot state sized to the buffer, all empty and due for fitting.
-    fn size_slot_state(&mut self) {
-        let n = self.buffer.len();
-        self.hits = vec![None; n];
-        self.slot_points = vec![None; n];
-        self.fit_cache = vec![None; n];
-        self.dirty = vec![false; n];
-        self.touched = vec![true; n];
-        self.all_dirty = true;
-        self.refit_cache.clear();
-        self.snapshot.slot_deg = self.buffer.slot_deg();
-        self.snapshot.n_slots = n;
+    /// An entry left the buffer.
+    fn forget(&mut self, id: usize) {
+        if let Some(Some((_, pt))) = self.hits.get(id) {
+            self.changed.push(wrap360(pt.bearing_rad.to_degrees()));
+        }
+        if let Some(h) = self.hits.get_mut(id) {
+            *h = None;
+        }
+        if let Some(f) = self.fit_cache.get_mut(id) {
+            *f = None;
+        }
     }
 
-    /// New slot width or mount offset: re-bins every ping at its recomputed bearing.
-    fn rebuild(&mut self, slot_deg: f64) {
+    /// New buffer geometry (mount offset or step): re-inserts the buffered pings in time order.
+    fn rebuild(&mut self) {
+        let old = std::mem::take(&mut self.buffer);
         let offset = self.params.buffer.mount_offset_deg;
-        self.buffer = self.buffer.rebinned_with(slot_deg, |p| {
-            wrap360(p.heading_deg + p.head_angle_deg + offset)
-        });
-        self.requested_slot_deg = slot_deg;
-        self.size_slot_state();
+        let pings = self.snapshot.pings;
+        let (reported, estimated) = (self.reported_step, self.estimated_step);
+        self.hits.clear();
+        self.fit_cache.clear();
+        self.changed.clear();
+        let step = self.step_deg();
+        let mut removed = Vec::new();
+        for p in old.in_time_order() {
+            let look = Look {
+                time_s: p.time_s,
+                bearing_deg: p.heading_deg + p.head_angle_deg + offset,
+                head_angle_deg: p.head_angle_deg,
+                heading_deg: p.heading_deg,
+                bin_length_m: p.bin_length_m,
+                ping: p.ping,
+            };
+            removed.clear();
+            self.buffer
+                .insert(&look, &p.intensities, step, &mut removed);
+            for &(r, _) in &removed {
+                self.forget(r);
+            }
+            self.size_entry_state();
+        }
+        self.snapshot.pings = pings;
+        self.reported_step = reported;
+        self.estimated_step = estimated;
         self.refilter_all();
     }
 
     fn refilter_all(&mut self) {
-        for k in 0..self.buffer.len() {
-            self.refilter_slot(k);
+        self.size_entry_state();
+        for k in 0..self.buffer.capacity() {
+            self.refilter(k);
         }
     }
 
-    /// Algorithm 1 on slot k's profile; marks the slot dirty when its wall point changed.
-    fn refilter_slot(&mut self, k: usize) {
-        let (hit, point) = match self.buffer.get(k) {
-            Some(s) => {
-                let hit = wall_filter::detect(&s.intensities, s.bin_length_m, &self.params.filter);
-                (
-                    hit,
-                    hit.map(|h| PolarPoint::from_range_bearing(h.range_m, s.bearing_deg)),
-                )
-            }
-            None => (None, None),
+    /// Algorithm 1 on entry k's profile; records where the wall point changed.
+    fn refilter(&mut self, k: usize) {
+        let new = self.buffer.get(k).and_then(|s| {
+            wall_filter::detect(&s.intensities, s.bin_length_m, &self.params.filter)
+                .map(|h| (h, PolarPoint::from_range_bearing(h.range_m, s.bearing_deg)))
+        });
+        let Some(slot) = self.hits.get_mut(k) else {
+            return;
         };
-        self.hits[k] = hit;
-        if self.slot_points[k] != point {
-            self.slot_points[k] = point;
-            self.dirty[k] = true;
+        if *slot != new {
+            if let Some((_, p)) = slot.as_ref().or(new.as_ref()) {
+                self.changed.push(wrap360(p.bearing_rad.to_degrees()));
+            }
+            *slot = new;
         }
     }
 
-    /// Refits the windows whose slots changed since the last refresh (all after a parameter
-    /// change). Each window depends only on its own slots, so this equals a full refit.
+    /// The wall points in bearing order, as windows see them.
+    fn collect_points(&mut self) {
+        let snap = &mut self.snapshot;
+        snap.points.clear();
+        self.seq.clear();
+        snap.buffered = self.buffer.len();
+        for &id in self.buffer.ordered() {
+            let (Some(Some((h, pt))), Some(s)) = (self.hits.get(id), self.buffer.get(id)) else {
+                continue;
+            };
+            self.seq.push(SeqPoint {
+                entry: id,
+                bearing_deg: s.bearing_deg,
+                spacing_deg: s.spacing_deg,
+                point: *pt,
+            });
+            snap.points.push(WallPoint {
+                entry: id,
+                bearing_deg: s.bearing_deg,
+                range_m: h.range_m,
+                north: pt.north,
+                east: pt.east,
+                bin: h.bin,
+                intensity: h.intensity,
+                time_s: s.time_s,
+                ping: s.ping,
+            });
+        }
+    }
+
+    /// Marks every sequence position within `reach` degrees of a changed bearing.
+    fn mark_dirty(&mut self, reach: f64) -> usize {
+        let n = self.seq.len();
+        self.dirty.clear();
+        self.dirty.resize(n, false);
+        if n == 0 {
+            return 0;
+        }
+        let mut count = 0;
+        for &x in &self.changed {
+            let lo = x - reach;
+            let start = self.seq.partition_point(|p| p.bearing_deg < wrap360(lo));
+            for i in 0..n {
+                let k = (start + i) % n;
+                let d = wrap360(self.seq[k].bearing_deg - lo);
+                if d > 2.0 * reach + 1e-9 {
+                    break;
+                }
+                if !self.dirty[k] {
+                    self.dirty[k] = true;
+                    count += 1;
+                }
+            }
+        }
+        count
+    }
+
+    /// Refits the windows that a change of points can have reached since the last refresh
+    /// (all after a parameter or step change). Each window depends only on the points within
+    /// [`window_fit::reach_deg`] of its centre, so this equals a full refit.
     fn update_fits(&mut self) {
-        let n = self.buffer.len();
+        let step = self.step_deg();
+        if step != self.fitted_step {
+            self.all_dirty = true;
+            self.fitted_step = step;
+        }
         let p = &self.params;
-        if self.all_dirty {
-            for c in 0..n {
-                self.fit_cache[c] = window_fit::fit_window_at(
-                    &self.slot_points,
+        let n = self.seq.len();
+        let reach = window_fit::reach_deg(&p.fit) + 1e-6;
+        let all = self.all_dirty || 2.0 * reach * self.changed.len() as f64 >= 360.0;
+        if !all {
+            self.mark_dirty(reach);
+        }
+        let p = &self.params;
+        for c in 0..n {
+            if all || self.dirty[c] {
+                let f = window_fit::fit_window_at(
+                    &self.seq,
                     c,
                     &p.fit,
                     &p.outlier,
+                    step,
                     &mut self.fit_scratch,
                 );
-            }
-        } else {
-            let (left, right) = window_fit::reach(p.fit.window, n);
-            for k in 0..n {
-                if !self.dirty[k] {
-                    continue;
-                }
-                // Centres whose window can reach slot k: k − right ..= k + left.
-                for d in 0..=(left + right).min(n - 1) {
-                    let c = (k + n - right + d) % n;
-                    self.fit_cache[c] = window_fit::fit_window_at(
-                        &self.slot_points,
-                        c,
-                        &p.fit,
-                        &p.outlier,
-                        &mut self.fit_scratch,
-                    );
-                }
+                self.fit_cache[self.seq[c].entry] = f;
             }
         }
-        std::mem::swap(&mut self.dirty, &mut self.touched);
-        self.dirty.iter_mut().for_each(|d| *d = false);
+        self.changed.clear();
         self.all_dirty = false;
         self.snapshot.fits.clear();
-        self.snapshot
-            .fits
-            .extend(self.fit_cache.iter().flatten().copied());
+        self.fit_pos.clear();
+        for (c, sp) in self.seq.iter().enumerate() {
+            if let Some(f) = self.fit_cache[sp.entry] {
+                self.snapshot.fits.push(f);
+                self.fit_pos.push(c);
+            }
+        }
     }
 
     /// Stages 3–7 over the current wall points.
@@ -360,6 +502,7 @@ impl Engine {
 
         let t1 = Instant::now();
         self.update_fits();
+        self.snapshot.step_deg = self.fitted_step;
 
         let t2 = Instant::now();
         let p = &self.params;
@@ -394,42 +537,51 @@ impl Engine {
 
         let t3 = Instant::now();
         snap.walls.clear();
-        let mut cache = std::mem::take(&mut self.refit_cache);
-        let mut next_cache = Vec::with_capacity(snap.clusters.len());
+        let rule = SegmentRule {
+            step_deg: self.fitted_step,
+            gap_factor: p.fit.gap_factor,
+            min_gap_deg: p.fit.window_deg / 2.0,
+        };
+        let n = self.seq.len();
         for (ci, c) in snap.clusters.iter().enumerate() {
             if c.members.len() < p.cluster.min_members {
                 continue;
             }
             let fits = &snap.fits;
-            let members: Vec<WindowFit> = c.members.iter().map(|&m| fits[m]).collect();
-            // A cluster of the very same window fits over unchanged points refits to the very
-            // same wall: reuse it (exact, since the refit depends on nothing else).
-            let n = self.buffer.len();
-            let reused = cache.iter().position(|(m, _)| *m == members).and_then(|i| {
-                let untouched = members.iter().all(|f| f.slots(n).all(|k| !self.touched[k]));
-                untouched.then(|| cache.swap_remove(i).1)
-            });
-            let wall = match reused {
-                Some(w) => Some(w),
-                None => refit::refit_cluster(
-                    members.iter(),
-                    &self.slot_points,
-                    p.fit.method,
-                    &p.refit,
-                    ci,
-                    &mut self.refit_scratch,
-                ),
-            };
-            if let Some(mut w) = wall {
-                w.cluster = ci;
-                snap.walls.push(w.clone());
-                next_cache.push((members, w));
+            let fit_pos = &self.fit_pos;
+            refit::union_of_windows(
+                c.members.iter().map(|&m| (fit_pos[m], &fits[m])),
+                n,
+                &mut self.refit_scratch,
+                &mut self.union,
+            );
+            if let Some(w) = refit::refit_points(
+                &self.seq,
+                &self.union,
+                p.fit.method,
+                &p.refit,
+                &rule,
+                ci,
+                &mut self.refit_scratch,
+            ) {
+                snap.walls.push(w);
             }
         }
-        self.refit_cache = next_cache;
+        merge::merge_walls(
+            &mut snap.walls,
+            &self.seq,
+            p.fit.method,
+            &p.refit,
+            &rule,
+            &p.merge,
+            &mut self.refit_scratch,
+            &mut self.union,
+        );
+        self.tracker.assign(&mut snap.walls, snap.time_s, &p.track);
 
         let t4 = Instant::now();
-        snap.target = target::select(&snap.walls, snap.heading_deg, &p.target);
+        let previous = snap.target.map(|t| t.id);
+        snap.target = target::select(&snap.walls, snap.heading_deg, &p.target, previous);
         let t5 = Instant::now();
         snap.timings = StageTimings {
             filter,
@@ -440,30 +592,5 @@ impl Engine {
             total: filter + (t5 - t0),
         };
         &self.snapshot
-    }
-
-    fn collect_points(&mut self) {
-        let snap = &mut self.snapshot;
-        snap.points.clear();
-        snap.occupied_slots = 0;
-        for k in self.buffer.occupied() {
-            snap.occupied_slots += 1;
-            let (Some(h), Some(pt), Some(s)) =
-                (self.hits[k], self.slot_points[k], self.buffer.get(k))
-            else {
-                continue;
-            };
-            snap.points.push(WallPoint {
-                slot: k,
-                bearing_deg: s.bearing_deg,
-                range_m: h.range_m,
-                north: pt.north,
-                east: pt.east,
-                bin: h.bin,
-                intensity: h.intensity,
-                time_s: s.time_s,
-                ping: s.ping,
-            });
-        }
     }
 }

@@ -1,15 +1,33 @@
 //! Stage 6 — refitting (section 6, end): each cluster's line is fitted again over the union of
 //! its windows' wall points, which recovers the information a small window leaves out, and
-//! becomes a wall segment with its extent, so the console draws segments, not infinite lines.
+//! becomes a wall with its extent and its segments (pieces of the line separated by a gap, such
+//! as a doorway or the shadow of a boulder), so the console draws segments, not infinite lines.
 
 use super::angle::wrap360;
 use super::line_fit::{self, Line, PolarPoint};
 use super::params::{FitMethod, RefitParams};
-use super::window_fit::WindowFit;
+use super::window_fit::{SeqPoint, WindowFit, is_gap};
+
+/// One piece of a wall: consecutive wall points with no gap between them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WallSegment {
+    /// Bearing of the first point, clockwise (deg, [0, 360)).
+    pub start_deg: f64,
+    /// Bearing of the last point (deg, [0, 360)).
+    pub end_deg: f64,
+    /// The first point projected onto the wall's line (north, east) (m).
+    pub start_ne: [f64; 2],
+    /// The last point projected onto the line (m).
+    pub end_ne: [f64; 2],
+    /// Wall points in this piece.
+    pub points: usize,
+}
 
 /// One extracted wall.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Wall {
+    /// Identity kept from one extraction to the next while the wall persists (stage 6c).
+    pub id: u64,
     /// The refitted line.
     pub line: Line,
     /// Wall points used in the refit.
@@ -24,70 +42,107 @@ pub struct Wall {
     pub start_ne: [f64; 2],
     /// Segment end: the last point projected onto the line (north, east) (m).
     pub end_ne: [f64; 2],
-    /// The cluster this wall came from (index into the snapshot's clusters).
+    /// The pieces of the wall, clockwise from `start_deg`.
+    pub segments: Vec<WallSegment>,
+    /// The cluster this wall came from (the first, when several merged).
     pub cluster: usize,
-    /// The slots whose points made the refit, clockwise from `start_deg`.
-    pub slots: Vec<usize>,
+    /// Indices into the snapshot's wall points (its point sequence) of the points used,
+    /// clockwise from `start_deg`.
+    pub members: Vec<usize>,
+}
+
+/// How the refit splits a wall into segments.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SegmentRule {
+    /// Nominal step (deg).
+    pub step_deg: f64,
+    /// The window gap factor.
+    pub gap_factor: f64,
+    /// A gap narrower than this never splits a wall (deg).
+    pub min_gap_deg: f64,
 }
 
 /// Reusable buffers for refitting.
 #[derive(Debug, Default, Clone)]
 pub struct RefitScratch {
-    mark: Vec<u32>,
-    generation: u32,
-    slots: Vec<usize>,
+    intervals: Vec<(usize, usize)>,
+    positions: Vec<usize>,
     points: Vec<PolarPoint>,
 }
 
-/// Refits one cluster given the windows of its members; `None` when too few points remain.
-pub fn refit_cluster<'a>(
-    members: impl Iterator<Item = &'a WindowFit>,
-    slot_points: &[Option<PolarPoint>],
+/// Positions covered by a set of windows, given each window's centre position: merged
+/// intervals, ascending, no duplicates. `out` is cleared first.
+pub fn union_of_windows<'a>(
+    members: impl Iterator<Item = (usize, &'a WindowFit)>,
+    n: usize,
+    s: &mut RefitScratch,
+    out: &mut Vec<usize>,
+) {
+    out.clear();
+    s.intervals.clear();
+    if n == 0 {
+        return;
+    }
+    for (c, f) in members {
+        let start = (c + n - f.left % n) % n;
+        s.intervals.push((start, start + f.len().min(n)));
+    }
+    s.intervals.sort_unstable();
+    let mut covered_to = 0usize; // exclusive, in unwrapped positions
+    let mut first = true;
+    let mut wrap_end = 0usize;
+    for &(a, b) in &s.intervals {
+        let from = if first { a } else { a.max(covered_to) };
+        first = false;
+        for k in from..b {
+            out.push(k);
+        }
+        covered_to = covered_to.max(b);
+        wrap_end = wrap_end.max(b);
+    }
+    // Positions past n wrapped around: fold them back, keeping the set unique and sorted.
+    if wrap_end > n {
+        for k in out.iter_mut() {
+            if *k >= n {
+                *k -= n;
+            }
+        }
+        out.sort_unstable();
+        out.dedup();
+    }
+}
+
+/// Refits the points at `positions` (ascending) of `seq`; `None` when too few remain.
+pub fn refit_points(
+    seq: &[SeqPoint],
+    positions: &[usize],
     method: FitMethod,
     p: &RefitParams,
+    rule: &SegmentRule,
     cluster: usize,
     s: &mut RefitScratch,
 ) -> Option<Wall> {
-    let n = slot_points.len();
-    if s.mark.len() != n {
-        s.mark = vec![0; n];
-        s.generation = 0;
-    }
-    s.generation = s.generation.wrapping_add(1);
-    if s.generation == 0 {
-        s.mark.iter_mut().for_each(|m| *m = 0);
-        s.generation = 1;
-    }
-    s.slots.clear();
-    for f in members {
-        for k in f.slots(n) {
-            if s.mark[k] != s.generation && slot_points[k].is_some() {
-                s.mark[k] = s.generation;
-                s.slots.push(k);
-            }
-        }
-    }
-    s.slots.sort_unstable();
-    if s.slots.len() < p.min_points {
+    if positions.len() < p.min_points {
         return None;
     }
+    s.positions.clear();
+    s.positions.extend_from_slice(positions);
     s.points.clear();
-    s.points
-        .extend(s.slots.iter().filter_map(|&k| slot_points[k]));
+    s.points.extend(s.positions.iter().map(|&k| seq[k].point));
     let mut line = line_fit::fit(method, &s.points)?;
     if let Some(trim) = p.trim_m {
-        let before = s.slots.len();
+        let before = s.positions.len();
         let mut keep = 0;
-        for i in 0..s.slots.len() {
+        for i in 0..s.positions.len() {
             let pt = s.points[i];
             if line.signed_distance(pt.north, pt.east).abs() <= trim {
                 s.points[keep] = pt;
-                s.slots[keep] = s.slots[i];
+                s.positions[keep] = s.positions[i];
                 keep += 1;
             }
         }
         s.points.truncate(keep);
-        s.slots.truncate(keep);
+        s.positions.truncate(keep);
         if keep < p.min_points {
             return None;
         }
@@ -103,11 +158,13 @@ pub fn refit_cluster<'a>(
         / s.points.len() as f64)
         .sqrt();
     // Clockwise order starting after the largest empty arc, so a wall across north is one piece.
-    let first = start_after_largest_gap(&s.slots, n);
-    s.slots.rotate_left(first);
+    let first = start_after_largest_gap(seq, &s.positions);
+    s.positions.rotate_left(first);
     s.points.rotate_left(first);
+    let segments = split(seq, &s.positions, &line, rule);
     let (a, b) = (s.points[0], s.points[s.points.len() - 1]);
     Some(Wall {
+        id: 0,
         line,
         points: s.points.len(),
         rms_m: rms,
@@ -115,18 +172,55 @@ pub fn refit_cluster<'a>(
         end_deg: wrap360(b.bearing_rad.to_degrees()),
         start_ne: project(&line, a),
         end_ne: project(&line, b),
+        segments,
         cluster,
-        slots: s.slots.clone(),
+        members: s.positions.clone(),
     })
 }
 
-/// Index (into sorted `slots`) of the slot that follows the largest circular gap.
-fn start_after_largest_gap(slots: &[usize], n: usize) -> usize {
-    let mut best = (0usize, 0usize);
-    for i in 0..slots.len() {
-        let prev = slots[(i + slots.len() - 1) % slots.len()];
-        let gap = (slots[i] + n - prev) % n;
-        let gap = if gap == 0 { n } else { gap };
+/// Pieces of a wall whose points (clockwise) are at `positions`.
+fn split(
+    seq: &[SeqPoint],
+    positions: &[usize],
+    line: &Line,
+    rule: &SegmentRule,
+) -> Vec<WallSegment> {
+    let mut out = Vec::new();
+    let mut start = 0;
+    for i in 0..positions.len() {
+        let last = i + 1 == positions.len();
+        let breaks = !last && {
+            let (a, b) = (&seq[positions[i]], &seq[positions[i + 1]]);
+            wrap360(b.bearing_deg - a.bearing_deg) > rule.min_gap_deg
+                && is_gap(a, b, rule.step_deg, rule.gap_factor)
+        };
+        if last || breaks {
+            let (a, b) = (&seq[positions[start]], &seq[positions[i]]);
+            out.push(WallSegment {
+                start_deg: a.bearing_deg,
+                end_deg: b.bearing_deg,
+                start_ne: project(line, a.point),
+                end_ne: project(line, b.point),
+                points: i + 1 - start,
+            });
+            start = i + 1;
+        }
+    }
+    out
+}
+
+/// Index (into ascending `positions`) of the point that follows the largest circular gap in
+/// bearing.
+fn start_after_largest_gap(seq: &[SeqPoint], positions: &[usize]) -> usize {
+    let mut best = (0usize, -1.0f64);
+    for i in 0..positions.len() {
+        let prev = positions[(i + positions.len() - 1) % positions.len()];
+        let gap = wrap360(seq[positions[i]].bearing_deg - seq[prev].bearing_deg);
+        let gap = if gap == 0.0 && positions.len() == 1 {
+            360.0
+        } else {
+            gap
+        };
         if gap > best.1 {
             best = (i, gap);
         }
@@ -135,7 +229,7 @@ fn start_after_largest_gap(slots: &[usize], n: usize) -> usize {
 }
 
 /// Foot of the perpendicular from a point onto the line, as (north, east).
-fn project(line: &Line, q: PolarPoint) -> [f64; 2] {
+pub fn project(line: &Line, q: PolarPoint) -> [f64; 2] {
     let (s, c) = line.alpha_deg.to_radians().sin_cos();
     let d = line.signed_distance(q.north, q.east);
     [q.north - d * c, q.east - d * s]
@@ -144,127 +238,117 @@ fn project(line: &Line, q: PolarPoint) -> [f64; 2] {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::engine::outlier::RejectReason;
 
-    fn slots_on_line(
-        rho: f64,
-        alpha: f64,
-        ks: impl Iterator<Item = usize>,
-    ) -> Vec<Option<PolarPoint>> {
-        let mut v = vec![None; 200];
-        for k in ks {
-            let b = k as f64 * 1.8;
-            v[k] = Some(PolarPoint::from_range_bearing(
-                rho / (b - alpha).to_radians().cos(),
-                b,
-            ));
-        }
+    /// Points of (ρ, α) every 1.8° at the given step indices, as a sequence.
+    fn seq_on_line(rho: f64, alpha: f64, ks: impl Iterator<Item = usize>) -> Vec<SeqPoint> {
+        let mut v: Vec<SeqPoint> = ks
+            .map(|k| {
+                let b = k as f64 * 1.8;
+                SeqPoint {
+                    entry: k,
+                    bearing_deg: b,
+                    spacing_deg: 1.8,
+                    point: PolarPoint::from_range_bearing(rho / (b - alpha).to_radians().cos(), b),
+                }
+            })
+            .collect();
+        v.sort_by(|a, b| a.bearing_deg.total_cmp(&b.bearing_deg));
         v
     }
 
-    fn window(first: usize, len: usize) -> WindowFit {
+    fn window(left: usize, right: usize) -> WindowFit {
         WindowFit {
-            center_slot: first,
-            first_slot: first,
-            len,
+            center: 0,
+            center_deg: 0.0,
+            from_deg: 0.0,
+            to_deg: 0.0,
+            left,
+            right,
             line: Line {
                 rho_m: 0.0,
                 alpha_deg: 0.0,
             },
             mse_m2: 0.0,
             max_error_m: 0.0,
-            rejected: None,
+            rejected: None::<RejectReason>,
         }
+    }
+
+    const RULE: SegmentRule = SegmentRule {
+        step_deg: 1.8,
+        gap_factor: 2.5,
+        min_gap_deg: 0.0,
+    };
+
+    fn refit(
+        seq: &[SeqPoint],
+        ws: &[(usize, WindowFit)],
+        p: &RefitParams,
+        m: FitMethod,
+    ) -> Option<Wall> {
+        let mut s = RefitScratch::default();
+        let mut pos = Vec::new();
+        union_of_windows(ws.iter().map(|(c, w)| (*c, w)), seq.len(), &mut s, &mut pos);
+        refit_points(seq, &pos, m, p, &RULE, 0, &mut s)
     }
 
     #[test]
     fn union_of_windows_refits_exactly_with_extent() {
-        let pts = slots_on_line(2.0, 90.0, 30..=70);
-        let ws = [window(30, 7), window(33, 7), window(60, 11)];
-        let w = refit_cluster(
-            ws.iter(),
-            &pts,
-            FitMethod::Polar,
-            &RefitParams::default(),
-            0,
-            &mut RefitScratch::default(),
-        )
-        .expect("wall");
-        assert_eq!(w.points, 7 + 3 + 11);
+        let seq = seq_on_line(2.0, 90.0, 30..=70); // positions 0..=40
+        let ws = [(3, window(3, 3)), (6, window(3, 3)), (35, window(5, 5))];
+        let w = refit(&seq, &ws, &RefitParams::default(), FitMethod::Polar).expect("wall");
+        assert_eq!(w.points, 10 + 11);
         assert!((w.line.rho_m - 2.0).abs() < 1e-9 && (w.line.alpha_deg - 90.0).abs() < 1e-9);
         assert!(w.rms_m < 1e-9);
         assert!((w.start_deg - 54.0).abs() < 1e-9 && (w.end_deg - 126.0).abs() < 1e-9);
-        // Projection of a point on the line is itself: east = 2 everywhere.
         assert!((w.start_ne[1] - 2.0).abs() < 1e-9 && (w.end_ne[1] - 2.0).abs() < 1e-9);
         assert!(w.start_ne[0] > 0.0 && w.end_ne[0] < 0.0);
+        // Positions 0–9 and 30–40: the points in between are not the wall's, so two pieces.
+        assert_eq!(w.segments.len(), 2);
+        assert_eq!(w.segments[0].points, 10);
+        assert!((w.segments[1].start_deg - 108.0).abs() < 1e-9);
     }
 
     #[test]
     fn a_wall_across_north_starts_west_of_it() {
-        let pts = slots_on_line(3.0, 0.0, (190..200).chain(0..10));
-        let ws = [window(190, 20)];
-        let w = refit_cluster(
-            ws.iter(),
-            &pts,
-            FitMethod::Xy,
-            &RefitParams::default(),
-            0,
-            &mut RefitScratch::default(),
-        )
-        .expect("wall");
-        assert_eq!(w.slots.first(), Some(&190));
-        assert_eq!(w.slots.last(), Some(&9));
+        let seq = seq_on_line(3.0, 0.0, (190..200).chain(0..10));
+        // Sorted by bearing: 0..10 are positions 0–9, 190..200 are 10–19.
+        let ws = [(15, window(5, 14))];
+        let w = refit(&seq, &ws, &RefitParams::default(), FitMethod::Xy).expect("wall");
+        assert_eq!(w.points, 20);
         assert!((w.start_deg - 342.0).abs() < 1e-9 && (w.end_deg - 16.2).abs() < 1e-9);
+        assert_eq!(w.segments.len(), 1, "one piece through north");
     }
 
     #[test]
     fn trimming_drops_a_stray_point() {
-        let mut pts = slots_on_line(2.0, 180.0, 95..=105);
-        let b = 100.0 * 1.8;
-        pts[100] = Some(PolarPoint::from_range_bearing(1.7, b)); // a rock, 0.3 m short
-        let ws = [window(95, 11)];
-        let plain = refit_cluster(
-            ws.iter(),
-            &pts,
-            FitMethod::Polar,
+        let mut seq = seq_on_line(2.0, 180.0, 95..=105);
+        seq[5].point = PolarPoint::from_range_bearing(1.7, 100.0 * 1.8); // a rock, 0.3 m short
+        let ws = [(5, window(5, 5))];
+        let plain = refit(
+            &seq,
+            &ws,
             &RefitParams {
                 trim_m: None,
                 ..RefitParams::default()
             },
-            0,
-            &mut RefitScratch::default(),
+            FitMethod::Polar,
         )
         .expect("wall");
         let p = RefitParams {
             trim_m: Some(0.2),
             ..RefitParams::default()
         };
-        let trimmed = refit_cluster(
-            ws.iter(),
-            &pts,
-            FitMethod::Polar,
-            &p,
-            0,
-            &mut RefitScratch::default(),
-        )
-        .expect("wall");
+        let trimmed = refit(&seq, &ws, &p, FitMethod::Polar).expect("wall");
         assert_eq!(trimmed.points, 10);
         assert!(trimmed.rms_m < 1e-9 && plain.rms_m > 0.05);
     }
 
     #[test]
     fn too_few_points_is_none() {
-        let pts = slots_on_line(2.0, 0.0, 0..2);
-        let ws = [window(0, 2)];
-        assert!(
-            refit_cluster(
-                ws.iter(),
-                &pts,
-                FitMethod::Polar,
-                &RefitParams::default(),
-                0,
-                &mut RefitScratch::default()
-            )
-            .is_none()
-        );
+        let seq = seq_on_line(2.0, 0.0, 0..2);
+        let ws = [(0, window(0, 1))];
+        assert!(refit(&seq, &ws, &RefitParams::default(), FitMethod::Polar).is_none());
     }
 }

@@ -1,13 +1,20 @@
-//! Stage 2 — the scan buffer: one slot per global bearing (section 2.2, Figure 6). A newer ping
-//! at the same global bearing replaces the older one, so two looks at one piece of wall while
-//! the vehicle turns land on one slot instead of being fitted twice.
+//! Stage 2 — the scan buffer (section 2.2, Figure 6): every ping kept at its exact global bearing,
+//! in bearing order. A newer look at (nearly) the same bearing replaces the older one, and the
+//! arc the beam swept since the previous ping is cleared of older looks, so a turning vehicle's
+//! second look at a wall replaces the first instead of being fitted beside it — without a grid
+//! of slots that a turn would leave holes in.
+//!
+//! Replacement rule, for a ping at bearing b whose predecessor in time (same sweep) was at b′:
+//! every older entry strictly inside the arc b′ → b (in the direction the beam moved) or within
+//! `tol` of b is dropped, where `tol` is half the beam's advance per ping (at least a quarter of
+//! the nominal step). Entries ahead of b wait for the next ping, which clears them in turn.
 
 use super::angle::wrap360;
 
 /// One buffered ping: its raw profile (kept so a filter change can re-run Algorithm 1) and the
 /// geometry needed to place its wall point.
 #[derive(Debug, Clone, Default)]
-pub struct SlotPing {
+pub struct BufferedPing {
     /// Receive time (s).
     pub time_s: f64,
     /// Exact global bearing θg = ψ + θs + mount offset (deg, [0, 360)).
@@ -22,140 +29,316 @@ pub struct SlotPing {
     pub intensities: Vec<u8>,
     /// Running ping number, for tracing a point back to its ping.
     pub ping: u64,
+    /// How far the beam moved in global bearing since the ping before it in the same sweep
+    /// (deg, ≥ 0); the nominal step when it starts a sweep. Gaps are judged against it.
+    pub spacing_deg: f64,
 }
 
-/// Slots of one revolution of global bearing.
-#[derive(Debug, Clone)]
+/// The geometry of an incoming ping.
+#[derive(Debug, Clone, Copy)]
+pub struct Look {
+    /// Receive time (s).
+    pub time_s: f64,
+    /// Global bearing (deg, any value; wrapped on insert).
+    pub bearing_deg: f64,
+    /// Head angle (deg).
+    pub head_angle_deg: f64,
+    /// Heading (deg).
+    pub heading_deg: f64,
+    /// Bin length (m).
+    pub bin_length_m: f64,
+    /// Running ping number.
+    pub ping: u64,
+}
+
+/// The previous ping, which the next one links to.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Previous {
+    id: usize,
+    bearing_deg: f64,
+    time_s: f64,
+}
+
+/// Pings of one look around, ordered by global bearing. Entries have stable ids (indices into
+/// storage), so per-entry state elsewhere survives the insertion of others.
+#[derive(Debug, Clone, Default)]
 pub struct ScanBuffer {
-    slot_deg: f64,
-    slots: Vec<SlotPing>,
-    occupied: Vec<bool>,
+    store: Vec<BufferedPing>,
+    live: Vec<bool>,
+    free: Vec<usize>,
+    /// Live ids sorted by bearing (ties by id).
+    order: Vec<usize>,
+    previous: Option<Previous>,
 }
 
-/// Number of slots for a requested slot width: a whole number per circle, at least 4.
-pub fn slot_count(slot_deg: f64) -> usize {
-    let n = (360.0 / slot_deg).round();
-    if n.is_finite() && n >= 4.0 {
-        (n as usize).min(1 << 20)
-    } else {
-        4
-    }
+/// Longest time between two pings of one sweep (s): slower than any head's ping rate, shorter
+/// than a stop and restart.
+const LINK_MAX_S: f64 = 2.0;
+
+/// The largest advance (deg) at which a ping still links to its predecessor: a step of the
+/// head plus whatever the vehicle turned, with room for a few dropped pings.
+pub fn link_max_deg(step_deg: f64) -> f64 {
+    (6.0 * step_deg).max(12.0)
+}
+
+/// Signed advance from `prev` to `next` in global bearing (deg) when the two pings belong to one
+/// sweep: close enough in time and in bearing.
+pub fn link(
+    prev_bearing: f64,
+    prev_time: f64,
+    next_bearing: f64,
+    next_time: f64,
+    step_deg: f64,
+) -> Option<f64> {
+    let d = super::angle::wrap180(next_bearing - prev_bearing);
+    let dt = next_time - prev_time;
+    (dt >= 0.0 && dt <= LINK_MAX_S && d.abs() <= link_max_deg(step_deg)).then_some(d)
+}
+
+/// Half-width (deg) around a new ping within which older looks are replaced.
+pub fn replace_tolerance(spacing_deg: f64, step_deg: f64) -> f64 {
+    0.5 * spacing_deg.max(0.25 * step_deg)
 }
 
 impl ScanBuffer {
-    /// An empty buffer whose slots are about `slot_deg` wide (rounded to divide the circle).
-    pub fn new(slot_deg: f64) -> Self {
-        let n = slot_count(slot_deg);
-        Self {
-            slot_deg: 360.0 / n as f64,
-            slots: vec![SlotPing::default(); n],
-            occupied: vec![false; n],
-        }
+    /// An empty buffer.
+    pub fn new() -> Self {
+        Self::default()
     }
 
-    /// Exact width of one slot (deg).
-    pub fn slot_deg(&self) -> f64 {
-        self.slot_deg
-    }
-
-    /// Number of slots in the circle.
+    /// Number of buffered pings.
     pub fn len(&self) -> usize {
-        self.slots.len()
+        self.order.len()
     }
 
-    /// True when no slot holds a ping.
+    /// True when no ping is buffered.
     pub fn is_empty(&self) -> bool {
-        !self.occupied.iter().any(|&o| o)
+        self.order.is_empty()
     }
 
-    /// The slot a global bearing falls in (slot k is centred on k × slot width).
-    pub fn slot_of(&self, bearing_deg: f64) -> usize {
-        let k = (wrap360(bearing_deg) / self.slot_deg).round() as usize;
-        k % self.slots.len()
+    /// One past the largest id in use: the size per-entry state must have.
+    pub fn capacity(&self) -> usize {
+        self.store.len()
     }
 
-    /// The ping held by slot `k`, if any.
-    pub fn get(&self, k: usize) -> Option<&SlotPing> {
-        if self.occupied.get(k).copied().unwrap_or(false) {
-            self.slots.get(k)
+    /// The ping with id `id`, if it is still buffered.
+    pub fn get(&self, id: usize) -> Option<&BufferedPing> {
+        if self.live.get(id).copied().unwrap_or(false) {
+            self.store.get(id)
         } else {
             None
         }
     }
 
-    /// Stores a ping in its slot, replacing whatever was there; returns the slot index.
-    /// The slot's profile buffer is reused, so steady-state operation does not allocate.
-    pub fn insert(&mut self, ping: &SlotPing) -> usize {
-        let k = self.slot_of(ping.bearing_deg);
-        let s = &mut self.slots[k];
-        s.time_s = ping.time_s;
-        s.bearing_deg = wrap360(ping.bearing_deg);
-        s.head_angle_deg = ping.head_angle_deg;
-        s.heading_deg = ping.heading_deg;
-        s.bin_length_m = ping.bin_length_m;
-        s.ping = ping.ping;
-        s.intensities.clear();
-        s.intensities.extend_from_slice(&ping.intensities);
-        self.occupied[k] = true;
-        k
+    /// Live ids in ascending bearing.
+    pub fn ordered(&self) -> &[usize] {
+        &self.order
     }
 
-    /// Empties every slot older than `now_s − max_age_s`; returns the slots emptied.
-    pub fn expire(&mut self, now_s: f64, max_age_s: f64, emptied: &mut Vec<usize>) {
-        emptied.clear();
-        let oldest = now_s - max_age_s;
-        for (k, (s, occ)) in self.slots.iter().zip(self.occupied.iter_mut()).enumerate() {
-            if *occ && s.time_s < oldest {
-                *occ = false;
-                emptied.push(k);
+    /// The buffered ping nearest a global bearing.
+    pub fn nearest(&self, bearing_deg: f64) -> Option<usize> {
+        let b = wrap360(bearing_deg);
+        let n = self.order.len();
+        if n == 0 {
+            return None;
+        }
+        let i = self.position(b);
+        let cands = [self.order[i % n], self.order[(i + n - 1) % n]];
+        cands.into_iter().min_by(|&x, &y| {
+            let dx = super::angle::bearing_diff(self.store[x].bearing_deg, b);
+            let dy = super::angle::bearing_diff(self.store[y].bearing_deg, b);
+            dx.total_cmp(&dy)
+        })
+    }
+
+    /// First position in `order` whose bearing is ≥ `b`.
+    fn position(&self, b: f64) -> usize {
+        self.order
+            .partition_point(|&id| self.store[id].bearing_deg < b)
+    }
+
+    /// Stores a ping, replacing the older looks it supersedes (module docs); returns its id and
+    /// appends the `(id, bearing)` of every entry it removed to `removed`.
+    pub fn insert(
+        &mut self,
+        look: &Look,
+        intensities: &[u8],
+        step_deg: f64,
+        removed: &mut Vec<(usize, f64)>,
+    ) -> usize {
+        let b = wrap360(look.bearing_deg);
+        let advance = self.previous.and_then(|p| {
+            self.live[p.id]
+                .then(|| link(p.bearing_deg, p.time_s, b, look.time_s, step_deg))
+                .flatten()
+                .map(|d| (p, d))
+        });
+        let spacing = advance.map(|(_, d)| d.abs()).unwrap_or(step_deg);
+        let tol = replace_tolerance(spacing, step_deg);
+        // Arcs to clear, as (start, length) clockwise.
+        let mut arcs = [(wrap360(b - tol), 2.0 * tol), (0.0, 0.0)];
+        if let Some((p, d)) = advance {
+            arcs[1] = if d >= 0.0 {
+                (p.bearing_deg, d)
+            } else {
+                (b, -d)
+            };
+            let keep = p.id;
+            self.remove_in_arcs(&arcs, Some(keep), removed);
+        } else {
+            self.remove_in_arcs(&arcs, None, removed);
+        }
+        let id = match self.free.pop() {
+            Some(id) => id,
+            None => {
+                self.store.push(BufferedPing::default());
+                self.live.push(false);
+                self.store.len() - 1
+            }
+        };
+        let s = &mut self.store[id];
+        s.time_s = look.time_s;
+        s.bearing_deg = b;
+        s.head_angle_deg = look.head_angle_deg;
+        s.heading_deg = look.heading_deg;
+        s.bin_length_m = look.bin_length_m;
+        s.ping = look.ping;
+        s.spacing_deg = spacing;
+        s.intensities.clear();
+        s.intensities.extend_from_slice(intensities);
+        self.live[id] = true;
+        let pos = self
+            .order
+            .partition_point(|&o| (self.store[o].bearing_deg, o) < (b, id));
+        self.order.insert(pos, id);
+        self.previous = Some(Previous {
+            id,
+            bearing_deg: b,
+            time_s: look.time_s,
+        });
+        id
+    }
+
+    /// Removes every entry (but `keep`) whose bearing lies in one of the clockwise arcs, the
+    /// start of each arc excluded when its length is positive.
+    fn remove_in_arcs(
+        &mut self,
+        arcs: &[(f64, f64)],
+        keep: Option<usize>,
+        removed: &mut Vec<(usize, f64)>,
+    ) {
+        let start = removed.len();
+        for &(from, len) in arcs {
+            if len <= 0.0 {
+                continue;
+            }
+            let len = len.min(360.0);
+            let to = from + len;
+            let inside = |x: f64| {
+                let d = wrap360(x - from);
+                d > 0.0 && d <= len
+            };
+            // Walk positions from the arc start; an arc may run through north.
+            let n = self.order.len();
+            let mut i = self.position(from);
+            for _ in 0..n {
+                let id = self.order[i % n];
+                let x = self.store[id].bearing_deg;
+                let x_unwrapped = if x < from { x + 360.0 } else { x };
+                if x_unwrapped > to + 1e-12 {
+                    break;
+                }
+                if inside(x) && Some(id) != keep && !removed[start..].iter().any(|r| r.0 == id) {
+                    removed.push((id, x));
+                }
+                i += 1;
             }
         }
+        if removed.len() > start {
+            for &(id, _) in &removed[start..] {
+                self.live[id] = false;
+                self.free.push(id);
+            }
+            let live = &self.live;
+            self.order.retain(|&id| live[id]);
+        }
     }
 
-    /// Empties every slot.
+    /// Drops every entry older than `now_s − max_age_s`, appending what it removed to `removed`.
+    pub fn expire(&mut self, now_s: f64, max_age_s: f64, removed: &mut Vec<(usize, f64)>) {
+        let oldest = now_s - max_age_s;
+        let start = removed.len();
+        for &id in &self.order {
+            if self.store[id].time_s < oldest {
+                removed.push((id, self.store[id].bearing_deg));
+            }
+        }
+        if removed.len() > start {
+            for &(id, _) in &removed[start..] {
+                self.live[id] = false;
+                self.free.push(id);
+            }
+            let live = &self.live;
+            self.order.retain(|&id| live[id]);
+        }
+    }
+
+    /// Empties the buffer and forgets the previous ping.
     pub fn clear(&mut self) {
-        self.occupied.iter_mut().for_each(|o| *o = false);
+        self.store.clear();
+        self.live.clear();
+        self.free.clear();
+        self.order.clear();
+        self.previous = None;
     }
 
-    /// Replaces slot `k`'s profile, reusing its buffer.
-    pub fn set_intensities(&mut self, k: usize, intensities: &[u8]) {
-        if let Some(s) = self.slots.get_mut(k) {
-            s.intensities.clear();
-            s.intensities.extend_from_slice(intensities);
+    /// The buffered pings in time order (ties by ping number), for replaying them elsewhere.
+    pub fn in_time_order(&self) -> Vec<&BufferedPing> {
+        let mut v: Vec<&BufferedPing> = self.order.iter().map(|&id| &self.store[id]).collect();
+        v.sort_by(|a, b| a.time_s.total_cmp(&b.time_s).then(a.ping.cmp(&b.ping)));
+        v
+    }
+}
+
+/// Accumulates, going backwards in time, the arcs that pings cleared, to find how far back a
+/// replay must start for the buffer to equal continuous play (the seek path).
+#[derive(Debug, Default, Clone)]
+pub struct Coverage {
+    arcs: Vec<(f64, f64)>,
+}
+
+impl Coverage {
+    /// No arcs yet.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds the arc a linked ping swept, from its predecessor's bearing by `advance` degrees.
+    pub fn add(&mut self, prev_bearing: f64, advance: f64) {
+        let (from, len) = if advance >= 0.0 {
+            (wrap360(prev_bearing), advance)
+        } else {
+            (wrap360(prev_bearing + advance), -advance)
+        };
+        if from + len > 360.0 {
+            self.arcs.push((from, 360.0));
+            self.arcs.push((0.0, from + len - 360.0));
+        } else {
+            self.arcs.push((from, from + len));
         }
     }
 
-    /// The same pings re-binned into slots of a new width; where two land on one new slot the
-    /// newer one is kept, as if they had arrived in time order.
-    pub fn rebinned(&self, slot_deg: f64) -> Self {
-        self.rebinned_with(slot_deg, |p| p.bearing_deg)
-    }
-
-    /// As [`ScanBuffer::rebinned`], with each ping's bearing recomputed (a new mount offset).
-    pub fn rebinned_with(&self, slot_deg: f64, bearing: impl Fn(&SlotPing) -> f64) -> Self {
-        let mut out = Self::new(slot_deg);
-        let mut order: Vec<usize> = (0..self.slots.len())
-            .filter(|&k| self.occupied[k])
-            .collect();
-        order.sort_by(|&a, &b| {
-            let (sa, sb) = (&self.slots[a], &self.slots[b]);
-            sa.time_s.total_cmp(&sb.time_s).then(sa.ping.cmp(&sb.ping))
-        });
-        for k in order {
-            let mut p = self.slots[k].clone();
-            p.bearing_deg = bearing(&p);
-            out.insert(&p);
+    /// True when the arcs cover the whole circle.
+    pub fn complete(&mut self) -> bool {
+        self.arcs.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut reach = 0.0;
+        for &(a, b) in &self.arcs {
+            if a > reach + 1e-9 {
+                return false;
+            }
+            reach = f64::max(reach, b);
         }
-        out
-    }
-
-    /// Occupied slot indices in ascending order.
-    pub fn occupied(&self) -> impl Iterator<Item = usize> + '_ {
-        self.occupied
-            .iter()
-            .enumerate()
-            .filter(|(_, o)| **o)
-            .map(|(k, _)| k)
+        reach >= 360.0 - 1e-9
     }
 }
 
@@ -163,72 +346,196 @@ impl ScanBuffer {
 mod tests {
     use super::*;
 
-    fn ping(time_s: f64, heading: f64, head: f64, n: u64) -> SlotPing {
-        SlotPing {
+    fn look(time_s: f64, heading: f64, head: f64, n: u64) -> Look {
+        Look {
             time_s,
             bearing_deg: heading + head,
             head_angle_deg: head,
             heading_deg: heading,
             bin_length_m: 0.1,
-            intensities: vec![n as u8; 4],
             ping: n,
         }
     }
 
-    #[test]
-    fn slot_width_divides_the_circle() {
-        assert_eq!(ScanBuffer::new(1.8).len(), 200);
-        assert_eq!(ScanBuffer::new(0.05625).len(), 6400);
-        let b = ScanBuffer::new(7.0); // 51.43 → 51 slots
-        assert_eq!(b.len(), 51);
-        assert!((b.slot_deg() * 51.0 - 360.0).abs() < 1e-9);
+    fn bearings(b: &ScanBuffer) -> Vec<f64> {
+        b.ordered()
+            .iter()
+            .map(|&id| b.get(id).map(|p| p.bearing_deg).unwrap_or(f64::NAN))
+            .collect()
     }
 
     #[test]
-    fn turning_vehicle_maps_two_looks_onto_one_slot() {
+    fn turning_vehicle_second_look_replaces_the_first() {
         // Figure 6: heading 10°, head 80° → 90°; later heading 50°, head 40° → 90° again.
-        let mut b = ScanBuffer::new(1.8);
-        let k1 = b.insert(&ping(0.0, 10.0, 80.0, 1));
-        let k2 = b.insert(&ping(5.0, 50.0, 40.0, 2));
-        assert_eq!(k1, k2);
-        assert_eq!(k1, 50);
-        assert_eq!(b.occupied().count(), 1);
-        assert_eq!(
-            b.get(k1).map(|s| s.ping),
-            Some(2),
-            "the newer look replaces the older"
+        let mut b = ScanBuffer::new();
+        let mut rm = Vec::new();
+        let k1 = b.insert(&look(0.0, 10.0, 80.0, 1), &[1], 1.8, &mut rm);
+        let k2 = b.insert(&look(5.0, 50.0, 40.0, 2), &[2], 1.8, &mut rm);
+        assert_eq!(rm, vec![(k1, 90.0)]);
+        assert_eq!(b.len(), 1);
+        assert_eq!(b.get(k2).map(|s| s.ping), Some(2));
+    }
+
+    #[test]
+    fn a_steady_revolution_keeps_one_entry_per_step() {
+        let mut b = ScanBuffer::new();
+        let mut rm = Vec::new();
+        for i in 0..600u64 {
+            b.insert(
+                &look(i as f64 * 0.05, 0.0, (i % 200) as f64 * 1.8, i),
+                &[0],
+                1.8,
+                &mut rm,
+            );
+        }
+        assert_eq!(b.len(), 200);
+        let v = bearings(&b);
+        for w in v.windows(2) {
+            assert!((w[1] - w[0] - 1.8).abs() < 1e-9, "{w:?}");
+        }
+    }
+
+    #[test]
+    fn turning_with_the_head_leaves_no_stale_looks_between_new_ones() {
+        // The head steps 1.8° per ping while the vehicle turns 0.45° per ping the same way: the
+        // beam advances 2.25° per ping, so a grid of 1.8° slots would keep every fifth slot of
+        // the previous revolution. Here the swept arcs are cleared: only the newest pings remain.
+        let mut b = ScanBuffer::new();
+        let mut rm = Vec::new();
+        for i in 0..200u64 {
+            b.insert(
+                &look(i as f64 * 0.1, 0.0, (i % 200) as f64 * 1.8, i),
+                &[0],
+                1.8,
+                &mut rm,
+            );
+        }
+        for i in 200..400u64 {
+            let heading = (i - 200) as f64 * 0.45;
+            b.insert(
+                &look(i as f64 * 0.1, heading, (i % 200) as f64 * 1.8, i),
+                &[0],
+                1.8,
+                &mut rm,
+            );
+        }
+        let recent: Vec<_> = b
+            .ordered()
+            .iter()
+            .filter_map(|&id| b.get(id))
+            .filter(|p| p.ping >= 200)
+            .collect();
+        // The turn swept 200 × 2.25° = 450°: more than a circle, every older look is gone.
+        assert_eq!(recent.len(), b.len());
+        let v = bearings(&b);
+        for w in v.windows(2) {
+            assert!(w[1] - w[0] <= 2.25 + 1e-9, "hole between {w:?}");
+            assert!(w[1] - w[0] >= 0.45 - 1e-9, "double look at {w:?}");
+        }
+    }
+
+    #[test]
+    fn turning_against_the_head_keeps_the_new_sweep_dense() {
+        // The vehicle turns −1.6° per ping against a 1.8° step: the beam creeps 0.2° per ping.
+        let mut b = ScanBuffer::new();
+        let mut rm = Vec::new();
+        for i in 0..50u64 {
+            let heading = -1.6 * i as f64;
+            b.insert(
+                &look(i as f64 * 0.1, heading, i as f64 * 1.8, i),
+                &[0],
+                1.8,
+                &mut rm,
+            );
+        }
+        // Each ping replaces looks within 0.225° (a quarter step) only: all 50 stay.
+        assert_eq!(b.len(), 50);
+    }
+
+    #[test]
+    fn a_sector_edge_return_replaces_the_outgoing_looks() {
+        let mut b = ScanBuffer::new();
+        let mut rm = Vec::new();
+        let heads = [0.0, 1.8, 3.6, 5.4, 3.6, 1.8, 0.0];
+        for (i, h) in heads.iter().enumerate() {
+            b.insert(&look(i as f64 * 0.1, 0.0, *h, i as u64), &[0], 1.8, &mut rm);
+        }
+        assert_eq!(b.len(), 4);
+        let pings: Vec<u64> = b
+            .ordered()
+            .iter()
+            .filter_map(|&id| b.get(id))
+            .map(|p| p.ping)
+            .collect();
+        assert_eq!(pings, vec![6, 5, 4, 3]);
+    }
+
+    #[test]
+    fn a_dropped_ping_leaves_a_wider_spacing_not_a_stale_look() {
+        let mut b = ScanBuffer::new();
+        let mut rm = Vec::new();
+        for i in 0..10u64 {
+            b.insert(
+                &look(i as f64 * 0.1, 0.0, i as f64 * 1.8, i),
+                &[0],
+                1.8,
+                &mut rm,
+            );
+        }
+        // Second pass: ping at 9.0° lost.
+        for i in 10..20u64 {
+            if i == 15 {
+                continue;
+            }
+            let id = b.insert(
+                &look(i as f64 * 0.1, 0.0, (i - 10) as f64 * 1.8, i),
+                &[0],
+                1.8,
+                &mut rm,
+            );
+            if i == 16 {
+                assert!((b.get(id).map(|p| p.spacing_deg).unwrap_or(0.0) - 3.6).abs() < 1e-9);
+            }
+        }
+        assert_eq!(b.len(), 9);
+        assert!(
+            b.ordered()
+                .iter()
+                .filter_map(|&id| b.get(id))
+                .all(|p| p.ping >= 10)
         );
     }
 
     #[test]
-    fn bearings_near_north_share_slot_zero() {
-        let b = ScanBuffer::new(1.8);
-        assert_eq!(b.slot_of(359.5), 0);
-        assert_eq!(b.slot_of(0.4), 0);
-        assert_eq!(b.slot_of(-0.4), 0);
-        assert_eq!(b.slot_of(1.0), 1);
+    fn old_pings_expire() {
+        let mut b = ScanBuffer::new();
+        let mut rm = Vec::new();
+        b.insert(&look(0.0, 0.0, 10.0, 1), &[0], 1.8, &mut rm);
+        b.insert(&look(8.0, 0.0, 20.0, 2), &[0], 1.8, &mut rm);
+        rm.clear();
+        b.expire(12.0, 5.0, &mut rm);
+        assert_eq!(rm.len(), 1);
+        assert_eq!(bearings(&b), vec![20.0]);
     }
 
     #[test]
-    fn old_points_expire() {
-        let mut b = ScanBuffer::new(1.8);
-        b.insert(&ping(0.0, 0.0, 10.0, 1));
-        b.insert(&ping(8.0, 0.0, 20.0, 2));
-        let mut emptied = Vec::new();
-        b.expire(12.0, 5.0, &mut emptied);
-        assert_eq!(emptied, vec![b.slot_of(10.0)]);
-        assert_eq!(b.occupied().collect::<Vec<_>>(), vec![b.slot_of(20.0)]);
+    fn nearest_crosses_north() {
+        let mut b = ScanBuffer::new();
+        let mut rm = Vec::new();
+        let a = b.insert(&look(0.0, 0.0, 359.0, 1), &[0], 1.8, &mut rm);
+        let c = b.insert(&look(9.0, 0.0, 90.0, 2), &[0], 1.8, &mut rm);
+        assert_eq!(b.nearest(0.5), Some(a));
+        assert_eq!(b.nearest(80.0), Some(c));
     }
 
     #[test]
-    fn rebinning_keeps_the_newest_ping_per_slot() {
-        let mut b = ScanBuffer::new(0.9);
-        b.insert(&ping(2.0, 0.0, 90.0, 2));
-        b.insert(&ping(1.0, 0.0, 90.9, 1));
-        let r = b.rebinned(3.6);
-        assert_eq!(r.len(), 100);
-        let k = r.slot_of(90.0);
-        assert_eq!(r.get(k).map(|s| s.ping), Some(2));
-        assert_eq!(r.occupied().count(), 1);
+    fn coverage_of_the_circle() {
+        let mut c = Coverage::new();
+        for i in 0..199 {
+            c.add(i as f64 * 1.8, 1.8);
+        }
+        assert!(!c.complete());
+        c.add(358.2, 1.8);
+        assert!(c.complete());
     }
 }

@@ -8,11 +8,11 @@ use super::refit::Wall;
 use super::target::Target;
 use super::window_fit::WindowFit;
 
-/// The wall point of one slot (stage 1 placed by stage 2).
+/// The wall point of one buffered ping (stage 1 placed by stage 2).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WallPoint {
-    /// Slot index.
-    pub slot: usize,
+    /// Buffer entry of the ping.
+    pub entry: usize,
     /// Exact global bearing of the ping (deg).
     pub bearing_deg: f64,
     /// Range of the wall bin (m).
@@ -59,21 +59,19 @@ pub struct Snapshot {
     pub heading_deg: f64,
     /// Head angle of the newest ping (deg, clockwise from forward).
     pub head_angle_deg: f64,
-    /// Width of a slot (deg).
-    pub slot_deg: f64,
-    /// Number of slots in the circle.
-    pub n_slots: usize,
-    /// Slots holding a ping, with or without a wall.
-    pub occupied_slots: usize,
-    /// Wall points in ascending slot order.
+    /// The nominal step between pings the extraction used (deg).
+    pub step_deg: f64,
+    /// Pings in the scan buffer, with or without a wall.
+    pub buffered: usize,
+    /// Wall points in ascending bearing: the point sequence windows are made from.
     pub points: Vec<WallPoint>,
-    /// Every window fit, accepted or rejected, in ascending centre slot.
+    /// Every window fit, accepted or rejected, in ascending bearing of its centre.
     pub fits: Vec<WindowFit>,
     /// Clusters of accepted fits; `members` and `center` index into `fits`.
     pub clusters: Vec<Cluster>,
     /// For each fit, the cluster it belongs to.
     pub fit_cluster: Vec<Option<usize>>,
-    /// Refitted walls.
+    /// Refitted walls, one per line, each with its id.
     pub walls: Vec<Wall>,
     /// The wall the controller should follow.
     pub target: Option<Target>,

@@ -1,5 +1,7 @@
 //! Stage 7 — the controller target (section 7): the nearest wall whose normal, seen from the
-//! vehicle, lies in the followed sector (front-right by default, as in the paper).
+//! vehicle, lies in the followed sector (front-right by default, as in the paper). An optional
+//! hysteresis (`switch_margin_m`) keeps the current target while it stays within that margin of
+//! the nearest wall, so the target does not flip between two walls within noise.
 
 use super::angle::wrap180;
 use super::params::TargetParams;
@@ -16,6 +18,8 @@ pub struct Target {
     pub alpha_robot_deg: f64,
     /// Index of the chosen wall in the snapshot.
     pub wall: usize,
+    /// Id of the chosen wall.
+    pub id: u64,
 }
 
 /// True when a robot-relative angle lies in the sector; a sector with min > max wraps astern.
@@ -28,21 +32,40 @@ pub fn in_sector(alpha_robot_deg: f64, p: &TargetParams) -> bool {
     }
 }
 
-/// Chooses the target among `walls` for vehicle heading ψ = `heading_deg`.
-pub fn select(walls: &[Wall], heading_deg: f64, p: &TargetParams) -> Option<Target> {
-    walls
-        .iter()
-        .enumerate()
-        .filter_map(|(i, w)| {
-            let ar = wrap180(w.line.alpha_deg - heading_deg);
-            in_sector(ar, p).then_some(Target {
-                rho_m: w.line.rho_m,
-                alpha_deg: w.line.alpha_deg,
-                alpha_robot_deg: ar,
-                wall: i,
-            })
+/// Chooses the target among `walls` for vehicle heading ψ = `heading_deg`; `previous` is the
+/// id of the last target, which the hysteresis favours.
+pub fn select(
+    walls: &[Wall],
+    heading_deg: f64,
+    p: &TargetParams,
+    previous: Option<u64>,
+) -> Option<Target> {
+    let candidates = walls.iter().enumerate().filter_map(|(i, w)| {
+        let ar = wrap180(w.line.alpha_deg - heading_deg);
+        in_sector(ar, p).then_some(Target {
+            rho_m: w.line.rho_m,
+            alpha_deg: w.line.alpha_deg,
+            alpha_robot_deg: ar,
+            wall: i,
+            id: w.id,
         })
-        .min_by(|a, b| a.rho_m.total_cmp(&b.rho_m))
+    });
+    let mut nearest: Option<Target> = None;
+    let mut kept: Option<Target> = None;
+    for c in candidates {
+        if nearest.is_none_or(|n| c.rho_m < n.rho_m) {
+            nearest = Some(c);
+        }
+        if previous == Some(c.id) {
+            kept = Some(c);
+        }
+    }
+    match (nearest, kept) {
+        (Some(n), Some(k)) if p.switch_margin_m > 0.0 && k.rho_m <= n.rho_m + p.switch_margin_m => {
+            Some(k)
+        }
+        (n, _) => n,
+    }
 }
 
 #[cfg(test)]
@@ -52,6 +75,7 @@ mod tests {
 
     fn wall(rho: f64, alpha: f64) -> Wall {
         Wall {
+            id: (rho * 100.0).round() as u64,
             line: Line {
                 rho_m: rho,
                 alpha_deg: alpha,
@@ -62,8 +86,9 @@ mod tests {
             end_deg: 0.0,
             start_ne: [0.0; 2],
             end_ne: [0.0; 2],
+            segments: Vec::new(),
             cluster: 0,
-            slots: Vec::new(),
+            members: Vec::new(),
         }
     }
 
@@ -76,7 +101,7 @@ mod tests {
             wall(0.5, 10.0),
         ];
         // Heading 100°: α_r = 100, 20, 50, −90 → in [0, 90]: walls 1 and 2; nearest is 2.
-        let t = select(&walls, 100.0, &TargetParams::default()).expect("target");
+        let t = select(&walls, 100.0, &TargetParams::default(), None).expect("target");
         assert_eq!(t.wall, 2);
         assert!((t.alpha_robot_deg - 50.0).abs() < 1e-12);
         assert_eq!(t.alpha_deg, 150.0);
@@ -86,31 +111,50 @@ mod tests {
     fn sector_edges_and_wrap() {
         let walls = [wall(1.0, 90.0)];
         assert!(
-            select(&walls, 0.0, &TargetParams::default()).is_some(),
+            select(&walls, 0.0, &TargetParams::default(), None).is_some(),
             "90° is inside"
         );
         assert!(
-            select(&walls, 359.0, &TargetParams::default()).is_none(),
+            select(&walls, 359.0, &TargetParams::default(), None).is_none(),
             "91° is outside"
         );
         // α_r across ±180: heading 10°, α 350° → −20°.
         let left = TargetParams {
             sector_min_deg: -90.0,
             sector_max_deg: 0.0,
+            switch_margin_m: 0.0,
         };
-        let t = select(&[wall(2.0, 350.0)], 10.0, &left).expect("left wall");
+        let t = select(&[wall(2.0, 350.0)], 10.0, &left, None).expect("left wall");
         assert!((t.alpha_robot_deg + 20.0).abs() < 1e-12);
         let astern = TargetParams {
             sector_min_deg: 170.0,
             sector_max_deg: -170.0,
+            switch_margin_m: 0.0,
         };
-        assert!(select(&[wall(2.0, 185.0)], 0.0, &astern).is_some());
-        assert!(select(&[wall(2.0, 90.0)], 0.0, &astern).is_none());
+        assert!(select(&[wall(2.0, 185.0)], 0.0, &astern, None).is_some());
+        assert!(select(&[wall(2.0, 90.0)], 0.0, &astern, None).is_none());
+    }
+
+    #[test]
+    fn hysteresis_keeps_the_current_target_within_the_margin() {
+        let walls = [wall(2.0, 30.0), wall(2.05, 60.0)];
+        let p0 = TargetParams::default();
+        // The paper: always the nearest.
+        assert_eq!(select(&walls, 0.0, &p0, Some(205)).map(|t| t.id), Some(200));
+        let p = TargetParams {
+            switch_margin_m: 0.1,
+            ..p0
+        };
+        assert_eq!(select(&walls, 0.0, &p, Some(205)).map(|t| t.id), Some(205));
+        assert_eq!(select(&walls, 0.0, &p, None).map(|t| t.id), Some(200));
+        // Beyond the margin the nearer wall takes over.
+        let far = [wall(2.0, 30.0), wall(2.3, 60.0)];
+        assert_eq!(select(&far, 0.0, &p, Some(230)).map(|t| t.id), Some(200));
     }
 
     #[test]
     fn no_wall_in_sector_is_none() {
-        assert!(select(&[], 0.0, &TargetParams::default()).is_none());
-        assert!(select(&[wall(1.0, 270.0)], 0.0, &TargetParams::default()).is_none());
+        assert!(select(&[], 0.0, &TargetParams::default(), None).is_none());
+        assert!(select(&[wall(1.0, 270.0)], 0.0, &TargetParams::default(), None).is_none());
     }
 }

@@ -1,5 +1,9 @@
 //! Stage 1 — wall filtering, the paper's Algorithm 1 (section 4): a single linear pass with a
 //! moving threshold finds the last run of `run_length` bright bins that beat every earlier run.
+//!
+//! Near-field ringing: when `skip_ringing` is set, a bright run that starts at the first bin
+//! considered and decays from there is the transducer still ringing, not a wall; Algorithm 1
+//! starts after it (see [`ringing_end`]). The paper's preset keeps the paper's behaviour.
 
 use super::params::{FilterParams, WallPick};
 
@@ -17,6 +21,37 @@ pub struct WallHit {
 /// Bins skipped at once when all of them are at or below the threshold: exact, because such
 /// bins only reset the run counter, and it lets the compiler vectorise the common case.
 const SKIP_CHUNK: usize = 32;
+
+/// Rise above the lowest bin of a decaying ringing tail that marks a new echo (intensity units):
+/// above the speckle of one bin, below any wall echo.
+pub const RINGING_RISE: u8 = 24;
+
+/// Number of leading bins of `bins` that are near-field ringing: the run of bins above
+/// `threshold` that starts at bin 0 and does not rise more than [`RINGING_RISE`] above its
+/// lowest bin so far. Zero when bin 0 is not bright. A wall echo that rises out of the tail ends
+/// the ringing where it starts rising.
+pub fn ringing_end(bins: &[u8], threshold: u8) -> usize {
+    let Some(&first) = bins.first() else {
+        return 0;
+    };
+    if first <= threshold {
+        return 0;
+    }
+    let mut low = first;
+    let mut i = 1;
+    while i < bins.len() && bins[i] > threshold {
+        if bins[i] > low.saturating_add(RINGING_RISE) {
+            // Back to where the rise began, so the new echo keeps its leading edge.
+            while i > 1 && bins[i - 1] > low {
+                i -= 1;
+            }
+            break;
+        }
+        low = low.min(bins[i]);
+        i += 1;
+    }
+    i
+}
 
 /// First bin index at or beyond `min_range_m`, and one past the last bin within `max_range_m`.
 pub fn bin_window(n_bins: usize, bin_length_m: f64, p: &FilterParams) -> (usize, usize) {
@@ -67,7 +102,10 @@ fn run(
     p: &FilterParams,
     mut trace: Option<&mut Vec<u16>>,
 ) -> Option<WallHit> {
-    let (first, last) = bin_window(intensities.len(), bin_length_m, p);
+    let (mut first, last) = bin_window(intensities.len(), bin_length_m, p);
+    if p.skip_ringing {
+        first += ringing_end(&intensities[first..last], p.threshold);
+    }
     let bins = &intensities[first..last];
     let mut threshold: u16 = u16::from(p.threshold);
     let mut max_val: u16 = u16::from(p.initial_max);
@@ -139,8 +177,42 @@ mod tests {
     fn params() -> FilterParams {
         FilterParams {
             pick: WallPick::Paper,
+            skip_ringing: false,
             ..FilterParams::default()
         }
+    }
+
+    #[test]
+    fn ringing_past_the_near_gate_is_skipped() {
+        // 0.05 m bins, gate at 0.3 m = bin 6: ringing still decays through bins 6–10.
+        let mut v = vec![20u8; 60];
+        v[0..11].copy_from_slice(&[250, 240, 230, 210, 190, 170, 150, 130, 110, 80, 60]);
+        v[30..33].copy_from_slice(&[90, 120, 95]);
+        let paper = detect(&v, 0.05, &params()).map(|h| h.bin);
+        let mut p = params();
+        p.skip_ringing = true;
+        assert_eq!(ringing_end(&v[6..], p.threshold), 5, "bins 6–10 ring");
+        assert_eq!(detect(&v, 0.05, &p).map(|h| h.bin), Some(32));
+        // Without the rule the ringing run (150,130,110 at bins 6–8) is a candidate, and the wall
+        // (120 < 150 + 5) cannot beat it.
+        assert_eq!(paper, Some(8));
+        // Ringing alone: no wall at all.
+        v[30..33].copy_from_slice(&[20, 20, 20]);
+        assert_eq!(detect(&v, 0.05, &p), None);
+    }
+
+    #[test]
+    fn a_wall_rising_out_of_the_ringing_tail_is_kept() {
+        let mut v = vec![20u8; 60];
+        // Gate at bin 6; tail 120, 100, 80 then a wall echo 90, 160, 200, 150.
+        v[6..13].copy_from_slice(&[120, 100, 80, 90, 160, 200, 150]);
+        let p = FilterParams {
+            pick: WallPick::Peak,
+            skip_ringing: true,
+            ..FilterParams::default()
+        };
+        assert_eq!(ringing_end(&v[6..], 50), 3);
+        assert_eq!(detect(&v, 0.05, &p).map(|h| h.bin), Some(11));
     }
 
     /// A profile shaped like the paper's Figure 7: 0.05 m bins, ringing near 0 m, background

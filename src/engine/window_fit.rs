@@ -1,21 +1,47 @@
-//! Stage 3 — window line fits (section 5, Algorithm 2): a line through the wall points of
-//! `window` consecutive slots around every slot, each checked by the outlier rule (stage 4).
-//! A window stops at the first empty slot on either side, so it never bridges a gap in the data
-//! or the edge of a sector scan.
+//! Stage 3 — window line fits (section 5, Algorithm 2): a line through the wall points around
+//! every wall point, each checked by the outlier rule (stage 4).
+//!
+//! Windows are made by angle, not by slot index: a window centred on a point gathers its
+//! nearest neighbours in bearing (at least `window_points`, the paper's WindowSize of
+//! consecutive readings) and every point within ±`window_deg`/2, never beyond ±`max_window_deg`/2
+//! and never across a gap. A gap is judged against the spacing of the pings actually buffered:
+//! two neighbours further apart than `gap_factor` × (the larger of their beams' advance per ping
+//! and the nominal step). So a turning vehicle, whose pings land unevenly, or a dropped ping
+//! break nothing, while the edge of a sector scan or a stretch with no echo does.
 
+use super::angle::wrap360;
 use super::line_fit::{self, Line, PolarPoint};
 use super::outlier::{self, RejectReason};
 use super::params::{FitParams, OutlierParams};
 
+/// A wall point as windows see it: one per buffered ping with a wall, in bearing order.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SeqPoint {
+    /// Buffer entry the point came from.
+    pub entry: usize,
+    /// Global bearing (deg, [0, 360)).
+    pub bearing_deg: f64,
+    /// The beam's advance per ping where this point was taken (deg).
+    pub spacing_deg: f64,
+    /// The point.
+    pub point: PolarPoint,
+}
+
 /// One window's line and verdict.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WindowFit {
-    /// The slot the window is centred on.
-    pub center_slot: usize,
-    /// First slot of the window; it covers `len` consecutive slots from here (modulo the circle).
-    pub first_slot: usize,
-    /// Number of slots, and so of wall points, in the window.
-    pub len: usize,
+    /// Buffer entry of the point the window is centred on.
+    pub center: usize,
+    /// Bearing of the centre point (deg).
+    pub center_deg: f64,
+    /// Bearing of the window's first point, clockwise (deg).
+    pub from_deg: f64,
+    /// Bearing of its last point (deg).
+    pub to_deg: f64,
+    /// Points before the centre in bearing order.
+    pub left: usize,
+    /// Points after the centre.
+    pub right: usize,
     /// The fitted line.
     pub line: Line,
     /// Mean squared point error (m²).
@@ -27,13 +53,21 @@ pub struct WindowFit {
 }
 
 impl WindowFit {
-    /// The slots this window covers, in order.
-    pub fn slots(&self, n_slots: usize) -> impl Iterator<Item = usize> + '_ {
-        // first_slot < n_slots and len ≤ n_slots, so one conditional subtraction wraps.
-        (0..self.len).map(move |i| {
-            let k = self.first_slot + i;
-            if k >= n_slots { k - n_slots } else { k }
-        })
+    /// Number of points in the window.
+    pub fn len(&self) -> usize {
+        self.left + self.right + 1
+    }
+
+    /// Never true: a window holds at least its centre.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// Positions in the point sequence this window covers, in order, given the centre's
+    /// position `c` in a sequence of `n` points.
+    pub fn positions(&self, c: usize, n: usize) -> impl Iterator<Item = usize> + '_ {
+        let first = (c + n - self.left % n.max(1)) % n.max(1);
+        (0..self.len()).map(move |i| (first + i) % n)
     }
 }
 
@@ -41,70 +75,128 @@ impl WindowFit {
 #[derive(Debug, Default, Clone)]
 pub struct FitScratch {
     points: Vec<PolarPoint>,
-    slots: Vec<usize>,
+    entries: Vec<usize>,
 }
 
-/// Fits every window of the scan. `points[k]` is slot k's wall point, if any; results are
-/// appended to `out` (cleared first) in ascending centre slot.
+/// True when the clockwise step from `a` to its neighbour `b` is a gap.
+pub fn is_gap(a: &SeqPoint, b: &SeqPoint, step_deg: f64, gap_factor: f64) -> bool {
+    let d = wrap360(b.bearing_deg - a.bearing_deg);
+    d > gap_factor * step_deg.max(a.spacing_deg).max(b.spacing_deg)
+}
+
+/// How far (deg) a window can reach from its centre: a change of the point set within this of
+/// a centre may change its window, and nothing further away can.
+pub fn reach_deg(fit: &FitParams) -> f64 {
+    fit.max_window_deg / 2.0
+}
+
+/// Fits every window of the sequence into `out` (cleared first), in sequence order.
 pub fn fit_windows(
-    points: &[Option<PolarPoint>],
+    seq: &[SeqPoint],
     fit: &FitParams,
     outliers: &OutlierParams,
+    step_deg: f64,
     scratch: &mut FitScratch,
     out: &mut Vec<WindowFit>,
 ) {
     out.clear();
-    out.extend((0..points.len()).filter_map(|c| fit_window_at(points, c, fit, outliers, scratch)));
+    out.extend(
+        (0..seq.len()).filter_map(|c| fit_window_at(seq, c, fit, outliers, step_deg, scratch)),
+    );
 }
 
-/// Slots on each side of the centre that a window reaches: (left, right).
-pub fn reach(window: usize, n_slots: usize) -> (usize, usize) {
-    let window = window.min(n_slots).max(1);
-    let left = (window - 1) / 2;
-    (left, window - 1 - left)
+/// The extent (points left, points right) of the window centred on position `c`.
+pub fn window_extent(seq: &[SeqPoint], c: usize, fit: &FitParams, step_deg: f64) -> (usize, usize) {
+    let n = seq.len();
+    let cb = seq[c].bearing_deg;
+    let half = fit.window_deg / 2.0;
+    let max_half = fit.max_window_deg / 2.0;
+    let (mut l, mut r) = (0usize, 0usize);
+    // Angular distance from the centre of the next point on each side, if it may be taken.
+    let next_left = |l: usize, r: usize| -> Option<f64> {
+        if l + r + 1 >= n {
+            return None;
+        }
+        let j = (c + n - l - 1) % n;
+        let k = (c + n - l) % n;
+        if is_gap(&seq[j], &seq[k], step_deg, fit.gap_factor) {
+            return None;
+        }
+        let d = wrap360(cb - seq[j].bearing_deg);
+        (d <= max_half).then_some(d)
+    };
+    let next_right = |l: usize, r: usize| -> Option<f64> {
+        if l + r + 1 >= n {
+            return None;
+        }
+        let j = (c + r + 1) % n;
+        let k = (c + r) % n;
+        if is_gap(&seq[k], &seq[j], step_deg, fit.gap_factor) {
+            return None;
+        }
+        let d = wrap360(seq[j].bearing_deg - cb);
+        (d <= max_half).then_some(d)
+    };
+    // Nearest first up to the paper's count …
+    while l + r + 1 < fit.window_points {
+        match (next_left(l, r), next_right(l, r)) {
+            (Some(a), Some(b)) => {
+                if a <= b {
+                    l += 1
+                } else {
+                    r += 1
+                }
+            }
+            (Some(_), None) => l += 1,
+            (None, Some(_)) => r += 1,
+            (None, None) => break,
+        }
+    }
+    // … then everything within the angular half-width.
+    while next_left(l, r).is_some_and(|d| d <= half) {
+        l += 1;
+    }
+    while next_right(l, r).is_some_and(|d| d <= half) {
+        r += 1;
+    }
+    (l, r)
 }
 
-/// The window centred on slot `c`, fitted and assessed; `None` when the slot has no point or
-/// the window holds fewer than `min_points`. Depends only on the slots within [`reach`] of `c`,
-/// which lets the engine refit just the windows a new ping touches.
+/// The window centred on position `c`, fitted and assessed; `None` when it holds fewer than
+/// `min_points`. Depends only on the points within [`reach_deg`] of the centre, which lets the
+/// engine refit just the windows a new ping can change.
 pub fn fit_window_at(
-    points: &[Option<PolarPoint>],
+    seq: &[SeqPoint],
     c: usize,
     fit: &FitParams,
     outliers: &OutlierParams,
+    step_deg: f64,
     scratch: &mut FitScratch,
 ) -> Option<WindowFit> {
-    let n = points.len();
-    points.get(c)?.as_ref()?;
-    let (left, right) = reach(fit.window, n);
-    let mut l = 0;
-    while l < left && points[(c + n - l - 1) % n].is_some() {
-        l += 1;
-    }
-    let mut r = 0;
-    while r < right && points[(c + r + 1) % n].is_some() {
-        r += 1;
-    }
+    let n = seq.len();
+    let centre = seq.get(c)?;
+    let (l, r) = window_extent(seq, c, fit, step_deg);
     let len = l + r + 1;
     if len < fit.min_points {
         return None;
     }
-    let first = (c + n - l) % n;
     scratch.points.clear();
-    scratch.slots.clear();
+    scratch.entries.clear();
+    let first = (c + n - l) % n;
     for i in 0..len {
-        let k = (first + i) % n;
-        if let Some(p) = points[k] {
-            scratch.points.push(p);
-            scratch.slots.push(k);
-        }
+        let p = &seq[(first + i) % n];
+        scratch.points.push(p.point);
+        scratch.entries.push(p.entry);
     }
     let line = line_fit::fit(fit.method, &scratch.points)?;
-    let a = outlier::assess(&line, &scratch.points, &scratch.slots, outliers);
+    let a = outlier::assess(&line, &scratch.points, &scratch.entries, outliers);
     Some(WindowFit {
-        center_slot: c,
-        first_slot: first,
-        len,
+        center: centre.entry,
+        center_deg: centre.bearing_deg,
+        from_deg: seq[first].bearing_deg,
+        to_deg: seq[(c + r) % n].bearing_deg,
+        left: l,
+        right: r,
         line,
         mse_m2: a.mse_m2,
         max_error_m: a.max_error_m,
@@ -117,83 +209,120 @@ mod tests {
     use super::*;
     use crate::engine::params::FitMethod;
 
-    /// Slots of 1.8°, filled with exact points of (ρ, α) between two bearings.
-    fn scan(rho: f64, alpha: f64, from_deg: f64, to_deg: f64) -> Vec<Option<PolarPoint>> {
-        (0..200)
-            .map(|k| {
-                let b = k as f64 * 1.8;
-                let d = crate::engine::angle::wrap180(b - from_deg);
-                let span = crate::engine::angle::wrap360(to_deg - from_deg);
-                (d >= 0.0 && d <= span).then(|| {
-                    PolarPoint::from_range_bearing(rho / (b - alpha).to_radians().cos(), b)
-                })
+    /// Exact points of (ρ, α) every `step` degrees between two bearings.
+    fn scan(rho: f64, alpha: f64, from_deg: f64, to_deg: f64, step: f64) -> Vec<SeqPoint> {
+        let span = wrap360(to_deg - from_deg);
+        let n = (span / step).round() as usize + 1;
+        let mut v: Vec<SeqPoint> = (0..n)
+            .map(|i| {
+                let b = wrap360(from_deg + i as f64 * step);
+                SeqPoint {
+                    entry: i,
+                    bearing_deg: b,
+                    spacing_deg: step,
+                    point: PolarPoint::from_range_bearing(rho / (b - alpha).to_radians().cos(), b),
+                }
             })
-            .collect()
+            .collect();
+        v.sort_by(|a, b| a.bearing_deg.total_cmp(&b.bearing_deg));
+        v
     }
 
-    #[test]
-    fn every_filled_slot_gets_a_window_and_clean_lines_pass() {
-        let pts = scan(3.0, 45.0, 18.0, 72.0); // slots 10..=40
+    fn fits(seq: &[SeqPoint], p: &FitParams, step: f64) -> Vec<WindowFit> {
         let mut out = Vec::new();
-        let p = FitParams::default();
         fit_windows(
-            &pts,
-            &p,
+            seq,
+            p,
             &OutlierParams::default(),
+            step,
             &mut FitScratch::default(),
             &mut out,
         );
-        // Windows of 7 need 5 points: slots 10 and 11 have only 4 and 5… slot 10 has 4 → skipped.
-        assert_eq!(out.first().map(|f| f.center_slot), Some(11));
-        assert_eq!(out.last().map(|f| f.center_slot), Some(39));
-        assert_eq!(out.len(), 29);
+        out
+    }
+
+    #[test]
+    fn every_point_gets_a_window_and_clean_lines_pass() {
+        let seq = scan(3.0, 45.0, 18.0, 72.0, 1.8); // 31 points
+        let out = fits(&seq, &FitParams::default(), 1.8);
+        // Windows of 7 points (±5.4°, inside the 12° width); at the ends the window takes its
+        // 7 nearest on one side.
+        assert_eq!(out.len(), 31);
         for f in &out {
             assert_eq!(f.rejected, None);
             assert!((f.line.rho_m - 3.0).abs() < 1e-9 && (f.line.alpha_deg - 45.0).abs() < 1e-9);
         }
-        assert_eq!(out[0].first_slot, 10);
-        assert_eq!(out[0].len, 5);
+        assert_eq!((out[15].left, out[15].right), (3, 3));
+        assert_eq!((out[0].left, out[0].right), (0, 6));
+        assert!((out[0].from_deg - 18.0).abs() < 1e-9);
     }
 
     #[test]
-    fn windows_do_not_bridge_gaps() {
-        let mut pts = scan(3.0, 45.0, 18.0, 72.0);
-        pts[25] = None;
-        let mut out = Vec::new();
-        fit_windows(
-            &pts,
-            &FitParams::default(),
-            &OutlierParams::default(),
-            &mut FitScratch::default(),
-            &mut out,
-        );
-        for f in &out {
-            let covered: Vec<usize> = f.slots(200).collect();
-            assert!(!covered.contains(&25), "window {f:?} bridges the gap");
+    fn fine_steps_average_over_the_same_arc() {
+        // At 0.225° a window spans the 12° width: 53 points, not 7 points over 1.6°.
+        let seq = scan(3.0, 45.0, 18.0, 72.0, 0.225);
+        let out = fits(&seq, &FitParams::default(), 0.225);
+        let mid = &out[out.len() / 2];
+        assert_eq!((mid.left, mid.right), (26, 26));
+        // The paper's count-only window takes 7.
+        let paper = FitParams {
+            window_deg: 0.0,
+            ..FitParams::default()
+        };
+        let mid = fits(&seq, &paper, 0.225)[seq.len() / 2];
+        assert_eq!((mid.left, mid.right), (3, 3));
+    }
+
+    #[test]
+    fn coarse_steps_still_gather_enough_points() {
+        // 3.6° steps: the 7 nearest span ±10.8°, within the 30° limit.
+        let seq = scan(3.0, 45.0, 0.0, 90.0, 3.6);
+        let out = fits(&seq, &FitParams::default(), 3.6);
+        let mid = &out[out.len() / 2];
+        assert_eq!(mid.len(), 7);
+    }
+
+    #[test]
+    fn uneven_spacing_from_a_turn_is_no_gap_but_a_missing_stretch_is() {
+        // Pings 2.25° apart (a vehicle turning with the head): no gap against a 1.8° step.
+        let seq = scan(3.0, 45.0, 18.0, 72.0, 2.25);
+        let out = fits(&seq, &FitParams::default(), 1.8);
+        assert!(out.iter().all(|f| f.len() == 7));
+        // One missing point: spacing doubles, still no gap.
+        let mut one = scan(3.0, 45.0, 18.0, 72.0, 1.8);
+        one.remove(15);
+        one[15].spacing_deg = 3.6;
+        let out = fits(&one, &FitParams::default(), 1.8);
+        assert_eq!(out.len(), one.len());
+        assert!(out.iter().all(|f| f.len() == 7));
+        // Three missing points with the spacing of the sweep: a gap no window bridges.
+        let mut three = scan(3.0, 45.0, 18.0, 72.0, 1.8);
+        three.drain(14..17);
+        let out = fits(&three, &FitParams::default(), 1.8);
+        for (c, f) in out.iter().enumerate() {
+            let covered: Vec<f64> = f
+                .positions(c, three.len())
+                .map(|i| three[i].bearing_deg)
+                .collect();
+            let bridges = covered.windows(2).any(|w| w[1] - w[0] > 5.0);
+            assert!(!bridges, "window {f:?} bridges the gap");
         }
     }
 
     #[test]
-    fn windows_wrap_through_north_in_a_full_circle() {
-        let pts = scan(2.0, 0.0, 340.0, 20.0);
-        let mut out = Vec::new();
+    fn windows_wrap_through_north() {
+        let seq = scan(2.0, 0.0, 340.2, 19.8, 1.8);
         let p = FitParams {
             method: FitMethod::Xy,
             ..FitParams::default()
         };
-        fit_windows(
-            &pts,
-            &p,
-            &OutlierParams::default(),
-            &mut FitScratch::default(),
-            &mut out,
-        );
+        let out = fits(&seq, &p, 1.8);
         let at0 = out
             .iter()
-            .find(|f| f.center_slot == 0)
+            .find(|f| crate::engine::angle::bearing_diff(f.center_deg, 0.0) < 1e-6)
             .expect("window at north");
-        assert_eq!(at0.first_slot, 197);
-        assert_eq!(at0.len, 7);
+        assert_eq!(at0.len(), 7);
+        assert!((at0.from_deg - 354.6).abs() < 1e-6);
         assert!(
             at0.line.rho_m > 1.999
                 && crate::engine::angle::bearing_diff(at0.line.alpha_deg, 0.0) < 1e-6
@@ -202,29 +331,22 @@ mod tests {
 
     #[test]
     fn polar_and_xy_agree_on_clean_lines() {
-        let pts = scan(4.0, 300.0, 270.0, 330.0);
-        let (mut a, mut b) = (Vec::new(), Vec::new());
-        let mut s = FitScratch::default();
-        let o = OutlierParams::default();
-        fit_windows(
-            &pts,
+        let seq = scan(4.0, 300.0, 270.0, 330.0, 1.8);
+        let a = fits(
+            &seq,
             &FitParams {
                 method: FitMethod::Polar,
                 ..Default::default()
             },
-            &o,
-            &mut s,
-            &mut a,
+            1.8,
         );
-        fit_windows(
-            &pts,
+        let b = fits(
+            &seq,
             &FitParams {
                 method: FitMethod::Xy,
                 ..Default::default()
             },
-            &o,
-            &mut s,
-            &mut b,
+            1.8,
         );
         assert_eq!(a.len(), b.len());
         for (x, y) in a.iter().zip(&b) {

@@ -119,45 +119,15 @@ impl Timeline {
             .saturating_sub(1)
     }
 
-    /// Puts the engine in the state continuous play reaches after ping `i`: only the pings that
-    /// still own a slot at that point are inserted (searched backwards from `i`), then one
-    /// extraction runs.
+    /// Puts the engine in the state continuous play reaches after ping `i`: the pings from
+    /// [`Engine::replay_start`] on (far enough back that every older look has been replaced)
+    /// are inserted, then one extraction runs.
     pub fn seek<'e>(&self, engine: &'e mut Engine, i: usize) -> Option<&'e Snapshot> {
         if i >= self.pings.len() {
             return None;
         }
-        engine.reset();
-        let step = self.pings[i].device.step_deg;
-        let max_age = engine.params().buffer.max_age_s;
-        let t_now = self.pings[i].time_s;
-        let mut owned = std::collections::HashSet::new();
-        let mut winners = Vec::new();
-        let mut same_step = true;
-        // The engine sizes its slots from the newest step; probe with ping i's.
-        for j in (0..=i).rev() {
-            if self.pings[j].device.step_deg != step {
-                same_step = false;
-                break;
-            }
-            if max_age.is_some_and(|a| self.pings[j].time_s < t_now - a) {
-                break;
-            }
-            let mut probe = self.ping_in(j);
-            probe.step_deg = step;
-            if owned.insert(engine.slot_for(&probe)) {
-                winners.push(j);
-            }
-        }
-        if !same_step {
-            // The step changed on the way: replay everything (still only one extraction).
-            winners = (0..=i).collect();
-            winners.reverse();
-        }
-        winners.reverse();
-        let list: Vec<(u64, PingIn)> = winners
-            .iter()
-            .map(|&j| (j as u64, self.ping_in(j)))
-            .collect();
+        let start = engine.replay_start(i, |j| self.ping_in(j));
+        let list: Vec<(u64, PingIn)> = (start..=i).map(|j| (j as u64, self.ping_in(j))).collect();
         Some(engine.load_scan(&list, i as u64 + 1))
     }
 }

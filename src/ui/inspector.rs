@@ -15,8 +15,8 @@ pub fn show(ui: &mut Ui, session: &Session, selected_bearing: Option<f64>) {
     match selected_bearing.and_then(|b| session.a_scan(b)) {
         Some(a) => {
             ui.label(format!(
-                "slot {} at {:.1}°, {} bins of {:.1} mm",
-                a.slot,
+                "ping {} at {:.1}°, {} bins of {:.1} mm",
+                a.ping,
                 a.bearing_deg,
                 a.intensities.len(),
                 a.bin_length_m * 1000.0

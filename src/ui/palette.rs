@@ -88,10 +88,16 @@ pub fn cluster_color(i: usize) -> Color32 {
         Color32::from_rgb(0xe0, 0x7b, 0xff),
         Color32::from_rgb(0xff, 0x6b, 0x8b),
         Color32::from_rgb(0x5e, 0xea, 0xd4),
-        Color32::from_rgb(0xd4, 0xe1, 0x57),
+        Color32::from_rgb(0xff, 0x5c, 0xc8),
         Color32::from_rgb(0x9f, 0xa8, 0xff),
         Color32::from_rgb(0xff, 0x8a, 0x65),
         Color32::from_rgb(0xb0, 0xbe, 0xc5),
     ];
     C[i % C.len()]
+}
+
+/// A steady colour per wall id, from the cluster palette (none of which is the wall-point
+/// yellow), so a wall keeps its colour as long as it keeps its id.
+pub fn wall_color(id: u64) -> Color32 {
+    cluster_color((id % 10) as usize)
 }

@@ -6,7 +6,7 @@ use egui::{
     Ui, Vec2, pos2, vec2,
 };
 
-use super::palette::{Palette, cluster_color};
+use super::palette::{Palette, cluster_color, wall_color};
 use super::settings::Settings;
 use crate::console::Session;
 use crate::engine::angle::{wrap180, wrap360};
@@ -198,7 +198,6 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
         }
     }
     if ov.fits {
-        let n = snap.n_slots.max(1);
         for (i, f) in snap.fits.iter().enumerate() {
             if f.rejected.is_some() && !ov.rejected {
                 continue;
@@ -208,9 +207,7 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
                 (None, Some(c)) => cluster_color(c).gamma_multiply(0.6),
                 (None, None) => Color32::from_rgba_unmultiplied(200, 200, 200, 120),
             };
-            let slot_deg = 360.0 / n as f64;
-            let a = f.first_slot as f64 * slot_deg;
-            let b = (f.first_slot + f.len - 1) as f64 * slot_deg;
+            let (a, b) = (f.from_deg, f.to_deg);
             let ends: Vec<Pos2> = [a, b]
                 .iter()
                 .filter_map(|&t| {
@@ -237,22 +234,26 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
     }
     if ov.walls {
         for w in &snap.walls {
-            let a = xf.to_screen(w.start_ne[0], w.start_ne[1]);
-            let b = xf.to_screen(w.end_ne[0], w.end_ne[1]);
-            painter.line_segment([a, b], Stroke::new(3.0, cluster_color(w.cluster)));
+            for seg in &w.segments {
+                let a = xf.to_screen(seg.start_ne[0], seg.start_ne[1]);
+                let b = xf.to_screen(seg.end_ne[0], seg.end_ne[1]);
+                painter.line_segment([a, b], Stroke::new(3.0, wall_color(w.id)));
+            }
         }
     }
     if ov.target
         && let Some(t) = snap.target
         && let Some(w) = snap.walls.get(t.wall)
     {
-        let a = xf.to_screen(w.start_ne[0], w.start_ne[1]);
-        let b = xf.to_screen(w.end_ne[0], w.end_ne[1]);
-        painter.line_segment(
-            [a, b],
-            Stroke::new(7.0, Color32::from_rgba_unmultiplied(255, 255, 255, 70)),
-        );
-        painter.line_segment([a, b], Stroke::new(3.0, Color32::WHITE));
+        for seg in &w.segments {
+            let a = xf.to_screen(seg.start_ne[0], seg.start_ne[1]);
+            let b = xf.to_screen(seg.end_ne[0], seg.end_ne[1]);
+            painter.line_segment(
+                [a, b],
+                Stroke::new(7.0, Color32::from_rgba_unmultiplied(255, 255, 255, 70)),
+            );
+            painter.line_segment([a, b], Stroke::new(3.0, Color32::WHITE));
+        }
         let (s, c) = t.alpha_deg.to_radians().sin_cos();
         let foot = xf.to_screen(t.rho_m * c, t.rho_m * s);
         let o = xf.to_screen(0.0, 0.0);
@@ -262,8 +263,8 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
             foot + vec2(6.0, -6.0),
             Align2::LEFT_BOTTOM,
             format!(
-                "ρ* {:.2} m   α* {:.1}° ({:+.1}° robot)",
-                t.rho_m, t.alpha_deg, t.alpha_robot_deg
+                "wall {}  ρ* {:.2} m   α* {:.1}° ({:+.1}° robot)",
+                t.id, t.rho_m, t.alpha_deg, t.alpha_robot_deg
             ),
             FontId::proportional(13.0),
             Color32::WHITE,

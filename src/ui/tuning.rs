@@ -164,6 +164,13 @@ pub fn show(ui: &mut Ui, p: &mut Params, file: &mut ParamsFile) -> bool {
                 " m",
                 "bins farther than this are ignored",
             );
+            c |= ui
+                .checkbox(&mut f.skip_ringing, "skip ringing")
+                .on_hover_text(
+                    "a bright run that starts at the first bin considered and decays is the \
+                     transducer ringing, not a wall",
+                )
+                .changed();
             ComboBox::from_label("wall bin")
                 .selected_text(format!("{:?}", f.pick))
                 .show_ui(ui, |ui| {
@@ -180,12 +187,12 @@ pub fn show(ui: &mut Ui, p: &mut Params, file: &mut ParamsFile) -> bool {
             let b = &mut p.buffer;
             c |= optional(
                 ui,
-                "slot width",
-                &mut b.slot_deg,
+                "step",
+                &mut b.step_deg,
                 0.05..=10.0,
                 1.8,
                 "°",
-                "fixed slot width; off = the sonar's own step",
+                "the head's step; off = what the sonar reports or its head angles show",
             );
             c |= optional(
                 ui,
@@ -220,15 +227,42 @@ pub fn show(ui: &mut Ui, p: &mut Params, file: &mut ParamsFile) -> bool {
                 });
             c |= ui
                 .add(
-                    Slider::new(&mut f.window, 2..=41)
+                    Slider::new(&mut f.window_points, 2..=41)
                         .text("window")
-                        .suffix(" slots"),
+                        .suffix(" points"),
                 )
+                .on_hover_text("points a window gathers, nearest in bearing first")
                 .changed();
-            f.min_points = f.min_points.clamp(2, f.window);
+            c |= slider_f(
+                ui,
+                "window width",
+                &mut f.window_deg,
+                0.0..=f.max_window_deg,
+                "°",
+                "a window also takes every point within this width; 0 = count only (the paper)",
+            );
+            c |= slider_f(
+                ui,
+                "max width",
+                &mut f.max_window_deg,
+                1.0..=90.0,
+                "°",
+                "a window never reaches further than this",
+            );
+            f.window_deg = f.window_deg.min(f.max_window_deg);
+            f.min_points = f.min_points.clamp(2, f.window_points);
             c |= ui
-                .add(Slider::new(&mut f.min_points, 2..=f.window).text("min points"))
+                .add(Slider::new(&mut f.min_points, 2..=f.window_points).text("min points"))
+                .on_hover_text("fewest points for a fit when a gap cuts a window short")
                 .changed();
+            c |= slider_f(
+                ui,
+                "gap factor",
+                &mut f.gap_factor,
+                1.0..=10.0,
+                "×",
+                "neighbours further apart than this × the beam's advance per ping are a gap",
+            );
         });
     egui::CollapsingHeader::new("4 · Outliers (eq. 2)")
         .default_open(true)
@@ -363,7 +397,7 @@ pub fn show(ui: &mut Ui, p: &mut Params, file: &mut ParamsFile) -> bool {
                     .changed();
             });
         });
-    egui::CollapsingHeader::new("6 · Refit and 7 · target")
+    egui::CollapsingHeader::new("6 · Refit, merge and wall ids")
         .default_open(true)
         .show(ui, |ui| {
             c |= ui
@@ -378,6 +412,56 @@ pub fn show(ui: &mut Ui, p: &mut Params, file: &mut ParamsFile) -> bool {
                 " m",
                 "drop points this far from the first refit and fit again",
             );
+            let m = &mut p.merge;
+            c |= ui
+                .checkbox(&mut m.enabled, "merge one line's walls")
+                .on_hover_text("walls that are the same line become one wall with segments")
+                .changed();
+            c |= slider_f(
+                ui,
+                "merge angle",
+                &mut m.max_alpha_deg,
+                0.0..=15.0,
+                "°",
+                "normals differ by at most this",
+            );
+            c |= slider_f(
+                ui,
+                "merge distance",
+                &mut m.max_distance_m,
+                0.0..=0.5,
+                " m",
+                "every segment end lies within this of the other wall's line",
+            );
+            let t = &mut p.track;
+            c |= slider_f(
+                ui,
+                "id match ρ",
+                &mut t.max_rho_m,
+                0.05..=2.0,
+                " m",
+                "a wall keeps the id of a wall of the last extraction this near in ρ",
+            );
+            c |= slider_f(
+                ui,
+                "id match α",
+                &mut t.max_alpha_deg,
+                1.0..=30.0,
+                "°",
+                "… and in α",
+            );
+            c |= slider_f(
+                ui,
+                "id keep",
+                &mut t.keep_s,
+                0.0..=120.0,
+                " s",
+                "a wall unseen this long loses its id",
+            );
+        });
+    egui::CollapsingHeader::new("7 · Target")
+        .default_open(true)
+        .show(ui, |ui| {
             c |= slider_f(
                 ui,
                 "sector from",
@@ -393,6 +477,14 @@ pub fn show(ui: &mut Ui, p: &mut Params, file: &mut ParamsFile) -> bool {
                 -180.0..=180.0,
                 "°",
                 "min > max wraps through astern",
+            );
+            c |= slider_f(
+                ui,
+                "switch margin",
+                &mut p.target.switch_margin_m,
+                0.0..=1.0,
+                " m",
+                "keep the current target while it is within this of the nearest wall; 0 = the paper",
             );
             ui.horizontal(|ui| {
                 if ui.button("Right wall").clicked() {

@@ -1,0 +1,161 @@
+//! Stage 6b — one line, one wall: refitted walls that are the same line merge, so a wall split
+//! over two clusters, or seen in pieces either side of a doorway, is reported once, with its
+//! pieces as segments. Not in the paper (its clusters map one to one onto walls); off in
+//! [`super::Params::paper`].
+//!
+//! Two walls are the same line when their normals differ by at most `max_alpha_deg` and every
+//! segment end of each lies within `max_distance_m` of the other's line; the union of their
+//! points is then refitted (with the refit's trimming) and replaces both.
+
+use super::angle::bearing_diff;
+use super::params::{FitMethod, MergeParams, RefitParams};
+use super::refit::{self, RefitScratch, SegmentRule, Wall};
+use super::window_fit::SeqPoint;
+
+/// True when `a` and `b` are one line under `p`.
+pub fn same_line(a: &Wall, b: &Wall, p: &MergeParams) -> bool {
+    if bearing_diff(a.line.alpha_deg, b.line.alpha_deg) > p.max_alpha_deg {
+        return false;
+    }
+    let ends_near = |w: &Wall, other: &Wall| {
+        w.segments.iter().all(|s| {
+            [s.start_ne, s.end_ne]
+                .iter()
+                .all(|q| other.line.signed_distance(q[0], q[1]).abs() <= p.max_distance_m)
+        })
+    };
+    ends_near(a, b) && ends_near(b, a)
+}
+
+/// Merges walls that are one line until no pair is left; the merged wall keeps the lower
+/// cluster index and takes the place of the first of the two.
+#[allow(clippy::too_many_arguments)]
+pub fn merge_walls(
+    walls: &mut Vec<Wall>,
+    seq: &[SeqPoint],
+    method: FitMethod,
+    refit_params: &RefitParams,
+    rule: &SegmentRule,
+    p: &MergeParams,
+    scratch: &mut RefitScratch,
+    union: &mut Vec<usize>,
+) {
+    if !p.enabled {
+        return;
+    }
+    // Pairs that were tried and refused (the union did not refit), so the loop ends.
+    let mut refused: Vec<(usize, usize)> = Vec::new();
+    loop {
+        let mut best: Option<(f64, usize, usize)> = None;
+        for i in 0..walls.len() {
+            for j in i + 1..walls.len() {
+                if refused.contains(&(i, j)) || !same_line(&walls[i], &walls[j], p) {
+                    continue;
+                }
+                let d = (walls[i].line.rho_m - walls[j].line.rho_m).abs()
+                    + bearing_diff(walls[i].line.alpha_deg, walls[j].line.alpha_deg).to_radians();
+                if best.is_none_or(|b| d < b.0) {
+                    best = Some((d, i, j));
+                }
+            }
+        }
+        let Some((_, i, j)) = best else {
+            return;
+        };
+        union.clear();
+        union.extend_from_slice(&walls[i].members);
+        union.extend_from_slice(&walls[j].members);
+        union.sort_unstable();
+        union.dedup();
+        let cluster = walls[i].cluster.min(walls[j].cluster);
+        match refit::refit_points(seq, union, method, refit_params, rule, cluster, scratch) {
+            Some(m) => {
+                walls[i] = m;
+                walls.remove(j);
+                // Indices above j moved down by one; refusals no longer line up.
+                refused.clear();
+            }
+            None => refused.push((i, j)),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::line_fit::PolarPoint;
+
+    fn seq_on_line(rho: f64, alpha: f64, ks: &[usize]) -> Vec<SeqPoint> {
+        ks.iter()
+            .map(|&k| {
+                let b = k as f64 * 1.8;
+                SeqPoint {
+                    entry: k,
+                    bearing_deg: b,
+                    spacing_deg: 1.8,
+                    point: PolarPoint::from_range_bearing(rho / (b - alpha).to_radians().cos(), b),
+                }
+            })
+            .collect()
+    }
+
+    const RULE: SegmentRule = SegmentRule {
+        step_deg: 1.8,
+        gap_factor: 2.5,
+        min_gap_deg: 6.0,
+    };
+
+    fn wall(seq: &[SeqPoint], positions: std::ops::Range<usize>, cluster: usize) -> Wall {
+        let pos: Vec<usize> = positions.collect();
+        refit::refit_points(
+            seq,
+            &pos,
+            FitMethod::Polar,
+            &RefitParams::default(),
+            &RULE,
+            cluster,
+            &mut RefitScratch::default(),
+        )
+        .expect("wall")
+    }
+
+    #[test]
+    fn pieces_of_one_line_become_one_wall_with_two_segments() {
+        // North wall at 4 m seen from 330° to 350° and, past a doorway, from 10° to 30°.
+        let ks: Vec<usize> = (5..=16).chain(183..=194).collect();
+        let mut seq = seq_on_line(4.0, 0.0, &ks);
+        seq.sort_by(|a, b| a.bearing_deg.total_cmp(&b.bearing_deg));
+        let mut walls = vec![wall(&seq, 0..12, 3), wall(&seq, 12..24, 1)];
+        let (mut s, mut u) = (RefitScratch::default(), Vec::new());
+        merge_walls(
+            &mut walls,
+            &seq,
+            FitMethod::Polar,
+            &RefitParams::default(),
+            &RULE,
+            &MergeParams::default(),
+            &mut s,
+            &mut u,
+        );
+        assert_eq!(walls.len(), 1);
+        let w = &walls[0];
+        assert_eq!((w.points, w.cluster), (24, 1));
+        assert_eq!(w.segments.len(), 2);
+        assert!((w.start_deg - 329.4).abs() < 1e-9, "{}", w.start_deg);
+        assert!((w.line.rho_m - 4.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn parallel_and_crossing_walls_stay_apart() {
+        let a_seq = seq_on_line(4.0, 0.0, &(190..200).collect::<Vec<_>>());
+        let a = wall(&a_seq, 0..10, 0);
+        let b_seq = seq_on_line(4.3, 0.0, &(190..200).collect::<Vec<_>>());
+        let b = wall(&b_seq, 0..10, 1);
+        let p = MergeParams::default();
+        assert!(!same_line(&a, &b, &p), "0.3 m apart");
+        let c_seq = seq_on_line(4.0, 10.0, &(190..200).collect::<Vec<_>>());
+        let c = wall(&c_seq, 0..10, 2);
+        assert!(!same_line(&a, &c, &p), "10° apart");
+        assert!(same_line(&a, &a.clone(), &p));
+    }
+}
