@@ -190,6 +190,14 @@ fn a_recording_cut_at_any_byte_replays_up_to_its_last_complete_message() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Walls without their ids.
+fn unnamed(walls: &[sonarwall::engine::refit::Wall]) -> Vec<sonarwall::engine::refit::Wall> {
+    walls
+        .iter()
+        .map(|w| sonarwall::engine::refit::Wall { id: 0, ..w.clone() })
+        .collect()
+}
+
 #[test]
 fn a_seek_shows_what_continuous_play_shows() {
     let dir = temp_dir("mcap-seek");
@@ -214,10 +222,37 @@ fn a_seek_shows_what_continuous_play_shows() {
         if targets.contains(&i) {
             let a = play.snapshot();
             let b = t.seek(&mut seek, i).expect("in range");
-            assert_eq!(a.points, b.points, "ping {i}");
-            assert_eq!(a.fits, b.fits, "ping {i}");
-            assert_eq!(a.walls, b.walls, "ping {i}");
-            assert_eq!(a.target, b.target, "ping {i}");
+            // Buffer entry numbers are storage slots; compare what they hold.
+            let pts = |s: &sonarwall::engine::Snapshot| {
+                s.points
+                    .iter()
+                    .map(|p| (p.ping, p.bearing_deg, p.range_m, p.bin, p.intensity))
+                    .collect::<Vec<_>>()
+            };
+            let fits = |s: &sonarwall::engine::Snapshot| {
+                s.fits
+                    .iter()
+                    .map(|f| {
+                        (
+                            f.center_deg,
+                            f.left,
+                            f.right,
+                            f.line,
+                            f.mse_m2,
+                            f.rejected.is_some(),
+                        )
+                    })
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(pts(a), pts(b), "ping {i}");
+            assert_eq!(fits(a), fits(b), "ping {i}");
+            // Wall ids restart after a seek (a new run of the tracker); the geometry is the same.
+            assert_eq!(unnamed(&a.walls), unnamed(&b.walls), "ping {i}");
+            assert_eq!(
+                a.target.map(|t| (t.rho_m, t.alpha_deg, t.wall)),
+                b.target.map(|t| (t.rho_m, t.alpha_deg, t.wall)),
+                "ping {i}"
+            );
             assert_eq!(a.pings, b.pings);
         }
     }
@@ -227,7 +262,7 @@ fn a_seek_shows_what_continuous_play_shows() {
     for i in 0..=57 {
         replay.push(&t.ping_in(i)).expect("ping");
     }
-    assert_eq!(replay.snapshot().walls, b);
+    assert_eq!(unnamed(&replay.snapshot().walls), unnamed(&b));
     assert_eq!(t.revolution_of(250), 1);
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -184,7 +184,7 @@ fn growing(
         radius *= p.radius_growth;
         subtract(s, c, prev, radius);
         c = argmax(&s.potential);
-        if s.potential[c] <= first * p.stop_ratio {
+        if s.potential[c] <= first * p.stop_ratio || s.potential[c] < p.min_potential {
             break;
         }
         take_members(lines, s, c, radius, out, labels);
@@ -215,7 +215,7 @@ fn chiu(
         tries += 1;
         let c = argmax(&s.potential);
         let pc = s.potential[c];
-        if pc <= 0.0 || pc < p.chiu_reject * first {
+        if pc <= 0.0 || pc < p.chiu_reject * first || pc < p.min_potential {
             break;
         }
         let accept = pc > p.chiu_accept * first || {

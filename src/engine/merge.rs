@@ -6,6 +6,10 @@
 //! Two walls are the same line when their normals differ by at most `max_alpha_deg` and every
 //! segment end of each lies within `max_distance_m` of the other's line; the union of their
 //! points is then refitted (with the refit's trimming) and replaces both.
+//!
+//! A wall most of whose points already lie on larger walls (within `max_distance_m` of their
+//! lines and within their extent) is no wall of its own: it is the bevel that windows straddling
+//! a shallow corner produce, and it is dropped ([`drop_explained`]).
 
 use super::angle::bearing_diff;
 use super::params::{FitMethod, MergeParams, RefitParams};
@@ -25,6 +29,52 @@ pub fn same_line(a: &Wall, b: &Wall, p: &MergeParams) -> bool {
         })
     };
     ends_near(a, b) && ends_near(b, a)
+}
+
+/// True when bearing `b` lies within `margin` degrees of the wall's extent.
+fn within_extent(w: &Wall, b: f64, margin: f64) -> bool {
+    let span = super::angle::wrap360(w.end_deg - w.start_deg);
+    let d = super::angle::wrap360(b - (w.start_deg - margin));
+    d <= span + 2.0 * margin
+}
+
+/// Drops every wall of which at least `p.max_explained` of the points lie within
+/// `p.max_distance_m` of a larger wall's line and within that wall's extent; larger walls are
+/// judged first, and a dropped wall explains nothing.
+pub fn drop_explained(walls: &mut Vec<Wall>, seq: &[SeqPoint], p: &MergeParams, margin_deg: f64) {
+    if !p.enabled || walls.len() < 2 {
+        return;
+    }
+    let mut order: Vec<usize> = (0..walls.len()).collect();
+    order.sort_by(|&a, &b| walls[b].points.cmp(&walls[a].points).then(a.cmp(&b)));
+    let mut keep = vec![true; walls.len()];
+    for (rank, &i) in order.iter().enumerate() {
+        let w = &walls[i];
+        let explained = w
+            .members
+            .iter()
+            .filter(|&&k| {
+                let q = &seq[k];
+                order[..rank].iter().any(|&j| {
+                    keep[j]
+                        && walls[j]
+                            .line
+                            .signed_distance(q.point.north, q.point.east)
+                            .abs()
+                            <= p.max_distance_m
+                        && within_extent(&walls[j], q.bearing_deg, margin_deg)
+                })
+            })
+            .count();
+        if explained as f64 >= p.max_explained * w.points as f64 {
+            keep[i] = false;
+        }
+    }
+    let mut k = 0;
+    walls.retain(|_| {
+        k += 1;
+        keep[k - 1]
+    });
 }
 
 /// Merges walls that are one line until no pair is left; the merged wall keeps the lower

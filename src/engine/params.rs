@@ -195,6 +195,9 @@ pub struct ClusterParams {
     /// ρ is divided by this to enter the unit square (m); unset means the data's own ρ range
     /// (the paper's "bound inside a unit hypercube"). α always enters as α/360°, circularly.
     pub rho_scale_m: Option<f64>,
+    /// A cluster centre needs at least this potential, whatever the first: about the number of
+    /// agreeing window lines around it (0 = only the relative rules, as in the paper).
+    pub min_potential: f64,
     /// Safety bound on the number of clusters per scan.
     pub max_clusters: usize,
     /// Clusters with fewer window fits than this give no wall.
@@ -213,8 +216,12 @@ impl Default for ClusterParams {
             chiu_radius: 0.05,
             chiu_squash: 1.5,
             chiu_accept: 0.5,
-            chiu_reject: 0.15,
+            // Deviation from Chiu's 0.15 (README, "Defaults"): a short wall beside a long one
+            // (a side passage in a tunnel) has less than 15 % of the long wall's potential;
+            // `min_potential` keeps stray lines out instead.
+            chiu_reject: 0.03,
             rho_scale_m: None,
+            min_potential: 2.5,
             max_clusters: 64,
             min_members: 1,
         }
@@ -254,6 +261,9 @@ pub struct MergeParams {
     pub max_alpha_deg: f64,
     /// … and every segment end of each lies within this of the other's line (m).
     pub max_distance_m: f64,
+    /// A wall of which at least this share of points lies on larger walls (within
+    /// `max_distance_m` of their lines, inside their extent) is dropped: a corner's bevel.
+    pub max_explained: f64,
 }
 
 impl Default for MergeParams {
@@ -264,6 +274,7 @@ impl Default for MergeParams {
             enabled: true,
             max_alpha_deg: 4.0,
             max_distance_m: 0.12,
+            max_explained: 0.6,
         }
     }
 }
@@ -361,6 +372,7 @@ impl Params {
         p.refit.trim_m = None;
         p.cluster.method = ClusterMethod::Growing;
         p.merge.enabled = false;
+        p.cluster.min_potential = 0.0;
         p
     }
 
@@ -476,6 +488,9 @@ impl Params {
         {
             return bad("cluster.rho_scale_m", "must be a positive number of metres");
         }
+        if !(c.min_potential.is_finite() && c.min_potential >= 0.0) {
+            return bad("cluster.min_potential", "must be a non-negative number");
+        }
         if c.max_clusters == 0 {
             return bad("cluster.max_clusters", "must be at least 1");
         }
@@ -496,6 +511,9 @@ impl Params {
                 "merge.max_distance_m",
                 "must be a non-negative number of metres",
             );
+        }
+        if !(m.max_explained > 0.0 && m.max_explained <= 1.0) {
+            return bad("merge.max_explained", "must be in (0, 1]");
         }
         let t = &self.track;
         if !finite_pos(t.max_rho_m) {

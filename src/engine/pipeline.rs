@@ -577,6 +577,7 @@ impl Engine {
             &mut self.refit_scratch,
             &mut self.union,
         );
+        merge::drop_explained(&mut snap.walls, &self.seq, &p.merge, p.fit.window_deg / 2.0);
         self.tracker.assign(&mut snap.walls, snap.time_s, &p.track);
 
         let t4 = Instant::now();

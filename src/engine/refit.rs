@@ -62,6 +62,9 @@ pub struct SegmentRule {
     pub min_gap_deg: f64,
 }
 
+/// Most rounds of trimming and refitting.
+const TRIM_ROUNDS: usize = 4;
+
 /// Reusable buffers for refitting.
 #[derive(Debug, Default, Clone)]
 pub struct RefitScratch {
@@ -131,22 +134,28 @@ pub fn refit_points(
     s.points.extend(s.positions.iter().map(|&k| seq[k].point));
     let mut line = line_fit::fit(method, &s.points)?;
     if let Some(trim) = p.trim_m {
-        let before = s.positions.len();
-        let mut keep = 0;
-        for i in 0..s.positions.len() {
-            let pt = s.points[i];
-            if line.signed_distance(pt.north, pt.east).abs() <= trim {
-                s.points[keep] = pt;
-                s.positions[keep] = s.positions[i];
-                keep += 1;
+        // Trim and refit until no point is dropped (at most a few rounds): a window that
+        // straddled a corner brings the next wall's first points, and one round of trimming
+        // against a line they pulled aside may keep some of them.
+        for _ in 0..TRIM_ROUNDS {
+            let before = s.positions.len();
+            let mut keep = 0;
+            for i in 0..s.positions.len() {
+                let pt = s.points[i];
+                if line.signed_distance(pt.north, pt.east).abs() <= trim {
+                    s.points[keep] = pt;
+                    s.positions[keep] = s.positions[i];
+                    keep += 1;
+                }
             }
-        }
-        s.points.truncate(keep);
-        s.positions.truncate(keep);
-        if keep < p.min_points {
-            return None;
-        }
-        if keep < before {
+            s.points.truncate(keep);
+            s.positions.truncate(keep);
+            if keep < p.min_points {
+                return None;
+            }
+            if keep == before {
+                break;
+            }
             line = line_fit::fit(method, &s.points)?;
         }
     }

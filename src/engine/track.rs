@@ -22,6 +22,9 @@ struct Track {
 pub struct WallTracker {
     tracks: Vec<Track>,
     next_id: u64,
+    /// Time of the previous extraction: walls seen there are still current however long ago
+    /// it was (extraction once per scan).
+    last_extraction_s: f64,
     pairs: Vec<(f64, usize, usize)>,
 }
 
@@ -30,6 +33,7 @@ impl WallTracker {
     pub fn new() -> Self {
         Self {
             next_id: 1,
+            last_extraction_s: f64::NEG_INFINITY,
             ..Self::default()
         }
     }
@@ -44,9 +48,12 @@ impl WallTracker {
         if self.next_id == 0 {
             self.next_id = 1;
         }
-        // Walls unseen for longer than keep_s have lost their ids.
-        let keep = p.keep_s;
-        self.tracks.retain(|t| now_s - t.last_seen_s <= keep);
+        // Walls missing from the previous extraction and unseen for longer than keep_s have
+        // lost their ids.
+        let (keep, prev) = (p.keep_s, self.last_extraction_s);
+        self.tracks
+            .retain(|t| t.last_seen_s >= prev || now_s - t.last_seen_s <= keep);
+        self.last_extraction_s = now_s;
         self.pairs.clear();
         for (i, w) in walls.iter().enumerate() {
             for (k, t) in self.tracks.iter().enumerate() {
@@ -149,6 +156,20 @@ mod tests {
         let mut e = vec![wall(4.0, 0.0), wall(2.0, 180.0)];
         t.assign(&mut e, 2.2, &p);
         assert_eq!(ids(&e), vec![3, 2]);
+    }
+
+    #[test]
+    fn extractions_far_apart_keep_the_ids_of_walls_seen_in_both() {
+        let p = TrackParams {
+            keep_s: 1.0,
+            ..TrackParams::default()
+        };
+        let mut t = WallTracker::new();
+        let mut a = vec![wall(4.0, 0.0)];
+        t.assign(&mut a, 0.0, &p);
+        let mut b = vec![wall(4.0, 0.0)];
+        t.assign(&mut b, 80.0, &p);
+        assert_eq!(ids(&b), vec![1]);
     }
 
     #[test]

@@ -43,6 +43,10 @@ pub struct Extractor {
     every: Every,
     summary: ExtractSummary,
     dirty: bool,
+    /// Extract after every ping even when lines are due only per scan (live outputs).
+    per_ping: bool,
+    /// The engine's snapshot reflects every ping taken in.
+    fresh: bool,
 }
 
 impl Extractor {
@@ -56,7 +60,15 @@ impl Extractor {
             every,
             summary: ExtractSummary::default(),
             dirty: false,
+            per_ping: every == Every::Ping,
+            fresh: true,
         })
+    }
+
+    /// Extract after every ping (for live outputs that want every snapshot) rather than once
+    /// per scan when lines are due per scan; the lines are the same either way.
+    pub fn extract_every_ping(&mut self, on: bool) {
+        self.per_ping = on || self.every == Every::Ping;
     }
 
     /// The engine, for callers that want the full snapshot.
@@ -71,7 +83,9 @@ impl Extractor {
 
     /// Replaces the engine parameters (re-extracts the buffered scan).
     pub fn set_params(&mut self, p: Params) {
-        let _ = self.engine.set_params(p);
+        if self.engine.set_params(p).is_ok() {
+            self.fresh = true;
+        }
     }
 
     /// What has been seen so far.
@@ -90,14 +104,23 @@ impl Extractor {
             }
             Event::Ping(p) => {
                 let t0 = *self.t0.get_or_insert(p.time_s);
-                let r = self.engine.push(&PingIn {
+                // Per-scan batch extraction: pings go into the buffer (Algorithm 1 included)
+                // and the rest of the pipeline runs once, when a line is due. Geometry then
+                // equals extracting after every ping (Engine docs).
+                let ping = PingIn {
                     time_s: p.time_s,
                     head_angle_deg: p.head_angle_deg,
                     heading_deg: self.headings.at(p.time_s),
                     bin_length_m: p.bin_length_m,
                     intensities: &p.intensities,
                     step_deg: p.device.step_deg,
-                });
+                };
+                let r = if self.per_ping {
+                    self.engine.push(&ping).map(|_| ())
+                } else {
+                    self.engine.insert(&ping)
+                };
+                self.fresh = self.per_ping;
                 if r.is_err() {
                     self.summary.rejected_pings += 1;
                     return None;
@@ -122,6 +145,10 @@ impl Extractor {
     fn line(&mut self, t0: f64) -> ExtractLine {
         self.dirty = false;
         self.summary.lines += 1;
+        if !self.fresh {
+            self.engine.refresh();
+            self.fresh = true;
+        }
         ExtractLine::from_snapshot(self.engine.snapshot(), t0)
     }
 }

@@ -5,9 +5,20 @@ use serde::Serialize;
 
 use crate::engine::Snapshot;
 
+/// One piece of a wall as printed.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct SegmentLine {
+    /// Bearing of the piece's first point, clockwise (deg).
+    pub start_deg: f64,
+    /// Bearing of its last point (deg).
+    pub end_deg: f64,
+}
+
 /// One wall as printed.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct WallLine {
+    /// Id the wall keeps while it persists (never reused within a run).
+    pub id: u64,
     /// ρ (m).
     pub rho_m: f64,
     /// α, compass bearing of the perpendicular foot (deg).
@@ -20,11 +31,15 @@ pub struct WallLine {
     pub start_deg: f64,
     /// Bearing of the last point (deg).
     pub end_deg: f64,
+    /// The wall's pieces, clockwise (a doorway or a shadow splits a wall).
+    pub segments: Vec<SegmentLine>,
 }
 
 /// The target as printed.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct TargetLine {
+    /// Id of the wall chosen.
+    pub id: u64,
     /// ρ* (m).
     pub rho_m: f64,
     /// α* (deg, compass).
@@ -42,7 +57,7 @@ pub struct ExtractLine {
     pub ping: u64,
     /// Vehicle heading at that ping (deg).
     pub heading_deg: f64,
-    /// Walls, in cluster order.
+    /// Walls, one per line, in cluster order.
     pub walls: Vec<WallLine>,
     /// The wall to follow, or null.
     pub target: Option<TargetLine>,
@@ -60,15 +75,25 @@ impl ExtractLine {
                 .walls
                 .iter()
                 .map(|w| WallLine {
+                    id: w.id,
                     rho_m: w.line.rho_m,
                     alpha_deg: w.line.alpha_deg,
                     points: w.points,
                     rms_m: w.rms_m,
                     start_deg: w.start_deg,
                     end_deg: w.end_deg,
+                    segments: w
+                        .segments
+                        .iter()
+                        .map(|g| SegmentLine {
+                            start_deg: g.start_deg,
+                            end_deg: g.end_deg,
+                        })
+                        .collect(),
                 })
                 .collect(),
             target: s.target.map(|t| TargetLine {
+                id: t.id,
                 rho_m: t.rho_m,
                 alpha_deg: t.alpha_deg,
                 alpha_robot_deg: t.alpha_robot_deg,

@@ -45,3 +45,5 @@ pub fn temp_dir(name: &str) -> PathBuf {
 pub fn signed(a: f64) -> f64 {
     sonarwall::engine::angle::wrap180(a)
 }
+
+pub mod sweep;

@@ -1,0 +1,399 @@
+//! Ground-truth sweeps of the scan geometry: scenes written here (a rectangular room, an
+//! octagonal cistern, a tunnel with a side opening), simulated ping by ping with the crate's
+//! simulator, extracted once per scan, and judged against the simulator's truth.
+#![allow(dead_code)]
+
+use sonarwall::engine::angle::{bearing_diff, wrap180};
+use sonarwall::engine::params::TargetParams;
+use sonarwall::engine::target::in_sector;
+use sonarwall::engine::{Engine, Params, PingIn, Snapshot};
+use sonarwall::source::Event;
+use sonarwall::source::sim::truth::{MIN_BEAMS, TruthRevolution, simulate_with_truth};
+use sonarwall::source::sim::{EchoModel, Rng, Scene, SimProtocol, SonarSetup, WallSpec, Waypoint};
+
+/// Accuracy every wall must meet.
+pub const RHO_TOL_M: f64 = 0.10;
+/// Accuracy of α.
+pub const ALPHA_TOL_DEG: f64 = 2.0;
+
+/// The three scenes of the sweeps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// 9 m × 6 m room, the vehicle off-centre.
+    Room,
+    /// Octagonal cistern, apothem 3.5 m.
+    Octagon,
+    /// A 4 m wide tunnel with a 3 m opening to a side passage on its east wall.
+    Tunnel,
+}
+
+/// Every scene kind.
+pub const KINDS: [Kind; 3] = [Kind::Room, Kind::Octagon, Kind::Tunnel];
+
+fn walls(kind: Kind) -> Vec<WallSpec> {
+    let w = |points: Vec<[f64; 2]>, closed: bool| WallSpec {
+        points,
+        closed,
+        roughness_m: 0.01,
+        smooth: false,
+    };
+    match kind {
+        Kind::Room => vec![w(
+            vec![[3.5, -4.0], [3.5, 5.0], [-2.5, 5.0], [-2.5, -4.0]],
+            true,
+        )],
+        Kind::Octagon => {
+            // Apothem 3.5 m about (0.3, −0.2); face normals at 22.5° + k·45°.
+            let r = 3.5 / (22.5f64).to_radians().cos();
+            let c = [0.3, -0.2];
+            let pts = (0..8)
+                .map(|k| {
+                    let a = (45.0 * k as f64).to_radians();
+                    [c[0] + r * a.cos(), c[1] + r * a.sin()]
+                })
+                .collect();
+            vec![w(pts, true)]
+        }
+        Kind::Tunnel => vec![
+            // West wall, the south end, the east wall up to the opening, the side passage's
+            // south wall; then its north wall, the east wall beyond the opening, the north end.
+            w(
+                vec![
+                    [9.0, -2.0],
+                    [-9.0, -2.0],
+                    [-9.0, 2.0],
+                    [1.0, 2.0],
+                    [1.0, 7.0],
+                    [4.0, 7.0],
+                ],
+                false,
+            ),
+            w(vec![[4.0, 7.0], [4.0, 2.0], [9.0, 2.0], [9.0, -2.0]], false),
+        ],
+    }
+}
+
+/// A scene of `kind`: the sonar at `step_deg` (Tritech) or in gradians (Ping360), the heading
+/// held for one revolution, then turning at `yaw_dps` for `turn_revs` revolutions.
+pub fn scene(
+    kind: Kind,
+    protocol: SimProtocol,
+    step_deg: f64,
+    yaw_dps: f64,
+    turn_revs: f64,
+) -> Scene {
+    let rate = 20.0;
+    let rev_s = 360.0 / step_deg / rate;
+    let duration = rev_s * (1.0 + turn_revs) + 0.5 / rate;
+    let h0 = 30.0;
+    let range = if kind == Kind::Tunnel { 10.0 } else { 8.0 };
+    Scene {
+        name: format!("{kind:?}"),
+        sonar: SonarSetup {
+            protocol,
+            range_m: range,
+            bins: (range / 0.02) as usize,
+            step_deg,
+            sector_deg: None,
+            ping_rate_hz: rate,
+            gain: 1.0,
+            beam_width_deg: 3.0,
+        },
+        walls: walls(kind),
+        rocks: Vec::new(),
+        trajectory: vec![
+            Waypoint {
+                t_s: 0.0,
+                ne: [0.0, 0.0],
+                heading_deg: h0,
+            },
+            Waypoint {
+                t_s: rev_s,
+                ne: [0.0, 0.0],
+                heading_deg: h0,
+            },
+            Waypoint {
+                t_s: duration + 1.0,
+                ne: [0.0, 0.0],
+                heading_deg: h0 + yaw_dps * (duration + 1.0 - rev_s),
+            },
+        ],
+        duration_s: duration,
+    }
+}
+
+/// Disturbances applied to the simulated stream.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Disturb {
+    /// Fraction of pings dropped.
+    pub drop: f64,
+    /// Standard deviation of heading noise (deg).
+    pub heading_noise_deg: f64,
+}
+
+/// One run: the truth at every revolution and the snapshot extracted at each.
+pub struct Run {
+    /// Truth per revolution.
+    pub truth: Vec<TruthRevolution>,
+    /// Snapshot after the truth's ping, per revolution.
+    pub snaps: Vec<Snapshot>,
+    /// The head's step (deg).
+    pub step_deg: f64,
+}
+
+/// Simulates a scene and extracts once per revolution (per-scan batch extraction).
+pub fn run(scene: Scene, params: &Params, d: Disturb, seed: u64) -> Run {
+    let sector = params.target.clone();
+    let step_deg = scene.sonar.step_deg;
+    let (events, truth) = simulate_with_truth(scene, EchoModel::default(), seed, &sector);
+    let mut engine = Engine::new(params.clone()).expect("valid params");
+    let mut rng = Rng::new(seed ^ 0xD15);
+    let mut heading = 0.0;
+    let mut ping = 0u64;
+    let mut snaps = Vec::new();
+    let mut next = 0;
+    for ev in &events {
+        match ev {
+            Event::Heading(h) => heading = h.degrees + d.heading_noise_deg * rng.gauss(),
+            Event::Ping(p) => {
+                let dropped = rng.uniform() < d.drop;
+                if !dropped {
+                    engine
+                        .insert(&PingIn {
+                            time_s: p.time_s,
+                            head_angle_deg: p.head_angle_deg,
+                            heading_deg: heading,
+                            bin_length_m: p.bin_length_m,
+                            intensities: &p.intensities,
+                            step_deg: p.device.step_deg,
+                        })
+                        .expect("finite");
+                }
+                if next < truth.len() && truth[next].ping == ping {
+                    snaps.push(engine.refresh().clone());
+                    next += 1;
+                }
+                ping += 1;
+            }
+            Event::Skipped(_) => {}
+        }
+    }
+    Run {
+        truth,
+        snaps,
+        step_deg,
+    }
+}
+
+fn near(rho: f64, alpha: f64, w_rho: f64, w_alpha: f64) -> bool {
+    (rho - w_rho).abs() <= RHO_TOL_M && bearing_diff(alpha, w_alpha) <= ALPHA_TOL_DEG
+}
+
+/// Distinct physical lines of a truth revolution (collinear segments are one line), each with
+/// the beams that hit it this revolution and in all revolutions so far.
+fn lines(t: &TruthRevolution, seen: &[usize]) -> Vec<(f64, f64, usize, usize)> {
+    let mut out: Vec<(f64, f64, usize, usize)> = Vec::new();
+    for w in &t.walls {
+        let total = seen.get(w.segment).copied().unwrap_or(0);
+        match out
+            .iter_mut()
+            .find(|l| (l.0 - w.rho_m).abs() < 1e-6 && bearing_diff(l.1, w.alpha_deg) < 1e-6)
+        {
+            Some(l) => {
+                l.2 += w.beams;
+                l.3 += total;
+            }
+            None => out.push((w.rho_m, w.alpha_deg, w.beams, total)),
+        }
+    }
+    out
+}
+
+/// Arc a wall must be seen over to be required (deg): what [`MIN_BEAMS`] beams cover at the
+/// Micron's default 1.8° step. At finer steps 12 beams can be a few centimetres of wall, which
+/// no line fit can hold to 2°.
+pub const MIN_ARC_DEG: f64 = 12.0 * 1.8;
+
+/// True when a wall hit by `beams` beams of `step_deg` must be found.
+pub fn required(beams: usize, step_deg: f64) -> bool {
+    beams >= MIN_BEAMS && beams as f64 * step_deg >= MIN_ARC_DEG - 1e-9
+}
+
+/// Looser tolerance for walls the sonar saw too little of to be required (weak, oblique or
+/// partly hidden): a wall reported there must still be that wall, not a phantom.
+const LOOSE_RHO_M: f64 = 0.25;
+const LOOSE_ALPHA_DEG: f64 = 5.0;
+
+/// Wall points of the snapshot within 0.15 m of a line: what Algorithm 1 actually found on it.
+fn detected(s: &Snapshot, rho: f64, alpha: f64) -> usize {
+    let (sa, ca) = alpha.to_radians().sin_cos();
+    s.points
+        .iter()
+        .filter(|p| (p.north * ca + p.east * sa - rho).abs() <= 0.15)
+        .count()
+}
+
+/// What is wrong with one extraction against its truth; empty when it is right. `seen` counts
+/// beams per segment over every revolution so far (walls still buffered from earlier looks).
+pub fn judge(
+    t: &TruthRevolution,
+    s: &Snapshot,
+    seen: &[usize],
+    sector: &TargetParams,
+    step_deg: f64,
+) -> Vec<String> {
+    let mut errs = Vec::new();
+    let ls = lines(t, seen);
+    let needed = |rho: f64, alpha: f64, beams: usize| {
+        required(beams, step_deg) && detected(s, rho, alpha) >= MIN_BEAMS
+    };
+    let n_needed = ls.iter().filter(|l| needed(l.0, l.1, l.2)).count();
+    if n_needed < 2 {
+        errs.push(format!(
+            "only {n_needed} walls seen well enough to judge: the scene is too weak"
+        ));
+    }
+    for &(rho, alpha, beams, _) in &ls {
+        if needed(rho, alpha, beams)
+            && !s
+                .walls
+                .iter()
+                .any(|w| near(rho, alpha, w.line.rho_m, w.line.alpha_deg))
+        {
+            errs.push(format!(
+                "missing wall ({rho:.2} m, {alpha:.1}°, {beams} beams)"
+            ));
+        }
+    }
+    for w in &s.walls {
+        let (wr, wa) = (w.line.rho_m, w.line.alpha_deg);
+        let real = ls.iter().any(|l| {
+            near(l.0, l.1, wr, wa)
+                || (!needed(l.0, l.1, l.2)
+                    && (l.0 - wr).abs() <= LOOSE_RHO_M
+                    && bearing_diff(l.1, wa) <= LOOSE_ALPHA_DEG)
+        });
+        if !real {
+            errs.push(format!(
+                "false wall ({:.2} m, {:.1}°, {} points)",
+                w.line.rho_m, w.line.alpha_deg, w.points
+            ));
+        }
+    }
+    for l in &ls {
+        let n = s
+            .walls
+            .iter()
+            .filter(|w| near(l.0, l.1, w.line.rho_m, w.line.alpha_deg))
+            .count();
+        if n > 1 {
+            errs.push(format!(
+                "{n} walls for the line ({:.2} m, {:.1}°)",
+                l.0, l.1
+            ));
+        }
+    }
+    // The target: a real wall in the sector, and no wall the sonar saw well (required) in the
+    // sector clearly nearer. A wall whose normal lies within 2° of a sector edge may count
+    // either way.
+    let ar = |a: f64| wrap180(a - t.heading_deg);
+    let widened = |m: f64| TargetParams {
+        sector_min_deg: sector.sector_min_deg + m,
+        sector_max_deg: sector.sector_max_deg - m,
+        switch_margin_m: 0.0,
+    };
+    let known_inner: Vec<_> = ls
+        .iter()
+        .filter(|l| {
+            required(l.3, step_deg)
+                && detected(s, l.0, l.1) >= MIN_BEAMS
+                && in_sector(ar(l.1), &widened(ALPHA_TOL_DEG))
+        })
+        .collect();
+    match s.target {
+        Some(tg) => {
+            let matched = ls.iter().find(|l| {
+                in_sector(ar(l.1), &widened(-ALPHA_TOL_DEG))
+                    && ((l.0 - tg.rho_m).abs() <= LOOSE_RHO_M
+                        && bearing_diff(l.1, tg.alpha_deg) <= LOOSE_ALPHA_DEG)
+            });
+            match matched {
+                None => errs.push(format!(
+                    "target ({:.2} m, {:.1}°, {:+.1}° robot) is no wall in the sector",
+                    tg.rho_m, tg.alpha_deg, tg.alpha_robot_deg
+                )),
+                Some(l) => {
+                    if let Some(k) = known_inner.iter().find(|k| k.0 < l.0 - RHO_TOL_M) {
+                        errs.push(format!(
+                            "target ({:.2} m, {:.1}°) but the wall ({:.2} m, {:.1}°) is nearer",
+                            tg.rho_m, tg.alpha_deg, k.0, k.1
+                        ));
+                    }
+                }
+            }
+        }
+        None => {
+            if !known_inner.is_empty() {
+                errs.push(format!(
+                    "no target, but {} walls are in the sector",
+                    known_inner.len()
+                ));
+            }
+        }
+    }
+    errs
+}
+
+/// Judges revolutions `revs` (indices into the run's truth) of a run; returns the failures
+/// prefixed with `label`.
+pub fn check(label: &str, r: &Run, revs: &[usize], sector: &TargetParams) -> Vec<String> {
+    let step_deg = r.step_deg;
+    let n_seg = r
+        .truth
+        .iter()
+        .flat_map(|t| t.walls.iter().map(|w| w.segment + 1))
+        .max()
+        .unwrap_or(0);
+    let mut seen = vec![0usize; n_seg];
+    let mut out = Vec::new();
+    for (i, (t, s)) in r.truth.iter().zip(&r.snaps).enumerate() {
+        for w in &t.walls {
+            seen[w.segment] += w.beams;
+        }
+        if revs.contains(&i) {
+            let errs = judge(t, s, &seen, sector, step_deg);
+            for e in &errs {
+                out.push(format!("{label}, revolution {i} (ping {}): {e}", t.ping));
+            }
+            if !errs.is_empty() {
+                out.push(format!("    extracted: {}", describe(s)));
+            }
+        }
+    }
+    out
+}
+
+/// The walls and target of a snapshot, for failure messages.
+pub fn describe(s: &Snapshot) -> String {
+    let walls: Vec<String> = s
+        .walls
+        .iter()
+        .map(|w| {
+            format!(
+                "#{} ({:.2} m, {:.1}°, {} pts, {} seg, {:.0}–{:.0}°)",
+                w.id,
+                w.line.rho_m,
+                w.line.alpha_deg,
+                w.points,
+                w.segments.len(),
+                w.start_deg,
+                w.end_deg
+            )
+        })
+        .collect();
+    let target = s
+        .target
+        .map(|t| format!("#{} ({:.2} m, {:.1}°)", t.id, t.rho_m, t.alpha_deg))
+        .unwrap_or_else(|| "none".into());
+    format!("{}; target {target}", walls.join(" "))
+}
