@@ -31,7 +31,7 @@ fn yaw_sweep(kind: Kind) {
     for k in -40..=40 {
         let rate = k as f64 * 0.5;
         let scene = sweep::scene(kind, SimProtocol::Tritech, 1.8, rate, 3.0);
-        let r = sweep::run(scene, &p, Disturb::default(), 100 + k as u64);
+        let r = sweep::run(scene, &p, Disturb::default(), (1000 + k) as u64);
         fails.extend(sweep::check(
             &format!("{kind:?} at {rate:+.1}°/s"),
             &r,
