@@ -190,3 +190,76 @@ fn extract_runs_on_every_recording() {
         }
     }
 }
+
+/// The V4LOG's transducer rings well past the 0.3 m gate: a noisy plateau of 90–170 from bin 3
+/// to about bin 40 (0.63 m at 15.84 mm a bin). Algorithm 1 starts at bin 19 (0.30 m); with the
+/// defaults the ringing rule skips the decaying run from bin 19 on, so no wall is built from
+/// those bins and no target sits in the near field. Without the rule (the paper's behaviour)
+/// the target is a line through the ringing, 0.3 m away.
+#[test]
+fn v4log_near_field_ringing_makes_no_wall() {
+    use sonarwall::engine::wall_filter::{bin_window, ringing_end};
+    use sonarwall::engine::{Engine, Params, PingIn};
+    let Some(d) = shared_data() else { return };
+    let (pings, _, _) = read_all(&d.join("tritech_seanet_90deg_target_moving_in.V4LOG"));
+    let run = |p: Params| {
+        let mut e = Engine::new(p.clone()).expect("params");
+        let (mut from_ringing, mut nearest_target, mut walls) = (0usize, f64::INFINITY, 0usize);
+        let mut excluded = (usize::MAX, 0usize);
+        for q in &pings {
+            let s = e
+                .push(&PingIn {
+                    time_s: q.time_s,
+                    head_angle_deg: q.head_angle_deg,
+                    heading_deg: 0.0,
+                    bin_length_m: q.bin_length_m,
+                    intensities: &q.intensities,
+                    step_deg: q.device.step_deg,
+                })
+                .expect("finite");
+            walls += s.walls.len();
+            if let Some(t) = s.target {
+                nearest_target = nearest_target.min(t.rho_m);
+            }
+            for w in &s.walls {
+                for &k in &w.members {
+                    let pt = &s.points[k];
+                    let prof = &pings[pt.ping as usize];
+                    let (first, last) =
+                        bin_window(prof.intensities.len(), prof.bin_length_m, &p.filter);
+                    let end =
+                        first + ringing_end(&prof.intensities[first..last], p.filter.threshold);
+                    excluded = (excluded.0.min(first), excluded.1.max(end));
+                    from_ringing += usize::from(pt.bin >= first && pt.bin < end);
+                }
+            }
+        }
+        (from_ringing, nearest_target, walls, excluded)
+    };
+    let (from_ringing, nearest, walls, excluded) = run(Params::default());
+    assert_eq!(excluded.0, 19, "Algorithm 1 starts at 0.30 m");
+    assert!(
+        excluded.1 >= 24,
+        "the ringing rule excludes bins 19–{}",
+        excluded.1 - 1
+    );
+    assert_eq!(
+        from_ringing,
+        0,
+        "wall points from the ringing bins 19–{}",
+        excluded.1 - 1
+    );
+    assert!(nearest > 0.6, "a target at {nearest:.2} m: the near field");
+    eprintln!(
+        "defaults: {walls} walls over all pings, nearest target {nearest:.2} m, ringing bins 19–{}",
+        excluded.1 - 1
+    );
+    let mut p = Params::default();
+    p.filter.skip_ringing = false;
+    let (from_ringing, nearest, _, _) = run(p);
+    assert!(from_ringing > 0, "without the rule the ringing makes walls");
+    assert!(
+        nearest < 0.4,
+        "without the rule the target sits in the ringing ({nearest:.2} m)"
+    );
+}

@@ -9,7 +9,7 @@ use sonarwall::engine::angle::bearing_diff;
 use sonarwall::report::extract::{Every, extract_recording};
 use sonarwall::source::file::{self, ReadOptions};
 use sonarwall::source::sim::output::{SimOutput, simulate_to_file};
-use sonarwall::source::sim::truth::MIN_BEAMS;
+use sonarwall::source::sim::truth::{MIN_BEAMS, TruthRevolution};
 use sonarwall::source::sim::wire::{SCENES, load_scene};
 
 /// Simulates a scene into MCAP and extracts it; returns (truth, extract lines).
@@ -66,8 +66,14 @@ fn missed(name: &str, params: Params) -> usize {
 
 fn check_scene(name: &str) {
     let (truth, lines) = run_scene(name, Params::default());
+    check_lines(name, truth, &lines);
+}
+
+/// Every revolution: every wall hit by ≥ 12 beams found, one wall per line, the right target.
+fn check_lines(name: &str, truth: Vec<TruthRevolution>, lines: &[serde_json::Value]) {
     let sum = Sum { truth };
     let mut checked = 0;
+    let mut errors = Vec::new();
     for t in &sum.truth {
         let Some(l) = lines.iter().find(|l| l["ping"].as_u64() == Some(t.ping)) else {
             continue;
@@ -83,6 +89,9 @@ fn check_scene(name: &str) {
                 tw.beams
             );
         }
+        for e in one_wall_per_line(t, walls) {
+            errors.push(format!("{name}, ping {}: {e}", t.ping));
+        }
         match (&t.target, l["target"].is_null()) {
             (Some(tt), false) => assert!(
                 near(tt.rho_m, tt.alpha_deg, &l["target"]),
@@ -96,6 +105,47 @@ fn check_scene(name: &str) {
         checked += 1;
     }
     assert!(checked >= 2, "{name}: only {checked} revolutions checked");
+    assert!(errors.is_empty(), "{}", errors.join("\n"));
+}
+
+/// No false and no duplicate wall: every extracted wall is a wall of the scene (within
+/// 0.10 m and 2°, or within 0.25 m and 5° of one too few beams hit to be required), and no two
+/// extracted walls are the same physical line (collinear segments count as one line).
+fn one_wall_per_line(t: &TruthRevolution, walls: &[serde_json::Value]) -> Vec<String> {
+    let mut lines: Vec<(f64, f64, usize)> = Vec::new();
+    for w in &t.walls {
+        match lines
+            .iter_mut()
+            .find(|l| (l.0 - w.rho_m).abs() < 1e-6 && bearing_diff(l.1, w.alpha_deg) < 1e-6)
+        {
+            Some(l) => l.2 += w.beams,
+            None => lines.push((w.rho_m, w.alpha_deg, w.beams)),
+        }
+    }
+    let mut errs = Vec::new();
+    for w in walls {
+        let (r, a) = (
+            w["rho_m"].as_f64().unwrap_or(f64::NAN),
+            w["alpha_deg"].as_f64().unwrap_or(f64::NAN),
+        );
+        let real = lines.iter().any(|l| {
+            near(l.0, l.1, w)
+                || (l.2 < MIN_BEAMS && (l.0 - r).abs() <= 0.25 && bearing_diff(l.1, a) <= 5.0)
+        });
+        if !real {
+            errs.push(format!("false wall {w}"));
+        }
+    }
+    for l in &lines {
+        let n = walls.iter().filter(|w| near(l.0, l.1, w)).count();
+        if n > 1 {
+            errs.push(format!(
+                "{n} walls for the line ({:.2} m, {:.1}°)",
+                l.0, l.1
+            ));
+        }
+    }
+    errs
 }
 
 struct Sum {
@@ -115,6 +165,40 @@ fn default_clustering_and_refit_beat_the_paper_preset_on_many_walls() {
         paper > default,
         "paper preset missed {paper}, defaults {default}"
     );
+}
+
+/// `assets/demo.mcap` is the cistern scene simulated with seed 1 (`sonarwall simulate --scene
+/// cistern --out assets/demo.mcap`); extracting it gives one wall per physical line and the
+/// right target at every revolution.
+#[test]
+fn the_demo_recording_gives_one_wall_per_line() {
+    let demo = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/demo.mcap");
+    let dir = common::temp_dir("demo-truth");
+    let again = dir.join("demo.mcap");
+    let sum = simulate_to_file(
+        load_scene("cistern").expect("scene"),
+        None,
+        1,
+        SimOutput::Mcap,
+        &again,
+        None,
+    )
+    .expect("simulate");
+    let same = std::fs::read(&demo).expect("demo") == std::fs::read(&again).expect("simulated");
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(
+        same,
+        "assets/demo.mcap is not the cistern scene with seed 1: regenerate it"
+    );
+    let mut rec = file::open(&demo, None, &ReadOptions::default()).expect("opens");
+    let mut out = Vec::new();
+    extract_recording(rec.as_mut(), Params::default(), Every::Scan, &mut out).expect("extract");
+    let lines: Vec<serde_json::Value> = String::from_utf8(out)
+        .expect("utf8")
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("json"))
+        .collect();
+    check_lines("demo", sum.truth, &lines);
 }
 
 #[test]
@@ -142,4 +226,60 @@ fn tunnel() {
 #[test]
 fn well() {
     check_scene("well");
+}
+
+/// `extract --every ping`: a wall that persists from one ping to the next (the same line
+/// within 0.10 m and 2°) keeps its id on at least 99 % of consecutive pings, in every scene.
+#[test]
+fn wall_ids_persist_from_ping_to_ping() {
+    for (name, _) in SCENES {
+        let dir = common::temp_dir(&format!("ids-{name}"));
+        let path = dir.join(format!("{name}.mcap"));
+        simulate_to_file(
+            load_scene(name).expect("scene"),
+            Some(40.0),
+            3,
+            SimOutput::Mcap,
+            &path,
+            None,
+        )
+        .expect("simulate");
+        let mut rec = file::open(&path, None, &ReadOptions::default()).expect("opens");
+        let mut out = Vec::new();
+        extract_recording(rec.as_mut(), Params::default(), Every::Ping, &mut out).expect("extract");
+        let _ = std::fs::remove_dir_all(&dir);
+        let lines: Vec<serde_json::Value> = String::from_utf8(out)
+            .expect("utf8")
+            .lines()
+            .map(|l| serde_json::from_str(l).expect("json"))
+            .collect();
+        let (mut pairs, mut kept) = (0usize, 0usize);
+        for w in lines.windows(2) {
+            let (a, b) = (
+                w[0]["walls"].as_array().cloned().unwrap_or_default(),
+                w[1]["walls"].as_array().cloned().unwrap_or_default(),
+            );
+            for wb in &b {
+                let (r, al) = (
+                    wb["rho_m"].as_f64().unwrap_or(f64::NAN),
+                    wb["alpha_deg"].as_f64().unwrap_or(f64::NAN),
+                );
+                if let Some(wa) = a.iter().find(|wa| near(r, al, wa)) {
+                    pairs += 1;
+                    kept += usize::from(wa["id"] == wb["id"]);
+                }
+            }
+        }
+        let share = kept as f64 / pairs.max(1) as f64;
+        assert!(pairs > 1000, "{name}: only {pairs} wall pairs");
+        assert!(
+            share >= 0.99,
+            "{name}: ids kept on {kept} of {pairs} consecutive pings ({:.2} %)",
+            100.0 * share
+        );
+        eprintln!(
+            "{name}: ids kept on {kept} of {pairs} consecutive pings ({:.3} %)",
+            100.0 * share
+        );
+    }
 }

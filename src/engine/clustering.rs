@@ -352,9 +352,31 @@ mod tests {
             rho_m: 1.0,
             alpha_deg: 10.0,
         }];
-        let (out, labels) = run(&one, &ClusterParams::default());
+        let relative_only = ClusterParams {
+            min_potential: 0.0,
+            ..ClusterParams::default()
+        };
+        let (out, labels) = run(&one, &relative_only);
         assert_eq!(out.len(), 1);
         assert_eq!(labels, vec![Some(0)]);
+        // The default floor: one line alone (potential 1) is no cluster.
+        let (out, labels) = run(&one, &ClusterParams::default());
+        assert!(out.is_empty() && labels == vec![None]);
+    }
+
+    #[test]
+    fn the_potential_floor_keeps_a_short_wall_beside_a_long_one() {
+        // 100 lines of a long wall and 8 of a short one: the short one's potential is under
+        // Chiu's 15 % of the first, but above the absolute floor.
+        let mut lines = group(3.0, 90.0, 100, 0.002);
+        lines.extend(group(6.0, 200.0, 8, 0.002));
+        let chiu = ClusterParams {
+            chiu_reject: 0.15,
+            min_potential: 0.0,
+            ..ClusterParams::default()
+        };
+        assert_eq!(run(&lines, &chiu).0.len(), 1);
+        assert_eq!(run(&lines, &ClusterParams::default()).0.len(), 2);
     }
 
     #[test]

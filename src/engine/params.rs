@@ -237,6 +237,9 @@ pub struct RefitParams {
     /// When set, points farther than this from the first refit are dropped and the line is
     /// refitted once (m): removes windows' stray points that the clustering swept in.
     pub trim_m: Option<f64>,
+    /// Walls spanning less bearing than this (after merging) are dropped (deg): a rock or a
+    /// piece of debris narrower than a window is not a wall to follow; 0 = keep all.
+    pub min_span_deg: f64,
 }
 
 impl Default for RefitParams {
@@ -247,6 +250,9 @@ impl Default for RefitParams {
             // bring the neighbouring wall's first points into the union; dropping points over
             // 8 cm from the first refit removes that bias.
             trim_m: Some(0.08),
+            // Deviation from the paper (README, "Defaults"): with the lower cluster cut-off,
+            // rocks a few beams wide form clusters of their own.
+            min_span_deg: 8.0,
         }
     }
 }
@@ -373,6 +379,7 @@ impl Params {
         p.cluster.method = ClusterMethod::Growing;
         p.merge.enabled = false;
         p.cluster.min_potential = 0.0;
+        p.refit.min_span_deg = 0.0;
         p
     }
 
@@ -530,6 +537,11 @@ impl Params {
                 "target.switch_margin_m",
                 "must be a non-negative number of metres",
             );
+        }
+        if !(self.refit.min_span_deg.is_finite()
+            && (0.0..=360.0).contains(&self.refit.min_span_deg))
+        {
+            return bad("refit.min_span_deg", "must be in [0, 360] degrees");
         }
         for (key, v) in [
             ("target.sector_min_deg", self.target.sector_min_deg),

@@ -100,8 +100,10 @@ impl Engine {
             .buffer
             .step_deg
             .unwrap_or(params.buffer.fallback_step_deg);
-        let mut snapshot = Snapshot::default();
-        snapshot.step_deg = step;
+        let snapshot = Snapshot {
+            step_deg: step,
+            ..Snapshot::default()
+        };
         Ok(Self {
             params,
             buffer: ScanBuffer::new(),
@@ -577,6 +579,8 @@ impl Engine {
             &mut self.refit_scratch,
             &mut self.union,
         );
+        let min_span = p.refit.min_span_deg;
+        snap.walls.retain(|w| refit::span_deg(w) >= min_span);
         merge::drop_explained(&mut snap.walls, &self.seq, &p.merge, p.fit.window_deg / 2.0);
         self.tracker.assign(&mut snap.walls, snap.time_s, &p.track);
 

@@ -237,6 +237,11 @@ fn start_after_largest_gap(seq: &[SeqPoint], positions: &[usize]) -> usize {
     best.0
 }
 
+/// Bearing the wall spans from its first point to its last, clockwise (deg).
+pub fn span_deg(w: &Wall) -> f64 {
+    wrap360(w.end_deg - w.start_deg)
+}
+
 /// Foot of the perpendicular from a point onto the line, as (north, east).
 pub fn project(line: &Line, q: PolarPoint) -> [f64; 2] {
     let (s, c) = line.alpha_deg.to_radians().sin_cos();

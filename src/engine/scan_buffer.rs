@@ -92,7 +92,7 @@ pub fn link(
 ) -> Option<f64> {
     let d = super::angle::wrap180(next_bearing - prev_bearing);
     let dt = next_time - prev_time;
-    (dt >= 0.0 && dt <= LINK_MAX_S && d.abs() <= link_max_deg(step_deg)).then_some(d)
+    ((0.0..=LINK_MAX_S).contains(&dt) && d.abs() <= link_max_deg(step_deg)).then_some(d)
 }
 
 /// Half-width (deg) around a new ping within which older looks are replaced.
@@ -240,8 +240,8 @@ impl ScanBuffer {
             };
             // Walk positions from the arc start; an arc may run through north.
             let n = self.order.len();
-            let mut i = self.position(from);
-            for _ in 0..n {
+            let start = self.position(from);
+            for i in start..start + n {
                 let id = self.order[i % n];
                 let x = self.store[id].bearing_deg;
                 let x_unwrapped = if x < from { x + 360.0 } else { x };
@@ -251,7 +251,6 @@ impl ScanBuffer {
                 if inside(x) && Some(id) != keep && !removed[start..].iter().any(|r| r.0 == id) {
                     removed.push((id, x));
                 }
-                i += 1;
             }
         }
         if removed.len() > start {

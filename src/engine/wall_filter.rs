@@ -22,14 +22,19 @@ pub struct WallHit {
 /// bins only reset the run counter, and it lets the compiler vectorise the common case.
 const SKIP_CHUNK: usize = 32;
 
-/// Rise above the lowest bin of a decaying ringing tail that marks a new echo (intensity units):
-/// above the speckle of one bin, below any wall echo.
-pub const RINGING_RISE: u8 = 24;
+/// Rise of the smoothed intensity above its lowest value in a ringing tail that marks a new
+/// echo (intensity units): above the speckle that survives smoothing, below any wall echo.
+pub const RINGING_RISE: f32 = 24.0;
 
-/// Number of leading bins of `bins` that are near-field ringing: the run of bins above
-/// `threshold` that starts at bin 0 and does not rise more than [`RINGING_RISE`] above its
-/// lowest bin so far. Zero when bin 0 is not bright. A wall echo that rises out of the tail ends
-/// the ringing where it starts rising.
+/// Bins averaged when following a ringing tail, so single bright bins of speckle neither end
+/// it nor count as a rise.
+const RINGING_SMOOTH: usize = 4;
+
+/// Number of leading bins of `bins` that are near-field ringing: when bin 0 is above
+/// `threshold`, the stretch over which the mean of the next [`RINGING_SMOOTH`] bins stays above
+/// the threshold and never rises more than [`RINGING_RISE`] above its lowest value so far. Zero
+/// when bin 0 is not bright. A wall echo that rises out of the tail ends the ringing where its
+/// rise begins, so the echo itself is still seen.
 pub fn ringing_end(bins: &[u8], threshold: u8) -> usize {
     let Some(&first) = bins.first() else {
         return 0;
@@ -37,17 +42,18 @@ pub fn ringing_end(bins: &[u8], threshold: u8) -> usize {
     if first <= threshold {
         return 0;
     }
-    let mut low = first;
+    let mean = |i: usize| {
+        let w = &bins[i..(i + RINGING_SMOOTH).min(bins.len())];
+        w.iter().map(|&x| f32::from(x)).sum::<f32>() / w.len() as f32
+    };
+    let mut low = mean(0);
     let mut i = 1;
-    while i < bins.len() && bins[i] > threshold {
-        if bins[i] > low.saturating_add(RINGING_RISE) {
-            // Back to where the rise began, so the new echo keeps its leading edge.
-            while i > 1 && bins[i - 1] > low {
-                i -= 1;
-            }
+    while i < bins.len() {
+        let m = mean(i);
+        if m <= f32::from(threshold) || m > low + RINGING_RISE {
             break;
         }
-        low = low.min(bins[i]);
+        low = low.min(m);
         i += 1;
     }
     i
@@ -191,7 +197,7 @@ mod tests {
         let paper = detect(&v, 0.05, &params()).map(|h| h.bin);
         let mut p = params();
         p.skip_ringing = true;
-        assert_eq!(ringing_end(&v[6..], p.threshold), 5, "bins 6–10 ring");
+        assert_eq!(ringing_end(&v[6..], p.threshold), 3, "bins 6–8 ring");
         assert_eq!(detect(&v, 0.05, &p).map(|h| h.bin), Some(32));
         // Without the rule the ringing run (150,130,110 at bins 6–8) is a candidate, and the wall
         // (120 < 150 + 5) cannot beat it.
@@ -211,7 +217,7 @@ mod tests {
             skip_ringing: true,
             ..FilterParams::default()
         };
-        assert_eq!(ringing_end(&v[6..], 50), 3);
+        assert_eq!(ringing_end(&v[6..], 50), 2);
         assert_eq!(detect(&v, 0.05, &p).map(|h| h.bin), Some(11));
     }
 

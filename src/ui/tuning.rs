@@ -412,6 +412,14 @@ pub fn show(ui: &mut Ui, p: &mut Params, file: &mut ParamsFile) -> bool {
                 " m",
                 "drop points this far from the first refit and fit again",
             );
+            c |= slider_f(
+                ui,
+                "min span",
+                &mut p.refit.min_span_deg,
+                0.0..=45.0,
+                "°",
+                "walls spanning less bearing are dropped (rocks, debris); 0 = keep all",
+            );
             let m = &mut p.merge;
             c |= ui
                 .checkbox(&mut m.enabled, "merge one line's walls")
