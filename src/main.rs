@@ -434,6 +434,7 @@ fn bench(reps: usize, rss: bool, latency: Option<usize>) -> Result<(), Failure> 
         sonarwall::perf::tritech_decode_mb_s(&capture, 3)
     );
     drop(capture);
+    bench_extract()?;
     if rss {
         bench_rss()?;
     }
@@ -455,6 +456,8 @@ fn bench(reps: usize, rss: bool, latency: Option<usize>) -> Result<(), Failure> 
         (200, 1500),
         (800, 500),
         (800, 1500),
+        (1600, 500),
+        (1600, 1500),
         (6400, 500),
         (6400, 1500),
     ] {
@@ -474,6 +477,26 @@ fn bench(reps: usize, rss: bool, latency: Option<usize>) -> Result<(), Failure> 
             ms(r.stages[3]),
         );
     }
+    Ok(())
+}
+
+/// `extract --every scan` throughput on a 24 000-ping Girona text log and a raw Tritech log.
+fn bench_extract() -> Result<(), Failure> {
+    let dir = std::env::temp_dir().join(format!("sonarwall-bench-{}", std::process::id()));
+    let fail = |e: std::io::Error| Failure::Input(format!("{}: {e}", dir.display()));
+    std::fs::create_dir_all(&dir).map_err(fail)?;
+    let is = sonarwall::perf::girona_log(&dir, 24_000).map_err(fail)?;
+    let (pings, rate) = sonarwall::perf::extract_pings_per_s(&is).map_err(Failure::Input)?;
+    println!(
+        "extract --every scan, Girona text log: {pings} pings, {rate:.0} pings/s (target ≥ 150 000)"
+    );
+    let raw = dir.join("bench.tritech");
+    std::fs::write(&raw, sonarwall::perf::tritech_capture(50 << 20)).map_err(fail)?;
+    let (pings, rate) = sonarwall::perf::extract_pings_per_s(&raw).map_err(Failure::Input)?;
+    println!(
+        "extract --every scan, raw Tritech log: {pings} pings, {rate:.0} pings/s (target ≥ 500 000)"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
     Ok(())
 }
 

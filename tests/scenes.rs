@@ -20,7 +20,14 @@ fn run_scene(
     Vec<sonarwall::source::sim::truth::TruthRevolution>,
     Vec<serde_json::Value>,
 ) {
-    let dir = common::temp_dir(&format!("scene-{name}-{}", params.cluster.chiu_radius));
+    // One directory per scene and parameter set: tests run in parallel.
+    let key = {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        params.to_toml().hash(&mut h);
+        h.finish()
+    };
+    let dir = common::temp_dir(&format!("scene-{name}-{key:x}"));
     let path = dir.join(format!("{name}.mcap"));
     let scene = load_scene(name).expect("shipped scene");
     let sum = simulate_to_file(scene, None, 11, SimOutput::Mcap, &path, None).expect("simulate");
@@ -282,4 +289,32 @@ fn wall_ids_persist_from_ping_to_ping() {
             100.0 * share
         );
     }
+}
+
+/// Evidence for `refit.min_span_deg` (README, "Defaults"): the shipped tunnel's debris forms
+/// walls a few degrees wide when nothing keeps them out.
+#[test]
+fn min_span_keeps_rocks_out() {
+    let mut p = Params::default();
+    p.refit.min_span_deg = 0.0;
+    let (truth, lines) = run_scene("tunnel", p);
+    let false_walls: usize = truth
+        .iter()
+        .filter_map(|t| {
+            lines
+                .iter()
+                .find(|l| l["ping"].as_u64() == Some(t.ping))
+                .map(|l| (t, l["walls"].as_array().cloned().unwrap_or_default()))
+        })
+        .map(|(t, walls)| {
+            one_wall_per_line(t, &walls)
+                .iter()
+                .filter(|e| e.starts_with("false wall"))
+                .count()
+        })
+        .sum();
+    assert!(
+        false_walls > 0,
+        "no rock became a wall without the span minimum"
+    );
 }

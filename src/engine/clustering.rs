@@ -359,15 +359,19 @@ mod tests {
         let (out, labels) = run(&one, &relative_only);
         assert_eq!(out.len(), 1);
         assert_eq!(labels, vec![Some(0)]);
-        // The default floor: one line alone (potential 1) is no cluster.
-        let (out, labels) = run(&one, &ClusterParams::default());
+        // With a floor: one line alone (potential 1) is no cluster.
+        let floor = ClusterParams {
+            min_potential: 2.5,
+            ..ClusterParams::default()
+        };
+        let (out, labels) = run(&one, &floor);
         assert!(out.is_empty() && labels == vec![None]);
     }
 
     #[test]
-    fn the_potential_floor_keeps_a_short_wall_beside_a_long_one() {
+    fn the_default_cut_off_keeps_a_short_wall_beside_a_long_one() {
         // 100 lines of a long wall and 8 of a short one: the short one's potential is under
-        // Chiu's 15 % of the first, but above the absolute floor.
+        // Chiu's 15 % of the first, but over the default 3 %.
         let mut lines = group(3.0, 90.0, 100, 0.002);
         lines.extend(group(6.0, 200.0, 8, 0.002));
         let chiu = ClusterParams {

@@ -127,6 +127,47 @@ pub fn fit_polar(points: &[PolarPoint]) -> Option<Line> {
     Some(Line::from_signed(rho, alpha))
 }
 
+/// Weighted least squares (Siegwart's eqs. 3–4 with their weights; the orthogonal fit with a
+/// weighted centroid and scatter): `weights[i]` is point i's weight (> 0). `None` as [`fit`].
+pub fn fit_weighted(method: FitMethod, points: &[PolarPoint], weights: &[f64]) -> Option<Line> {
+    if points.len() < 2 || weights.len() != points.len() {
+        return None;
+    }
+    let w: f64 = weights.iter().sum();
+    if !(w.is_finite() && w > 0.0) {
+        return None;
+    }
+    let (mut sx, mut sy) = (0.0, 0.0);
+    for (p, &k) in points.iter().zip(weights) {
+        sx += k * p.north;
+        sy += k * p.east;
+    }
+    let (mx, my) = (sx / w, sy / w);
+    let (mut sxx, mut syy, mut sxy, mut r2) = (0.0, 0.0, 0.0, 0.0);
+    for (p, &k) in points.iter().zip(weights) {
+        let (dx, dy) = (p.north - mx, p.east - my);
+        sxx += k * dx * dx;
+        syy += k * dy * dy;
+        sxy += k * dx * dy;
+        r2 += k * p.range_m * p.range_m;
+    }
+    if (sxx + syy).is_nan() || sxx + syy <= 1e-12 * r2.max(1e-12) {
+        return None;
+    }
+    let alpha = match method {
+        // The weighted polar solution: half the angle of the weighted scatter, a quarter turn.
+        FitMethod::Polar => 0.5 * (2.0 * sxy).atan2(sxx - syy) + std::f64::consts::FRAC_PI_2,
+        FitMethod::Xy => {
+            let eig = SymmetricEigen::new(Matrix2::new(sxx, sxy, sxy, syy));
+            let i = usize::from(eig.eigenvalues[0] > eig.eigenvalues[1]);
+            let n = eig.eigenvectors.column(i);
+            n[1].atan2(n[0])
+        }
+    };
+    let (sa, ca) = alpha.sin_cos();
+    Some(Line::from_signed(ca * mx + sa * my, alpha))
+}
+
 /// Orthogonal (total) least squares in north/east coordinates: the normal is the eigenvector of
 /// the points' 2×2 scatter matrix with the smallest eigenvalue. Unlike y = mx + c it treats
 /// every wall direction alike, so a wall running north–south does not break it.
@@ -165,6 +206,30 @@ pub fn fit_xy(points: &[PolarPoint]) -> Option<Line> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn weighted_fits_equal_plain_fits_with_equal_weights_and_follow_heavy_points() {
+        let pts = exact_points(3.0, 40.0, &[10.0, 20.0, 30.0, 45.0, 60.0]);
+        let ones = vec![1.0; pts.len()];
+        for m in [FitMethod::Polar, FitMethod::Xy] {
+            let (a, b) = (
+                fit(m, &pts).expect("fit"),
+                fit_weighted(m, &pts, &ones).expect("fit"),
+            );
+            assert!(
+                (a.rho_m - b.rho_m).abs() < 1e-9
+                    && crate::engine::angle::bearing_diff(a.alpha_deg, b.alpha_deg) < 1e-7
+            );
+        }
+        // A stray point with a tiny weight barely moves the line.
+        let mut bent = pts.clone();
+        bent.push(PolarPoint::from_range_bearing(2.0, 35.0));
+        let mut w = ones.clone();
+        w.push(1e-6);
+        let l = fit_weighted(FitMethod::Polar, &bent, &w).expect("fit");
+        assert!((l.rho_m - 3.0).abs() < 1e-5 && (l.alpha_deg - 40.0).abs() < 1e-4);
+        assert!(fit_weighted(FitMethod::Polar, &pts, &[1.0]).is_none());
+    }
 
     /// Exact points of the line (ρ, α) seen at the given bearings, by eq. 2.
     pub(crate) fn exact_points(rho: f64, alpha_deg: f64, bearings: &[f64]) -> Vec<PolarPoint> {

@@ -141,7 +141,8 @@ impl Default for FitParams {
             window_deg: 12.0,
             max_window_deg: 30.0,
             min_points: 5,
-            gap_factor: 2.5,
+            // Two pings in a row may be lost (dropped, or no echo) without breaking a window.
+            gap_factor: 3.5,
         }
     }
 }
@@ -218,10 +219,10 @@ impl Default for ClusterParams {
             chiu_accept: 0.5,
             // Deviation from Chiu's 0.15 (README, "Defaults"): a short wall beside a long one
             // (a side passage in a tunnel) has less than 15 % of the long wall's potential;
-            // `min_potential` keeps stray lines out instead.
+            // the refit's point and span minimums keep stray lines out instead.
             chiu_reject: 0.03,
             rho_scale_m: None,
-            min_potential: 2.5,
+            min_potential: 0.0,
             max_clusters: 64,
             min_members: 1,
         }
@@ -237,6 +238,13 @@ pub struct RefitParams {
     /// When set, points farther than this from the first refit are dropped and the line is
     /// refitted once (m): removes windows' stray points that the clustering swept in.
     pub trim_m: Option<f64>,
+    /// When set, the final refit weights each point by its expected error: range noise
+    /// `range_sigma_m` and a bearing uncertainty of this (deg: beam width and heading noise),
+    /// which displaces a point along the wall's normal by r·σ·sin(incidence). Unset: equal
+    /// weights, as in the paper.
+    pub bearing_sigma_deg: Option<f64>,
+    /// Range noise of a wall point for the weighting (m).
+    pub range_sigma_m: f64,
     /// Walls spanning less bearing than this (after merging) are dropped (deg): a rock or a
     /// piece of debris narrower than a window is not a wall to follow; 0 = keep all.
     pub min_span_deg: f64,
@@ -253,6 +261,10 @@ impl Default for RefitParams {
             // Deviation from the paper (README, "Defaults"): with the lower cluster cut-off,
             // rocks a few beams wide form clusters of their own.
             min_span_deg: 8.0,
+            // Deviation from the paper (README, "Defaults"; the paper names distance weights
+            // as future work): oblique points far away carry most of the bearing noise.
+            bearing_sigma_deg: Some(1.0),
+            range_sigma_m: 0.02,
         }
     }
 }
@@ -380,6 +392,7 @@ impl Params {
         p.merge.enabled = false;
         p.cluster.min_potential = 0.0;
         p.refit.min_span_deg = 0.0;
+        p.refit.bearing_sigma_deg = None;
         p
     }
 
@@ -542,6 +555,14 @@ impl Params {
             && (0.0..=360.0).contains(&self.refit.min_span_deg))
         {
             return bad("refit.min_span_deg", "must be in [0, 360] degrees");
+        }
+        if let Some(b) = self.refit.bearing_sigma_deg
+            && !(finite_pos(b) && b <= 30.0)
+        {
+            return bad("refit.bearing_sigma_deg", "must be in (0, 30] degrees");
+        }
+        if !finite_pos(self.refit.range_sigma_m) {
+            return bad("refit.range_sigma_m", "must be a positive number of metres");
         }
         for (key, v) in [
             ("target.sector_min_deg", self.target.sector_min_deg),

@@ -71,6 +71,7 @@ pub struct RefitScratch {
     intervals: Vec<(usize, usize)>,
     positions: Vec<usize>,
     points: Vec<PolarPoint>,
+    weights: Vec<f64>,
 }
 
 /// Positions covered by a set of windows, given each window's centre position: merged
@@ -157,6 +158,24 @@ pub fn refit_points(
                 break;
             }
             line = line_fit::fit(method, &s.points)?;
+        }
+    }
+    if let Some(sigma_b) = p.bearing_sigma_deg {
+        let (ca, sa) = line.normal();
+        let sb = sigma_b.to_radians();
+        let sr2 = p.range_sigma_m * p.range_sigma_m;
+        s.weights.clear();
+        s.weights.extend(s.points.iter().map(|q| {
+            let c = if q.range_m > 0.0 {
+                ((q.north * ca + q.east * sa) / q.range_m).clamp(-1.0, 1.0)
+            } else {
+                1.0
+            };
+            let lateral = q.range_m * sb;
+            1.0 / (sr2 + lateral * lateral * (1.0 - c * c))
+        }));
+        if let Some(l) = line_fit::fit_weighted(method, &s.points, &s.weights) {
+            line = l;
         }
     }
     let rms = (s

@@ -240,8 +240,8 @@ impl ScanBuffer {
             };
             // Walk positions from the arc start; an arc may run through north.
             let n = self.order.len();
-            let start = self.position(from);
-            for i in start..start + n {
+            let first = self.position(from);
+            for i in first..first + n {
                 let id = self.order[i % n];
                 let x = self.store[id].bearing_deg;
                 let x_unwrapped = if x < from { x + 360.0 } else { x };

@@ -212,3 +212,46 @@ pub fn demo_seek_times(n: usize) -> Result<(Duration, Duration), String> {
     times.sort_unstable();
     Ok((times[times.len() / 2], times[times.len() - 1]))
 }
+
+/// Time `extract --every scan` takes over a recording (read, pair, batch-extract, write JSON to
+/// nowhere): (pings, pings per second).
+pub fn extract_pings_per_s(path: &std::path::Path) -> Result<(u64, f64), String> {
+    use crate::report::extract::{Every, extract_recording};
+    use crate::source::file::{self, ReadOptions};
+    let t = Instant::now();
+    let mut rec = file::open(path, None, &ReadOptions::default()).map_err(|e| e.to_string())?;
+    let sum = extract_recording(
+        rec.as_mut(),
+        Params::default(),
+        Every::Scan,
+        &mut std::io::sink(),
+    )
+    .map_err(|e| format!("{e:?}"))?;
+    Ok((sum.pings, sum.pings as f64 / t.elapsed().as_secs_f64()))
+}
+
+/// A Girona-format log of `n` pings in `dir` (the pool, 500 bins, 1.8° steps, the vehicle
+/// turning): returns the IS.log path.
+pub fn girona_log(dir: &std::path::Path, n: usize) -> std::io::Result<std::path::PathBuf> {
+    use crate::source::Heading;
+    let mut scene = Scene::rectangular_pool();
+    scene.sonar.ping_rate_hz = 20.0;
+    scene.duration_s = n as f64 / 20.0 - 0.01;
+    scene.trajectory[1].t_s = scene.duration_s + 1.0;
+    scene.trajectory[1].heading_deg = scene.trajectory[0].heading_deg + 2.0 * scene.duration_s;
+    let (mut pings, mut headings): (Vec<Ping>, Vec<Heading>) = (Vec::new(), Vec::new());
+    for ev in Simulator::new(scene, EchoModel::default(), 5) {
+        match ev {
+            Event::Ping(mut p) => {
+                p.time_s += 1_200_000_000.0;
+                pings.push(p);
+            }
+            Event::Heading(mut h) => {
+                h.time_s += 1_200_000_000.0;
+                headings.push(h);
+            }
+            Event::Skipped(_) => {}
+        }
+    }
+    crate::source::file::write::girona(dir, "bench_", &pings, &headings)
+}

@@ -397,3 +397,26 @@ pub fn describe(s: &Snapshot) -> String {
         .unwrap_or_else(|| "none".into());
     format!("{}; target {target}", walls.join(" "))
 }
+
+/// Errors of the walls that match a truth line (within the tolerances), over the judged
+/// revolutions: (Σ Δρ², Σ Δα², count).
+pub fn wall_errors(r: &Run, revs: &[usize]) -> (f64, f64, usize) {
+    let mut acc = (0.0, 0.0, 0usize);
+    for (i, (t, s)) in r.truth.iter().zip(&r.snaps).enumerate() {
+        if !revs.contains(&i) {
+            continue;
+        }
+        for w in &s.walls {
+            if let Some(tw) = t
+                .walls
+                .iter()
+                .find(|tw| near(tw.rho_m, tw.alpha_deg, w.line.rho_m, w.line.alpha_deg))
+            {
+                acc.0 += (w.line.rho_m - tw.rho_m).powi(2);
+                acc.1 += bearing_diff(w.line.alpha_deg, tw.alpha_deg).powi(2);
+                acc.2 += 1;
+            }
+        }
+    }
+    acc
+}
