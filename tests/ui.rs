@@ -111,3 +111,59 @@ fn the_simulator_opens_from_the_ui() {
     let s = h.state().session.as_ref().expect("session");
     assert!(s.info.name.starts_with("simulator"), "{}", s.info.name);
 }
+
+/// The walls drawn on the sweep in this frame: stroke colours of the 3-px wall segments.
+fn drawn_wall_colours(h: &Harness<'static, ConsoleApp>) -> Vec<egui::Color32> {
+    let mut out = Vec::new();
+    for cs in &h.output().shapes {
+        if let egui::Shape::LineSegment { stroke, .. } = &cs.shape
+            && stroke.width == 3.0
+        {
+            out.push(stroke.color);
+        }
+    }
+    out
+}
+
+#[test]
+fn a_wall_keeps_its_colour_over_a_revolution() {
+    use sonarwall::engine::angle::bearing_diff;
+    use sonarwall::ui::palette::wall_color;
+    let mut h = harness();
+    // The previous frame's walls as (ρ, α, colour).
+    let mut prev: Vec<(f64, f64, egui::Color32)> = Vec::new();
+    let (mut pairs, mut same) = (0usize, 0usize);
+    for _ in 0..210 {
+        h.key_press(egui::Key::ArrowRight);
+        h.run_steps(1);
+        let s = h.state().session.as_ref().expect("session");
+        let drawn = drawn_wall_colours(&h);
+        let now: Vec<(f64, f64, egui::Color32)> = s
+            .snapshot()
+            .walls
+            .iter()
+            .map(|w| (w.line.rho_m, w.line.alpha_deg, wall_color(w.id)))
+            .collect();
+        for w in &now {
+            assert!(
+                drawn.contains(&w.2),
+                "wall ({:.2} m, {:.1}°) not drawn in its id's colour",
+                w.0,
+                w.1
+            );
+            if let Some(p) = prev
+                .iter()
+                .find(|p| (p.0 - w.0).abs() <= 0.1 && bearing_diff(p.1, w.1) <= 2.0)
+            {
+                pairs += 1;
+                same += usize::from(p.2 == w.2);
+            }
+        }
+        prev = now;
+    }
+    assert!(pairs > 500, "only {pairs} wall sightings compared");
+    assert_eq!(
+        same, pairs,
+        "a wall changed colour from one ping to the next"
+    );
+}
