@@ -2,6 +2,17 @@
 
 /// Wraps degrees into [0, 360): the range of compass bearings and of a line's α.
 pub fn wrap360(deg: f64) -> f64 {
+    // The common cases without a division; each equals rem_euclid exactly.
+    if (0.0..360.0).contains(&deg) {
+        return deg;
+    }
+    if (-360.0..0.0).contains(&deg) {
+        let w = deg + 360.0;
+        return if w >= 360.0 { 0.0 } else { w };
+    }
+    if (360.0..720.0).contains(&deg) {
+        return deg - 360.0;
+    }
     let w = deg.rem_euclid(360.0);
     // rem_euclid can return 360.0 for tiny negative inputs through rounding.
     if w >= 360.0 { 0.0 } else { w }
@@ -28,6 +39,19 @@ mod tests {
         assert_eq!(wrap360(360.0), 0.0);
         assert_eq!(wrap360(725.0), 5.0);
         assert!(wrap360(-1e-18) < 360.0);
+    }
+
+    #[test]
+    fn the_fast_paths_equal_rem_euclid() {
+        let mut x = -1000.0f64;
+        while x < 1000.0 {
+            let slow = {
+                let w = x.rem_euclid(360.0);
+                if w >= 360.0 { 0.0 } else { w }
+            };
+            assert_eq!(wrap360(x).to_bits(), slow.to_bits(), "{x}");
+            x += 0.0137;
+        }
     }
 
     #[test]

@@ -48,6 +48,7 @@ pub fn drop_explained(walls: &mut Vec<Wall>, seq: &[SeqPoint], p: &MergeParams, 
     let mut order: Vec<usize> = (0..walls.len()).collect();
     order.sort_by(|&a, &b| walls[b].points.cmp(&walls[a].points).then(a.cmp(&b)));
     let mut keep = vec![true; walls.len()];
+    let normals: Vec<(f64, f64)> = walls.iter().map(|w| w.line.normal()).collect();
     for (rank, &i) in order.iter().enumerate() {
         let w = &walls[i];
         let explained = w
@@ -56,11 +57,9 @@ pub fn drop_explained(walls: &mut Vec<Wall>, seq: &[SeqPoint], p: &MergeParams, 
             .filter(|&&k| {
                 let q = &seq[k];
                 order[..rank].iter().any(|&j| {
+                    let (ca, sa) = normals[j];
                     keep[j]
-                        && walls[j]
-                            .line
-                            .signed_distance(q.point.north, q.point.east)
-                            .abs()
+                        && (q.point.north * ca + q.point.east * sa - walls[j].line.rho_m).abs()
                             <= p.max_distance_m
                         && within_extent(&walls[j], q.bearing_deg, margin_deg)
                 })
@@ -143,6 +142,7 @@ mod tests {
                     entry: k,
                     bearing_deg: b,
                     spacing_deg: 1.8,
+                    ping: k as u64,
                     point: PolarPoint::from_range_bearing(rho / (b - alpha).to_radians().cos(), b),
                 }
             })

@@ -222,7 +222,10 @@ impl Default for ClusterParams {
             // the refit's point and span minimums keep stray lines out instead.
             chiu_reject: 0.03,
             rho_scale_m: None,
-            min_potential: 0.0,
+            // Not in the paper: with the low cut-off, the last rounds of Chiu's search find
+            // only lone window lines (corners, clutter) whose walls the refit drops anyway;
+            // stopping there changes no result on the sweeps and saves most of the rounds.
+            min_potential: 2.5,
             max_clusters: 64,
             min_members: 1,
         }

@@ -411,6 +411,7 @@ impl Engine {
                 entry: id,
                 bearing_deg: s.bearing_deg,
                 spacing_deg: s.spacing_deg,
+                ping: s.ping,
                 point: *pt,
             });
             snap.points.push(WallPoint {
@@ -471,16 +472,21 @@ impl Engine {
             self.mark_dirty(reach);
         }
         let p = &self.params;
+        let stride = window_fit::centre_stride(&p.fit, step);
         for c in 0..n {
             if all || self.dirty[c] {
-                let f = window_fit::fit_window_at(
-                    &self.seq,
-                    c,
-                    &p.fit,
-                    &p.outlier,
-                    step,
-                    &mut self.fit_scratch,
-                );
+                let f = if window_fit::is_centre(&self.seq[c], stride) {
+                    window_fit::fit_window_at(
+                        &self.seq,
+                        c,
+                        &p.fit,
+                        &p.outlier,
+                        step,
+                        &mut self.fit_scratch,
+                    )
+                } else {
+                    None
+                };
                 self.fit_cache[self.seq[c].entry] = f;
             }
         }

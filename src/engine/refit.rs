@@ -141,9 +141,10 @@ pub fn refit_points(
         for _ in 0..TRIM_ROUNDS {
             let before = s.positions.len();
             let mut keep = 0;
+            let (ca, sa) = line.normal();
             for i in 0..s.positions.len() {
                 let pt = s.points[i];
-                if line.signed_distance(pt.north, pt.east).abs() <= trim {
+                if (pt.north * ca + pt.east * sa - line.rho_m).abs() <= trim {
                     s.points[keep] = pt;
                     s.positions[keep] = s.positions[i];
                     keep += 1;
@@ -178,10 +179,11 @@ pub fn refit_points(
             line = l;
         }
     }
+    let (ca, sa) = line.normal();
     let rms = (s
         .points
         .iter()
-        .map(|q| line.signed_distance(q.north, q.east).powi(2))
+        .map(|q| (q.north * ca + q.east * sa - line.rho_m).powi(2))
         .sum::<f64>()
         / s.points.len() as f64)
         .sqrt();
@@ -282,6 +284,7 @@ mod tests {
                     entry: k,
                     bearing_deg: b,
                     spacing_deg: 1.8,
+                    ping: k as u64,
                     point: PolarPoint::from_range_bearing(rho / (b - alpha).to_radians().cos(), b),
                 }
             })

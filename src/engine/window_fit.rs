@@ -23,6 +23,8 @@ pub struct SeqPoint {
     pub bearing_deg: f64,
     /// The beam's advance per ping where this point was taken (deg).
     pub spacing_deg: f64,
+    /// Running number of its ping (chooses window centres at fine steps).
+    pub ping: u64,
     /// The point.
     pub point: PolarPoint,
 }
@@ -84,6 +86,23 @@ pub fn is_gap(a: &SeqPoint, b: &SeqPoint, step_deg: f64, gap_factor: f64) -> boo
     d > gap_factor * step_deg.max(a.spacing_deg).max(b.spacing_deg)
 }
 
+/// Every how many pings a window is centred: 1 (every point, as in the paper) unless the step is
+/// so fine that more than `window_points` points fall within `window_deg`; then neighbouring
+/// windows would share almost all their points, and centring one every few pings keeps about
+/// `window_points` window lines per window width. The refit still uses every point.
+pub fn centre_stride(fit: &FitParams, step_deg: f64) -> u64 {
+    if fit.window_deg <= 0.0 || step_deg.is_nan() || step_deg <= 0.0 {
+        return 1;
+    }
+    let per_window = fit.window_deg / step_deg;
+    ((per_window / fit.window_points as f64).floor() as u64).clamp(1, 64)
+}
+
+/// True when a window is centred on this point.
+pub fn is_centre(p: &SeqPoint, stride: u64) -> bool {
+    p.ping % stride == 0
+}
+
 /// How far (deg) a window can reach from its centre: a change of the point set within this of
 /// a centre may change its window, and nothing further away can.
 pub fn reach_deg(fit: &FitParams) -> f64 {
@@ -100,8 +119,11 @@ pub fn fit_windows(
     out: &mut Vec<WindowFit>,
 ) {
     out.clear();
+    let stride = centre_stride(fit, step_deg);
     out.extend(
-        (0..seq.len()).filter_map(|c| fit_window_at(seq, c, fit, outliers, step_deg, scratch)),
+        (0..seq.len())
+            .filter(|&c| is_centre(&seq[c], stride))
+            .filter_map(|c| fit_window_at(seq, c, fit, outliers, step_deg, scratch)),
     );
 }
 
@@ -220,6 +242,7 @@ mod tests {
                     entry: i,
                     bearing_deg: b,
                     spacing_deg: step,
+                    ping: 0,
                     point: PolarPoint::from_range_bearing(rho / (b - alpha).to_radians().cos(), b),
                 }
             })
@@ -255,6 +278,24 @@ mod tests {
         assert_eq!((out[15].left, out[15].right), (3, 3));
         assert_eq!((out[0].left, out[0].right), (0, 6));
         assert!((out[0].from_deg - 18.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn centres_thin_out_only_at_fine_steps() {
+        let p = FitParams::default();
+        assert_eq!(centre_stride(&p, 1.8), 1);
+        assert_eq!(centre_stride(&p, 0.9), 1);
+        assert_eq!(centre_stride(&p, 0.45), 3);
+        assert_eq!(centre_stride(&p, 0.225), 7);
+        let paper = FitParams {
+            window_deg: 0.0,
+            ..FitParams::default()
+        };
+        assert_eq!(
+            centre_stride(&paper, 0.225),
+            1,
+            "the paper: a window at every point"
+        );
     }
 
     #[test]
