@@ -44,8 +44,9 @@ impl Lines {
         })
     }
 
-    /// The next non-comment, non-empty line: (line number, byte offset, text).
-    fn next_data(&mut self) -> Result<Option<(u64, u64, String)>, InputError> {
+    /// The next non-comment, non-empty line: (line number, byte offset); its text is
+    /// [`Lines::text`] until the next call.
+    fn next_data(&mut self) -> Result<Option<(u64, u64)>, InputError> {
         loop {
             self.buf.clear();
             let start = self.byte;
@@ -61,9 +62,33 @@ impl Lines {
             if t.is_empty() || t.starts_with('%') {
                 continue;
             }
-            return Ok(Some((self.line_no, start, t.to_string())));
+            return Ok(Some((self.line_no, start)));
         }
     }
+
+    /// The text of the line [`Lines::next_data`] returned, trimmed.
+    fn text(&self) -> &str {
+        self.buf.trim()
+    }
+}
+
+/// Appends the whitespace-separated intensities of `text` to `out`: plain integers directly,
+/// any other number rounded and clamped to 0–255 (as `f64` parsing would give); false when a
+/// token is no number.
+fn parse_bins(text: &str, out: &mut Vec<u8>) -> bool {
+    for tok in text.split_ascii_whitespace() {
+        let b = tok.as_bytes();
+        if b.len() <= 3 && b.iter().all(u8::is_ascii_digit) {
+            let v = b.iter().fold(0u32, |a, &d| a * 10 + u32::from(d - b'0'));
+            out.push(v.min(255) as u8);
+        } else {
+            match tok.parse::<f64>() {
+                Ok(v) => out.push(v.round().clamp(0.0, 255.0) as u8),
+                Err(_) => return false,
+            }
+        }
+    }
+    true
 }
 
 /// The set-up line.
@@ -80,13 +105,14 @@ pub struct Setup {
 /// Reads `…SETUP.log`.
 pub fn read_setup(path: &Path) -> Result<Setup, InputError> {
     let mut l = Lines::open(path)?;
-    let Some((n, _, text)) = l.next_data()? else {
+    let Some((n, _)) = l.next_data()? else {
         return Err(InputError::at_line(
             path,
             1,
             "expected \"range bin_length step_rad\", found an empty file",
         ));
     };
+    let text = l.text().to_string();
     let v: Vec<f64> = text
         .split_whitespace()
         .filter_map(|x| x.parse().ok())
@@ -156,16 +182,17 @@ impl GironaReader {
 
     fn read_ping(&mut self) -> Result<Option<Ping>, InputError> {
         loop {
-            let Some((n, off, text)) = self.is.next_data()? else {
+            let Some((n, off)) = self.is.next_data()? else {
                 return Ok(None);
             };
-            let mut it = text.split_whitespace();
-            let time = it.next().and_then(|x| x.parse::<f64>().ok());
-            let _sensor_ms = it.next();
-            let angle = it.next().and_then(|x| x.parse::<f64>().ok());
-            let bins: Result<Vec<u8>, _> = it
-                .map(|x| x.parse::<f64>().map(|v| v.round().clamp(0.0, 255.0) as u8))
-                .collect();
+            let text = self.is.text();
+            let mut fields = text.splitn(4, |c: char| c.is_ascii_whitespace());
+            let time = fields.next().and_then(|x| x.trim().parse::<f64>().ok());
+            let _sensor_ms = fields.next();
+            let angle = fields.next().and_then(|x| x.trim().parse::<f64>().ok());
+            let mut b = Vec::with_capacity(text.len() / 3);
+            let parsed = fields.next().is_some_and(|rest| parse_bins(rest, &mut b));
+            let bins: Result<Vec<u8>, ()> = if parsed { Ok(b) } else { Err(()) };
             match (time, angle, bins) {
                 (Some(t), Some(a), Ok(b)) if t.is_finite() && a.is_finite() && !b.is_empty() => {
                     self.pending_offset = off;
@@ -199,10 +226,11 @@ impl GironaReader {
             return Ok(None);
         };
         loop {
-            let Some((_, _, text)) = m.next_data()? else {
+            let Some(_) = m.next_data()? else {
                 return Ok(None);
             };
-            let v: Vec<f64> = text
+            let v: Vec<f64> = m
+                .text()
                 .split_whitespace()
                 .take(4)
                 .filter_map(|x| x.parse().ok())
