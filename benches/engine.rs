@@ -11,7 +11,7 @@ use sonarwall::engine::refit::{self, RefitScratch, SegmentRule};
 use sonarwall::engine::wall_filter;
 use sonarwall::engine::window_fit::{self, FitScratch};
 use sonarwall::engine::{Engine, Params};
-use sonarwall::perf::{feed, ping_in, scan_pings};
+use sonarwall::perf::{feed, ping_in, scan_pings, scan_revolutions};
 
 const SIZES: [(usize, usize); 8] = [
     (200, 500),
@@ -133,7 +133,11 @@ fn whole_scan(c: &mut Criterion) {
         .warm_up_time(Duration::from_millis(500))
         .sample_size(30);
     for (slots, bins) in SIZES {
-        let (mut e, pings) = loaded(slots, bins);
+        // A full buffer, then the next revolution ping by ping in time order.
+        let all = scan_revolutions(slots, bins, 2);
+        let (first, pings) = all.split_at(slots.min(all.len()));
+        let mut e = Engine::new(Params::default()).expect("defaults are valid");
+        feed(&mut e, first);
         let id = format!("{slots}x{bins}");
         g.bench_function(BenchmarkId::new("ping_in_snapshot_out", &id), |b| {
             let mut i = 0;

@@ -258,8 +258,19 @@ impl ScanBuffer {
                 self.live[id] = false;
                 self.free.push(id);
             }
-            let live = &self.live;
-            self.order.retain(|&id| live[id]);
+            if removed.len() - start <= 4 {
+                // The usual case, one or two entries: remove them where they are.
+                for k in start..removed.len() {
+                    let (id, b) = removed[k];
+                    let from = self.position(b);
+                    if let Some(off) = self.order[from..].iter().position(|&o| o == id) {
+                        self.order.remove(from + off);
+                    }
+                }
+            } else {
+                let live = &self.live;
+                self.order.retain(|&id| live[id]);
+            }
         }
     }
 

@@ -12,13 +12,19 @@ use crate::source::{Event, Ping};
 /// One revolution of simulated pings of the pool at `slots` steps per circle and `bins` bins
 /// over 10 m, with the vehicle turning slowly.
 pub fn scan_pings(slots: usize, bins: usize) -> Vec<(Ping, f64)> {
+    scan_revolutions(slots, bins, 1)
+}
+
+/// `revs` revolutions of the same scan, continuing in time: the second one is what a full
+/// buffer sees ping by ping.
+pub fn scan_revolutions(slots: usize, bins: usize, revs: usize) -> Vec<(Ping, f64)> {
     let mut scene = Scene::rectangular_pool();
     scene.sonar.step_deg = 360.0 / slots as f64;
     scene.sonar.bins = bins;
     scene.sonar.range_m = 10.0;
     scene.sonar.ping_rate_hz = slots as f64 / 10.0;
     scene.trajectory[1].heading_deg = scene.trajectory[0].heading_deg + 30.0; // 1°/s
-    scene.duration_s = 10.0 * (slots as f64 - 0.5) / slots as f64;
+    scene.duration_s = 10.0 * (revs as f64 * slots as f64 - 0.5) / slots as f64;
     let mut heading = 0.0;
     let mut out = Vec::with_capacity(slots);
     for ev in Simulator::new(scene, EchoModel::default(), 1) {
@@ -77,15 +83,16 @@ fn percentile(v: &mut [Duration], q: f64) -> Duration {
         .unwrap_or_default()
 }
 
-/// Measures one scan size: `reps` re-extractions and up to 400 pings of a second revolution,
-/// each pushed into the full buffer.
+/// Measures one scan size: `reps` re-extractions and the first (up to 800) pings of a second
+/// revolution, each pushed into the full buffer in time order.
 pub fn measure(slots: usize, bins: usize, reps: usize) -> BenchRow {
-    let pings = scan_pings(slots, bins);
+    let all = scan_revolutions(slots, bins, 2);
+    let (first, second) = all.split_at(slots.min(all.len()));
     let mut engine =
         Engine::new(Params::default()).unwrap_or_else(|_| unreachable!("defaults are valid"));
-    feed(&mut engine, &pings);
-    let mut per_ping = Vec::with_capacity(pings.len().min(400));
-    for (p, h) in pings.iter().step_by((pings.len() / 400).max(1)) {
+    feed(&mut engine, first);
+    let mut per_ping = Vec::with_capacity(second.len().min(800));
+    for (p, h) in second.iter().take(800) {
         let t = Instant::now();
         let _ = engine.push(&ping_in(p, *h));
         per_ping.push(t.elapsed());

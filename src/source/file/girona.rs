@@ -76,16 +76,33 @@ impl Lines {
 /// any other number rounded and clamped to 0–255 (as `f64` parsing would give); false when a
 /// token is no number.
 fn parse_bins(text: &str, out: &mut Vec<u8>) -> bool {
-    for tok in text.split_ascii_whitespace() {
-        let b = tok.as_bytes();
-        if b.len() <= 3 && b.iter().all(u8::is_ascii_digit) {
-            let v = b.iter().fold(0u32, |a, &d| a * 10 + u32::from(d - b'0'));
+    let b = text.as_bytes();
+    let mut i = 0;
+    while i < b.len() {
+        // Skip whitespace, then read one token of plain digits if that is what it is.
+        while i < b.len() && b[i].is_ascii_whitespace() {
+            i += 1;
+        }
+        if i == b.len() {
+            break;
+        }
+        let start = i;
+        let mut v: u32 = 0;
+        while i < b.len() && b[i].is_ascii_digit() {
+            v = v.saturating_mul(10).saturating_add(u32::from(b[i] - b'0'));
+            i += 1;
+        }
+        if i == b.len() || b[i].is_ascii_whitespace() {
             out.push(v.min(255) as u8);
-        } else {
-            match tok.parse::<f64>() {
-                Ok(v) => out.push(v.round().clamp(0.0, 255.0) as u8),
-                Err(_) => return false,
-            }
+            continue;
+        }
+        // Anything else (a sign, a decimal point, an exponent): the whole token as a number.
+        while i < b.len() && !b[i].is_ascii_whitespace() {
+            i += 1;
+        }
+        match text[start..i].parse::<f64>() {
+            Ok(x) => out.push(x.round().clamp(0.0, 255.0) as u8),
+            Err(_) => return false,
         }
     }
     true
