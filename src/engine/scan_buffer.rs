@@ -260,8 +260,7 @@ impl ScanBuffer {
             }
             if removed.len() - start <= 4 {
                 // The usual case, one or two entries: remove them where they are.
-                for k in start..removed.len() {
-                    let (id, b) = removed[k];
+                for &(id, b) in &removed[start..] {
                     let from = self.position(b);
                     if let Some(off) = self.order[from..].iter().position(|&o| o == id) {
                         self.order.remove(from + off);

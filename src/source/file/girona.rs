@@ -321,3 +321,19 @@ impl Recording for GironaReader {
         &self.offsets
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bins_parse_fast_and_as_numbers() {
+        let mut v = Vec::new();
+        assert!(parse_bins("0 12  255 300\t7.6 -3 1e2 0042", &mut v));
+        assert_eq!(v, vec![0, 12, 255, 255, 8, 0, 100, 42]);
+        let mut w = Vec::new();
+        assert!(!parse_bins("1 2 x3", &mut w));
+        let mut e = Vec::new();
+        assert!(parse_bins("", &mut e) && e.is_empty());
+    }
+}
