@@ -132,21 +132,9 @@ pub fn merge_walls(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::engine::line_fit::PolarPoint;
 
     fn seq_on_line(rho: f64, alpha: f64, ks: &[usize]) -> Vec<SeqPoint> {
-        ks.iter()
-            .map(|&k| {
-                let b = k as f64 * 1.8;
-                SeqPoint {
-                    entry: k,
-                    bearing_deg: b,
-                    spacing_deg: 1.8,
-                    ping: k as u64,
-                    point: PolarPoint::from_range_bearing(rho / (b - alpha).to_radians().cos(), b),
-                }
-            })
-            .collect()
+        refit::seq_on_line(rho, alpha, ks.iter().copied())
     }
 
     const RULE: SegmentRule = SegmentRule {

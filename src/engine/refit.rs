@@ -258,6 +258,47 @@ fn start_after_largest_gap(seq: &[SeqPoint], positions: &[usize]) -> usize {
     best.0
 }
 
+impl Wall {
+    /// A wall that is only a line (no points, no extent): for tests of the stages after the
+    /// refit.
+    #[cfg(test)]
+    pub(crate) fn on_line(rho_m: f64, alpha_deg: f64, id: u64) -> Self {
+        Self {
+            id,
+            line: Line { rho_m, alpha_deg },
+            points: 10,
+            rms_m: 0.0,
+            start_deg: 0.0,
+            end_deg: 0.0,
+            start_ne: [0.0; 2],
+            end_ne: [0.0; 2],
+            segments: Vec::new(),
+            cluster: 0,
+            members: Vec::new(),
+        }
+    }
+}
+
+/// Exact points of the line (ρ, α) at bearings k × 1.8°, as a point sequence in bearing order:
+/// for the refit and merge tests.
+#[cfg(test)]
+pub(crate) fn seq_on_line(rho: f64, alpha: f64, ks: impl Iterator<Item = usize>) -> Vec<SeqPoint> {
+    let mut v: Vec<SeqPoint> = ks
+        .map(|k| {
+            let b = k as f64 * 1.8;
+            SeqPoint {
+                entry: k,
+                bearing_deg: b,
+                spacing_deg: 1.8,
+                ping: k as u64,
+                point: PolarPoint::from_range_bearing(rho / (b - alpha).to_radians().cos(), b),
+            }
+        })
+        .collect();
+    v.sort_by(|a, b| a.bearing_deg.total_cmp(&b.bearing_deg));
+    v
+}
+
 /// Bearing the wall spans from its first point to its last, clockwise (deg).
 pub fn span_deg(w: &Wall) -> f64 {
     wrap360(w.end_deg - w.start_deg)
@@ -274,24 +315,6 @@ pub fn project(line: &Line, q: PolarPoint) -> [f64; 2] {
 mod tests {
     use super::*;
     use crate::engine::outlier::RejectReason;
-
-    /// Points of (ρ, α) every 1.8° at the given step indices, as a sequence.
-    fn seq_on_line(rho: f64, alpha: f64, ks: impl Iterator<Item = usize>) -> Vec<SeqPoint> {
-        let mut v: Vec<SeqPoint> = ks
-            .map(|k| {
-                let b = k as f64 * 1.8;
-                SeqPoint {
-                    entry: k,
-                    bearing_deg: b,
-                    spacing_deg: 1.8,
-                    ping: k as u64,
-                    point: PolarPoint::from_range_bearing(rho / (b - alpha).to_radians().cos(), b),
-                }
-            })
-            .collect();
-        v.sort_by(|a, b| a.bearing_deg.total_cmp(&b.bearing_deg));
-        v
-    }
 
     fn window(left: usize, right: usize) -> WindowFit {
         WindowFit {

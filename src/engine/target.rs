@@ -71,25 +71,9 @@ pub fn select(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::engine::line_fit::Line;
 
     fn wall(rho: f64, alpha: f64) -> Wall {
-        Wall {
-            id: (rho * 100.0).round() as u64,
-            line: Line {
-                rho_m: rho,
-                alpha_deg: alpha,
-            },
-            points: 10,
-            rms_m: 0.0,
-            start_deg: 0.0,
-            end_deg: 0.0,
-            start_ne: [0.0; 2],
-            end_ne: [0.0; 2],
-            segments: Vec::new(),
-            cluster: 0,
-            members: Vec::new(),
-        }
+        Wall::on_line(rho, alpha, (rho * 100.0).round() as u64)
     }
 
     #[test]

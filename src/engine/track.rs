@@ -99,22 +99,7 @@ mod tests {
     use super::*;
 
     fn wall(rho: f64, alpha: f64) -> Wall {
-        Wall {
-            id: 0,
-            line: Line {
-                rho_m: rho,
-                alpha_deg: alpha,
-            },
-            points: 10,
-            rms_m: 0.0,
-            start_deg: 0.0,
-            end_deg: 0.0,
-            start_ne: [0.0; 2],
-            end_ne: [0.0; 2],
-            segments: Vec::new(),
-            cluster: 0,
-            members: Vec::new(),
-        }
+        Wall::on_line(rho, alpha, 0)
     }
 
     fn ids(w: &[Wall]) -> Vec<u64> {
