@@ -130,56 +130,73 @@ pub fn fit_windows(
 /// The extent (points left, points right) of the window centred on position `c`.
 pub fn window_extent(seq: &[SeqPoint], c: usize, fit: &FitParams, step_deg: f64) -> (usize, usize) {
     let n = seq.len();
+    if n < 2 || c >= n {
+        return (0, 0);
+    }
     let cb = seq[c].bearing_deg;
     let half = fit.window_deg / 2.0;
     let max_half = fit.max_window_deg / 2.0;
+    let prev = |i: usize| if i == 0 { n - 1 } else { i - 1 };
+    let next = |i: usize| if i + 1 == n { 0 } else { i + 1 };
+    // `lo` and `hi` are the window's first and last positions; the next candidates are
+    // prev(lo) and next(hi). Each side closes for good at a gap or past max_half.
+    let (mut lo, mut hi) = (c, c);
     let (mut l, mut r) = (0usize, 0usize);
-    // Angular distance from the centre of the next point on each side, if it may be taken.
-    let next_left = |l: usize, r: usize| -> Option<f64> {
-        if l + r + 1 >= n {
+    // Angular distance of the next candidate on each side, if it may be taken.
+    let left_candidate = |lo: usize, taken: usize| -> Option<f64> {
+        if taken >= n {
             return None;
         }
-        let j = (c + n - l - 1) % n;
-        let k = (c + n - l) % n;
-        if is_gap(&seq[j], &seq[k], step_deg, fit.gap_factor) {
+        let j = prev(lo);
+        if is_gap(&seq[j], &seq[lo], step_deg, fit.gap_factor) {
             return None;
         }
         let d = wrap360(cb - seq[j].bearing_deg);
         (d <= max_half).then_some(d)
     };
-    let next_right = |l: usize, r: usize| -> Option<f64> {
-        if l + r + 1 >= n {
+    let right_candidate = |hi: usize, taken: usize| -> Option<f64> {
+        if taken >= n {
             return None;
         }
-        let j = (c + r + 1) % n;
-        let k = (c + r) % n;
-        if is_gap(&seq[k], &seq[j], step_deg, fit.gap_factor) {
+        let j = next(hi);
+        if is_gap(&seq[hi], &seq[j], step_deg, fit.gap_factor) {
             return None;
         }
         let d = wrap360(seq[j].bearing_deg - cb);
         (d <= max_half).then_some(d)
     };
+    let mut lc = left_candidate(lo, 1);
+    let mut rc = right_candidate(hi, 1);
     // Nearest first up to the paper's count …
     while l + r + 1 < fit.window_points {
-        match (next_left(l, r), next_right(l, r)) {
-            (Some(a), Some(b)) => {
-                if a <= b {
-                    l += 1
-                } else {
-                    r += 1
-                }
-            }
-            (Some(_), None) => l += 1,
-            (None, Some(_)) => r += 1,
+        let take_left = match (lc, rc) {
+            (Some(a), Some(b)) => a <= b,
+            (Some(_), None) => true,
+            (None, Some(_)) => false,
             (None, None) => break,
+        };
+        if take_left {
+            lo = prev(lo);
+            l += 1;
+        } else {
+            hi = next(hi);
+            r += 1;
         }
+        let taken = l + r + 1;
+        lc = left_candidate(lo, taken);
+        rc = right_candidate(hi, taken);
     }
     // … then everything within the angular half-width.
-    while next_left(l, r).is_some_and(|d| d <= half) {
+    while lc.is_some_and(|d| d <= half) {
+        lo = prev(lo);
         l += 1;
+        lc = left_candidate(lo, l + r + 1);
     }
-    while next_right(l, r).is_some_and(|d| d <= half) {
+    rc = right_candidate(hi, l + r + 1);
+    while rc.is_some_and(|d| d <= half) {
+        hi = next(hi);
         r += 1;
+        rc = right_candidate(hi, l + r + 1);
     }
     (l, r)
 }
