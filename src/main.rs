@@ -661,11 +661,6 @@ fn live(a: LiveArgs) -> Result<(), Failure> {
     use sonarwall::source::live::{
         LiveProtocol, ScanConfig, SerialConfig, event_channel, spawn_serial,
     };
-    if !a.headless {
-        return Err(Failure::Usage(
-            "the console does not drive live sources yet; run with --headless".into(),
-        ));
-    }
     let params = load_params(a.params)?;
     let heading = HeadingInput::parse(&a.heading).map_err(Failure::Usage)?;
     let protocol = match a.protocol {
