@@ -38,6 +38,24 @@ fn within_extent(w: &Wall, b: f64, margin: f64) -> bool {
     d <= span + 2.0 * margin
 }
 
+/// Degrees of `w`'s extent that lie within `margin` of `v`'s extent.
+fn arc_overlap(w: &Wall, v: &Wall, margin: f64) -> f64 {
+    use super::angle::wrap360;
+    let (ws, wl) = (w.start_deg, wrap360(w.end_deg - w.start_deg));
+    let (vs, vl) = (
+        wrap360(v.start_deg - margin),
+        wrap360(v.end_deg - v.start_deg) + 2.0 * margin,
+    );
+    if vl >= 360.0 {
+        return wl;
+    }
+    // Intersect [0, wl] with v's arc shifted to start at w's start, and with its copy one
+    // turn earlier (an arc that began before w's start).
+    let o = wrap360(vs - ws);
+    let seg = |a: f64, b: f64| (b.min(wl) - a.max(0.0)).max(0.0);
+    seg(o, o + vl) + seg(o - 360.0, o - 360.0 + vl)
+}
+
 /// Drops every wall of which at least `p.max_explained` of the points lie within
 /// `p.max_distance_m` of a larger wall's line and within that wall's extent; larger walls are
 /// judged first, and a dropped wall explains nothing.
@@ -51,6 +69,17 @@ pub fn drop_explained(walls: &mut Vec<Wall>, seq: &[SeqPoint], p: &MergeParams, 
     let normals: Vec<(f64, f64)> = walls.iter().map(|w| w.line.normal()).collect();
     for (rank, &i) in order.iter().enumerate() {
         let w = &walls[i];
+        // Only a wall lying mostly within larger walls' extents can be explained by them:
+        // most walls overlap their neighbours at the corners only, and are skipped here.
+        let span = super::angle::wrap360(w.end_deg - w.start_deg);
+        let covered: f64 = order[..rank]
+            .iter()
+            .filter(|&&j| keep[j])
+            .map(|&j| arc_overlap(w, &walls[j], margin_deg))
+            .sum();
+        if covered < p.max_explained * span {
+            continue;
+        }
         let explained = w
             .members
             .iter()
@@ -181,6 +210,42 @@ mod tests {
         assert_eq!(w.segments.len(), 2);
         assert!((w.start_deg - 329.4).abs() < 1e-9, "{}", w.start_deg);
         assert!((w.line.rho_m - 4.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_corner_bevel_is_dropped_and_the_faces_kept() {
+        // Face A: ρ 4, α 20° over bearings 0–45°; face B: ρ 4, α 70° over 46.8–90°: they meet
+        // at 45°.
+        let mut seq = seq_on_line(4.0, 20.0, &(0..=25).collect::<Vec<_>>());
+        seq.extend(seq_on_line(4.0, 70.0, &(26..=50).collect::<Vec<_>>()));
+        let a = wall(&seq, 0..26, 0);
+        let b = wall(&seq, 26..51, 1);
+        // The bevel: the five points either side of the corner.
+        let plain = RefitParams {
+            trim_m: None,
+            bearing_sigma_deg: None,
+            ..RefitParams::default()
+        };
+        let pos: Vec<usize> = (21..31).collect();
+        let bevel = refit::refit_points(
+            &seq,
+            &pos,
+            FitMethod::Polar,
+            &plain,
+            &RULE,
+            2,
+            &mut RefitScratch::default(),
+        )
+        .expect("bevel");
+        assert!(
+            (bevel.line.alpha_deg - 45.0).abs() < 10.0,
+            "{:?}",
+            bevel.line
+        );
+        let mut walls = vec![a, b, bevel];
+        drop_explained(&mut walls, &seq, &MergeParams::default(), 6.0);
+        assert_eq!(walls.len(), 2);
+        assert!(walls.iter().all(|w| w.cluster != 2));
     }
 
     #[test]

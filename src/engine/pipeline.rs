@@ -90,6 +90,21 @@ pub struct Engine {
     lines: Vec<Line>,
     labels: Vec<Option<usize>>,
     union: Vec<usize>,
+    /// Sequence position of each buffer entry in the latest refresh (`usize::MAX`: no point).
+    pos_of: Vec<usize>,
+    /// Refits of the previous refresh by the exact points they used, so a cluster over the very
+    /// same points is not refitted again (exact: the refit depends on nothing else).
+    refit_cache: Vec<CachedRefit>,
+}
+
+/// One cluster refit kept for the next refresh.
+#[derive(Debug, Clone)]
+struct CachedRefit {
+    /// (entry, ping number) of every point of the union, in sequence order: ping numbers tell
+    /// a reused entry id apart.
+    key: Vec<(usize, u64)>,
+    /// The wall, its `members` as buffer entries instead of positions.
+    wall: Option<super::refit::Wall>,
 }
 
 impl Engine {
@@ -129,6 +144,8 @@ impl Engine {
             lines: Vec::new(),
             labels: Vec::new(),
             union: Vec::new(),
+            pos_of: Vec::new(),
+            refit_cache: Vec::new(),
         })
     }
 
@@ -178,6 +195,7 @@ impl Engine {
         self.fit_cache.clear();
         self.changed.clear();
         self.all_dirty = true;
+        self.refit_cache.clear();
         self.tracker.reset();
         self.snapshot = Snapshot::default();
         self.snapshot.step_deg = self.step_deg();
@@ -304,6 +322,7 @@ impl Engine {
             self.refilter_all();
         }
         self.all_dirty = true;
+        self.refit_cache.clear();
         self.pending_filter += t0.elapsed();
         Ok(self.refresh())
     }
@@ -313,6 +332,7 @@ impl Engine {
         let t0 = Instant::now();
         self.refilter_all();
         self.all_dirty = true;
+        self.refit_cache.clear();
         self.pending_filter += t0.elapsed();
         self.refresh()
     }
@@ -402,11 +422,14 @@ impl Engine {
         let snap = &mut self.snapshot;
         snap.points.clear();
         self.seq.clear();
+        self.pos_of.clear();
+        self.pos_of.resize(self.buffer.capacity(), usize::MAX);
         snap.buffered = self.buffer.len();
         for &id in self.buffer.ordered() {
             let (Some(Some((h, pt))), Some(s)) = (self.hits.get(id), self.buffer.get(id)) else {
                 continue;
             };
+            self.pos_of[id] = self.seq.len();
             self.seq.push(SeqPoint {
                 entry: id,
                 bearing_deg: s.bearing_deg,
@@ -551,6 +574,7 @@ impl Engine {
             min_gap_deg: p.fit.window_deg / 2.0,
         };
         let n = self.seq.len();
+        let mut previous = std::mem::take(&mut self.refit_cache);
         for (ci, c) in snap.clusters.iter().enumerate() {
             if c.members.len() < p.cluster.min_members {
                 continue;
@@ -563,15 +587,44 @@ impl Engine {
                 &mut self.refit_scratch,
                 &mut self.union,
             );
-            if let Some(w) = refit::refit_points(
-                &self.seq,
-                &self.union,
-                p.fit.method,
-                &p.refit,
-                &rule,
-                ci,
-                &mut self.refit_scratch,
-            ) {
+            let seq = &self.seq;
+            let key: Vec<(usize, u64)> = self
+                .union
+                .iter()
+                .map(|&k| (seq[k].entry, seq[k].ping))
+                .collect();
+            let wall = match previous.iter().position(|e| e.key == key) {
+                Some(i) => {
+                    let cached = previous.swap_remove(i);
+                    cached.wall.map(|mut w| {
+                        for m in &mut w.members {
+                            *m = self.pos_of[*m];
+                        }
+                        w.cluster = ci;
+                        w
+                    })
+                }
+                None => refit::refit_points(
+                    &self.seq,
+                    &self.union,
+                    p.fit.method,
+                    &p.refit,
+                    &rule,
+                    ci,
+                    &mut self.refit_scratch,
+                ),
+            };
+            let as_entries = wall.clone().map(|mut w| {
+                for m in &mut w.members {
+                    *m = seq[*m].entry;
+                }
+                w
+            });
+            self.refit_cache.push(CachedRefit {
+                key,
+                wall: as_entries,
+            });
+            if let Some(w) = wall {
                 snap.walls.push(w);
             }
         }
