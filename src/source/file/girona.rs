@@ -78,26 +78,35 @@ impl Lines {
 fn parse_bins(text: &str, out: &mut Vec<u8>) -> bool {
     let b = text.as_bytes();
     let mut i = 0;
-    while i < b.len() {
-        // Skip whitespace, then read one token of plain digits if that is what it is.
-        while i < b.len() && b[i].is_ascii_whitespace() {
+    let n = b.len();
+    while i < n {
+        let c = b[i];
+        let d = c.wrapping_sub(b'0');
+        if d < 10 {
+            // A token of digits, the common case: fold it in one tight loop.
+            let start = i;
+            let mut v = u32::from(d);
             i += 1;
-        }
-        if i == b.len() {
-            break;
-        }
-        let start = i;
-        let mut v: u32 = 0;
-        while i < b.len() && b[i].is_ascii_digit() {
-            v = v.saturating_mul(10).saturating_add(u32::from(b[i] - b'0'));
+            while i < n {
+                let d = b[i].wrapping_sub(b'0');
+                if d >= 10 {
+                    break;
+                }
+                v = (v * 10 + u32::from(d)).min(1 << 20);
+                i += 1;
+            }
+            if i == n || b[i].is_ascii_whitespace() {
+                out.push(v.min(255) as u8);
+                continue;
+            }
+            i = start;
+        } else if c.is_ascii_whitespace() {
             i += 1;
-        }
-        if i == b.len() || b[i].is_ascii_whitespace() {
-            out.push(v.min(255) as u8);
             continue;
         }
         // Anything else (a sign, a decimal point, an exponent): the whole token as a number.
-        while i < b.len() && !b[i].is_ascii_whitespace() {
+        let start = i;
+        while i < n && !b[i].is_ascii_whitespace() {
             i += 1;
         }
         match text[start..i].parse::<f64>() {
