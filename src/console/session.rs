@@ -5,7 +5,6 @@ use std::collections::VecDeque;
 use std::path::Path;
 
 use super::sweep_image::SweepImage;
-use crate::engine::angle::wrap360;
 use crate::engine::wall_filter;
 use crate::engine::{Engine, Params, Snapshot};
 use crate::source::file::{self, ReadOptions, ReadStats};
@@ -243,11 +242,10 @@ impl Session {
                     }
                 }
             }
-            let offset = self.engine.params().buffer.mount_offset_deg;
             let width = self.engine.snapshot().step_deg.max(0.05);
             for &i in &painted {
                 let p = self.timeline.ping_in(i);
-                let bearing = wrap360(p.heading_deg + p.head_angle_deg + offset);
+                let bearing = self.engine.bearing_of(&p);
                 self.image.paint(
                     bearing,
                     p.step_deg.unwrap_or(width).max(width),
@@ -419,7 +417,6 @@ impl Session {
     /// engine thread, not the console's engine, holds the live scan).
     fn a_scan_from_timeline(&self, bearing_deg: f64) -> Option<AScan> {
         let last = self.len().checked_sub(1)?;
-        let offset = self.engine.params().buffer.mount_offset_deg;
         // The newest ping within half a step of that global bearing.
         let half = 0.5 * self.engine.step_deg();
         let i = (last.saturating_sub(20_000)..=last).rev().find(|&i| {
@@ -436,7 +433,7 @@ impl Session {
         );
         Some(AScan {
             ping: i as u64,
-            bearing_deg: wrap360(p.heading_deg + p.head_angle_deg + offset),
+            bearing_deg: self.engine.bearing_of(&p),
             bin_length_m: p.bin_length_m,
             intensities: p.intensities.to_vec(),
             threshold,
@@ -571,9 +568,7 @@ impl Session {
                 }
             }
         }
-        let bearing = wrap360(
-            p.heading_deg + p.head_angle_deg + self.engine.params().buffer.mount_offset_deg,
-        );
+        let bearing = self.engine.bearing_of(&p);
         let width = p
             .step_deg
             .unwrap_or(self.engine.snapshot().step_deg)
