@@ -7,8 +7,7 @@ use common::temp_dir;
 use sonarwall::engine::angle::bearing_diff;
 use sonarwall::report::extract::{Every, extract_recording};
 use sonarwall::source::file::{self, ReadOptions, write};
-use sonarwall::source::sim::{EchoModel, Scene, Simulator};
-use sonarwall::source::{Event, Heading, Ping};
+use sonarwall::source::sim::Scene;
 
 #[test]
 fn extract_recovers_the_walls_of_a_girona_scene() {
@@ -18,20 +17,9 @@ fn extract_recovers_the_walls_of_a_girona_scene() {
     scene.trajectory[1].heading_deg = 300.0 + 6.0 * scene.trajectory[1].t_s;
     scene.duration_s = 25.0;
     let truth = scene.truth(0.0);
-    let (mut pings, mut headings): (Vec<Ping>, Vec<Heading>) = (Vec::new(), Vec::new());
-    for ev in Simulator::new(scene, EchoModel::default(), 3) {
-        match ev {
-            Event::Ping(mut p) => {
-                p.time_s += 1_200_000_000.0;
-                pings.push(p);
-            }
-            Event::Heading(mut h) => {
-                h.time_s += 1_200_000_000.0;
-                h.degrees += 720.0; // the MTi's yaw is not wrapped
-                headings.push(h);
-            }
-            Event::Skipped(_) => {}
-        }
+    let (pings, mut headings) = sonarwall::perf::simulated_log(scene, 3, 1_200_000_000.0);
+    for h in &mut headings {
+        h.degrees += 720.0; // the MTi's yaw is not wrapped
     }
     let dir = temp_dir("girona-scene");
     let is = write::girona(&dir, "sim_", &pings, &headings).expect("write");

@@ -240,25 +240,35 @@ pub fn extract_pings_per_s(path: &std::path::Path) -> Result<(u64, f64), String>
 /// A Girona-format log of `n` pings in `dir` (the pool, 500 bins, 1.8° steps, the vehicle
 /// turning): returns the IS.log path.
 pub fn girona_log(dir: &std::path::Path, n: usize) -> std::io::Result<std::path::PathBuf> {
-    use crate::source::Heading;
     let mut scene = Scene::rectangular_pool();
     scene.sonar.ping_rate_hz = 20.0;
     scene.duration_s = n as f64 / 20.0 - 0.01;
     scene.trajectory[1].t_s = scene.duration_s + 1.0;
     scene.trajectory[1].heading_deg = scene.trajectory[0].heading_deg + 2.0 * scene.duration_s;
-    let (mut pings, mut headings): (Vec<Ping>, Vec<Heading>) = (Vec::new(), Vec::new());
-    for ev in Simulator::new(scene, EchoModel::default(), 5) {
+    let (pings, headings) = simulated_log(scene, 5, 1_200_000_000.0);
+    crate::source::file::write::girona(dir, "bench_", &pings, &headings)
+}
+
+/// The pings and headings of a simulated scene, their times shifted by `t0_s` (logs such as
+/// Girona's carry Unix times).
+pub fn simulated_log(
+    scene: Scene,
+    seed: u64,
+    t0_s: f64,
+) -> (Vec<Ping>, Vec<crate::source::Heading>) {
+    let (mut pings, mut headings) = (Vec::new(), Vec::new());
+    for ev in Simulator::new(scene, EchoModel::default(), seed) {
         match ev {
             Event::Ping(mut p) => {
-                p.time_s += 1_200_000_000.0;
+                p.time_s += t0_s;
                 pings.push(p);
             }
             Event::Heading(mut h) => {
-                h.time_s += 1_200_000_000.0;
+                h.time_s += t0_s;
                 headings.push(h);
             }
             Event::Skipped(_) => {}
         }
     }
-    crate::source::file::write::girona(dir, "bench_", &pings, &headings)
+    (pings, headings)
 }
