@@ -265,8 +265,7 @@ impl Engine {
     /// `buffer.max_age_s`, or 0. `ping(j)` gives ping j.
     pub fn replay_start<'a>(&self, last: usize, ping: impl Fn(usize) -> PingIn<'a>) -> usize {
         let b = &self.params.buffer;
-        let step_of = |j: usize, prev: &PingIn| {
-            let p = ping(j);
+        let step_of = |prev: &PingIn, p: &PingIn| {
             b.step_deg
                 .or(p.step_deg.and_then(valid_step))
                 .or(step_from_heads(prev.head_angle_deg, p.head_angle_deg))
@@ -282,7 +281,7 @@ impl Engine {
                 return j;
             }
             let (bp, bq) = (self.bearing_of(&p), self.bearing_of(&q));
-            if let Some(d) = scan_buffer::link(bp, p.time_s, bq, q.time_s, step_of(j, &p)) {
+            if let Some(d) = scan_buffer::link(bp, p.time_s, bq, q.time_s, step_of(&p, &q)) {
                 cov.add(bp, d);
                 added += 1;
                 if added % 16 == 0 && cov.complete() {
@@ -364,7 +363,6 @@ impl Engine {
         let old = std::mem::take(&mut self.buffer);
         let offset = self.params.buffer.mount_offset_deg;
         let pings = self.snapshot.pings;
-        let (reported, estimated) = (self.reported_step, self.estimated_step);
         self.hits.clear();
         self.fit_cache.clear();
         self.changed.clear();
@@ -388,8 +386,6 @@ impl Engine {
             self.size_entry_state();
         }
         self.snapshot.pings = pings;
-        self.reported_step = reported;
-        self.estimated_step = estimated;
         self.refilter_all();
     }
 

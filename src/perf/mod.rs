@@ -2,6 +2,7 @@
 //! same scans, so the README's figures can be reproduced either way.
 
 pub mod latency;
+pub mod report;
 
 use std::time::{Duration, Instant};
 
