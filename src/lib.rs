@@ -3,6 +3,7 @@
 
 pub mod console;
 pub mod engine;
+pub mod geom;
 pub mod perf;
 pub mod protocol;
 pub mod report;

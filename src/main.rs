@@ -6,11 +6,12 @@ use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use sonarwall::engine::Params;
-use sonarwall::protocol::tritech::{HeadGeometry, NibbleOrder, PingOptions};
+use sonarwall::protocol::tritech::NibbleOrder;
 use sonarwall::report::dump::{self, DumpError};
 use sonarwall::report::{self, Every};
 use sonarwall::source::file::{self, Format, ReadOptions};
 use sonarwall::source::sim::{EchoModel, Scene, Simulator};
+use sonarwall::source::wire::{HeadGeometry, PingOptions};
 
 #[derive(Parser)]
 #[command(

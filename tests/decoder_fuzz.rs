@@ -8,6 +8,7 @@ use sonarwall::protocol::nmea::{self, LineDecoder};
 use sonarwall::protocol::ping::{self, DeviceData};
 use sonarwall::protocol::tritech::{self, HeadData};
 use sonarwall::source::file::{self, Format, ReadOptions};
+use sonarwall::source::wire::{Ping360Ping, TritechPing};
 use sonarwall::source::{DeviceMeta, Ping};
 
 fn chunked(bytes: &[u8], cuts: &[usize]) -> Vec<Vec<u8>> {

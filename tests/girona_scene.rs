@@ -4,7 +4,7 @@
 mod common;
 
 use common::temp_dir;
-use sonarwall::engine::angle::bearing_diff;
+use sonarwall::geom::bearing_diff;
 use sonarwall::report::extract::{Every, extract_recording};
 use sonarwall::source::file::{self, ReadOptions, write};
 use sonarwall::source::sim::Scene;

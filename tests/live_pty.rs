@@ -12,7 +12,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 use serialport::{SerialPort, TTYPort};
-use sonarwall::engine::angle::bearing_diff;
+use sonarwall::geom::bearing_diff;
 use sonarwall::protocol::tritech::{self, Framer, HeadData, VersionData, mt};
 use sonarwall::report::extract::Every;
 use sonarwall::runtime::{LiveOptions, spawn_engine};
@@ -21,6 +21,7 @@ use sonarwall::source::live::{
 };
 use sonarwall::source::sim::wire::load_scene;
 use sonarwall::source::sim::{EchoModel, Simulator};
+use sonarwall::source::wire::{Ping360Ping, TritechPing};
 use sonarwall::source::{Event, Ping};
 
 mod common;

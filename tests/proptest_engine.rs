@@ -2,10 +2,10 @@
 //! parameter set, however odd, makes the engine panic.
 
 use proptest::prelude::*;
-use sonarwall::engine::angle::bearing_diff;
 use sonarwall::engine::line_fit::{PolarPoint, fit_polar, fit_xy};
 use sonarwall::engine::params::{ClusterMethod, FitMethod, WallPick};
 use sonarwall::engine::{Engine, Params, PingIn};
+use sonarwall::geom::bearing_diff;
 
 /// Points of line (ρ, α) on `n` beams spread `span` degrees around a bearing `offset` from the
 /// normal, with range noise from `noise` (m, already scaled).

@@ -5,7 +5,7 @@
 mod common;
 
 use sonarwall::engine::Params;
-use sonarwall::engine::angle::bearing_diff;
+use sonarwall::geom::bearing_diff;
 use sonarwall::report::extract::{Every, extract_recording};
 use sonarwall::source::file::{self, ReadOptions};
 use sonarwall::source::sim::output::{SimOutput, simulate_to_file};

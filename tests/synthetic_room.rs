@@ -1,9 +1,9 @@
 //! Ground truth: a rectangular room rendered ping by ping (written here, independent of the
 //! crate's simulator) while the vehicle turns; the engine must recover every wall and the target.
 
-use sonarwall::engine::angle::{bearing_diff, wrap180};
 use sonarwall::engine::params::{ClusterMethod, FitMethod, WallPick};
 use sonarwall::engine::{Engine, Params, PingIn, Snapshot};
+use sonarwall::geom::{bearing_diff, wrap180};
 
 /// True walls in the global frame as (ρ, α): north 4 m, east 5 m, south 3 m, west 2.5 m.
 const WALLS: [(f64, f64); 4] = [(4.0, 0.0), (5.0, 90.0), (3.0, 180.0), (2.5, 270.0)];

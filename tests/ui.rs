@@ -127,7 +127,7 @@ fn drawn_wall_colours(h: &Harness<'static, ConsoleApp>) -> Vec<egui::Color32> {
 
 #[test]
 fn a_wall_keeps_its_colour_over_a_revolution() {
-    use sonarwall::engine::angle::bearing_diff;
+    use sonarwall::geom::bearing_diff;
     use sonarwall::ui::palette::wall_color;
     let mut h = harness();
     // The previous frame's walls as (ρ, α, colour).

@@ -421,7 +421,7 @@ impl Session {
         let half = 0.5 * self.engine.step_deg();
         let i = (last.saturating_sub(20_000)..=last).rev().find(|&i| {
             let b = self.engine.bearing_of(&self.timeline.ping_in(i));
-            crate::engine::angle::bearing_diff(b, bearing_deg) <= half
+            crate::geom::bearing_diff(b, bearing_deg) <= half
         })?;
         let p = self.timeline.ping_in(i);
         let mut threshold = Vec::new();

@@ -267,7 +267,7 @@ mod tests {
                 let t = i as f64 / n as f64 - 0.5;
                 Line {
                     rho_m: rho + spread * t,
-                    alpha_deg: crate::engine::angle::wrap360(alpha + 20.0 * spread * (0.7 - t)),
+                    alpha_deg: crate::geom::wrap360(alpha + 20.0 * spread * (0.7 - t)),
                 }
             })
             .collect()

@@ -4,8 +4,8 @@
 
 use nalgebra::{Matrix2, SymmetricEigen};
 
-use super::angle::wrap360;
 use super::params::FitMethod;
+use crate::geom::wrap360;
 
 /// A wall point in both polar and Cartesian form (relative to the sonar, global frame).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -218,7 +218,7 @@ mod tests {
             );
             assert!(
                 (a.rho_m - b.rho_m).abs() < 1e-9
-                    && crate::engine::angle::bearing_diff(a.alpha_deg, b.alpha_deg) < 1e-7
+                    && crate::geom::bearing_diff(a.alpha_deg, b.alpha_deg) < 1e-7
             );
         }
         // A stray point with a tiny weight barely moves the line.
@@ -241,7 +241,7 @@ mod tests {
 
     fn assert_line(l: Line, rho: f64, alpha: f64, tol: f64) {
         assert!((l.rho_m - rho).abs() < tol, "rho {} vs {}", l.rho_m, rho);
-        let da = super::super::angle::bearing_diff(l.alpha_deg, alpha);
+        let da = crate::geom::bearing_diff(l.alpha_deg, alpha);
         assert!(da < tol, "alpha {} vs {}", l.alpha_deg, alpha);
     }
 

@@ -11,10 +11,10 @@
 //! lines and within their extent) is no wall of its own: it is the bevel that windows straddling
 //! a shallow corner produce, and it is dropped ([`drop_explained`]).
 
-use super::angle::bearing_diff;
 use super::params::{FitMethod, MergeParams, RefitParams};
 use super::refit::{self, RefitScratch, SegmentRule, Wall};
 use super::window_fit::SeqPoint;
+use crate::geom::bearing_diff;
 
 /// True when `a` and `b` are one line under `p`.
 pub fn same_line(a: &Wall, b: &Wall, p: &MergeParams) -> bool {
@@ -33,14 +33,14 @@ pub fn same_line(a: &Wall, b: &Wall, p: &MergeParams) -> bool {
 
 /// True when bearing `b` lies within `margin` degrees of the wall's extent.
 fn within_extent(w: &Wall, b: f64, margin: f64) -> bool {
-    let span = super::angle::wrap360(w.end_deg - w.start_deg);
-    let d = super::angle::wrap360(b - (w.start_deg - margin));
+    let span = crate::geom::wrap360(w.end_deg - w.start_deg);
+    let d = crate::geom::wrap360(b - (w.start_deg - margin));
     d <= span + 2.0 * margin
 }
 
 /// Degrees of `w`'s extent that lie within `margin` of `v`'s extent.
 fn arc_overlap(w: &Wall, v: &Wall, margin: f64) -> f64 {
-    use super::angle::wrap360;
+    use crate::geom::wrap360;
     let (ws, wl) = (w.start_deg, wrap360(w.end_deg - w.start_deg));
     let (vs, vl) = (
         wrap360(v.start_deg - margin),
@@ -71,7 +71,7 @@ pub fn drop_explained(walls: &mut Vec<Wall>, seq: &[SeqPoint], p: &MergeParams, 
         let w = &walls[i];
         // Only a wall lying mostly within larger walls' extents can be explained by them:
         // most walls overlap their neighbours at the corners only, and are skipped here.
-        let span = super::angle::wrap360(w.end_deg - w.start_deg);
+        let span = crate::geom::wrap360(w.end_deg - w.start_deg);
         let covered: f64 = order[..rank]
             .iter()
             .filter(|&&j| keep[j])

@@ -6,7 +6,6 @@
 //! [`refit`], [`merge`] (one line, one wall), [`track`] (wall ids) and [`target`]. The
 //! [`Engine`] strings them together and publishes a [`Snapshot`].
 
-pub mod angle;
 pub mod clustering;
 pub mod line_fit;
 pub mod merge;

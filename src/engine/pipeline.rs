@@ -7,7 +7,6 @@
 
 use std::time::{Duration, Instant};
 
-use super::angle::{wrap180, wrap360};
 use super::clustering::{self, ClusterScratch};
 use super::line_fit::{Line, PolarPoint};
 use super::merge;
@@ -19,6 +18,7 @@ use super::target;
 use super::track::WallTracker;
 use super::wall_filter::{self, WallHit};
 use super::window_fit::{self, FitScratch, SeqPoint, WindowFit};
+use crate::geom::{wrap180, wrap360};
 
 /// One ping as the engine needs it; sources convert their device messages into this.
 #[derive(Debug, Clone, Copy)]

@@ -3,10 +3,10 @@
 //! becomes a wall with its extent and its segments (pieces of the line separated by a gap, such
 //! as a doorway or the shadow of a boulder), so the console draws segments, not infinite lines.
 
-use super::angle::wrap360;
 use super::line_fit::{self, Line, PolarPoint};
 use super::params::{FitMethod, RefitParams};
 use super::window_fit::{SeqPoint, WindowFit, is_gap};
+use crate::geom::wrap360;
 
 /// One piece of a wall: consecutive wall points with no gap between them.
 #[derive(Debug, Clone, PartialEq)]

@@ -9,7 +9,7 @@
 //! `tol` of b is dropped, where `tol` is half the beam's advance per ping (at least a quarter of
 //! the nominal step). Entries ahead of b wait for the next ping, which clears them in turn.
 
-use super::angle::wrap360;
+use crate::geom::wrap360;
 
 /// One buffered ping: its raw profile (kept so a filter change can re-run Algorithm 1) and the
 /// geometry needed to place its wall point.
@@ -90,7 +90,7 @@ pub fn link(
     next_time: f64,
     step_deg: f64,
 ) -> Option<f64> {
-    let d = super::angle::wrap180(next_bearing - prev_bearing);
+    let d = crate::geom::wrap180(next_bearing - prev_bearing);
     let dt = next_time - prev_time;
     ((0.0..=LINK_MAX_S).contains(&dt) && d.abs() <= link_max_deg(step_deg)).then_some(d)
 }
@@ -145,8 +145,8 @@ impl ScanBuffer {
         let i = self.position(b);
         let cands = [self.order[i % n], self.order[(i + n - 1) % n]];
         cands.into_iter().min_by(|&x, &y| {
-            let dx = super::angle::bearing_diff(self.store[x].bearing_deg, b);
-            let dy = super::angle::bearing_diff(self.store[y].bearing_deg, b);
+            let dx = crate::geom::bearing_diff(self.store[x].bearing_deg, b);
+            let dy = crate::geom::bearing_diff(self.store[y].bearing_deg, b);
             dx.total_cmp(&dy)
         })
     }

@@ -3,9 +3,9 @@
 //! hysteresis (`switch_margin_m`) keeps the current target while it stays within that margin of
 //! the nearest wall, so the target does not flip between two walls within noise.
 
-use super::angle::wrap180;
 use super::params::TargetParams;
 use super::refit::Wall;
+use crate::geom::wrap180;
 
 /// What the wall-following controller receives.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]

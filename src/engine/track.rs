@@ -5,10 +5,10 @@
 //! pairs first); a wall with no match gets a new id, never reused within a run. A wall that
 //! vanishes for a moment (a shadow, a dropped ping) keeps its id for `keep_s`.
 
-use super::angle::bearing_diff;
 use super::line_fit::Line;
 use super::params::TrackParams;
 use super::refit::Wall;
+use crate::geom::bearing_diff;
 
 #[derive(Debug, Clone, PartialEq)]
 struct Track {

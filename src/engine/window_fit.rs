@@ -9,10 +9,10 @@
 //! and the nominal step). So a turning vehicle, whose pings land unevenly, or a dropped ping
 //! break nothing, while the edge of a sector scan or a stretch with no echo does.
 
-use super::angle::wrap360;
 use super::line_fit::{self, Line, PolarPoint};
 use super::outlier::{self, RejectReason};
 use super::params::{FitParams, OutlierParams};
+use crate::geom::wrap360;
 
 /// A wall point as windows see it: one per buffered ping with a wall, in bearing order.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -377,13 +377,12 @@ mod tests {
         let out = fits(&seq, &p, 1.8);
         let at0 = out
             .iter()
-            .find(|f| crate::engine::angle::bearing_diff(f.center_deg, 0.0) < 1e-6)
+            .find(|f| crate::geom::bearing_diff(f.center_deg, 0.0) < 1e-6)
             .expect("window at north");
         assert_eq!(at0.len(), 7);
         assert!((at0.from_deg - 354.6).abs() < 1e-6);
         assert!(
-            at0.line.rho_m > 1.999
-                && crate::engine::angle::bearing_diff(at0.line.alpha_deg, 0.0) < 1e-6
+            at0.line.rho_m > 1.999 && crate::geom::bearing_diff(at0.line.alpha_deg, 0.0) < 1e-6
         );
     }
 
@@ -409,7 +408,7 @@ mod tests {
         assert_eq!(a.len(), b.len());
         for (x, y) in a.iter().zip(&b) {
             assert!((x.line.rho_m - y.line.rho_m).abs() < 1e-9);
-            assert!(crate::engine::angle::bearing_diff(x.line.alpha_deg, y.line.alpha_deg) < 1e-7);
+            assert!(crate::geom::bearing_diff(x.line.alpha_deg, y.line.alpha_deg) < 1e-7);
         }
     }
 }

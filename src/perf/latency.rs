@@ -1,6 +1,7 @@
 //! Live latency: from the last byte of a scan line on a pseudo-terminal to the controller's UDP
 //! datagram, through the real serial reader, engine thread and controller output.
 
+use crate::source::wire::TritechPing;
 use std::io::{Read, Write};
 use std::net::UdpSocket;
 use std::sync::Arc;

@@ -127,6 +127,7 @@ pub fn measure(slots: usize, bins: usize, reps: usize) -> BenchRow {
 /// A raw Tritech capture of about `bytes` bytes: 794-bin scan lines like the offshore capture.
 pub fn tritech_capture(bytes: usize) -> Vec<u8> {
     use crate::protocol::tritech::HeadData;
+    use crate::source::wire::TritechPing;
     let pings = scan_pings(200, 794);
     let mut out = Vec::with_capacity(bytes + 1000);
     let mut i = 0;
@@ -141,7 +142,8 @@ pub fn tritech_capture(bytes: usize) -> Vec<u8> {
 /// Frames, decodes and converts every scan line of a raw Tritech capture into pings, as the
 /// readers do; returns the number of pings.
 pub fn decode_tritech(bytes: &[u8]) -> usize {
-    use crate::protocol::tritech::{Framer, HeadData, PingOptions};
+    use crate::protocol::tritech::{Framer, HeadData};
+    use crate::source::wire::{PingOptions, TritechPing};
     let mut f = Framer::new();
     let opts = PingOptions::default();
     let mut n = 0;

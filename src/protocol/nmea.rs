@@ -4,7 +4,7 @@
 //! matches.
 
 use super::DecodeStats;
-use crate::engine::angle::wrap360;
+use crate::geom::wrap360;
 
 /// A parsed heading sentence.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,7 +1,7 @@
 //! Tells when the head has completed a revolution or a sector sweep, so `extract --every scan`
 //! writes one line per look at the surroundings.
 
-use crate::engine::angle::wrap180;
+use crate::geom::wrap180;
 
 /// Follows head angles ping by ping.
 #[derive(Debug, Clone, Default)]

@@ -4,7 +4,7 @@
 //! turning vehicle otherwise), never further than [`MAX_EXTRAPOLATION_S`] and never across a gap
 //! in the readings.
 
-use crate::engine::angle::{wrap180, wrap360};
+use crate::geom::{wrap180, wrap360};
 use crate::source::Heading;
 
 /// Longest extrapolation past the newest reading (s).

@@ -2,6 +2,7 @@
 
 pub mod event;
 pub mod sim;
+pub mod wire;
 
 pub use event::{DeviceMeta, Event, Heading, Ping, SkippedBytes, WireFrame, WireProtocol};
 pub mod file;

@@ -9,7 +9,7 @@ use egui::{
 use super::palette::{Palette, cluster_color, wall_color};
 use super::settings::Settings;
 use crate::console::Session;
-use crate::engine::angle::{wrap180, wrap360};
+use crate::geom::{wrap180, wrap360};
 
 /// View state that is not saved: zoom, pan, selection, measuring.
 #[derive(Clone, Default)]

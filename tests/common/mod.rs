@@ -43,7 +43,7 @@ pub fn temp_dir(name: &str) -> PathBuf {
 
 /// Signed head angle in (−180, 180].
 pub fn signed(a: f64) -> f64 {
-    sonarwall::engine::angle::wrap180(a)
+    sonarwall::geom::wrap180(a)
 }
 
 pub mod sweep;

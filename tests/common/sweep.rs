@@ -3,10 +3,10 @@
 //! simulator, extracted once per scan, and judged against the simulator's truth.
 #![allow(dead_code)]
 
-use sonarwall::engine::angle::{bearing_diff, wrap180};
 use sonarwall::engine::params::TargetParams;
 use sonarwall::engine::target::in_sector;
 use sonarwall::engine::{Engine, Params, PingIn, Snapshot};
+use sonarwall::geom::{bearing_diff, wrap180};
 use sonarwall::source::Event;
 use sonarwall::source::sim::truth::{MIN_BEAMS, TruthRevolution, simulate_with_truth};
 use sonarwall::source::sim::{EchoModel, Rng, Scene, SimProtocol, SonarSetup, WallSpec, Waypoint};

@@ -3,8 +3,6 @@
 use super::framer::Packet;
 use super::messages::encode_packet;
 use super::{STEPS_PER_CIRCLE, mt};
-use crate::engine::angle::wrap360;
-use crate::source::{DeviceMeta, Ping};
 
 /// HdCtrl bits (bytes 18–19).
 pub mod hd_ctrl {
@@ -29,44 +27,6 @@ pub enum NibbleOrder {
     HighFirst,
     /// Low nibble is the nearer bin.
     LowFirst,
-}
-
-/// How the head sits on the vehicle.
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
-pub struct HeadGeometry {
-    /// Added to the head angle (deg, clockwise).
-    pub offset_deg: f64,
-    /// The head turns the other way round relative to the vehicle (mounted reversed).
-    pub reversed: bool,
-}
-
-impl HeadGeometry {
-    /// Applies mirroring then the offset to a raw clockwise head angle.
-    pub fn apply(&self, angle_deg: f64) -> f64 {
-        let a = if self.reversed { -angle_deg } else { angle_deg };
-        wrap360(a + self.offset_deg)
-    }
-}
-
-/// Everything needed to turn device fields into a ping.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct PingOptions {
-    /// Speed of sound (m/s).
-    pub speed_of_sound: f64,
-    /// 4-bit nibble order.
-    pub nibbles: NibbleOrder,
-    /// Mounting.
-    pub geometry: HeadGeometry,
-}
-
-impl Default for PingOptions {
-    fn default() -> Self {
-        Self {
-            speed_of_sound: 1500.0,
-            nibbles: NibbleOrder::HighFirst,
-            geometry: HeadGeometry::default(),
-        }
-    }
 }
 
 /// All fields of an mtHeadData packet.
@@ -226,16 +186,15 @@ impl HeadData {
         f64::from(self.range_scale & 0x3FFF) / 10.0
     }
 
-    /// A bearing in 1/16 gradian as a clockwise head angle: (b − 3200)·360/6400, mirrored when the
-    /// head reports itself inverted, then the mounting applied.
-    pub fn head_angle_of(&self, bearing: u16, g: &HeadGeometry) -> f64 {
+    /// A bearing in 1/16 gradian as the device's clockwise head angle: (b − 3200)·360/6400,
+    /// mirrored when the head reports itself inverted (not wrapped; mounting is the caller's).
+    pub fn device_angle_of(&self, bearing: u16) -> f64 {
         let a = (f64::from(bearing) - 3200.0) * 360.0 / STEPS_PER_CIRCLE;
-        let a = if self.hd_ctrl & hd_ctrl::INVERT != 0 {
+        if self.hd_ctrl & hd_ctrl::INVERT != 0 {
             -a
         } else {
             a
-        };
-        g.apply(a)
+        }
     }
 
     /// Intensities 0–255, one per bin; 4-bit values are scaled by 17 so 15 maps to 255.
@@ -254,85 +213,6 @@ impl HeadData {
             v.push(second * 17);
         }
         v
-    }
-
-    /// The ping this scan line describes, received at `time_s`.
-    pub fn to_ping(&self, time_s: f64, o: &PingOptions) -> Ping {
-        let continuous = self.hd_ctrl & hd_ctrl::CONT != 0;
-        let sector = (!continuous).then(|| {
-            (
-                self.head_angle_of(self.left_lim, &o.geometry),
-                self.head_angle_of(self.right_lim, &o.geometry),
-            )
-        });
-        Ping {
-            time_s,
-            head_angle_deg: self.head_angle_of(self.bearing, &o.geometry),
-            bin_length_m: self.bin_length_m(o.speed_of_sound),
-            intensities: self.intensities(o.nibbles),
-            device: DeviceMeta {
-                raw_bearing: Some(u32::from(self.bearing)),
-                step_deg: (self.step > 0).then(|| f64::from(self.step) * 360.0 / STEPS_PER_CIRCLE),
-                range_m: Some(self.range_m()),
-                gain: Some(f64::from(self.gain)),
-                sector_deg: sector,
-                frame: None,
-            },
-        }
-    }
-
-    /// The scan line that carries `ping` (the inverse of [`HeadData::to_ping`] for 8-bit data with
-    /// default geometry): used by the simulator and the format writers.
-    pub fn from_ping(ping: &Ping, speed_of_sound: f64) -> Self {
-        let ad_interval = (ping.bin_length_m * 2.0 / speed_of_sound / 640e-9)
-            .round()
-            .clamp(1.0, 65535.0) as u16;
-        let bearing = ((ping.head_angle_deg * STEPS_PER_CIRCLE / 360.0 + 3200.0).round() as i64)
-            .rem_euclid(6400) as u16;
-        let step = ping
-            .device
-            .step_deg
-            .map(|s| (s * STEPS_PER_CIRCLE / 360.0).round().clamp(1.0, 255.0) as u8);
-        let range = ping
-            .device
-            .range_m
-            .unwrap_or(ping.bin_length_m * ping.intensities.len() as f64);
-        let (left, right, cont) = match ping.device.sector_deg {
-            Some((l, r)) => {
-                let to = |a: f64| {
-                    ((a * STEPS_PER_CIRCLE / 360.0 + 3200.0).round() as i64).rem_euclid(6400) as u16
-                };
-                (to(l), to(r), 0)
-            }
-            None => (0, 6399, hd_ctrl::CONT),
-        };
-        Self {
-            tx_node: super::SONAR_NODE,
-            rx_node: super::HOST_NODE,
-            sequence: 0x80,
-            node: super::SONAR_NODE,
-            device_type: 0x11,
-            head_status: 0x10,
-            sweep_code: 0,
-            hd_ctrl: hd_ctrl::ADC8ON | hd_ctrl::SCANRIGHT | cont | 0x2300,
-            range_scale: (range * 10.0).round().clamp(0.0, 16383.0) as u16,
-            txn: 0,
-            gain: ping
-                .device
-                .gain
-                .map(|g| g.round().clamp(0.0, 255.0) as u8)
-                .unwrap_or(0x40),
-            slope: 0x7D,
-            ad_span: 0x50,
-            ad_low: 0x08,
-            heading_offset: 0,
-            ad_interval,
-            left_lim: left,
-            right_lim: right,
-            step: step.unwrap_or(32),
-            bearing,
-            data: ping.intensities.clone(),
-        }
     }
 }
 
@@ -374,23 +254,10 @@ mod tests {
         assert_eq!(h.data.len(), 45);
         assert_eq!(h.data[0], 0x01);
         // Bearing 2688: (2688 − 3200) · 360/6400 = −28.8° → 331.2°.
-        assert!((h.head_angle_of(h.bearing, &HeadGeometry::default()) - 331.2).abs() < 1e-9);
+        assert!((crate::geom::wrap360(h.device_angle_of(h.bearing)) - 331.2).abs() < 1e-9);
         // 107 × 640 ns × 1500 / 2 = 0.05136 m.
         assert!((h.bin_length_m(1500.0) - 0.05136).abs() < 1e-12);
         assert_eq!(h.encode(), p.bytes, "re-encoding is bit for bit");
-    }
-
-    #[test]
-    fn invert_and_mounting_mirror_the_angle() {
-        let p = packet(bytes(VOORHIES));
-        let mut h = HeadData::decode(&p).expect("head data");
-        h.hd_ctrl |= hd_ctrl::INVERT;
-        assert!((h.head_angle_of(h.bearing, &HeadGeometry::default()) - 28.8).abs() < 1e-9);
-        let g = HeadGeometry {
-            offset_deg: 10.0,
-            reversed: true,
-        };
-        assert!((h.head_angle_of(h.bearing, &g) - 341.2).abs() < 1e-9);
     }
 
     #[test]
@@ -412,29 +279,5 @@ mod tests {
             HeadData::decode(&packet(b)),
             Err(HeadDataError::BadDataLength)
         );
-    }
-
-    #[test]
-    fn ping_round_trip() {
-        let ping = Ping {
-            time_s: 1.0,
-            head_angle_deg: 45.0,
-            bin_length_m: 0.02,
-            intensities: (0..200).map(|i| i as u8).collect(),
-            device: DeviceMeta {
-                step_deg: Some(1.8),
-                range_m: Some(4.0),
-                ..DeviceMeta::default()
-            },
-        };
-        let h = HeadData::from_ping(&ping, 1500.0);
-        let back = HeadData::decode(&packet(h.encode()))
-            .expect("decodes")
-            .to_ping(1.0, &PingOptions::default());
-        assert_eq!(back.intensities, ping.intensities);
-        assert!((back.head_angle_deg - 45.0).abs() < 1e-9);
-        // ADInterval is an integer: 0.02 m → 42 × 0.48 mm = 0.02016 m.
-        assert!((back.bin_length_m - 0.02016).abs() < 1e-9);
-        assert_eq!(back.device.step_deg, Some(1.8));
     }
 }

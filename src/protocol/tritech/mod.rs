@@ -9,7 +9,7 @@ mod head_data;
 mod messages;
 
 pub use framer::{Framer, Packet};
-pub use head_data::{HeadData, HeadGeometry, NibbleOrder, PingOptions, hd_ctrl};
+pub use head_data::{HeadData, HeadDataError, NibbleOrder, hd_ctrl};
 pub use messages::{
     Alive, BbUserData, HeadCommand, VersionData, encode_packet, mt_reboot, mt_send_bb_user,
     mt_send_data, mt_send_version,

@@ -9,7 +9,7 @@ use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 
 use super::{Format, InputError, ReadStats, Recording, open_file};
-use crate::engine::angle::wrap360;
+use crate::geom::wrap360;
 use crate::source::{DeviceMeta, Event, Heading, Ping};
 
 /// The sibling files of an IS.log: (setup, mti), by replacing the trailing "IS.log".

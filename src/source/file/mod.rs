@@ -17,8 +17,8 @@ use std::path::{Path, PathBuf};
 pub use detect::detect;
 
 use crate::protocol::DecodeStats;
-use crate::protocol::tritech::PingOptions;
 use crate::source::Event;
+use crate::source::wire::PingOptions;
 
 /// A recording format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]

@@ -3,6 +3,7 @@
 
 use super::{ReadOptions, ReadStats};
 use crate::protocol::ping::{DeviceData, Frame};
+use crate::source::wire::Ping360Ping;
 use crate::source::{Event, WireFrame, WireProtocol};
 
 /// Turns Ping frames into pings; shared with the Ping Viewer reader.

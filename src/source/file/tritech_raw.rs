@@ -2,6 +2,7 @@
 
 use super::{ReadOptions, ReadStats};
 use crate::protocol::tritech::{HeadData, Packet, mt};
+use crate::source::wire::TritechPing;
 use crate::source::{Event, WireFrame, WireProtocol};
 
 /// Turns framed packets into pings, counting inconsistent head data; shared by every reader

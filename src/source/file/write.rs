@@ -1,6 +1,7 @@
 //! Writers for the recording formats, so tests, the simulator and users can turn pings into
 //! any of them (and check that every reader sees the same pings).
 
+use crate::source::wire::{Ping360Ping, TritechPing};
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 

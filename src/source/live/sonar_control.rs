@@ -240,6 +240,7 @@ impl Ping360Control {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::source::wire::{Ping360Ping, TritechPing};
 
     fn packet(bytes: Vec<u8>) -> Packet {
         let mut f = tritech::Framer::new();

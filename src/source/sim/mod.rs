@@ -15,7 +15,7 @@ pub use scene::{
 };
 
 use super::event::{DeviceMeta, Event, Heading, Ping};
-use crate::engine::angle::wrap360;
+use crate::geom::wrap360;
 
 /// Small deterministic generator, so a simulation repeats exactly from its seed.
 #[derive(Debug, Clone)]

@@ -3,8 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::engine::angle::wrap360;
 use crate::engine::line_fit::Line;
+use crate::geom::wrap360;
 
 /// Which wire protocol the simulated head speaks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -375,7 +375,7 @@ mod tests {
         let want = [(5.0, 0.0), (6.0, 90.0), (3.0, 180.0), (4.0, 270.0)];
         for (g, w) in got.iter().zip(want) {
             assert!(
-                (g.0 - w.0).abs() < 1e-9 && crate::engine::angle::bearing_diff(g.1, w.1) < 1e-9,
+                (g.0 - w.0).abs() < 1e-9 && crate::geom::bearing_diff(g.1, w.1) < 1e-9,
                 "{g:?} vs {w:?}"
             );
         }

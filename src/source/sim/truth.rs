@@ -5,9 +5,9 @@
 use serde::Serialize;
 
 use super::{EchoModel, Scene, Simulator};
-use crate::engine::angle::wrap180;
 use crate::engine::params::TargetParams;
 use crate::engine::target::in_sector;
+use crate::geom::wrap180;
 use crate::report::scan_tracker::ScanTracker;
 use crate::source::Event;
 

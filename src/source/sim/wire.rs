@@ -7,6 +7,7 @@ use crate::protocol::tritech::HeadData;
 use crate::source::file::ReadOptions;
 use crate::source::file::ping_stream::PingPings;
 use crate::source::file::tritech_raw::TritechPings;
+use crate::source::wire::{Ping360Ping, TritechPing};
 use crate::source::{Event, Ping};
 
 /// The shipped scenes: (name, TOML text).

@@ -1,4 +1,5 @@
-//! Angle helpers shared by every stage, so that wrapping conventions live in one place.
+//! Angle helpers shared by every layer (codecs, engine, sources, console), so that wrapping
+//! conventions live in one place. Uses nothing else in the crate.
 
 /// Wraps degrees into [0, 360): the range of compass bearings and of a line's α.
 pub fn wrap360(deg: f64) -> f64 {
