@@ -11,7 +11,8 @@ use sonarwall::engine::refit::{self, RefitScratch, SegmentRule};
 use sonarwall::engine::wall_filter;
 use sonarwall::engine::window_fit::{self, FitScratch};
 use sonarwall::engine::{Engine, Params};
-use sonarwall::perf::{feed, ping_in, scan_pings, scan_revolutions};
+use sonarwall::perf::{feed, scan_pings, scan_revolutions};
+use sonarwall::source::feeder::ping_in;
 
 const SIZES: [(usize, usize); 8] = [
     (200, 500),

@@ -19,6 +19,12 @@ pub fn wrap360(deg: f64) -> f64 {
     if w >= 360.0 { 0.0 } else { w }
 }
 
+/// The global bearing of a beam (paper, section 2): vehicle heading ψ plus head angle θs plus
+/// the head's mounting offset, in [0, 360). The one place this sum is written.
+pub fn global_bearing(heading_deg: f64, head_angle_deg: f64, mount_offset_deg: f64) -> f64 {
+    wrap360(heading_deg + head_angle_deg + mount_offset_deg)
+}
+
 /// Wraps degrees into (−180, 180]: the range of robot-relative angles such as α_r.
 pub fn wrap180(deg: f64) -> f64 {
     let w = wrap360(deg);

@@ -10,3 +10,6 @@ pub mod report;
 pub mod runtime;
 pub mod source;
 pub mod ui;
+
+#[cfg(test)]
+mod layering_test;

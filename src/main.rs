@@ -447,7 +447,8 @@ fn simulate(
 fn record(from: &std::path::Path, out: &std::path::Path, input: &InputArgs) -> Result<(), Failure> {
     let (format, opts) = read_options(input)?;
     let mut rec = file::open(from, format, &opts).map_err(|e| Failure::Input(e.to_string()))?;
-    let stats = sonarwall::source::record::record_from(rec.as_mut(), out).map_err(from_dump)?;
+    let stats = sonarwall::source::record::record_from(rec.as_mut(), out)
+        .map_err(|e| Failure::Input(e.to_string()))?;
     eprintln!("{}: {}", out.display(), dump::summary(&stats));
     Ok(())
 }

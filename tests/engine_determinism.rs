@@ -7,7 +7,8 @@ use sonarwall::engine::refit::Wall;
 use sonarwall::engine::target::Target;
 use sonarwall::engine::window_fit::{FitScratch, fit_windows};
 use sonarwall::engine::{Engine, Params, Snapshot};
-use sonarwall::perf::{ping_in, scan_pings};
+use sonarwall::perf::scan_pings;
+use sonarwall::source::feeder::ping_in;
 
 /// Walls without their ids: ids depend on which extractions ran, geometry must not.
 fn geometry(s: &Snapshot) -> (Vec<Wall>, Option<Target>) {

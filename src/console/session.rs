@@ -260,7 +260,14 @@ impl Session {
 
     /// Opens a recording of any supported format.
     pub fn open(path: &Path, params: Params) -> Result<Self, String> {
-        let mut rec = file::open(path, None, &ReadOptions::default()).map_err(|e| e.to_string())?;
+        Self::open_input(&file::Input::file(path), params)
+    }
+
+    /// Opens a recording held in a file or in memory.
+    pub fn open_input(input: &file::Input, params: Params) -> Result<Self, String> {
+        let path = input.path();
+        let mut rec =
+            file::open_input(input, None, &ReadOptions::default()).map_err(|e| e.to_string())?;
         let format = rec.format().name().to_string();
         let timeline = Timeline::load(rec.as_mut()).map_err(|e| e.to_string())?;
         let name = path
@@ -277,11 +284,8 @@ impl Session {
 
     /// The bundled demo dive.
     pub fn demo(params: Params) -> Result<Self, String> {
-        let path = std::env::temp_dir().join(format!("sonarwall-demo-{}.mcap", DEMO_MCAP.len()));
-        if std::fs::metadata(&path).map(|m| m.len() as usize).ok() != Some(DEMO_MCAP.len()) {
-            std::fs::write(&path, DEMO_MCAP).map_err(|e| format!("{}: {e}", path.display()))?;
-        }
-        let mut s = Self::open(&path, params)?;
+        let input = file::Input::bytes("demo.mcap", DEMO_MCAP);
+        let mut s = Self::open_input(&input, params)?;
         s.info.name = "demo dive (Malta cistern, simulated)".into();
         Ok(s)
     }

@@ -18,7 +18,7 @@ use super::target;
 use super::track::WallTracker;
 use super::wall_filter::{self, WallHit};
 use super::window_fit::{self, FitScratch, SeqPoint, WindowFit};
-use crate::geom::{wrap180, wrap360};
+use crate::geom::{global_bearing, wrap180, wrap360};
 
 /// One ping as the engine needs it; sources convert their device messages into this.
 #[derive(Debug, Clone, Copy)]
@@ -35,6 +35,23 @@ pub struct PingIn<'a> {
     pub intensities: &'a [u8],
     /// The sonar's step between pings, when it reports one (deg).
     pub step_deg: Option<f64>,
+}
+
+impl PingIn<'_> {
+    /// True when the engine takes this ping in: time, angles and bin length are finite numbers
+    /// and the bin length is positive (else [`PingRejected::NotFinite`]).
+    pub fn is_valid(&self) -> bool {
+        self.time_s.is_finite()
+            && self.head_angle_deg.is_finite()
+            && self.heading_deg.is_finite()
+            && self.bin_length_m.is_finite()
+            && self.bin_length_m > 0.0
+    }
+
+    /// Its global bearing under a mounting offset (deg, [0, 360)).
+    pub fn bearing_deg(&self, mount_offset_deg: f64) -> f64 {
+        global_bearing(self.heading_deg, self.head_angle_deg, mount_offset_deg)
+    }
 }
 
 /// Why a ping was not taken in.
@@ -182,7 +199,7 @@ impl Engine {
 
     /// The global bearing of a ping under the current mount offset (deg, [0, 360)).
     pub fn bearing_of(&self, ping: &PingIn) -> f64 {
-        wrap360(ping.heading_deg + ping.head_angle_deg + self.params.buffer.mount_offset_deg)
+        ping.bearing_deg(self.params.buffer.mount_offset_deg)
     }
 
     /// Forgets every ping and every wall id, as after a seek or a new source.
@@ -211,12 +228,7 @@ impl Engine {
     /// and for loading a scan at once after a seek.
     pub fn insert(&mut self, ping: &PingIn) -> Result<(), PingRejected> {
         let t0 = Instant::now();
-        let finite = ping.time_s.is_finite()
-            && ping.head_angle_deg.is_finite()
-            && ping.heading_deg.is_finite()
-            && ping.bin_length_m.is_finite()
-            && ping.bin_length_m > 0.0;
-        if !finite {
+        if !ping.is_valid() {
             return Err(PingRejected::NotFinite);
         }
         if let Some(s) = ping.step_deg.and_then(valid_step) {
@@ -371,7 +383,7 @@ impl Engine {
         for p in old.in_time_order() {
             let look = Look {
                 time_s: p.time_s,
-                bearing_deg: p.heading_deg + p.head_angle_deg + offset,
+                bearing_deg: global_bearing(p.heading_deg, p.head_angle_deg, offset),
                 head_angle_deg: p.head_angle_deg,
                 heading_deg: p.heading_deg,
                 bin_length_m: p.bin_length_m,

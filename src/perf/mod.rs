@@ -6,7 +6,8 @@ pub mod report;
 
 use std::time::{Duration, Instant};
 
-use crate::engine::{Engine, Params, PingIn};
+use crate::engine::{Engine, Params};
+use crate::source::feeder::ping_in;
 use crate::source::sim::{EchoModel, Scene, Simulator};
 use crate::source::{Event, Ping};
 
@@ -44,18 +45,6 @@ pub fn feed(engine: &mut Engine, pings: &[(Ping, f64)]) {
         let _ = engine.insert(&ping_in(p, *h));
     }
     engine.refresh();
-}
-
-/// The engine's view of a simulated ping.
-pub fn ping_in(p: &Ping, heading_deg: f64) -> PingIn<'_> {
-    PingIn {
-        time_s: p.time_s,
-        head_angle_deg: p.head_angle_deg,
-        heading_deg,
-        bin_length_m: p.bin_length_m,
-        intensities: &p.intensities,
-        step_deg: p.device.step_deg,
-    }
 }
 
 /// Timings of one scan size.
@@ -205,12 +194,10 @@ pub fn demo_seek_times(n: usize) -> Result<(Duration, Duration), String> {
     use crate::console::session::DEMO_MCAP;
     use crate::source::file::{self, ReadOptions};
     use crate::source::replay::Timeline;
-    let path =
-        std::env::temp_dir().join(format!("sonarwall-bench-demo-{}.mcap", std::process::id()));
-    std::fs::write(&path, DEMO_MCAP).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut rec = file::open(&path, None, &ReadOptions::default()).map_err(|e| e.to_string())?;
+    let input = file::Input::bytes("demo.mcap", DEMO_MCAP);
+    let mut rec =
+        file::open_input(&input, None, &ReadOptions::default()).map_err(|e| e.to_string())?;
     let t = Timeline::load(rec.as_mut()).map_err(|e| e.to_string())?;
-    let _ = std::fs::remove_file(&path);
     let mut engine = Engine::new(Params::default()).map_err(|e| e.to_string())?;
     let mut times = Vec::with_capacity(n);
     for k in 0..n.max(1) {

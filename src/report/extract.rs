@@ -5,9 +5,9 @@ use std::io::{self, Write};
 use serde::{Deserialize, Serialize};
 
 use super::json::ExtractLine;
-use super::scan_tracker::ScanTracker;
-use crate::engine::{Engine, Params, PingIn};
+use crate::engine::{Engine, Params};
 use crate::source::Event;
+use crate::source::feeder::{Feeder, ping_in};
 
 /// How often `extract` writes a line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -33,12 +33,11 @@ pub struct ExtractSummary {
     pub lines: u64,
 }
 
-/// Pairs pings with headings ([`crate::source::heading_track`]) and feeds the engine.
+/// Feeds the engine through the [`Feeder`] and writes a line when one is due.
 #[derive(Debug)]
 pub struct Extractor {
     engine: Engine,
-    tracker: ScanTracker,
-    headings: crate::source::heading_track::HeadingTrack,
+    feeder: Feeder,
     t0: Option<f64>,
     every: Every,
     summary: ExtractSummary,
@@ -54,8 +53,7 @@ impl Extractor {
     pub fn new(params: Params, every: Every) -> Result<Self, crate::engine::params::ParamsError> {
         Ok(Self {
             engine: Engine::new(params)?,
-            tracker: ScanTracker::new(),
-            headings: Default::default(),
+            feeder: Feeder::new(),
             t0: None,
             every,
             summary: ExtractSummary::default(),
@@ -78,7 +76,7 @@ impl Extractor {
 
     /// Pair pings with the heading extrapolated to their receive time (live sources).
     pub fn extrapolate_heading(&mut self, on: bool) {
-        self.headings.extrapolate = on;
+        self.feeder.extrapolate_heading(on);
     }
 
     /// Replaces the engine parameters (re-extracts the buffered scan).
@@ -98,7 +96,7 @@ impl Extractor {
         match ev {
             Event::Skipped(_) => None,
             Event::Heading(h) => {
-                self.headings.update(*h);
+                self.feeder.heading(*h);
                 self.summary.headings += 1;
                 None
             }
@@ -107,14 +105,8 @@ impl Extractor {
                 // Per-scan batch extraction: pings go into the buffer (Algorithm 1 included)
                 // and the rest of the pipeline runs once, when a line is due. Geometry then
                 // equals extracting after every ping (Engine docs).
-                let ping = PingIn {
-                    time_s: p.time_s,
-                    head_angle_deg: p.head_angle_deg,
-                    heading_deg: self.headings.at(p.time_s),
-                    bin_length_m: p.bin_length_m,
-                    intensities: &p.intensities,
-                    step_deg: p.device.step_deg,
-                };
+                let fed = self.feeder.ping(p);
+                let ping = ping_in(p, fed.heading_deg);
                 let r = if self.per_ping {
                     self.engine.push(&ping).map(|_| ())
                 } else {
@@ -129,7 +121,7 @@ impl Extractor {
                 self.dirty = true;
                 let due = match self.every {
                     Every::Ping => true,
-                    Every::Scan => self.tracker.update(p.head_angle_deg),
+                    Every::Scan => fed.scan_ended,
                 };
                 due.then(|| self.line(t0))
             }

@@ -106,3 +106,111 @@ impl ExtractLine {
         serde_json::to_string(self).unwrap_or_else(|_| "{}".into())
     }
 }
+
+/// Adds the `/extraction` channel (JSON, described by [`EXTRACTION_SCHEMA`]) to a recording.
+pub fn extraction_channel<W: std::io::Write + std::io::Seek>(
+    r: &mut crate::source::record::Recorder<W>,
+) -> std::io::Result<u16> {
+    r.json_channel(
+        crate::source::record::EXTRACTION,
+        "sonarwall.Extraction",
+        EXTRACTION_SCHEMA,
+    )
+}
+
+/// JSON Schema of the `/extraction` messages.
+pub const EXTRACTION_SCHEMA: &str = r#"{
+  "$schema": "https://json-schema.org/draft/2020-12/schema",
+  "title": "sonarwall extraction",
+  "type": "object",
+  "required": ["time_s", "ping", "heading_deg", "walls", "target"],
+  "properties": {
+    "time_s": {"type": "number", "description": "seconds since the first ping"},
+    "ping": {"type": "integer"},
+    "heading_deg": {"type": "number"},
+    "walls": {"type": "array", "items": {"type": "object",
+      "required": ["id", "rho_m", "alpha_deg", "points", "rms_m", "start_deg", "end_deg", "segments"],
+      "properties": {"id": {"type": "integer", "description": "kept while the wall persists"},
+        "rho_m": {"type": "number"}, "alpha_deg": {"type": "number"}, "points": {"type": "integer"},
+        "rms_m": {"type": "number"}, "start_deg": {"type": "number"}, "end_deg": {"type": "number"},
+        "segments": {"type": "array", "items": {"type": "object", "required": ["start_deg", "end_deg"],
+          "properties": {"start_deg": {"type": "number"}, "end_deg": {"type": "number"}}}}}}},
+    "target": {"oneOf": [{"type": "null"}, {"type": "object", "required": ["id", "rho_m", "alpha_deg", "alpha_robot_deg"],
+      "properties": {"id": {"type": "integer"}, "rho_m": {"type": "number"}, "alpha_deg": {"type": "number"},
+        "alpha_robot_deg": {"type": "number"}}}]}
+  }
+}"#;
+
+#[cfg(test)]
+mod schema_tests {
+    use super::{ExtractLine, SegmentLine, TargetLine, WallLine};
+
+    /// Keys of a JSON object.
+    fn keys(v: &serde_json::Value) -> Vec<String> {
+        v.as_object()
+            .map(|o| o.keys().cloned().collect())
+            .unwrap_or_default()
+    }
+
+    /// Names in a schema's `required` list.
+    fn required(v: &serde_json::Value) -> Vec<String> {
+        v["required"]
+            .as_array()
+            .map(|a| {
+                a.iter()
+                    .filter_map(|x| x.as_str().map(String::from))
+                    .collect()
+            })
+            .unwrap_or_default()
+    }
+
+    #[test]
+    fn the_extraction_schema_requires_every_key_extract_writes() {
+        let schema: serde_json::Value =
+            serde_json::from_str(super::EXTRACTION_SCHEMA).expect("the schema is JSON");
+        let line = ExtractLine {
+            time_s: 1.0,
+            ping: 3,
+            heading_deg: 10.0,
+            walls: vec![WallLine {
+                id: 7,
+                rho_m: 2.0,
+                alpha_deg: 90.0,
+                points: 30,
+                rms_m: 0.01,
+                start_deg: 40.0,
+                end_deg: 140.0,
+                segments: vec![SegmentLine {
+                    start_deg: 40.0,
+                    end_deg: 140.0,
+                }],
+            }],
+            target: Some(TargetLine {
+                id: 7,
+                rho_m: 2.0,
+                alpha_deg: 90.0,
+                alpha_robot_deg: 80.0,
+            }),
+        };
+        let v: serde_json::Value = serde_json::from_str(&line.to_json()).expect("json");
+        let mut top = keys(&v);
+        top.sort();
+        let mut want = required(&schema);
+        want.sort();
+        assert_eq!(top, want);
+        let wall_schema = &schema["properties"]["walls"]["items"];
+        for k in keys(&v["walls"][0]) {
+            assert!(
+                required(wall_schema).contains(&k),
+                "wall key {k} missing from the schema"
+            );
+        }
+        let target_schema = &schema["properties"]["target"]["oneOf"][1];
+        for k in keys(&v["target"]) {
+            assert!(
+                required(target_schema).contains(&k),
+                "target key {k} missing from the schema"
+            );
+        }
+    }
+}

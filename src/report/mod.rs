@@ -3,6 +3,5 @@
 pub mod dump;
 pub mod extract;
 pub mod json;
-pub mod scan_tracker;
 
 pub use extract::{Every, ExtractSummary, Extractor, extract_to};

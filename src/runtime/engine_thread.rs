@@ -9,7 +9,7 @@ use crossbeam_channel::{Receiver, Sender, select};
 use super::controller::Controller;
 use crate::engine::{Params, Snapshot};
 use crate::report::extract::{Every, Extractor};
-use crate::report::json::ExtractLine;
+use crate::report::json::{ExtractLine, extraction_channel};
 use crate::source::Event;
 use crate::source::record::Recorder;
 
@@ -85,7 +85,8 @@ pub fn spawn_engine(
         Some(p) => {
             let mut r = Recorder::create(p).map_err(|e| format!("{}: {e}", p.display()))?;
             r.flush_each = true;
-            Some(r)
+            let ch = extraction_channel(&mut r).map_err(|e| format!("{}: {e}", p.display()))?;
+            Some((r, ch))
         }
         None => None,
     };
@@ -111,7 +112,7 @@ pub fn spawn_engine(
                     recv(cmd_rx) -> c => match c {
                         Ok(EngineCommand::Params(p)) => {
                             let t = w.x.engine().snapshot().time_s;
-                            if let Some(r) = w.recorder.as_mut() {
+                            if let Some((r, _)) = w.recorder.as_mut() {
                                 r.params(t, &p).map_err(|e| e.to_string())?;
                             }
                             w.x.set_params(*p);
@@ -129,7 +130,7 @@ pub fn spawn_engine(
             if let Some(line) = w.x.finish() {
                 let _ = w.lines.send(line);
             }
-            if let Some(r) = w.recorder.take() {
+            if let Some((r, _)) = w.recorder.take() {
                 r.finish().map_err(|e| e.to_string())?;
             }
             Ok(())
@@ -144,7 +145,8 @@ pub fn spawn_engine(
 
 struct Worker {
     x: Extractor,
-    recorder: Option<Recorder<std::io::BufWriter<std::fs::File>>>,
+    /// The recording and its `/extraction` channel.
+    recorder: Option<(Recorder<std::io::BufWriter<std::fs::File>>, u16)>,
     controller: Option<Controller>,
     latest: Arc<Mutex<Option<Arc<Snapshot>>>>,
     lines: Sender<ExtractLine>,
@@ -153,7 +155,7 @@ struct Worker {
 
 impl Worker {
     fn handle(&mut self, ev: Event) -> Result<(), String> {
-        if let Some(r) = self.recorder.as_mut() {
+        if let Some((r, _)) = self.recorder.as_mut() {
             r.event(&ev).map_err(|e| e.to_string())?;
         }
         let is_ping = matches!(ev, Event::Ping(_));
@@ -168,9 +170,13 @@ impl Worker {
             }
         }
         if let Some(line) = line {
-            if let Some(r) = self.recorder.as_mut() {
-                r.extraction(self.x.engine().snapshot().time_s, &line)
-                    .map_err(|e| e.to_string())?;
+            if let Some((r, ch)) = self.recorder.as_mut() {
+                r.json(
+                    *ch,
+                    self.x.engine().snapshot().time_s,
+                    line.to_json().as_bytes(),
+                )
+                .map_err(|e| e.to_string())?;
             }
             let _ = self.lines.send(line);
         }

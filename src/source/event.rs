@@ -100,3 +100,22 @@ pub enum Event {
     /// Bytes that were not part of any frame.
     Skipped(SkippedBytes),
 }
+
+/// Seconds to MCAP nanoseconds (negative and non-finite times clamp to 0). Whole seconds and the
+/// fraction are converted apart, so Unix times survive the round trip through [`from_ns`]
+/// exactly (their f64 spacing is far above a nanosecond).
+pub fn to_ns(t_s: f64) -> u64 {
+    if !(t_s.is_finite() && t_s > 0.0) {
+        return 0;
+    }
+    let secs = t_s.floor();
+    let frac = ((t_s - secs) * 1e9).round() as u64;
+    (secs as u64)
+        .saturating_mul(1_000_000_000)
+        .saturating_add(frac)
+}
+
+/// MCAP nanoseconds to seconds.
+pub fn from_ns(ns: u64) -> f64 {
+    (ns / 1_000_000_000) as f64 + (ns % 1_000_000_000) as f64 / 1e9
+}

@@ -1,12 +1,15 @@
 //! Where pings come from. Every source produces the same [`event::Event`]s.
 
 pub mod event;
+pub mod feeder;
 pub mod sim;
 pub mod wire;
 
 pub use event::{DeviceMeta, Event, Heading, Ping, SkippedBytes, WireFrame, WireProtocol};
 pub mod file;
 pub mod heading_track;
+pub mod input;
 pub mod live;
 pub mod record;
 pub mod replay;
+pub mod scan_tracker;

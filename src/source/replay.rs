@@ -2,7 +2,7 @@
 //! ping, with the picture after a seek equal to what continuous play shows at that ping.
 
 use crate::engine::{Engine, PingIn, Snapshot};
-use crate::report::scan_tracker::ScanTracker;
+use crate::source::feeder::{Feeder, ping_in};
 use crate::source::file::{InputError, ReadStats, Recording};
 use crate::source::{Event, Heading, Ping};
 
@@ -11,7 +11,7 @@ use crate::source::{Event, Heading, Ping};
 pub struct Timeline {
     /// Pings in order.
     pub pings: Vec<Ping>,
-    /// Heading paired with each ping (see [`crate::source::heading_track`]).
+    /// Heading paired with each ping (see [`Feeder`]).
     pub heading_at: Vec<f64>,
     /// Every heading reading.
     pub headings: Vec<Heading>,
@@ -19,8 +19,7 @@ pub struct Timeline {
     pub revolutions: Vec<usize>,
     /// Reader counters.
     pub stats: ReadStats,
-    track: crate::source::heading_track::HeadingTrack,
-    tracker: ScanTracker,
+    feeder: Feeder,
 }
 
 impl Timeline {
@@ -37,7 +36,7 @@ impl Timeline {
     /// Pair the pings pushed from now on with the heading extrapolated to their receive time
     /// (live sources).
     pub fn extrapolate_heading(&mut self, on: bool) {
-        self.track.extrapolate = on;
+        self.feeder.extrapolate_heading(on);
     }
 
     /// Appends one event (a live source's timeline grows this way); returns the new ping's index.
@@ -47,7 +46,7 @@ impl Timeline {
         }
         match ev {
             Event::Heading(h) => {
-                self.track.update(h);
+                self.feeder.heading(h);
                 self.headings.push(h);
                 None
             }
@@ -56,10 +55,11 @@ impl Timeline {
                 None
             }
             Event::Ping(p) => {
-                if self.tracker.update(p.head_angle_deg) {
+                let fed = self.feeder.ping(&p);
+                if fed.scan_ended {
                     self.revolutions.push(self.pings.len());
                 }
-                self.heading_at.push(self.track.at(p.time_s));
+                self.heading_at.push(fed.heading_deg);
                 self.pings.push(p);
                 Some(self.pings.len() - 1)
             }
@@ -101,15 +101,7 @@ impl Timeline {
 
     /// Ping `i` as the engine takes it.
     pub fn ping_in(&self, i: usize) -> PingIn<'_> {
-        let p = &self.pings[i];
-        PingIn {
-            time_s: p.time_s,
-            head_angle_deg: p.head_angle_deg,
-            heading_deg: self.heading_at[i],
-            bin_length_m: p.bin_length_m,
-            intensities: &p.intensities,
-            step_deg: p.device.step_deg,
-        }
+        ping_in(&self.pings[i], self.heading_at[i])
     }
 
     /// The revolution ping `i` belongs to (index into `revolutions`).

@@ -3,7 +3,7 @@
 use std::io::Read;
 use std::path::Path;
 
-use super::{Format, InputError, open_file, pingviewer, v4log};
+use super::{Format, Input, InputError, pingviewer, v4log};
 use crate::protocol::{ping, tritech};
 
 /// Bytes examined.
@@ -11,7 +11,13 @@ const SAMPLE: usize = 1 << 16;
 
 /// The format of the file at `path`, or an error naming what was expected.
 pub fn detect(path: &Path) -> Result<Format, InputError> {
-    let mut f = open_file(path)?;
+    detect_input(&Input::file(path))
+}
+
+/// The format of an input (a file or bytes in memory).
+pub fn detect_input(input: &Input) -> Result<Format, InputError> {
+    let path = input.path();
+    let mut f = input.open()?;
     let mut sample = Vec::with_capacity(SAMPLE);
     f.by_ref()
         .take(SAMPLE as u64)
@@ -35,7 +41,7 @@ pub fn detect(path: &Path) -> Result<Format, InputError> {
 
 /// The format a sample of a file's first bytes belongs to.
 pub fn detect_bytes(sample: &[u8], path: &Path) -> Option<Format> {
-    if crate::source::record::is_mcap(sample) {
+    if super::mcap::is_mcap(sample) {
         return Some(Format::Mcap);
     }
     if sample.starts_with(v4log::MAGIC) {

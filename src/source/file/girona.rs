@@ -4,11 +4,10 @@
 //! head_angle_rad bin_0 … bin_N-1`, angle clockwise from forward. Lines starting with '%' are
 //! comments. Pings and headings come out merged in time order.
 
-use std::fs::File;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 
-use super::{Format, InputError, ReadStats, Recording, open_file};
+use super::{Format, Input, InputError, InputStream, ReadStats, Recording};
 use crate::geom::wrap360;
 use crate::source::{DeviceMeta, Event, Heading, Ping};
 
@@ -27,7 +26,7 @@ pub fn siblings(is_path: &Path) -> Option<(PathBuf, PathBuf)> {
 
 struct Lines {
     path: PathBuf,
-    r: BufReader<File>,
+    r: BufReader<InputStream>,
     line_no: u64,
     byte: u64,
     buf: String,
@@ -37,7 +36,7 @@ impl Lines {
     fn open(path: &Path) -> Result<Self, InputError> {
         Ok(Self {
             path: path.to_path_buf(),
-            r: BufReader::new(open_file(path)?),
+            r: BufReader::new(Input::file(path).open()?),
             line_no: 0,
             byte: 0,
             buf: String::new(),

@@ -3,12 +3,11 @@
 //! i32 sensor type; then records of QString time stamp ("hh:mm:ss.zzz") and QByteArray holding
 //! one raw Ping protocol message. A QString is u32 byte length + UTF-16BE, 0xFFFFFFFF for null.
 
-use std::fs::File;
 use std::io::{BufReader, Read};
 use std::path::{Path, PathBuf};
 
 use super::ping_stream::PingPings;
-use super::{Format, InputError, ReadOptions, ReadStats, Recording, open_file};
+use super::{Format, Input, InputError, InputStream, ReadOptions, ReadStats, Recording};
 use crate::protocol::ping::Framer;
 use crate::source::Event;
 
@@ -31,7 +30,7 @@ pub struct Header {
 /// Reader of a Ping Viewer log.
 pub struct PingViewerReader {
     path: PathBuf,
-    file: BufReader<File>,
+    file: BufReader<InputStream>,
     pos: u64,
     len: u64,
     header: Header,
@@ -41,7 +40,7 @@ pub struct PingViewerReader {
 }
 
 struct Cursor<'a> {
-    r: &'a mut BufReader<File>,
+    r: &'a mut BufReader<InputStream>,
     pos: &'a mut u64,
 }
 
@@ -106,8 +105,14 @@ pub fn format_timestamp(t: f64) -> String {
 impl PingViewerReader {
     /// Opens a log and reads its header.
     pub fn open(path: &Path, opts: &ReadOptions) -> Result<Self, InputError> {
-        let f = open_file(path)?;
-        let len = f.metadata().map(|m| m.len()).unwrap_or(0);
+        Self::open_input(&Input::file(path), opts)
+    }
+
+    /// Opens an input (a file or bytes in memory).
+    pub fn open_input(input: &Input, opts: &ReadOptions) -> Result<Self, InputError> {
+        let path = input.path();
+        let f = input.open()?;
+        let len = input.len().unwrap_or(0);
         let mut file = BufReader::new(f);
         let mut pos = 0u64;
         let header = {

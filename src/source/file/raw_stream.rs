@@ -2,13 +2,12 @@
 //! protocol's framer and converter. Skipped bytes come out as events before the frame that
 //! follows them, and the cut frame at the end, if any, as a last one.
 
-use std::fs::File;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use super::ping_stream::PingPings;
 use super::tritech_raw::TritechPings;
-use super::{CHUNK, Format, InputError, ReadOptions, ReadStats, Recording, open_file};
+use super::{CHUNK, Format, Input, InputError, InputStream, ReadOptions, ReadStats, Recording};
 use crate::protocol::{ping, tritech};
 use crate::source::{Event, SkippedBytes};
 
@@ -130,7 +129,7 @@ impl StreamDecoder for PingStream {
 /// Reader of a raw stream file.
 pub struct RawStreamReader<D: StreamDecoder> {
     path: PathBuf,
-    file: File,
+    file: InputStream,
     dec: D,
     buf: Vec<u8>,
     read: u64,
@@ -143,9 +142,15 @@ pub struct RawStreamReader<D: StreamDecoder> {
 impl<D: StreamDecoder> RawStreamReader<D> {
     /// Opens the file.
     pub fn open(path: &Path, opts: &ReadOptions) -> Result<Self, InputError> {
+        Self::open_input(&Input::file(path), opts)
+    }
+
+    /// Opens an input (a file or bytes in memory).
+    pub fn open_input(input: &Input, opts: &ReadOptions) -> Result<Self, InputError> {
+        let path = input.path();
         Ok(Self {
             path: path.to_path_buf(),
-            file: open_file(path)?,
+            file: input.open()?,
             dec: D::new(opts),
             buf: vec![0u8; CHUNK],
             read: 0,

@@ -4,12 +4,11 @@
 //! sentences (`$ROV,heading,…` and the standard ones).
 
 use std::collections::VecDeque;
-use std::fs::File;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 
 use super::tritech_raw::TritechPings;
-use super::{Format, InputError, ReadOptions, ReadStats, Recording, open_file};
+use super::{Format, Input, InputError, InputStream, ReadOptions, ReadStats, Recording};
 use crate::protocol::nmea::LineDecoder;
 use crate::protocol::tritech::Framer;
 use crate::source::{Event, Heading, SkippedBytes};
@@ -48,7 +47,7 @@ fn days_from_civil(y: i64, m: i64, d: i64) -> i64 {
 /// Reader of a hub log.
 pub struct UdpHubReader {
     path: PathBuf,
-    r: BufReader<File>,
+    r: BufReader<InputStream>,
     line_no: u64,
     line: String,
     /// Per port: Tritech framer (binary ports) or line decoder (text ports).
@@ -69,9 +68,15 @@ enum Port {
 impl UdpHubReader {
     /// Opens a hub log.
     pub fn open(path: &Path, opts: &ReadOptions) -> Result<Self, InputError> {
+        Self::open_input(&Input::file(path), opts)
+    }
+
+    /// Opens an input (a file or bytes in memory).
+    pub fn open_input(input: &Input, opts: &ReadOptions) -> Result<Self, InputError> {
+        let path = input.path();
         Ok(Self {
             path: path.to_path_buf(),
-            r: BufReader::new(open_file(path)?),
+            r: BufReader::new(input.open()?),
             line_no: 0,
             line: String::new(),
             ports: Vec::new(),

@@ -1,22 +1,21 @@
 //! SeaNet Pro `.V4LOG` files.
 //!
-//! An 80-byte header ("SeaNetV4 Log File V1" padded to 32 bytes ending 0x1A; u32 version,
+//! An 80-byte header ("SeaNetV4 Log InputStream V1" padded to 32 bytes ending 0x1A; u32 version,
 //! regOffset, dataOffset, nScanLines, configOffset, extraOffset, indexOffset, checkOffset; f64
 //! open and close times as Delphi TDateTime), a REGEDIT4 settings text, then records
 //! `u16 record length (itself included), f64 time, packet bytes 7, 8, 10 … end−1`, then an index
 //! of u32 record offsets. The packet's `'@'`, both lengths, byte 9 and LF are rebuilt.
 
-use std::fs::File;
 use std::io::{BufReader, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
 use super::tritech_raw::TritechPings;
-use super::{Format, InputError, ReadOptions, ReadStats, Recording, open_file};
+use super::{Format, Input, InputError, InputStream, ReadOptions, ReadStats, Recording};
 use crate::protocol::tritech::{Packet, encode_packet, mt};
 use crate::source::Event;
 
 /// The magic at the start of the header.
-pub const MAGIC: &[u8] = b"SeaNetV4 Log File";
+pub const MAGIC: &[u8] = b"SeaNetV4 Log InputStream";
 /// Header length.
 pub const HEADER_LEN: u64 = 80;
 /// Days from the Delphi epoch (1899-12-30) to the Unix epoch.
@@ -50,7 +49,7 @@ pub struct Header {
 /// Reader of a V4LOG.
 pub struct V4LogReader {
     path: PathBuf,
-    file: BufReader<File>,
+    file: BufReader<InputStream>,
     len: u64,
     /// Record offsets still to read (from the index, or discovered sequentially).
     index: Option<Vec<u32>>,
@@ -70,11 +69,14 @@ fn u32_at(b: &[u8], i: usize) -> u32 {
 impl V4LogReader {
     /// Opens a V4LOG and reads its header and index.
     pub fn open(path: &Path, opts: &ReadOptions) -> Result<Self, InputError> {
-        let file = open_file(path)?;
-        let len = file
-            .metadata()
-            .map(|m| m.len())
-            .map_err(|e| InputError::file(path, e.to_string()))?;
+        Self::open_input(&Input::file(path), opts)
+    }
+
+    /// Opens an input (a file or bytes in memory).
+    pub fn open_input(input: &Input, opts: &ReadOptions) -> Result<Self, InputError> {
+        let path = input.path();
+        let file = input.open()?;
+        let len = input.len()?;
         let mut file = BufReader::new(file);
         let mut h = [0u8; HEADER_LEN as usize];
         file.read_exact(&mut h).map_err(|_| {
@@ -88,7 +90,7 @@ impl V4LogReader {
             return Err(InputError::at_byte(
                 path,
                 0,
-                "expected \"SeaNetV4 Log File\"",
+                "expected \"SeaNetV4 Log InputStream\"",
             ));
         }
         let header = Header {

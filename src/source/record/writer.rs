@@ -8,9 +8,8 @@ use std::path::Path;
 use mcap::records::MessageHeader;
 use mcap::{WriteOptions, Writer};
 
-use super::{EXTRACTION, EXTRACTION_SCHEMA, HEADING, PARAMS, PING, PingJson, RAW, SKIPPED, to_ns};
+use super::{HEADING, PARAMS, PING, PingJson, RAW, SKIPPED, to_ns};
 use crate::engine::Params;
-use crate::report::json::ExtractLine;
 use crate::source::{Event, Ping, WireProtocol};
 
 /// An open recording.
@@ -21,7 +20,6 @@ pub struct Recorder<W: Write + Seek> {
     ping: Option<u16>,
     heading: u16,
     params: u16,
-    extraction: u16,
     seq: u32,
     /// Flush the underlying file after every message (live sessions).
     pub flush_each: bool,
@@ -49,16 +47,6 @@ impl<W: Write + Seek> Recorder<W> {
         let none = BTreeMap::new();
         let heading = w.add_channel(0, HEADING, "json", &none).map_err(err)?;
         let params = w.add_channel(0, PARAMS, "json", &none).map_err(err)?;
-        let schema = w
-            .add_schema(
-                "sonarwall.Extraction",
-                "jsonschema",
-                EXTRACTION_SCHEMA.as_bytes(),
-            )
-            .map_err(err)?;
-        let extraction = w
-            .add_channel(schema, EXTRACTION, "json", &none)
-            .map_err(err)?;
         Ok(Self {
             w,
             raw: BTreeMap::new(),
@@ -66,7 +54,6 @@ impl<W: Write + Seek> Recorder<W> {
             ping: None,
             heading,
             params,
-            extraction,
             seq: 0,
             flush_each: false,
         })
@@ -177,10 +164,26 @@ impl<W: Write + Seek> Recorder<W> {
         self.put(self.params, t_s, &data)
     }
 
-    /// An extraction result.
-    pub fn extraction(&mut self, t_s: f64, line: &ExtractLine) -> std::io::Result<()> {
-        let data = serde_json::to_vec(line).map_err(std::io::Error::other)?;
-        self.put(self.extraction, t_s, &data)
+    /// Adds a JSON channel described by a JSON Schema (results a higher layer writes, such as
+    /// `/extraction`); returns its id for [`Recorder::json`].
+    pub fn json_channel(
+        &mut self,
+        topic: &str,
+        schema_name: &str,
+        schema: &str,
+    ) -> std::io::Result<u16> {
+        let id = self
+            .w
+            .add_schema(schema_name, "jsonschema", schema.as_bytes())
+            .map_err(err)?;
+        self.w
+            .add_channel(id, topic, "json", &BTreeMap::new())
+            .map_err(err)
+    }
+
+    /// One JSON message on a channel from [`Recorder::json_channel`].
+    pub fn json(&mut self, channel: u16, t_s: f64, data: &[u8]) -> std::io::Result<()> {
+        self.put(channel, t_s, data)
     }
 
     /// Writes the summary and closes the recording.

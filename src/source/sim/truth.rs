@@ -8,8 +8,8 @@ use super::{EchoModel, Scene, Simulator};
 use crate::engine::params::TargetParams;
 use crate::engine::target::in_sector;
 use crate::geom::wrap180;
-use crate::report::scan_tracker::ScanTracker;
 use crate::source::Event;
+use crate::source::scan_tracker::ScanTracker;
 
 /// Walls hit by fewer beams than this are not expected to be extracted.
 pub const MIN_BEAMS: usize = 12;

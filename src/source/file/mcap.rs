@@ -1,18 +1,19 @@
-//! Replays MCAP recordings as events. Unchunked files (what sonarwall writes) are streamed
+//! Replays MCAP recordings (the channels of [`crate::source::record`]) as events. Unchunked files (what sonarwall writes) are streamed
 //! record by record and stop cleanly at a cut; chunked files from other tools (uncompressed
 //! chunks) are read whole through the `mcap` crate.
 
 use std::collections::{HashMap, VecDeque};
-use std::fs::File;
 use std::io::{BufReader, Read};
 use std::path::{Path, PathBuf};
 
-use super::{HEADING, MAGIC, PING, PingJson, RAW, from_ns};
 use crate::engine::Params;
 use crate::protocol::{ping, tritech};
 use crate::source::file::ping_stream::PingPings;
 use crate::source::file::tritech_raw::TritechPings;
-use crate::source::file::{Format, InputError, ReadOptions, ReadStats, Recording};
+use crate::source::input::{
+    Format, Input, InputError, InputStream, ReadOptions, ReadStats, Recording,
+};
+use crate::source::record::{HEADING, MAGIC, PING, PingJson, RAW, from_ns};
 use crate::source::{DeviceMeta, Event, Heading, Ping, WireProtocol};
 
 /// True when `sample` starts like an MCAP file.
@@ -35,8 +36,9 @@ const MAX_RECORD: u64 = 1 << 28;
 
 /// Reader of an MCAP recording.
 pub struct McapReader {
+    input: Input,
     path: PathBuf,
-    r: Option<BufReader<File>>,
+    r: Option<BufReader<InputStream>>,
     pos: u64,
     channels: HashMap<u16, Kind>,
     tritech: TritechPings,
@@ -53,9 +55,13 @@ pub struct McapReader {
 impl McapReader {
     /// Opens a recording.
     pub fn open(path: &Path, opts: &ReadOptions) -> Result<Self, InputError> {
-        let f =
-            File::open(path).map_err(|e| InputError::file(path, format!("cannot open: {e}")))?;
-        let mut r = BufReader::new(f);
+        Self::open_input(&Input::file(path), opts)
+    }
+
+    /// Opens an input (a file or bytes in memory).
+    pub fn open_input(input: &Input, opts: &ReadOptions) -> Result<Self, InputError> {
+        let path = input.path();
+        let mut r = BufReader::new(input.open()?);
         let mut magic = [0u8; 8];
         let mut got = 0;
         while got < 8 {
@@ -73,6 +79,7 @@ impl McapReader {
             ));
         }
         let mut me = Self {
+            input: input.clone(),
             path: path.to_path_buf(),
             r: Some(r),
             pos: got as u64,
@@ -150,8 +157,8 @@ impl McapReader {
             },
             PING => Kind::Ping,
             HEADING => Kind::Heading,
-            super::PARAMS => Kind::Params,
-            super::SKIPPED => Kind::Skipped,
+            crate::source::record::PARAMS => Kind::Params,
+            crate::source::record::SKIPPED => Kind::Skipped,
             _ => Kind::Other,
         };
         self.channels.insert(id, kind);
@@ -235,8 +242,7 @@ impl McapReader {
 
     /// A chunked file: read it whole through the mcap crate.
     fn read_chunked(&mut self) -> Result<(), InputError> {
-        let buf =
-            std::fs::read(&self.path).map_err(|e| InputError::file(&self.path, e.to_string()))?;
+        let buf = self.input.read_all()?;
         let stream = mcap::MessageStream::new(&buf)
             .map_err(|e| InputError::at_byte(&self.path, 0, e.to_string()))?;
         for m in stream {
@@ -254,7 +260,7 @@ impl McapReader {
                         .unwrap_or(Kind::Other),
                     PING => Kind::Ping,
                     HEADING => Kind::Heading,
-                    super::PARAMS => Kind::Params,
+                    crate::source::record::PARAMS => Kind::Params,
                     _ => Kind::Other,
                 };
                 slot.insert(kind);
