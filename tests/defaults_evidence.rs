@@ -12,17 +12,17 @@ mod common;
 
 use common::sweep::{self, Disturb, KINDS};
 use sonarwall::engine::Params;
-use sonarwall::source::sim::SimProtocol;
+use sonarwall::source::WireProtocol;
 
 /// Judged runs of the evidence sweep that go wrong with `p`.
 fn wrong(p: &Params) -> usize {
     let steps = [
-        (SimProtocol::Tritech, 0.225),
-        (SimProtocol::Tritech, 0.45),
-        (SimProtocol::Tritech, 0.9),
-        (SimProtocol::Tritech, 3.6),
-        (SimProtocol::Ping360, 0.9),
-        (SimProtocol::Ping360, 3.6),
+        (WireProtocol::Tritech, 0.225),
+        (WireProtocol::Tritech, 0.45),
+        (WireProtocol::Tritech, 0.9),
+        (WireProtocol::Tritech, 3.6),
+        (WireProtocol::Ping360, 0.9),
+        (WireProtocol::Ping360, 3.6),
     ];
     let mut bad = 0;
     for kind in KINDS {
@@ -39,7 +39,7 @@ fn wrong(p: &Params) -> usize {
             .into_iter()
             .enumerate()
         {
-            let scene = sweep::scene(kind, SimProtocol::Tritech, 1.8, rate, 3.0);
+            let scene = sweep::scene(kind, WireProtocol::Tritech, 1.8, rate, 3.0);
             let r = sweep::run(scene, p, Disturb::default(), 2000 + i as u64);
             bad += usize::from(!sweep::check("", &r, &[1, 3], &p.target).is_empty());
         }
@@ -99,7 +99,7 @@ fn weighting_the_refit_lowers_the_error_under_heading_noise() {
                     heading_noise_deg: 0.5,
                 };
                 let r = sweep::run(
-                    sweep::scene(kind, SimProtocol::Tritech, 1.8, rate, 3.0),
+                    sweep::scene(kind, WireProtocol::Tritech, 1.8, rate, 3.0),
                     p,
                     d,
                     7000 + i as u64,

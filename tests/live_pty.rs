@@ -16,13 +16,11 @@ use sonarwall::geom::bearing_diff;
 use sonarwall::protocol::tritech::{self, Framer, HeadData, VersionData, mt};
 use sonarwall::report::extract::Every;
 use sonarwall::runtime::{LiveOptions, spawn_engine};
-use sonarwall::source::live::{
-    LiveProtocol, SerialConfig, SourceState, event_channel, spawn_serial,
-};
+use sonarwall::source::live::{SerialConfig, SourceState, event_channel, spawn_serial};
 use sonarwall::source::sim::wire::load_scene;
 use sonarwall::source::sim::{EchoModel, Simulator};
 use sonarwall::source::wire::{Ping360Ping, TritechPing};
-use sonarwall::source::{Event, Ping};
+use sonarwall::source::{Event, Ping, WireProtocol};
 
 mod common;
 
@@ -133,7 +131,7 @@ fn assert_walls(
 /// The live pipeline of `live --headless`: a serial reader on `port` feeding an engine thread.
 fn pipeline(
     port: String,
-    protocol: LiveProtocol,
+    protocol: WireProtocol,
     configure: Option<sonarwall::source::live::ScanConfig>,
 ) -> (
     sonarwall::source::live::SerialHandle,
@@ -186,7 +184,7 @@ fn a_fake_tritech_head_over_a_pty_gives_the_walls_and_survives_a_reconnect() {
     let head = fake_head(master, pings.clone(), next.clone(), true, stop.clone());
 
     let (serial, engine, line_rx, tx) =
-        pipeline(link.display().to_string(), LiveProtocol::Tritech, None);
+        pipeline(link.display().to_string(), WireProtocol::Tritech, None);
     wait_for("two revolutions of pings", 60.0, || {
         serial.status().pings >= 400
     });
@@ -335,14 +333,14 @@ fn a_fake_ping360_in_auto_transmit_gives_the_walls() {
 }
 
 fn ping360_over_a_pty(auto_transmit: bool) {
+    use sonarwall::source::WireProtocol;
     use sonarwall::source::live::ScanConfig;
-    use sonarwall::source::sim::SimProtocol;
     let mut scene = load_scene("pool").expect("scene");
     for w in &mut scene.trajectory {
         w.heading_deg = 0.0;
         w.ne = [0.0, 0.0];
     }
-    scene.sonar.protocol = SimProtocol::Ping360;
+    scene.sonar.protocol = WireProtocol::Ping360;
     scene.sonar.step_deg = 1.8;
     scene.duration_s = 10.0;
     let truth = scene.truth(0.0);
@@ -360,7 +358,7 @@ fn ping360_over_a_pty(auto_transmit: bool) {
     let head = fake_ping360(master, Arc::new(profiles), stop.clone());
     let (serial, engine, line_rx, tx) = pipeline(
         slave.name().expect("name"),
-        LiveProtocol::Ping360,
+        WireProtocol::Ping360,
         Some(ScanConfig {
             range_m: 10.0,
             bins: 600,
@@ -499,7 +497,7 @@ fn the_console_follows_a_live_head() {
     let cfg = SerialConfig {
         port: slave.name().expect("name"),
         baud: 115_200,
-        protocol: LiveProtocol::Tritech,
+        protocol: WireProtocol::Tritech,
         configure: None,
         options: Default::default(),
     };

@@ -35,7 +35,7 @@ fn replay_is_bit_for_bit_and_extract_equals_the_source() {
         load_scene("pool").expect("scene"),
         Some(20.0),
         3,
-        SimOutput::Raw(sonarwall::source::sim::SimProtocol::Tritech),
+        SimOutput::Raw(sonarwall::source::WireProtocol::Tritech),
         &raw,
         None,
     )

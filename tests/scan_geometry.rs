@@ -6,7 +6,7 @@ mod common;
 
 use common::sweep::{self, Disturb, KINDS, Kind};
 use sonarwall::engine::Params;
-use sonarwall::source::sim::SimProtocol;
+use sonarwall::source::WireProtocol;
 
 fn report(fails: &[String], runs: usize) {
     assert!(
@@ -30,7 +30,7 @@ fn yaw_sweep(kind: Kind) {
     let mut runs = 0;
     for k in -40..=40 {
         let rate = k as f64 * 0.5;
-        let scene = sweep::scene(kind, SimProtocol::Tritech, 1.8, rate, 3.0);
+        let scene = sweep::scene(kind, WireProtocol::Tritech, 1.8, rate, 3.0);
         let r = sweep::run(scene, &p, Disturb::default(), (1000 + k) as u64);
         fails.extend(sweep::check(
             &format!("{kind:?} at {rate:+.1}°/s"),
@@ -64,14 +64,14 @@ fn tunnel_at_every_yaw_rate() {
 fn every_head_step_with_the_same_defaults() {
     let p = Params::default();
     let cases = [
-        (SimProtocol::Tritech, 0.225),
-        (SimProtocol::Tritech, 0.45),
-        (SimProtocol::Tritech, 0.9),
-        (SimProtocol::Tritech, 1.8),
-        (SimProtocol::Tritech, 3.6),
-        (SimProtocol::Ping360, 0.9),
-        (SimProtocol::Ping360, 1.8),
-        (SimProtocol::Ping360, 3.6),
+        (WireProtocol::Tritech, 0.225),
+        (WireProtocol::Tritech, 0.45),
+        (WireProtocol::Tritech, 0.9),
+        (WireProtocol::Tritech, 1.8),
+        (WireProtocol::Tritech, 3.6),
+        (WireProtocol::Ping360, 0.9),
+        (WireProtocol::Ping360, 1.8),
+        (WireProtocol::Ping360, 3.6),
     ];
     let mut fails = Vec::new();
     let mut runs = 0;
@@ -104,7 +104,7 @@ fn dropped_pings_and_heading_noise() {
     for kind in KINDS {
         for (i, rate) in [-12.0, -4.5, 0.0, 4.5, 12.0].into_iter().enumerate() {
             for step in [0.9, 1.8] {
-                let scene = sweep::scene(kind, SimProtocol::Tritech, step, rate, 3.0);
+                let scene = sweep::scene(kind, WireProtocol::Tritech, step, rate, 3.0);
                 let r = sweep::run(scene, &p, d, 900 + i as u64);
                 fails.extend(sweep::check(
                     &format!("{kind:?} at {rate:+.1}°/s, {step}° steps, noisy"),

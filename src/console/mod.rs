@@ -2,6 +2,8 @@
 //! the engine and what it produced, and the sweep image being painted. `src/ui` renders this
 //! and sends it commands; nothing here knows about egui.
 
+pub mod live_follower;
+pub mod playback;
 pub mod session;
 pub mod sweep_image;
 

@@ -13,7 +13,8 @@ use serialport::{SerialPort, TTYPort};
 use crate::protocol::tritech::{Framer, HeadData, VersionData, mt};
 use crate::report::extract::Every;
 use crate::runtime::{LiveOptions, spawn_engine};
-use crate::source::live::{LiveProtocol, SerialConfig, event_channel, spawn_serial};
+use crate::source::WireProtocol;
+use crate::source::live::{SerialConfig, event_channel, spawn_serial};
 
 /// Latency figures.
 #[derive(Debug, Clone, Copy)]
@@ -58,7 +59,7 @@ pub fn measure_latency(n: usize, interval: Duration) -> Result<LatencyReport, St
         SerialConfig {
             port,
             baud: 115_200,
-            protocol: LiveProtocol::Tritech,
+            protocol: WireProtocol::Tritech,
             configure: None,
             options: Default::default(),
         },

@@ -36,25 +36,39 @@ pub fn row(index: u64, p: &Ping, t0: f64) -> String {
     )
 }
 
-/// Why a dump stopped.
+/// Why `dump` or `extract` stopped: the caller tells the user which file or which output.
 #[derive(Debug)]
-pub enum DumpError {
+pub enum ReportError {
     /// The input could not be read.
     Input(InputError),
+    /// The engine parameters are invalid.
+    Params(crate::engine::params::ParamsError),
     /// Writing the output failed.
     Output(io::Error),
 }
 
+impl std::fmt::Display for ReportError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Input(e) => write!(f, "{e}"),
+            Self::Params(e) => write!(f, "parameters: {e}"),
+            Self::Output(e) => write!(f, "output: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for ReportError {}
+
 /// Writes the CSV for a whole recording; returns the reader's counters.
-pub fn dump_to(rec: &mut dyn Recording, out: &mut impl Write) -> Result<ReadStats, DumpError> {
-    writeln!(out, "{HEADER}").map_err(DumpError::Output)?;
+pub fn dump_to(rec: &mut dyn Recording, out: &mut impl Write) -> Result<ReadStats, ReportError> {
+    writeln!(out, "{HEADER}").map_err(ReportError::Output)?;
     let mut t0 = None;
     let mut index = 0u64;
     for ev in &mut *rec {
-        match ev.map_err(DumpError::Input)? {
+        match ev.map_err(ReportError::Input)? {
             crate::source::Event::Ping(p) => {
                 let t = *t0.get_or_insert(p.time_s);
-                writeln!(out, "{}", row(index, &p, t)).map_err(DumpError::Output)?;
+                writeln!(out, "{}", row(index, &p, t)).map_err(ReportError::Output)?;
                 index += 1;
             }
             crate::source::Event::Heading(_) | crate::source::Event::Skipped(_) => {}

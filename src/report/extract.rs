@@ -4,13 +4,14 @@ use std::io::{self, Write};
 
 use serde::{Deserialize, Serialize};
 
+use super::dump::ReportError;
 use super::json::ExtractLine;
 use crate::engine::{Engine, Params};
 use crate::source::Event;
 use crate::source::feeder::{Feeder, ping_in};
 
 /// How often `extract` writes a line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum Every {
     /// After each revolution or sector sweep, and once at the end.
@@ -176,18 +177,16 @@ pub fn extract_recording(
     params: Params,
     every: Every,
     out: &mut impl Write,
-) -> Result<ExtractSummary, super::dump::DumpError> {
-    use super::dump::DumpError;
-    let mut x = Extractor::new(params, every)
-        .map_err(|e| DumpError::Output(io::Error::new(io::ErrorKind::InvalidInput, e)))?;
+) -> Result<ExtractSummary, ReportError> {
+    let mut x = Extractor::new(params, every).map_err(ReportError::Params)?;
     for ev in &mut *rec {
-        let ev = ev.map_err(DumpError::Input)?;
+        let ev = ev.map_err(ReportError::Input)?;
         if let Some(line) = x.push(&ev) {
-            writeln!(out, "{}", line.to_json()).map_err(DumpError::Output)?;
+            writeln!(out, "{}", line.to_json()).map_err(ReportError::Output)?;
         }
     }
     if let Some(line) = x.finish() {
-        writeln!(out, "{}", line.to_json()).map_err(DumpError::Output)?;
+        writeln!(out, "{}", line.to_json()).map_err(ReportError::Output)?;
     }
     Ok(x.summary())
 }

@@ -4,4 +4,5 @@ pub mod dump;
 pub mod extract;
 pub mod json;
 
+pub use dump::ReportError;
 pub use extract::{Every, ExtractSummary, Extractor, extract_to};

@@ -3,6 +3,9 @@
 
 pub mod controller;
 pub mod engine_thread;
+pub mod headless;
+pub mod live;
 
 pub use controller::{Controller, ControllerMessage};
 pub use engine_thread::{EngineCommand, EngineHandle, LiveOptions, spawn_engine};
+pub use live::{LiveConfig, LivePipeline};

@@ -2,13 +2,28 @@
 
 use std::sync::Arc;
 
-/// The wire protocol a ping's frame was decoded from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+/// A sonar's wire protocol: what a ping's frame was decoded from, what a live head speaks, what
+/// the simulator writes. The one such enum (`--protocol` on the command line, `protocol` in
+/// scene files and recordings).
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum WireProtocol {
-    /// Tritech SeaNet.
+    /// Tritech SeaNet (mtHeadData).
+    #[default]
+    #[value(name = "tritech")]
     Tritech,
-    /// Blue Robotics Ping protocol.
+    /// Blue Robotics Ping protocol (Ping360 device_data).
+    #[value(name = "ping360")]
     Ping360,
 }
 

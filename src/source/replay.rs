@@ -33,6 +33,15 @@ impl Timeline {
         Ok(t)
     }
 
+    /// An empty timeline for a live source, which grows with [`Timeline::push`]; its pings take
+    /// the heading extrapolated to their receive time.
+    pub fn live() -> Self {
+        Self {
+            feeder: Feeder::live(),
+            ..Self::default()
+        }
+    }
+
     /// Pair the pings pushed from now on with the heading extrapolated to their receive time
     /// (live sources).
     pub fn extrapolate_heading(&mut self, on: bool) {

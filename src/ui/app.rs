@@ -73,7 +73,7 @@ pub struct ConsoleApp {
     ports: Option<(Instant, Vec<String>)>,
     params_file: tuning::ParamsFile,
     serial_port: String,
-    serial_protocol: crate::source::live::LiveProtocol,
+    serial_protocol: crate::source::WireProtocol,
     serial_baud: u32,
     /// Record live sessions opened from the UI to this MCAP file (empty: do not record).
     record_path: String,
@@ -105,7 +105,7 @@ impl ConsoleApp {
                 message: None,
             },
             serial_port: String::new(),
-            serial_protocol: crate::source::live::LiveProtocol::Tritech,
+            serial_protocol: crate::source::WireProtocol::Tritech,
             serial_baud: 115_200,
             record_path: String::new(),
         };
@@ -277,18 +277,18 @@ impl ConsoleApp {
                         ui.selectable_value(&mut self.serial_port, n.clone(), n);
                     }
                 });
-            use crate::source::live::LiveProtocol;
+            use crate::source::WireProtocol;
             egui::ComboBox::from_label("protocol")
                 .selected_text(format!("{:?}", self.serial_protocol))
                 .show_ui(ui, |ui| {
                     ui.selectable_value(
                         &mut self.serial_protocol,
-                        LiveProtocol::Tritech,
+                        WireProtocol::Tritech,
                         "Tritech",
                     );
                     ui.selectable_value(
                         &mut self.serial_protocol,
-                        LiveProtocol::Ping360,
+                        WireProtocol::Ping360,
                         "Ping360",
                     );
                 });
@@ -312,7 +312,7 @@ impl ConsoleApp {
                 .on_hover_text("open the port as a live source")
                 .clicked()
             {
-                let configure = (self.serial_protocol == LiveProtocol::Ping360)
+                let configure = (self.serial_protocol == WireProtocol::Ping360)
                     .then(crate::source::live::ScanConfig::default);
                 let cfg = crate::source::live::SerialConfig {
                     port: self.serial_port.clone(),

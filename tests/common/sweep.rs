@@ -8,8 +8,9 @@ use sonarwall::engine::target::in_sector;
 use sonarwall::engine::{Engine, Params, PingIn, Snapshot};
 use sonarwall::geom::{bearing_diff, wrap180};
 use sonarwall::source::Event;
+use sonarwall::source::WireProtocol;
 use sonarwall::source::sim::truth::{MIN_BEAMS, TruthRevolution, simulate_with_truth};
-use sonarwall::source::sim::{EchoModel, Rng, Scene, SimProtocol, SonarSetup, WallSpec, Waypoint};
+use sonarwall::source::sim::{EchoModel, Rng, Scene, SonarSetup, WallSpec, Waypoint};
 
 /// Accuracy every wall must meet.
 pub const RHO_TOL_M: f64 = 0.10;
@@ -77,7 +78,7 @@ fn walls(kind: Kind) -> Vec<WallSpec> {
 /// held for one revolution, then turning at `yaw_dps` for `turn_revs` revolutions.
 pub fn scene(
     kind: Kind,
-    protocol: SimProtocol,
+    protocol: WireProtocol,
     step_deg: f64,
     yaw_dps: f64,
     turn_revs: f64,

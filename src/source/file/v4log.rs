@@ -1,6 +1,6 @@
 //! SeaNet Pro `.V4LOG` files.
 //!
-//! An 80-byte header ("SeaNetV4 Log InputStream V1" padded to 32 bytes ending 0x1A; u32 version,
+//! An 80-byte header ("SeaNetV4 Log File V1" padded to 32 bytes ending 0x1A; u32 version,
 //! regOffset, dataOffset, nScanLines, configOffset, extraOffset, indexOffset, checkOffset; f64
 //! open and close times as Delphi TDateTime), a REGEDIT4 settings text, then records
 //! `u16 record length (itself included), f64 time, packet bytes 7, 8, 10 … end−1`, then an index
@@ -15,7 +15,7 @@ use crate::protocol::tritech::{Packet, encode_packet, mt};
 use crate::source::Event;
 
 /// The magic at the start of the header.
-pub const MAGIC: &[u8] = b"SeaNetV4 Log InputStream";
+pub const MAGIC: &[u8] = b"SeaNetV4 Log File";
 /// Header length.
 pub const HEADER_LEN: u64 = 80;
 /// Days from the Delphi epoch (1899-12-30) to the Unix epoch.
@@ -90,7 +90,7 @@ impl V4LogReader {
             return Err(InputError::at_byte(
                 path,
                 0,
-                "expected \"SeaNetV4 Log InputStream\"",
+                "expected \"SeaNetV4 Log File\"",
             ));
         }
         let header = Header {

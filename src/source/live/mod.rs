@@ -9,7 +9,7 @@ pub mod sonar_control;
 
 pub use channel::{EventSender, event_channel};
 pub use serial::{SerialConfig, SerialHandle, SourceState, SourceStatus, spawn_serial};
-pub use sonar_control::{LiveProtocol, ScanConfig};
+pub use sonar_control::ScanConfig;
 
 /// Receive time now, Unix seconds.
 pub fn now_s() -> f64 {

@@ -10,9 +10,10 @@ use std::time::{Duration, Instant};
 
 use super::channel::EventSender;
 use super::now_s;
-use super::sonar_control::{LiveProtocol, Ping360Control, ScanConfig, TritechControl};
+use super::sonar_control::{Ping360Control, ScanConfig, TritechControl};
 use crate::protocol::DecodeStats;
 use crate::protocol::{ping, tritech};
+use crate::source::WireProtocol;
 use crate::source::file::ReadOptions;
 use crate::source::file::ping_stream::PingPings;
 use crate::source::file::tritech_raw::TritechPings;
@@ -35,6 +36,21 @@ pub enum SourceState {
     },
     /// Stopped by the operator.
     Stopped,
+}
+
+impl std::fmt::Display for SourceState {
+    /// The state as an operator reads it.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Connecting => write!(f, "connecting"),
+            Self::Streaming => write!(f, "streaming"),
+            Self::Stalled => write!(f, "stalled: the head is silent"),
+            Self::Reconnecting { attempt, wait_s } => {
+                write!(f, "reconnecting in {wait_s:.2} s (attempt {attempt})")
+            }
+            Self::Stopped => write!(f, "stopped"),
+        }
+    }
 }
 
 /// What a reader reports.
@@ -64,7 +80,7 @@ pub struct SerialConfig {
     /// Baud rate.
     pub baud: u32,
     /// Protocol.
-    pub protocol: LiveProtocol,
+    pub protocol: WireProtocol,
     /// Scan configuration to send (Tritech: mtHeadCommand; Ping360: always used for stepping).
     pub configure: Option<ScanConfig>,
     /// Decoding options.
@@ -119,12 +135,12 @@ enum Driver {
 impl Driver {
     fn new(cfg: &SerialConfig) -> Self {
         match cfg.protocol {
-            LiveProtocol::Tritech => Driver::Tritech {
+            WireProtocol::Tritech => Driver::Tritech {
                 framer: kept(tritech::Framer::new()),
                 control: TritechControl::new(cfg.configure),
                 conv: TritechPings::new(&cfg.options),
             },
-            LiveProtocol::Ping360 => Driver::Ping360 {
+            WireProtocol::Ping360 => Driver::Ping360 {
                 framer: kept_ping(ping::Framer::new()),
                 control: Ping360Control::new(cfg.configure.unwrap_or_default()),
                 conv: PingPings::new(&cfg.options),

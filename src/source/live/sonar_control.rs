@@ -7,15 +7,6 @@
 use crate::protocol::ping::{self, AutoSweep, AutoTransmit, Transducer};
 use crate::protocol::tritech::{self, HeadCommand, Packet, mt};
 
-/// The wire protocol of a live sonar.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum LiveProtocol {
-    /// Tritech SeaNet.
-    Tritech,
-    /// Ping360.
-    Ping360,
-}
-
 /// A scan configuration to apply (`--configure`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ScanConfig {

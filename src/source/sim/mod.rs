@@ -10,11 +10,9 @@ pub mod truth;
 pub mod wire;
 
 pub use echo::EchoModel;
-pub use scene::{
-    Hit, Pose, Rock, Scene, Segment, SimProtocol, SonarSetup, TruthWall, WallSpec, Waypoint,
-};
+pub use scene::{Hit, Pose, Rock, Scene, Segment, SonarSetup, TruthWall, WallSpec, Waypoint};
 
-use super::event::{DeviceMeta, Event, Heading, Ping};
+use super::event::{DeviceMeta, Event, Heading, Ping, WireProtocol};
 use crate::geom::wrap360;
 
 /// Small deterministic generator, so a simulation repeats exactly from its seed.
@@ -44,11 +42,11 @@ impl Rng {
 pub fn quantise(setup: &SonarSetup, speed_of_sound: f64) -> (f64, f64) {
     let want = setup.bin_length_m();
     match setup.protocol {
-        SimProtocol::Tritech => {
+        WireProtocol::Tritech => {
             let unit = 640e-9 * speed_of_sound / 2.0;
             ((want / unit).round().max(1.0) * unit, 360.0 / 6400.0)
         }
-        SimProtocol::Ping360 => {
+        WireProtocol::Ping360 => {
             let unit = 25e-9 * speed_of_sound / 2.0;
             ((want / unit).round().max(1.0) * unit, 0.9)
         }

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use super::truth::{TruthRevolution, simulate_with_truth};
 use super::wire::encode;
-use super::{EchoModel, Scene, SimProtocol};
+use super::{EchoModel, Scene};
 use crate::engine::params::TargetParams;
 use crate::source::Event;
 use crate::source::WireProtocol;
@@ -17,7 +17,7 @@ pub enum SimOutput {
     /// An MCAP recording (raw frames in the scene's protocol and headings).
     Mcap,
     /// A raw byte stream in this protocol, no headings.
-    Raw(SimProtocol),
+    Raw(WireProtocol),
 }
 
 /// What was written.
@@ -65,14 +65,10 @@ pub fn simulate_to_file(
         }
         SimOutput::Mcap => {
             let mut rec = Recorder::create(out)?;
-            let wp = match protocol {
-                SimProtocol::Tritech => WireProtocol::Tritech,
-                SimProtocol::Ping360 => WireProtocol::Ping360,
-            };
             for ev in &events {
                 match ev {
                     Event::Ping(p) => {
-                        rec.frame(wp, p.time_s, &encode(p, protocol))?;
+                        rec.frame(protocol, p.time_s, &encode(p, protocol))?;
                         pings += 1;
                     }
                     Event::Heading(h) => {

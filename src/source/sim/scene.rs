@@ -5,24 +5,14 @@ use serde::{Deserialize, Serialize};
 
 use crate::engine::line_fit::Line;
 use crate::geom::wrap360;
-
-/// Which wire protocol the simulated head speaks.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum SimProtocol {
-    /// Tritech SeaNet (mtHeadData).
-    #[default]
-    Tritech,
-    /// Blue Robotics Ping360 (device_data).
-    Ping360,
-}
+use crate::source::WireProtocol;
 
 /// The simulated sonar's settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SonarSetup {
     /// Protocol on the wire.
-    pub protocol: SimProtocol,
+    pub protocol: WireProtocol,
     /// Range (m).
     pub range_m: f64,
     /// Bins per ping.
@@ -42,7 +32,7 @@ pub struct SonarSetup {
 impl Default for SonarSetup {
     fn default() -> Self {
         Self {
-            protocol: SimProtocol::Tritech,
+            protocol: WireProtocol::Tritech,
             range_m: 10.0,
             bins: 500,
             step_deg: 1.8,

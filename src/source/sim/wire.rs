@@ -1,9 +1,10 @@
 //! The simulator on the wire: every ping is encoded in the scene's protocol and decoded back by
 //! the same decoder a real sonar's bytes go through, and the shipped scenes by name.
 
-use super::{EchoModel, Scene, SimProtocol, Simulator};
+use super::{EchoModel, Scene, Simulator};
 use crate::protocol::ping::DeviceData;
 use crate::protocol::tritech::HeadData;
+use crate::source::WireProtocol;
 use crate::source::file::ReadOptions;
 use crate::source::file::ping_stream::PingPings;
 use crate::source::file::tritech_raw::TritechPings;
@@ -34,17 +35,17 @@ pub fn load_scene(name_or_path: &str) -> Result<Scene, String> {
 }
 
 /// The wire bytes of a simulated ping in `protocol`.
-pub fn encode(p: &Ping, protocol: SimProtocol) -> Vec<u8> {
+pub fn encode(p: &Ping, protocol: WireProtocol) -> Vec<u8> {
     match protocol {
-        SimProtocol::Tritech => HeadData::from_ping(p, 1500.0).encode(),
-        SimProtocol::Ping360 => DeviceData::from_ping(p, 1500.0).encode(),
+        WireProtocol::Tritech => HeadData::from_ping(p, 1500.0).encode(),
+        WireProtocol::Ping360 => DeviceData::from_ping(p, 1500.0).encode(),
     }
 }
 
 /// Simulator events with every ping passed through its protocol's encoder and decoder.
 pub struct WireSimulator {
     sim: Simulator,
-    protocol: SimProtocol,
+    protocol: WireProtocol,
     tritech: TritechPings,
     ping: PingPings,
 }
@@ -65,13 +66,13 @@ impl WireSimulator {
     /// Decodes wire bytes of one simulated ping, stamping it with `time_s`.
     fn decode(&mut self, bytes: Vec<u8>, time_s: f64) -> Option<Event> {
         match self.protocol {
-            SimProtocol::Tritech => {
+            WireProtocol::Tritech => {
                 let mut f = crate::protocol::tritech::Framer::new();
                 f.push(&bytes);
                 let p = f.finish()?;
                 self.tritech.event(&p, Some(time_s))
             }
-            SimProtocol::Ping360 => {
+            WireProtocol::Ping360 => {
                 let mut f = crate::protocol::ping::Framer::new();
                 f.push(&bytes);
                 let fr = f.finish()?;

@@ -1,0 +1,238 @@
+//! One function per subcommand: check the options, call the library, report on stderr.
+
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use sonarwall::engine::Params;
+use sonarwall::report::{self, Every, dump};
+use sonarwall::runtime::LiveConfig;
+use sonarwall::source::WireProtocol;
+use sonarwall::source::file::{self, Format, ReadOptions};
+use sonarwall::source::live::heading::HeadingInput;
+use sonarwall::source::live::{ScanConfig, SerialConfig};
+use sonarwall::source::sim::{EchoModel, Scene, Simulator};
+use sonarwall::source::wire::{HeadGeometry, PingOptions};
+
+use super::Failure;
+use super::args::{HeadArgs, InputArgs, LiveArgs};
+
+fn output(e: io::Error) -> Failure {
+    Failure::Input(format!("output: {e}"))
+}
+
+fn read_options(a: &InputArgs) -> Result<(Option<Format>, ReadOptions), Failure> {
+    if !(a.sound_speed.is_finite() && (1000.0..=2000.0).contains(&a.sound_speed)) {
+        return Err(Failure::Usage(format!(
+            "--sound-speed {}: expected 1000–2000 m/s",
+            a.sound_speed
+        )));
+    }
+    if !(a.untimed_interval.is_finite() && a.untimed_interval > 0.0) {
+        return Err(Failure::Usage(
+            "--untimed-interval: expected a positive number of seconds".into(),
+        ));
+    }
+    let opts = ReadOptions {
+        tritech: PingOptions {
+            speed_of_sound: a.sound_speed,
+            nibbles: a.nibbles,
+            geometry: HeadGeometry {
+                offset_deg: a.mount_offset,
+                reversed: a.reversed,
+            },
+        },
+        untimed_interval_s: a.untimed_interval,
+    };
+    Ok((a.input_format, opts))
+}
+
+fn open(path: &Path, input: &InputArgs) -> Result<Box<dyn file::Recording>, Failure> {
+    let (format, opts) = read_options(input)?;
+    file::open(path, format, &opts).map_err(|e| Failure::Input(e.to_string()))
+}
+
+/// Parameters from a TOML file, or the defaults.
+pub fn load_params(path: Option<&Path>) -> Result<Params, Failure> {
+    let Some(path) = path else {
+        return Ok(Params::default());
+    };
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
+    Params::from_toml(&text).map_err(|e| Failure::Input(format!("{}: {e}", path.display())))
+}
+
+/// `extract`.
+pub fn extract(
+    file: Option<&Path>,
+    params: Option<&Path>,
+    every: Every,
+    input: &InputArgs,
+) -> Result<(), Failure> {
+    let params = load_params(params)?;
+    let stdout = io::stdout();
+    let mut out = BufWriter::new(stdout.lock());
+    match file {
+        None => {
+            let sim = Simulator::new(Scene::rectangular_pool(), EchoModel::default(), 1);
+            let s = report::extract_to(sim, params, every, &mut out).map_err(output)?;
+            eprintln!(
+                "pings {}, headings {}, lines {}",
+                s.pings, s.headings, s.lines
+            );
+        }
+        Some(path) => {
+            let mut rec = open(path, input)?;
+            let result = report::extract::extract_recording(rec.as_mut(), params, every, &mut out);
+            out.flush().map_err(output)?;
+            let s = result.map_err(|e| Failure::Input(e.to_string()))?;
+            eprintln!("{}; lines {}", dump::summary(&rec.stats()), s.lines);
+        }
+    }
+    out.flush().map_err(output)
+}
+
+/// `dump`.
+pub fn dump(path: &Path, input: &InputArgs) -> Result<(), Failure> {
+    let mut rec = open(path, input)?;
+    let stdout = io::stdout();
+    let mut out = BufWriter::new(stdout.lock());
+    let result = dump::dump_to(rec.as_mut(), &mut out);
+    out.flush().map_err(output)?;
+    let stats = result.map_err(|e| Failure::Input(e.to_string()))?;
+    eprintln!("{} ({})", dump::summary(&stats), rec.format().name());
+    Ok(())
+}
+
+/// `simulate`.
+pub fn simulate(
+    scene: &str,
+    seconds: Option<f64>,
+    out: &Path,
+    protocol: Option<WireProtocol>,
+    truth: Option<&Path>,
+    seed: u64,
+) -> Result<(), Failure> {
+    use sonarwall::source::sim::output::{SimOutput, simulate_to_file};
+    if let Some(s) = seconds
+        && !(s.is_finite() && s > 0.0 && s <= 86_400.0)
+    {
+        return Err(Failure::Usage(format!("--seconds {s}: expected 0–86400")));
+    }
+    let sc = sonarwall::source::sim::wire::load_scene(scene).map_err(Failure::Input)?;
+    let output = protocol.map_or(SimOutput::Mcap, SimOutput::Raw);
+    let s = simulate_to_file(sc, seconds, seed, output, out, truth)
+        .map_err(|e| Failure::Input(format!("{}: {e}", out.display())))?;
+    eprintln!(
+        "{}: {} pings, {} headings, {} revolutions of truth",
+        out.display(),
+        s.pings,
+        s.headings,
+        s.truth.len()
+    );
+    Ok(())
+}
+
+/// `record --from`: a recording copied into MCAP.
+pub fn record(from: &Path, out: &Path, input: &InputArgs) -> Result<(), Failure> {
+    let mut rec = open(from, input)?;
+    let stats = sonarwall::source::record::record_from(rec.as_mut(), out)
+        .map_err(|e| Failure::Input(e.to_string()))?;
+    eprintln!("{}: {}", out.display(), dump::summary(&stats));
+    Ok(())
+}
+
+/// `view`.
+pub fn view(
+    file: Option<PathBuf>,
+    simulate: Option<String>,
+    play: Option<f64>,
+    screenshot: Option<PathBuf>,
+    frames: u32,
+    all_overlays: bool,
+) -> Result<(), Failure> {
+    use sonarwall::ui::{AutoRun, StartSource};
+    let start = match (file, simulate) {
+        (Some(f), _) => StartSource::File(f),
+        (None, Some(s)) => StartSource::Simulator(s),
+        (None, None) => StartSource::Demo,
+    };
+    let auto = AutoRun {
+        screenshot,
+        frames,
+        play_speed: play,
+        all_overlays,
+    };
+    sonarwall::ui::run(start, auto).map_err(Failure::Input)
+}
+
+/// The serial source a head's options describe.
+fn serial_config(h: &HeadArgs) -> SerialConfig {
+    let configure = h.range.map(|r| ScanConfig {
+        range_m: r,
+        bins: h.bins,
+        gain: h.gain,
+        step_deg: h.step,
+        auto_transmit: h.auto_transmit,
+        ..ScanConfig::default()
+    });
+    // A Ping360 pings only when asked: it always gets a scan configuration.
+    let configure = match h.protocol {
+        WireProtocol::Ping360 => Some(configure.unwrap_or(ScanConfig {
+            gain: h.gain.min(2),
+            step_deg: h.step,
+            auto_transmit: h.auto_transmit,
+            ..ScanConfig::default()
+        })),
+        WireProtocol::Tritech => configure,
+    };
+    SerialConfig {
+        port: h.sonar.clone(),
+        baud: h.baud,
+        protocol: h.protocol,
+        configure,
+        options: ReadOptions::default(),
+    }
+}
+
+/// `live`: the console on the head, or with `--headless` JSON lines on stdout.
+pub fn live(a: LiveArgs) -> Result<(), Failure> {
+    let params = load_params(a.params.as_deref())?;
+    let heading = HeadingInput::parse(&a.head.heading).map_err(Failure::Usage)?;
+    let serial = serial_config(&a.head);
+    if !a.headless {
+        let start = sonarwall::ui::StartSource::Live(Box::new(serial), heading, a.record);
+        return sonarwall::ui::run(start, sonarwall::ui::AutoRun::default())
+            .map_err(Failure::Input);
+    }
+    let pipeline = sonarwall::runtime::live::start(LiveConfig {
+        serial,
+        heading,
+        params,
+        every: a.every,
+        controller: a.controller,
+        record: a.record,
+        forward: false,
+    })
+    .map_err(Failure::Input)?;
+    let stdout = io::stdout();
+    sonarwall::runtime::headless::run(
+        pipeline,
+        a.head.seconds,
+        &mut stdout.lock(),
+        &mut io::stderr(),
+    )
+    .map(|_| ())
+    .map_err(Failure::Input)
+}
+
+/// `record --sonar`: `live --headless --record`.
+pub fn record_live(head: HeadArgs, out: PathBuf) -> Result<(), Failure> {
+    live(LiveArgs {
+        head,
+        controller: None,
+        record: Some(out),
+        headless: true,
+        every: Every::Scan,
+        params: None,
+    })
+}

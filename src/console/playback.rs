@@ -1,0 +1,349 @@
+//! Playback of a timeline: the cursor (which ping is shown), the console's own engine over the
+//! pings up to it, the playback clock, the sweep image and the target history. A recording is
+//! only this; a live source adds a live follower (`live_follower.rs`) that appends to the
+//! timeline. Every ping shown goes through one update, [`Playback::shown`], whichever path took
+//! it in.
+
+use std::collections::VecDeque;
+
+use super::sweep_image::SweepImage;
+use crate::engine::wall_filter;
+use crate::engine::{Engine, Params, Snapshot};
+use crate::source::replay::Timeline;
+
+/// Longest target history kept for the strip chart.
+const HISTORY: usize = 4000;
+
+/// The A-scan of one ping: its profile, Algorithm 1's threshold along it and the wall bin.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AScan {
+    /// Running number of the ping.
+    pub ping: u64,
+    /// Global bearing (deg).
+    pub bearing_deg: f64,
+    /// Range of one bin (m).
+    pub bin_length_m: f64,
+    /// Intensities.
+    pub intensities: Vec<u8>,
+    /// Threshold in force at each bin.
+    pub threshold: Vec<u16>,
+    /// The wall bin, if any.
+    pub wall_bin: Option<usize>,
+}
+
+/// One target over time: (time since start s, ρ* m, α* relative deg).
+pub type TargetSample = (f64, f64, f64);
+
+/// Narrowest wedge a ping paints (deg).
+const MIN_PAINT_DEG: f64 = 0.05;
+
+/// The numbers one extraction adds to the console.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Extracted {
+    /// Engine time for it (µs).
+    pub engine_us: f64,
+    /// The target, as a history sample.
+    pub target: Option<TargetSample>,
+}
+
+impl Extracted {
+    fn of(s: &Snapshot, t0: f64) -> Self {
+        Self {
+            engine_us: s.timings.total.as_secs_f64() * 1e6,
+            target: s
+                .target
+                .map(|t| (s.time_s - t0, t.rho_m, t.alpha_robot_deg)),
+        }
+    }
+}
+
+/// A timeline with a cursor and the engine state at it.
+pub struct Playback {
+    pub(super) timeline: Timeline,
+    pub(super) engine: Engine,
+    index: Option<usize>,
+    clock: f64,
+    pub(super) image: SweepImage,
+    history: VecDeque<TargetSample>,
+    engine_us: f64,
+    t0: f64,
+}
+
+impl Playback {
+    /// Playback of `timeline` with a fresh engine, before its first ping.
+    pub fn new(
+        timeline: Timeline,
+        params: Params,
+        image_range_m: Option<f64>,
+    ) -> Result<Self, String> {
+        let engine = Engine::new(params).map_err(|e| e.to_string())?;
+        let range = image_range_m.unwrap_or_else(|| {
+            timeline
+                .pings
+                .iter()
+                .map(|p| p.bin_length_m * p.intensities.len() as f64)
+                .fold(1.0, f64::max)
+        });
+        let t0 = timeline.pings.first().map(|p| p.time_s).unwrap_or(0.0);
+        Ok(Self {
+            timeline,
+            engine,
+            index: None,
+            clock: t0,
+            image: SweepImage::new(768, range),
+            history: VecDeque::new(),
+            engine_us: 0.0,
+            t0,
+        })
+    }
+
+    /// Number of pings.
+    pub fn len(&self) -> usize {
+        self.timeline.len()
+    }
+
+    /// True without pings.
+    pub fn is_empty(&self) -> bool {
+        self.timeline.is_empty()
+    }
+
+    /// Index of the ping shown.
+    pub fn index(&self) -> Option<usize> {
+        self.index
+    }
+
+    /// Time of ping `i` since the first ping (s).
+    pub fn time_of(&self, i: usize) -> f64 {
+        self.timeline
+            .pings
+            .get(i)
+            .map(|p| p.time_s - self.t0)
+            .unwrap_or(0.0)
+    }
+
+    /// The console engine's extraction at the cursor.
+    pub fn snapshot(&self) -> &Snapshot {
+        self.engine.snapshot()
+    }
+
+    /// Target history for the strip chart.
+    pub fn history(&self) -> &VecDeque<TargetSample> {
+        &self.history
+    }
+
+    /// Engine time per ping, smoothed (µs).
+    pub fn engine_us(&self) -> f64 {
+        self.engine_us
+    }
+
+    /// Appends one event of a growing (live) timeline; returns the new ping's index.
+    pub fn append(&mut self, ev: crate::source::Event) -> Option<usize> {
+        let i = self.timeline.push(ev);
+        if self.t0 == 0.0
+            && let Some(p) = self.timeline.pings.first()
+        {
+            self.t0 = p.time_s;
+        }
+        i
+    }
+
+    /// Plays the timeline on by `dt_s` of recording time; returns the pings taken in.
+    pub fn play(&mut self, dt_s: f64) -> usize {
+        if self.is_empty() {
+            return 0;
+        }
+        self.clock += dt_s;
+        let mut n = 0;
+        while let Some(next) = self.next_index() {
+            let t = self.timeline.pings[next].time_s;
+            if t > self.clock {
+                // A long gap in the recording is skipped rather than waited out.
+                if t - self.clock > 2.0 {
+                    self.clock = t;
+                }
+                break;
+            }
+            self.advance();
+            n += 1;
+            if n >= 5000 {
+                self.clock = t;
+                break;
+            }
+        }
+        n
+    }
+
+    fn next_index(&self) -> Option<usize> {
+        Some(self.index.map_or(0, |i| i + 1)).filter(|&i| i < self.len())
+    }
+
+    /// True at the last ping.
+    pub fn at_end(&self) -> bool {
+        self.index.is_some() && self.index == self.len().checked_sub(1)
+    }
+
+    /// Takes the next ping into the console's engine and shows it.
+    pub fn advance(&mut self) {
+        let Some(i) = self.next_index() else {
+            return;
+        };
+        let p = self.timeline.ping_in(i);
+        let extracted = self.engine.push(&p).ok().map(|s| Extracted::of(s, self.t0));
+        self.shown(i, extracted);
+    }
+
+    /// What an extraction adds to the picture: for a ping the console's engine took in, or the
+    /// newest ping a live engine thread extracted.
+    pub fn extracted(&self, s: &Snapshot) -> Extracted {
+        Extracted::of(s, self.t0)
+    }
+
+    /// The one per-ping update, whichever engine extracted the ping: engine time and target
+    /// history (when an extraction comes with it), the ping painted into the sweep, the cursor
+    /// and clock moved.
+    pub fn shown(&mut self, i: usize, extracted: Option<Extracted>) {
+        if let Some(x) = extracted {
+            self.engine_us = if self.engine_us == 0.0 {
+                x.engine_us
+            } else {
+                0.95 * self.engine_us + 0.05 * x.engine_us
+            };
+            if let Some(t) = x.target {
+                self.history.push_back(t);
+                while self.history.len() > HISTORY {
+                    self.history.pop_front();
+                }
+            }
+        }
+        let p = self.timeline.ping_in(i);
+        let bearing = self.engine.bearing_of(&p);
+        // Each ping paints at least one step wide (and never a hairline), so the sweep has no gaps.
+        let step = self.engine.snapshot().step_deg.max(MIN_PAINT_DEG);
+        let width = p.step_deg.unwrap_or(step).max(step);
+        self.image
+            .paint(bearing, width, p.bin_length_m, p.intensities);
+        self.index = Some(i);
+        self.clock = self.clock.max(p.time_s);
+    }
+
+    /// Puts the engine in the state continuous play reaches at ping `i` and shows it.
+    pub fn seek(&mut self, i: usize) {
+        if self.is_empty() {
+            return;
+        }
+        let i = i.min(self.len() - 1);
+        self.timeline.seek(&mut self.engine, i);
+        self.index = Some(i);
+        self.clock = self.timeline.pings[i].time_s;
+        let t = self.time_of(i);
+        while self.history.back().is_some_and(|h| h.0 > t) {
+            self.history.pop_back();
+        }
+        self.repaint_image();
+    }
+
+    /// New engine parameters: the scan at the cursor is re-extracted at once.
+    pub fn set_params(&mut self, p: Params) {
+        let geometry = p.buffer.mount_offset_deg != self.engine.params().buffer.mount_offset_deg;
+        if self.engine.set_params(p).is_ok() && geometry {
+            self.repaint_image();
+        }
+    }
+
+    /// Repaints the whole sweep from the engine's buffered pings.
+    fn repaint_image(&mut self) {
+        let range = self.image.range_m;
+        self.image.clear(range);
+        let buf = self.engine.buffer();
+        let width = self.engine.snapshot().step_deg;
+        for s in buf.in_time_order() {
+            self.image
+                .paint(s.bearing_deg, width, s.bin_length_m, &s.intensities);
+        }
+    }
+
+    /// Pings per second and revolution time (s) of the recording around the cursor.
+    pub fn rates(&self) -> (f64, f64) {
+        let Some(i) = self.index else {
+            return (0.0, 0.0);
+        };
+        let j = i.saturating_sub(50);
+        let dt = self.time_of(i) - self.time_of(j);
+        let pps = if dt > 0.0 { (i - j) as f64 / dt } else { 0.0 };
+        let r = self.timeline.revolution_of(i);
+        let rev = match (
+            self.timeline.revolutions.get(r),
+            self.timeline.revolutions.get(r.wrapping_sub(1)),
+        ) {
+            (Some(&a), Some(&b)) if r > 0 => self.time_of(a) - self.time_of(b),
+            _ => 0.0,
+        };
+        (pps, rev)
+    }
+
+    /// Index of the revolution the cursor is in, and how many there are.
+    pub fn revolution(&self) -> (usize, usize) {
+        (
+            self.index
+                .map(|i| self.timeline.revolution_of(i))
+                .unwrap_or(0),
+            self.timeline.revolutions.len(),
+        )
+    }
+
+    /// The first ping of the revolution `n` revolutions from the cursor's.
+    pub fn revolution_start(&self, n: i64) -> usize {
+        let revs = &self.timeline.revolutions;
+        let r = self
+            .index
+            .map(|i| self.timeline.revolution_of(i))
+            .unwrap_or(0) as i64;
+        let target = (r + n).clamp(0, revs.len() as i64 - 1) as usize;
+        revs.get(target).copied().unwrap_or(0)
+    }
+
+    /// The A-scan of the buffered ping nearest a global bearing.
+    pub fn a_scan(&self, bearing_deg: f64) -> Option<AScan> {
+        let buf = self.engine.buffer();
+        let k = buf.nearest(bearing_deg)?;
+        let s = buf.get(k)?;
+        Some(self.trace(s.ping, s.bearing_deg, s.bin_length_m, &s.intensities))
+    }
+
+    /// The A-scan of the newest ping at a global bearing, searched in the timeline (while a live
+    /// engine thread, not the console's engine, holds the scan).
+    pub fn a_scan_newest(&self, bearing_deg: f64) -> Option<AScan> {
+        let last = self.len().checked_sub(1)?;
+        // The newest ping within half a step of that global bearing.
+        let half = 0.5 * self.engine.step_deg();
+        let i = (last.saturating_sub(20_000)..=last).rev().find(|&i| {
+            let b = self.engine.bearing_of(&self.timeline.ping_in(i));
+            crate::geom::bearing_diff(b, bearing_deg) <= half
+        })?;
+        let p = self.timeline.ping_in(i);
+        Some(self.trace(
+            i as u64,
+            self.engine.bearing_of(&p),
+            p.bin_length_m,
+            p.intensities,
+        ))
+    }
+
+    fn trace(&self, ping: u64, bearing_deg: f64, bin_length_m: f64, intensities: &[u8]) -> AScan {
+        let mut threshold = Vec::new();
+        let hit = wall_filter::detect_with_trace(
+            intensities,
+            bin_length_m,
+            &self.engine.params().filter,
+            &mut threshold,
+        );
+        AScan {
+            ping,
+            bearing_deg,
+            bin_length_m,
+            intensities: intensities.to_vec(),
+            threshold,
+            wall_bin: hit.map(|h| h.bin),
+        }
+    }
+}

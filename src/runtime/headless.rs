@@ -1,0 +1,62 @@
+//! `live --headless`: a running [`LivePipeline`] printed as JSON lines on stdout, its source's
+//! state changes as plain sentences on stderr, until the output closes or the time is up.
+
+use std::io::Write;
+use std::time::{Duration, Instant};
+
+use super::live::LivePipeline;
+use crate::source::live::SourceStatus;
+
+/// Runs until `seconds` have passed (if given) or `out` closes; returns the source's final
+/// counters after the engine thread has flushed its last line and recording.
+pub fn run(
+    p: LivePipeline,
+    seconds: Option<f64>,
+    out: &mut impl Write,
+    log: &mut impl Write,
+) -> Result<SourceStatus, String> {
+    let start = Instant::now();
+    let mut last_state = None;
+    loop {
+        if let Ok(line) = p.lines.recv_timeout(Duration::from_millis(100))
+            && writeln!(out, "{}", line.to_json())
+                .and_then(|_| out.flush())
+                .is_err()
+        {
+            break;
+        }
+        let st = p.serial.status();
+        if last_state != Some(st.state) {
+            let why = st
+                .last_error
+                .as_deref()
+                .map(|e| format!(" ({e})"))
+                .unwrap_or_default();
+            let _ = writeln!(log, "sonarwall: {}{why}", st.state);
+            last_state = Some(st.state);
+        }
+        if seconds.is_some_and(|s| start.elapsed().as_secs_f64() >= s) {
+            break;
+        }
+    }
+    let LivePipeline {
+        serial,
+        heading,
+        engine,
+        lines,
+        ..
+    } = p;
+    let st = serial.status();
+    serial.stop();
+    drop(heading);
+    engine.stop()?;
+    while let Ok(line) = lines.try_recv() {
+        let _ = writeln!(out, "{}", line.to_json());
+    }
+    let _ = writeln!(
+        log,
+        "pings {}, bytes {}, skipped {}, checksum errors {}, connections {}",
+        st.pings, st.bytes, st.decode.bytes_skipped, st.decode.checksum_errors, st.connections
+    );
+    Ok(st)
+}
