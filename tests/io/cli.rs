@@ -1,6 +1,6 @@
 //! The command-line contract: outputs, exit codes and error messages naming file and place.
 
-mod common;
+use crate::common;
 
 use std::process::Command;
 

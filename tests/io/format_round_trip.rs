@@ -1,7 +1,7 @@
 //! The same pings written as raw Tritech, V4LOG, raw Ping360, Ping Viewer and Girona text read
 //! back into identical `dump` rows; every encoder round-trips through its decoder.
 
-mod common;
+use crate::common;
 
 use common::{read_all, temp_dir};
 use sonarwall::report::dump;

@@ -1,7 +1,7 @@
 //! Fuzzing by property: arbitrary bytes in arbitrary chunks never make a decoder or reader
 //! panic, whatever they return is valid, and valid frames mixed with garbage all come through.
 
-mod common;
+use crate::common;
 
 use proptest::prelude::*;
 use sonarwall::protocol::nmea::{self, LineDecoder};

@@ -2,7 +2,7 @@
 //! with dropped pings and heading noise, in three scenes written here. Every wall within
 //! 0.10 m and 2°, no false or duplicate wall, the right target.
 
-mod common;
+use crate::common;
 
 use common::sweep::{self, Disturb, KINDS, Kind};
 use sonarwall::engine::Params;

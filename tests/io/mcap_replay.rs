@@ -1,7 +1,7 @@
 //! MCAP recording and replay: bit-for-bit pings, `extract` equal to the source's, crash safety
 //! at any cut, and seeks that equal continuous play.
 
-mod common;
+use crate::common;
 
 use common::{read_all, temp_dir};
 use sonarwall::engine::{Engine, Params};

@@ -1,7 +1,7 @@
 //! Every recording in ../shared/data decodes with the counts and field values its README states
 //! and with values checked by hand (independently, from the raw bytes).
 
-mod common;
+use crate::common;
 
 use common::{read_all, shared_data, signed};
 use sonarwall::protocol::tritech::{Framer, HeadData};

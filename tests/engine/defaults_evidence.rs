@@ -8,7 +8,7 @@
 //! (`tests/synthetic_room.rs`), the span minimum on the shipped tunnel's rocks
 //! (`tests/scenes.rs::min_span_keeps_rocks_out`).
 
-mod common;
+use crate::common;
 
 use common::sweep::{self, Disturb, KINDS};
 use sonarwall::engine::Params;

@@ -2,7 +2,7 @@
 //! extracted from that file: every wall that at least 12 beams of a revolution hit is found
 //! within 0.10 m and 2°, and the target is the right one.
 
-mod common;
+use crate::common;
 
 use sonarwall::engine::Params;
 use sonarwall::geom::bearing_diff;

@@ -1,7 +1,7 @@
 //! A Girona-format dataset written by the test (known walls, the vehicle yawing during the scan)
 //! read back and extracted: every wall within 0.15 m and 3°.
 
-mod common;
+use crate::common;
 
 use common::temp_dir;
 use sonarwall::geom::bearing_diff;

@@ -1,0 +1,13 @@
+//! Engine and scene tests in one binary (one link of the crate and its GUI dependencies):
+//! accuracy sweeps, defaults' evidence, determinism, properties, shipped scenes.
+
+#[path = "../common/mod.rs"]
+mod common;
+
+mod defaults_evidence;
+mod engine_determinism;
+mod girona_scene;
+mod proptest_engine;
+mod scan_geometry;
+mod scenes;
+mod synthetic_room;

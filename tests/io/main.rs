@@ -1,0 +1,11 @@
+//! Input and output tests in one binary: the command line, decoders under fuzzing, format round
+//! trips, MCAP recording and replay, and the real recordings in ../shared/data.
+
+#[path = "../common/mod.rs"]
+mod common;
+
+mod cli;
+mod decoder_fuzz;
+mod format_round_trip;
+mod mcap_replay;
+mod real_data;
