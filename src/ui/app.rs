@@ -2,19 +2,18 @@
 //! screenshots. It renders the [`Session`] and sends it commands; it never parses bytes or
 //! fits lines.
 
-use std::collections::VecDeque;
 use std::path::PathBuf;
-use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use egui::{Key, Panel, Ui};
 
+use super::frame_history::FrameHistory;
+use super::screenshots::Screenshots;
 use super::settings::Settings;
-use super::status::FrameStats;
+use super::source_bar::SourceBar;
 use super::sweep::SweepState;
-use super::{inspector, palette, status, sweep, timeline, tuning};
+use super::{display_bar, inspector, status, sweep, timeline, tuning};
 use crate::console::{Command, Session};
-use crate::source::sim::wire::SCENES;
 
 /// What to open at start.
 #[derive(Debug, Clone)]
@@ -56,58 +55,37 @@ pub struct ConsoleApp {
     pub error: Option<String>,
     /// Sweep view state.
     pub sweep: SweepState,
-    path_field: String,
-    scene: String,
-    frame_ms: VecDeque<f32>,
-    /// Frame build times while playing (the figure the README reports).
-    play_frame_ms: VecDeque<f32>,
+    source_bar: SourceBar,
+    params_file: tuning::ParamsFile,
+    screenshots: Screenshots,
+    frames: FrameHistory,
     last_frame: Option<Instant>,
     last_ping_wall: Option<Instant>,
     last_index: Option<usize>,
     auto: AutoRun,
-    frames: u32,
-    shot: Arc<Mutex<Option<Arc<egui::ColorImage>>>>,
-    shot_requested: bool,
-    /// Where the last screenshot went (status message).
-    pub shot_message: Option<String>,
-    ports: Option<(Instant, Vec<String>)>,
-    params_file: tuning::ParamsFile,
-    serial_port: String,
-    serial_protocol: crate::source::WireProtocol,
-    serial_baud: u32,
-    /// Record live sessions opened from the UI to this MCAP file (empty: do not record).
-    record_path: String,
+    frame_count: u32,
 }
 
 impl ConsoleApp {
     /// A console with `settings`, opening `start`.
     pub fn new(settings: Settings, start: StartSource, auto: AutoRun) -> Self {
         let mut app = Self {
-            path_field: settings.last_path.clone(),
+            source_bar: SourceBar::new(&settings.last_path),
             settings,
             session: None,
             error: None,
             sweep: SweepState::default(),
-            scene: "cistern".into(),
-            frame_ms: VecDeque::new(),
-            play_frame_ms: VecDeque::new(),
-            last_frame: None,
-            last_ping_wall: None,
-            last_index: None,
-            auto,
-            frames: 0,
-            shot: Arc::new(Mutex::new(None)),
-            shot_requested: false,
-            shot_message: None,
-            ports: None,
             params_file: tuning::ParamsFile {
                 path: "params.toml".into(),
                 message: None,
             },
-            serial_port: String::new(),
-            serial_protocol: crate::source::WireProtocol::Tritech,
-            serial_baud: 115_200,
-            record_path: String::new(),
+            screenshots: Screenshots::default(),
+            frames: FrameHistory::default(),
+            last_frame: None,
+            last_ping_wall: None,
+            last_index: None,
+            auto,
+            frame_count: 0,
         };
         if app.auto.all_overlays {
             let o = &mut app.settings.overlays;
@@ -120,6 +98,11 @@ impl ConsoleApp {
             s.command(Command::Play);
         }
         app
+    }
+
+    /// Where the last screenshot went (status message).
+    pub fn shot_message(&self) -> Option<&str> {
+        self.screenshots.message.as_deref()
     }
 
     /// Opens a source, replacing the current one.
@@ -157,30 +140,10 @@ impl ConsoleApp {
         }
     }
 
-    fn frame_stats(&self) -> FrameStats {
-        let mut v: Vec<f32> = self.frame_ms.iter().copied().collect();
-        v.sort_by(f32::total_cmp);
-        let p95 = v
-            .get(((v.len() as f32 - 1.0) * 0.95).round() as usize)
-            .copied()
-            .unwrap_or(0.0);
-        FrameStats {
-            last_ms: self.frame_ms.back().copied().unwrap_or(0.0),
-            p95_ms: p95,
-        }
-    }
-
     /// The 95th-percentile frame build time over recent frames during playback (ms), and how
     /// many frames that covers.
     pub fn playing_frame_p95_ms(&self) -> (f32, usize) {
-        let mut v: Vec<f32> = self.play_frame_ms.iter().copied().collect();
-        v.sort_by(f32::total_cmp);
-        (
-            v.get(((v.len() as f32 - 1.0) * 0.95).round() as usize)
-                .copied()
-                .unwrap_or(0.0),
-            v.len(),
-        )
+        self.frames.playing_p95_ms()
     }
 
     fn keyboard(&mut self, ui: &Ui) {
@@ -220,165 +183,18 @@ impl ConsoleApp {
     }
 
     fn top_bar(&mut self, ui: &mut Ui) {
-        ui.horizontal(|ui| {
-            ui.strong("sonarwall");
-            ui.separator();
-            ui.label("file");
-            ui.add(
-                egui::TextEdit::singleline(&mut self.path_field)
-                    .desired_width(190.0)
-                    .hint_text("path to a recording"),
-            );
-            if ui.button("Open").clicked() {
-                let p = PathBuf::from(self.path_field.trim());
-                self.open(StartSource::File(p));
-            }
-            if ui.button("Demo").clicked() {
-                self.open(StartSource::Demo);
-            }
-            egui::ComboBox::from_label("scene")
-                .selected_text(&self.scene)
-                .show_ui(ui, |ui| {
-                    for (n, _) in SCENES {
-                        ui.selectable_value(&mut self.scene, n.to_string(), n);
-                    }
-                });
-            if ui
-                .button("Simulate")
-                .on_hover_text("run the simulator on the chosen scene")
-                .clicked()
-            {
-                let s = self.scene.clone();
-                self.open(StartSource::Simulator(s));
-            }
-            ui.separator();
-            // Enumerating ports touches sysfs: refresh every few seconds, not every frame.
-            if self
-                .ports
-                .as_ref()
-                .is_none_or(|(t, _)| t.elapsed().as_secs_f64() > 3.0)
-            {
-                let names = serialport::available_ports()
-                    .map(|v| v.into_iter().map(|p| p.port_name).collect())
-                    .unwrap_or_default();
-                self.ports = Some((Instant::now(), names));
-            }
-            let names: Vec<String> = self.ports.as_ref().map(|p| p.1.clone()).unwrap_or_default();
-            if self.serial_port.is_empty()
-                && let Some(first) = names.first()
-            {
-                self.serial_port = first.clone();
-            }
-            ui.separator();
-            egui::ComboBox::from_label("port")
-                .selected_text(&self.serial_port)
-                .show_ui(ui, |ui| {
-                    for n in &names {
-                        ui.selectable_value(&mut self.serial_port, n.clone(), n);
-                    }
-                });
-            use crate::source::WireProtocol;
-            egui::ComboBox::from_label("protocol")
-                .selected_text(format!("{:?}", self.serial_protocol))
-                .show_ui(ui, |ui| {
-                    ui.selectable_value(
-                        &mut self.serial_protocol,
-                        WireProtocol::Tritech,
-                        "Tritech",
-                    );
-                    ui.selectable_value(
-                        &mut self.serial_protocol,
-                        WireProtocol::Ping360,
-                        "Ping360",
-                    );
-                });
-            egui::ComboBox::from_label("baud")
-                .selected_text(self.serial_baud.to_string())
-                .show_ui(ui, |ui| {
-                    for b in [9600u32, 38_400, 57_600, 115_200, 230_400, 460_800] {
-                        ui.selectable_value(&mut self.serial_baud, b, b.to_string());
-                    }
-                });
-            let l = ui.label("record");
-            ui.add(
-                egui::TextEdit::singleline(&mut self.record_path)
-                    .desired_width(90.0)
-                    .hint_text("dive.mcap"),
-            )
-            .labelled_by(l.id)
-            .on_hover_text("record the live session to this MCAP file (empty: no recording)");
-            if ui
-                .add_enabled(!self.serial_port.is_empty(), egui::Button::new("Connect"))
-                .on_hover_text("open the port as a live source")
-                .clicked()
-            {
-                let configure = (self.serial_protocol == WireProtocol::Ping360)
-                    .then(crate::source::live::ScanConfig::default);
-                let cfg = crate::source::live::SerialConfig {
-                    port: self.serial_port.clone(),
-                    baud: self.serial_baud,
-                    protocol: self.serial_protocol,
-                    configure,
-                    options: Default::default(),
-                };
-                let record = (!self.record_path.trim().is_empty())
-                    .then(|| PathBuf::from(self.record_path.trim()));
-                self.open(StartSource::Live(
-                    Box::new(cfg),
-                    crate::source::live::heading::HeadingInput::None,
-                    record,
-                ));
-            }
-        });
-        ui.horizontal(|ui| {
-            ui.label("display:");
-            egui::ComboBox::from_label("palette")
-                .selected_text(self.settings.palette.name())
-                .show_ui(ui, |ui| {
-                    for p in palette::Palette::ALL {
-                        ui.selectable_value(&mut self.settings.palette, p, p.name());
-                    }
-                });
-            ui.add(
-                egui::Slider::new(&mut self.settings.gain, 0.2..=5.0)
-                    .logarithmic(true)
-                    .text("gain"),
-            );
-            ui.add(egui::Slider::new(&mut self.settings.contrast, 0.3..=3.0).text("contrast"));
-            ui.checkbox(&mut self.settings.north_up, "north up");
-            if ui.button("Screenshot").clicked() {
-                self.shot_requested = true;
-                ui.ctx().request_screenshot({
-                    let slot = self.shot.clone();
-                    move |img| {
-                        if let Ok(mut s) = slot.lock() {
-                            *s = Some(img);
-                        }
-                    }
-                });
-            }
-        });
-        ui.horizontal(|ui| {
-            let o = &mut self.settings.overlays;
-            ui.label("overlays:");
-            ui.checkbox(&mut o.points, "wall points");
-            ui.checkbox(&mut o.fits, "window fits");
-            ui.checkbox(&mut o.rejected, "rejected fits");
-            ui.checkbox(&mut o.walls, "walls");
-            ui.checkbox(&mut o.target, "target");
-            ui.checkbox(&mut o.grid, "rings");
-            ui.separator();
-            ui.checkbox(&mut self.settings.show_tuning, "tuning");
-            ui.checkbox(&mut self.settings.show_inspector, "inspector");
-            if let Some(e) = &self.error {
-                ui.separator();
-                ui.colored_label(egui::Color32::from_rgb(255, 110, 110), e);
-            }
-            if let Some(m) = &self.shot_message {
-                ui.separator();
-                ui.label(m);
-            }
-        });
+        if let Some(start) = self.source_bar.ui(ui) {
+            self.open(start);
+        }
+        let shot = display_bar::ui(
+            ui,
+            &mut self.settings,
+            self.error.as_deref(),
+            self.screenshots.message.as_deref(),
+        );
+        if shot {
+            self.screenshots.request(ui.ctx());
+        }
     }
 
     /// Builds one frame (eframe calls this through [`eframe::App::ui`]), with playback advanced
@@ -409,7 +225,7 @@ impl ConsoleApp {
             }
         }
         Panel::top("top").show(ui, |ui| self.top_bar(ui));
-        let frames = self.frame_stats();
+        let frames = self.frames.stats();
         let age = self
             .session
             .as_ref()
@@ -464,58 +280,27 @@ impl ConsoleApp {
             }
         });
         self.save_screenshot();
-        self.frames += 1;
-        if self.auto.screenshot.is_some() && self.frames == self.auto.frames.max(3) {
-            ui.ctx().request_screenshot({
-                let slot = self.shot.clone();
-                move |img| {
-                    if let Ok(mut s) = slot.lock() {
-                        *s = Some(img);
-                    }
-                }
-            });
-            self.shot_requested = true;
-        }
+        self.frame_count += 1;
         if self.auto.screenshot.is_some() {
+            if self.frame_count == self.auto.frames.max(3) {
+                self.screenshots.request(ui.ctx());
+            }
             ui.ctx().request_repaint();
         }
         let ms = start.elapsed().as_secs_f32() * 1000.0;
-        self.frame_ms.push_back(ms);
-        while self.frame_ms.len() > 300 {
-            self.frame_ms.pop_front();
-        }
-        if self.session.as_ref().is_some_and(|s| s.playing) {
-            self.play_frame_ms.push_back(ms);
-            while self.play_frame_ms.len() > 2000 {
-                self.play_frame_ms.pop_front();
-            }
-        }
+        let playing = self.session.as_ref().is_some_and(|s| s.playing);
+        self.frames.push(ms, playing);
     }
 
     fn save_screenshot(&mut self) {
-        let img = self.shot.lock().ok().and_then(|mut s| s.take());
-        let Some(img) = img else { return };
-        self.shot_requested = false;
-        let path = match &self.auto.screenshot {
-            Some(p) => p.clone(),
-            None => {
-                let secs = std::time::SystemTime::now()
-                    .duration_since(std::time::UNIX_EPOCH)
-                    .map(|d| d.as_secs())
-                    .unwrap_or(0);
-                PathBuf::from(&self.settings.screenshot_dir).join(format!("sonarwall-{secs}.png"))
-            }
-        };
-        let (p95, n) = self.playing_frame_p95_ms();
-        self.shot_message = Some(match super::save_png(&path, &img) {
-            Ok(()) => format!(
-                "screenshot saved: {} (frame build p95 {p95:.2} ms over {n} frames of playback)",
-                path.display()
-            ),
-            Err(e) => format!("screenshot failed: {}: {e}", path.display()),
-        });
-        if self.auto.screenshot.is_some() {
-            println!("{}", self.shot_message.as_deref().unwrap_or(""));
+        let (p95, n) = self.frames.playing_p95_ms();
+        let note = format!("frame build p95 {p95:.2} ms over {n} frames of playback");
+        let auto = self.auto.screenshot.clone();
+        if self
+            .screenshots
+            .save_arrived(auto.as_deref(), &self.settings.screenshot_dir, &note)
+        {
+            println!("{}", self.screenshots.message.as_deref().unwrap_or(""));
             std::process::exit(0);
         }
     }

@@ -1,9 +1,13 @@
 //! The operator console (egui/eframe): it renders the console state and sends commands.
 
 pub mod app;
+pub mod display_bar;
+pub mod frame_history;
 pub mod inspector;
 pub mod palette;
+pub mod screenshots;
 pub mod settings;
+pub mod source_bar;
 pub mod status;
 pub mod sweep;
 pub mod timeline;

@@ -380,8 +380,26 @@ fn sleep_unless_stopped(stop: &AtomicBool, secs: f64) {
     }
 }
 
-/// Serial ports present, with USB vendor/product where the system knows them.
-pub fn list_ports() -> Vec<String> {
+/// A serial port the system reports, with its USB identity when it has one.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PortInfo {
+    /// Device path, e.g. /dev/ttyUSB0.
+    pub name: String,
+    /// `USB vendor:product product-name`, for USB adapters.
+    pub usb: Option<String>,
+}
+
+impl std::fmt::Display for PortInfo {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match &self.usb {
+            Some(u) => write!(f, "{}\t{u}", self.name),
+            None => write!(f, "{}", self.name),
+        }
+    }
+}
+
+/// The serial ports present, with USB vendor and product from sysfs where known.
+pub fn ports() -> Vec<PortInfo> {
     let mut out = Vec::new();
     for p in serialport::available_ports().unwrap_or_default() {
         let name = p.port_name;
@@ -396,13 +414,19 @@ pub fn list_ports() -> Vec<String> {
             }
             None
         };
-        match (read("idVendor"), read("idProduct")) {
+        let usb = match (read("idVendor"), read("idProduct")) {
             (Some(v), Some(pr)) => {
                 let product = read("product").unwrap_or_default();
-                out.push(format!("{name}\tUSB {v}:{pr} {product}"));
+                Some(format!("USB {v}:{pr} {product}"))
             }
-            _ => out.push(name),
-        }
+            _ => None,
+        };
+        out.push(PortInfo { name, usb });
     }
     out
+}
+
+/// The serial ports as `sonarwall ports` prints them, one per line.
+pub fn list_ports() -> Vec<String> {
+    ports().iter().map(PortInfo::to_string).collect()
 }

@@ -1,0 +1,58 @@
+//! The display rows of the top bar: palette, gain, contrast, orientation, overlays and which
+//! side panels are open, all kept in the settings; plus the screenshot button.
+
+use egui::Ui;
+
+use super::palette;
+use super::settings::Settings;
+
+/// Draws the display and overlay rows, with the last error and message; returns true when a
+/// screenshot was asked for.
+pub fn ui(
+    ui: &mut Ui,
+    settings: &mut Settings,
+    error: Option<&str>,
+    message: Option<&str>,
+) -> bool {
+    let mut shot = false;
+    ui.horizontal_wrapped(|ui| {
+        ui.label("display:");
+        egui::ComboBox::from_label("palette")
+            .selected_text(settings.palette.name())
+            .show_ui(ui, |ui| {
+                for p in palette::Palette::ALL {
+                    ui.selectable_value(&mut settings.palette, p, p.name());
+                }
+            });
+        ui.add(
+            egui::Slider::new(&mut settings.gain, 0.2..=5.0)
+                .logarithmic(true)
+                .text("gain"),
+        );
+        ui.add(egui::Slider::new(&mut settings.contrast, 0.3..=3.0).text("contrast"));
+        ui.checkbox(&mut settings.north_up, "north up");
+        shot = ui.button("Screenshot").clicked();
+    });
+    ui.horizontal_wrapped(|ui| {
+        let o = &mut settings.overlays;
+        ui.label("overlays:");
+        ui.checkbox(&mut o.points, "wall points");
+        ui.checkbox(&mut o.fits, "window fits");
+        ui.checkbox(&mut o.rejected, "rejected fits");
+        ui.checkbox(&mut o.walls, "walls");
+        ui.checkbox(&mut o.target, "target");
+        ui.checkbox(&mut o.grid, "rings");
+        ui.separator();
+        ui.checkbox(&mut settings.show_tuning, "tuning");
+        ui.checkbox(&mut settings.show_inspector, "inspector");
+        if let Some(e) = error {
+            ui.separator();
+            ui.colored_label(egui::Color32::from_rgb(255, 110, 110), e);
+        }
+        if let Some(m) = message {
+            ui.separator();
+            ui.label(m);
+        }
+    });
+    shot
+}
