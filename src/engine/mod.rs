@@ -10,6 +10,7 @@ pub mod clustering;
 pub mod line_fit;
 pub mod merge;
 pub mod outlier;
+pub mod param_table;
 pub mod params;
 pub mod pipeline;
 pub mod potential;

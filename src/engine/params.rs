@@ -411,169 +411,27 @@ impl Params {
         toml::to_string_pretty(self).unwrap_or_default()
     }
 
-    /// Checks ranges that would make a stage meaningless, naming the offending key.
+    /// Checks ranges that would make a stage meaningless, naming the offending key: each value
+    /// against its range in [`super::param_table::PARAMS`], then the rules between values.
     pub fn validate(&self) -> Result<(), ParamsError> {
+        super::param_table::check_ranges(self)?;
         let bad = |key: &str, what: &str| Err(ParamsError(format!("{key}: {what}")));
-        let finite_pos = |v: f64| v.is_finite() && v > 0.0;
-        if self.filter.run_length == 0 {
-            return bad("filter.run_length", "must be at least 1");
-        }
-        if !(self.filter.min_range_m.is_finite() && self.filter.min_range_m >= 0.0) {
-            return bad(
-                "filter.min_range_m",
-                "must be a non-negative number of metres",
-            );
-        }
-        if let Some(m) = self.filter.max_range_m
-            && !finite_pos(m)
-        {
-            return bad("filter.max_range_m", "must be a positive number of metres");
-        }
-        if let Some(s) = self.buffer.step_deg
-            && !(finite_pos(s) && s <= 90.0)
-        {
-            return bad("buffer.step_deg", "must be in (0, 90] degrees");
-        }
-        if !(finite_pos(self.buffer.fallback_step_deg) && self.buffer.fallback_step_deg <= 90.0) {
-            return bad("buffer.fallback_step_deg", "must be in (0, 90] degrees");
-        }
-        if let Some(a) = self.buffer.max_age_s
-            && !finite_pos(a)
-        {
-            return bad("buffer.max_age_s", "must be a positive number of seconds");
-        }
-        if !self.buffer.mount_offset_deg.is_finite() {
-            return bad("buffer.mount_offset_deg", "must be a finite angle");
-        }
         let f = &self.fit;
-        if !(2..=10_000).contains(&f.window_points) {
-            return bad("fit.window_points", "must be between 2 and 10000 points");
-        }
-        if f.min_points < 2 || f.min_points > f.window_points {
+        if f.min_points > f.window_points {
             return bad("fit.min_points", "must be between 2 and fit.window_points");
         }
-        if !(f.max_window_deg.is_finite() && f.max_window_deg > 0.0 && f.max_window_deg <= 180.0) {
-            return bad("fit.max_window_deg", "must be in (0, 180] degrees");
-        }
-        if !(f.window_deg.is_finite() && f.window_deg >= 0.0 && f.window_deg <= f.max_window_deg) {
+        if f.window_deg > f.max_window_deg {
             return bad(
                 "fit.window_deg",
                 "must be in [0, fit.max_window_deg] degrees",
             );
         }
-        if !(f.gap_factor.is_finite() && f.gap_factor >= 1.0 && f.gap_factor <= 100.0) {
-            return bad("fit.gap_factor", "must be in [1, 100]");
-        }
-        if !finite_pos(self.outlier.max_point_error_m) {
-            return bad(
-                "outlier.max_point_error_m",
-                "must be a positive number of metres",
-            );
-        }
-        if !finite_pos(self.outlier.max_mse_m2) {
-            return bad(
-                "outlier.max_mse_m2",
-                "must be a positive number of square metres",
-            );
-        }
-        if let Some(s) = self.outlier.max_error_share
-            && !(s > 0.0 && s <= 1.0)
-        {
-            return bad("outlier.max_error_share", "must be in (0, 1]");
-        }
-        if !(self.outlier.max_incidence_deg > 0.0 && self.outlier.max_incidence_deg < 90.0) {
-            return bad("outlier.max_incidence_deg", "must be in (0, 90) degrees");
-        }
         let c = &self.cluster;
-        if !(finite_pos(c.start_radius) && c.start_radius <= 2.0) {
-            return bad("cluster.start_radius", "must be in (0, 2]");
-        }
-        if !(c.radius_growth.is_finite() && c.radius_growth >= 1.0) {
-            return bad("cluster.radius_growth", "must be at least 1");
-        }
-        if !(c.stop_ratio > 0.0 && c.stop_ratio < 1.0) {
-            return bad("cluster.stop_ratio", "must be in (0, 1)");
-        }
-        if !(finite_pos(c.chiu_radius) && c.chiu_radius <= 2.0) {
-            return bad("cluster.chiu_radius", "must be in (0, 2]");
-        }
-        if !(c.chiu_squash.is_finite() && c.chiu_squash >= 1.0) {
-            return bad("cluster.chiu_squash", "must be at least 1");
-        }
-        if !(c.chiu_reject > 0.0 && c.chiu_reject <= c.chiu_accept && c.chiu_accept <= 1.0) {
+        if c.chiu_reject > c.chiu_accept {
             return bad(
                 "cluster.chiu_accept",
                 "need 0 < chiu_reject <= chiu_accept <= 1",
             );
-        }
-        if let Some(s) = c.rho_scale_m
-            && !finite_pos(s)
-        {
-            return bad("cluster.rho_scale_m", "must be a positive number of metres");
-        }
-        if !(c.min_potential.is_finite() && c.min_potential >= 0.0) {
-            return bad("cluster.min_potential", "must be a non-negative number");
-        }
-        if c.max_clusters == 0 {
-            return bad("cluster.max_clusters", "must be at least 1");
-        }
-        if self.refit.min_points < 2 {
-            return bad("refit.min_points", "must be at least 2");
-        }
-        if let Some(t) = self.refit.trim_m
-            && !finite_pos(t)
-        {
-            return bad("refit.trim_m", "must be a positive number of metres");
-        }
-        let m = &self.merge;
-        if !(m.max_alpha_deg.is_finite() && m.max_alpha_deg >= 0.0 && m.max_alpha_deg <= 90.0) {
-            return bad("merge.max_alpha_deg", "must be in [0, 90] degrees");
-        }
-        if !(m.max_distance_m.is_finite() && m.max_distance_m >= 0.0) {
-            return bad(
-                "merge.max_distance_m",
-                "must be a non-negative number of metres",
-            );
-        }
-        if !(m.max_explained > 0.0 && m.max_explained <= 1.0) {
-            return bad("merge.max_explained", "must be in (0, 1]");
-        }
-        let t = &self.track;
-        if !finite_pos(t.max_rho_m) {
-            return bad("track.max_rho_m", "must be a positive number of metres");
-        }
-        if !(finite_pos(t.max_alpha_deg) && t.max_alpha_deg <= 180.0) {
-            return bad("track.max_alpha_deg", "must be in (0, 180] degrees");
-        }
-        if !(t.keep_s.is_finite() && t.keep_s >= 0.0) {
-            return bad("track.keep_s", "must be a non-negative number of seconds");
-        }
-        if !(self.target.switch_margin_m.is_finite() && self.target.switch_margin_m >= 0.0) {
-            return bad(
-                "target.switch_margin_m",
-                "must be a non-negative number of metres",
-            );
-        }
-        if !(self.refit.min_span_deg.is_finite()
-            && (0.0..=360.0).contains(&self.refit.min_span_deg))
-        {
-            return bad("refit.min_span_deg", "must be in [0, 360] degrees");
-        }
-        if let Some(b) = self.refit.bearing_sigma_deg
-            && !(finite_pos(b) && b <= 30.0)
-        {
-            return bad("refit.bearing_sigma_deg", "must be in (0, 30] degrees");
-        }
-        if !finite_pos(self.refit.range_sigma_m) {
-            return bad("refit.range_sigma_m", "must be a positive number of metres");
-        }
-        for (key, v) in [
-            ("target.sector_min_deg", self.target.sector_min_deg),
-            ("target.sector_max_deg", self.target.sector_max_deg),
-        ] {
-            if !(v.is_finite() && v > -180.0 - 1e-9 && v <= 180.0) {
-                return bad(key, "must be in [-180, 180] degrees");
-            }
         }
         Ok(())
     }

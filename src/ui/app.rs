@@ -2,7 +2,6 @@
 //! screenshots. It renders the [`Session`] and sends it commands; it never parses bytes or
 //! fits lines.
 
-use std::path::PathBuf;
 use std::time::Instant;
 
 use egui::{Key, Panel, Ui};
@@ -11,39 +10,10 @@ use super::frame_history::FrameHistory;
 use super::screenshots::Screenshots;
 use super::settings::Settings;
 use super::source_bar::SourceBar;
+use super::start::{AutoRun, StartSource};
 use super::sweep::SweepState;
 use super::{display_bar, inspector, status, sweep, timeline, tuning};
 use crate::console::{Command, Session};
-
-/// What to open at start.
-#[derive(Debug, Clone)]
-pub enum StartSource {
-    /// The bundled demo dive.
-    Demo,
-    /// A recording.
-    File(PathBuf),
-    /// A shipped scene in the simulator.
-    Simulator(String),
-    /// A live sonar: serial configuration, heading input, optional recording.
-    Live(
-        Box<crate::source::live::SerialConfig>,
-        crate::source::live::heading::HeadingInput,
-        Option<PathBuf>,
-    ),
-}
-
-/// Options for automated runs (CI screenshots).
-#[derive(Debug, Clone, Default)]
-pub struct AutoRun {
-    /// Save a screenshot here once the picture is up…
-    pub screenshot: Option<PathBuf>,
-    /// …after this many frames, then quit.
-    pub frames: u32,
-    /// Start playing at this speed.
-    pub play_speed: Option<f64>,
-    /// Turn every overlay on (for measuring the frame time).
-    pub all_overlays: bool,
-}
 
 /// The console application.
 pub struct ConsoleApp {
@@ -77,7 +47,7 @@ impl ConsoleApp {
             sweep: SweepState::default(),
             params_file: tuning::ParamsFile {
                 path: "params.toml".into(),
-                message: None,
+                ..Default::default()
             },
             screenshots: Screenshots::default(),
             frames: FrameHistory::default(),

@@ -8,12 +8,14 @@ pub mod palette;
 pub mod screenshots;
 pub mod settings;
 pub mod source_bar;
+pub mod start;
 pub mod status;
 pub mod sweep;
 pub mod timeline;
 pub mod tuning;
 
-pub use app::{AutoRun, ConsoleApp, StartSource};
+pub use app::ConsoleApp;
+pub use start::{AutoRun, StartSource};
 
 /// Writes an egui image as PNG.
 pub fn save_png(path: &std::path::Path, img: &egui::ColorImage) -> Result<(), String> {

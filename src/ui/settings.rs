@@ -1,6 +1,7 @@
 //! What the console remembers between runs (eframe persistence).
 
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Deserializer, Serialize};
+use serde_json::{Map, Value};
 
 use super::palette::Palette;
 use crate::engine::Params;
@@ -35,9 +36,10 @@ impl Default for Overlays {
     }
 }
 
-/// Saved console state.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+/// Saved console state. Loading is lenient: a field that no longer parses (a renamed palette, a
+/// parameter key a newer or older version does not know) keeps its default and everything else
+/// is kept, so one stale key never resets the operator's set-up.
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Settings {
     /// Engine parameters.
     pub params: Params,
@@ -78,5 +80,108 @@ impl Default for Settings {
             last_path: String::new(),
             screenshot_dir: ".".into(),
         }
+    }
+}
+
+impl<'de> Deserialize<'de> for Settings {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        // Any self-describing format (eframe stores RON) reads into a tree first.
+        let v = Value::deserialize(d)?;
+        Ok(Self::from_tree(&v))
+    }
+}
+
+/// Field `key` of `m` when it parses as a `T`.
+fn field<T: serde::de::DeserializeOwned>(m: &Map<String, Value>, key: &str) -> Option<T> {
+    m.get(key)
+        .and_then(|v| serde_json::from_value(v.clone()).ok())
+}
+
+impl Settings {
+    /// Settings from a tree, field by field; see the type's docs.
+    pub fn from_tree(v: &Value) -> Self {
+        let d = Self::default();
+        let Some(m) = v.as_object() else {
+            return d;
+        };
+        Self {
+            params: m.get("params").map(lenient_params).unwrap_or(d.params),
+            palette: field(m, "palette").unwrap_or(d.palette),
+            gain: field(m, "gain").unwrap_or(d.gain),
+            contrast: field(m, "contrast").unwrap_or(d.contrast),
+            north_up: field(m, "north_up").unwrap_or(d.north_up),
+            overlays: field(m, "overlays").unwrap_or(d.overlays),
+            speed: field(m, "speed").unwrap_or(d.speed),
+            show_tuning: field(m, "show_tuning").unwrap_or(d.show_tuning),
+            show_inspector: field(m, "show_inspector").unwrap_or(d.show_inspector),
+            last_path: field(m, "last_path").unwrap_or(d.last_path),
+            screenshot_dir: field(m, "screenshot_dir").unwrap_or(d.screenshot_dir),
+        }
+    }
+}
+
+/// Saved parameters key by key over the defaults: unknown keys and values the rules refuse are
+/// dropped, the rest kept.
+fn lenient_params(v: &Value) -> Params {
+    use crate::engine::param_table::{PARAMS, set};
+    let mut p = Params::default();
+    for m in PARAMS {
+        let (section, name) = m.key.split_once('.').unwrap_or((m.key, ""));
+        if let Some(x) = v.get(section).and_then(|s| s.get(name))
+            && let Ok(next) = set(&p, m.key, x.clone())
+        {
+            p = next;
+        }
+    }
+    p
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_stale_or_unknown_key_keeps_the_rest() {
+        let mut s = Settings {
+            gain: 2.5,
+            north_up: false,
+            ..Default::default()
+        };
+        s.params.filter.threshold = 77;
+        s.params.fit.window_deg = 9.0;
+        let mut v = serde_json::to_value(&s).expect("tree");
+        // A key from another version, a renamed palette, a refused value.
+        v["params"]["fit"]["window_size_old"] = Value::from(5);
+        v["params"]["cluster"]["chiu_radius"] = Value::from(9.0);
+        v["palette"] = Value::from("NoSuchPalette");
+        v["future_panel"] = Value::from(true);
+        let back = Settings::from_tree(&v);
+        assert_eq!(back.gain, 2.5);
+        assert!(!back.north_up);
+        assert_eq!(back.params.filter.threshold, 77);
+        assert_eq!(back.params.fit.window_deg, 9.0);
+        assert_eq!(
+            back.params.cluster.chiu_radius,
+            Params::default().cluster.chiu_radius
+        );
+        assert_eq!(back.palette, Settings::default().palette);
+        // A strict read of the same parameters fails, which is what used to reset everything.
+        assert!(serde_json::from_value::<Params>(v["params"].clone()).is_err());
+    }
+
+    #[test]
+    fn eframe_storage_round_trips_through_ron() {
+        let mut s = Settings::default();
+        s.params.filter.max_range_m = Some(12.5);
+        s.params.refit.trim_m = None;
+        s.overlays.fits = true;
+        let text = ron::to_string(&s).expect("ron");
+        let back: Settings = ron::from_str(&text).expect("back");
+        assert_eq!(back, s);
+        // The same with a key this version does not know, as eframe would hand it over.
+        let stale = text.replacen("threshold:", "old_key: 3, threshold:", 1);
+        assert_ne!(stale, text);
+        let back: Settings = ron::from_str(&stale).expect("lenient");
+        assert_eq!(back, s);
     }
 }

@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use egui::Ui;
 
-use super::app::StartSource;
+use super::start::StartSource;
 use crate::source::WireProtocol;
 use crate::source::live::serial::{PortInfo, ports};
 use crate::source::live::{ScanConfig, SerialConfig, heading::HeadingInput};

@@ -1,0 +1,34 @@
+//! What the console opens and how an automated run drives it: shared by the app, the source bar
+//! and the command line.
+
+use std::path::PathBuf;
+
+/// What to open at start.
+#[derive(Debug, Clone)]
+pub enum StartSource {
+    /// The bundled demo dive.
+    Demo,
+    /// A recording.
+    File(PathBuf),
+    /// A shipped scene in the simulator.
+    Simulator(String),
+    /// A live sonar: serial configuration, heading input, optional recording.
+    Live(
+        Box<crate::source::live::SerialConfig>,
+        crate::source::live::heading::HeadingInput,
+        Option<PathBuf>,
+    ),
+}
+
+/// Options for automated runs (CI screenshots).
+#[derive(Debug, Clone, Default)]
+pub struct AutoRun {
+    /// Save a screenshot here once the picture is up…
+    pub screenshot: Option<PathBuf>,
+    /// …after this many frames, then quit.
+    pub frames: u32,
+    /// Start playing at this speed.
+    pub play_speed: Option<f64>,
+    /// Turn every overlay on (for measuring the frame time).
+    pub all_overlays: bool,
+}
