@@ -54,6 +54,9 @@ pub fn kernel(ua: f32, va: f32, ub: f32, vb: f32, k: f32, cutoff2: f32) -> f32 {
     if d2 < cutoff2 { e } else { 0.0 }
 }
 
+/// Most grid cells along each axis of the unit square.
+const MAX_CELLS_PER_AXIS: usize = 256;
+
 /// Reusable buffers for the grid.
 #[derive(Debug, Default, Clone)]
 pub struct PotentialScratch {
@@ -95,13 +98,17 @@ pub fn potentials(u: &[f64], v: &[f64], radius: f64, s: &mut PotentialScratch, o
         return;
     }
     let (k, cutoff2) = kernel_constants(radius);
-    // Cells a little wider than the cut-off, so rounding to f32 never hides a neighbour.
+    // Cells a little wider than the cut-off, so rounding to f32 never hides a neighbour; never
+    // more than MAX_CELLS_PER_AXIS a side (wider cells only add pairs the cut-off then drops),
+    // so a tiny radius costs no more than a coarse grid.
     let cell = (KERNEL_FLOOR_EXPONENT * radius * radius / 4.0).sqrt() * (1.0 + 1e-6);
     let umin = u[..n].iter().copied().fold(f64::INFINITY, f64::min);
     let umax = u[..n].iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let nu = (((umax - umin) / cell).floor() as usize + 1).min(4096);
-    let nv = ((1.0 / cell).floor() as usize).clamp(1, 4096);
-    let cu = |x: f64| (((x - umin) / cell) as usize).min(nu - 1);
+    let span = (umax - umin).max(0.0);
+    let cell_u = cell.max(span / (MAX_CELLS_PER_AXIS - 1) as f64);
+    let nu = ((span / cell_u).floor() as usize + 1).min(MAX_CELLS_PER_AXIS);
+    let nv = ((1.0 / cell).floor() as usize).clamp(1, MAX_CELLS_PER_AXIS);
+    let cu = |x: f64| (((x - umin) / cell_u) as usize).min(nu - 1);
     let cv = |y: f64| ((y * nv as f64) as usize).min(nv - 1);
     // Counting sort by cell.
     s.cell_of.clear();

@@ -358,7 +358,7 @@ mod tests {
     fn look(time_s: f64, heading: f64, head: f64, n: u64) -> Look {
         Look {
             time_s,
-            bearing_deg: heading + head,
+            bearing_deg: crate::geom::global_bearing(heading, head, 0.0),
             head_angle_deg: head,
             heading_deg: heading,
             bin_length_m: 0.1,

@@ -6,6 +6,10 @@
 use super::DecodeStats;
 use crate::geom::wrap360;
 
+/// Largest magnitude a numeric field may have; beyond it (1e308 and the like) the sentence is
+/// a bad message, not a heading that wraps to something plausible.
+pub const MAX_FIELD_VALUE: f64 = 1e6;
+
 /// A parsed heading sentence.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HeadingFix {
@@ -70,7 +74,7 @@ pub fn parse(line: &str) -> Result<HeadingFix, NmeaError> {
     let num = |i: usize| -> Result<f64, NmeaError> {
         f.get(i)
             .and_then(|s| s.trim().parse::<f64>().ok())
-            .filter(|v| v.is_finite())
+            .filter(|v| v.is_finite() && v.abs() <= MAX_FIELD_VALUE)
             .ok_or(NmeaError::BadField)
     };
     let signed = |v: usize, d: usize| -> Result<f64, NmeaError> {
@@ -212,6 +216,8 @@ mod tests {
         assert_eq!(parse("$HEHDT,274.07,T").map(|h| h.degrees), Ok(274.07));
         assert_eq!(parse("$GPGGA,1,2,3"), Err(NmeaError::Unsupported));
         assert_eq!(parse("$HEHDT,abc,T"), Err(NmeaError::BadField));
+        assert_eq!(parse("$HCHDT,1e308,T"), Err(NmeaError::BadField));
+        assert_eq!(parse("$HCHDT,-2e6,T"), Err(NmeaError::BadField));
         assert_eq!(parse("garbage"), Err(NmeaError::NotASentence));
     }
 

@@ -58,8 +58,7 @@ impl Controller {
             .map_err(|e| format!("{spec}: {e}"))?
             .next()
             .ok_or_else(|| format!("{spec}: no address"))?;
-        let bind = if to.is_ipv6() { "[::]:0" } else { "0.0.0.0:0" };
-        let sock = UdpSocket::bind(bind).map_err(|e| format!("{spec}: {e}"))?;
+        let sock = UdpSocket::bind(route_to(to)).map_err(|e| format!("{spec}: {e}"))?;
         Ok(Self { sock, to, sent: 0 })
     }
 
@@ -70,5 +69,33 @@ impl Controller {
         {
             self.sent += 1;
         }
+    }
+}
+
+/// The local address to send to `to` from: the interface the system routes `to` through (a
+/// loopback target gets a loopback socket, never one open on every interface).
+fn route_to(to: SocketAddr) -> SocketAddr {
+    let any: SocketAddr = if to.is_ipv6() {
+        (std::net::Ipv6Addr::UNSPECIFIED, 0).into()
+    } else {
+        (std::net::Ipv4Addr::UNSPECIFIED, 0).into()
+    };
+    // Connecting a UDP socket sends nothing; it only asks the routing table.
+    let ip = UdpSocket::bind(any)
+        .and_then(|s| s.connect(to).and_then(|_| s.local_addr()))
+        .map(|a| a.ip())
+        .unwrap_or(any.ip());
+    SocketAddr::new(ip, 0)
+}
+
+#[cfg(test)]
+mod route_tests {
+    use super::*;
+
+    #[test]
+    fn a_loopback_controller_gets_a_loopback_socket() {
+        let c = Controller::open("udp://127.0.0.1:9").expect("open");
+        let local = c.sock.local_addr().expect("bound");
+        assert!(local.ip().is_loopback(), "{local}");
     }
 }

@@ -17,6 +17,8 @@ pub fn run(
 ) -> Result<SourceStatus, String> {
     let start = Instant::now();
     let mut last_state = None;
+    let mut reported_drops = 0;
+    let dropped = || p.dropped.load(std::sync::atomic::Ordering::Relaxed);
     loop {
         if let Ok(line) = p.lines.recv_timeout(Duration::from_millis(100))
             && writeln!(out, "{}", line.to_json())
@@ -35,6 +37,14 @@ pub fn run(
             let _ = writeln!(log, "sonarwall: {}{why}", st.state);
             last_state = Some(st.state);
         }
+        let d = dropped();
+        if d > reported_drops {
+            let _ = writeln!(
+                log,
+                "sonarwall: {d} events dropped so far (the engine falls behind the source)"
+            );
+            reported_drops = d;
+        }
         if seconds.is_some_and(|s| start.elapsed().as_secs_f64() >= s) {
             break;
         }
@@ -47,6 +57,7 @@ pub fn run(
         ..
     } = p;
     let st = serial.status();
+    let dropped = dropped();
     serial.stop();
     drop(heading);
     engine.stop()?;
@@ -55,7 +66,7 @@ pub fn run(
     }
     let _ = writeln!(
         log,
-        "pings {}, bytes {}, skipped {}, checksum errors {}, connections {}",
+        "pings {}, bytes {}, skipped {}, checksum errors {}, connections {}, events dropped {dropped}",
         st.pings, st.bytes, st.decode.bytes_skipped, st.decode.checksum_errors, st.connections
     );
     Ok(st)

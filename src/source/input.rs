@@ -253,3 +253,39 @@ impl std::io::Seek for InputStream {
         }
     }
 }
+
+/// Longest piece of input text an error message quotes (characters).
+pub const QUOTE_CHARS: usize = 80;
+
+/// Input text as an error message may show it: at most [`QUOTE_CHARS`] characters, control
+/// characters (terminal escapes among them) escaped, `…` when cut.
+pub fn quote(text: &str) -> String {
+    let mut out = String::new();
+    for (i, c) in text.chars().enumerate() {
+        if i == QUOTE_CHARS {
+            out.push('…');
+            break;
+        }
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod quote_tests {
+    use super::quote;
+
+    #[test]
+    fn quoted_input_cannot_drive_the_terminal_and_stays_short() {
+        let q = quote("\u{1b}]0;pwned\u{7}\u{1b}[31mred");
+        assert!(!q.chars().any(char::is_control), "{q}");
+        assert!(q.contains("pwned"));
+        let long = "x".repeat(10_000);
+        assert_eq!(quote(&long).chars().count(), super::QUOTE_CHARS + 1);
+        assert_eq!(quote("12 0.05 0.0314"), "12 0.05 0.0314");
+    }
+}

@@ -9,3 +9,4 @@ mod decoder_fuzz;
 mod format_round_trip;
 mod mcap_replay;
 mod real_data;
+mod reliability;

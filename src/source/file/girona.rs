@@ -4,10 +4,10 @@
 //! head_angle_rad bin_0 … bin_N-1`, angle clockwise from forward. Lines starting with '%' are
 //! comments. Pings and headings come out merged in time order.
 
-use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 
-use super::{Format, Input, InputError, InputStream, ReadStats, Recording};
+use super::text_lines::TextLines;
+use super::{Format, Input, InputError, ReadStats, Recording};
 use crate::geom::wrap360;
 use crate::source::{DeviceMeta, Event, Heading, Ping};
 
@@ -25,49 +25,37 @@ pub fn siblings(is_path: &Path) -> Option<(PathBuf, PathBuf)> {
 }
 
 struct Lines {
-    path: PathBuf,
-    r: BufReader<InputStream>,
-    line_no: u64,
-    byte: u64,
-    buf: String,
+    l: TextLines,
 }
 
 impl Lines {
     fn open(path: &Path) -> Result<Self, InputError> {
         Ok(Self {
-            path: path.to_path_buf(),
-            r: BufReader::new(Input::file(path).open()?),
-            line_no: 0,
-            byte: 0,
-            buf: String::new(),
+            l: TextLines::new(path, Input::file(path).open()?),
         })
     }
 
     /// The next non-comment, non-empty line: (line number, byte offset); its text is
-    /// [`Lines::text`] until the next call.
+    /// [`Lines::text`] until the next call. Unreadable lines are skipped and counted.
     fn next_data(&mut self) -> Result<Option<(u64, u64)>, InputError> {
-        loop {
-            self.buf.clear();
-            let start = self.byte;
-            let n = self.r.read_line(&mut self.buf).map_err(|e| {
-                InputError::at_line(&self.path, self.line_no + 1, format!("read failed: {e}"))
-            })?;
-            if n == 0 {
-                return Ok(None);
-            }
-            self.line_no += 1;
-            self.byte += n as u64;
-            let t = self.buf.trim();
+        while let Some((n, start)) = self.l.next_line()? {
+            let t = self.l.line().trim();
             if t.is_empty() || t.starts_with('%') {
                 continue;
             }
-            return Ok(Some((self.line_no, start)));
+            return Ok(Some((n, start)));
         }
+        Ok(None)
     }
 
     /// The text of the line [`Lines::next_data`] returned, trimmed.
     fn text(&self) -> &str {
-        self.buf.trim()
+        self.l.line().trim()
+    }
+
+    /// (lines, bytes) skipped as unreadable.
+    fn skipped(&self) -> (u64, u64) {
+        (self.l.skipped_lines, self.l.skipped_bytes)
     }
 }
 
@@ -151,7 +139,10 @@ pub fn read_setup(path: &Path) -> Result<Setup, InputError> {
         _ => Err(InputError::at_line(
             path,
             n,
-            format!("expected \"range bin_length step_rad\" (bin length > 0), found \"{text}\""),
+            format!(
+                "expected \"range bin_length step_rad\" (bin length > 0), found \"{}\"",
+                crate::source::input::quote(&text)
+            ),
         )),
     }
 }
@@ -236,7 +227,7 @@ impl GironaReader {
                 }
                 _ if self.stats.pings == 0 && self.stats.decode.bad_messages == 0 => {
                     return Err(InputError::at_line(
-                        &self.is.path,
+                        self.is.l.path(),
                         n,
                         "expected \"unix_time sensor_time_ms head_angle_rad bin_0 … bin_N-1\"",
                     ));
@@ -323,6 +314,11 @@ impl Recording for GironaReader {
     fn stats(&self) -> ReadStats {
         let mut s = self.stats;
         s.decode.frames = s.pings + s.headings;
+        for l in std::iter::once(&self.is).chain(self.mti.as_ref()) {
+            let (lines, bytes) = l.skipped();
+            s.decode.bad_messages += lines;
+            s.decode.bytes_skipped += bytes;
+        }
         s
     }
     fn ping_offsets(&self) -> &[u64] {

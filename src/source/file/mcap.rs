@@ -1,6 +1,7 @@
 //! Replays MCAP recordings (the channels of [`crate::source::record`]) as events. Unchunked files (what sonarwall writes) are streamed
-//! record by record and stop cleanly at a cut; chunked files from other tools (uncompressed
-//! chunks) are read whole through the `mcap` crate.
+//! record by record and stop cleanly at a cut; uncompressed chunks from other tools are read
+//! record by record too. No length read from the file is allocated before it is checked against
+//! what remains of the file.
 
 use std::collections::{HashMap, VecDeque};
 use std::io::{BufReader, Read};
@@ -36,10 +37,11 @@ const MAX_RECORD: u64 = 1 << 28;
 
 /// Reader of an MCAP recording.
 pub struct McapReader {
-    input: Input,
     path: PathBuf,
     r: Option<BufReader<InputStream>>,
     pos: u64,
+    /// Length of the input: no record may claim more than what remains of it.
+    total: u64,
     channels: HashMap<u16, Kind>,
     tritech: TritechPings,
     ping360: PingPings,
@@ -49,6 +51,8 @@ pub struct McapReader {
     offsets: Vec<u64>,
     queue: VecDeque<Event>,
     skipped: u64,
+    /// Chunks that could not be read (compressed, or a bad header).
+    bad_records: u64,
     done: bool,
 }
 
@@ -79,10 +83,10 @@ impl McapReader {
             ));
         }
         let mut me = Self {
-            input: input.clone(),
             path: path.to_path_buf(),
             r: Some(r),
             pos: got as u64,
+            total: input.len()?,
             channels: HashMap::new(),
             tritech: TritechPings::new(opts),
             ping360: PingPings::new(opts),
@@ -92,6 +96,7 @@ impl McapReader {
             offsets: Vec::new(),
             queue: VecDeque::new(),
             skipped: 0,
+            bad_records: 0,
             done: got < 8, // a file cut inside (or before) its magic holds no messages
         };
         if me.done {
@@ -105,17 +110,26 @@ impl McapReader {
         &self.params
     }
 
-    /// Reads one record: Ok(None) at a clean or cut end.
+    /// Reads one record: Ok(None) at a clean or cut end. A length is checked against what
+    /// remains of the input before anything is allocated; a cut record's bytes count as skipped.
     fn record(&mut self) -> Result<Option<(u8, Vec<u8>, u64)>, InputError> {
         let Some(r) = self.r.as_mut() else {
             return Ok(None);
         };
         let start = self.pos;
+        let left = self.total.saturating_sub(start);
         let mut head = [0u8; 9];
-        if r.read_exact(&mut head).is_err() {
+        if left < 9 || r.read_exact(&mut head).is_err() {
+            self.skipped += left;
             return Ok(None);
         }
         let len = u64::from_le_bytes(head[1..9].try_into().unwrap_or([0; 8]));
+        if len > left - 9 {
+            // Cut mid-record, or a length no file this size can hold: everything before it has
+            // been replayed.
+            self.skipped += left;
+            return Ok(None);
+        }
         if len > MAX_RECORD {
             return Err(InputError::at_byte(
                 &self.path,
@@ -125,12 +139,60 @@ impl McapReader {
         }
         let mut body = vec![0u8; len as usize];
         if r.read_exact(&mut body).is_err() {
-            // Cut mid-record: everything before it has been replayed.
-            self.skipped += 9 + len;
+            self.skipped += left;
             return Ok(None);
         }
         self.pos += 9 + len;
         Ok(Some((head[0], body, start)))
+    }
+
+    /// Handles one record (top level or inside a chunk) that starts at byte `start`.
+    fn dispatch(&mut self, op: u8, body: &[u8], start: u64) {
+        match op {
+            0x04 => self.channel(body),
+            0x05 if body.len() >= 22 => {
+                let ch = u16::from_le_bytes([body[0], body[1]]);
+                let log = u64::from_le_bytes(body[6..14].try_into().unwrap_or([0; 8]));
+                self.message(ch, log, &body[22..], start);
+            }
+            _ => {}
+        }
+    }
+
+    /// An uncompressed chunk: its records, each checked against the chunk's bounds. A
+    /// compressed chunk (zstd, lz4: no decoder is built in) is skipped and counted.
+    fn chunk(&mut self, body: &[u8], start: u64) {
+        let mut f = Fields(body);
+        let header = (f.u64(), f.u64(), f.u64(), f.u32(), f.string(), f.u64());
+        let (Some(_), Some(_), Some(_), Some(_), Some(compression), Some(n)) = header else {
+            self.bad_records += 1;
+            self.skipped += 9 + body.len() as u64;
+            return;
+        };
+        let records_at = start + 9 + (body.len() - f.0.len()) as u64;
+        let records = match usize::try_from(n).ok().and_then(|n| f.take(n)) {
+            Some(r) if compression.is_empty() => r,
+            _ => {
+                self.bad_records += 1;
+                self.skipped += 9 + body.len() as u64;
+                return;
+            }
+        };
+        let mut pos = 0usize;
+        while records.len() - pos >= 9 {
+            let op = records[pos];
+            let len = u64::from_le_bytes(records[pos + 1..pos + 9].try_into().unwrap_or([0; 8]));
+            let Some(end) = usize::try_from(len)
+                .ok()
+                .and_then(|l| (pos + 9).checked_add(l))
+                .filter(|&e| e <= records.len())
+            else {
+                break;
+            };
+            self.dispatch(op, &records[pos + 9..end], records_at + pos as u64);
+            pos = end;
+        }
+        self.skipped += (records.len() - pos) as u64;
     }
 
     fn channel(&mut self, b: &[u8]) {
@@ -239,37 +301,6 @@ impl McapReader {
             Kind::Other => {}
         }
     }
-
-    /// A chunked file: read it whole through the mcap crate.
-    fn read_chunked(&mut self) -> Result<(), InputError> {
-        let buf = self.input.read_all()?;
-        let stream = mcap::MessageStream::new(&buf)
-            .map_err(|e| InputError::at_byte(&self.path, 0, e.to_string()))?;
-        for m in stream {
-            let Ok(m) = m else { break };
-            if let std::collections::hash_map::Entry::Vacant(slot) =
-                self.channels.entry(m.channel.id)
-            {
-                let kind = match m.channel.topic.as_str() {
-                    RAW => m
-                        .channel
-                        .metadata
-                        .get("protocol")
-                        .and_then(|p| WireProtocol::from_name(p))
-                        .map(Kind::Raw)
-                        .unwrap_or(Kind::Other),
-                    PING => Kind::Ping,
-                    HEADING => Kind::Heading,
-                    crate::source::record::PARAMS => Kind::Params,
-                    _ => Kind::Other,
-                };
-                slot.insert(kind);
-            }
-            let id = m.channel.id;
-            self.message(id, m.log_time, &m.data, m.log_time);
-        }
-        Ok(())
-    }
 }
 
 struct Fields<'a>(&'a [u8]);
@@ -290,6 +321,11 @@ impl<'a> Fields<'a> {
         self.take(4)
             .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
     }
+    fn u64(&mut self) -> Option<u64> {
+        self.take(8)
+            .and_then(|b| b.try_into().ok())
+            .map(u64::from_le_bytes)
+    }
     fn string(&mut self) -> Option<String> {
         let n = self.u32()? as usize;
         self.take(n)
@@ -309,21 +345,9 @@ impl Iterator for McapReader {
             }
             match self.record() {
                 Ok(Some((op, body, start))) => match op {
-                    0x04 => self.channel(&body),
-                    0x05 if body.len() >= 22 => {
-                        let ch = u16::from_le_bytes([body[0], body[1]]);
-                        let log = u64::from_le_bytes(body[6..14].try_into().unwrap_or([0; 8]));
-                        self.message(ch, log, &body[22..], start);
-                    }
-                    0x06 => {
-                        self.done = true;
-                        self.r = None;
-                        if let Err(e) = self.read_chunked() {
-                            return Some(Err(e));
-                        }
-                    }
+                    0x06 => self.chunk(&body, start),
                     0x0F | 0x02 => self.done = true, // data end, footer
-                    _ => {}
+                    _ => self.dispatch(op, &body, start),
                 },
                 Ok(None) => self.done = true,
                 Err(e) => {
@@ -347,7 +371,7 @@ impl Recording for McapReader {
             ..ReadStats::default()
         };
         s.decode.frames = s.pings;
-        s.decode.bad_messages = t.decode.bad_messages + p.decode.bad_messages;
+        s.decode.bad_messages = t.decode.bad_messages + p.decode.bad_messages + self.bad_records;
         s.decode.bytes_skipped = self.skipped;
         s
     }

@@ -7,6 +7,7 @@ pub mod mcap;
 pub mod ping_stream;
 pub mod pingviewer;
 pub mod raw_stream;
+pub mod text_lines;
 pub mod tritech_raw;
 pub mod udphub;
 pub mod v4log;

@@ -36,16 +36,25 @@ pub struct PingViewerReader {
     header: Header,
     conv: PingPings,
     skipped: u64,
+    /// Good records read.
+    records: u64,
     done: bool,
 }
 
 struct Cursor<'a> {
     r: &'a mut BufReader<InputStream>,
     pos: &'a mut u64,
+    /// Length of the file: no field may claim more than what remains.
+    len: u64,
 }
 
 impl Cursor<'_> {
     fn bytes(&mut self, n: usize) -> Result<Vec<u8>, String> {
+        if *self.pos + n as u64 > self.len {
+            return Err(format!(
+                "expected {n} more bytes, found the end of the file"
+            ));
+        }
         let mut b = vec![0u8; n];
         self.r
             .read_exact(&mut b)
@@ -119,6 +128,7 @@ impl PingViewerReader {
             let mut c = Cursor {
                 r: &mut file,
                 pos: &mut pos,
+                len,
             };
             let err = |c: &Cursor, e: String| InputError::at_byte(path, *c.pos, e);
             let magic = c.string().map_err(|e| err(&c, e))?;
@@ -126,7 +136,10 @@ impl PingViewerReader {
                 return Err(InputError::at_byte(
                     path,
                     0,
-                    format!("expected \"{MAGIC}\", found \"{magic}\""),
+                    format!(
+                        "expected \"{MAGIC}\", found \"{}\"",
+                        crate::source::input::quote(&magic)
+                    ),
                 ));
             }
             let version = c.u32().map_err(|e| err(&c, e))? as i32;
@@ -150,6 +163,7 @@ impl PingViewerReader {
             header,
             conv: PingPings::new(opts),
             skipped: 0,
+            records: 0,
             done: false,
         })
     }
@@ -157,6 +171,60 @@ impl PingViewerReader {
     /// The header.
     pub fn header(&self) -> &Header {
         &self.header
+    }
+}
+
+impl PingViewerReader {
+    /// The record (time stamp, message bytes) at byte `at`.
+    fn record_at(&mut self, at: u64) -> Result<(String, Vec<u8>), String> {
+        let delta = at as i64 - self.pos as i64;
+        self.file.seek_relative(delta).map_err(|e| e.to_string())?;
+        self.pos = at;
+        let mut c = Cursor {
+            r: &mut self.file,
+            pos: &mut self.pos,
+            len: self.len,
+        };
+        let stamp = c.string()?;
+        let n = c.field_len("message")?.unwrap_or(0);
+        Ok((stamp, c.bytes(n)?))
+    }
+
+    /// A record worth taking: a time stamp and one whole, checksummed Ping message.
+    fn good(stamp: &str, msg: &[u8]) -> bool {
+        let mut f = Framer::new();
+        f.push(msg);
+        parse_timestamp(stamp).is_some() && f.finish().is_some() && f.stats().checksum_errors == 0
+    }
+
+    /// After a damaged record at `from`: the next position where a good record starts (a
+    /// plausible QDataStream time stamp and a valid `BR` message), the bytes before it skipped.
+    fn resync(&mut self, from: u64) -> Option<(u64, String, Vec<u8>)> {
+        let mut at = from + 1;
+        while at + 8 <= self.len {
+            // A time stamp "hh:mm:ss.zzz" is a short even UTF-16 length: a cheap first test.
+            if let Ok((stamp, msg)) = self.record_at(at)
+                && Self::good(&stamp, &msg)
+            {
+                self.skipped += at - from;
+                return Some((at, stamp, msg));
+            }
+            at += 1;
+        }
+        self.skipped += self.len - from;
+        None
+    }
+
+    /// Turns a good record into an event (pings only).
+    fn event(&mut self, stamp: &str, msg: &[u8], start: u64) -> Option<Event> {
+        let t = parse_timestamp(stamp)?;
+        let mut framer = Framer::new();
+        framer.push(msg);
+        let frame = framer.finish();
+        let fs = framer.stats();
+        self.conv.stats.decode.checksum_errors += fs.checksum_errors;
+        self.skipped += fs.bytes_skipped;
+        frame.and_then(|f| self.conv.event(&f, Some(t), start))
     }
 }
 
@@ -169,42 +237,36 @@ impl Iterator for PingViewerReader {
                 break;
             }
             let start = self.pos;
-            let rec = {
-                let mut c = Cursor {
-                    r: &mut self.file,
-                    pos: &mut self.pos,
-                };
-                c.string().and_then(|t| {
-                    let n = c.field_len("message")?.unwrap_or(0);
-                    Ok((t, c.bytes(n)?))
-                })
-            };
-            match rec {
-                Ok((stamp, msg)) => {
-                    let Some(t) = parse_timestamp(&stamp) else {
-                        self.conv.stats.decode.bad_messages += 1;
-                        continue;
-                    };
-                    let mut framer = Framer::new();
-                    framer.push(&msg);
-                    let frame = framer.finish();
-                    let fs = framer.stats();
-                    self.conv.stats.decode.checksum_errors += fs.checksum_errors;
-                    self.skipped += fs.bytes_skipped;
-                    if let Some(f) = frame
-                        && let Some(e) = self.conv.event(&f, Some(t), start)
-                    {
-                        return Some(Ok(e));
-                    }
-                }
-                Err(what) => {
-                    self.done = true;
-                    if self.conv.stats.pings == 0 {
+            let (start, stamp, msg) = match self.record_at(start) {
+                // Well framed (a time stamp, a message that fits): taken as it is, a bad message
+                // inside counted by the framer, as always.
+                Ok((stamp, msg)) if parse_timestamp(&stamp).is_some() => (start, stamp, msg),
+                other => {
+                    if self.conv.stats.pings == 0 && self.records == 0 {
+                        self.done = true;
+                        let what = match other {
+                            Err(w) => w,
+                            Ok(_) => "expected a time stamp and a Ping message".into(),
+                        };
                         return Some(Err(InputError::at_byte(&self.path, start, what)));
                     }
-                    // A cut last record (the recorder stopped mid-write): skipped.
-                    self.skipped += self.len - start;
+                    // A damaged record (a bad length, a byte lost or added): search forward
+                    // for the next good one, losing only this one.
+                    match self.resync(start) {
+                        Some(r) => {
+                            self.conv.stats.decode.bad_messages += 1;
+                            r
+                        }
+                        None => {
+                            self.done = true;
+                            break;
+                        }
+                    }
                 }
+            };
+            self.records += 1;
+            if let Some(e) = self.event(&stamp, &msg, start) {
+                return Some(Ok(e));
             }
         }
         None

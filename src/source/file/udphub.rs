@@ -4,11 +4,11 @@
 //! sentences (`$ROV,heading,…` and the standard ones).
 
 use std::collections::VecDeque;
-use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 
+use super::text_lines::TextLines;
 use super::tritech_raw::TritechPings;
-use super::{Format, Input, InputError, InputStream, ReadOptions, ReadStats, Recording};
+use super::{Format, Input, InputError, ReadOptions, ReadStats, Recording};
 use crate::protocol::nmea::LineDecoder;
 use crate::protocol::tritech::Framer;
 use crate::source::{Event, Heading, SkippedBytes};
@@ -47,9 +47,8 @@ fn days_from_civil(y: i64, m: i64, d: i64) -> i64 {
 /// Reader of a hub log.
 pub struct UdpHubReader {
     path: PathBuf,
-    r: BufReader<InputStream>,
+    lines: TextLines,
     line_no: u64,
-    line: String,
     /// Per port: Tritech framer (binary ports) or line decoder (text ports).
     ports: Vec<(String, Port)>,
     conv: TritechPings,
@@ -76,9 +75,8 @@ impl UdpHubReader {
         let path = input.path();
         Ok(Self {
             path: path.to_path_buf(),
-            r: BufReader::new(input.open()?),
+            lines: TextLines::new(path, input.open()?),
             line_no: 0,
-            line: String::new(),
             ports: Vec::new(),
             conv: TritechPings::new(opts),
             queue: VecDeque::new(),
@@ -90,15 +88,11 @@ impl UdpHubReader {
     }
 
     fn take_line(&mut self) -> Result<bool, InputError> {
-        self.line.clear();
-        let n = self.r.read_line(&mut self.line).map_err(|e| {
-            InputError::at_line(&self.path, self.line_no + 1, format!("read failed: {e}"))
-        })?;
-        if n == 0 {
+        let Some((n, _)) = self.lines.next_line()? else {
             return Ok(false);
-        }
-        self.line_no += 1;
-        let fields: Vec<&str> = self.line.trim_end().splitn(4, ';').collect();
+        };
+        self.line_no = n;
+        let fields: Vec<&str> = self.lines.line().trim_end().splitn(4, ';').collect();
         let parsed = (fields.len() == 4)
             .then(|| parse_time(fields[0]))
             .flatten()
@@ -231,7 +225,8 @@ impl Recording for UdpHubReader {
                 }
             }
         }
-        s.decode.bad_messages += self.bad_lines;
+        s.decode.bad_messages += self.bad_lines + self.lines.skipped_lines;
+        s.decode.bytes_skipped += self.lines.skipped_bytes;
         s
     }
     fn ping_offsets(&self) -> &[u64] {

@@ -50,7 +50,6 @@ pub struct Header {
 pub struct V4LogReader {
     path: PathBuf,
     file: BufReader<InputStream>,
-    len: u64,
     /// Record offsets still to read (from the index, or discovered sequentially).
     index: Option<Vec<u32>>,
     next_record: usize,
@@ -58,6 +57,12 @@ pub struct V4LogReader {
     end: u64,
     conv: TritechPings,
     skipped: u64,
+    /// Where the buffered reader stands, so nearby seeks keep its buffer.
+    cursor: u64,
+    /// Time of the last good record (Delphi days), for judging a record found by searching.
+    last_time: Option<f64>,
+    /// Where the last good record started: a search for the next one starts just after it.
+    last_start: Option<u64>,
     bad_records: u64,
     done: bool,
 }
@@ -136,13 +141,15 @@ impl V4LogReader {
         Ok(Self {
             path: path.to_path_buf(),
             file,
-            len,
             index,
             next_record: 0,
             pos: data,
             end,
             conv: TritechPings::new(opts),
             skipped: 0,
+            cursor: data,
+            last_time: None,
+            last_start: None,
             bad_records: 0,
             done: false,
         })
@@ -156,11 +163,12 @@ impl V4LogReader {
                     .into(),
             );
         }
-        self.file
-            .seek(SeekFrom::Start(pos))
-            .map_err(|e| e.to_string())?;
+        let delta = pos as i64 - self.cursor as i64;
+        self.cursor = pos;
+        self.file.seek_relative(delta).map_err(|e| e.to_string())?;
         let mut head = [0u8; 10];
         self.file.read_exact(&mut head).map_err(|e| e.to_string())?;
+        self.cursor += 10;
         let rec_len = u64::from(u16::from_le_bytes([head[0], head[1]]));
         if rec_len < 10 + 6 || pos + rec_len > self.end {
             return Err(format!(
@@ -170,6 +178,7 @@ impl V4LogReader {
         let time = f64::from_le_bytes(head[2..10].try_into().unwrap_or([0; 8]));
         let mut body = vec![0u8; (rec_len - 10) as usize];
         self.file.read_exact(&mut body).map_err(|e| e.to_string())?;
+        self.cursor += rec_len - 10;
         // body = packet bytes 7, 8, 10 … end−1: rebuild '@', lengths, byte 9 and LF.
         let (tx, rx, msg_type) = (body[0], body[1], body[2]);
         let rest = &body[5..]; // after type, sequence, node
@@ -180,6 +189,33 @@ impl V4LogReader {
         };
         let bytes = encode_packet(tx, rx, count, msg_type, body[3], body[4], rest);
         Ok((delphi_to_unix(time), Packet { offset: pos, bytes }, rec_len))
+    }
+
+    /// True when a record read at a searched position is believable: a Delphi time near the
+    /// last good record's (or in this century when there is none) and a SeaNet message type.
+    fn plausible(&self, time_days: f64, p: &Packet) -> bool {
+        let near = match self.last_time {
+            Some(t) => (time_days - t).abs() <= 1.0,
+            None => (36_526.0..73_051.0).contains(&time_days), // 2000–2099
+        };
+        near && p.bytes.len() > 13 && p.bytes[10] <= 0x60
+    }
+
+    /// After a damaged record at `from`: the next position at or after it where a plausible
+    /// record starts, the bytes in between counted as skipped; `None` when there is none.
+    fn resync(&mut self, from: u64) -> Option<(f64, Packet, u64, u64)> {
+        let mut pos = from;
+        while pos + 12 <= self.end {
+            if let Ok((t, p, len)) = self.record_at(pos)
+                && self.plausible(unix_to_delphi(t), &p)
+            {
+                self.skipped += pos.saturating_sub(from.max(self.pos));
+                return Some((t, p, len, pos));
+            }
+            pos += 1;
+        }
+        self.skipped += self.end.saturating_sub(from.max(self.pos));
+        None
     }
 }
 
@@ -202,26 +238,44 @@ impl Iterator for V4LogReader {
                 break;
             }
             self.next_record += 1;
-            match self.record_at(pos) {
-                Ok((t, p, rec_len)) => {
-                    self.pos = pos + rec_len;
-                    if let Some(e) = self.conv.event(&p, Some(t)) {
-                        return Some(Ok(e));
-                    }
+            let read = match self.record_at(pos) {
+                Ok((t, p, len)) if self.index.is_some() || self.last_time.is_none() => {
+                    Ok((t, p, len, pos))
                 }
+                Ok((t, p, len)) if self.plausible(unix_to_delphi(t), &p) => Ok((t, p, len, pos)),
+                Ok(_) => Err("an implausible record".to_string()),
+                Err(what) => Err(what),
+            };
+            let (t, p, rec_len, at) = match read {
+                Ok(r) => r,
                 Err(what) => {
-                    if self.index.is_some() {
-                        // The index lets us step over a damaged record.
-                        self.bad_records += 1;
-                        continue;
-                    }
-                    self.done = true;
-                    if self.conv.stats.pings == 0 {
+                    if self.conv.stats.pings == 0
+                        && self.last_time.is_none()
+                        && self.index.is_none()
+                    {
+                        self.done = true;
                         return Some(Err(InputError::at_byte(&self.path, pos, what)));
                     }
-                    // A truncated tail: count what is left as skipped.
-                    self.skipped += self.len.min(self.end).saturating_sub(pos);
+                    // A damaged record: the index (if any) no longer helps, since an inserted
+                    // or deleted byte shifts every later record. Search forward from the end
+                    // of the last good record for the next plausible one.
+                    self.bad_records += 1;
+                    self.index = None;
+                    let from = self.last_start.map_or(pos, |s| s + 1);
+                    match self.resync(from) {
+                        Some(r) => r,
+                        None => {
+                            self.done = true;
+                            break;
+                        }
+                    }
                 }
+            };
+            self.pos = at + rec_len;
+            self.last_time = Some(unix_to_delphi(t));
+            self.last_start = Some(at);
+            if let Some(e) = self.conv.event(&p, Some(t)) {
+                return Some(Ok(e));
             }
         }
         None

@@ -332,6 +332,7 @@ fn run(
                         s.decode = total;
                         if pings > 0 {
                             s.state = SourceState::Streaming;
+                            s.last_error = None;
                             s.last_ping_s = Some(now_s());
                         }
                     });

@@ -1,0 +1,159 @@
+//! Lines of a text log read in bounded memory: a line longer than [`MAX_LINE`] bytes or not
+//! valid UTF-8 is skipped and counted (its bytes too), and reading goes on with the next line,
+//! so one damaged byte or a runaway line loses that line and nothing else.
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+
+use super::{InputError, InputStream};
+
+/// Longest line kept (bytes). A sonar line of 8192 bins as text is about 40 kB.
+pub const MAX_LINE: usize = 1 << 20;
+
+/// A text log, line by line.
+pub struct TextLines {
+    path: PathBuf,
+    r: BufReader<InputStream>,
+    line_no: u64,
+    byte: u64,
+    line: String,
+    /// Lines skipped (too long or not UTF-8).
+    pub skipped_lines: u64,
+    /// Bytes of the skipped lines.
+    pub skipped_bytes: u64,
+}
+
+impl TextLines {
+    /// Lines of an open input named `path` in messages.
+    pub fn new(path: &Path, r: InputStream) -> Self {
+        Self {
+            path: path.to_path_buf(),
+            r: BufReader::new(r),
+            line_no: 0,
+            byte: 0,
+            line: String::new(),
+            skipped_lines: 0,
+            skipped_bytes: 0,
+        }
+    }
+
+    /// The next readable line, its newline included: (1-based line number, byte offset of its
+    /// start); its text is [`TextLines::line`] until the next call. `None` at the end.
+    pub fn next_line(&mut self) -> Result<Option<(u64, u64)>, InputError> {
+        let mut buf = std::mem::take(&mut self.line).into_bytes();
+        loop {
+            buf.clear();
+            let start = self.byte;
+            let (n, whole) = self.read_capped(&mut buf)?;
+            if n == 0 {
+                self.line = String::from_utf8(buf).unwrap_or_default();
+                return Ok(None);
+            }
+            self.line_no += 1;
+            self.byte += n as u64;
+            if !whole {
+                self.skip(n);
+                continue;
+            }
+            match String::from_utf8(buf) {
+                Ok(s) => {
+                    self.line = s;
+                    return Ok(Some((self.line_no, start)));
+                }
+                Err(e) => {
+                    buf = e.into_bytes();
+                    self.skip(n);
+                }
+            }
+        }
+    }
+
+    /// The name errors give.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The line [`TextLines::next_line`] returned.
+    pub fn line(&self) -> &str {
+        &self.line
+    }
+
+    fn skip(&mut self, n: usize) {
+        self.skipped_lines += 1;
+        self.skipped_bytes += n as u64;
+    }
+
+    /// Reads up to and including the next newline, keeping at most [`MAX_LINE`] bytes in `buf`;
+    /// returns the bytes consumed and whether the whole line fitted.
+    fn read_capped(&mut self, buf: &mut Vec<u8>) -> Result<(usize, bool), InputError> {
+        let mut consumed = 0usize;
+        let mut whole = true;
+        loop {
+            let chunk = match self.r.fill_buf() {
+                Ok(c) => c,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                Err(e) => {
+                    return Err(InputError::at_line(
+                        &self.path,
+                        self.line_no + 1,
+                        format!("read failed: {e}"),
+                    ));
+                }
+            };
+            if chunk.is_empty() {
+                return Ok((consumed, whole));
+            }
+            let (take, done) = match chunk.iter().position(|&b| b == b'\n') {
+                Some(i) => (i + 1, true),
+                None => (chunk.len(), false),
+            };
+            if whole && buf.len() + take <= MAX_LINE {
+                buf.extend_from_slice(&chunk[..take]);
+            } else {
+                whole = false;
+                buf.clear();
+            }
+            self.r.consume(take);
+            consumed += take;
+            if done {
+                return Ok((consumed, whole));
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::source::input::Input;
+
+    fn lines(bytes: Vec<u8>) -> (Vec<(u64, u64, String)>, u64, u64) {
+        let input = Input::bytes("t.log", bytes);
+        let mut l = TextLines::new(input.path(), input.open().expect("open"));
+        let mut out = Vec::new();
+        while let Some((n, at)) = l.next_line().expect("read") {
+            out.push((n, at, l.line().to_string()));
+        }
+        (out, l.skipped_lines, l.skipped_bytes)
+    }
+
+    #[test]
+    fn a_bad_byte_or_a_runaway_line_loses_that_line_only() {
+        let mut b = b"one\n".to_vec();
+        b.extend_from_slice(b"t\xffo\n");
+        b.extend(std::iter::repeat_n(b'x', MAX_LINE + 10));
+        b.push(b'\n');
+        b.extend_from_slice(b"four\nfive");
+        let (got, skipped, bytes) = lines(b);
+        let texts: Vec<&str> = got.iter().map(|g| g.2.as_str()).collect();
+        assert_eq!(texts, ["one\n", "four\n", "five"]);
+        assert_eq!(
+            (got[1].0, got[2].0),
+            (4, 5),
+            "line numbers count skipped lines"
+        );
+        assert_eq!(got[1].1, 4 + 4 + MAX_LINE as u64 + 11, "byte offsets too");
+        assert_eq!(skipped, 2);
+        assert_eq!(bytes, 4 + MAX_LINE as u64 + 11);
+    }
+}

@@ -1,0 +1,312 @@
+//! Damaged inputs lose the damaged part only, in bounded memory, with messages that quote input
+//! safely. Each damage is made here, in code, from a simulated recording or ../shared/data.
+
+use std::io::Write;
+use std::path::Path;
+
+use crate::common;
+use sonarwall::source::file::{self, ReadOptions};
+
+fn stats_of(path: &Path) -> (usize, sonarwall::source::file::ReadStats) {
+    let (pings, _, stats) = common::read_all(path);
+    (pings.len(), stats)
+}
+
+/// An MCAP record header: op, u64 length.
+fn record(op: u8, body: &[u8]) -> Vec<u8> {
+    let mut v = vec![op];
+    v.extend_from_slice(&(body.len() as u64).to_le_bytes());
+    v.extend_from_slice(body);
+    v
+}
+
+const MAGIC: &[u8] = b"\x89MCAP0\r\n";
+
+#[test]
+fn mcap_lengths_are_checked_against_the_file_before_anything_is_allocated() {
+    let dir = common::temp_dir("rel-mcap");
+    // A record claiming 2^28 − 1 bytes in a 47-byte file.
+    let mut b = MAGIC.to_vec();
+    b.push(0x05);
+    b.extend_from_slice(&((1u64 << 28) - 1).to_le_bytes());
+    b.resize(47, 0);
+    let p = dir.join("huge-record.mcap");
+    std::fs::write(&p, &b).expect("write");
+    let (n, st) = stats_of(&p);
+    assert_eq!(n, 0);
+    assert!(
+        st.decode.bytes_skipped <= 47,
+        "skipped {} of a 47-byte file",
+        st.decode.bytes_skipped
+    );
+    // A chunk whose compression string claims 4 294 967 280 bytes, in a 112-byte file.
+    let mut chunk = Vec::new();
+    for _ in 0..3 {
+        chunk.extend_from_slice(&0u64.to_le_bytes());
+    }
+    chunk.extend_from_slice(&0u32.to_le_bytes());
+    chunk.extend_from_slice(&0xFFFF_FFF0u32.to_le_bytes());
+    let mut b = MAGIC.to_vec();
+    b.extend(record(0x06, &chunk));
+    b.resize(112, 0);
+    let p = dir.join("huge-string.mcap");
+    std::fs::write(&p, &b).expect("write");
+    let (n, st) = stats_of(&p);
+    assert_eq!(n, 0);
+    assert!(st.decode.bytes_skipped <= 112, "{st:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn uncompressed_chunks_from_other_tools_replay_every_ping() {
+    // The demo's messages rewritten into a chunked file by the mcap crate.
+    let dir = common::temp_dir("rel-chunked");
+    let plain = dir.join("plain.mcap");
+    std::fs::write(&plain, sonarwall::console::session::DEMO_MCAP).expect("write");
+    let (want, _, _) = common::read_all(&plain);
+    let chunked = dir.join("chunked.mcap");
+    {
+        let out = std::io::BufWriter::new(std::fs::File::create(&chunked).expect("create"));
+        let opts = mcap::WriteOptions::new()
+            .use_chunks(true)
+            .compression(None)
+            .chunk_size(Some(64 * 1024));
+        let mut w = mcap::Writer::with_options(out, opts).expect("writer");
+        let bytes = std::fs::read(&plain).expect("read");
+        for m in mcap::MessageStream::new(&bytes).expect("stream") {
+            w.write(&m.expect("message")).expect("write");
+        }
+        w.finish().expect("finish");
+    }
+    let (got, _, st) = common::read_all(&chunked);
+    assert_eq!(got.len(), want.len(), "{st:?}");
+    assert_eq!(got, want);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_non_utf8_byte_loses_one_line_of_a_text_log() {
+    let Some(data) = common::shared_data() else {
+        return;
+    };
+    let src = data.join("tritech_udphub_2017-11-02.csv");
+    let Ok(text) = std::fs::read(&src) else {
+        return;
+    };
+    let (want, want_stats) = stats_of(&src);
+    // A 0xFF byte in the middle of line 3001.
+    let mut lines: Vec<Vec<u8>> = text
+        .split_inclusive(|&b| b == b'\n')
+        .map(<[u8]>::to_vec)
+        .collect();
+    assert!(lines.len() > 3001);
+    let l = &mut lines[3000];
+    let mid = l.len() / 2;
+    l.insert(mid, 0xFF);
+    let dir = common::temp_dir("rel-hub");
+    let p = dir.join("hub.csv");
+    std::fs::write(&p, lines.concat()).expect("write");
+    let (got, st) = stats_of(&p);
+    assert!(got + 1 >= want && got <= want, "{got} of {want} pings");
+    assert!(
+        st.decode.bad_messages > want_stats.decode.bad_messages,
+        "{st:?}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn girona_logs_survive_a_bad_byte_and_a_runaway_line() {
+    let dir = common::temp_dir("rel-girona");
+    let is = sonarwall::perf::girona_log(&dir, 400).expect("log");
+    let (want, _) = stats_of(&is);
+    let text = std::fs::read(&is).expect("read");
+    let mut lines: Vec<Vec<u8>> = text
+        .split_inclusive(|&b| b == b'\n')
+        .map(<[u8]>::to_vec)
+        .collect();
+    let n = lines.len();
+    lines[n / 2].insert(10, 0xC3); // a cut UTF-8 sequence
+    lines.insert(n / 3, vec![b'7'; 3 << 20]); // 3 MB without a newline until its end
+    lines[n / 3].push(b'\n');
+    std::fs::write(&is, lines.concat()).expect("write");
+    let (got, st) = stats_of(&is);
+    assert!(got + 2 >= want && got < want, "{got} of {want}");
+    assert!(st.decode.bytes_skipped >= 3 << 20, "{st:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn error_messages_quote_input_briefly_and_without_terminal_escapes() {
+    let dir = common::temp_dir("rel-quote");
+    let is = sonarwall::perf::girona_log(&dir, 50).expect("log");
+    let setup = dir.join(
+        is.file_name()
+            .and_then(|n| n.to_str())
+            .map(|n| n.replace("IS.log", "SETUP.log"))
+            .expect("name"),
+    );
+    let mut f = std::fs::File::create(&setup).expect("setup");
+    let evil = format!("\u{1b}]0;owned\u{7}\u{1b}[31m{}\n", "A".repeat(5000));
+    f.write_all(evil.as_bytes()).expect("write");
+    drop(f);
+    let err = match file::open(&is, None, &ReadOptions::default()) {
+        Err(e) => e.to_string(),
+        Ok(_) => panic!("a SETUP log without numbers is refused"),
+    };
+    assert!(!err.chars().any(|c| c.is_control()), "{err:?}");
+    assert!(err.len() < 400, "{} characters", err.len());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Pings of a file and the byte offset of each (the reader's seek index).
+fn pings_and_offsets(path: &Path) -> (usize, Vec<u64>) {
+    let mut rec = file::open(path, None, &ReadOptions::default()).expect("open");
+    let n = rec
+        .by_ref()
+        .filter(|e| matches!(e, Ok(sonarwall::source::Event::Ping(_))))
+        .count();
+    (n, rec.ping_offsets().to_vec())
+}
+
+#[test]
+fn a_v4log_with_a_byte_lost_or_added_loses_only_the_damaged_record() {
+    let Some(data) = common::shared_data() else {
+        return;
+    };
+    let src = data.join("tritech_seanet_90deg_target_moving_in.V4LOG");
+    let Ok(bytes) = std::fs::read(&src) else {
+        return;
+    };
+    let (want, offsets) = pings_and_offsets(&src);
+    assert_eq!(want, 468);
+    let at = offsets[234] as usize - 5; // inside record 233, so the index no longer matches
+    let dir = common::temp_dir("rel-v4log");
+    for (name, damaged) in [
+        ("deleted", [&bytes[..at], &bytes[at + 1..]].concat()),
+        ("inserted", [&bytes[..at], &[0x5A], &bytes[at..]].concat()),
+    ] {
+        let p = dir.join(format!("{name}.V4LOG"));
+        std::fs::write(&p, &damaged).expect("write");
+        let (got, _) = pings_and_offsets(&p);
+        assert!(got + 2 >= want, "{name}: {got} of {want} pings");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_ping_viewer_log_with_a_bad_length_or_a_lost_byte_loses_only_that_message() {
+    let Some(data) = common::shared_data() else {
+        return;
+    };
+    let src = data.join("ping360_tank_A_reconstructed_pingviewer.bin");
+    let Ok(bytes) = std::fs::read(&src) else {
+        return;
+    };
+    let (want, offsets) = pings_and_offsets(&src);
+    assert_eq!(want, 99);
+    let at = offsets[50] as usize;
+    let stamp_len = u32::from_be_bytes(bytes[at..at + 4].try_into().expect("4 bytes")) as usize;
+    let len_at = at + 4 + stamp_len;
+    let mut bad_len = bytes.clone();
+    bad_len[len_at..len_at + 4].copy_from_slice(&0x00F0_0000u32.to_be_bytes());
+    let mut short_len = bytes.clone();
+    short_len[len_at..len_at + 4].copy_from_slice(&7u32.to_be_bytes());
+    let deleted = [&bytes[..at + 9], &bytes[at + 10..]].concat();
+    let dir = common::temp_dir("rel-pingviewer");
+    for (name, damaged) in [
+        ("bad-length", bad_len),
+        ("short-length", short_len),
+        ("deleted", deleted),
+    ] {
+        let p = dir.join(format!("{name}.bin"));
+        std::fs::write(&p, &damaged).expect("write");
+        let (got, _) = pings_and_offsets(&p);
+        assert!(
+            got + 1 >= want && got < want,
+            "{name}: {got} of {want} pings"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Structured damage to a recording: a length-like field (at a frame or record boundary and a
+/// little inside) set to 0, 1, 0xFFFF or 0xFFFFFFFF, a byte inserted or deleted, a non-UTF-8
+/// byte: `count` variants spread over the file.
+fn mutations(bytes: &[u8], count: usize) -> Vec<Vec<u8>> {
+    let mut out = Vec::new();
+    if bytes.len() < 16 {
+        return out;
+    }
+    let values: [&[u8]; 5] = [
+        &[0, 0, 0, 0],
+        &[1, 0, 0, 0],
+        &[0xFF, 0xFF, 0, 0],
+        &[0xFF; 4],
+        &[0, 0, 0, 0xFF],
+    ];
+    for k in 0..count {
+        let at = 8 + (k * 7919 * 131) % (bytes.len() - 12);
+        let mut b = bytes.to_vec();
+        match k % 4 {
+            0 | 1 => b[at..at + 4].copy_from_slice(values[(k / 4) % values.len()]),
+            2 => {
+                b.remove(at);
+            }
+            _ => b.insert(at, 0xFF),
+        }
+        out.push(b);
+    }
+    out
+}
+
+#[cfg(unix)]
+#[test]
+fn every_reader_survives_structured_damage_under_a_150_mb_address_space_limit() {
+    let dir = common::temp_dir("rel-ulimit");
+    let mut inputs: Vec<(String, Vec<u8>)> = vec![(
+        "demo.mcap".into(),
+        sonarwall::console::session::DEMO_MCAP[..200_000].to_vec(),
+    )];
+    if let Some(data) = common::shared_data() {
+        for name in [
+            "tritech_seanet_90deg_target_moving_in.V4LOG",
+            "ping360_tank_A_reconstructed_pingviewer.bin",
+            "ping360_tank_A_reencoded.pingstream",
+            "tritech_udphub_2017-11-02_port4002_serial.bin",
+            "tritech_udphub_2017-11-02.csv",
+        ] {
+            if let Ok(b) = std::fs::read(data.join(name)) {
+                inputs.push((name.to_string(), b[..b.len().min(300_000)].to_vec()));
+            }
+        }
+    }
+    let bin = env!("CARGO_BIN_EXE_sonarwall");
+    let mut runs = 0;
+    for (name, bytes) in &inputs {
+        for (k, damaged) in mutations(bytes, 12).into_iter().enumerate() {
+            let p = dir.join(format!("{k}-{name}"));
+            std::fs::write(&p, &damaged).expect("write");
+            let out = std::process::Command::new("sh")
+                .arg("-c")
+                .arg("ulimit -v 150000 && exec \"$0\" dump \"$1\" > /dev/null")
+                .arg(bin)
+                .arg(&p)
+                .output()
+                .expect("spawn");
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert!(
+                matches!(out.status.code(), Some(0) | Some(1)),
+                "{name} variant {k}: {:?}\n{err}",
+                out.status
+            );
+            assert!(
+                !err.contains("panicked") && !err.contains("memory allocation"),
+                "{err}"
+            );
+            runs += 1;
+        }
+    }
+    assert!(runs >= 12);
+    let _ = std::fs::remove_dir_all(&dir);
+}
