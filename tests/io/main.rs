@@ -10,3 +10,4 @@ mod format_round_trip;
 mod mcap_replay;
 mod real_data;
 mod reliability;
+mod structured_damage;
