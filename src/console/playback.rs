@@ -291,15 +291,41 @@ impl Playback {
         )
     }
 
-    /// The first ping of the revolution `n` revolutions from the cursor's.
-    pub fn revolution_start(&self, n: i64) -> usize {
+    /// The last ping of revolution `k` (the picture there is that whole revolution).
+    fn revolution_end(&self, k: usize) -> usize {
         let revs = &self.timeline.revolutions;
-        let r = self
-            .index
-            .map(|i| self.timeline.revolution_of(i))
-            .unwrap_or(0) as i64;
-        let target = (r + n).clamp(0, revs.len() as i64 - 1) as usize;
-        revs.get(target).copied().unwrap_or(0)
+        revs.get(k + 1)
+            .map(|&next| next.saturating_sub(1))
+            .unwrap_or(self.len().saturating_sub(1))
+    }
+
+    /// Where `n` presses of "revolution back/forward" lead: the last ping of a revolution, one
+    /// revolution per press. At a revolution's end that is the n-th one from it; between two
+    /// ends the first press goes to the nearer one in its direction.
+    pub fn revolution_step(&self, n: i64) -> usize {
+        let revs = self.timeline.revolutions.len();
+        if revs == 0 || self.is_empty() {
+            return 0;
+        }
+        let last = revs as i64 - 1;
+        // The last revolution complete at the cursor (−1 before the first one ends).
+        let (done, at_end) = match self.index {
+            None => (-1, false),
+            Some(i) => {
+                let r = self.timeline.revolution_of(i);
+                if i == self.revolution_end(r) {
+                    (r as i64, true)
+                } else {
+                    (r as i64 - 1, false)
+                }
+            }
+        };
+        let target = if !at_end && n < 0 {
+            done + n + 1
+        } else {
+            done + n
+        };
+        self.revolution_end(target.clamp(0, last) as usize)
     }
 
     /// The A-scan of the buffered ping nearest a global bearing.

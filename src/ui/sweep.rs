@@ -30,7 +30,9 @@ pub struct SweepState {
 struct Xf {
     center: Pos2,
     px_per_m: f32,
-    rot: f32, // screen rotation (rad): head-up turns the world by −heading
+    /// The bearing drawn straight up (rad): 0 north up, the heading head up. A bearing b is
+    /// drawn at screen angle b − rot, clockwise from up.
+    rot: f32,
     pan: [f64; 2],
 }
 
@@ -51,6 +53,16 @@ impl Xf {
         let e = d.x * c - d.y * s;
         let n = -(d.x * s + d.y * c);
         [f64::from(n) + self.pan[0], f64::from(e) + self.pan[1]]
+    }
+}
+
+/// The bearing at the top of the view: north, or (head-up) the vehicle's heading, so the
+/// vehicle's forward points up and its starboard side is on the right.
+fn view_rotation(north_up: bool, heading_deg: f64) -> f32 {
+    if north_up {
+        0.0
+    } else {
+        (heading_deg as f32).to_radians()
     }
 }
 
@@ -77,11 +89,7 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
     let heading = session.snapshot().heading_deg;
     let range = session.image_mut().range_m;
     let px_per_m = rect.width().min(rect.height()) / 2.0 / range as f32 * st.zoom * 0.95;
-    let rot = if settings.north_up {
-        0.0
-    } else {
-        -(heading as f32).to_radians()
-    };
+    let rot = view_rotation(settings.north_up, heading);
     let xf = Xf {
         center: rect.center(),
         px_per_m,
@@ -380,4 +388,48 @@ fn update_texture(ui: &Ui, session: &mut Session, settings: &Settings, st: &mut 
         }
     }
     let _ = Vec2::ZERO;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn at(xf: &Xf, bearing_deg: f64) -> Vec2 {
+        let b = bearing_deg.to_radians();
+        xf.to_screen(b.cos(), b.sin()) - xf.center
+    }
+
+    #[test]
+    fn head_up_puts_forward_at_the_top_and_starboard_on_the_right() {
+        for heading in [0.0, 37.0, 93.3, 180.0, 271.5] {
+            let xf = Xf {
+                center: pos2(500.0, 400.0),
+                px_per_m: 100.0,
+                rot: view_rotation(false, heading),
+                pan: [0.0, 0.0],
+            };
+            let fwd = at(&xf, heading);
+            assert!(
+                fwd.y < -99.0 && fwd.x.abs() < 1e-3,
+                "heading {heading}: forward at {fwd:?}"
+            );
+            let right = at(&xf, heading + 90.0);
+            assert!(
+                right.x > 99.0 && right.y.abs() < 1e-3,
+                "heading {heading}: +90° at {right:?}"
+            );
+            // Screen → world → screen is the identity.
+            let p = xf.center + vec2(37.0, -12.0);
+            let [n, e] = xf.to_world(p);
+            assert!((xf.to_screen(n, e) - p).length() < 1e-3);
+        }
+        let north_up = Xf {
+            center: pos2(0.0, 0.0),
+            px_per_m: 1.0,
+            rot: view_rotation(true, 93.3),
+            pan: [0.0, 0.0],
+        };
+        assert!(at(&north_up, 0.0).y < -0.99, "north up: north at the top");
+        assert!(at(&north_up, 90.0).x > 0.99, "north up: east on the right");
+    }
 }
