@@ -546,3 +546,50 @@ fn the_console_follows_a_live_head() {
     assert!(replayed >= 300, "{replayed} pings recorded");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_silent_port_waits_for_the_head_and_disconnects() {
+    use egui_kittest::kittest::Queryable;
+    use sonarwall::source::live::heading::HeadingInput;
+    use sonarwall::ui::settings::Settings;
+    use sonarwall::ui::{AutoRun, ConsoleApp, StartSource};
+    // A pty whose other end never answers: a port with no head on it.
+    let (_master, slave) = TTYPort::pair().expect("pty pair");
+    let cfg = SerialConfig {
+        port: slave.name().expect("name"),
+        baud: 115_200,
+        protocol: WireProtocol::Tritech,
+        configure: None,
+        options: Default::default(),
+    };
+    let app = ConsoleApp::new(
+        Settings::default(),
+        StartSource::Live(Box::new(cfg), HeadingInput::None, None),
+        AutoRun::default(),
+    );
+    let mut h = egui_kittest::Harness::builder()
+        .with_size(egui::vec2(1366.0, 768.0))
+        .build_ui_state(
+            |ui, app: &mut ConsoleApp| app.show_with_dt(ui, 1.0 / 60.0),
+            app,
+        );
+    // Past the 2 s after which a stream that had pings would be stale.
+    let t = Instant::now();
+    while t.elapsed() < Duration::from_millis(2600) {
+        h.run_steps(1);
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    assert!(
+        h.query_by_label_contains("no ping yet").is_some(),
+        "the status says the head has not sent anything"
+    );
+    assert!(h.query_by_label_contains("STALE").is_none());
+    assert!(h.query_by_label_contains("Reconnecting {").is_none());
+    h.get_by_label("Disconnect").click();
+    h.run_steps(2);
+    assert!(
+        h.state().session.is_none(),
+        "Disconnect closes the live source"
+    );
+    assert!(h.query_by_label("Disconnect").is_none());
+}

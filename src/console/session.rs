@@ -190,6 +190,11 @@ impl Session {
         self.playback.time_of(i)
     }
 
+    /// True at the last ping of a recording.
+    pub fn at_end(&self) -> bool {
+        self.live.is_none() && self.playback.at_end()
+    }
+
     /// Length of the recording (s).
     pub fn duration_s(&self) -> f64 {
         self.len()

@@ -97,6 +97,7 @@ impl ConsoleApp {
                 self.sweep.selected_bearing = Some(45.0);
                 if let StartSource::File(p) = start {
                     self.settings.last_path = p.display().to_string();
+                    self.source_bar.path = self.settings.last_path.clone();
                 }
             }
             Err(e) => self.error = Some(e),
@@ -153,8 +154,17 @@ impl ConsoleApp {
     }
 
     fn top_bar(&mut self, ui: &mut Ui) {
-        if let Some(start) = self.source_bar.ui(ui) {
+        let live = self
+            .session
+            .as_ref()
+            .is_some_and(|s| s.live_status().is_some());
+        if let Some(start) = self.source_bar.ui(ui, live) {
             self.open(start);
+        }
+        if live && self.source_bar.disconnect_requested() {
+            // Dropping the session stops its reader, heading and engine threads (and closes
+            // the recording).
+            self.session = None;
         }
         let shot = display_bar::ui(
             ui,

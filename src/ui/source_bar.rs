@@ -27,6 +27,7 @@ pub struct SourceBar {
     baud: u32,
     /// Record live sessions opened from the bar to this MCAP file (empty: no recording).
     record_path: String,
+    disconnect: bool,
 }
 
 impl SourceBar {
@@ -40,22 +41,30 @@ impl SourceBar {
             protocol: WireProtocol::Tritech,
             baud: 115_200,
             record_path: String::new(),
+            disconnect: false,
         }
     }
 
-    /// Draws the row; returns the source to open when the operator asked for one.
-    pub fn ui(&mut self, ui: &mut Ui) -> Option<StartSource> {
+    /// True once after the operator pressed Disconnect.
+    pub fn disconnect_requested(&mut self) -> bool {
+        std::mem::take(&mut self.disconnect)
+    }
+
+    /// Draws the row (with Disconnect while a live source is open); returns the source to open
+    /// when the operator asked for one.
+    pub fn ui(&mut self, ui: &mut Ui, live_open: bool) -> Option<StartSource> {
         let mut open = None;
         ui.horizontal_wrapped(|ui| {
             ui.strong("sonarwall");
             ui.separator();
             ui.label("file");
-            ui.add(
+            let field = ui.add(
                 egui::TextEdit::singleline(&mut self.path)
                     .desired_width(190.0)
                     .hint_text("path to a recording"),
             );
-            if ui.button("Open").clicked() {
+            let enter = field.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+            if ui.button("Open").clicked() || enter {
                 open = Some(StartSource::File(PathBuf::from(self.path.trim())));
             }
             if ui.button("Demo").clicked() {
@@ -78,6 +87,14 @@ impl SourceBar {
             ui.separator();
             if let Some(live) = self.serial_ui(ui) {
                 open = Some(live);
+            }
+            if live_open
+                && ui
+                    .button("Disconnect")
+                    .on_hover_text("close the live source (its recording is finished)")
+                    .clicked()
+            {
+                self.disconnect = true;
             }
         });
         open

@@ -3,6 +3,7 @@
 use egui::{Color32, RichText, Ui};
 
 use crate::console::Session;
+use crate::source::live::{SourceState, now_s};
 
 /// Frame-time statistics the app keeps (ms).
 #[derive(Debug, Clone, Copy, Default)]
@@ -20,17 +21,20 @@ pub fn show(ui: &mut Ui, session: Option<&Session>, frames: FrameStats, age_s: O
             ui.label("no source");
             return;
         };
-        let state = match s.live_status() {
-            Some((st, _)) => format!(
-                "{:?}{}",
-                st.state,
-                if s.playing {
-                    " · following"
-                } else {
-                    " · paused"
+        let live = s.live_status();
+        let mode = if s.playing { "following" } else { "paused" };
+        let state = match &live {
+            // A head that never sent a ping is waiting, not stale.
+            Some((st, _)) if st.last_ping_s.is_none() => match st.state {
+                SourceState::Reconnecting { .. } | SourceState::Stopped => {
+                    format!("{} · no ping yet · {mode}", st.state)
                 }
-            ),
-            None => (if s.playing { "playing" } else { "paused" }).to_string(),
+                _ => format!("waiting for the head — no ping yet · {mode}"),
+            },
+            Some((st, _)) => format!("{} · {mode}", st.state),
+            None if s.playing => "playing".to_string(),
+            None if s.at_end() => "end of recording".to_string(),
+            None => "paused".to_string(),
         };
         ui.label(format!("{} ({}) · {state}", s.info.name, s.info.format));
         ui.separator();
@@ -38,11 +42,17 @@ pub fn show(ui: &mut Ui, session: Option<&Session>, frames: FrameStats, age_s: O
         ui.label(format!("{pps:.1} pings/s · revolution {rev:.1} s"));
         ui.separator();
         let d = s.info.stats.decode;
+        let dropped = live.as_ref().map_or(0, |l| l.1);
         ui.label(format!(
-            "skipped {} B · checksum errors {} · bad {} · dropped 0",
+            "skipped {} B · checksum errors {} · bad {} · dropped {dropped}",
             d.bytes_skipped, d.checksum_errors, d.bad_messages
         ));
         ui.separator();
+        // Live: the age of the last ping received, paused or not; a recording: while playing.
+        let age_s = match &live {
+            Some((st, _)) => st.last_ping_s.map(|t| (now_s() - t).max(0.0)),
+            None => age_s,
+        };
         match age_s {
             Some(a) if a > 2.0 => {
                 ui.label(

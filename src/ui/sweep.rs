@@ -66,6 +66,26 @@ fn view_rotation(north_up: bool, heading_deg: f64) -> f32 {
     }
 }
 
+/// Decimals a value needs to show steps of `step` (0.5 → 1, 0.25 → 2, 2 → 0).
+fn decimals_for(step: f64) -> usize {
+    let mut d = 0;
+    while d < 3
+        && ((step * 10f64.powi(d as i32)).round() - step * 10f64.powi(d as i32)).abs() > 1e-6
+    {
+        d += 1;
+    }
+    d
+}
+
+fn trim_number(v: f64, decimals: usize) -> String {
+    format!("{v:.decimals$}")
+}
+
+/// A range ring's label with the precision its spacing needs (a 2 m view: 0.5 m, 1.0 m, …).
+fn range_label(r: f64, step: f64) -> String {
+    format!("{} m", trim_number(r, decimals_for(step)))
+}
+
 fn nice_step(range: f64) -> f64 {
     let raw = range / 4.0;
     let p = 10f64.powf(raw.log10().floor());
@@ -182,7 +202,7 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
             painter.text(
                 p,
                 Align2::LEFT_BOTTOM,
-                format!("{r:.0} m"),
+                range_label(r, step),
                 font.clone(),
                 label,
             );
@@ -232,12 +252,10 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
         }
     }
     if ov.points {
+        // Small and half transparent, so the echo under a wall point stays visible.
+        let point = Color32::from_rgba_unmultiplied(255, 240, 120, 150);
         for p in &snap.points {
-            painter.circle_filled(
-                xf.to_screen(p.north, p.east),
-                2.0,
-                Color32::from_rgb(255, 240, 120),
-            );
+            painter.circle_filled(xf.to_screen(p.north, p.east), 1.4, point);
         }
     }
     if ov.walls {
@@ -316,13 +334,13 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
     }
     // Read-out of the pointer position, and the display mode.
     let mut info = format!(
-        "{}   range {:.0} m   zoom {:.1}×   heading {:.1}°",
+        "{}   range {} m   zoom {:.1}×   heading {:.1}°",
         if settings.north_up {
             "north up"
         } else {
             "head up"
         },
-        range,
+        trim_number(range, decimals_for(range / 4.0)),
         st.zoom,
         heading
     );
@@ -397,6 +415,20 @@ mod tests {
     fn at(xf: &Xf, bearing_deg: f64) -> Vec2 {
         let b = bearing_deg.to_radians();
         xf.to_screen(b.cos(), b.sin()) - xf.center
+    }
+
+    #[test]
+    fn ring_labels_carry_the_precision_their_spacing_needs() {
+        let labels = |range: f64| {
+            let step = nice_step(range);
+            (1..=4)
+                .map(|k| range_label(step * k as f64, step))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(labels(2.0), ["0.5 m", "1.0 m", "1.5 m", "2.0 m"]);
+        assert_eq!(labels(0.8), ["0.2 m", "0.4 m", "0.6 m", "0.8 m"]);
+        assert_eq!(range_label(0.75, 0.25), "0.75 m");
+        assert_eq!(labels(40.0), ["10 m", "20 m", "30 m", "40 m"]);
     }
 
     #[test]
