@@ -167,3 +167,44 @@ fn a_wall_keeps_its_colour_over_a_revolution() {
         "a wall changed colour from one ping to the next"
     );
 }
+
+#[test]
+fn a_new_source_clears_the_measurement() {
+    let mut h = harness();
+    h.state_mut().sweep.measure = Some(([0.0, 0.0], [1.0, 1.0]));
+    h.get_by_label("Demo").click();
+    h.run_steps(2);
+    assert!(h.state().sweep.measure.is_none());
+}
+
+#[test]
+fn nothing_is_clipped_at_1024_by_700() {
+    let app = ConsoleApp::new(Settings::default(), StartSource::Demo, AutoRun::default());
+    let (w, hgt) = (1024.0, 700.0);
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(w, hgt))
+        .build_ui_state(
+            |ui, app: &mut ConsoleApp| app.show_with_dt(ui, 1.0 / 60.0),
+            app,
+        );
+    h.run_steps(10);
+    // Every control of the top bar and the timeline lies wholly inside the window.
+    for label in [
+        "Open",
+        "Demo",
+        "Simulate",
+        "Connect",
+        "Screenshot",
+        "tuning",
+        "inspector",
+        "|< Home",
+        "End >|",
+        "Play",
+    ] {
+        let r = h.get_by_label(label).rect();
+        assert!(
+            r.min.x >= 0.0 && r.min.y >= 0.0 && r.max.x <= w && r.max.y <= hgt,
+            "{label} at {r:?} is outside the {w}×{hgt} window"
+        );
+    }
+}

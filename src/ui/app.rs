@@ -94,6 +94,8 @@ impl ConsoleApp {
                 }
                 self.session = Some(s);
                 self.error = None;
+                // A new source starts with a fresh view: no measurement from the last one.
+                self.sweep = SweepState::default();
                 self.sweep.selected_bearing = Some(45.0);
                 if let StartSource::File(p) = start {
                     self.settings.last_path = p.display().to_string();

@@ -20,8 +20,11 @@ pub struct SweepState {
     pub pan_ne: [f64; 2],
     /// Selected global bearing for the A-scan.
     pub selected_bearing: Option<f64>,
-    /// Measuring from this world point to the pointer.
+    /// Measuring from this world point to the pointer (right-drag; right-click or Esc clears).
     pub measure: Option<([f64; 2], [f64; 2])>,
+    /// The selection before the last click, restored when that click turns out to be the first
+    /// of a double-click (which resets the view).
+    before_click: Option<f64>,
     texture: Option<TextureHandle>,
     lut_key: Option<(Palette, u32, u32)>,
     lut: Vec<Color32>,
@@ -142,25 +145,35 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
         st.pan_ne[1] -= b[1] - a[1];
     }
     if resp.drag_started_by(egui::PointerButton::Secondary)
-        && let Some(p) = resp.interact_pointer_pos()
+        && let Some(p) = ui
+            .input(|i| i.pointer.press_origin())
+            .or(resp.interact_pointer_pos())
     {
+        // From where the button went down, not where the drag was recognised a few pixels on.
         let w = xf.to_world(p);
         st.measure = Some((w, w));
+    }
+    if resp.secondary_clicked()
+        || (resp.hovered() && ui.input(|i| i.key_pressed(egui::Key::Escape)))
+    {
+        st.measure = None;
     }
     if resp.dragged_by(egui::PointerButton::Secondary)
         && let (Some(p), Some(m)) = (resp.interact_pointer_pos(), st.measure.as_mut())
     {
         m.1 = xf.to_world(p);
     }
-    if resp.clicked()
+    if resp.double_clicked() {
+        // A reset, not a pick: the first click of the pair is undone.
+        st.zoom = 1.0;
+        st.pan_ne = [0.0, 0.0];
+        st.selected_bearing = st.before_click;
+    } else if resp.clicked()
         && let Some(p) = resp.interact_pointer_pos()
     {
         let w = xf.to_world(p);
+        st.before_click = st.selected_bearing;
         st.selected_bearing = Some(wrap360(w[1].atan2(w[0]).to_degrees()));
-    }
-    if resp.double_clicked() {
-        st.zoom = 1.0;
-        st.pan_ne = [0.0, 0.0];
     }
 
     // The image: a quad with the texture's corners at ±range, rotated with the view.
