@@ -208,3 +208,25 @@ fn nothing_is_clipped_at_1024_by_700() {
         );
     }
 }
+
+#[test]
+fn the_wall_table_selects_a_wall() {
+    let mut h = harness();
+    let t = h
+        .state()
+        .session
+        .as_ref()
+        .and_then(|s| s.snapshot().target)
+        .expect("the demo has a target")
+        .id;
+    h.get_by_label(&format!("{t} target")).click();
+    h.run_steps(2);
+    assert_eq!(h.state().sweep.selected_wall, Some(t));
+    h.get_by_label(&format!("{t} target")).click();
+    h.run_steps(2);
+    assert_eq!(
+        h.state().sweep.selected_wall,
+        None,
+        "a second click clears it"
+    );
+}

@@ -12,7 +12,7 @@ use super::settings::Settings;
 use super::source_bar::SourceBar;
 use super::start::{AutoRun, StartSource};
 use super::sweep::SweepState;
-use super::{display_bar, inspector, status, sweep, timeline, tuning};
+use super::{display_bar, inspector, status, sweep, timeline, tuning, wall_table};
 use crate::console::{Command, Session};
 
 /// The console application.
@@ -251,7 +251,11 @@ impl ConsoleApp {
             Panel::right("inspector")
                 .resizable(true)
                 .default_size(360.0)
-                .show(ui, |ui| inspector::show(ui, s, sel));
+                .show(ui, |ui| {
+                    wall_table::show(ui, s.snapshot(), &mut self.sweep.selected_wall);
+                    ui.separator();
+                    inspector::show(ui, s, sel);
+                });
         }
         egui::CentralPanel::default().show(ui, |ui| match self.session.as_mut() {
             Some(s) => sweep::show(ui, s, &self.settings, &mut self.sweep),

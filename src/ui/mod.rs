@@ -13,6 +13,7 @@ pub mod status;
 pub mod sweep;
 pub mod timeline;
 pub mod tuning;
+pub mod wall_table;
 
 pub use app::ConsoleApp;
 pub use start::{AutoRun, StartSource};

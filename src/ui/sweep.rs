@@ -22,6 +22,8 @@ pub struct SweepState {
     pub selected_bearing: Option<f64>,
     /// Measuring from this world point to the pointer (right-drag; right-click or Esc clears).
     pub measure: Option<([f64; 2], [f64; 2])>,
+    /// The wall picked in the wall table, highlighted.
+    pub selected_wall: Option<u64>,
     /// The selection before the last click, restored when that click turns out to be the first
     /// of a double-click (which resets the view).
     before_click: Option<f64>,
@@ -276,6 +278,12 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
             for seg in &w.segments {
                 let a = xf.to_screen(seg.start_ne[0], seg.start_ne[1]);
                 let b = xf.to_screen(seg.end_ne[0], seg.end_ne[1]);
+                if st.selected_wall == Some(w.id) {
+                    painter.line_segment(
+                        [a, b],
+                        Stroke::new(9.0, Color32::from_rgba_unmultiplied(255, 255, 255, 60)),
+                    );
+                }
                 painter.line_segment([a, b], Stroke::new(3.0, wall_color(w.id)));
             }
         }
@@ -308,6 +316,27 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
             FontId::proportional(13.0),
             Color32::WHITE,
         );
+    }
+    if ov.target {
+        // The target sector's two bounding bearings (robot-relative, so they turn with the
+        // vehicle), and an explicit state when no wall lies in it.
+        let tp = &session.params().target;
+        let edge = Stroke::new(1.0, Color32::from_rgba_unmultiplied(255, 255, 255, 90));
+        let o = xf.to_screen(0.0, 0.0);
+        for b in [tp.sector_min_deg, tp.sector_max_deg] {
+            let g = (heading + b).to_radians();
+            let end = xf.to_screen(range * g.cos(), range * g.sin());
+            painter.extend(Shape::dashed_line(&[o, end], edge, 3.0, 5.0));
+        }
+        if snap.target.is_none() {
+            painter.text(
+                rect.left_top() + vec2(10.0, 30.0),
+                Align2::LEFT_TOP,
+                "no wall in the target sector",
+                FontId::proportional(14.0),
+                Color32::from_rgb(255, 170, 60),
+            );
+        }
     }
     // Vehicle: a triangle along the heading, and the current beam.
     let o = xf.to_screen(0.0, 0.0);
