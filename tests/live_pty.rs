@@ -52,12 +52,19 @@ fn fake_head(
     garbage: bool,
     stop: Arc<AtomicBool>,
 ) -> std::thread::JoinHandle<()> {
-    fake_head_paced(master, pings, next, garbage, stop, Duration::ZERO)
+    fake_head_paced(
+        pty_master(master),
+        pings,
+        next,
+        garbage,
+        stop,
+        Duration::ZERO,
+    )
 }
 
 /// As [`fake_head`], waiting `pace` before each scan line (a head's real ping rate).
 fn fake_head_paced(
-    mut master: TTYPort,
+    mut master: impl Read + Write + Send + 'static,
     pings: Arc<Vec<Ping>>,
     next: Arc<AtomicUsize>,
     garbage: bool,
@@ -65,14 +72,14 @@ fn fake_head_paced(
     pace: Duration,
 ) -> std::thread::JoinHandle<()> {
     std::thread::spawn(move || {
-        let _ = master.set_timeout(Duration::from_millis(10));
         let mut f = Framer::new();
         let mut buf = [0u8; 512];
         let mut seed = 17u64;
         while !stop.load(Ordering::Relaxed) {
             let n = match master.read(&mut buf) {
+                Ok(0) => break,
                 Ok(n) => n,
-                Err(e) if e.kind() == std::io::ErrorKind::TimedOut => continue,
+                Err(e) if timed_out(&e) => continue,
                 Err(_) => break,
             };
             f.push(&buf[..n]);
@@ -110,6 +117,46 @@ fn fake_head_paced(
             }
         }
     })
+}
+
+/// A read timeout, whichever kind the link reports.
+fn timed_out(e: &std::io::Error) -> bool {
+    matches!(
+        e.kind(),
+        std::io::ErrorKind::TimedOut | std::io::ErrorKind::WouldBlock
+    )
+}
+
+/// A pty master that times out reads after 10 ms, as the fakes expect.
+fn pty_master(mut m: TTYPort) -> TTYPort {
+    let _ = m.set_timeout(Duration::from_millis(10));
+    m
+}
+
+/// The sonar end of a UDP link: answers whoever wrote last (the reader under test).
+struct UdpPeer {
+    sock: std::net::UdpSocket,
+    peer: Option<std::net::SocketAddr>,
+}
+
+impl Read for UdpPeer {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let (n, from) = self.sock.recv_from(buf)?;
+        self.peer = Some(from);
+        Ok(n)
+    }
+}
+
+impl Write for UdpPeer {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        match self.peer {
+            Some(p) => self.sock.send_to(buf, p),
+            None => Ok(buf.len()),
+        }
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
 }
 
 /// Every true wall appears among `walls` within 0.10 m and 2°.
@@ -248,7 +295,7 @@ fn a_fake_tritech_head_over_a_pty_gives_the_walls_and_survives_a_reconnect() {
 /// A fake Ping360 on the master side: answers each 2601 transducer command with a device_data
 /// profile at the commanded angle (from the simulated pool, rendered per angle).
 fn fake_ping360(
-    mut master: TTYPort,
+    mut master: impl Read + Write + Send + 'static,
     profiles: Arc<Vec<Ping>>,
     stop: Arc<AtomicBool>,
 ) -> std::thread::JoinHandle<usize> {
@@ -256,7 +303,6 @@ fn fake_ping360(
         AutoTransmit, DeviceData, Framer as PingFramer, Transducer, id,
     };
     std::thread::spawn(move || {
-        let _ = master.set_timeout(Duration::from_millis(10));
         let mut f = PingFramer::new();
         let mut buf = [0u8; 512];
         let mut answered = 0;
@@ -285,7 +331,7 @@ fn fake_ping360(
             }
             let n = match master.read(&mut buf) {
                 Ok(n) => n,
-                Err(e) if e.kind() == std::io::ErrorKind::TimedOut => continue,
+                Err(e) if timed_out(&e) => continue,
                 Err(_) => break,
             };
             f.push(&buf[..n]);
@@ -324,15 +370,20 @@ fn fake_ping360(
 
 #[test]
 fn a_fake_ping360_over_a_pty_is_stepped_round_and_gives_the_walls() {
-    ping360_over_a_pty(false);
+    ping360_over(false, false);
+}
+
+#[test]
+fn a_ping360_on_udp_as_behind_blueos_is_stepped_round_and_gives_the_walls() {
+    ping360_over(false, true);
 }
 
 #[test]
 fn a_fake_ping360_in_auto_transmit_gives_the_walls() {
-    ping360_over_a_pty(true);
+    ping360_over(true, false);
 }
 
-fn ping360_over_a_pty(auto_transmit: bool) {
+fn ping360_over(auto_transmit: bool, udp: bool) {
     use sonarwall::source::WireProtocol;
     use sonarwall::source::live::ScanConfig;
     let mut scene = load_scene("pool").expect("scene");
@@ -353,11 +404,27 @@ fn ping360_over_a_pty(auto_transmit: bool) {
             }
         })
         .collect();
-    let (master, slave) = TTYPort::pair().expect("pty pair");
     let stop = Arc::new(AtomicBool::new(false));
-    let head = fake_ping360(master, Arc::new(profiles), stop.clone());
+    // The sonar on a pty, or on a UDP port of loopback (as BlueOS bridges a Ping360).
+    let (port, head, slave) = if udp {
+        let sock = std::net::UdpSocket::bind("127.0.0.1:0").expect("bind");
+        sock.set_read_timeout(Some(Duration::from_millis(10)))
+            .expect("timeout");
+        let port = format!("udp://{}", sock.local_addr().expect("addr"));
+        let peer = UdpPeer { sock, peer: None };
+        (
+            port,
+            fake_ping360(peer, Arc::new(profiles), stop.clone()),
+            None,
+        )
+    } else {
+        let (master, slave) = TTYPort::pair().expect("pty pair");
+        let port = slave.name().expect("name");
+        let head = fake_ping360(pty_master(master), Arc::new(profiles), stop.clone());
+        (port, head, Some(slave))
+    };
     let (serial, engine, line_rx, tx) = pipeline(
-        slave.name().expect("name"),
+        port,
         WireProtocol::Ping360,
         Some(ScanConfig {
             range_m: 10.0,
@@ -383,7 +450,7 @@ fn ping360_over_a_pty(auto_transmit: bool) {
         .rev()
         .find(|l| l.walls.len() >= 4)
         .expect("a line with the four walls");
-    assert_walls(&last.walls, &truth, "ping360 over a pty");
+    assert_walls(&last.walls, &truth, "ping360 over a pty or UDP");
 }
 
 #[test]
@@ -485,7 +552,7 @@ fn the_console_follows_a_live_head() {
     let stop = Arc::new(AtomicBool::new(false));
     // 200 pings/s: ten times a real head, slow enough for the unoptimised test build.
     let head = fake_head_paced(
-        master,
+        pty_master(master),
         Arc::new(pings),
         Arc::new(AtomicUsize::new(0)),
         false,
@@ -592,4 +659,67 @@ fn a_silent_port_waits_for_the_head_and_disconnects() {
         "Disconnect closes the live source"
     );
     assert!(h.query_by_label("Disconnect").is_none());
+}
+
+#[test]
+fn a_tritech_head_behind_a_tcp_server_survives_a_dropped_connection() {
+    let (pings, truth) = pool_pings();
+    let pings = Arc::new(pings);
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").expect("listen");
+    let addr = listener.local_addr().expect("addr");
+    let next = Arc::new(AtomicUsize::new(0));
+    let stop = Arc::new(AtomicBool::new(false));
+    // The serial server: serves the head, drops the client after 300 scan lines, serves again.
+    let server = {
+        let (pings, next, stop) = (pings.clone(), next.clone(), stop.clone());
+        std::thread::spawn(move || {
+            for round in 0..2 {
+                let Ok((conn, _)) = listener.accept() else {
+                    return;
+                };
+                conn.set_read_timeout(Some(Duration::from_millis(10)))
+                    .expect("timeout");
+                let this = Arc::new(AtomicBool::new(false));
+                let head = fake_head_paced(
+                    conn.try_clone().expect("clone"),
+                    pings.clone(),
+                    next.clone(),
+                    false,
+                    this.clone(),
+                    Duration::ZERO,
+                );
+                let t = Instant::now();
+                while !stop.load(Ordering::Relaxed)
+                    && (round == 1 || next.load(Ordering::Relaxed) < 300)
+                    && t.elapsed() < Duration::from_secs(60)
+                {
+                    std::thread::sleep(Duration::from_millis(5));
+                }
+                this.store(true, Ordering::Relaxed);
+                let _ = head.join();
+                let _ = conn.shutdown(std::net::Shutdown::Both);
+            }
+        })
+    };
+    let (serial, engine, line_rx, tx) =
+        pipeline(format!("tcp://{addr}"), WireProtocol::Tritech, None);
+    wait_for("pings after the reconnect", 60.0, || {
+        let st = serial.status();
+        st.connections >= 2 && st.pings >= 700
+    });
+    let st = serial.status();
+    serial.stop();
+    stop.store(true, Ordering::Relaxed);
+    let _ = server.join();
+    drop(tx);
+    engine.stop().expect("engine");
+    assert!(st.connections >= 2, "{st:?}");
+    assert_eq!(st.decode.checksum_errors, 0);
+    let lines: Vec<_> = line_rx.try_iter().collect();
+    let last = lines
+        .iter()
+        .rev()
+        .find(|l| l.walls.len() >= 4)
+        .expect("a line with the four walls");
+    assert_walls(&last.walls, &truth, "tritech over TCP");
 }

@@ -58,7 +58,9 @@ pub struct InputArgs {
 /// A live head on a serial port, as `live` and `record --sonar` take it.
 #[derive(Args, Clone)]
 pub struct HeadArgs {
-    /// Serial port (a /dev/serial/by-id link survives a USB adapter re-enumerating).
+    /// The head: a serial port (a /dev/serial/by-id link survives a USB adapter
+    /// re-enumerating), udp://HOST:PORT (a Ping360 behind BlueOS: udp://192.168.2.2:9092) or
+    /// tcp://HOST:PORT (a serial device server).
     #[arg(long)]
     pub sonar: String,
     /// Protocol of the head.

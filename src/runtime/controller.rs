@@ -58,7 +58,8 @@ impl Controller {
             .map_err(|e| format!("{spec}: {e}"))?
             .next()
             .ok_or_else(|| format!("{spec}: no address"))?;
-        let sock = UdpSocket::bind(route_to(to)).map_err(|e| format!("{spec}: {e}"))?;
+        let sock = UdpSocket::bind(crate::source::live::link::local_for(to))
+            .map_err(|e| format!("{spec}: {e}"))?;
         Ok(Self { sock, to, sent: 0 })
     }
 
@@ -70,22 +71,6 @@ impl Controller {
             self.sent += 1;
         }
     }
-}
-
-/// The local address to send to `to` from: the interface the system routes `to` through (a
-/// loopback target gets a loopback socket, never one open on every interface).
-fn route_to(to: SocketAddr) -> SocketAddr {
-    let any: SocketAddr = if to.is_ipv6() {
-        (std::net::Ipv6Addr::UNSPECIFIED, 0).into()
-    } else {
-        (std::net::Ipv4Addr::UNSPECIFIED, 0).into()
-    };
-    // Connecting a UDP socket sends nothing; it only asks the routing table.
-    let ip = UdpSocket::bind(any)
-        .and_then(|s| s.connect(to).and_then(|_| s.local_addr()))
-        .map(|a| a.ip())
-        .unwrap_or(any.ip());
-    SocketAddr::new(ip, 0)
 }
 
 #[cfg(test)]

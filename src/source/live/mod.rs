@@ -4,6 +4,7 @@
 
 pub mod channel;
 pub mod heading;
+pub mod link;
 pub mod serial;
 pub mod sonar_control;
 

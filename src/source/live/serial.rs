@@ -9,6 +9,7 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use super::channel::EventSender;
+use super::link::{Link, Transport, is_timeout};
 use super::now_s;
 use super::sonar_control::{Ping360Control, ScanConfig, TritechControl};
 use crate::protocol::DecodeStats;
@@ -169,6 +170,14 @@ impl Driver {
             Driver::Ping360 { control, .. } => control.on_quiet(),
         }
     }
+    /// A harmless message that keeps a UDP bridge's client entry alive: a request for the
+    /// protocol version (Ping360), mtSendVersion (Tritech).
+    fn keepalive(&self) -> Vec<u8> {
+        match self {
+            Driver::Tritech { .. } => tritech::mt_send_version(),
+            Driver::Ping360 { .. } => ping::general_request(ping::id::PROTOCOL_VERSION, 0, 2),
+        }
+    }
     fn stats(&self) -> DecodeStats {
         match self {
             Driver::Tritech { framer, conv, .. } => {
@@ -283,10 +292,7 @@ fn run(
     let mut buf = vec![0u8; 4096];
     while !stop.load(Ordering::Relaxed) {
         set(&status, |s| s.state = SourceState::Connecting);
-        let port = serialport::new(&cfg.port, cfg.baud)
-            .timeout(Duration::from_millis(20))
-            .open();
-        let mut port = match port {
+        let mut port = match Link::open(&cfg.port, cfg.baud) {
             Ok(p) => p,
             Err(e) => {
                 attempt += 1;
@@ -303,11 +309,13 @@ fn run(
             }
         };
         attempt = 0;
+        let udp = Transport::parse(&cfg.port).is_udp();
         set(&status, |s| s.connections += 1);
         let mut driver = Driver::new(&cfg);
         let _ = port.write_all(&driver.on_connect());
         let mut last_frame = Instant::now();
         let mut last_poke = Instant::now();
+        let mut last_keepalive = Instant::now();
         loop {
             if stop.load(Ordering::Relaxed) {
                 set(&status, |s| s.state = SourceState::Stopped);
@@ -337,13 +345,19 @@ fn run(
                         }
                     });
                 }
-                Err(e)
-                    if e.kind() == std::io::ErrorKind::TimedOut
-                        || e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) if is_timeout(&e) => {}
                 Err(e) => {
                     set(&status, |s| {
                         s.last_error = Some(format!("{}: {e}", cfg.port))
                     });
+                    break;
+                }
+            }
+            // A UDP bridge forgets a client that has been silent for 10 s (only BlueOS's does
+            // not): a head that streams by itself still hears from us every few seconds.
+            if udp && last_keepalive.elapsed() > UDP_KEEPALIVE {
+                last_keepalive = Instant::now();
+                if port.write_all(&driver.keepalive()).is_err() {
                     break;
                 }
             }
@@ -373,6 +387,9 @@ fn run(
     }
     set(&status, |s| s.state = SourceState::Stopped);
 }
+
+/// Longest a UDP link goes without a datagram from us.
+const UDP_KEEPALIVE: Duration = Duration::from_secs(3);
 
 fn sleep_unless_stopped(stop: &AtomicBool, secs: f64) {
     let end = Instant::now() + Duration::from_secs_f64(secs);
