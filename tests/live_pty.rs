@@ -723,3 +723,95 @@ fn a_tritech_head_behind_a_tcp_server_survives_a_dropped_connection() {
         .expect("a line with the four walls");
     assert_walls(&last.walls, &truth, "tritech over TCP");
 }
+
+/// A fake ArduSub on loopback: HEARTBEAT as an autopilot, then ATTITUDE with `yaw_deg` every
+/// 20 ms, to `to` (udpout side) or, when `to` is None, to whoever sent it a HEARTBEAT first
+/// (a BlueOS router udpin endpoint).
+fn fake_autopilot(
+    sock: std::net::UdpSocket,
+    to: Option<std::net::SocketAddr>,
+    yaw_deg: f32,
+    stop: Arc<AtomicBool>,
+) -> std::thread::JoinHandle<()> {
+    use mavlink::dialects::ardupilotmega::{
+        ATTITUDE_DATA, HEARTBEAT_DATA, MavAutopilot, MavMessage, MavModeFlag, MavState, MavType,
+    };
+    std::thread::spawn(move || {
+        let _ = sock.set_read_timeout(Some(Duration::from_millis(20)));
+        let mut client = to;
+        let mut buf = [0u8; 512];
+        let mut seq = 0u8;
+        while !stop.load(Ordering::Relaxed) {
+            if let Ok((n, from)) = sock.recv_from(&mut buf) {
+                // Our client's HEARTBEAT, checked with the crate's own parser.
+                let mut r = mavlink::MavlinkReader::new(&buf[..n]);
+                if let Ok((_, MavMessage::HEARTBEAT(_))) = r.read_any_message::<MavMessage>() {
+                    client.get_or_insert(from);
+                }
+            }
+            let Some(c) = client else { continue };
+            let h = mavlink::MavHeader {
+                system_id: 1,
+                component_id: 1,
+                sequence: seq,
+            };
+            seq = seq.wrapping_add(1);
+            let mut out = Vec::new();
+            let hb = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+                custom_mode: 0,
+                mavtype: MavType::MAV_TYPE_SUBMARINE,
+                autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+                base_mode: MavModeFlag::empty(),
+                system_status: MavState::MAV_STATE_ACTIVE,
+                mavlink_version: 3,
+            });
+            let att = MavMessage::ATTITUDE(ATTITUDE_DATA {
+                yaw: yaw_deg.to_radians(),
+                ..Default::default()
+            });
+            let _ = mavlink::write_v2_msg(&mut out, h, &hb);
+            let _ = mavlink::write_v2_msg(&mut out, h, &att);
+            let _ = sock.send_to(&out, c);
+        }
+    })
+}
+
+#[test]
+fn mavlink_headings_arrive_from_a_router_endpoint_and_from_a_sending_router() {
+    use sonarwall::source::live::heading::{HeadingInput, spawn_heading};
+    // udpout: we send HEARTBEATs to the router's endpoint, which streams back.
+    let router = std::net::UdpSocket::bind("127.0.0.1:0").expect("router");
+    let addr = router.local_addr().expect("addr");
+    let stop = Arc::new(AtomicBool::new(false));
+    let fake = fake_autopilot(router, None, -30.0, stop.clone());
+    let (tx, rx) = event_channel(1000);
+    let input = HeadingInput::parse(&format!("mavlink:udpout:{addr}")).expect("spec");
+    let handle = spawn_heading(&input, tx).expect("spawn");
+    let first = rx.recv_timeout(Duration::from_secs(5)).expect("a heading");
+    let Event::Heading(h) = first else {
+        panic!("{first:?}")
+    };
+    assert!((h.degrees - 330.0).abs() < 1e-3, "{h:?}");
+    drop(handle);
+    stop.store(true, Ordering::Relaxed);
+    let _ = fake.join();
+
+    // udpin: we listen; the router sends to us.
+    let probe = std::net::UdpSocket::bind("127.0.0.1:0").expect("probe");
+    let listen = probe.local_addr().expect("addr");
+    drop(probe);
+    let (tx, rx) = event_channel(1000);
+    let input = HeadingInput::parse(&format!("mavlink:udpin:{listen}")).expect("spec");
+    let handle = spawn_heading(&input, tx).expect("spawn");
+    let stop = Arc::new(AtomicBool::new(false));
+    let sender = std::net::UdpSocket::bind("127.0.0.1:0").expect("sender");
+    let fake = fake_autopilot(sender, Some(listen), 95.5, stop.clone());
+    let first = rx.recv_timeout(Duration::from_secs(5)).expect("a heading");
+    let Event::Heading(h) = first else {
+        panic!("{first:?}")
+    };
+    assert!((h.degrees - 95.5).abs() < 1e-3, "{h:?}");
+    drop(handle);
+    stop.store(true, Ordering::Relaxed);
+    let _ = fake.join();
+}

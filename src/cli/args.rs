@@ -69,7 +69,9 @@ pub struct HeadArgs {
     /// Baud rate.
     #[arg(long, default_value_t = 115_200)]
     pub baud: u32,
-    /// Heading: none, fixed:DEG, udp://HOST:PORT (NMEA) or serial:PATH:BAUD (NMEA).
+    /// Heading: none, fixed:DEG, udp://HOST:PORT (NMEA), serial:PATH:BAUD (NMEA), or MAVLink from
+    /// the autopilot: mavlink:udpout:HOST:PORT (BlueOS: mavlink:udpout:192.168.2.2:14660) or
+    /// mavlink:udpin:HOST:PORT.
     #[arg(long, default_value = "none")]
     pub heading: String,
     /// Configure the head (Tritech mtHeadCommand): range (m).

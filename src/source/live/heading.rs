@@ -1,4 +1,5 @@
-//! Heading inputs: NMEA over UDP, NMEA over a serial line, a fixed value, or none.
+//! Heading inputs: NMEA over UDP, NMEA over a serial line, MAVLink from the autopilot, a fixed
+//! value, or none.
 
 use std::net::UdpSocket;
 use std::sync::Arc;
@@ -22,6 +23,8 @@ pub enum HeadingInput {
     Udp(String),
     /// NMEA sentences on a serial port (path, baud).
     Serial(String, u32),
+    /// MAVLink from the autopilot: `mavlink:udpout:HOST:PORT` or `mavlink:udpin:HOST:PORT`.
+    Mavlink(super::mavlink_heading::Mode, String),
 }
 
 impl HeadingInput {
@@ -50,8 +53,12 @@ impl HeadingInput {
                 .map_err(|_| format!("{s}: expected a baud rate after the last ':'"))?;
             return Ok(Self::Serial(path.to_string(), baud));
         }
+        if let Some(rest) = s.strip_prefix("mavlink:") {
+            let (mode, addr) = super::mavlink_heading::parse(rest)?;
+            return Ok(Self::Mavlink(mode, addr));
+        }
         Err(format!(
-            "{s}: expected none, fixed:DEG, udp://HOST:PORT or serial:PATH:BAUD"
+            "{s}: expected none, fixed:DEG, udp://HOST:PORT, serial:PATH:BAUD or mavlink:udpout|udpin:HOST:PORT"
         ))
     }
 }
@@ -109,6 +116,7 @@ pub fn spawn_heading(
                 }
             })
         }
+        HeadingInput::Mavlink(mode, addr) => super::mavlink_heading::spawn(mode, &addr, tx, s2)?,
         HeadingInput::Serial(path, baud) => std::thread::spawn(move || {
             let mut buf = [0u8; 512];
             while !s2.load(Ordering::Relaxed) {
@@ -163,6 +171,14 @@ mod tests {
             HeadingInput::parse("serial:/dev/ttyUSB1:4800"),
             Ok(HeadingInput::Serial("/dev/ttyUSB1".into(), 4800))
         );
+        assert_eq!(
+            HeadingInput::parse("mavlink:udpout:192.168.2.2:14660"),
+            Ok(HeadingInput::Mavlink(
+                super::super::mavlink_heading::Mode::UdpOut,
+                "192.168.2.2:14660".into()
+            ))
+        );
+        assert!(HeadingInput::parse("mavlink:tcp:1.2.3.4:5").is_err());
         assert!(HeadingInput::parse("fixed:north").is_err());
         assert!(HeadingInput::parse("tcp://x").is_err());
     }

@@ -5,6 +5,7 @@
 pub mod channel;
 pub mod heading;
 pub mod link;
+pub mod mavlink_heading;
 pub mod serial;
 pub mod sonar_control;
 

@@ -1,0 +1,270 @@
+//! Heading from the autopilot over MAVLink 2 (ArduSub through BlueOS's router): `ATTITUDE` yaw,
+//! or `VFR_HUD` heading while no `ATTITUDE` has come for a second.
+//!
+//! `udpout:HOST:PORT` sends a HEARTBEAT to a router endpoint every second (BlueOS's "Ping360
+//! Heading" endpoint on 14660 streams to whoever sent last) and reads what comes back;
+//! `udpin:HOST:PORT` listens there for a router that sends to us. The first system that sends
+//! a HEARTBEAT as an autopilot (or, failing that, the first ATTITUDE) is followed; datagrams
+//! from other senders are ignored once it is known. Frames are decoded by the `mavlink` crate,
+//! so a bad frame (CRC, length) is skipped, never trusted.
+
+use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use mavlink::dialects::ardupilotmega::{
+    HEARTBEAT_DATA, MavAutopilot, MavMessage, MavModeFlag, MavState, MavType,
+};
+use mavlink::{MavHeader, MavlinkReader};
+
+use super::channel::EventSender;
+use super::now_s;
+use crate::source::{Event, Heading};
+
+/// Our identity on the MAVLink network: a companion-computer component of system 255 (a GCS).
+const OUR_SYSTEM: u32 = 255;
+const OUR_COMPONENT: u8 = 191;
+/// How often udpout sends its HEARTBEAT.
+const HEARTBEAT_EVERY: Duration = Duration::from_secs(1);
+/// VFR_HUD is used only while ATTITUDE has been absent this long.
+const ATTITUDE_FRESH: Duration = Duration::from_secs(1);
+
+/// Which side opens the conversation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// We send HEARTBEATs to the address and read the replies.
+    UdpOut,
+    /// We listen on the address.
+    UdpIn,
+}
+
+/// Parses `udpout:HOST:PORT` or `udpin:HOST:PORT` (after `mavlink:`).
+pub fn parse(spec: &str) -> Result<(Mode, String), String> {
+    let (mode, addr) = spec.split_once(':').ok_or_else(|| {
+        format!("mavlink:{spec}: expected mavlink:udpout:HOST:PORT or mavlink:udpin:HOST:PORT")
+    })?;
+    let mode = match mode {
+        "udpout" => Mode::UdpOut,
+        "udpin" => Mode::UdpIn,
+        _ => return Err(format!("mavlink:{spec}: expected udpout or udpin")),
+    };
+    if addr.rsplit_once(':').is_none() {
+        return Err(format!("mavlink:{spec}: expected HOST:PORT"));
+    }
+    Ok((mode, addr.to_string()))
+}
+
+/// A HEARTBEAT frame from us, MAVLink 2.
+pub fn heartbeat(sequence: u8) -> Vec<u8> {
+    let msg = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+        custom_mode: 0,
+        mavtype: MavType::MAV_TYPE_ONBOARD_CONTROLLER,
+        autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
+        base_mode: MavModeFlag::empty(),
+        system_status: MavState::MAV_STATE_ACTIVE,
+        mavlink_version: 3,
+    });
+    let header = MavHeader {
+        system_id: OUR_SYSTEM,
+        component_id: OUR_COMPONENT,
+        sequence,
+    };
+    let mut out = Vec::new();
+    let _ = mavlink::write_v2_msg(&mut out, header, &msg);
+    out
+}
+
+/// Follows one autopilot's heading messages.
+#[derive(Debug, Default)]
+pub struct HeadingFollower {
+    /// The autopilot followed: (system, component), once known.
+    pub autopilot: Option<(u32, u8)>,
+    last_attitude: Option<Instant>,
+    /// Frames that failed to decode.
+    pub bad: u64,
+}
+
+impl HeadingFollower {
+    /// Decodes the frames of one datagram; returns the headings (deg) they carry.
+    pub fn datagram(&mut self, bytes: &[u8]) -> Vec<f64> {
+        let mut out = Vec::new();
+        let mut r = MavlinkReader::new(bytes);
+        loop {
+            let (h, msg) = match r.read_any_message::<MavMessage>() {
+                Ok(m) => m,
+                Err(mavlink::error::MessageReadError::Io(_)) => break,
+                Err(_) => {
+                    self.bad += 1;
+                    continue;
+                }
+            };
+            let from = (h.system_id, h.component_id);
+            match &msg {
+                MavMessage::HEARTBEAT(hb)
+                    if self.autopilot.is_none()
+                        && hb.autopilot != MavAutopilot::MAV_AUTOPILOT_INVALID =>
+                {
+                    self.autopilot = Some(from);
+                }
+                _ => {}
+            }
+            if self.autopilot.is_some_and(|a| a != from) {
+                continue;
+            }
+            match msg {
+                MavMessage::ATTITUDE(a) if a.yaw.is_finite() => {
+                    self.autopilot.get_or_insert(from);
+                    self.last_attitude = Some(Instant::now());
+                    out.push(crate::geom::wrap360(f64::from(a.yaw).to_degrees()));
+                }
+                MavMessage::VFR_HUD(v)
+                    if self
+                        .last_attitude
+                        .is_none_or(|t| t.elapsed() > ATTITUDE_FRESH) =>
+                {
+                    out.push(crate::geom::wrap360(f64::from(v.heading)));
+                }
+                _ => {}
+            }
+        }
+        out
+    }
+}
+
+fn resolve(addr: &str) -> Result<SocketAddr, String> {
+    addr.to_socket_addrs()
+        .map_err(|e| format!("{addr}: {e}"))?
+        .next()
+        .ok_or_else(|| format!("{addr}: no address"))
+}
+
+/// Runs the input until `stop`: headings go to `tx`.
+pub fn spawn(
+    mode: Mode,
+    addr: &str,
+    tx: EventSender,
+    stop: Arc<AtomicBool>,
+) -> Result<std::thread::JoinHandle<()>, String> {
+    let target = resolve(addr)?;
+    let sock = match mode {
+        Mode::UdpIn => UdpSocket::bind(target),
+        Mode::UdpOut => UdpSocket::bind(super::link::local_for(target)),
+    }
+    .map_err(|e| format!("mavlink {addr}: {e}"))?;
+    sock.set_read_timeout(Some(Duration::from_millis(50)))
+        .map_err(|e| e.to_string())?;
+    Ok(std::thread::spawn(move || {
+        let mut follower = HeadingFollower::default();
+        let mut peer: Option<SocketAddr> = None;
+        let mut last_hb: Option<Instant> = None;
+        let mut seq = 0u8;
+        let mut buf = [0u8; 2048];
+        while !stop.load(Ordering::Relaxed) {
+            if mode == Mode::UdpOut && last_hb.is_none_or(|t| t.elapsed() >= HEARTBEAT_EVERY) {
+                let _ = sock.send_to(&heartbeat(seq), target);
+                seq = seq.wrapping_add(1);
+                last_hb = Some(Instant::now());
+            }
+            let Ok((n, from)) = sock.recv_from(&mut buf) else {
+                continue;
+            };
+            // Once a sender is known, datagrams from anyone else are not read.
+            if peer.is_some_and(|p| p != from) {
+                continue;
+            }
+            let t = now_s();
+            let headings = follower.datagram(&buf[..n]);
+            if follower.autopilot.is_some() {
+                peer.get_or_insert(from);
+            }
+            for degrees in headings {
+                tx.send(Event::Heading(Heading { time_s: t, degrees }));
+            }
+        }
+    }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use mavlink::dialects::ardupilotmega::{ATTITUDE_DATA, VFR_HUD_DATA};
+
+    fn frame(sys: u32, msg: &MavMessage) -> Vec<u8> {
+        let mut out = Vec::new();
+        let h = MavHeader {
+            system_id: sys,
+            component_id: 1,
+            sequence: 0,
+        };
+        mavlink::write_v2_msg(&mut out, h, msg).expect("encode");
+        out
+    }
+
+    fn autopilot_heartbeat(sys: u32) -> Vec<u8> {
+        frame(
+            sys,
+            &MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+                custom_mode: 0,
+                mavtype: MavType::MAV_TYPE_SUBMARINE,
+                autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+                base_mode: MavModeFlag::empty(),
+                system_status: MavState::MAV_STATE_ACTIVE,
+                mavlink_version: 3,
+            }),
+        )
+    }
+
+    fn attitude(sys: u32, yaw_rad: f32) -> Vec<u8> {
+        frame(
+            sys,
+            &MavMessage::ATTITUDE(ATTITUDE_DATA {
+                yaw: yaw_rad,
+                ..Default::default()
+            }),
+        )
+    }
+
+    #[test]
+    fn attitude_yaw_is_the_heading_and_vfr_hud_only_a_fallback() {
+        let mut f = HeadingFollower::default();
+        let mut d = autopilot_heartbeat(1);
+        d.extend(attitude(1, -std::f32::consts::FRAC_PI_2));
+        let h = f.datagram(&d);
+        assert_eq!(f.autopilot, Some((1, 1)));
+        assert_eq!(h.len(), 1);
+        assert!((h[0] - 270.0).abs() < 1e-4, "{h:?}");
+        let hud = frame(
+            1,
+            &MavMessage::VFR_HUD(VFR_HUD_DATA {
+                heading: 45,
+                ..Default::default()
+            }),
+        );
+        assert!(f.datagram(&hud).is_empty(), "ATTITUDE is fresh");
+        let mut fresh = HeadingFollower::default();
+        assert_eq!(fresh.datagram(&hud), vec![45.0]);
+    }
+
+    #[test]
+    fn another_system_and_broken_frames_are_ignored() {
+        let mut f = HeadingFollower::default();
+        f.datagram(&autopilot_heartbeat(1));
+        assert!(f.datagram(&attitude(2, 1.0)).is_empty());
+        let mut bad = attitude(1, 1.0);
+        let n = bad.len();
+        bad[n - 1] ^= 0xFF; // CRC
+        assert!(f.datagram(&bad).is_empty());
+        assert_eq!(f.datagram(&attitude(1, 0.5)).len(), 1);
+    }
+
+    #[test]
+    fn our_heartbeat_is_a_valid_mavlink2_frame() {
+        let hb = heartbeat(7);
+        let mut r = MavlinkReader::new(&hb[..]);
+        let (h, msg) = r.read_any_message::<MavMessage>().expect("decodes");
+        assert_eq!((h.system_id, h.component_id, h.sequence), (255, 191, 7));
+        assert!(matches!(msg, MavMessage::HEARTBEAT(_)));
+        assert_eq!(hb[0], 0xFD, "MAVLink 2");
+    }
+}
