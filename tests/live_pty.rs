@@ -815,3 +815,56 @@ fn mavlink_headings_arrive_from_a_router_endpoint_and_from_a_sending_router() {
     stop.store(true, Ordering::Relaxed);
     let _ = fake.join();
 }
+
+#[test]
+fn obstacle_distance_reaches_the_autopilot_with_the_room_s_distances() {
+    use mavlink::dialects::ardupilotmega::MavMessage;
+    use sonarwall::engine::{Engine, Params};
+    use sonarwall::runtime::Controller;
+    // A known room: the simulated pool, one revolution, extracted.
+    let mut engine = Engine::new(Params::default()).expect("engine");
+    sonarwall::perf::feed(&mut engine, &sonarwall::perf::scan_pings(200, 500));
+    let snap = engine.snapshot().clone();
+    assert_eq!(snap.walls.len(), 4);
+    // Sent over loopback as the autopilot would receive it.
+    let ap = std::net::UdpSocket::bind("127.0.0.1:0").expect("autopilot");
+    ap.set_read_timeout(Some(Duration::from_secs(2)))
+        .expect("timeout");
+    let mut c = Controller::open(&format!(
+        "mavlink:udpout:{}",
+        ap.local_addr().expect("addr")
+    ))
+    .expect("controller");
+    c.send(&snap);
+    let mut buf = [0u8; 512];
+    let n = ap.recv(&mut buf).expect("a datagram");
+    let mut r = mavlink::MavlinkReader::new(&buf[..n]);
+    let (h, msg) = r
+        .read_any_message::<MavMessage>()
+        .expect("CRC and length right");
+    assert_eq!((h.system_id, h.component_id), (255, 191));
+    let MavMessage::OBSTACLE_DISTANCE(od) = msg else {
+        panic!("{msg:?}")
+    };
+    assert_eq!((od.increment, od.min_distance), (5, 30));
+    // Along each wall's normal the distance is its ρ: the sector nearest α − heading.
+    for w in &snap.walls {
+        let rel = (w.line.alpha_deg - snap.heading_deg).rem_euclid(360.0);
+        let k = ((rel / 5.0).round() as usize) % 72;
+        let d = f64::from(od.distances[k]) / 100.0;
+        let want = w.line.rho_m / ((rel - k as f64 * 5.0).to_radians().cos());
+        assert!(
+            (d - want).abs() < 0.03,
+            "wall {}: sector {k} reads {d} m, ρ path {want} m",
+            w.id
+        );
+    }
+    // Every direction meets a wall in a closed room.
+    assert!(
+        od.distances
+            .iter()
+            .all(|&d| d >= 30 && d <= od.max_distance),
+        "{:?}",
+        od.distances
+    );
+}

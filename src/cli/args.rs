@@ -100,7 +100,8 @@ pub struct LiveArgs {
     /// The head.
     #[command(flatten)]
     pub head: HeadArgs,
-    /// Send the target to the controller: udp://HOST:PORT.
+    /// Send the walls out: udp://HOST:PORT (the target as JSON) or mavlink:udpout:HOST:PORT
+    /// (OBSTACLE_DISTANCE to the autopilot).
     #[arg(long)]
     pub controller: Option<String>,
     /// Record everything to this MCAP file.

@@ -39,20 +39,37 @@ impl ControllerMessage {
     }
 }
 
+/// What the controller sends.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Output {
+    /// The JSON datagram above (`udp://HOST:PORT`).
+    Json,
+    /// MAVLink OBSTACLE_DISTANCE (`mavlink:udpout:HOST:PORT`), with its frame sequence.
+    Obstacles(u8),
+}
+
 /// A UDP sender to one address.
 pub struct Controller {
     sock: UdpSocket,
     to: SocketAddr,
+    output: Output,
     /// Datagrams sent.
     pub sent: u64,
 }
 
 impl Controller {
-    /// Parses `udp://HOST:PORT` and opens a socket.
+    /// Parses `udp://HOST:PORT` (JSON) or `mavlink:udpout:HOST:PORT` (OBSTACLE_DISTANCE) and
+    /// opens a socket on the interface that routes there.
     pub fn open(spec: &str) -> Result<Self, String> {
-        let addr = spec
-            .strip_prefix("udp://")
-            .ok_or_else(|| format!("{spec}: expected udp://HOST:PORT"))?;
+        let (addr, output) = if let Some(a) = spec.strip_prefix("udp://") {
+            (a, Output::Json)
+        } else if let Some(a) = spec.strip_prefix("mavlink:udpout:") {
+            (a, Output::Obstacles(0))
+        } else {
+            return Err(format!(
+                "{spec}: expected udp://HOST:PORT or mavlink:udpout:HOST:PORT"
+            ));
+        };
         let to = addr
             .to_socket_addrs()
             .map_err(|e| format!("{spec}: {e}"))?
@@ -60,12 +77,25 @@ impl Controller {
             .ok_or_else(|| format!("{spec}: no address"))?;
         let sock = UdpSocket::bind(crate::source::live::link::local_for(to))
             .map_err(|e| format!("{spec}: {e}"))?;
-        Ok(Self { sock, to, sent: 0 })
+        Ok(Self {
+            sock,
+            to,
+            output,
+            sent: 0,
+        })
     }
 
     /// Sends the message for a snapshot (a send failure is counted, never fatal).
     pub fn send(&mut self, s: &Snapshot) {
-        if let Ok(data) = serde_json::to_vec(&ControllerMessage::from_snapshot(s))
+        let data = match &mut self.output {
+            Output::Json => serde_json::to_vec(&ControllerMessage::from_snapshot(s)).ok(),
+            Output::Obstacles(seq) => {
+                *seq = seq.wrapping_add(1);
+                // A companion computer's component of the GCS system.
+                Some(super::obstacle_distance::frame(s, 255, 191, *seq))
+            }
+        };
+        if let Some(data) = data
             && self.sock.send_to(&data, self.to).is_ok()
         {
             self.sent += 1;

@@ -5,6 +5,7 @@ pub mod controller;
 pub mod engine_thread;
 pub mod headless;
 pub mod live;
+pub mod obstacle_distance;
 
 pub use controller::{Controller, ControllerMessage};
 pub use engine_thread::{EngineCommand, EngineHandle, LiveOptions, spawn_engine};
