@@ -715,6 +715,11 @@ fn a_tritech_head_behind_a_tcp_server_survives_a_dropped_connection() {
     engine.stop().expect("engine");
     assert!(st.connections >= 2, "{st:?}");
     assert_eq!(st.decode.checksum_errors, 0);
+    assert_eq!(st.state, SourceState::Streaming);
+    assert!(
+        st.last_error.is_none(),
+        "a stale error outlived the reconnect: {st:?}"
+    );
     let lines: Vec<_> = line_rx.try_iter().collect();
     let last = lines
         .iter()
@@ -867,4 +872,36 @@ fn obstacle_distance_reaches_the_autopilot_with_the_room_s_distances() {
         "{:?}",
         od.distances
     );
+}
+
+#[test]
+fn headless_live_reports_states_in_words_and_the_dropped_count() {
+    use sonarwall::source::live::heading::HeadingInput;
+    let (_master, slave) = TTYPort::pair().expect("pty pair");
+    let pipeline = sonarwall::runtime::live::start(sonarwall::runtime::LiveConfig {
+        serial: SerialConfig {
+            port: slave.name().expect("name"),
+            baud: 115_200,
+            protocol: WireProtocol::Tritech,
+            configure: None,
+            options: Default::default(),
+        },
+        heading: HeadingInput::None,
+        params: Default::default(),
+        every: Every::Scan,
+        controller: None,
+        record: None,
+        forward: false,
+    })
+    .expect("start");
+    let (mut out, mut log) = (Vec::new(), Vec::new());
+    sonarwall::runtime::headless::run(pipeline, Some(0.5), &mut out, &mut log).expect("run");
+    let log = String::from_utf8(log).expect("text");
+    assert!(log.contains("events dropped 0"), "{log}");
+    assert!(
+        log.lines()
+            .any(|l| l == "sonarwall: connecting" || l == "sonarwall: streaming"),
+        "{log}"
+    );
+    assert!(!log.contains('{'), "no debug text: {log}");
 }
