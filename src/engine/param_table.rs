@@ -76,40 +76,35 @@ const fn int(lo: i64, hi: i64, ui: (i64, i64)) -> Kind {
     Kind::Int { lo, hi, ui }
 }
 
-const fn real(lo: f64, lo_open: bool, hi: f64, hi_open: bool, ui: (f64, f64)) -> Kind {
+/// A real in (lo|[lo, hi)|hi], with its slider, log scale and off state.
+const fn bounded(
+    (lo, lo_open): (f64, bool),
+    (hi, hi_open): (f64, bool),
+    ui: (f64, f64),
+    log: bool,
+    optional: Option<f64>,
+) -> Kind {
     Kind::Real {
         lo,
         lo_open,
         hi,
         hi_open,
         ui,
-        log: false,
-        optional: None,
+        log,
+        optional,
     }
+}
+
+const fn real(lo: f64, lo_open: bool, hi: f64, hi_open: bool, ui: (f64, f64)) -> Kind {
+    bounded((lo, lo_open), (hi, hi_open), ui, false, None)
 }
 
 const fn log_real(lo: f64, lo_open: bool, hi: f64, hi_open: bool, ui: (f64, f64)) -> Kind {
-    Kind::Real {
-        lo,
-        lo_open,
-        hi,
-        hi_open,
-        ui,
-        log: true,
-        optional: None,
-    }
+    bounded((lo, lo_open), (hi, hi_open), ui, true, None)
 }
 
 const fn opt(lo: f64, lo_open: bool, hi: f64, hi_open: bool, ui: (f64, f64), on: f64) -> Kind {
-    Kind::Real {
-        lo,
-        lo_open,
-        hi,
-        hi_open,
-        ui,
-        log: false,
-        optional: Some(on),
-    }
+    bounded((lo, lo_open), (hi, hi_open), ui, false, Some(on))
 }
 
 const fn p(

@@ -515,7 +515,7 @@ impl AutoTransmit {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     fn frames(bytes: &[u8], chunk: usize) -> (Vec<Frame>, DecodeStats) {
@@ -531,7 +531,8 @@ mod tests {
         (out, f.stats())
     }
 
-    fn sample() -> DeviceData {
+    /// A device_data as the tank logs' first message has it (5 samples).
+    pub(crate) fn sample() -> DeviceData {
         DeviceData {
             id: id::DEVICE_DATA,
             src: 2,

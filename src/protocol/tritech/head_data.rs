@@ -227,20 +227,20 @@ impl HeadData {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::protocol::tritech::Framer;
 
     /// The 90-byte mtHeadData from a public driver's test program (bins are placeholders).
-    const VOORHIES: &str = "40 30 30 35 34 54 00 02 FF 00 02 80 02 4C 00 02 10 05 85 A3 3C 00 66 66 66 05 6B 7D 00 32 2C 00 00 6B 00 40 06 C0 12 10 80 0A 2D 00 01 02 03 04 05 06 07 08 09 0A 0B 0C 0D 0E 0F 10 11 12 13 14 15 16 17 18 19 1A 1B 1C 1D 1E 1F 20 21 22 23 24 25 26 27 28 29 2A 2B 2C 2D 0A";
+    pub(crate) const VOORHIES: &str = "40 30 30 35 34 54 00 02 FF 00 02 80 02 4C 00 02 10 05 85 A3 3C 00 66 66 66 05 6B 7D 00 32 2C 00 00 6B 00 40 06 C0 12 10 80 0A 2D 00 01 02 03 04 05 06 07 08 09 0A 0B 0C 0D 0E 0F 10 11 12 13 14 15 16 17 18 19 1A 1B 1C 1D 1E 1F 20 21 22 23 24 25 26 27 28 29 2A 2B 2C 2D 0A";
 
-    fn bytes(hex: &str) -> Vec<u8> {
+    pub(crate) fn bytes(hex: &str) -> Vec<u8> {
         hex.split_whitespace()
             .map(|h| u8::from_str_radix(h, 16).expect("hex"))
             .collect()
     }
 
-    fn packet(b: Vec<u8>) -> Packet {
+    pub(crate) fn packet(b: Vec<u8>) -> Packet {
         let mut f = Framer::new();
         f.push(&b);
         f.next_packet().expect("a packet")

@@ -5,7 +5,7 @@
 //! from the `'@'`, as in Tritech's documentation and the public drivers.
 
 mod framer;
-mod head_data;
+pub(crate) mod head_data;
 mod messages;
 
 pub use framer::{Framer, Packet};

@@ -77,20 +77,9 @@ mod tests {
     fn a_logged_device_data_becomes_a_ping() {
         // The first message of ../shared/data/ping360_tank_A_reencoded.pingstream: 201 gradians,
         // sample period 88.
-        let d = DeviceData {
-            id: id::DEVICE_DATA,
-            src: 2,
-            dst: 0,
-            mode: 1,
-            gain_setting: 0,
-            angle: 201,
-            transmit_duration: 11,
-            sample_period: 88,
-            transmit_frequency: 750,
-            auto: None,
-            number_of_samples: 1200,
-            data: vec![0; 1200],
-        };
+        let mut d = crate::protocol::ping::tests::sample();
+        d.number_of_samples = 1200;
+        d.data = vec![0; 1200];
         let p = d.to_ping(0.0, 1500.0, None);
         assert!((p.head_angle_deg - 180.9).abs() < 1e-9);
         // 1500 × 88 × 25 ns / 2 = 1.65 mm per sample.
