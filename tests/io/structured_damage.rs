@@ -58,6 +58,16 @@ fn recordings() -> Vec<(Format, Vec<u8>)> {
     out
 }
 
+/// Byte offset of the first ping's record in a clean recording.
+fn first_record(format: Format, bytes: &[u8]) -> usize {
+    let input = Input::bytes("clean", bytes.to_vec());
+    let mut rec = file::open_input(&input, Some(format), &ReadOptions::default()).expect("clean");
+    let _ = rec.by_ref().count();
+    rec.ping_offsets()
+        .first()
+        .map_or(8, |&o| (o as usize).max(8))
+}
+
 fn read(format: Format, bytes: Vec<u8>) -> (usize, u64, u64) {
     let len = bytes.len() as u64;
     let input = Input::bytes("damaged", bytes);
@@ -82,7 +92,10 @@ proptest! {
         place in 0.0f64..1.0,
     ) {
         let (format, clean) = recordings().swap_remove(which);
-        let at = 8 + ((clean.len() - 16) as f64 * place) as usize;
+        // Damage inside the records (a broken file header is a different failure: the file is
+        // refused with a message naming it).
+        let first = first_record(format, &clean);
+        let at = first + ((clean.len() - first - 16) as f64 * place) as usize;
         let mut b = clean.clone();
         let values: [[u8; 4]; 4] = [[0; 4], [1, 0, 0, 0], [0xFF, 0xFF, 0, 0], [0xFF; 4]];
         match kind {

@@ -242,16 +242,10 @@ impl Iterator for PingViewerReader {
                 // inside counted by the framer, as always.
                 Ok((stamp, msg)) if parse_timestamp(&stamp).is_some() => (start, stamp, msg),
                 other => {
-                    if self.conv.stats.pings == 0 && self.records == 0 {
-                        self.done = true;
-                        let what = match other {
-                            Err(w) => w,
-                            Ok(_) => "expected a time stamp and a Ping message".into(),
-                        };
-                        return Some(Err(InputError::at_byte(&self.path, start, what)));
-                    }
                     // A damaged record (a bad length, a byte lost or added): search forward
-                    // for the next good one, losing only this one.
+                    // for the next good one, losing only this one. The header was valid, so
+                    // this holds for the first record too; only a log with no good record at
+                    // all is refused.
                     match self.resync(start) {
                         Some(r) => {
                             self.conv.stats.decode.bad_messages += 1;
@@ -259,6 +253,13 @@ impl Iterator for PingViewerReader {
                         }
                         None => {
                             self.done = true;
+                            if self.records == 0 {
+                                let what = match other {
+                                    Err(w) => w,
+                                    Ok(_) => "expected a time stamp and a Ping message".into(),
+                                };
+                                return Some(Err(InputError::at_byte(&self.path, start, what)));
+                            }
                             break;
                         }
                     }

@@ -239,9 +239,7 @@ impl Iterator for V4LogReader {
             }
             self.next_record += 1;
             let read = match self.record_at(pos) {
-                Ok((t, p, len)) if self.index.is_some() || self.last_time.is_none() => {
-                    Ok((t, p, len, pos))
-                }
+                Ok((t, p, len)) if self.index.is_some() => Ok((t, p, len, pos)),
                 Ok((t, p, len)) if self.plausible(unix_to_delphi(t), &p) => Ok((t, p, len, pos)),
                 Ok(_) => Err("an implausible record".to_string()),
                 Err(what) => Err(what),
@@ -249,23 +247,21 @@ impl Iterator for V4LogReader {
             let (t, p, rec_len, at) = match read {
                 Ok(r) => r,
                 Err(what) => {
-                    if self.conv.stats.pings == 0
-                        && self.last_time.is_none()
-                        && self.index.is_none()
-                    {
-                        self.done = true;
-                        return Some(Err(InputError::at_byte(&self.path, pos, what)));
-                    }
                     // A damaged record: the index (if any) no longer helps, since an inserted
                     // or deleted byte shifts every later record. Search forward from the end
                     // of the last good record for the next plausible one.
                     self.bad_records += 1;
                     self.index = None;
+                    // The header was valid, so this holds for the first record too; only a log
+                    // with no plausible record at all is refused.
                     let from = self.last_start.map_or(pos, |s| s + 1);
                     match self.resync(from) {
                         Some(r) => r,
                         None => {
                             self.done = true;
+                            if self.last_time.is_none() {
+                                return Some(Err(InputError::at_byte(&self.path, pos, what)));
+                            }
                             break;
                         }
                     }
