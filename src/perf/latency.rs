@@ -1,8 +1,6 @@
-//! Live latency: from the last byte of a scan line on a pseudo-terminal to the controller's UDP
-//! datagram, through the real serial reader, engine thread and controller output.
+//! Live latency: from the last byte (pty) or datagram (UDP) of a ping to the controller's UDP
+//! datagram, through the real reader, engine thread and controller output.
 
-use crate::source::wire::TritechPing;
-use std::io::{Read, Write};
 use std::net::UdpSocket;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -10,11 +8,11 @@ use std::time::{Duration, Instant};
 
 use serialport::{SerialPort, TTYPort};
 
-use crate::protocol::tritech::{Framer, HeadData, VersionData, mt};
+use super::fake_heads::{ping360_on_udp, tritech_on_pty};
 use crate::report::extract::Every;
 use crate::runtime::{LiveOptions, spawn_engine};
 use crate::source::WireProtocol;
-use crate::source::live::{SerialConfig, event_channel, spawn_serial};
+use crate::source::live::{ScanConfig, SerialConfig, event_channel, now_s, spawn_serial};
 
 /// Latency figures.
 #[derive(Debug, Clone, Copy)]
@@ -29,19 +27,69 @@ pub struct LatencyReport {
     pub pings_per_s: f64,
 }
 
-/// Runs `n` pings through a fake head on a pty and measures byte-to-datagram latency. The head
-/// answers each mtSendData after `interval` (so the pipeline is not queueing: a real head sends at
-/// most ~21 pings/s of 500 bins at 115200 baud); with a zero interval it answers at once and the
-/// figure that matters is the sustained rate.
-pub fn measure_latency(n: usize, interval: Duration) -> Result<LatencyReport, String> {
-    let pings = super::scan_pings(200, 500);
-    let (mut master, slave) = TTYPort::pair().map_err(|e| e.to_string())?;
-    let port = slave.name().ok_or("pty without a name")?;
+/// The link the fake head sits on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LatencyLink {
+    /// A Tritech head on a pseudo-terminal (the serial path).
+    Pty,
+    /// A Ping360 on a loopback UDP port (the BlueOS path), stepped by 2601 transducer commands.
+    Udp,
+}
+
+impl LatencyLink {
+    /// What the figure measures, for the report.
+    pub fn describe(self) -> &'static str {
+        match self {
+            LatencyLink::Pty => "Tritech on a pty, last byte",
+            LatencyLink::Udp => "Ping360 on UDP, last datagram",
+        }
+    }
+}
+
+/// Runs `n` pings through a fake head on `link` and measures the time from the head's answer
+/// to the controller's datagram. The head answers each request after `interval` (so the
+/// pipeline is not queueing: a real head sends at most ~21 pings/s of 500 bins at 115200 baud);
+/// with a zero interval it answers at once and the figure that matters is the sustained rate.
+pub fn measure_latency(
+    n: usize,
+    interval: Duration,
+    link: LatencyLink,
+) -> Result<LatencyReport, String> {
+    let pings: Vec<_> = super::scan_pings(200, 500)
+        .into_iter()
+        .map(|(p, _)| p)
+        .collect();
     let rx_sock = UdpSocket::bind("127.0.0.1:0").map_err(|e| e.to_string())?;
     rx_sock
         .set_read_timeout(Some(Duration::from_secs(2)))
         .map_err(|e| e.to_string())?;
     let ctrl = format!("udp://{}", rx_sock.local_addr().map_err(|e| e.to_string())?);
+    let stop = Arc::new(AtomicBool::new(false));
+    let (sent_tx, sent_rx) = crossbeam_channel::unbounded::<f64>();
+    // The head, and what must live as long as it (the pty's slave side).
+    let (port, protocol, configure, head, slave) = match link {
+        LatencyLink::Pty => {
+            let (master, slave) = TTYPort::pair().map_err(|e| e.to_string())?;
+            let port = slave.name().ok_or("pty without a name")?;
+            let head = tritech_on_pty(master, pings, interval, sent_tx, stop.clone());
+            (port, WireProtocol::Tritech, None, head, Some(slave))
+        }
+        LatencyLink::Udp => {
+            let sock = UdpSocket::bind("127.0.0.1:0").map_err(|e| e.to_string())?;
+            let port = format!("udp://{}", sock.local_addr().map_err(|e| e.to_string())?);
+            let head = ping360_on_udp(sock, pings, interval, sent_tx, stop.clone());
+            let scan = ScanConfig {
+                range_m: 10.0,
+                bins: 500,
+                gain: 0,
+                step_deg: 1.8,
+                sector_deg: None,
+                eight_bit: true,
+                auto_transmit: false,
+            };
+            (port, WireProtocol::Ping360, Some(scan), head, None)
+        }
+    };
     let (tx, rx) = event_channel(10_000);
     let (line_tx, _line_rx) = crossbeam_channel::unbounded();
     let engine = spawn_engine(
@@ -59,69 +107,36 @@ pub fn measure_latency(n: usize, interval: Duration) -> Result<LatencyReport, St
         SerialConfig {
             port,
             baud: 115_200,
-            protocol: WireProtocol::Tritech,
-            configure: None,
+            protocol,
+            configure,
             options: Default::default(),
         },
         tx,
     );
-    let stop = Arc::new(AtomicBool::new(false));
-    let (sent_tx, sent_rx) = crossbeam_channel::unbounded::<Instant>();
-    let s2 = stop.clone();
-    let head = std::thread::spawn(move || {
-        let _ = master.set_timeout(Duration::from_millis(5));
-        let mut f = Framer::new();
-        let mut buf = [0u8; 256];
-        let mut i = 0usize;
-        while !s2.load(Ordering::Relaxed) {
-            let Ok(k) = master.read(&mut buf) else {
-                continue;
-            };
-            f.push(&buf[..k]);
-            while let Some(p) = f.next_packet() {
-                let reply = match p.msg_type() {
-                    mt::SEND_VERSION => VersionData {
-                        software: 1,
-                        info_bits: 0,
-                        serial: 1,
-                        program_length: 0,
-                        checksum: 0,
-                        node_id: 2,
-                    }
-                    .encode(),
-                    mt::SEND_DATA => {
-                        if !interval.is_zero() {
-                            std::thread::sleep(interval);
-                        }
-                        let (ping, _) = &pings[i % pings.len()];
-                        i += 1;
-                        HeadData::from_ping(ping, 1500.0).encode()
-                    }
-                    _ => continue,
-                };
-                if master
-                    .write_all(&reply)
-                    .and_then(|_| master.flush())
-                    .is_err()
-                {
-                    return;
-                }
-                if p.msg_type() == mt::SEND_DATA {
-                    let _ = sent_tx.send(Instant::now());
-                }
-            }
-        }
-    });
     let mut lat = Vec::with_capacity(n);
     let mut buf = [0u8; 2048];
+    // Each datagram carries its ping's receive time: it belongs to the head's last answer sent
+    // before then (the head waits for the next request, so answers do not overtake each other).
+    let mut sends = std::collections::VecDeque::new();
     let start = Instant::now();
     while lat.len() < n {
-        if rx_sock.recv(&mut buf).is_err() {
+        let Ok(k) = rx_sock.recv(&mut buf) else {
             break;
+        };
+        let now = now_s();
+        sends.extend(sent_rx.try_iter());
+        let Some(received) = serde_json::from_slice::<serde_json::Value>(&buf[..k])
+            .ok()
+            .and_then(|v| v["time_s"].as_f64())
+        else {
+            continue;
+        };
+        let mut sent = None;
+        while sends.front().is_some_and(|&t| t <= received) {
+            sent = sends.pop_front();
         }
-        let now = Instant::now();
-        if let Ok(sent) = sent_rx.try_recv() {
-            lat.push((now - sent).as_secs_f64() * 1e3);
+        if let Some(sent) = sent {
+            lat.push((now - sent) * 1e3);
         }
     }
     let elapsed = start.elapsed().as_secs_f64();
@@ -131,7 +146,7 @@ pub fn measure_latency(n: usize, interval: Duration) -> Result<LatencyReport, St
     drop(slave);
     engine.stop()?;
     if lat.is_empty() {
-        return Err("no datagrams arrived".into());
+        return Err(format!("{}: no datagrams arrived", link.describe()));
     }
     let count = lat.len();
     lat.sort_by(f64::total_cmp);

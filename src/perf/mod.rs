@@ -1,6 +1,7 @@
 //! Workloads and measurements for `sonarwall bench` and the criterion benchmarks: both time the
 //! same scans, so the README's figures can be reproduced either way.
 
+pub mod fake_heads;
 pub mod latency;
 pub mod report;
 

@@ -7,17 +7,24 @@ use std::io::{BufWriter, Write};
 /// (optional) and the engine table, printed to standard output.
 pub fn bench(reps: usize, rss: bool, latency: Option<usize>) -> Result<(), String> {
     if let Some(n) = latency {
-        use super::latency::measure_latency;
-        let r = measure_latency(n, std::time::Duration::from_millis(2))?;
-        println!(
-            "live latency (pty last byte → controller datagram), {} pings at 500/s: p50 {:.3} ms, p99 {:.3} ms",
-            r.pings, r.p50_ms, r.p99_ms
-        );
-        let t = measure_latency(n, std::time::Duration::ZERO)?;
-        println!(
-            "live throughput, head answering at once: {:.0} pings/s sustained over {} pings",
-            t.pings_per_s, t.pings
-        );
+        use super::latency::{LatencyLink, measure_latency};
+        for link in [LatencyLink::Pty, LatencyLink::Udp] {
+            let r = measure_latency(n, std::time::Duration::from_millis(2), link)?;
+            println!(
+                "live latency ({} → controller datagram), {} pings at ≤ 500/s: p50 {:.3} ms, p99 {:.3} ms (target p99 ≤ 2 ms)",
+                link.describe(),
+                r.pings,
+                r.p50_ms,
+                r.p99_ms
+            );
+            let t = measure_latency(n, std::time::Duration::ZERO, link)?;
+            println!(
+                "live throughput ({}), head answering at once: {:.0} pings/s sustained over {} pings",
+                link.describe(),
+                t.pings_per_s,
+                t.pings
+            );
+        }
     }
     let (p50, worst) = super::demo_seek_times(200)?;
     println!(
