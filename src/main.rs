@@ -69,12 +69,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
                 "record: give --from FILE or --sonar PORT --protocol P".into(),
             )),
         },
-        Some(Command::Ports) => {
-            for p in sonarwall::source::live::serial::list_ports() {
-                println!("{p}");
-            }
-            Ok(())
-        }
+        Some(Command::Ports { discover }) => commands::ports(discover.as_deref()),
         Some(Command::Live(a)) => commands::live(a),
         Some(Command::Params { preset }) => {
             let p = match preset {

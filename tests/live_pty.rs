@@ -186,10 +186,26 @@ fn pipeline(
     crossbeam_channel::Receiver<sonarwall::report::json::ExtractLine>,
     sonarwall::source::live::EventSender,
 ) {
+    pipeline_recording(port, protocol, None, configure)
+}
+
+/// [`pipeline`], recording everything into `record` when given.
+fn pipeline_recording(
+    port: String,
+    protocol: WireProtocol,
+    record: Option<std::path::PathBuf>,
+    configure: Option<sonarwall::source::live::ScanConfig>,
+) -> (
+    sonarwall::source::live::SerialHandle,
+    sonarwall::runtime::EngineHandle,
+    crossbeam_channel::Receiver<sonarwall::report::json::ExtractLine>,
+    sonarwall::source::live::EventSender,
+) {
     let (tx, rx) = event_channel(100_000);
     let (line_tx, line_rx) = crossbeam_channel::unbounded();
     let opts = LiveOptions {
         every: Every::Scan,
+        record,
         ..Default::default()
     };
     let engine = spawn_engine(rx, Default::default(), opts, line_tx).expect("engine");
@@ -370,25 +386,40 @@ fn fake_ping360(
 
 #[test]
 fn a_fake_ping360_over_a_pty_is_stepped_round_and_gives_the_walls() {
-    ping360_over(false, false);
+    ping360_over(false, false, None);
 }
 
 #[test]
 fn a_ping360_on_udp_as_behind_blueos_is_stepped_round_and_gives_the_walls() {
-    ping360_over(false, true);
+    ping360_over(false, true, None);
+}
+
+#[test]
+fn a_ping360_on_udp_with_heading_from_a_router_endpoint_gives_the_walls_where_they_are() {
+    ping360_over(false, true, Some(false));
+}
+
+#[test]
+fn a_ping360_on_udp_with_heading_from_a_sending_router_gives_the_walls_where_they_are() {
+    ping360_over(false, true, Some(true));
 }
 
 #[test]
 fn a_fake_ping360_in_auto_transmit_gives_the_walls() {
-    ping360_over(true, false);
+    ping360_over(true, false, None);
 }
 
-fn ping360_over(auto_transmit: bool, udp: bool) {
+/// A Ping360 on a pty or UDP, stepped or auto-transmitting; with `mavlink` (Some(udpin)) the
+/// vehicle holds 40° and the heading comes from a fake autopilot (we listen, or we send to its
+/// router endpoint), and the run is recorded: `/vehicle` must hold its roll, pitch and depth.
+fn ping360_over(auto_transmit: bool, udp: bool, mavlink: Option<bool>) {
     use sonarwall::source::WireProtocol;
     use sonarwall::source::live::ScanConfig;
+    use sonarwall::source::live::heading::{HeadingInput, spawn_heading};
+    let heading_deg = if mavlink.is_some() { 40.0 } else { 0.0 };
     let mut scene = load_scene("pool").expect("scene");
     for w in &mut scene.trajectory {
-        w.heading_deg = 0.0;
+        w.heading_deg = heading_deg;
         w.ne = [0.0, 0.0];
     }
     scene.sonar.protocol = WireProtocol::Ping360;
@@ -423,9 +454,39 @@ fn ping360_over(auto_transmit: bool, udp: bool) {
         let head = fake_ping360(pty_master(master), Arc::new(profiles), stop.clone());
         (port, head, Some(slave))
     };
-    let (serial, engine, line_rx, tx) = pipeline(
+    // The autopilot and its heading input first, so every ping has the vehicle's heading.
+    let ap_stop = Arc::new(AtomicBool::new(false));
+    let (heading_tx, heading_rx) = event_channel(100_000);
+    let autopilot = mavlink.map(|udpin| {
+        let sock = std::net::UdpSocket::bind("127.0.0.1:0").expect("autopilot");
+        let (spec, fake) = if udpin {
+            let probe = std::net::UdpSocket::bind("127.0.0.1:0").expect("probe");
+            let listen = probe.local_addr().expect("addr");
+            drop(probe);
+            let spec = format!("mavlink:udpin:{listen}");
+            (spec, Some(listen))
+        } else {
+            (
+                format!("mavlink:udpout:{}", sock.local_addr().expect("addr")),
+                None,
+            )
+        };
+        let input = HeadingInput::parse(&spec).expect("spec");
+        let handle = spawn_heading(&input, heading_tx.clone()).expect("heading");
+        let fake = fake_autopilot(sock, fake, heading_deg as f32, ap_stop.clone());
+        wait_for("the first heading", 10.0, || {
+            handle.as_ref().is_some_and(|h| h.status().headings > 0)
+        });
+        (handle, fake)
+    });
+    let dir =
+        std::env::temp_dir().join(format!("sw-p360-{}-{udp}-{mavlink:?}", std::process::id()));
+    let _ = std::fs::create_dir_all(&dir);
+    let recording = dir.join("dive.mcap");
+    let (serial, engine, line_rx, tx) = pipeline_recording(
         port,
         WireProtocol::Ping360,
+        mavlink.is_some().then(|| recording.clone()),
         Some(ScanConfig {
             range_m: 10.0,
             bins: 600,
@@ -436,11 +497,37 @@ fn ping360_over(auto_transmit: bool, udp: bool) {
             auto_transmit,
         }),
     );
+    // The headings (and attitudes) join the sonar's events on their way to the engine.
+    let relay_stop = Arc::new(AtomicBool::new(false));
+    let relay = {
+        let (tx, stop) = (tx.clone(), relay_stop.clone());
+        std::thread::spawn(move || {
+            while !stop.load(Ordering::Relaxed) {
+                if let Ok(e) = heading_rx.recv_timeout(Duration::from_millis(20)) {
+                    tx.send(e);
+                }
+            }
+        })
+    };
     wait_for("two revolutions", 60.0, || serial.status().pings >= 420);
     serial.stop();
     stop.store(true, Ordering::Relaxed);
     let answered = head.join().unwrap_or(0);
     assert!(answered >= 420);
+    if let Some((handle, fake)) = autopilot {
+        let st = handle.as_ref().map(|h| h.status()).expect("a handle");
+        assert_eq!(
+            st.autopilot,
+            Some((1, 1)),
+            "follows the autopilot's HEARTBEAT"
+        );
+        assert!(st.headings >= 2, "{st:?}");
+        drop(handle);
+        ap_stop.store(true, Ordering::Relaxed);
+        let _ = fake.join();
+    }
+    relay_stop.store(true, Ordering::Relaxed);
+    let _ = relay.join();
     drop(slave);
     drop(tx);
     engine.stop().expect("engine");
@@ -451,6 +538,40 @@ fn ping360_over(auto_transmit: bool, udp: bool) {
         .find(|l| l.walls.len() >= 4)
         .expect("a line with the four walls");
     assert_walls(&last.walls, &truth, "ping360 over a pty or UDP");
+    if mavlink.is_some() {
+        let t = last.target.as_ref().expect("a target");
+        let want = truth
+            .iter()
+            .filter(|w| {
+                let rel = sonarwall::geom::wrap180(w.line.alpha_deg - heading_deg);
+                (0.0..=90.0).contains(&rel)
+            })
+            .min_by(|a, b| a.line.rho_m.total_cmp(&b.line.rho_m))
+            .expect("a wall front-right");
+        assert!(
+            (t.rho_m - want.line.rho_m).abs() <= 0.10
+                && bearing_diff(t.alpha_deg, want.line.alpha_deg) <= 2.0,
+            "target {t:?} vs {want:?}"
+        );
+        // The recording holds the vehicle's attitude and depth, read back as events.
+        let mut rec =
+            sonarwall::source::file::open(&recording, None, &Default::default()).expect("open");
+        let vehicles: Vec<_> = rec
+            .by_ref()
+            .filter_map(|e| match e {
+                Ok(Event::Vehicle(v)) => Some(v),
+                _ => None,
+            })
+            .collect();
+        assert!(vehicles.len() >= 2, "{} /vehicle messages", vehicles.len());
+        let v = vehicles[vehicles.len() - 1];
+        assert!(
+            (v.roll_deg - 3.0).abs() < 1e-3 && (v.pitch_deg + 1.5).abs() < 1e-3,
+            "{v:?}"
+        );
+        assert_eq!(v.depth_m.map(|d| (d * 100.0).round()), Some(250.0), "{v:?}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -526,7 +647,7 @@ fn headings_over_udp_keep_the_walls_put_while_the_vehicle_turns() {
                 p.time_s = last_heading_time;
                 tx.send(Event::Ping(p));
             }
-            Event::Skipped(_) => {}
+            Event::Skipped(_) | Event::Vehicle(_) => {}
         }
     }
     drop(tx);
@@ -740,6 +861,7 @@ fn fake_autopilot(
 ) -> std::thread::JoinHandle<()> {
     use mavlink::dialects::ardupilotmega::{
         ATTITUDE_DATA, HEARTBEAT_DATA, MavAutopilot, MavMessage, MavModeFlag, MavState, MavType,
+        VFR_HUD_DATA,
     };
     std::thread::spawn(move || {
         let _ = sock.set_read_timeout(Some(Duration::from_millis(20)));
@@ -772,10 +894,19 @@ fn fake_autopilot(
             });
             let att = MavMessage::ATTITUDE(ATTITUDE_DATA {
                 yaw: yaw_deg.to_radians(),
+                roll: 3f32.to_radians(),
+                pitch: (-1.5f32).to_radians(),
+                ..Default::default()
+            });
+            // ArduSub's VFR_HUD: heading in whole degrees, altitude = minus the depth.
+            let hud = MavMessage::VFR_HUD(VFR_HUD_DATA {
+                heading: yaw_deg.rem_euclid(360.0).round() as i16,
+                alt: -2.5,
                 ..Default::default()
             });
             let _ = mavlink::write_v2_msg(&mut out, h, &hb);
             let _ = mavlink::write_v2_msg(&mut out, h, &att);
+            let _ = mavlink::write_v2_msg(&mut out, h, &hud);
             let _ = sock.send_to(&out, c);
         }
     })
@@ -904,4 +1035,130 @@ fn headless_live_reports_states_in_words_and_the_dropped_count() {
         "{log}"
     );
     assert!(!log.contains('{'), "no debug text: {log}");
+}
+
+#[test]
+fn the_console_discovers_a_ping360_and_follows_one_on_udp_with_mavlink_heading() {
+    use egui_kittest::kittest::Queryable;
+    use sonarwall::protocol::ping360_discovery::DiscoveryReply;
+    use sonarwall::source::live::heading_status::HeadingState;
+    use sonarwall::ui::settings::Settings;
+    use sonarwall::ui::{AutoRun, ConsoleApp, StartSource};
+    // Discovery answered by a loopback fake (never a broadcast on these machines).
+    let responder = std::net::UdpSocket::bind("127.0.0.1:0").expect("responder");
+    let responder_addr = responder.local_addr().expect("addr");
+    let answered = std::thread::spawn(move || {
+        let _ = responder.set_read_timeout(Some(Duration::from_secs(10)));
+        let mut buf = [0u8; 64];
+        let Ok((_, from)) = responder.recv_from(&mut buf) else {
+            return false;
+        };
+        let reply = DiscoveryReply {
+            device: "SONAR PING360".into(),
+            organization: "Blue Robotics".into(),
+            mac: "54-10-EC-79-7D-C5".into(),
+            ip: std::net::Ipv4Addr::new(127, 0, 0, 1),
+        };
+        responder.send_to(&reply.encode(), from).is_ok()
+    });
+    let app = ConsoleApp::new(Settings::default(), StartSource::Demo, AutoRun::default());
+    let mut h = egui_kittest::Harness::builder()
+        .with_size(egui::vec2(1366.0, 768.0))
+        .build_ui_state(
+            |ui, app: &mut ConsoleApp| app.show_with_dt(ui, 1.0 / 60.0),
+            app,
+        );
+    h.run_steps(5);
+    h.state_mut().source_bar.discover_addr = responder_addr.to_string();
+    h.get_by_label("Discover").click();
+    h.run_steps(2);
+    h.get_by_label("Send").click();
+    let t = Instant::now();
+    while h.state().source_bar.found.is_empty() {
+        assert!(t.elapsed().as_secs() < 10, "no discovery reply");
+        h.run_steps(1);
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(answered.join().unwrap_or(false));
+    assert_eq!(
+        h.state().source_bar.found[0].source(),
+        "udp://127.0.0.1:12345"
+    );
+    h.get_by_label("use udp://127.0.0.1:12345").click();
+    h.run_steps(2);
+    assert_eq!(h.state().source_bar.port, "udp://127.0.0.1:12345");
+
+    // A Ping360 on another loopback port, typed; heading from a fake autopilot's endpoint.
+    let mut scene = load_scene("pool").expect("scene");
+    for w in &mut scene.trajectory {
+        w.heading_deg = 40.0;
+        w.ne = [0.0, 0.0];
+    }
+    scene.sonar.protocol = WireProtocol::Ping360;
+    scene.sonar.step_deg = 1.8;
+    scene.duration_s = 10.0;
+    let truth = scene.truth(0.0);
+    let profiles: Vec<Ping> = Simulator::new(scene, EchoModel::default(), 5)
+        .filter_map(|e| match e {
+            Event::Ping(p) => Some(p),
+            _ => None,
+        })
+        .collect();
+    let stop = Arc::new(AtomicBool::new(false));
+    let sock = std::net::UdpSocket::bind("127.0.0.1:0").expect("sonar");
+    sock.set_read_timeout(Some(Duration::from_millis(10)))
+        .expect("timeout");
+    let sonar = format!("udp://{}", sock.local_addr().expect("addr"));
+    let head = fake_ping360(
+        UdpPeer { sock, peer: None },
+        Arc::new(profiles),
+        stop.clone(),
+    );
+    let router = std::net::UdpSocket::bind("127.0.0.1:0").expect("router");
+    let heading = format!("mavlink:udpout:{}", router.local_addr().expect("addr"));
+    let ap = fake_autopilot(router, None, 40.0, stop.clone());
+    h.state_mut().source_bar.port = sonar;
+    h.state_mut().source_bar.heading = heading;
+    h.run_steps(2);
+    h.get_by_label("protocol").click();
+    h.run_steps(2);
+    h.get_by_label("ping360").click();
+    h.run_steps(2);
+    h.get_by_label("Connect").click();
+    let t = Instant::now();
+    while h.state().session.as_ref().map_or(0, |s| s.len()) < 450 {
+        assert!(t.elapsed().as_secs() < 60, "no live pings in the console");
+        h.run_steps(1);
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    h.run_steps(2);
+    let s = h.state().session.as_ref().expect("session");
+    let hs = s.heading_status().expect("a heading input");
+    assert_eq!(
+        hs.state(sonarwall::source::live::now_s()),
+        HeadingState::Streaming
+    );
+    assert_eq!(hs.autopilot, Some((1, 1)));
+    // Every wall where it is in the world: the heading came through.
+    for t in &truth {
+        assert!(
+            s.snapshot()
+                .walls
+                .iter()
+                .any(|w| (w.line.rho_m - t.line.rho_m).abs() <= 0.10
+                    && bearing_diff(w.line.alpha_deg, t.line.alpha_deg) <= 2.0),
+            "wall {:?} not in {:?}",
+            t.line,
+            s.snapshot().walls
+        );
+    }
+    assert!(
+        h.query_by_label_contains("heading mavlink:udpout")
+            .is_some(),
+        "the status bar names the heading input and its state"
+    );
+    drop(h);
+    stop.store(true, Ordering::Relaxed);
+    let _ = head.join();
+    let _ = ap.join();
 }

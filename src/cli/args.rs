@@ -202,8 +202,16 @@ pub enum Command {
     },
     /// Run a live sonar on a serial port: keep it talking, extract walls, feed the controller.
     Live(LiveArgs),
-    /// List serial ports, with USB vendor and product where known.
-    Ports,
+    /// List serial ports, with USB vendor and product where known; with --discover, also the
+    /// Ethernet Ping360s that answer a discovery datagram.
+    Ports {
+        /// Send the Ping360 discovery datagram to ADDR (HOST or HOST:PORT, port 30303 by
+        /// default; the broadcast address 255.255.255.255 when no ADDR is given) and list the
+        /// sonars that answer within 1.5 s. Nothing is sent without this option.
+        #[arg(long, value_name = "ADDR", num_args = 0..=1,
+              default_missing_value = sonarwall::source::live::discovery::DEFAULT_DISCOVERY)]
+        discover: Option<String>,
+    },
     /// Print a parameter preset as TOML, to start a parameter file from.
     Params {
         /// Which preset.

@@ -236,3 +236,23 @@ pub fn record_live(head: HeadArgs, out: PathBuf) -> Result<(), Failure> {
         params: None,
     })
 }
+
+/// `ports [--discover [ADDR]]`: serial ports, then (when asked) the Ethernet Ping360s that
+/// answer the discovery datagram, each with the `--sonar` string that connects to it.
+pub fn ports(discover: Option<&str>) -> Result<(), Failure> {
+    for p in sonarwall::source::live::serial::list_ports() {
+        println!("{p}");
+    }
+    if let Some(addr) = discover {
+        use sonarwall::source::live::discovery::{DISCOVERY_WAIT, discover};
+        let found = discover(addr, DISCOVERY_WAIT).map_err(Failure::Input)?;
+        eprintln!(
+            "sonarwall: {} Ping360 answered discovery at {addr}",
+            found.len()
+        );
+        for f in found {
+            println!("{f}");
+        }
+    }
+    Ok(())
+}

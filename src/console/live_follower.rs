@@ -39,6 +39,11 @@ impl LiveFollower {
         )
     }
 
+    /// The heading input's state, when the pipeline has one.
+    pub fn heading_status(&self) -> Option<crate::source::live::heading_status::HeadingStatus> {
+        self.pipeline.heading.as_ref().map(|h| h.status())
+    }
+
     /// The engine thread's snapshot, while following.
     pub fn latest(&self) -> Option<&Snapshot> {
         self.latest.as_deref()

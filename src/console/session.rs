@@ -120,6 +120,11 @@ impl Session {
         self.live.as_ref().map(LiveFollower::status)
     }
 
+    /// The live heading input's state, when a live source has one.
+    pub fn heading_status(&self) -> Option<crate::source::live::heading_status::HeadingStatus> {
+        self.live.as_ref().and_then(LiveFollower::heading_status)
+    }
+
     /// True while a live source is shown as it arrives (its engine thread's snapshots).
     fn following_live(&self) -> bool {
         self.playing && self.live.as_ref().is_some_and(|l| l.latest().is_some())

@@ -34,7 +34,7 @@ pub fn scan_revolutions(slots: usize, bins: usize, revs: usize) -> Vec<(Ping, f6
         match ev {
             Event::Heading(h) => heading = h.degrees,
             Event::Ping(p) => out.push((p, heading)),
-            Event::Skipped(_) => {}
+            Event::Skipped(_) | Event::Vehicle(_) => {}
         }
     }
     out
@@ -258,7 +258,7 @@ pub fn simulated_log(
                 h.time_s += t0_s;
                 headings.push(h);
             }
-            Event::Skipped(_) => {}
+            Event::Skipped(_) | Event::Vehicle(_) => {}
         }
     }
     (pings, headings)

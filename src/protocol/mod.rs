@@ -4,6 +4,7 @@
 
 pub mod nmea;
 pub mod ping;
+pub mod ping360_discovery;
 pub mod stream_buf;
 pub mod tritech;
 

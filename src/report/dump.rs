@@ -71,7 +71,9 @@ pub fn dump_to(rec: &mut dyn Recording, out: &mut impl Write) -> Result<ReadStat
                 writeln!(out, "{}", row(index, &p, t)).map_err(ReportError::Output)?;
                 index += 1;
             }
-            crate::source::Event::Heading(_) | crate::source::Event::Skipped(_) => {}
+            crate::source::Event::Heading(_)
+            | crate::source::Event::Vehicle(_)
+            | crate::source::Event::Skipped(_) => {}
         }
     }
     Ok(rec.stats())

@@ -95,7 +95,7 @@ impl Extractor {
     /// Takes one event; returns a line when one is due.
     pub fn push(&mut self, ev: &Event) -> Option<ExtractLine> {
         match ev {
-            Event::Skipped(_) => None,
+            Event::Skipped(_) | Event::Vehicle(_) => None,
             Event::Heading(h) => {
                 self.feeder.heading(*h);
                 self.summary.headings += 1;

@@ -1,5 +1,5 @@
 //! `live --headless`: a running [`LivePipeline`] printed as JSON lines on stdout, its source's
-//! state changes as plain sentences on stderr, until the output closes or the time is up.
+//! and its heading input's state changes as plain sentences on stderr, until the output closes or the time is up.
 
 use std::io::Write;
 use std::time::{Duration, Instant};
@@ -17,6 +17,7 @@ pub fn run(
 ) -> Result<SourceStatus, String> {
     let start = Instant::now();
     let mut last_state = None;
+    let mut last_heading = None;
     let mut reported_drops = 0;
     let dropped = || p.dropped.load(std::sync::atomic::Ordering::Relaxed);
     loop {
@@ -36,6 +37,15 @@ pub fn run(
                 .unwrap_or_default();
             let _ = writeln!(log, "sonarwall: {}{why}", st.state);
             last_state = Some(st.state);
+        }
+        if let Some(h) = p.heading.as_ref() {
+            let hs = h.status();
+            let now = crate::source::live::now_s();
+            let kind = std::mem::discriminant(&hs.state(now));
+            if last_heading != Some(kind) {
+                let _ = writeln!(log, "sonarwall: {}", hs.describe(now));
+                last_heading = Some(kind);
+            }
         }
         let d = dropped();
         if d > reported_drops {

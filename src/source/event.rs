@@ -96,6 +96,20 @@ pub struct Heading {
     pub degrees: f64,
 }
 
+/// The vehicle's attitude and depth from the autopilot, recorded on `/vehicle` for later motion
+/// compensation (the engine does not use them yet).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Vehicle {
+    /// Receive time (s, same clock as pings).
+    pub time_s: f64,
+    /// Roll (deg, right side down positive).
+    pub roll_deg: f64,
+    /// Pitch (deg, nose up positive).
+    pub pitch_deg: f64,
+    /// Depth (m, positive down), when the autopilot reports one.
+    pub depth_m: Option<f64>,
+}
+
 /// Bytes a decoder skipped (garbage, cut frames), kept so a recording holds everything received.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SkippedBytes {
@@ -112,6 +126,8 @@ pub enum Event {
     Ping(Ping),
     /// A heading reading.
     Heading(Heading),
+    /// The vehicle's attitude and depth.
+    Vehicle(Vehicle),
     /// Bytes that were not part of any frame.
     Skipped(SkippedBytes),
 }

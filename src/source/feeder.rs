@@ -67,7 +67,7 @@ impl Feeder {
                 self.heading(*h);
                 None
             }
-            Event::Skipped(_) => None,
+            Event::Skipped(_) | Event::Vehicle(_) => None,
         }
     }
 }

@@ -5,7 +5,7 @@ pub mod feeder;
 pub mod sim;
 pub mod wire;
 
-pub use event::{DeviceMeta, Event, Heading, Ping, SkippedBytes, WireFrame, WireProtocol};
+pub use event::{DeviceMeta, Event, Heading, Ping, SkippedBytes, Vehicle, WireFrame, WireProtocol};
 pub mod file;
 pub mod heading_track;
 pub mod input;

@@ -15,6 +15,8 @@ pub struct Timeline {
     pub heading_at: Vec<f64>,
     /// Every heading reading.
     pub headings: Vec<Heading>,
+    /// The vehicle's attitude and depth, in recorded order.
+    pub vehicles: Vec<crate::source::Vehicle>,
     /// Index of the first ping of each revolution or sweep.
     pub revolutions: Vec<usize>,
     /// Reader counters.
@@ -57,6 +59,10 @@ impl Timeline {
             Event::Heading(h) => {
                 self.feeder.heading(h);
                 self.headings.push(h);
+                None
+            }
+            Event::Vehicle(v) => {
+                self.vehicles.push(v);
                 None
             }
             Event::Skipped(s) => {

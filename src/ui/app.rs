@@ -25,7 +25,8 @@ pub struct ConsoleApp {
     pub error: Option<String>,
     /// Sweep view state.
     pub sweep: SweepState,
-    source_bar: SourceBar,
+    /// The source row (public so tests can read what discovery found).
+    pub source_bar: SourceBar,
     params_file: tuning::ParamsFile,
     screenshots: Screenshots,
     frames: FrameHistory,
@@ -160,6 +161,10 @@ impl ConsoleApp {
             .session
             .as_ref()
             .is_some_and(|s| s.live_status().is_some());
+        if self.source_bar.discovering() {
+            ui.ctx()
+                .request_repaint_after(std::time::Duration::from_millis(100));
+        }
         if let Some(start) = self.source_bar.ui(ui, live) {
             self.open(start);
         }

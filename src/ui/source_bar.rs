@@ -1,6 +1,7 @@
 //! The source row of the top bar: a recording by path, the demo, the simulator on a shipped
-//! scene, or a live head on a serial port (listed or typed). It owns only what the operator is
-//! typing or choosing; the app opens what it returns.
+//! scene, or a live head on a serial port (listed or typed), a `udp://` or `tcp://` address
+//! (typed, or found by Ping360 discovery), with a heading input typed as on the command line.
+//! It owns only what the operator is typing or choosing; the app opens what it returns.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -9,6 +10,7 @@ use egui::Ui;
 
 use super::start::StartSource;
 use crate::source::WireProtocol;
+use crate::source::live::discovery::{DEFAULT_DISCOVERY, DISCOVERY_WAIT, FoundPing360, discover};
 use crate::source::live::serial::{PortInfo, ports};
 use crate::source::live::{ScanConfig, SerialConfig, heading::HeadingInput};
 use crate::source::sim::wire::SCENES;
@@ -22,12 +24,23 @@ pub struct SourceBar {
     pub path: String,
     scene: String,
     ports: Option<(Instant, Vec<PortInfo>)>,
-    port: String,
+    /// The port or address as typed.
+    pub port: String,
     protocol: WireProtocol,
     baud: u32,
     /// Record live sessions opened from the bar to this MCAP file (empty: no recording).
     record_path: String,
     disconnect: bool,
+    /// The heading input as typed (`none`, `fixed:DEG`, `udp://…`, `mavlink:udpout:…`).
+    pub heading: String,
+    /// Where the discovery datagram goes.
+    pub discover_addr: String,
+    /// A discovery under way (it waits for replies off the UI thread).
+    discovering: Option<crossbeam_channel::Receiver<Result<Vec<FoundPing360>, String>>>,
+    /// Ping360s found by the last discovery.
+    pub found: Vec<FoundPing360>,
+    /// What the last discovery gave, in words.
+    discover_note: String,
 }
 
 impl SourceBar {
@@ -42,7 +55,51 @@ impl SourceBar {
             baud: 115_200,
             record_path: String::new(),
             disconnect: false,
+            heading: "none".into(),
+            discover_addr: DEFAULT_DISCOVERY.into(),
+            discovering: None,
+            found: Vec::new(),
+            discover_note: String::new(),
         }
+    }
+
+    /// True while a discovery waits for replies (the UI asks for repaints meanwhile).
+    pub fn discovering(&self) -> bool {
+        self.discovering.is_some()
+    }
+
+    /// Takes a finished discovery's result.
+    fn poll_discovery(&mut self) {
+        let Some(rx) = &self.discovering else { return };
+        let Ok(r) = rx.try_recv() else { return };
+        self.discovering = None;
+        match r {
+            Ok(found) => {
+                self.discover_note = format!(
+                    "{} Ping360 answered at {}",
+                    found.len(),
+                    self.discover_addr.trim()
+                );
+                if let Some(first) = found.first()
+                    && self.port.is_empty()
+                {
+                    self.port = first.source();
+                }
+                self.found = found;
+            }
+            Err(e) => self.discover_note = e,
+        }
+    }
+
+    /// Starts a discovery at the typed address.
+    fn start_discovery(&mut self) {
+        let addr = self.discover_addr.trim().to_string();
+        let (tx, rx) = crossbeam_channel::bounded(1);
+        self.discover_note = format!("asking {addr} …");
+        std::thread::spawn(move || {
+            let _ = tx.send(discover(&addr, DISCOVERY_WAIT));
+        });
+        self.discovering = Some(rx);
     }
 
     /// True once after the operator pressed Disconnect.
@@ -114,6 +171,7 @@ impl SourceBar {
         {
             self.port = first.name.clone();
         }
+        self.poll_discovery();
         let l = ui.label("port");
         ui.add(
             egui::TextEdit::singleline(&mut self.port)
@@ -121,9 +179,13 @@ impl SourceBar {
                 .hint_text("/dev/ttyUSB0"),
         )
         .labelled_by(l.id)
-        .on_hover_text("any serial device path, e.g. a /dev/serial/by-id/… link");
+        .on_hover_text(
+            "any serial device path (e.g. a /dev/serial/by-id/… link), udp://HOST:PORT \
+             (a Ping360 behind BlueOS: udp://192.168.2.2:9092) or tcp://HOST:PORT (a serial \
+             device server)",
+        );
         egui::ComboBox::from_label("listed")
-            .selected_text(format!("{} found", listed.len()))
+            .selected_text(format!("{} found", listed.len() + self.found.len()))
             .width(64.0)
             .show_ui(ui, |ui| {
                 for p in &listed {
@@ -132,7 +194,40 @@ impl SourceBar {
                         r.on_hover_text(u);
                     }
                 }
+                for f in &self.found {
+                    ui.selectable_value(&mut self.port, f.source(), f.source())
+                        .on_hover_text(f.to_string());
+                }
             });
+        // The menu stays open while the replies come in (closed by a click outside or "use").
+        let keep_open = egui::containers::menu::MenuConfig::new()
+            .close_behavior(egui::PopupCloseBehavior::CloseOnClickOutside);
+        let (discover_button, _) = egui::containers::menu::MenuButton::new("Discover")
+            .config(keep_open)
+            .ui(ui, |ui| {
+                ui.label("send the Ping360 discovery datagram to");
+                let l = ui.label("discover at");
+                ui.add(egui::TextEdit::singleline(&mut self.discover_addr).desired_width(160.0))
+                    .labelled_by(l.id)
+                    .on_hover_text("the boat network's broadcast address, or one sonar's");
+                if ui
+                    .add_enabled(self.discovering.is_none(), egui::Button::new("Send"))
+                    .clicked()
+                {
+                    self.start_discovery();
+                }
+                if !self.discover_note.is_empty() {
+                    ui.label(&self.discover_note);
+                }
+                for f in &self.found {
+                    if ui.button(format!("use {}", f.source())).clicked() {
+                        self.port = f.source();
+                        ui.close();
+                    }
+                }
+            });
+        discover_button
+            .on_hover_text("find Ethernet Ping360s (sends one datagram, only when asked)");
         egui::ComboBox::from_label("protocol")
             .selected_text(self.protocol.name())
             .show_ui(ui, |ui| {
@@ -155,10 +250,33 @@ impl SourceBar {
         )
         .labelled_by(l.id)
         .on_hover_text("record the live session to this MCAP file (empty: no recording)");
+        let l = ui.label("heading");
+        ui.add(
+            egui::TextEdit::singleline(&mut self.heading)
+                .desired_width(100.0)
+                .hint_text("none"),
+        )
+        .labelled_by(l.id)
+        .on_hover_text(
+            "none, fixed:DEG, udp://HOST:PORT (NMEA), serial:PATH:BAUD (NMEA), \
+             mavlink:udpout:HOST:PORT (BlueOS: mavlink:udpout:192.168.2.2:14660) or \
+             mavlink:udpin:HOST:PORT",
+        );
+        let heading = match self.heading.trim() {
+            "" => Ok(HeadingInput::None),
+            s => HeadingInput::parse(s),
+        };
+        if let Err(e) = &heading {
+            ui.label(egui::RichText::new("bad heading").color(ui.visuals().error_fg_color))
+                .on_hover_text(e);
+        }
         let port = self.port.trim().to_string();
         let connect = ui
-            .add_enabled(!port.is_empty(), egui::Button::new("Connect"))
-            .on_hover_text("open the port as a live source")
+            .add_enabled(
+                !port.is_empty() && heading.is_ok(),
+                egui::Button::new("Connect"),
+            )
+            .on_hover_text("open the port or address as a live source")
             .clicked();
         connect.then(|| {
             let configure = (self.protocol == WireProtocol::Ping360).then(ScanConfig::default);
@@ -171,7 +289,7 @@ impl SourceBar {
             };
             let record = (!self.record_path.trim().is_empty())
                 .then(|| PathBuf::from(self.record_path.trim()));
-            StartSource::Live(Box::new(cfg), HeadingInput::None, record)
+            StartSource::Live(Box::new(cfg), heading.unwrap_or(HeadingInput::None), record)
         })
     }
 }

@@ -3,6 +3,7 @@
 use egui::{Color32, RichText, Ui};
 
 use crate::console::Session;
+use crate::source::live::heading_status::HeadingState;
 use crate::source::live::{SourceState, now_s};
 
 /// Frame-time statistics the app keeps (ms).
@@ -68,7 +69,20 @@ pub fn show(ui: &mut Ui, session: Option<&Session>, frames: FrameStats, age_s: O
             }
         }
         ui.separator();
-        ui.label(format!("heading {:.1}°", s.snapshot().heading_deg));
+        match s.heading_status() {
+            Some(h) => {
+                let now = now_s();
+                let text = h.describe(now);
+                let label = match h.state(now) {
+                    HeadingState::Streaming => RichText::new(text),
+                    _ => RichText::new(text).color(Color32::from_rgb(255, 170, 60)),
+                };
+                ui.label(label);
+            }
+            None => {
+                ui.label(format!("heading {:.1}°", s.snapshot().heading_deg));
+            }
+        }
         ui.separator();
         ui.label(format!(
             "engine {:.1} µs/ping · frame {:.1} ms (p95 {:.1} ms)",

@@ -176,7 +176,7 @@ pub fn run(scene: Scene, params: &Params, d: Disturb, seed: u64) -> Run {
                 }
                 ping += 1;
             }
-            Event::Skipped(_) => {}
+            Event::Skipped(_) | Event::Vehicle(_) => {}
         }
     }
     Run {

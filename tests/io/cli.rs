@@ -136,3 +136,47 @@ fn extract_without_arguments_runs_the_built_in_scan() {
         assert!(t.get(key).is_some(), "{key} missing in {t}");
     }
 }
+
+#[test]
+fn ports_discover_lists_a_ping360_answering_on_loopback_and_sends_nothing_otherwise() {
+    use sonarwall::protocol::ping360_discovery::DiscoveryReply;
+    let fake = std::net::UdpSocket::bind("127.0.0.1:0").expect("fake");
+    fake.set_read_timeout(Some(std::time::Duration::from_millis(300)))
+        .expect("timeout");
+    let addr = fake.local_addr().expect("addr");
+    // Without --discover nothing reaches the fake.
+    let (code, _, _) = run(&["ports"]);
+    assert_eq!(code, 0);
+    let mut buf = [0u8; 64];
+    assert!(
+        fake.recv_from(&mut buf).is_err(),
+        "ports alone sent a datagram"
+    );
+    fake.set_read_timeout(Some(std::time::Duration::from_secs(5)))
+        .expect("timeout");
+    let t = std::thread::spawn(move || {
+        let Ok((n, from)) = fake.recv_from(&mut buf) else {
+            return false;
+        };
+        let reply = DiscoveryReply {
+            device: "SONAR PING360".into(),
+            organization: "Blue Robotics".into(),
+            mac: "54-10-EC-79-7D-C5".into(),
+            ip: std::net::Ipv4Addr::new(127, 0, 0, 1),
+        };
+        let _ = fake.send_to(&reply.encode(), from);
+        &buf[..n] == b"Discovery"
+    });
+    let (code, out, err) = run(&["ports", "--discover", &addr.to_string()]);
+    assert!(
+        t.join().unwrap_or(false),
+        "the fake got the discovery request"
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.lines()
+            .any(|l| l.starts_with("udp://127.0.0.1:12345") && l.contains("54-10-EC-79-7D-C5")),
+        "{out}"
+    );
+    assert!(err.contains("1 Ping360 answered"), "{err}");
+}

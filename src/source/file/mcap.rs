@@ -28,6 +28,7 @@ enum Kind {
     Skipped,
     Ping,
     Heading,
+    Vehicle,
     Params,
     Other,
 }
@@ -219,6 +220,7 @@ impl McapReader {
             },
             PING => Kind::Ping,
             HEADING => Kind::Heading,
+            crate::source::record::VEHICLE => Kind::Vehicle,
             crate::source::record::PARAMS => Kind::Params,
             crate::source::record::SKIPPED => Kind::Skipped,
             _ => Kind::Other,
@@ -285,6 +287,10 @@ impl McapReader {
                     }));
                 }
             }
+            Kind::Vehicle => match serde_json::from_slice::<crate::source::Vehicle>(data) {
+                Ok(v) => self.queue.push_back(Event::Vehicle(v)),
+                Err(_) => self.skipped += data.len() as u64,
+            },
             Kind::Skipped => {
                 self.skipped += data.len() as u64;
                 self.queue

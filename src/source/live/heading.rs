@@ -8,6 +8,7 @@ use std::thread::JoinHandle;
 use std::time::Duration;
 
 use super::channel::EventSender;
+use super::heading_status::{HeadingStatus, SharedHeadingStatus, heard, update};
 use super::now_s;
 use crate::protocol::nmea::LineDecoder;
 use crate::source::{Event, Heading};
@@ -67,6 +68,17 @@ impl HeadingInput {
 pub struct HeadingHandle {
     stop: Arc<AtomicBool>,
     thread: Option<JoinHandle<()>>,
+    status: SharedHeadingStatus,
+}
+
+impl HeadingHandle {
+    /// The input's counters and last heading, for the status line.
+    pub fn status(&self) -> HeadingStatus {
+        self.status
+            .lock()
+            .map(|s| s.clone())
+            .unwrap_or_else(|p| p.into_inner().clone())
+    }
 }
 
 impl Drop for HeadingHandle {
@@ -85,6 +97,11 @@ pub fn spawn_heading(
 ) -> Result<Option<HeadingHandle>, String> {
     let stop = Arc::new(AtomicBool::new(false));
     let s2 = stop.clone();
+    let status: SharedHeadingStatus = Arc::new(std::sync::Mutex::new(HeadingStatus::new(
+        input.to_string(),
+        matches!(input, HeadingInput::Mavlink(..)),
+    )));
+    let st = status.clone();
     let thread = match input.clone() {
         HeadingInput::None => return Ok(None),
         HeadingInput::Fixed(d) => {
@@ -105,6 +122,7 @@ pub fn spawn_heading(
                     if let Ok(n) = sock.recv(&mut buf) {
                         let t = now_s();
                         let mut emit = |h: crate::protocol::nmea::HeadingFix| {
+                            heard(&st, t, h.degrees);
                             tx.send(Event::Heading(Heading {
                                 time_s: t,
                                 degrees: h.degrees,
@@ -116,16 +134,22 @@ pub fn spawn_heading(
                 }
             })
         }
-        HeadingInput::Mavlink(mode, addr) => super::mavlink_heading::spawn(mode, &addr, tx, s2)?,
+        HeadingInput::Mavlink(mode, addr) => {
+            super::mavlink_heading::spawn(mode, &addr, tx, s2, st)?
+        }
         HeadingInput::Serial(path, baud) => std::thread::spawn(move || {
             let mut buf = [0u8; 512];
             while !s2.load(Ordering::Relaxed) {
-                let Ok(mut port) = serialport::new(&path, baud)
+                let mut port = match serialport::new(&path, baud)
                     .timeout(Duration::from_millis(50))
                     .open()
-                else {
-                    std::thread::sleep(Duration::from_millis(500));
-                    continue;
+                {
+                    Ok(p) => p,
+                    Err(e) => {
+                        update(&st, |s| s.last_error = Some(format!("{path}: {e}")));
+                        std::thread::sleep(Duration::from_millis(500));
+                        continue;
+                    }
                 };
                 let mut dec = LineDecoder::new();
                 while !s2.load(Ordering::Relaxed) {
@@ -133,6 +157,7 @@ pub fn spawn_heading(
                         Ok(n) => {
                             let t = now_s();
                             dec.push(&buf[..n], |h| {
+                                heard(&st, t, h.degrees);
                                 tx.send(Event::Heading(Heading {
                                     time_s: t,
                                     degrees: h.degrees,
@@ -149,7 +174,26 @@ pub fn spawn_heading(
     Ok(Some(HeadingHandle {
         stop,
         thread: Some(thread),
+        status,
     }))
+}
+
+impl std::fmt::Display for HeadingInput {
+    /// The input as it is written on the command line.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            HeadingInput::None => write!(f, "none"),
+            HeadingInput::Fixed(d) => write!(f, "fixed:{d}"),
+            HeadingInput::Udp(a) => write!(f, "udp://{a}"),
+            HeadingInput::Serial(p, b) => write!(f, "serial:{p}:{b}"),
+            HeadingInput::Mavlink(super::mavlink_heading::Mode::UdpOut, a) => {
+                write!(f, "mavlink:udpout:{a}")
+            }
+            HeadingInput::Mavlink(super::mavlink_heading::Mode::UdpIn, a) => {
+                write!(f, "mavlink:udpin:{a}")
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -178,6 +222,16 @@ mod tests {
                 "192.168.2.2:14660".into()
             ))
         );
+        for s in [
+            "none",
+            "fixed:12.5",
+            "udp://127.0.0.1:10110",
+            "serial:/dev/ttyUSB1:4800",
+            "mavlink:udpin:0.0.0.0:14550",
+        ] {
+            let parsed = HeadingInput::parse(s).expect("parses");
+            assert_eq!(parsed.to_string(), s, "written back as given");
+        }
         assert!(HeadingInput::parse("mavlink:tcp:1.2.3.4:5").is_err());
         assert!(HeadingInput::parse("fixed:north").is_err());
         assert!(HeadingInput::parse("tcp://x").is_err());

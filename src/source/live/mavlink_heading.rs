@@ -1,5 +1,7 @@
 //! Heading from the autopilot over MAVLink 2 (ArduSub through BlueOS's router): `ATTITUDE` yaw,
-//! or `VFR_HUD` heading while no `ATTITUDE` has come for a second.
+//! or `VFR_HUD` heading while no `ATTITUDE` has come for a second. Roll and pitch (`ATTITUDE`)
+//! and depth (`VFR_HUD.alt`, which ArduSub fills with minus the depth) go out as
+//! [`Vehicle`] events for the `/vehicle` channel.
 //!
 //! `udpout:HOST:PORT` sends a HEARTBEAT to a router endpoint every second (BlueOS's "Ping360
 //! Heading" endpoint on 14660 streams to whoever sent last) and reads what comes back;
@@ -19,8 +21,9 @@ use mavlink::dialects::ardupilotmega::{
 use mavlink::{MavHeader, MavlinkReader};
 
 use super::channel::EventSender;
+use super::heading_status::{SharedHeadingStatus, heard, update};
 use super::now_s;
-use crate::source::{Event, Heading};
+use crate::source::{Event, Heading, Vehicle};
 
 /// Our identity on the MAVLink network: a companion-computer component of system 255 (a GCS).
 const OUR_SYSTEM: u32 = 255;
@@ -75,19 +78,37 @@ pub fn heartbeat(sequence: u8) -> Vec<u8> {
     out
 }
 
+/// What one autopilot message tells.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Reading {
+    /// A heading (deg).
+    Heading(f64),
+    /// Roll and pitch (deg) with the latest depth (m), if any.
+    Attitude {
+        /// Roll (deg).
+        roll_deg: f64,
+        /// Pitch (deg).
+        pitch_deg: f64,
+        /// Depth (m, positive down).
+        depth_m: Option<f64>,
+    },
+}
+
 /// Follows one autopilot's heading messages.
 #[derive(Debug, Default)]
 pub struct HeadingFollower {
     /// The autopilot followed: (system, component), once known.
     pub autopilot: Option<(u32, u8)>,
     last_attitude: Option<Instant>,
+    /// The latest depth (m) from VFR_HUD.
+    depth_m: Option<f64>,
     /// Frames that failed to decode.
     pub bad: u64,
 }
 
 impl HeadingFollower {
-    /// Decodes the frames of one datagram; returns the headings (deg) they carry.
-    pub fn datagram(&mut self, bytes: &[u8]) -> Vec<f64> {
+    /// Decodes the frames of one datagram; returns the headings and attitudes they carry.
+    pub fn datagram(&mut self, bytes: &[u8]) -> Vec<Reading> {
         let mut out = Vec::new();
         let mut r = MavlinkReader::new(bytes);
         loop {
@@ -116,14 +137,27 @@ impl HeadingFollower {
                 MavMessage::ATTITUDE(a) if a.yaw.is_finite() => {
                     self.autopilot.get_or_insert(from);
                     self.last_attitude = Some(Instant::now());
-                    out.push(crate::geom::wrap360(f64::from(a.yaw).to_degrees()));
+                    out.push(Reading::Heading(crate::geom::wrap360(
+                        f64::from(a.yaw).to_degrees(),
+                    )));
+                    if a.roll.is_finite() && a.pitch.is_finite() {
+                        out.push(Reading::Attitude {
+                            roll_deg: f64::from(a.roll).to_degrees(),
+                            pitch_deg: f64::from(a.pitch).to_degrees(),
+                            depth_m: self.depth_m,
+                        });
+                    }
                 }
-                MavMessage::VFR_HUD(v)
+                MavMessage::VFR_HUD(v) => {
+                    if v.alt.is_finite() {
+                        self.depth_m = Some(-f64::from(v.alt));
+                    }
                     if self
                         .last_attitude
-                        .is_none_or(|t| t.elapsed() > ATTITUDE_FRESH) =>
-                {
-                    out.push(crate::geom::wrap360(f64::from(v.heading)));
+                        .is_none_or(|t| t.elapsed() > ATTITUDE_FRESH)
+                    {
+                        out.push(Reading::Heading(crate::geom::wrap360(f64::from(v.heading))));
+                    }
                 }
                 _ => {}
             }
@@ -145,6 +179,7 @@ pub fn spawn(
     addr: &str,
     tx: EventSender,
     stop: Arc<AtomicBool>,
+    status: SharedHeadingStatus,
 ) -> Result<std::thread::JoinHandle<()>, String> {
     let target = resolve(addr)?;
     let sock = match mode {
@@ -174,12 +209,33 @@ pub fn spawn(
                 continue;
             }
             let t = now_s();
-            let headings = follower.datagram(&buf[..n]);
+            let readings = follower.datagram(&buf[..n]);
             if follower.autopilot.is_some() {
                 peer.get_or_insert(from);
             }
-            for degrees in headings {
-                tx.send(Event::Heading(Heading { time_s: t, degrees }));
+            update(&status, |s| {
+                s.autopilot = follower.autopilot;
+                s.bad = follower.bad;
+            });
+            for r in readings {
+                match r {
+                    Reading::Heading(degrees) => {
+                        heard(&status, t, degrees);
+                        tx.send(Event::Heading(Heading { time_s: t, degrees }));
+                    }
+                    Reading::Attitude {
+                        roll_deg,
+                        pitch_deg,
+                        depth_m,
+                    } => {
+                        tx.send(Event::Vehicle(Vehicle {
+                            time_s: t,
+                            roll_deg,
+                            pitch_deg,
+                            depth_m,
+                        }));
+                    }
+                }
             }
         }
     }))
@@ -230,7 +286,7 @@ mod tests {
         let mut f = HeadingFollower::default();
         let mut d = autopilot_heartbeat(1);
         d.extend(attitude(1, -std::f32::consts::FRAC_PI_2));
-        let h = f.datagram(&d);
+        let h = headings(f.datagram(&d));
         assert_eq!(f.autopilot, Some((1, 1)));
         assert_eq!(h.len(), 1);
         assert!((h[0] - 270.0).abs() < 1e-4, "{h:?}");
@@ -241,9 +297,54 @@ mod tests {
                 ..Default::default()
             }),
         );
-        assert!(f.datagram(&hud).is_empty(), "ATTITUDE is fresh");
+        assert!(headings(f.datagram(&hud)).is_empty(), "ATTITUDE is fresh");
         let mut fresh = HeadingFollower::default();
-        assert_eq!(fresh.datagram(&hud), vec![45.0]);
+        assert_eq!(headings(fresh.datagram(&hud)), vec![45.0]);
+    }
+
+    fn headings(r: Vec<Reading>) -> Vec<f64> {
+        r.into_iter()
+            .filter_map(|r| match r {
+                Reading::Heading(d) => Some(d),
+                Reading::Attitude { .. } => None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn attitude_gives_roll_and_pitch_with_the_depth_from_vfr_hud() {
+        let mut f = HeadingFollower::default();
+        f.datagram(&autopilot_heartbeat(1));
+        let hud = frame(
+            1,
+            &MavMessage::VFR_HUD(VFR_HUD_DATA {
+                alt: -3.5,
+                heading: 10,
+                ..Default::default()
+            }),
+        );
+        f.datagram(&hud);
+        let a = frame(
+            1,
+            &MavMessage::ATTITUDE(ATTITUDE_DATA {
+                roll: 0.1,
+                pitch: -0.05,
+                yaw: 0.0,
+                ..Default::default()
+            }),
+        );
+        let r = f.datagram(&a);
+        let Some(Reading::Attitude {
+            roll_deg,
+            pitch_deg,
+            depth_m,
+        }) = r.get(1).copied()
+        else {
+            panic!("an attitude after the heading: {r:?}");
+        };
+        assert!((roll_deg - 5.7296).abs() < 1e-3, "{roll_deg}");
+        assert!((pitch_deg + 2.8648).abs() < 1e-3, "{pitch_deg}");
+        assert_eq!(depth_m, Some(3.5));
     }
 
     #[test]
@@ -255,7 +356,7 @@ mod tests {
         let n = bad.len();
         bad[n - 1] ^= 0xFF; // CRC
         assert!(f.datagram(&bad).is_empty());
-        assert_eq!(f.datagram(&attitude(1, 0.5)).len(), 1);
+        assert_eq!(headings(f.datagram(&attitude(1, 0.5))).len(), 1);
     }
 
     #[test]

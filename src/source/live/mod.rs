@@ -3,7 +3,9 @@
 //! when the consumer falls behind).
 
 pub mod channel;
+pub mod discovery;
 pub mod heading;
+pub mod heading_status;
 pub mod link;
 pub mod mavlink_heading;
 pub mod serial;

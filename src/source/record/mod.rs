@@ -32,6 +32,10 @@ pub const SKIPPED: &str = "/sonar/skipped";
 pub const PING: &str = "/sonar/ping";
 /// Topic of headings.
 pub const HEADING: &str = "/heading";
+/// Topic of the vehicle's attitude and depth from the autopilot.
+pub const VEHICLE: &str = "/vehicle";
+/// JSON Schema of a `/vehicle` message.
+pub const VEHICLE_SCHEMA: &str = r#"{"title":"sonarwall.Vehicle","type":"object","properties":{"time_s":{"type":"number","description":"receive time (s)"},"roll_deg":{"type":"number","description":"roll, right side down positive (deg)"},"pitch_deg":{"type":"number","description":"pitch, nose up positive (deg)"},"depth_m":{"type":["number","null"],"description":"depth, positive down (m)"}},"required":["time_s","roll_deg","pitch_deg"]}"#;
 /// Topic of parameter changes.
 pub const PARAMS: &str = "/params";
 /// Topic of extraction results.

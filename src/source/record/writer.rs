@@ -8,7 +8,7 @@ use std::path::Path;
 use mcap::records::MessageHeader;
 use mcap::{WriteOptions, Writer};
 
-use super::{HEADING, PARAMS, PING, PingJson, RAW, SKIPPED, to_ns};
+use super::{HEADING, PARAMS, PING, PingJson, RAW, SKIPPED, VEHICLE, VEHICLE_SCHEMA, to_ns};
 use crate::engine::Params;
 use crate::source::{Event, Ping, WireProtocol};
 
@@ -19,6 +19,7 @@ pub struct Recorder<W: Write + Seek> {
     skipped: Option<u16>,
     ping: Option<u16>,
     heading: u16,
+    vehicle: Option<u16>,
     params: u16,
     seq: u32,
     /// Flush the underlying file after every message (live sessions).
@@ -53,6 +54,7 @@ impl<W: Write + Seek> Recorder<W> {
             skipped: None,
             ping: None,
             heading,
+            vehicle: None,
             params,
             seq: 0,
             flush_each: false,
@@ -149,11 +151,26 @@ impl<W: Write + Seek> Recorder<W> {
         self.put(self.heading, t_s, &data)
     }
 
+    /// The vehicle's attitude and depth (the `/vehicle` channel appears with the first).
+    pub fn vehicle(&mut self, v: &crate::source::Vehicle) -> std::io::Result<()> {
+        let id = match self.vehicle {
+            Some(id) => id,
+            None => {
+                let id = self.json_channel(VEHICLE, "sonarwall.Vehicle", VEHICLE_SCHEMA)?;
+                self.vehicle = Some(id);
+                id
+            }
+        };
+        let data = serde_json::to_vec(v).map_err(std::io::Error::other)?;
+        self.put(id, v.time_s, &data)
+    }
+
     /// Any event.
     pub fn event(&mut self, ev: &Event) -> std::io::Result<()> {
         match ev {
             Event::Ping(p) => self.ping(p),
             Event::Heading(h) => self.heading(h.time_s, h.degrees),
+            Event::Vehicle(v) => self.vehicle(v),
             Event::Skipped(s) => self.skipped_ns(s.time_ns, &s.bytes),
         }
     }

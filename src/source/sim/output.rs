@@ -75,6 +75,7 @@ pub fn simulate_to_file(
                         rec.heading(h.time_s, h.degrees)?;
                         headings += 1;
                     }
+                    Event::Vehicle(v) => rec.vehicle(v)?,
                     Event::Skipped(_) => {}
                 }
             }

@@ -70,7 +70,7 @@ pub fn simulate_with_truth(
     let mut last_time = 0.0;
     while let Some(ev) = sim.next() {
         match &ev {
-            Event::Skipped(_) => {}
+            Event::Skipped(_) | Event::Vehicle(_) => {}
             Event::Heading(h) => heading = h.degrees,
             Event::Ping(p) => {
                 if let Some(s) = sim.last_hit() {

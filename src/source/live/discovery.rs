@@ -1,0 +1,127 @@
+//! Finding Ethernet Ping360s: one discovery datagram to an address (the broadcast address of
+//! the boat's network, or one sonar's), then the replies that arrive within a wait. Sent only
+//! when the operator asks (`ports --discover`, the console's Discover button).
+
+use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
+use std::time::{Duration, Instant};
+
+use crate::protocol::ping360_discovery::{DATA_PORT, DISCOVERY_PORT, DiscoveryReply, request};
+
+/// Where discovery goes when no address is given: the limited broadcast address.
+pub const DEFAULT_DISCOVERY: &str = "255.255.255.255:30303";
+/// How long replies are awaited.
+pub const DISCOVERY_WAIT: Duration = Duration::from_millis(1500);
+
+/// A Ping360 that answered.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FoundPing360 {
+    /// What it said.
+    pub reply: DiscoveryReply,
+    /// Where the reply came from.
+    pub from: SocketAddr,
+}
+
+impl FoundPing360 {
+    /// The source string that connects to it (`udp://IP:12345`).
+    pub fn source(&self) -> String {
+        format!("udp://{}:{DATA_PORT}", self.reply.ip)
+    }
+}
+
+impl std::fmt::Display for FoundPing360 {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{}  {} ({}, MAC {})",
+            self.source(),
+            self.reply.device,
+            self.reply.organization,
+            self.reply.mac
+        )
+    }
+}
+
+/// Sends the discovery datagram to `addr` (`HOST` or `HOST:PORT`, port 30303 when left out) and
+/// collects the distinct replies for `wait`. Datagrams that are not replies are ignored.
+pub fn discover(addr: &str, wait: Duration) -> Result<Vec<FoundPing360>, String> {
+    let with_port = if addr
+        .rsplit_once(':')
+        .is_some_and(|(_, p)| p.parse::<u16>().is_ok())
+    {
+        addr.to_string()
+    } else {
+        format!("{addr}:{DISCOVERY_PORT}")
+    };
+    let to = with_port
+        .to_socket_addrs()
+        .map_err(|e| format!("{addr}: {e}"))?
+        .next()
+        .ok_or_else(|| format!("{addr}: no address"))?;
+    let broadcast =
+        matches!(to, SocketAddr::V4(a) if a.ip().is_broadcast() || a.ip().octets()[3] == 255);
+    let local = if broadcast {
+        SocketAddr::from(([0, 0, 0, 0], 0))
+    } else {
+        super::link::local_for(to)
+    };
+    let sock = UdpSocket::bind(local).map_err(|e| format!("{addr}: {e}"))?;
+    sock.set_broadcast(broadcast)
+        .map_err(|e| format!("{addr}: {e}"))?;
+    sock.send_to(request(), to)
+        .map_err(|e| format!("{addr}: {e}"))?;
+    let mut found: Vec<FoundPing360> = Vec::new();
+    let mut buf = [0u8; 1024];
+    let end = Instant::now() + wait;
+    loop {
+        let left = end.saturating_duration_since(Instant::now());
+        if left.is_zero() {
+            break;
+        }
+        sock.set_read_timeout(Some(left))
+            .map_err(|e| format!("{addr}: {e}"))?;
+        let Ok((n, from)) = sock.recv_from(&mut buf) else {
+            break;
+        };
+        if let Some(reply) = DiscoveryReply::decode(&buf[..n])
+            && !found.iter().any(|f| f.reply == reply)
+        {
+            found.push(FoundPing360 { reply, from });
+        }
+    }
+    Ok(found)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::net::Ipv4Addr;
+
+    #[test]
+    fn a_loopback_fake_answers_and_is_listed_once() {
+        let fake = UdpSocket::bind("127.0.0.1:0").expect("fake");
+        let addr = fake.local_addr().expect("addr");
+        let t = std::thread::spawn(move || {
+            let mut buf = [0u8; 64];
+            let _ = fake.set_read_timeout(Some(Duration::from_secs(5)));
+            let Ok((n, from)) = fake.recv_from(&mut buf) else {
+                return false;
+            };
+            let reply = DiscoveryReply {
+                device: "SONAR PING360".into(),
+                organization: "Blue Robotics".into(),
+                mac: "54-10-EC-79-7D-C5".into(),
+                ip: Ipv4Addr::new(127, 0, 0, 1),
+            };
+            // Noise, the reply, and the reply again: listed once.
+            let _ = fake.send_to(b"hello", from);
+            let _ = fake.send_to(&reply.encode(), from);
+            let _ = fake.send_to(&reply.encode(), from);
+            &buf[..n] == b"Discovery"
+        });
+        let found = discover(&addr.to_string(), Duration::from_millis(800)).expect("discover");
+        assert!(t.join().unwrap_or(false), "the fake got the request");
+        assert_eq!(found.len(), 1, "{found:?}");
+        assert_eq!(found[0].source(), "udp://127.0.0.1:12345");
+        assert_eq!(found[0].from, addr);
+    }
+}
