@@ -253,6 +253,13 @@ fn a_fake_tritech_head_over_a_pty_gives_the_walls_and_survives_a_reconnect() {
     });
     let st = serial.status();
     assert_eq!(st.state, SourceState::Streaming);
+    assert!(
+        st.device
+            .as_deref()
+            .is_some_and(|d| d.starts_with("Tritech head, node 2")),
+        "{:?}",
+        st.device
+    );
     assert_eq!(st.decode.checksum_errors, 0);
     assert!(
         st.decode.bytes_skipped > 0,
@@ -309,14 +316,16 @@ fn a_fake_tritech_head_over_a_pty_gives_the_walls_and_survives_a_reconnect() {
 }
 
 /// A fake Ping360 on the master side: answers each 2601 transducer command with a device_data
-/// profile at the commanded angle (from the simulated pool, rendered per angle).
+/// profile at the commanded angle (from the simulated pool, rendered per angle), and general
+/// requests as the real one does: device_information, protocol_version, and device_data (the
+/// last profile again).
 fn fake_ping360(
     mut master: impl Read + Write + Send + 'static,
     profiles: Arc<Vec<Ping>>,
     stop: Arc<AtomicBool>,
 ) -> std::thread::JoinHandle<usize> {
     use sonarwall::protocol::ping::{
-        AutoTransmit, DeviceData, Framer as PingFramer, Transducer, id,
+        AutoTransmit, Common, DeviceData, Framer as PingFramer, Transducer, id,
     };
     std::thread::spawn(move || {
         let mut f = PingFramer::new();
@@ -324,6 +333,7 @@ fn fake_ping360(
         let mut answered = 0;
         // Auto-transmit: (next angle, step), sweeping by itself until told otherwise.
         let mut auto: Option<(u16, u16, AutoTransmit)> = None;
+        let mut last: Option<Vec<u8>> = None;
         while !stop.load(Ordering::Relaxed) {
             if let Some((angle, step, at)) = auto.as_mut() {
                 let want = f64::from(*angle) * 0.9;
@@ -352,6 +362,27 @@ fn fake_ping360(
             };
             f.push(&buf[..n]);
             while let Some(fr) = f.next_frame() {
+                if let Some(Common::GeneralRequest(what)) = Common::decode(&fr) {
+                    let answer = match what {
+                        id::DEVICE_INFORMATION => Some(
+                            Common::DeviceInformation {
+                                device_type: 2,
+                                revision: 1,
+                                firmware: (3, 3, 8),
+                            }
+                            .encode(2, 0),
+                        ),
+                        id::PROTOCOL_VERSION => Some(Common::ProtocolVersion(1, 0, 0).encode(2, 0)),
+                        id::DEVICE_DATA => last.clone(),
+                        _ => Some(Common::Nack(what, "unknown request".into()).encode(2, 0)),
+                    };
+                    if let Some(a) = answer
+                        && master.write_all(&a).is_err()
+                    {
+                        return answered;
+                    }
+                    continue;
+                }
                 if let Some(at) = AutoTransmit::decode(&fr) {
                     auto = Some((
                         at.sweep.start_angle,
@@ -374,9 +405,11 @@ fn fake_ping360(
                 p.head_angle_deg = want;
                 let mut d = DeviceData::from_ping(&p, 1500.0);
                 d.angle = t.angle;
-                if master.write_all(&d.encode()).is_err() {
+                let bytes = d.encode();
+                if master.write_all(&bytes).is_err() {
                     return answered;
                 }
+                last = Some(bytes);
                 answered += 1;
             }
         }
@@ -510,6 +543,11 @@ fn ping360_over(auto_transmit: bool, udp: bool, mavlink: Option<bool>) {
         })
     };
     wait_for("two revolutions", 60.0, || serial.status().pings >= 420);
+    assert_eq!(
+        serial.status().device.as_deref(),
+        Some("Ping360 rev 1, firmware 3.3.8, protocol 1.0.0"),
+        "the reader asked what the device is"
+    );
     serial.stop();
     stop.store(true, Ordering::Relaxed);
     let answered = head.join().unwrap_or(0);

@@ -18,6 +18,7 @@ pub fn run(
     let start = Instant::now();
     let mut last_state = None;
     let mut last_heading = None;
+    let mut last_device = None;
     let mut reported_drops = 0;
     let dropped = || p.dropped.load(std::sync::atomic::Ordering::Relaxed);
     loop {
@@ -37,6 +38,14 @@ pub fn run(
                 .unwrap_or_default();
             let _ = writeln!(log, "sonarwall: {}{why}", st.state);
             last_state = Some(st.state);
+        }
+        if st.device.is_some() && st.device != last_device {
+            let _ = writeln!(
+                log,
+                "sonarwall: the head is a {}",
+                st.device.as_deref().unwrap_or("")
+            );
+            last_device = st.device.clone();
         }
         if let Some(h) = p.heading.as_ref() {
             let hs = h.status();

@@ -37,7 +37,10 @@ pub fn show(ui: &mut Ui, session: Option<&Session>, frames: FrameStats, age_s: O
             None if s.at_end() => "end of recording".to_string(),
             None => "paused".to_string(),
         };
-        ui.label(format!("{} ({}) · {state}", s.info.name, s.info.format));
+        let source = ui.label(format!("{} ({}) · {state}", s.info.name, s.info.format));
+        if let Some(d) = live.as_ref().and_then(|(st, _)| st.device.as_deref()) {
+            source.on_hover_text(d);
+        }
         ui.separator();
         let (pps, rev) = s.rates();
         ui.label(format!("{pps:.1} pings/s · revolution {rev:.1} s"));

@@ -71,6 +71,9 @@ pub struct SourceStatus {
     pub last_error: Option<String>,
     /// Times the port was (re)opened.
     pub connections: u32,
+    /// What the head said it is (Tritech mtVersionData; Ping device_information and
+    /// protocol_version), once it answered.
+    pub device: Option<String>,
 }
 
 /// How to run a serial source.
@@ -130,7 +133,27 @@ enum Driver {
         framer: ping::Framer,
         control: Ping360Control,
         conv: PingPings,
+        /// device_information and protocol_version as they came.
+        info: (Option<String>, Option<String>),
     },
+}
+
+/// A Tritech head's mtVersionData in words.
+fn tritech_device(v: &tritech::VersionData) -> String {
+    format!(
+        "Tritech head, node {}, software {}, serial {}",
+        v.node_id, v.software, v.serial
+    )
+}
+
+/// A Ping device's answers in words (device type 2 is a Ping360, 1 a Ping1D).
+fn ping_device(info: &(Option<String>, Option<String>)) -> Option<String> {
+    match info {
+        (None, None) => None,
+        (Some(d), None) => Some(d.clone()),
+        (None, Some(p)) => Some(format!("Ping protocol {p}")),
+        (Some(d), Some(p)) => Some(format!("{d}, protocol {p}")),
+    }
 }
 
 impl Driver {
@@ -145,6 +168,7 @@ impl Driver {
                 framer: kept_ping(ping::Framer::new()),
                 control: Ping360Control::new(cfg.configure.unwrap_or_default()),
                 conv: PingPings::new(&cfg.options),
+                info: (None, None),
             },
         }
     }
@@ -188,11 +212,13 @@ impl Driver {
             }
         }
     }
-    /// Feeds bytes; returns (replies to send, pings forwarded, any frame seen).
-    fn feed(&mut self, bytes: &[u8], tx: &EventSender) -> (Vec<u8>, u64, bool) {
+    /// Feeds bytes; returns (replies to send, pings forwarded, any frame seen, what the head
+    /// said it is when it just said so).
+    fn feed(&mut self, bytes: &[u8], tx: &EventSender) -> (Vec<u8>, u64, bool, Option<String>) {
         let mut reply = Vec::new();
         let mut pings = 0;
         let mut frames = false;
+        let mut device = None;
         let t = now_s();
         match self {
             Driver::Tritech {
@@ -203,6 +229,9 @@ impl Driver {
                 framer.push(bytes);
                 while let Some(p) = framer.next_packet() {
                     frames = true;
+                    if let Some(v) = tritech::VersionData::decode(&p) {
+                        device = Some(tritech_device(&v));
+                    }
                     reply.extend(control.on_packet(&p));
                     if let Some(e) = conv.event(&p, Some(t)) {
                         pings += 1;
@@ -214,10 +243,31 @@ impl Driver {
                 framer,
                 control,
                 conv,
+                info,
             } => {
                 framer.push(bytes);
                 while let Some(f) = framer.next_frame() {
                     frames = true;
+                    match ping::Common::decode(&f) {
+                        Some(ping::Common::DeviceInformation {
+                            device_type,
+                            revision,
+                            firmware: (a, b, c),
+                        }) => {
+                            let kind = match device_type {
+                                2 => "Ping360".to_string(),
+                                1 => "Ping1D".to_string(),
+                                t => format!("Ping device type {t}"),
+                            };
+                            info.0 = Some(format!("{kind} rev {revision}, firmware {a}.{b}.{c}"));
+                            device = ping_device(info);
+                        }
+                        Some(ping::Common::ProtocolVersion(a, b, c)) => {
+                            info.1 = Some(format!("{a}.{b}.{c}"));
+                            device = ping_device(info);
+                        }
+                        _ => {}
+                    }
                     reply.extend(control.on_frame(&f));
                     if let Some(e) = conv.event(&f, Some(t), 0) {
                         pings += 1;
@@ -236,7 +286,7 @@ impl Driver {
                 bytes: skipped,
             }));
         }
-        (reply, pings, frames)
+        (reply, pings, frames, device)
     }
 }
 
@@ -261,6 +311,7 @@ pub fn spawn_serial(cfg: SerialConfig, tx: EventSender) -> SerialHandle {
         last_ping_s: None,
         last_error: None,
         connections: 0,
+        device: None,
     }));
     let (s2, st2) = (stop.clone(), status.clone());
     let thread = std::thread::Builder::new()
@@ -324,7 +375,7 @@ fn run(
             match port.read(&mut buf) {
                 Ok(0) => {}
                 Ok(n) => {
-                    let (reply, pings, frames) = driver.feed(&buf[..n], &tx);
+                    let (reply, pings, frames, device) = driver.feed(&buf[..n], &tx);
                     if !reply.is_empty() && port.write_all(&reply).is_err() {
                         break;
                     }
@@ -335,6 +386,9 @@ fn run(
                     set(&status, |s| {
                         s.bytes += n as u64;
                         s.pings += pings;
+                        if device.is_some() {
+                            s.device = device;
+                        }
                         let mut total = earlier;
                         total.add(&d);
                         s.decode = total;

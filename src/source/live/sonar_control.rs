@@ -189,13 +189,17 @@ impl Ping360Control {
         .encode(0, 2)
     }
 
-    /// Bytes to send on connect: the first transmission, or the auto-transmit command.
+    /// Bytes to send on connect: requests for device_information and protocol_version (as
+    /// Ping Viewer asks), then the first transmission or the auto-transmit command.
     pub fn on_connect(&mut self) -> Vec<u8> {
-        if self.config.auto_transmit {
+        let mut out = ping::general_request(ping::id::DEVICE_INFORMATION, 0, 2);
+        out.extend(ping::general_request(ping::id::PROTOCOL_VERSION, 0, 2));
+        out.extend(if self.config.auto_transmit {
             self.auto_transmit()
         } else {
             self.transducer()
-        }
+        });
+        out
     }
 
     /// After a profile: move to the next angle and transmit (auto-transmit needs nothing).
