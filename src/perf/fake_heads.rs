@@ -57,15 +57,17 @@ pub fn tritech_on_pty(
                     }
                     _ => continue,
                 };
-                if master
-                    .write_all(&reply)
-                    .and_then(|_| master.flush())
-                    .is_err()
-                {
+                // Stamped before the last byte goes out (see `ping360_on_udp`).
+                let (body, last) = reply.split_at(reply.len().saturating_sub(1));
+                if master.write_all(body).and_then(|_| master.flush()).is_err() {
+                    return;
+                }
+                let at = crate::source::live::now_s();
+                if master.write_all(last).and_then(|_| master.flush()).is_err() {
                     return;
                 }
                 if p.msg_type() == mt::SEND_DATA {
-                    let _ = sent.send(crate::source::live::now_s());
+                    let _ = sent.send(at);
                 }
             }
         }
@@ -98,10 +100,13 @@ pub fn ping360_on_udp(
                 if !delay.is_zero() {
                     std::thread::sleep(delay);
                 }
+                // Stamped before the send: the reader may stamp the datagram's arrival before
+                // `send_to` returns here, and a later stamp would pair it with the previous one.
+                let at = crate::source::live::now_s();
                 if !answer(&sock, peer, &pings, t.angle) {
                     return;
                 }
-                let _ = sent.send(crate::source::live::now_s());
+                let _ = sent.send(at);
             }
         }
     })
