@@ -56,15 +56,25 @@ fn run(cli: Cli) -> Result<(), Failure> {
             protocol,
             truth,
             seed,
-        }) => commands::simulate(&scene, seconds, &out, protocol, truth.as_deref(), seed),
+            params,
+        }) => commands::simulate(
+            &scene,
+            seconds,
+            &out,
+            protocol,
+            truth.as_deref(),
+            seed,
+            params.as_deref(),
+        ),
         Some(Command::Record {
             from,
             head,
             out,
+            params,
             input,
         }) => match (from, head) {
-            (Some(f), _) => commands::record(&f, &out, &input),
-            (None, Some(head)) => commands::record_live(head, out),
+            (Some(f), _) => commands::record(&f, &out, params.as_deref(), &input),
+            (None, Some(head)) => commands::record_live(head, out, params.as_deref()),
             (None, None) => Err(Failure::Usage(
                 "record: give --from FILE or --sonar PORT --protocol P".into(),
             )),

@@ -55,43 +55,82 @@ pub struct InputArgs {
     pub untimed_interval: f64,
 }
 
-/// A live head on a serial port, as `live` and `record --sonar` take it.
+/// A live head on a serial port, as `live` and `record --sonar` take it. Nothing here has a
+/// clap default value (the defaults are in the accessors): a defaulted argument would make
+/// `record`'s optional head look present and demand --sonar from `record --from`.
 #[derive(Args, Clone)]
 pub struct HeadArgs {
     /// The head: a serial port (a /dev/serial/by-id link survives a USB adapter
     /// re-enumerating), udp://HOST:PORT (a Ping360 behind BlueOS: udp://192.168.2.2:9092) or
     /// tcp://HOST:PORT (a serial device server).
+    /// Required by `live` and `record` without --from (checked by the command: clap would
+    /// otherwise demand it from `record --from` too).
     #[arg(long)]
-    pub sonar: String,
-    /// Protocol of the head.
+    pub sonar: Option<String>,
+    /// Protocol of the head (required with --sonar).
     #[arg(long, value_enum)]
-    pub protocol: WireProtocol,
-    /// Baud rate.
-    #[arg(long, default_value_t = 115_200)]
-    pub baud: u32,
+    pub protocol: Option<WireProtocol>,
+    /// Baud rate [default: 115200].
+    #[arg(long)]
+    pub baud: Option<u32>,
     /// Heading: none, fixed:DEG, udp://HOST:PORT (NMEA), serial:PATH:BAUD (NMEA), or MAVLink from
     /// the autopilot: mavlink:udpout:HOST:PORT (BlueOS: mavlink:udpout:192.168.2.2:14660) or
-    /// mavlink:udpin:HOST:PORT.
-    #[arg(long, default_value = "none")]
-    pub heading: String,
+    /// mavlink:udpin:HOST:PORT [default: none].
+    #[arg(long)]
+    pub heading: Option<String>,
     /// Configure the head (Tritech mtHeadCommand): range (m).
     #[arg(long)]
     pub range: Option<f64>,
-    /// Bins per ping (with --range).
-    #[arg(long, default_value_t = 500)]
-    pub bins: u16,
-    /// Gain (device units).
-    #[arg(long, default_value_t = 60)]
-    pub gain: u8,
-    /// Step (deg).
-    #[arg(long, default_value_t = 1.8)]
-    pub step: f64,
-    /// Ping360: let the head sweep by itself (2602 auto_transmit).
+    /// Bins per ping (with --range) [default: 500].
     #[arg(long)]
-    pub auto_transmit: bool,
+    pub bins: Option<u16>,
+    /// Gain (device units) [default: 60].
+    #[arg(long)]
+    pub gain: Option<u8>,
+    /// Step (deg) [default: 1.8].
+    #[arg(long)]
+    pub step: Option<f64>,
+    /// Ping360: let the head sweep by itself (2602 auto_transmit).
+    #[arg(long, num_args = 0, default_missing_value = "true")]
+    pub auto_transmit: Option<bool>,
     /// Stop after this many seconds (tests, unattended runs).
     #[arg(long)]
     pub seconds: Option<f64>,
+}
+
+impl HeadArgs {
+    /// The sonar and its protocol, which `live` and `record --sonar` need.
+    pub fn sonar(&self) -> Result<(&str, WireProtocol), String> {
+        match (&self.sonar, self.protocol) {
+            (Some(s), Some(p)) => Ok((s, p)),
+            (None, _) => Err("expected --sonar PORT|udp://HOST:PORT|tcp://HOST:PORT".into()),
+            (Some(_), None) => Err("expected --protocol tritech|ping360 with --sonar".into()),
+        }
+    }
+    /// Baud rate.
+    pub fn baud(&self) -> u32 {
+        self.baud.unwrap_or(115_200)
+    }
+    /// The heading input as typed.
+    pub fn heading(&self) -> &str {
+        self.heading.as_deref().unwrap_or("none")
+    }
+    /// Bins per ping.
+    pub fn bins(&self) -> u16 {
+        self.bins.unwrap_or(500)
+    }
+    /// Gain.
+    pub fn gain(&self) -> u8 {
+        self.gain.unwrap_or(60)
+    }
+    /// Step (deg).
+    pub fn step(&self) -> f64 {
+        self.step.unwrap_or(1.8)
+    }
+    /// Ping360 auto-transmit.
+    pub fn auto_transmit(&self) -> bool {
+        self.auto_transmit.unwrap_or(false)
+    }
 }
 
 /// `live` options.
@@ -164,6 +203,9 @@ pub enum Command {
         /// Random seed.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Engine parameters (TOML) for the results written beside the raw channels.
+        #[arg(long)]
+        params: Option<PathBuf>,
     },
     /// Record a source into MCAP: a live head (--sonar, as `live --headless --record`) or a
     /// recording (--from).
@@ -177,6 +219,9 @@ pub enum Command {
         /// Output MCAP file.
         #[arg(long)]
         out: PathBuf,
+        /// Engine parameters (TOML) for the results written beside the raw channels.
+        #[arg(long)]
+        params: Option<PathBuf>,
         #[command(flatten)]
         input: InputArgs,
     },

@@ -4,6 +4,7 @@ use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use sonarwall::engine::Params;
+use sonarwall::report::results::ResultsAnnotator;
 use sonarwall::report::{self, Every, dump};
 use sonarwall::runtime::LiveConfig;
 use sonarwall::source::WireProtocol;
@@ -111,8 +112,11 @@ pub fn simulate(
     protocol: Option<WireProtocol>,
     truth: Option<&Path>,
     seed: u64,
+    params: Option<&Path>,
 ) -> Result<(), Failure> {
     use sonarwall::source::sim::output::{SimOutput, simulate_to_file};
+    let mut results =
+        ResultsAnnotator::new(load_params(params)?, Every::Scan).map_err(Failure::Usage)?;
     if let Some(s) = seconds
         && !(s.is_finite() && s > 0.0 && s <= 86_400.0)
     {
@@ -120,7 +124,7 @@ pub fn simulate(
     }
     let sc = sonarwall::source::sim::wire::load_scene(scene).map_err(Failure::Input)?;
     let output = protocol.map_or(SimOutput::Mcap, SimOutput::Raw);
-    let s = simulate_to_file(sc, seconds, seed, output, out, truth)
+    let s = simulate_to_file(sc, seconds, seed, output, out, truth, &mut results)
         .map_err(|e| Failure::Input(format!("{}: {e}", out.display())))?;
     eprintln!(
         "{}: {} pings, {} headings, {} revolutions of truth",
@@ -133,9 +137,16 @@ pub fn simulate(
 }
 
 /// `record --from`: a recording copied into MCAP.
-pub fn record(from: &Path, out: &Path, input: &InputArgs) -> Result<(), Failure> {
+pub fn record(
+    from: &Path,
+    out: &Path,
+    params: Option<&Path>,
+    input: &InputArgs,
+) -> Result<(), Failure> {
+    let mut results =
+        ResultsAnnotator::new(load_params(params)?, Every::Scan).map_err(Failure::Usage)?;
     let mut rec = open(from, input)?;
-    let stats = sonarwall::source::record::record_from(rec.as_mut(), out)
+    let stats = sonarwall::source::record::record_from(rec.as_mut(), out, &mut results)
         .map_err(|e| Failure::Input(e.to_string()))?;
     eprintln!("{}: {}", out.display(), dump::summary(&stats));
     Ok(())
@@ -166,39 +177,40 @@ pub fn view(
 }
 
 /// The serial source a head's options describe.
-fn serial_config(h: &HeadArgs) -> SerialConfig {
+fn serial_config(h: &HeadArgs) -> Result<SerialConfig, Failure> {
+    let (sonar, protocol) = h.sonar().map_err(Failure::Usage)?;
     let configure = h.range.map(|r| ScanConfig {
         range_m: r,
-        bins: h.bins,
-        gain: h.gain,
-        step_deg: h.step,
-        auto_transmit: h.auto_transmit,
+        bins: h.bins(),
+        gain: h.gain(),
+        step_deg: h.step(),
+        auto_transmit: h.auto_transmit(),
         ..ScanConfig::default()
     });
     // A Ping360 pings only when asked: it always gets a scan configuration.
-    let configure = match h.protocol {
+    let configure = match protocol {
         WireProtocol::Ping360 => Some(configure.unwrap_or(ScanConfig {
-            gain: h.gain.min(2),
-            step_deg: h.step,
-            auto_transmit: h.auto_transmit,
+            gain: h.gain().min(2),
+            step_deg: h.step(),
+            auto_transmit: h.auto_transmit(),
             ..ScanConfig::default()
         })),
         WireProtocol::Tritech => configure,
     };
-    SerialConfig {
-        port: h.sonar.clone(),
-        baud: h.baud,
-        protocol: h.protocol,
+    Ok(SerialConfig {
+        port: sonar.to_string(),
+        baud: h.baud(),
+        protocol,
         configure,
         options: ReadOptions::default(),
-    }
+    })
 }
 
 /// `live`: the console on the head, or with `--headless` JSON lines on stdout.
 pub fn live(a: LiveArgs) -> Result<(), Failure> {
     let params = load_params(a.params.as_deref())?;
-    let heading = HeadingInput::parse(&a.head.heading).map_err(Failure::Usage)?;
-    let serial = serial_config(&a.head);
+    let heading = HeadingInput::parse(a.head.heading()).map_err(Failure::Usage)?;
+    let serial = serial_config(&a.head)?;
     if !a.headless {
         let start = sonarwall::ui::StartSource::Live(Box::new(serial), heading, a.record);
         return sonarwall::ui::run(start, sonarwall::ui::AutoRun::default())
@@ -226,14 +238,14 @@ pub fn live(a: LiveArgs) -> Result<(), Failure> {
 }
 
 /// `record --sonar`: `live --headless --record`.
-pub fn record_live(head: HeadArgs, out: PathBuf) -> Result<(), Failure> {
+pub fn record_live(head: HeadArgs, out: PathBuf, params: Option<&Path>) -> Result<(), Failure> {
     live(LiveArgs {
         head,
         controller: None,
         record: Some(out),
         headless: true,
         every: Every::Scan,
-        params: None,
+        params: params.map(Path::to_path_buf),
     })
 }
 

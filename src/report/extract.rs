@@ -45,6 +45,8 @@ pub struct Extractor {
     dirty: bool,
     /// Extract after every ping even when lines are due only per scan (live outputs).
     per_ping: bool,
+    /// Global bearing of the last ping taken in (deg).
+    last_bearing: Option<f64>,
     /// The engine's snapshot reflects every ping taken in.
     fresh: bool,
 }
@@ -61,6 +63,7 @@ impl Extractor {
             dirty: false,
             per_ping: every == Every::Ping,
             fresh: true,
+            last_bearing: None,
         })
     }
 
@@ -108,6 +111,8 @@ impl Extractor {
                 // equals extracting after every ping (Engine docs).
                 let fed = self.feeder.ping(p);
                 let ping = ping_in(p, fed.heading_deg);
+                self.last_bearing =
+                    Some(ping.bearing_deg(self.engine.params().buffer.mount_offset_deg));
                 let r = if self.per_ping {
                     self.engine.push(&ping).map(|_| ())
                 } else {
@@ -127,6 +132,11 @@ impl Extractor {
                 due.then(|| self.line(t0))
             }
         }
+    }
+
+    /// Global bearing of the last ping taken in (deg), for views of the raw sweep.
+    pub fn last_bearing_deg(&self) -> Option<f64> {
+        self.last_bearing
     }
 
     /// The final line, if anything happened since the last one.

@@ -2,7 +2,9 @@
 
 pub mod dump;
 pub mod extract;
+pub mod foxglove;
 pub mod json;
+pub mod results;
 
 pub use dump::ReportError;
 pub use extract::{Every, ExtractSummary, Extractor, extract_to};

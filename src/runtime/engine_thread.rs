@@ -9,7 +9,8 @@ use crossbeam_channel::{Receiver, Sender, select};
 use super::controller::Controller;
 use crate::engine::{Params, Snapshot};
 use crate::report::extract::{Every, Extractor};
-use crate::report::json::{ExtractLine, extraction_channel};
+use crate::report::json::ExtractLine;
+use crate::report::results::ResultsWriter;
 use crate::source::Event;
 use crate::source::record::Recorder;
 
@@ -85,7 +86,7 @@ pub fn spawn_engine(
         Some(p) => {
             let mut r = Recorder::create(p).map_err(|e| format!("{}: {e}", p.display()))?;
             r.flush_each = true;
-            let ch = extraction_channel(&mut r).map_err(|e| format!("{}: {e}", p.display()))?;
+            let ch = ResultsWriter::new(&mut r).map_err(|e| format!("{}: {e}", p.display()))?;
             Some((r, ch))
         }
         None => None,
@@ -145,8 +146,8 @@ pub fn spawn_engine(
 
 struct Worker {
     x: Extractor,
-    /// The recording and its `/extraction` channel.
-    recorder: Option<(Recorder<std::io::BufWriter<std::fs::File>>, u16)>,
+    /// The recording and its result channels.
+    recorder: Option<(Recorder<std::io::BufWriter<std::fs::File>>, ResultsWriter)>,
     controller: Option<Controller>,
     latest: Arc<Mutex<Option<Arc<Snapshot>>>>,
     lines: Sender<ExtractLine>,
@@ -160,6 +161,11 @@ impl Worker {
         }
         let is_ping = matches!(ev, Event::Ping(_));
         let line = self.x.push(&ev);
+        if let (Event::Ping(p), Some((r, w)), Some(b)) =
+            (&ev, self.recorder.as_mut(), self.x.last_bearing_deg())
+        {
+            w.ping(r, p, b).map_err(|e| e.to_string())?;
+        }
         if is_ping {
             let snap = self.x.engine().snapshot();
             if let Some(c) = self.controller.as_mut() {
@@ -170,13 +176,9 @@ impl Worker {
             }
         }
         if let Some(line) = line {
-            if let Some((r, ch)) = self.recorder.as_mut() {
-                r.json(
-                    *ch,
-                    self.x.engine().snapshot().time_s,
-                    line.to_json().as_bytes(),
-                )
-                .map_err(|e| e.to_string())?;
+            if let Some((r, w)) = self.recorder.as_mut() {
+                w.update(r, self.x.engine().snapshot(), &line)
+                    .map_err(|e| e.to_string())?;
             }
             let _ = self.lines.send(line);
         }

@@ -7,7 +7,9 @@ use crate::common;
 use sonarwall::engine::Params;
 use sonarwall::geom::bearing_diff;
 use sonarwall::report::extract::{Every, extract_recording};
+use sonarwall::report::results::ResultsAnnotator;
 use sonarwall::source::file::{self, ReadOptions};
+use sonarwall::source::record::NoAnnotation;
 use sonarwall::source::sim::output::{SimOutput, simulate_to_file};
 use sonarwall::source::sim::truth::{MIN_BEAMS, TruthRevolution};
 use sonarwall::source::sim::wire::{SCENES, load_scene};
@@ -30,7 +32,16 @@ fn run_scene(
     let dir = common::temp_dir(&format!("scene-{name}-{key:x}"));
     let path = dir.join(format!("{name}.mcap"));
     let scene = load_scene(name).expect("shipped scene");
-    let sum = simulate_to_file(scene, None, 11, SimOutput::Mcap, &path, None).expect("simulate");
+    let sum = simulate_to_file(
+        scene,
+        None,
+        11,
+        SimOutput::Mcap,
+        &path,
+        None,
+        &mut NoAnnotation,
+    )
+    .expect("simulate");
     let mut rec = file::open(&path, None, &ReadOptions::default()).expect("opens");
     let mut out = Vec::new();
     extract_recording(rec.as_mut(), params, Every::Scan, &mut out).expect("extract");
@@ -189,6 +200,7 @@ fn the_demo_recording_gives_one_wall_per_line() {
         SimOutput::Mcap,
         &again,
         None,
+        &mut ResultsAnnotator::new(Params::default(), Every::Scan).expect("params"),
     )
     .expect("simulate");
     let same = std::fs::read(&demo).expect("demo") == std::fs::read(&again).expect("simulated");
@@ -249,6 +261,7 @@ fn wall_ids_persist_from_ping_to_ping() {
             SimOutput::Mcap,
             &path,
             None,
+            &mut NoAnnotation,
         )
         .expect("simulate");
         let mut rec = file::open(&path, None, &ReadOptions::default()).expect("opens");

@@ -7,6 +7,7 @@ mod common;
 mod cli;
 mod decoder_fuzz;
 mod format_round_trip;
+mod foxglove_channels;
 mod mcap_replay;
 mod real_data;
 mod reliability;

@@ -22,7 +22,8 @@ fn extract_lines(path: &std::path::Path) -> String {
 
 fn copy_to_mcap(src: &std::path::Path, out: &std::path::Path) {
     let mut rec = file::open(src, None, &ReadOptions::default()).expect("opens");
-    record::record_from(rec.as_mut(), out).unwrap_or_else(|_| panic!("record {}", src.display()));
+    record::record_from(rec.as_mut(), out, &mut record::NoAnnotation)
+        .unwrap_or_else(|_| panic!("record {}", src.display()));
 }
 
 #[test]
@@ -38,6 +39,7 @@ fn replay_is_bit_for_bit_and_extract_equals_the_source() {
         SimOutput::Raw(sonarwall::source::WireProtocol::Tritech),
         &raw,
         None,
+        &mut record::NoAnnotation,
     )
     .expect("simulate");
     let mut sources = vec![raw];
@@ -154,6 +156,7 @@ fn a_recording_cut_at_any_byte_replays_up_to_its_last_complete_message() {
         SimOutput::Mcap,
         &path,
         None,
+        &mut record::NoAnnotation,
     )
     .expect("simulate");
     let bytes = std::fs::read(&path).expect("read");
@@ -210,6 +213,7 @@ fn a_seek_shows_what_continuous_play_shows() {
         SimOutput::Mcap,
         &path,
         None,
+        &mut record::NoAnnotation,
     )
     .expect("simulate");
     let mut rec = file::open(&path, None, &ReadOptions::default()).expect("opens");

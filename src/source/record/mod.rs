@@ -16,6 +16,7 @@
 
 mod writer;
 
+use crate::source::Event;
 pub use crate::source::event::{from_ns, to_ns};
 pub use writer::Recorder;
 
@@ -41,17 +42,45 @@ pub const PARAMS: &str = "/params";
 /// Topic of extraction results.
 pub const EXTRACTION: &str = "/extraction";
 
-/// Copies a whole recording into an MCAP file (pings as their wire frames where they have one);
-/// returns the source's counters.
+/// What a higher layer adds to a recording as its events go in (the extraction results and
+/// their Foxglove views): called after each event is written, with the event as it will
+/// replay, and once at the end.
+pub trait Annotator<W: std::io::Write + std::io::Seek> {
+    /// After `ev` was written.
+    fn event(&mut self, r: &mut Recorder<W>, ev: &Event) -> std::io::Result<()>;
+    /// Before the recording is closed.
+    fn finish(&mut self, r: &mut Recorder<W>) -> std::io::Result<()>;
+}
+
+/// An annotator that adds nothing (a bare copy).
+pub struct NoAnnotation;
+
+impl<W: std::io::Write + std::io::Seek> Annotator<W> for NoAnnotation {
+    fn event(&mut self, _: &mut Recorder<W>, _: &Event) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn finish(&mut self, _: &mut Recorder<W>) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// The file type recordings are written through.
+pub type FileRecorder = Recorder<std::io::BufWriter<std::fs::File>>;
+
+/// Copies a whole recording into an MCAP file (pings as their wire frames where they have one)
+/// with what `annotate` adds; returns the source's counters.
 pub fn record_from(
     rec: &mut dyn Recording,
     out: &std::path::Path,
+    annotate: &mut dyn Annotator<std::io::BufWriter<std::fs::File>>,
 ) -> Result<ReadStats, RecordError> {
     let mut w = Recorder::create(out).map_err(RecordError::Output)?;
     for ev in &mut *rec {
-        w.event(&ev.map_err(RecordError::Input)?)
-            .map_err(RecordError::Output)?;
+        let ev = ev.map_err(RecordError::Input)?;
+        w.event(&ev).map_err(RecordError::Output)?;
+        annotate.event(&mut w, &ev).map_err(RecordError::Output)?;
     }
+    annotate.finish(&mut w).map_err(RecordError::Output)?;
     w.finish().map_err(RecordError::Output)?;
     Ok(rec.stats())
 }

@@ -181,6 +181,25 @@ impl<W: Write + Seek> Recorder<W> {
         self.put(self.params, t_s, &data)
     }
 
+    /// Adds a channel with any schema and message encoding (a higher layer's protobuf views such
+    /// as Foxglove's `foxglove.SceneUpdate`); returns its id for [`Recorder::json`].
+    pub fn channel(
+        &mut self,
+        topic: &str,
+        schema_name: &str,
+        schema_encoding: &str,
+        schema: &[u8],
+        message_encoding: &str,
+    ) -> std::io::Result<u16> {
+        let id = self
+            .w
+            .add_schema(schema_name, schema_encoding, schema)
+            .map_err(err)?;
+        self.w
+            .add_channel(id, topic, message_encoding, &BTreeMap::new())
+            .map_err(err)
+    }
+
     /// Adds a JSON channel described by a JSON Schema (results a higher layer writes, such as
     /// `/extraction`); returns its id for [`Recorder::json`].
     pub fn json_channel(
@@ -198,7 +217,8 @@ impl<W: Write + Seek> Recorder<W> {
             .map_err(err)
     }
 
-    /// One JSON message on a channel from [`Recorder::json_channel`].
+    /// One message (JSON, or whatever the channel was made for) on a channel from
+    /// [`Recorder::json_channel`] or [`Recorder::channel`].
     pub fn json(&mut self, channel: u16, t_s: f64, data: &[u8]) -> std::io::Result<()> {
         self.put(channel, t_s, data)
     }

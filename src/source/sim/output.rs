@@ -4,12 +4,12 @@ use std::io::Write;
 use std::path::Path;
 
 use super::truth::{TruthRevolution, simulate_with_truth};
-use super::wire::encode;
+use super::wire::{WireDecoder, encode};
 use super::{EchoModel, Scene};
 use crate::engine::params::TargetParams;
 use crate::source::Event;
 use crate::source::WireProtocol;
-use crate::source::record::Recorder;
+use crate::source::record::{Annotator, Recorder};
 
 /// Where `simulate` writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -40,6 +40,7 @@ pub fn simulate_to_file(
     output: SimOutput,
     out: &Path,
     truth: Option<&Path>,
+    annotate: &mut dyn Annotator<std::io::BufWriter<std::fs::File>>,
 ) -> std::io::Result<SimSummary> {
     if let Some(s) = seconds {
         scene.duration_s = s;
@@ -65,20 +66,31 @@ pub fn simulate_to_file(
         }
         SimOutput::Mcap => {
             let mut rec = Recorder::create(out)?;
+            let mut wire = WireDecoder::new(protocol);
             for ev in &events {
                 match ev {
                     Event::Ping(p) => {
-                        rec.frame(protocol, p.time_s, &encode(p, protocol))?;
+                        let bytes = encode(p, protocol);
+                        rec.frame(protocol, p.time_s, &bytes)?;
                         pings += 1;
+                        // The results see the ping as replay will decode it.
+                        if let Some(decoded) = wire.decode(bytes, p.time_s) {
+                            annotate.event(&mut rec, &decoded)?;
+                        }
                     }
                     Event::Heading(h) => {
                         rec.heading(h.time_s, h.degrees)?;
                         headings += 1;
+                        annotate.event(&mut rec, ev)?;
                     }
-                    Event::Vehicle(v) => rec.vehicle(v)?,
+                    Event::Vehicle(v) => {
+                        rec.vehicle(v)?;
+                        annotate.event(&mut rec, ev)?;
+                    }
                     Event::Skipped(_) => {}
                 }
             }
+            annotate.finish(&mut rec)?;
             rec.finish()?;
         }
     }

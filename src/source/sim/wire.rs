@@ -46,17 +46,34 @@ pub fn encode(p: &Ping, protocol: WireProtocol) -> Vec<u8> {
 pub struct WireSimulator {
     sim: Simulator,
     protocol: WireProtocol,
-    tritech: TritechPings,
-    ping: PingPings,
+    wire: WireDecoder,
 }
 
 impl WireSimulator {
     /// A simulator of `scene` speaking the scene's protocol.
     pub fn new(scene: Scene, model: EchoModel, seed: u64) -> Self {
         let protocol = scene.sonar.protocol;
-        let opts = ReadOptions::default();
         Self {
             sim: Simulator::new(scene, model, seed),
+            protocol,
+            wire: WireDecoder::new(protocol),
+        }
+    }
+}
+
+/// Decodes the wire bytes of simulated pings as a recording's replay does (the pings the
+/// extraction of a simulated recording sees).
+pub struct WireDecoder {
+    protocol: WireProtocol,
+    tritech: TritechPings,
+    ping: PingPings,
+}
+
+impl WireDecoder {
+    /// A decoder for `protocol` with default read options.
+    pub fn new(protocol: WireProtocol) -> Self {
+        let opts = ReadOptions::default();
+        Self {
             protocol,
             tritech: TritechPings::new(&opts),
             ping: PingPings::new(&opts),
@@ -64,7 +81,7 @@ impl WireSimulator {
     }
 
     /// Decodes wire bytes of one simulated ping, stamping it with `time_s`.
-    fn decode(&mut self, bytes: Vec<u8>, time_s: f64) -> Option<Event> {
+    pub fn decode(&mut self, bytes: Vec<u8>, time_s: f64) -> Option<Event> {
         match self.protocol {
             WireProtocol::Tritech => {
                 let mut f = crate::protocol::tritech::Framer::new();
@@ -89,7 +106,7 @@ impl Iterator for WireSimulator {
             match self.sim.next()? {
                 Event::Ping(p) => {
                     let bytes = encode(&p, self.protocol);
-                    if let Some(e) = self.decode(bytes, p.time_s) {
+                    if let Some(e) = self.wire.decode(bytes, p.time_s) {
                         return Some(e);
                     }
                 }

@@ -1,0 +1,156 @@
+//! Every sonarwall recording shows the walls in any MCAP viewer: `/extraction` (JSON + JSON
+//! Schema) and the Foxglove views beside the raw channels, in the bundled demo and in what
+//! `record --from` writes; each message decodes with the `foxglove` crate's own types.
+
+use std::collections::BTreeMap;
+use std::process::Command;
+
+use foxglove::Decode;
+use foxglove::messages::{FrameTransform, PointCloud, SceneUpdate};
+
+use crate::common::temp_dir;
+
+/// A channel's schema name, schema encoding, message encoding and messages.
+type ChannelMessages = (String, String, String, Vec<Vec<u8>>);
+
+/// Channel topic → its schema, encodings and messages.
+fn channels(bytes: &[u8]) -> BTreeMap<String, ChannelMessages> {
+    let mut out: BTreeMap<String, ChannelMessages> = BTreeMap::new();
+    for m in mcap::MessageStream::new(bytes).expect("an MCAP file") {
+        let m = m.expect("a valid message");
+        let schema = m.channel.schema.as_ref();
+        let e = out.entry(m.channel.topic.clone()).or_insert_with(|| {
+            (
+                schema.map(|s| s.name.clone()).unwrap_or_default(),
+                schema.map(|s| s.encoding.clone()).unwrap_or_default(),
+                m.channel.message_encoding.clone(),
+                Vec::new(),
+            )
+        });
+        e.3.push(m.data.to_vec());
+    }
+    out
+}
+
+fn check(bytes: &[u8], what: &str) {
+    let ch = channels(bytes);
+    let raw = ch.get("/sonar/raw").map_or(0, |c| c.3.len());
+    assert!(raw > 100, "{what}: raw channel kept ({raw} messages)");
+    let (name, enc, msg_enc, lines) = ch.get("/extraction").expect("/extraction");
+    assert_eq!(
+        (name.as_str(), enc.as_str(), msg_enc.as_str()),
+        ("sonarwall.Extraction", "jsonschema", "json"),
+        "{what}"
+    );
+    assert!(!lines.is_empty());
+    for l in lines {
+        let v: serde_json::Value = serde_json::from_slice(l).expect("extraction JSON");
+        assert!(v["walls"].is_array(), "{what}: {v}");
+    }
+    let (name, enc, _, clouds) = ch.get("/sonar/sweep").expect("/sonar/sweep");
+    assert_eq!(
+        (name.as_str(), enc.as_str()),
+        ("foxglove.PointCloud", "protobuf")
+    );
+    assert_eq!(clouds.len(), raw, "{what}: a sweep cloud per ping");
+    let echoes: usize = clouds
+        .iter()
+        .map(|c| {
+            let c = PointCloud::decode(&c[..]).expect("a PointCloud");
+            assert_eq!(c.frame_id, "world");
+            assert_eq!(c.data.len() % c.point_stride as usize, 0);
+            c.data.len() / c.point_stride as usize
+        })
+        .sum();
+    assert!(echoes > raw, "{what}: echoes in the sweep ({echoes})");
+    let (name, _, _, scenes) = ch.get("/walls").expect("/walls");
+    assert_eq!(name, "foxglove.SceneUpdate");
+    assert_eq!(scenes.len(), lines.len(), "{what}: a scene per update");
+    let last = SceneUpdate::decode(&scenes[scenes.len() - 1][..]).expect("a SceneUpdate");
+    let walls = last
+        .entities
+        .iter()
+        .filter(|e| e.id.starts_with("wall-"))
+        .count();
+    let last_line: serde_json::Value =
+        serde_json::from_slice(&lines[lines.len() - 1]).expect("json");
+    assert_eq!(
+        walls,
+        last_line["walls"].as_array().map_or(0, Vec::len),
+        "{what}: one entity per wall of the same update"
+    );
+    assert!(last.entities.iter().any(|e| e.id == "vehicle"));
+    assert!(
+        last.entities
+            .iter()
+            .flat_map(|e| &e.texts)
+            .any(|t| t.text.starts_with("TARGET wall")),
+        "{what}: the target is labelled"
+    );
+    let (name, _, _, tfs) = ch.get("/tf").expect("/tf");
+    assert_eq!(name, "foxglove.FrameTransform");
+    let tf = FrameTransform::decode(&tfs[0][..]).expect("a FrameTransform");
+    assert_eq!(
+        (tf.parent_frame_id.as_str(), tf.child_frame_id.as_str()),
+        ("world", "vehicle")
+    );
+    let (name, enc, _, targets) = ch.get("/target").expect("/target");
+    assert_eq!(
+        (name.as_str(), enc.as_str()),
+        ("sonarwall.Target", "jsonschema")
+    );
+    let t: serde_json::Value = serde_json::from_slice(&targets[targets.len() - 1]).expect("json");
+    assert_eq!(t["valid"], true, "{what}: {t}");
+    assert_eq!(t["rho_m"], last_line["target"]["rho_m"], "{what}");
+}
+
+#[test]
+fn the_demo_carries_the_results_and_the_foxglove_views() {
+    let demo =
+        std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/demo.mcap")).expect("demo");
+    assert!(demo.len() <= 3 << 20, "demo {} bytes", demo.len());
+    check(&demo, "demo");
+}
+
+#[test]
+fn record_from_adds_the_results_and_the_foxglove_views() {
+    let dir = temp_dir("foxglove-record");
+    let raw = dir.join("pool.tritech");
+    let out = dir.join("pool.mcap");
+    let bin = env!("CARGO_BIN_EXE_sonarwall");
+    let ok = Command::new(bin)
+        .args([
+            "simulate",
+            "--scene",
+            "pool",
+            "--seconds",
+            "25",
+            "--protocol",
+            "tritech",
+            "--out",
+        ])
+        .arg(&raw)
+        .status()
+        .expect("simulate");
+    assert!(ok.success());
+    let ok = Command::new(bin)
+        .args(["record", "--from"])
+        .arg(&raw)
+        .arg("--out")
+        .arg(&out)
+        .status()
+        .expect("record");
+    assert!(ok.success());
+    check(&std::fs::read(&out).expect("recorded"), "record --from");
+    // The raw channel still replays to the same extraction as the source.
+    let extract = |f: &std::path::Path| {
+        Command::new(bin)
+            .arg("extract")
+            .arg(f)
+            .output()
+            .expect("extract")
+            .stdout
+    };
+    assert_eq!(extract(&raw), extract(&out), "replay stays bit-exact");
+    let _ = std::fs::remove_dir_all(&dir);
+}
