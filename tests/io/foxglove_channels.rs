@@ -154,3 +154,44 @@ fn record_from_adds_the_results_and_the_foxglove_views() {
     assert_eq!(extract(&raw), extract(&out), "replay stays bit-exact");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_shipped_foxglove_layout_opens_channels_the_demo_has() {
+    let layout: serde_json::Value = serde_json::from_str(include_str!(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/foxglove-layout.json"
+    )))
+    .expect("the layout is JSON");
+    let demo =
+        std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/demo.mcap")).expect("demo");
+    let ch = channels(&demo);
+    let panels = layout["configById"].as_object().expect("panels");
+    assert!(panels.keys().any(|k| k.starts_with("3D!")));
+    assert!(panels.keys().any(|k| k.starts_with("Plot!")));
+    assert!(panels.keys().any(|k| k.starts_with("RawMessages!")));
+    let mut topics: Vec<String> = panels["3D!sonarwall"]["topics"]
+        .as_object()
+        .expect("3D topics")
+        .keys()
+        .cloned()
+        .collect();
+    for p in panels["Plot!target"]["paths"]
+        .as_array()
+        .expect("plot paths")
+    {
+        let path = p["value"].as_str().expect("a path");
+        topics.push(path.split('.').next().unwrap_or(path).to_string());
+    }
+    topics.push(
+        panels["RawMessages!extraction"]["topicPath"]
+            .as_str()
+            .expect("raw topic")
+            .to_string(),
+    );
+    for t in topics {
+        assert!(
+            ch.contains_key(&t),
+            "the layout opens {t}, which the demo lacks"
+        );
+    }
+}
