@@ -1059,6 +1059,7 @@ fn headless_live_reports_states_in_words_and_the_dropped_count() {
         params: Default::default(),
         every: Every::Scan,
         controller: None,
+        serve: None,
         record: None,
         forward: false,
     })

@@ -152,6 +152,11 @@ pub struct LiveArgs {
     /// When to print a line.
     #[arg(long, value_enum, default_value = "scan")]
     pub every: Every,
+    /// Publish the dive over the Foxglove WebSocket protocol at ws://HOST:PORT for any number
+    /// of read-only viewers (Foxglove: Open connection → Foxglove WebSocket). Binds only the
+    /// address given: ws://127.0.0.1:8765 for this machine, a LAN address for the boat.
+    #[arg(long, value_name = "ws://HOST:PORT")]
+    pub serve: Option<String>,
     /// Parameter file (TOML).
     #[arg(long)]
     pub params: Option<PathBuf>,

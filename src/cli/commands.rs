@@ -211,6 +211,12 @@ pub fn live(a: LiveArgs) -> Result<(), Failure> {
     let params = load_params(a.params.as_deref())?;
     let heading = HeadingInput::parse(a.head.heading()).map_err(Failure::Usage)?;
     let serial = serial_config(&a.head)?;
+    if !a.headless && a.serve.is_some() {
+        return Err(Failure::Usage(
+            "--serve: publishing from the console is not built yet; use live --headless --serve"
+                .into(),
+        ));
+    }
     if !a.headless {
         let start = sonarwall::ui::StartSource::Live(Box::new(serial), heading, a.record);
         return sonarwall::ui::run(start, sonarwall::ui::AutoRun::default())
@@ -224,8 +230,15 @@ pub fn live(a: LiveArgs) -> Result<(), Failure> {
         controller: a.controller,
         record: a.record,
         forward: false,
+        serve: a.serve.clone(),
     })
     .map_err(Failure::Input)?;
+    if let (Some(spec), Some(port)) = (&a.serve, pipeline.engine.serve_port) {
+        let host = sonarwall::runtime::serve::parse_serve(spec)
+            .map(|(h, _)| h)
+            .unwrap_or_default();
+        eprintln!("sonarwall: serving the Foxglove WebSocket protocol on ws://{host}:{port}");
+    }
     let stdout = io::stdout();
     sonarwall::runtime::headless::run(
         pipeline,
@@ -246,6 +259,7 @@ pub fn record_live(head: HeadArgs, out: PathBuf, params: Option<&Path>) -> Resul
         headless: true,
         every: Every::Scan,
         params: params.map(Path::to_path_buf),
+        serve: None,
     })
 }
 

@@ -101,6 +101,7 @@ impl Session {
             controller: None,
             record: record.map(Path::to_path_buf),
             forward: true,
+            serve: None,
         })?;
         Ok(Self {
             info: SourceInfo {

@@ -100,6 +100,7 @@ pub fn measure_latency(
             controller: Some(ctrl),
             record: None,
             forward: None,
+            serve: None,
         },
         line_tx,
     )?;

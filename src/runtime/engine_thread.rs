@@ -7,6 +7,7 @@ use std::thread::JoinHandle;
 use crossbeam_channel::{Receiver, Sender, select};
 
 use super::controller::Controller;
+use super::serve::Served;
 use crate::engine::{Params, Snapshot};
 use crate::report::extract::{Every, Extractor};
 use crate::report::json::ExtractLine;
@@ -34,6 +35,8 @@ pub struct LiveOptions {
     pub record: Option<PathBuf>,
     /// Pass every event on here once it is extracted (a console keeps its timeline this way).
     pub forward: Option<crate::source::live::EventSender>,
+    /// Publish the dive over the Foxglove WebSocket protocol here (`ws://HOST:PORT`).
+    pub serve: Option<String>,
 }
 
 /// The running engine thread.
@@ -42,6 +45,8 @@ pub struct EngineHandle {
     pub commands: Sender<EngineCommand>,
     /// Latest snapshot, for a UI to read without blocking the engine.
     pub latest: Arc<Mutex<Option<Arc<Snapshot>>>>,
+    /// The port the WebSocket server listens on, when serving.
+    pub serve_port: Option<u16>,
     thread: Option<JoinHandle<Result<(), String>>>,
 }
 
@@ -91,6 +96,8 @@ pub fn spawn_engine(
         }
         None => None,
     };
+    let served = opts.serve.as_deref().map(Served::start).transpose()?;
+    let serve_port = served.as_ref().map(Served::port);
     let (cmd_tx, cmd_rx) = crossbeam_channel::unbounded();
     let latest = Arc::new(Mutex::new(None));
     let mut w = Worker {
@@ -100,6 +107,7 @@ pub fn spawn_engine(
         latest: latest.clone(),
         lines,
         forward: opts.forward,
+        served,
     };
     let thread = std::thread::Builder::new()
         .name("engine".into())
@@ -140,6 +148,7 @@ pub fn spawn_engine(
     Ok(EngineHandle {
         commands: cmd_tx,
         latest,
+        serve_port,
         thread: Some(thread),
     })
 }
@@ -152,6 +161,7 @@ struct Worker {
     latest: Arc<Mutex<Option<Arc<Snapshot>>>>,
     lines: Sender<ExtractLine>,
     forward: Option<crate::source::live::EventSender>,
+    served: Option<Served>,
 }
 
 impl Worker {
@@ -166,6 +176,12 @@ impl Worker {
         {
             w.ping(r, p, b).map_err(|e| e.to_string())?;
         }
+        if let (Event::Ping(p), Some(s), Some(b)) =
+            (&ev, self.served.as_ref(), self.x.last_bearing_deg())
+        {
+            s.ping(p, b);
+            s.update(self.x.engine().snapshot());
+        }
         if is_ping {
             let snap = self.x.engine().snapshot();
             if let Some(c) = self.controller.as_mut() {
@@ -179,6 +195,9 @@ impl Worker {
             if let Some((r, w)) = self.recorder.as_mut() {
                 w.update(r, self.x.engine().snapshot(), &line)
                     .map_err(|e| e.to_string())?;
+            }
+            if let Some(s) = self.served.as_ref() {
+                s.line(self.x.engine().snapshot().time_s, &line);
             }
             let _ = self.lines.send(line);
         }

@@ -37,6 +37,8 @@ pub struct LiveConfig {
     pub record: Option<PathBuf>,
     /// Pass every event on after extraction (a console keeps its timeline from them).
     pub forward: bool,
+    /// Publish over the Foxglove WebSocket protocol (`ws://HOST:PORT`).
+    pub serve: Option<String>,
 }
 
 /// A running live pipeline; dropping it stops the threads.
@@ -80,6 +82,7 @@ pub fn start(config: LiveConfig) -> Result<LivePipeline, String> {
             controller: config.controller,
             record: config.record,
             forward,
+            serve: config.serve,
         },
         line_tx,
     )?;

@@ -6,6 +6,7 @@ pub mod engine_thread;
 pub mod headless;
 pub mod live;
 pub mod obstacle_distance;
+pub mod serve;
 
 pub use controller::{Controller, ControllerMessage};
 pub use engine_thread::{EngineCommand, EngineHandle, LiveOptions, spawn_engine};
