@@ -54,6 +54,7 @@ pub fn measure_latency(
     n: usize,
     interval: Duration,
     link: LatencyLink,
+    with_viewer: bool,
 ) -> Result<LatencyReport, String> {
     let pings: Vec<_> = super::scan_pings(200, 500)
         .into_iter()
@@ -100,10 +101,17 @@ pub fn measure_latency(
             controller: Some(ctrl),
             record: None,
             forward: None,
-            serve: None,
+            serve: with_viewer.then(|| "ws://127.0.0.1:0".to_string()),
         },
         line_tx,
     )?;
+    // A Foxglove viewer subscribed to every channel, reading all along.
+    let viewer = match engine.serve_port {
+        Some(port) => Some(super::ws_viewer::Viewer::connect(&format!(
+            "ws://127.0.0.1:{port}"
+        ))?),
+        None => None,
+    };
     let serial = spawn_serial(
         SerialConfig {
             port,
@@ -141,11 +149,18 @@ pub fn measure_latency(
         }
     }
     let elapsed = start.elapsed().as_secs_f64();
+    let viewed = viewer
+        .as_ref()
+        .map_or(0, |v| v.received.load(std::sync::atomic::Ordering::Relaxed));
+    drop(viewer);
     stop.store(true, Ordering::Relaxed);
     serial.stop();
     let _ = head.join();
     drop(slave);
     engine.stop()?;
+    if with_viewer && viewed == 0 {
+        return Err("the Foxglove viewer received nothing".into());
+    }
     if lat.is_empty() {
         return Err(format!("{}: no datagrams arrived", link.describe()));
     }

@@ -4,6 +4,7 @@
 pub mod fake_heads;
 pub mod latency;
 pub mod report;
+pub mod ws_viewer;
 
 use std::time::{Duration, Instant};
 

@@ -9,7 +9,7 @@ pub fn bench(reps: usize, rss: bool, latency: Option<usize>) -> Result<(), Strin
     if let Some(n) = latency {
         use super::latency::{LatencyLink, measure_latency};
         for link in [LatencyLink::Pty, LatencyLink::Udp] {
-            let r = measure_latency(n, std::time::Duration::from_millis(2), link)?;
+            let r = measure_latency(n, std::time::Duration::from_millis(2), link, false)?;
             println!(
                 "live latency ({} → controller datagram), {} pings at ≤ 500/s: p50 {:.3} ms, p99 {:.3} ms (target p99 ≤ 2 ms)",
                 link.describe(),
@@ -17,7 +17,12 @@ pub fn bench(reps: usize, rss: bool, latency: Option<usize>) -> Result<(), Strin
                 r.p50_ms,
                 r.p99_ms
             );
-            let t = measure_latency(n, std::time::Duration::ZERO, link)?;
+            let v = measure_latency(n, std::time::Duration::from_millis(2), link, true)?;
+            println!(
+                "  with a Foxglove WebSocket viewer subscribed to every channel: p50 {:.3} ms, p99 {:.3} ms",
+                v.p50_ms, v.p99_ms
+            );
+            let t = measure_latency(n, std::time::Duration::ZERO, link, false)?;
             println!(
                 "live throughput ({}), head answering at once: {:.0} pings/s sustained over {} pings",
                 link.describe(),

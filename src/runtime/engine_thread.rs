@@ -176,19 +176,20 @@ impl Worker {
         {
             w.ping(r, p, b).map_err(|e| e.to_string())?;
         }
-        if let (Event::Ping(p), Some(s), Some(b)) =
-            (&ev, self.served.as_ref(), self.x.last_bearing_deg())
-        {
-            s.ping(p, b);
-            s.update(self.x.engine().snapshot());
-        }
         if is_ping {
             let snap = self.x.engine().snapshot();
             if let Some(c) = self.controller.as_mut() {
                 c.send(snap);
             }
+            let shared = Arc::new(snap.clone());
+            if let (Event::Ping(p), Some(s), Some(b)) =
+                (&ev, self.served.as_ref(), self.x.last_bearing_deg())
+            {
+                s.ping(p, b);
+                s.update(shared.clone());
+            }
             if let Ok(mut l) = self.latest.lock() {
-                *l = Some(Arc::new(snap.clone()));
+                *l = Some(shared);
             }
         }
         if let Some(line) = line {

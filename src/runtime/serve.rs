@@ -39,11 +39,32 @@ pub fn parse_serve(spec: &str) -> Result<(String, u16), String> {
     Ok((host.trim_matches(['[', ']']).to_string(), port))
 }
 
-/// A running server and its channels.
+/// What the engine thread hands to the publisher thread.
+enum Publish {
+    Ping(Ping, f64),
+    Update(Arc<Snapshot>),
+    Line(f64, String),
+}
+
+/// Updates queued for the publisher; when viewers or the network fall behind, newer updates
+/// are dropped rather than slowing the engine.
+const PUBLISH_QUEUE: usize = 256;
+
+/// A running server and its publisher thread. The engine thread only queues what to publish:
+/// encoding and sending happen on the publisher, so viewers cannot delay the controller.
 pub struct Served {
+    tx: Option<crossbeam_channel::Sender<Publish>>,
+    port: u16,
+    clients: Arc<dyn Fn() -> usize + Send + Sync>,
+    thread: Option<std::thread::JoinHandle<()>>,
+    /// Updates dropped because the publisher was behind.
+    pub dropped: std::sync::atomic::AtomicU64,
+}
+
+/// The server's channels, owned by the publisher thread.
+struct Channels {
     /// Kept alive: channels and the server refer to it weakly.
     _ctx: Arc<Context>,
-    server: Option<WebSocketServerHandle>,
     sweep: Channel<PointCloud>,
     walls: Channel<SceneUpdate>,
     tf: Channel<FrameTransform>,
@@ -70,84 +91,140 @@ impl Served {
     pub fn start(spec: &str) -> Result<Self, String> {
         let (host, port) = parse_serve(spec)?;
         let ctx = Context::new();
-        let sweep = ChannelBuilder::new(SWEEP)
-            .context(&ctx)
-            .build::<PointCloud>();
-        let walls = ChannelBuilder::new(WALLS)
-            .context(&ctx)
-            .build::<SceneUpdate>();
-        let tf = ChannelBuilder::new(TF)
-            .context(&ctx)
-            .build::<FrameTransform>();
-        let target = json_channel(&ctx, TARGET, "sonarwall.Target", TARGET_SCHEMA)?;
-        let extraction = json_channel(
-            &ctx,
-            crate::source::record::EXTRACTION,
-            "sonarwall.Extraction",
-            EXTRACTION_SCHEMA,
-        )?;
+        let ch = Channels {
+            sweep: ChannelBuilder::new(SWEEP)
+                .context(&ctx)
+                .build::<PointCloud>(),
+            walls: ChannelBuilder::new(WALLS)
+                .context(&ctx)
+                .build::<SceneUpdate>(),
+            tf: ChannelBuilder::new(TF)
+                .context(&ctx)
+                .build::<FrameTransform>(),
+            target: json_channel(&ctx, TARGET, "sonarwall.Target", TARGET_SCHEMA)?,
+            extraction: json_channel(
+                &ctx,
+                crate::source::record::EXTRACTION,
+                "sonarwall.Extraction",
+                EXTRACTION_SCHEMA,
+            )?,
+            _ctx: ctx.clone(),
+        };
         let server = WebSocketServer::new()
             .name("sonarwall")
             .context(&ctx)
             .bind(host, port)
             .start_blocking()
             .map_err(|e| format!("{spec}: {e}"))?;
+        let port = server.port();
+        let server = Arc::new(std::sync::Mutex::new(Some(server)));
+        let count = server.clone();
+        let clients: Arc<dyn Fn() -> usize + Send + Sync> = Arc::new(move || {
+            count
+                .lock()
+                .ok()
+                .and_then(|s| s.as_ref().map(WebSocketServerHandle::client_count))
+                .unwrap_or(0)
+        });
+        let (tx, rx) = crossbeam_channel::bounded::<Publish>(PUBLISH_QUEUE);
+        let thread = std::thread::Builder::new()
+            .name("foxglove publisher".into())
+            .spawn(move || {
+                for p in rx {
+                    ch.publish(p);
+                }
+                if let Some(s) = server.lock().ok().and_then(|mut s| s.take()) {
+                    s.stop().wait_blocking();
+                }
+            })
+            .map_err(|e| e.to_string())?;
         Ok(Self {
-            _ctx: ctx,
-            server: Some(server),
-            sweep,
-            walls,
-            tf,
-            target,
-            extraction,
+            tx: Some(tx),
+            port,
+            clients,
+            thread: Some(thread),
+            dropped: Default::default(),
         })
     }
 
     /// The port the server listens on.
     pub fn port(&self) -> u16 {
-        self.server.as_ref().map_or(0, |s| s.port())
+        self.port
     }
 
     /// Clients connected now.
     pub fn clients(&self) -> usize {
-        self.server.as_ref().map_or(0, |s| s.client_count())
+        (self.clients)()
     }
 
-    /// One ping's echoes.
+    fn queue(&self, p: Publish) {
+        if let Some(tx) = &self.tx
+            && tx.try_send(p).is_err()
+        {
+            self.dropped
+                .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        }
+    }
+
+    /// One ping's echoes at its global bearing.
     pub fn ping(&self, p: &Ping, bearing_deg: f64) {
-        if self.sweep.has_sinks() {
-            self.sweep
-                .log_with_time(&sweep_cloud(p, bearing_deg, SWEEP_FLOOR), to_ns(p.time_s));
+        if self.clients() > 0 {
+            self.queue(Publish::Ping(p.clone(), bearing_deg));
+        }
+    }
+
+    /// The walls, transform and target of the newest snapshot (every ping, live).
+    pub fn update(&self, s: Arc<Snapshot>) {
+        if self.clients() > 0 {
+            self.queue(Publish::Update(s));
         }
     }
 
     /// An extraction line when one is due.
     pub fn line(&self, time_s: f64, line: &ExtractLine) {
-        let at = PartialMetadata {
-            log_time: Some(to_ns(time_s)),
-        };
-        self.extraction.log_with_meta(line.to_json().as_bytes(), at);
-    }
-
-    /// The walls, transform and target of the newest snapshot (every ping, live).
-    pub fn update(&self, s: &Snapshot) {
-        let t = to_ns(s.time_s);
-        let at = || PartialMetadata { log_time: Some(t) };
-        if self.walls.has_sinks() {
-            self.walls.log_with_time(&scene_update(s), t);
+        if self.clients() > 0 {
+            self.queue(Publish::Line(time_s, line.to_json()));
         }
-        self.tf
-            .log_with_time(&frame_transform(s.time_s, s.heading_deg), t);
-        if let Ok(j) = serde_json::to_vec(&target_json(s)) {
-            self.target.log_with_meta(&j, at());
+    }
+}
+
+impl Channels {
+    fn publish(&self, p: Publish) {
+        match p {
+            Publish::Ping(p, bearing) => {
+                if self.sweep.has_sinks() {
+                    self.sweep
+                        .log_with_time(&sweep_cloud(&p, bearing, SWEEP_FLOOR), to_ns(p.time_s));
+                }
+            }
+            Publish::Update(s) => {
+                let t = to_ns(s.time_s);
+                if self.walls.has_sinks() {
+                    self.walls.log_with_time(&scene_update(&s), t);
+                }
+                self.tf
+                    .log_with_time(&frame_transform(s.time_s, s.heading_deg), t);
+                if let Ok(j) = serde_json::to_vec(&target_json(&s)) {
+                    self.target
+                        .log_with_meta(&j, PartialMetadata { log_time: Some(t) });
+                }
+            }
+            Publish::Line(t, json) => self.extraction.log_with_meta(
+                json.as_bytes(),
+                PartialMetadata {
+                    log_time: Some(to_ns(t)),
+                },
+            ),
         }
     }
 }
 
 impl Drop for Served {
     fn drop(&mut self) {
-        if let Some(s) = self.server.take() {
-            s.stop().wait_blocking();
+        // Closing the queue ends the publisher, which stops the server.
+        self.tx.take();
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
         }
     }
 }
