@@ -45,14 +45,41 @@ pub fn ui(
         ui.separator();
         ui.checkbox(&mut settings.show_tuning, "tuning");
         ui.checkbox(&mut settings.show_inspector, "inspector");
+        // Long texts are cut to one line here, in full on hover.
         if let Some(e) = error {
             ui.separator();
-            ui.colored_label(egui::Color32::from_rgb(255, 110, 110), e);
+            ui.add(egui::Label::new(
+                egui::RichText::new(elide(e, 90)).color(ui.visuals().error_fg_color),
+            ))
+            .on_hover_text(e);
         }
         if let Some(m) = message {
             ui.separator();
-            ui.label(m);
+            ui.label(elide(m, 90)).on_hover_text(m);
         }
     });
     shot
+}
+
+/// `s` cut to `max` characters with an ellipsis (the whole text goes in a tooltip).
+pub fn elide(s: &str, max: usize) -> String {
+    if s.chars().count() <= max {
+        return s.to_string();
+    }
+    let mut out: String = s.chars().take(max.saturating_sub(1)).collect();
+    out.push('…');
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::elide;
+
+    #[test]
+    fn long_texts_are_cut_to_their_length_with_an_ellipsis() {
+        assert_eq!(elide("short", 10), "short");
+        let e = elide("/very/long/path/to/a/recording/of/the/dive.mcap", 12);
+        assert_eq!(e.chars().count(), 12);
+        assert!(e.ends_with('…') && e.starts_with("/very/long/"), "{e}");
+    }
 }

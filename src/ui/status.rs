@@ -17,7 +17,8 @@ pub struct FrameStats {
 
 /// Draws the bar.
 pub fn show(ui: &mut Ui, session: Option<&Session>, frames: FrameStats, age_s: Option<f64>) {
-    ui.horizontal_wrapped(|ui| {
+    // One line whatever the file name: the name is cut, in full on hover.
+    ui.horizontal(|ui| {
         let Some(s) = session else {
             ui.label("no source");
             return;
@@ -37,7 +38,11 @@ pub fn show(ui: &mut Ui, session: Option<&Session>, frames: FrameStats, age_s: O
             None if s.at_end() => "end of recording".to_string(),
             None => "paused".to_string(),
         };
-        let source = ui.label(format!("{} ({}) · {state}", s.info.name, s.info.format));
+        let full = format!("{} ({}) · {state}", s.info.name, s.info.format);
+        let name = super::display_bar::elide(&s.info.name, 40);
+        let source = ui
+            .label(format!("{name} ({}) · {state}", s.info.format))
+            .on_hover_text(&full);
         if let Some(d) = live.as_ref().and_then(|(st, _)| st.device.as_deref()) {
             source.on_hover_text(d);
         }

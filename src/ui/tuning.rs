@@ -15,8 +15,8 @@ use crate::engine::params::ClusterMethod;
 pub struct ParamsFile {
     /// Path field.
     pub path: String,
-    /// Outcome of the last load or save.
-    pub message: Option<String>,
+    /// Outcome of the last load or save: what was done, or why it failed.
+    pub message: Option<Result<String, String>>,
     /// The last change the parameters' rules refused, and why.
     pub refused: Option<String>,
 }
@@ -41,21 +41,30 @@ pub fn show(ui: &mut Ui, p: &mut Params, file: &mut ParamsFile) -> bool {
                     Ok(np) => {
                         *p = np;
                         c = true;
-                        format!("loaded {}", file.path)
+                        Ok(format!("loaded {}", file.path))
                     }
-                    Err(e) => format!("{}: {e}", file.path),
+                    Err(e) => Err(format!("{}: {e}", file.path)),
                 },
             );
         }
         if ui.button("Save").clicked() {
             file.message = Some(match std::fs::write(&file.path, p.to_toml()) {
-                Ok(()) => format!("saved {}", file.path),
-                Err(e) => format!("{}: {e}", file.path),
+                Ok(()) => Ok(format!("saved {}", file.path)),
+                Err(e) => Err(format!("{}: {e}", file.path)),
             });
         }
     });
-    if let Some(m) = &file.message {
-        ui.small(m.as_str());
+    match &file.message {
+        Some(Ok(m)) => {
+            ui.label(m.as_str());
+        }
+        // A failed load or save in the error colour, whole (it names the file and the line).
+        Some(Err(e)) => {
+            ui.add(
+                egui::Label::new(egui::RichText::new(e).color(ui.visuals().error_fg_color)).wrap(),
+            );
+        }
+        None => {}
     }
     ui.horizontal(|ui| {
         if ui
