@@ -306,9 +306,7 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
         let o = xf.to_screen(0.0, 0.0);
         let dashes = Shape::dashed_line(&[o, foot], Stroke::new(1.5, Color32::WHITE), 6.0, 4.0);
         painter.extend(dashes);
-        painter.text(
-            foot + vec2(6.0, -6.0),
-            Align2::LEFT_BOTTOM,
+        let galley = painter.layout_no_wrap(
             format!(
                 "wall {}  ρ* {:.2} m   α* {:.1}° ({:+.1}° robot)",
                 t.id, t.rho_m, t.alpha_deg, t.alpha_robot_deg
@@ -316,6 +314,8 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
             FontId::proportional(13.0),
             Color32::WHITE,
         );
+        let at = label_inside(rect, foot + vec2(6.0, -6.0), galley.size());
+        painter.galley(at, galley, Color32::WHITE);
     }
     if ov.target {
         // The target sector's two bounding bearings (robot-relative, so they turn with the
@@ -338,12 +338,14 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
             );
         }
     }
-    // Vehicle: a triangle along the heading, and the current beam.
+    // Vehicle: a triangle along the heading, sized in pixels (not metres, so it neither hides
+    // the near field of a short range nor vanishes at a long one), and the current beam.
     let o = xf.to_screen(0.0, 0.0);
     let h = heading.to_radians();
-    let tip = xf.to_screen(0.5 * h.cos(), 0.5 * h.sin());
-    let l = xf.to_screen(0.25 * (h + 2.5).cos(), 0.25 * (h + 2.5).sin());
-    let r = xf.to_screen(0.25 * (h - 2.5).cos(), 0.25 * (h - 2.5).sin());
+    let dir = |a: f64| (xf.to_screen(a.cos(), a.sin()) - o).normalized();
+    let tip = o + dir(h) * VEHICLE_PX;
+    let l = o + dir(h + 2.5) * VEHICLE_PX * 0.5;
+    let r = o + dir(h - 2.5) * VEHICLE_PX * 0.5;
     painter.add(Shape::convex_polygon(
         vec![tip, l, o, r],
         Color32::from_rgb(90, 200, 255),
@@ -405,6 +407,20 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
     let _ = Rect::NOTHING;
 }
 
+/// Length of the vehicle icon (px).
+const VEHICLE_PX: f32 = 18.0;
+
+/// Where a label of `size` whose bottom-left corner would be at `want` goes so that it lies
+/// wholly inside `rect` (4 px from its edges): its top-left corner.
+fn label_inside(rect: Rect, want: egui::Pos2, size: Vec2) -> egui::Pos2 {
+    let inner = rect.shrink(4.0);
+    let x = want.x.min(inner.right() - size.x).max(inner.left());
+    let y = (want.y - size.y)
+        .min(inner.bottom() - size.y)
+        .max(inner.top());
+    pos2(x, y)
+}
+
 fn update_texture(ui: &Ui, session: &mut Session, settings: &Settings, st: &mut SweepState) {
     let key = (
         settings.palette,
@@ -432,11 +448,22 @@ fn update_texture(ui: &Ui, session: &mut Session, settings: &Settings, st: &mut 
             continue;
         }
         let mut px = Vec::with_capacity((x1 - x0) * (y1 - y0));
+        // Outside the range disc nothing is drawn (the background shows, not the palette's 0).
+        let half = size as f64 / 2.0;
         for y in y0..y1 {
+            let dy = y as f64 + 0.5 - half;
             px.extend(
                 img.pixels[y * size + x0..y * size + x1]
                     .iter()
-                    .map(|&v| st.lut[v as usize]),
+                    .enumerate()
+                    .map(|(i, &v)| {
+                        let dx = (x0 + i) as f64 + 0.5 - half;
+                        if dx * dx + dy * dy > half * half {
+                            Color32::TRANSPARENT
+                        } else {
+                            st.lut[v as usize]
+                        }
+                    }),
             );
         }
         let part = egui::ColorImage::new([x1 - x0, y1 - y0], px);
@@ -457,6 +484,27 @@ mod tests {
     fn at(xf: &Xf, bearing_deg: f64) -> Vec2 {
         let b = bearing_deg.to_radians();
         xf.to_screen(b.cos(), b.sin()) - xf.center
+    }
+
+    #[test]
+    fn a_label_near_an_edge_is_moved_inside_the_view() {
+        let rect = Rect::from_min_size(pos2(0.0, 0.0), vec2(400.0, 300.0));
+        let size = vec2(220.0, 16.0);
+        for want in [
+            pos2(390.0, 200.0),
+            pos2(-50.0, 5.0),
+            pos2(300.0, 320.0),
+            pos2(10.0, 100.0),
+        ] {
+            let at = label_inside(rect, want, size);
+            let r = Rect::from_min_size(at, size);
+            assert!(rect.contains_rect(r), "{want:?} → {r:?}");
+        }
+        assert_eq!(
+            label_inside(rect, pos2(10.0, 100.0), size),
+            pos2(10.0, 84.0),
+            "unmoved when inside"
+        );
     }
 
     #[test]
