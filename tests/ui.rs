@@ -230,3 +230,21 @@ fn the_wall_table_selects_a_wall() {
         "a second click clears it"
     );
 }
+
+#[test]
+fn the_target_history_survives_a_seek() {
+    let mut h = harness();
+    for _ in 0..5 {
+        h.get_by_label("Ping >").click();
+        h.run_steps(2);
+    }
+    let before = h.state().session.as_ref().map_or(0, |s| s.history().len());
+    assert!(before >= 5, "{before} samples after five steps");
+    h.key_press(egui::Key::Home);
+    h.run_steps(2);
+    let after = h.state().session.as_ref().map_or(0, |s| s.history().len());
+    assert!(
+        after >= before,
+        "a seek kept the history ({before} → {after})"
+    );
+}

@@ -4,15 +4,20 @@
 //! timeline. Every ping shown goes through one update, [`Playback::shown`], whichever path took
 //! it in.
 
-use std::collections::VecDeque;
+use std::collections::BTreeMap;
 
 use super::sweep_image::SweepImage;
 use crate::engine::wall_filter;
 use crate::engine::{Engine, Params, Snapshot};
 use crate::source::replay::Timeline;
 
-/// Longest target history kept for the strip chart.
-const HISTORY: usize = 4000;
+/// Longest target history kept for the strip chart (samples: at 20 pings/s, 40 minutes).
+const HISTORY: usize = 50_000;
+
+/// The history key of a time: whole microseconds, so a ping shown again replaces its sample.
+fn history_key(t_s: f64) -> i64 {
+    (t_s * 1e6).round() as i64
+}
 
 /// The A-scan of one ping: its profile, Algorithm 1's threshold along it and the wall bin.
 #[derive(Debug, Clone, PartialEq)]
@@ -64,7 +69,7 @@ pub struct Playback {
     index: Option<usize>,
     clock: f64,
     pub(super) image: SweepImage,
-    history: VecDeque<TargetSample>,
+    history: BTreeMap<i64, TargetSample>,
     engine_us: f64,
     t0: f64,
 }
@@ -91,7 +96,7 @@ impl Playback {
             index: None,
             clock: t0,
             image: SweepImage::new(768, range),
-            history: VecDeque::new(),
+            history: BTreeMap::new(),
             engine_us: 0.0,
             t0,
         })
@@ -127,7 +132,7 @@ impl Playback {
     }
 
     /// Target history for the strip chart.
-    pub fn history(&self) -> &VecDeque<TargetSample> {
+    pub fn history(&self) -> &BTreeMap<i64, TargetSample> {
         &self.history
     }
 
@@ -208,10 +213,12 @@ impl Playback {
             } else {
                 0.95 * self.engine_us + 0.05 * x.engine_us
             };
+            // Kept by time over seeks and scrubs: what has been played anywhere stays, a ping
+            // played again replaces its own sample.
             if let Some(t) = x.target {
-                self.history.push_back(t);
+                self.history.insert(history_key(t.0), t);
                 while self.history.len() > HISTORY {
-                    self.history.pop_front();
+                    self.history.pop_first();
                 }
             }
         }
@@ -235,10 +242,6 @@ impl Playback {
         self.timeline.seek(&mut self.engine, i);
         self.index = Some(i);
         self.clock = self.timeline.pings[i].time_s;
-        let t = self.time_of(i);
-        while self.history.back().is_some_and(|h| h.0 > t) {
-            self.history.pop_back();
-        }
         self.repaint_image();
     }
 

@@ -2,7 +2,6 @@
 //! for a live source, a [`LiveFollower`] (the pipeline's threads and latest snapshot). The UI
 //! drives it with [`Command`]s and [`Session::tick`].
 
-use std::collections::VecDeque;
 use std::path::Path;
 
 use super::live_follower::LiveFollower;
@@ -228,7 +227,7 @@ impl Session {
     }
 
     /// Target history for the strip chart.
-    pub fn history(&self) -> &VecDeque<TargetSample> {
+    pub fn history(&self) -> &std::collections::BTreeMap<i64, TargetSample> {
         self.playback.history()
     }
 

@@ -131,27 +131,45 @@ pub fn show(ui: &mut Ui, session: &Session, selected_bearing: Option<f64>) {
             );
         });
     ui.strong("Target over time");
-    // At most ~600 points per series: enough for the eye, cheap to draw every frame.
+    // At most ~600 points per series: enough for the eye, cheap to draw every frame. Two plots
+    // with their own units, time linked, the cursor as a vertical line; no legend over the data.
     let hist = session.history();
     let step = (hist.len() / 600).max(1);
-    let rho: Vec<[f64; 2]> = hist.iter().step_by(step).map(|h| [h.0, h.1]).collect();
-    let alpha: Vec<[f64; 2]> = hist
-        .iter()
-        .step_by(step)
-        .map(|h| [h.0, h.2 / 10.0])
-        .collect();
-    Plot::new("target")
-        .height(h)
-        .legend(Legend::default())
-        .x_axis_label("time (s)")
-        .y_axis_label("ρ* (m), α*/10 (°)")
-        .show(ui, |p| {
-            p.line(
-                Line::new("ρ* (m)", PlotPoints::from(rho)).color(Color32::from_rgb(120, 255, 160)),
-            );
-            p.line(
-                Line::new("α* robot (°/10)", PlotPoints::from(alpha))
-                    .color(Color32::from_rgb(255, 120, 200)),
-            );
-        });
+    let rho: Vec<[f64; 2]> = hist.values().step_by(step).map(|h| [h.0, h.1]).collect();
+    let alpha: Vec<[f64; 2]> = hist.values().step_by(step).map(|h| [h.0, h.2]).collect();
+    let now = session.index().map(|i| session.time_of(i));
+    let strip =
+        |ui: &mut Ui, id: &str, label: &str, pts: Vec<[f64; 2]>, colour: Color32, x: bool| {
+            let mut plot = Plot::new(id)
+                .height(h / 2.0)
+                .link_axis(egui::Id::unique("target-time"), [true, false])
+                .link_cursor(egui::Id::unique("target-time"), [true, false])
+                .y_axis_label(label)
+                .show_axes([x, true]);
+            if x {
+                plot = plot.x_axis_label("time (s)");
+            }
+            plot.show(ui, |p| {
+                p.line(Line::new(label, PlotPoints::from(pts)).color(colour));
+                if let Some(t) = now {
+                    p.vline(egui_plot::VLine::new("cursor", t).color(Color32::from_gray(160)));
+                }
+            });
+        };
+    strip(
+        ui,
+        "target-rho",
+        "ρ* (m)",
+        rho,
+        Color32::from_rgb(120, 255, 160),
+        false,
+    );
+    strip(
+        ui,
+        "target-alpha",
+        "α* from ahead (°)",
+        alpha,
+        Color32::from_rgb(255, 120, 200),
+        true,
+    );
 }
