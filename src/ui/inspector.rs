@@ -167,7 +167,7 @@ pub fn show(ui: &mut Ui, session: &Session, selected_bearing: Option<f64>) {
     strip(
         ui,
         "target-alpha",
-        "α* from ahead (°)",
+        "α* robot (°)",
         alpha,
         Color32::from_rgb(255, 120, 200),
         true,
