@@ -248,3 +248,33 @@ fn the_target_history_survives_a_seek() {
         "a seek kept the history ({before} → {after})"
     );
 }
+
+#[test]
+fn walls_keep_their_ids_and_colours_when_a_slider_moves_a_little() {
+    let mut h = harness();
+    let ids = |h: &Harness<'static, ConsoleApp>| {
+        let mut v: Vec<u64> = h
+            .state()
+            .session
+            .as_ref()
+            .map(|s| s.snapshot().walls.iter().map(|w| w.id).collect())
+            .unwrap_or_default();
+        v.sort_unstable();
+        v
+    };
+    let before = ids(&h);
+    let colours = drawn_wall_colours(&h);
+    assert!(before.len() >= 4, "{before:?}");
+    h.get_by_role_and_label(Role::Slider, "threshold")
+        .set_value_accesskit(54.0);
+    h.run_steps(2);
+    assert_eq!(
+        h.state()
+            .session
+            .as_ref()
+            .map(|s| s.params().filter.threshold),
+        Some(54)
+    );
+    assert_eq!(ids(&h), before, "the same walls keep their ids");
+    assert_eq!(drawn_wall_colours(&h), colours, "and their colours");
+}
