@@ -53,9 +53,13 @@ pub fn show(ui: &mut Ui, session: Option<&Session>, frames: FrameStats, age_s: O
         let d = s.info.stats.decode;
         let dropped = live.as_ref().map_or(0, |l| l.1);
         ui.label(format!(
-            "skipped {} B · checksum errors {} · bad {} · dropped {dropped}",
+            "skipped {} B · crc {} · bad {} · dropped {dropped}",
             d.bytes_skipped, d.checksum_errors, d.bad_messages
-        ));
+        ))
+        .on_hover_text(
+            "bytes skipped by the decoders · frames with a checksum error · well-framed but \
+             inconsistent messages · events dropped because the engine fell behind",
+        );
         ui.separator();
         // Live: the age of the last ping received, paused or not; a recording: while playing.
         let age_s = match &live {
@@ -93,7 +97,12 @@ pub fn show(ui: &mut Ui, session: Option<&Session>, frames: FrameStats, age_s: O
         }
         ui.separator();
         ui.label(format!(
-            "engine {:.1} µs/ping · frame {:.1} ms (p95 {:.1} ms)",
+            "engine {:.0} µs · frame {:.1} ms",
+            s.engine_us(),
+            frames.last_ms
+        ))
+        .on_hover_text(format!(
+            "engine time per ping {:.1} µs; frame build {:.1} ms, p95 {:.1} ms over recent frames",
             s.engine_us(),
             frames.last_ms,
             frames.p95_ms
