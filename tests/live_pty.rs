@@ -1164,14 +1164,32 @@ fn the_console_discovers_a_ping360_and_follows_one_on_udp_with_mavlink_heading()
     h.get_by_label("ping360").click();
     h.run_steps(2);
     h.get_by_label("Connect").click();
+    // Until every true wall is shown where it is in the world (on a loaded machine the first
+    // revolutions may still hold looks from before the first heading arrived).
+    let all_walls = |s: &sonarwall::console::Session| {
+        truth.iter().all(|t| {
+            s.snapshot().walls.iter().any(|w| {
+                (w.line.rho_m - t.line.rho_m).abs() <= 0.10
+                    && bearing_diff(w.line.alpha_deg, t.line.alpha_deg) <= 2.0
+            })
+        })
+    };
     let t = Instant::now();
-    while h.state().session.as_ref().map_or(0, |s| s.len()) < 450 {
-        assert!(t.elapsed().as_secs() < 60, "no live pings in the console");
+    while !h
+        .state()
+        .session
+        .as_ref()
+        .is_some_and(|s| s.len() >= 450 && all_walls(s))
+    {
+        if t.elapsed().as_secs() > 90 {
+            break;
+        }
         h.run_steps(1);
         std::thread::sleep(Duration::from_millis(10));
     }
     h.run_steps(2);
     let s = h.state().session.as_ref().expect("session");
+    assert!(s.len() >= 450, "{} live pings in the console", s.len());
     let hs = s.heading_status().expect("a heading input");
     assert_eq!(
         hs.state(sonarwall::source::live::now_s()),
