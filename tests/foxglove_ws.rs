@@ -6,7 +6,7 @@
 
 #![cfg(unix)]
 
-use std::io::{BufRead, BufReader, Read, Write};
+use std::io::{BufRead, BufReader};
 use std::net::TcpStream;
 use std::process::{Command, Stdio};
 use std::sync::Arc;
@@ -16,10 +16,9 @@ use std::time::{Duration, Instant};
 use foxglove::Decode;
 use foxglove::messages::SceneUpdate;
 use serialport::{SerialPort, TTYPort};
-use sonarwall::protocol::tritech::{Framer, HeadData, VersionData, mt};
+use sonarwall::perf::fake_heads::tritech_on_pty;
 use sonarwall::source::sim::wire::load_scene;
 use sonarwall::source::sim::{EchoModel, Simulator};
-use sonarwall::source::wire::TritechPing;
 use sonarwall::source::{Event, Ping};
 use tungstenite::client::IntoClientRequest;
 use tungstenite::stream::MaybeTlsStream;
@@ -39,48 +38,6 @@ fn pool_pings() -> Vec<Ping> {
             _ => None,
         })
         .collect()
-}
-
-/// A Tritech head on the pty master answering mtSendVersion and, every 4 ms, mtSendData.
-fn fake_head(
-    mut master: TTYPort,
-    pings: Vec<Ping>,
-    stop: Arc<AtomicBool>,
-) -> std::thread::JoinHandle<()> {
-    std::thread::spawn(move || {
-        let _ = master.set_timeout(Duration::from_millis(10));
-        let mut f = Framer::new();
-        let mut buf = [0u8; 256];
-        let mut i = 0usize;
-        while !stop.load(Ordering::Relaxed) {
-            let Ok(n) = master.read(&mut buf) else {
-                continue;
-            };
-            f.push(&buf[..n]);
-            while let Some(p) = f.next_packet() {
-                let reply = match p.msg_type() {
-                    mt::SEND_VERSION => VersionData {
-                        software: 1,
-                        info_bits: 0,
-                        serial: 7,
-                        program_length: 0,
-                        checksum: 0,
-                        node_id: 2,
-                    }
-                    .encode(),
-                    mt::SEND_DATA => {
-                        std::thread::sleep(Duration::from_millis(4));
-                        i += 1;
-                        HeadData::from_ping(&pings[i % pings.len()], 1500.0).encode()
-                    }
-                    _ => continue,
-                };
-                if master.write_all(&reply).is_err() {
-                    return;
-                }
-            }
-        }
-    })
 }
 
 type Client = WebSocket<MaybeTlsStream<TcpStream>>;
@@ -161,7 +118,15 @@ fn messages(ws: &mut Client, sub: u32, n: usize) -> Vec<Vec<u8>> {
 fn two_viewers_watch_a_live_dive_and_a_third_that_drops_disturbs_nothing() {
     let (master, slave) = TTYPort::pair().expect("pty pair");
     let stop = Arc::new(AtomicBool::new(false));
-    let head = fake_head(master, pool_pings(), stop.clone());
+    // The benchmark's fake Tritech head, answering each mtSendData after 4 ms.
+    let (sent, _) = crossbeam_channel::unbounded();
+    let head = tritech_on_pty(
+        master,
+        pool_pings(),
+        Duration::from_millis(4),
+        sent,
+        stop.clone(),
+    );
     let mut child = Command::new(env!("CARGO_BIN_EXE_sonarwall"))
         .args([
             "live",

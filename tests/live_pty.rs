@@ -1079,27 +1079,13 @@ fn headless_live_reports_states_in_words_and_the_dropped_count() {
 #[test]
 fn the_console_discovers_a_ping360_and_follows_one_on_udp_with_mavlink_heading() {
     use egui_kittest::kittest::Queryable;
-    use sonarwall::protocol::ping360_discovery::DiscoveryReply;
     use sonarwall::source::live::heading_status::HeadingState;
     use sonarwall::ui::settings::Settings;
     use sonarwall::ui::{AutoRun, ConsoleApp, StartSource};
     // Discovery answered by a loopback fake (never a broadcast on these machines).
     let responder = std::net::UdpSocket::bind("127.0.0.1:0").expect("responder");
     let responder_addr = responder.local_addr().expect("addr");
-    let answered = std::thread::spawn(move || {
-        let _ = responder.set_read_timeout(Some(Duration::from_secs(10)));
-        let mut buf = [0u8; 64];
-        let Ok((_, from)) = responder.recv_from(&mut buf) else {
-            return false;
-        };
-        let reply = DiscoveryReply {
-            device: "SONAR PING360".into(),
-            organization: "Blue Robotics".into(),
-            mac: "54-10-EC-79-7D-C5".into(),
-            ip: std::net::Ipv4Addr::new(127, 0, 0, 1),
-        };
-        responder.send_to(&reply.encode(), from).is_ok()
-    });
+    let answered = common::discovery_responder(responder);
     let app = ConsoleApp::new(Settings::default(), StartSource::Demo, AutoRun::default());
     let mut h = egui_kittest::Harness::builder()
         .with_size(egui::vec2(1366.0, 768.0))

@@ -47,3 +47,25 @@ pub fn signed(a: f64) -> f64 {
 }
 
 pub mod sweep;
+
+/// A fake Ethernet Ping360 on `sock` (loopback): waits up to 10 s for one discovery request and
+/// answers it with the reply of a sonar at 127.0.0.1 (MAC 54-10-EC-79-7D-C5); true when the
+/// request was the discovery datagram and the answer went out.
+#[allow(dead_code)]
+pub fn discovery_responder(sock: std::net::UdpSocket) -> std::thread::JoinHandle<bool> {
+    use sonarwall::protocol::ping360_discovery::DiscoveryReply;
+    std::thread::spawn(move || {
+        let _ = sock.set_read_timeout(Some(std::time::Duration::from_secs(10)));
+        let mut buf = [0u8; 64];
+        let Ok((n, from)) = sock.recv_from(&mut buf) else {
+            return false;
+        };
+        let reply = DiscoveryReply {
+            device: "SONAR PING360".into(),
+            organization: "Blue Robotics".into(),
+            mac: "54-10-EC-79-7D-C5".into(),
+            ip: std::net::Ipv4Addr::new(127, 0, 0, 1),
+        };
+        &buf[..n] == b"Discovery" && sock.send_to(&reply.encode(), from).is_ok()
+    })
+}

@@ -139,7 +139,6 @@ fn extract_without_arguments_runs_the_built_in_scan() {
 
 #[test]
 fn ports_discover_lists_a_ping360_answering_on_loopback_and_sends_nothing_otherwise() {
-    use sonarwall::protocol::ping360_discovery::DiscoveryReply;
     let fake = std::net::UdpSocket::bind("127.0.0.1:0").expect("fake");
     fake.set_read_timeout(Some(std::time::Duration::from_millis(300)))
         .expect("timeout");
@@ -152,21 +151,7 @@ fn ports_discover_lists_a_ping360_answering_on_loopback_and_sends_nothing_otherw
         fake.recv_from(&mut buf).is_err(),
         "ports alone sent a datagram"
     );
-    fake.set_read_timeout(Some(std::time::Duration::from_secs(5)))
-        .expect("timeout");
-    let t = std::thread::spawn(move || {
-        let Ok((n, from)) = fake.recv_from(&mut buf) else {
-            return false;
-        };
-        let reply = DiscoveryReply {
-            device: "SONAR PING360".into(),
-            organization: "Blue Robotics".into(),
-            mac: "54-10-EC-79-7D-C5".into(),
-            ip: std::net::Ipv4Addr::new(127, 0, 0, 1),
-        };
-        let _ = fake.send_to(&reply.encode(), from);
-        &buf[..n] == b"Discovery"
-    });
+    let t = crate::common::discovery_responder(fake);
     let (code, out, err) = run(&["ports", "--discover", &addr.to_string()]);
     assert!(
         t.join().unwrap_or(false),
