@@ -26,15 +26,17 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> Result<(), Failure> {
     match cli.command {
-        None => commands::view(None, None, None, None, 30, false),
-        Some(Command::View {
-            file,
-            simulate,
-            play,
-            screenshot,
-            frames,
-            all_overlays,
-        }) => commands::view(file, simulate, play, screenshot, frames, all_overlays),
+        None => commands::view(cli::args::ViewArgs {
+            file: None,
+            simulate: None,
+            play: None,
+            screenshot: None,
+            frames: 30,
+            all_overlays: false,
+            serve: None,
+            serve_control: false,
+        }),
+        Some(Command::View(a)) => commands::view(a),
         Some(Command::Extract {
             file,
             params,

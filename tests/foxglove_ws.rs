@@ -208,3 +208,285 @@ fn two_viewers_watch_a_live_dive_and_a_third_that_drops_disturbs_nothing() {
     let lines = String::from_utf8_lossy(&out.stdout).lines().count();
     assert!(lines >= 1, "the run kept printing its lines");
 }
+
+/// A live pipeline on the fake head over a pty, serving at a free loopback port.
+struct Served {
+    pipeline: sonarwall::runtime::LivePipeline,
+    stop: Arc<AtomicBool>,
+    head: std::thread::JoinHandle<()>,
+    _slave: TTYPort,
+    url: String,
+}
+
+fn serve_pool(control: bool) -> Served {
+    use sonarwall::source::live::SerialConfig;
+    use sonarwall::source::live::heading::HeadingInput;
+    let (master, slave) = TTYPort::pair().expect("pty pair");
+    let stop = Arc::new(AtomicBool::new(false));
+    let (sent, _) = crossbeam_channel::unbounded();
+    let head = tritech_on_pty(
+        master,
+        pool_pings(),
+        Duration::from_millis(4),
+        sent,
+        stop.clone(),
+    );
+    let pipeline = sonarwall::runtime::live::start(sonarwall::runtime::LiveConfig {
+        serial: SerialConfig {
+            port: slave.name().expect("pty name"),
+            baud: 115_200,
+            protocol: sonarwall::source::WireProtocol::Tritech,
+            configure: None,
+            options: Default::default(),
+        },
+        heading: HeadingInput::None,
+        params: sonarwall::engine::Params::default(),
+        every: sonarwall::report::Every::Scan,
+        controller: None,
+        record: None,
+        forward: false,
+        serve: Some("ws://127.0.0.1:0".into()),
+        serve_control: control,
+    })
+    .expect("pipeline");
+    let port = pipeline.engine.serve_port.expect("serving");
+    Served {
+        pipeline,
+        stop,
+        head,
+        _slave: slave,
+        url: format!("ws://127.0.0.1:{port}"),
+    }
+}
+
+impl Served {
+    fn finish(self) {
+        drop(self.pipeline);
+        self.stop.store(true, Ordering::Relaxed);
+        let _ = self.head.join();
+    }
+}
+
+#[test]
+fn a_second_console_shows_the_remote_walls() {
+    use sonarwall::ui::settings::Settings;
+    use sonarwall::ui::{AutoRun, ConsoleApp, StartSource};
+    let served = serve_pool(false);
+    let app = ConsoleApp::new(
+        Settings::default(),
+        StartSource::Remote(served.url.clone()),
+        AutoRun::default(),
+    );
+    let mut h = egui_kittest::Harness::builder()
+        .with_size(egui::vec2(1366.0, 768.0))
+        .build_ui_state(
+            |ui, app: &mut ConsoleApp| app.show_with_dt(ui, 1.0 / 60.0),
+            app,
+        );
+    let t = Instant::now();
+    loop {
+        h.run_steps(1);
+        let s = h.state().session.as_ref().expect("session");
+        if s.len() > 400 && s.snapshot().walls.len() >= 4 {
+            break;
+        }
+        assert!(
+            t.elapsed().as_secs() < 60,
+            "the viewer has {} pings and {} walls; {:?}",
+            s.len(),
+            s.snapshot().walls.len(),
+            s.live_status()
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let s = h.state().session.as_ref().expect("session");
+    assert!(s.is_remote());
+    let (st, _) = s.live_status().expect("a live source");
+    assert_eq!(
+        st.state,
+        sonarwall::source::live::SourceState::Streaming,
+        "{st:?}"
+    );
+    assert!(
+        st.device
+            .as_deref()
+            .is_some_and(|d| d.contains("sonarwall"))
+    );
+    // The walls shown are the remote's: its ids and lines.
+    let remote = served
+        .pipeline
+        .engine
+        .latest
+        .lock()
+        .expect("latest")
+        .clone()
+        .expect("the remote extracted");
+    let shown = s.snapshot();
+    for w in &shown.walls {
+        let r = remote
+            .walls
+            .iter()
+            .find(|r| r.id == w.id)
+            .unwrap_or_else(|| panic!("wall {} is not one of the remote's", w.id));
+        assert!((r.line.rho_m - w.line.rho_m).abs() < 0.1, "{r:?} vs {w:?}");
+    }
+    assert_eq!(
+        shown.target.map(|t| t.id),
+        remote.target.map(|t| t.id),
+        "the remote's target"
+    );
+    // Drawn on the sweep, and listed in the inspector with the remote's target id.
+    h.run_steps(2);
+    let drawn = drawn_walls(&h);
+    assert!(drawn >= 4, "{drawn} walls drawn");
+    let tid = h
+        .state()
+        .session
+        .as_ref()
+        .and_then(|s| s.snapshot().target)
+        .expect("target")
+        .id;
+    use egui_kittest::kittest::Queryable;
+    let _ = h.get_by_label(&format!("{tid} target"));
+    // Paused, the viewer's own engine takes the remote's parameters and finds the walls too.
+    h.state_mut().command(sonarwall::console::Command::Pause);
+    h.run_steps(2);
+    let s = h.state().session.as_ref().expect("session");
+    assert!(
+        s.snapshot().walls.len() >= 4,
+        "paused: {:?}",
+        s.snapshot().walls.len()
+    );
+    drop(h);
+    served.finish();
+}
+
+/// Wall segments drawn on the sweep (3-px line segments).
+fn drawn_walls(h: &egui_kittest::Harness<'static, sonarwall::ui::ConsoleApp>) -> usize {
+    h.output()
+        .shapes
+        .iter()
+        .filter(|cs| matches!(&cs.shape, egui::Shape::LineSegment { stroke, .. } if stroke.width == 3.0))
+        .count()
+}
+
+/// Sends a parameter change; returns the server's answer (parameterValues or status).
+fn set_threshold(ws: &mut Client, value: i64) -> serde_json::Value {
+    let msg = serde_json::json!({"op":"setParameters","id":"t1",
+        "parameters":[{"name":"filter.threshold","value":value}]});
+    ws.send(Message::Text(msg.to_string().into()))
+        .expect("send");
+    let t = Instant::now();
+    loop {
+        assert!(t.elapsed().as_secs() < 10, "no answer to setParameters");
+        if let Ok(Message::Text(text)) = ws.read() {
+            let v: serde_json::Value = serde_json::from_str(&text).expect("JSON");
+            if v["op"] == "parameterValues" || v["op"] == "status" {
+                return v;
+            }
+        }
+    }
+}
+
+#[test]
+fn clients_change_parameters_only_with_serve_control() {
+    // Read-only: the server refuses, the engine keeps its threshold.
+    let served = serve_pool(false);
+    let (mut ws, _) = connect(&served.url);
+    let v = set_threshold(&mut ws, 97);
+    assert_eq!(v["op"], "status", "{v}");
+    assert_eq!(v["level"], 2, "an error: {v}");
+    drop(ws);
+    served.finish();
+    // With control: the change is answered, reaches the engine, and goes out on /params.
+    let served = serve_pool(true);
+    let (mut ws, _) = connect(&served.url);
+    let ch = advertised(&mut ws, &["/params"]);
+    subscribe(&mut ws, 1, ch["/params"].0);
+    let v = set_threshold(&mut ws, 97);
+    assert_eq!(v["op"], "parameterValues", "{v}");
+    assert_eq!(v["parameters"][0]["name"], "filter.threshold");
+    assert_eq!(v["parameters"][0]["value"], 97);
+    let t = Instant::now();
+    loop {
+        let p = messages(&mut ws, 1, 1);
+        let params: sonarwall::engine::Params = serde_json::from_slice(&p[0]).expect("params");
+        if params.filter.threshold == 97 {
+            break;
+        }
+        assert!(
+            t.elapsed().as_secs() < 20,
+            "the change never reached /params"
+        );
+    }
+    // A value out of range is refused and the answer keeps the value in force.
+    let v = set_threshold(&mut ws, 999);
+    assert_eq!(v["parameters"][0]["value"], 97, "{v}");
+    drop(ws);
+    served.finish();
+}
+
+#[test]
+fn a_console_serves_the_replay_it_plays() {
+    use sonarwall::console::{Command as C, Session};
+    let mut s = Session::demo(sonarwall::engine::Params::default()).expect("demo");
+    s.serve(Some("ws://127.0.0.1:0"), false).expect("serve");
+    let (url, _) = s.serving().expect("serving");
+    let (mut ws, _) = connect(&url);
+    if let MaybeTlsStream::Plain(t) = ws.get_ref() {
+        t.set_read_timeout(Some(Duration::from_millis(20)))
+            .expect("timeout");
+    }
+    s.command(C::Speed(10.0));
+    s.command(C::Play);
+    // Channels come as they appear (the raw one with the first frame): subscribe as advertised.
+    let (mut raw, mut lines, mut first_raw) = (0usize, Vec::<serde_json::Value>::new(), None);
+    let mut subscribed = std::collections::BTreeMap::new();
+    let t = Instant::now();
+    while raw < 100 || lines.is_empty() {
+        assert!(
+            t.elapsed().as_secs() < 30,
+            "{raw} raw frames, {} lines; subscribed to {subscribed:?}",
+            lines.len()
+        );
+        s.tick(0.02);
+        match ws.read() {
+            Ok(Message::Text(text)) => {
+                let v: serde_json::Value = serde_json::from_str(&text).expect("JSON");
+                for c in v["channels"].as_array().into_iter().flatten() {
+                    let topic = c["topic"].as_str().unwrap_or("").to_string();
+                    if (topic == "/sonar/raw" || topic == "/extraction")
+                        && !subscribed.contains_key(&topic)
+                    {
+                        let sub = subscribed.len() as u64 + 1;
+                        subscribe(&mut ws, sub, c["id"].as_u64().expect("id"));
+                        assert!(
+                            topic != "/sonar/raw" || c["metadata"]["protocol"] == "tritech",
+                            "the raw channel names its protocol: {c}"
+                        );
+                        subscribed.insert(topic, sub);
+                    }
+                }
+            }
+            Ok(Message::Binary(b)) if b.len() > 13 => {
+                let sub = u64::from(u32::from_le_bytes([b[1], b[2], b[3], b[4]]));
+                if Some(&sub) == subscribed.get("/sonar/raw") {
+                    raw += 1;
+                    first_raw.get_or_insert(b[13..].to_vec());
+                } else if Some(&sub) == subscribed.get("/extraction") {
+                    lines.push(serde_json::from_slice(&b[13..]).expect("an extraction line"));
+                }
+            }
+            _ => {}
+        }
+    }
+    // The raw frames are the recording's own bytes: a Tritech frame starts with '@'.
+    assert_eq!(first_raw.and_then(|b| b.first().copied()), Some(b'@'));
+    let last = &lines[lines.len() - 1];
+    assert!(
+        last["walls"].as_array().is_some_and(|w| !w.is_empty()),
+        "{last}"
+    );
+    s.serve(None, false).expect("stop");
+    assert!(s.serving().is_none());
+}

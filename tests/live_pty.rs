@@ -1060,6 +1060,7 @@ fn headless_live_reports_states_in_words_and_the_dropped_count() {
         every: Every::Scan,
         controller: None,
         serve: None,
+        serve_control: false,
         record: None,
         forward: false,
     })

@@ -157,9 +157,42 @@ pub struct LiveArgs {
     /// address given: ws://127.0.0.1:8765 for this machine, a LAN address for the boat.
     #[arg(long, value_name = "ws://HOST:PORT")]
     pub serve: Option<String>,
+    /// Let WebSocket clients change the engine parameters (Foxglove's Parameters panel);
+    /// without it the server offers no parameters and clients only watch.
+    #[arg(long, requires = "serve")]
+    pub serve_control: bool,
     /// Parameter file (TOML).
     #[arg(long)]
     pub params: Option<PathBuf>,
+}
+
+/// `view` options.
+#[derive(Args)]
+pub struct ViewArgs {
+    /// Recording to open, or ws://HOST:PORT of a sonarwall serving (`live --serve`).
+    pub file: Option<String>,
+    /// Open the simulator on this shipped scene (or scene file) instead.
+    #[arg(long)]
+    pub simulate: Option<String>,
+    /// Start playing at this speed (×).
+    #[arg(long)]
+    pub play: Option<f64>,
+    /// Save a screenshot here after --frames frames, then quit (for CI).
+    #[arg(long)]
+    pub screenshot: Option<PathBuf>,
+    /// Frames before the automatic screenshot.
+    #[arg(long, default_value_t = 30)]
+    pub frames: u32,
+    /// Turn every overlay on.
+    #[arg(long)]
+    pub all_overlays: bool,
+    /// Publish what the console shows over the Foxglove WebSocket protocol at ws://HOST:PORT
+    /// (the same channels as `live --headless --serve`).
+    #[arg(long, value_name = "ws://HOST:PORT")]
+    pub serve: Option<String>,
+    /// Let WebSocket clients change the engine parameters (Foxglove's Parameters panel).
+    #[arg(long, requires = "serve")]
+    pub serve_control: bool,
 }
 
 /// The subcommands.
@@ -230,26 +263,9 @@ pub enum Command {
         #[command(flatten)]
         input: InputArgs,
     },
-    /// Open the console on a recording (the bundled demo without one) or the simulator.
-    View {
-        /// Recording to open.
-        file: Option<PathBuf>,
-        /// Open the simulator on this shipped scene (or scene file) instead.
-        #[arg(long)]
-        simulate: Option<String>,
-        /// Start playing at this speed (×).
-        #[arg(long)]
-        play: Option<f64>,
-        /// Save a screenshot here after --frames frames, then quit (for CI).
-        #[arg(long)]
-        screenshot: Option<PathBuf>,
-        /// Frames before the automatic screenshot.
-        #[arg(long, default_value_t = 30)]
-        frames: u32,
-        /// Turn every overlay on.
-        #[arg(long)]
-        all_overlays: bool,
-    },
+    /// Open the console on a recording (the bundled demo without one), the simulator, or a
+    /// remote sonarwall (`view ws://HOST:PORT`, a pure viewer of its `--serve`).
+    View(ViewArgs),
     /// Run a live sonar on a serial port: keep it talking, extract walls, feed the controller.
     Live(LiveArgs),
     /// List serial ports, with USB vendor and product where known; with --discover, also the

@@ -15,7 +15,7 @@ use sonarwall::source::sim::{EchoModel, Scene, Simulator};
 use sonarwall::source::wire::{HeadGeometry, PingOptions};
 
 use super::Failure;
-use super::args::{HeadArgs, InputArgs, LiveArgs};
+use super::args::{HeadArgs, InputArgs, LiveArgs, ViewArgs};
 
 fn output(e: io::Error) -> Failure {
     Failure::Input(format!("output: {e}"))
@@ -153,27 +153,40 @@ pub fn record(
 }
 
 /// `view`.
-pub fn view(
-    file: Option<PathBuf>,
-    simulate: Option<String>,
-    play: Option<f64>,
-    screenshot: Option<PathBuf>,
-    frames: u32,
-    all_overlays: bool,
-) -> Result<(), Failure> {
+pub fn view(a: ViewArgs) -> Result<(), Failure> {
     use sonarwall::ui::{AutoRun, StartSource};
-    let start = match (file, simulate) {
-        (Some(f), _) => StartSource::File(f),
+    let start = match (a.file, a.simulate) {
+        (Some(f), _) if f.starts_with("ws://") => {
+            sonarwall::source::live::remote::parse_remote(&f).map_err(Failure::Usage)?;
+            StartSource::Remote(f)
+        }
+        (Some(f), _) => StartSource::File(PathBuf::from(f)),
         (None, Some(s)) => StartSource::Simulator(s),
         (None, None) => StartSource::Demo,
     };
     let auto = AutoRun {
-        screenshot,
-        frames,
-        play_speed: play,
-        all_overlays,
+        screenshot: a.screenshot,
+        frames: a.frames,
+        play_speed: a.play,
+        all_overlays: a.all_overlays,
     };
-    sonarwall::ui::run(start, auto).map_err(Failure::Input)
+    let serve = serve_request(a.serve.as_deref(), a.serve_control)?;
+    sonarwall::ui::run(start, auto, serve).map_err(Failure::Input)
+}
+
+/// A checked `--serve` request.
+fn serve_request(
+    spec: Option<&str>,
+    control: bool,
+) -> Result<Option<sonarwall::ui::ServeRequest>, Failure> {
+    spec.map(|s| {
+        sonarwall::runtime::serve::parse_serve(s).map_err(Failure::Usage)?;
+        Ok(sonarwall::ui::ServeRequest {
+            spec: s.to_string(),
+            control,
+        })
+    })
+    .transpose()
 }
 
 /// The serial source a head's options describe.
@@ -211,15 +224,10 @@ pub fn live(a: LiveArgs) -> Result<(), Failure> {
     let params = load_params(a.params.as_deref())?;
     let heading = HeadingInput::parse(a.head.heading()).map_err(Failure::Usage)?;
     let serial = serial_config(&a.head)?;
-    if !a.headless && a.serve.is_some() {
-        return Err(Failure::Usage(
-            "--serve: publishing from the console is not built yet; use live --headless --serve"
-                .into(),
-        ));
-    }
     if !a.headless {
         let start = sonarwall::ui::StartSource::Live(Box::new(serial), heading, a.record);
-        return sonarwall::ui::run(start, sonarwall::ui::AutoRun::default())
+        let serve = serve_request(a.serve.as_deref(), a.serve_control)?;
+        return sonarwall::ui::run(start, sonarwall::ui::AutoRun::default(), serve)
             .map_err(Failure::Input);
     }
     let pipeline = sonarwall::runtime::live::start(LiveConfig {
@@ -231,6 +239,7 @@ pub fn live(a: LiveArgs) -> Result<(), Failure> {
         record: a.record,
         forward: false,
         serve: a.serve.clone(),
+        serve_control: a.serve_control,
     })
     .map_err(Failure::Input)?;
     if let (Some(spec), Some(port)) = (&a.serve, pipeline.engine.serve_port) {
@@ -260,6 +269,7 @@ pub fn record_live(head: HeadArgs, out: PathBuf, params: Option<&Path>) -> Resul
         every: Every::Scan,
         params: params.map(Path::to_path_buf),
         serve: None,
+        serve_control: false,
     })
 }
 

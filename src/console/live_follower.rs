@@ -1,82 +1,157 @@
-//! A live source behind the console: the running [`LivePipeline`] and the engine thread's latest
-//! snapshot. Each drain appends what arrived to the playback's timeline and, while following,
-//! shows the new pings with the thread's extraction, so pausing, stepping and scrubbing work on
-//! the history with the console's own engine.
+//! A live source behind the console: the running [`LivePipeline`] (a sonar on this machine) or
+//! a [`RemoteHandle`] (another sonarwall's `--serve`), and the latest extraction to show. Each
+//! drain appends what arrived to the playback's timeline and, while following, shows the new
+//! pings with that extraction, so pausing, stepping and scrubbing work on the history with the
+//! console's own engine.
 
 use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use crossbeam_channel::Receiver;
 
 use super::playback::Playback;
 use crate::engine::{Params, Snapshot};
+use crate::report::json::ExtractLine;
 use crate::runtime::{EngineCommand, LivePipeline};
+use crate::source::Event;
 use crate::source::live::SourceStatus;
+use crate::source::live::remote::{RemoteHandle, spawn_remote};
+use crate::source::record::from_ns;
 
 /// Most events taken in per drain (one UI frame).
 const MAX_EVENTS_PER_DRAIN: usize = 20_000;
+/// Events queued between a remote reader and the console.
+const REMOTE_QUEUE: usize = 50_000;
+
+/// Where the live events and extractions come from.
+enum Feed {
+    /// A sonar on this machine: the engine thread extracts.
+    Pipeline(LivePipeline),
+    /// A remote sonarwall: it extracts, this console shows.
+    Remote {
+        handle: RemoteHandle,
+        events: Receiver<Event>,
+        dropped: Arc<AtomicU64>,
+        /// `/extraction` and `/params` messages already taken.
+        seen: (u64, u64),
+    },
+}
 
 /// Threads of a live source and what they last published.
 pub struct LiveFollower {
-    pipeline: LivePipeline,
-    /// The engine thread's latest snapshot while following.
+    feed: Feed,
+    /// The latest extraction while following.
     latest: Option<Arc<Snapshot>>,
+    /// Parameters the source sent that the console has not taken yet.
+    params: Option<Params>,
 }
 
 impl LiveFollower {
     /// Follows a started pipeline (it must forward its events).
     pub fn new(pipeline: LivePipeline) -> Self {
         Self {
-            pipeline,
+            feed: Feed::Pipeline(pipeline),
             latest: None,
+            params: None,
         }
+    }
+
+    /// Follows the sonarwall serving at `url` (`ws://HOST:PORT`).
+    pub fn remote(url: &str) -> Result<Self, String> {
+        let (tx, events) = crate::source::live::event_channel(REMOTE_QUEUE);
+        let dropped = tx.dropped_counter();
+        let handle = spawn_remote(url, tx)?;
+        Ok(Self {
+            feed: Feed::Remote {
+                handle,
+                events,
+                dropped,
+                seen: (0, 0),
+            },
+            latest: None,
+            params: None,
+        })
+    }
+
+    /// True for a remote sonarwall (a pure viewer).
+    pub fn is_remote(&self) -> bool {
+        matches!(self.feed, Feed::Remote { .. })
     }
 
     /// The source's state and the events dropped so far.
     pub fn status(&self) -> (SourceStatus, u64) {
-        (
-            self.pipeline.serial.status(),
-            self.pipeline
-                .dropped
-                .load(std::sync::atomic::Ordering::Relaxed),
-        )
+        match &self.feed {
+            Feed::Pipeline(p) => (p.serial.status(), p.dropped.load(Ordering::Relaxed)),
+            Feed::Remote {
+                handle, dropped, ..
+            } => (handle.status(), dropped.load(Ordering::Relaxed)),
+        }
     }
 
     /// The heading input's state, when the pipeline has one.
     pub fn heading_status(&self) -> Option<crate::source::live::heading_status::HeadingStatus> {
-        self.pipeline.heading.as_ref().map(|h| h.status())
+        match &self.feed {
+            Feed::Pipeline(p) => p.heading.as_ref().map(|h| h.status()),
+            Feed::Remote { .. } => None,
+        }
     }
 
-    /// The engine thread's snapshot, while following.
+    /// The latest extraction, while following.
     pub fn latest(&self) -> Option<&Snapshot> {
         self.latest.as_deref()
     }
 
-    /// Sends new parameters to the engine thread.
+    /// Parameters the source sent since the last call (a remote's, when they change).
+    pub fn take_params(&mut self) -> Option<Params> {
+        self.params.take()
+    }
+
+    /// Sends new parameters to the engine thread (a remote extracts with its own).
     pub fn set_params(&self, p: &Params) {
-        let _ = self
-            .pipeline
-            .engine
-            .commands
-            .send(EngineCommand::Params(Box::new(p.clone())));
+        if let Feed::Pipeline(pl) = &self.feed {
+            let _ = pl
+                .engine
+                .commands
+                .send(EngineCommand::Params(Box::new(p.clone())));
+        }
+    }
+
+    /// The newest extraction the source made.
+    fn newest(&mut self) -> Option<Arc<Snapshot>> {
+        match &mut self.feed {
+            Feed::Pipeline(p) => p.engine.latest.lock().ok().and_then(|l| l.clone()),
+            Feed::Remote { handle, seen, .. } => {
+                let r = handle.results();
+                if r.params_count != seen.1 {
+                    seen.1 = r.params_count;
+                    self.params = r.params.clone();
+                }
+                if r.count == seen.0 {
+                    return self.latest.clone();
+                }
+                seen.0 = r.count;
+                let (t_ns, json) = r.extraction?;
+                let line: ExtractLine = serde_json::from_slice(&json).ok()?;
+                // The line counts time from the remote's first ping; its log time is absolute.
+                let t0 = from_ns(t_ns) - line.time_s;
+                Some(Arc::new(line.to_snapshot(t0)))
+            }
+        }
     }
 
     /// Appends what arrived to `playback`; while `following`, shows the new pings with the
-    /// thread's latest extraction. Returns the pings taken in.
+    /// latest extraction. Returns the pings taken in.
     pub fn drain(&mut self, playback: &mut Playback, following: bool) -> usize {
-        let events: Vec<crate::source::Event> = self
-            .pipeline
-            .forwarded
-            .as_ref()
-            .map(|rx| rx.try_iter().take(MAX_EVENTS_PER_DRAIN).collect())
-            .unwrap_or_default();
-        self.latest = if following {
-            self.pipeline
-                .engine
-                .latest
-                .lock()
-                .ok()
-                .and_then(|l| l.clone())
-        } else {
-            None
+        let events: Vec<Event> = match &self.feed {
+            Feed::Pipeline(p) => p
+                .forwarded
+                .as_ref()
+                .map(|rx| rx.try_iter().take(MAX_EVENTS_PER_DRAIN).collect())
+                .unwrap_or_default(),
+            Feed::Remote { events, .. } => events.try_iter().take(MAX_EVENTS_PER_DRAIN).collect(),
         };
+        let newest = self.newest();
+        self.latest = if following { newest } else { None };
         let mut new = Vec::new();
         for ev in events {
             if let Some(i) = playback.append(ev) {
@@ -87,7 +162,7 @@ impl LiveFollower {
             for &i in earlier {
                 playback.shown(i, None);
             }
-            // The thread's extraction belongs to the newest ping: one history sample per drain.
+            // The extraction belongs to the newest ping: one history sample per drain.
             let x = self.latest.as_deref().map(|s| playback.extracted(s));
             playback.shown(last, x);
         } else if following && !playback.at_end() && !playback.is_empty() {
@@ -99,7 +174,7 @@ impl LiveFollower {
 
     /// Pings the source has forwarded and its decoder counters, for the source info.
     pub fn counters(&self) -> (u64, crate::protocol::DecodeStats) {
-        let st = self.pipeline.serial.status();
+        let st = self.status().0;
         (st.pings, st.decode)
     }
 }

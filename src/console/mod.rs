@@ -4,6 +4,7 @@
 
 pub mod live_follower;
 pub mod playback;
+pub mod serving;
 pub mod session;
 pub mod sweep_image;
 

@@ -7,6 +7,7 @@ use std::path::Path;
 use super::live_follower::LiveFollower;
 use super::playback::Playback;
 pub use super::playback::{AScan, TargetSample};
+use super::serving::Serving;
 use super::sweep_image::SweepImage;
 use crate::engine::{Params, Snapshot};
 use crate::source::file::{self, ReadOptions, ReadStats};
@@ -62,6 +63,10 @@ pub struct Session {
     pub speed: f64,
     playback: Playback,
     live: Option<LiveFollower>,
+    /// Parameters the source set, not yet taken by the UI.
+    params_from_source: Option<Params>,
+    /// Publishing what is shown over the Foxglove WebSocket protocol.
+    serving: Option<Serving>,
 }
 
 impl Session {
@@ -77,6 +82,8 @@ impl Session {
             speed: 1.0,
             playback: Playback::new(timeline, params, None)?,
             live: None,
+            params_from_source: None,
+            serving: None,
         })
     }
 
@@ -101,6 +108,7 @@ impl Session {
             record: record.map(Path::to_path_buf),
             forward: true,
             serve: None,
+            serve_control: false,
         })?;
         Ok(Self {
             info: SourceInfo {
@@ -112,7 +120,71 @@ impl Session {
             speed: 1.0,
             playback: Playback::new(Timeline::live(), params, Some(range))?,
             live: Some(LiveFollower::new(pipeline)),
+            params_from_source: None,
+            serving: None,
         })
+    }
+
+    /// A pure viewer of a remote sonarwall serving at `url` (`ws://HOST:PORT`): its events fill
+    /// the timeline, its extraction is shown while following, and its parameters are taken for
+    /// the console's own engine (pausing shows the same walls from the same parameters).
+    pub fn remote(url: &str, params: Params) -> Result<Self, String> {
+        let follower = LiveFollower::remote(url)?;
+        Ok(Self {
+            info: SourceInfo {
+                name: format!("remote: {url}"),
+                format: "sonarwall (Foxglove WebSocket)".into(),
+                stats: ReadStats::default(),
+            },
+            playing: true,
+            speed: 1.0,
+            playback: Playback::new(Timeline::live(), params, None)?,
+            live: Some(follower),
+            params_from_source: None,
+            serving: None,
+        })
+    }
+
+    /// Publishes what this console shows at `spec` (`ws://HOST:PORT`); `control` lets clients
+    /// change the parameters. `None` stops publishing.
+    pub fn serve(&mut self, spec: Option<&str>, control: bool) -> Result<(), String> {
+        self.serving = None; // the old server (and its port) goes first
+        if let Some(spec) = spec {
+            self.serving = Some(Serving::start(spec, self.params(), control)?);
+            self.publish();
+        }
+        Ok(())
+    }
+
+    /// Where this console publishes and how many clients watch, while serving.
+    pub fn serving(&self) -> Option<(String, usize)> {
+        self.serving.as_ref().map(|s| (s.url(), s.clients()))
+    }
+
+    fn publish(&mut self) {
+        if let Some(sv) = self.serving.as_mut() {
+            let shown = match self.live.as_ref().and_then(LiveFollower::latest) {
+                Some(s) if self.playing => s,
+                _ => self.playback.snapshot(),
+            };
+            sv.publish(&self.playback, shown);
+        }
+    }
+
+    /// True for a live source of any kind (a sonar here or a remote sonarwall).
+    pub fn is_live(&self) -> bool {
+        self.live.is_some()
+    }
+
+    /// True for a remote sonarwall.
+    pub fn is_remote(&self) -> bool {
+        self.live.as_ref().is_some_and(LiveFollower::is_remote)
+    }
+
+    /// Parameters the source set (a remote viewer's remote) since the last call; the console
+    /// already uses them, the caller shows them.
+    pub fn take_params_from_source(&mut self) -> Option<Params> {
+        self.params_from_source.take()
     }
 
     /// The live source's state and events dropped, when live.
@@ -307,16 +379,34 @@ impl Session {
                 if let Some(l) = &self.live {
                     l.set_params(&p);
                 }
+                if let Some(sv) = &self.serving {
+                    sv.params(self.snapshot().time_s, &p);
+                }
                 self.playback.set_params(*p);
             }
         }
+        self.publish();
     }
 
     /// Advances by `dt_s` of wall time: plays the recording on, or takes in what the live
     /// source sent. Returns the number of pings taken in.
     pub fn tick(&mut self, dt_s: f64) -> usize {
+        if let Some(p) = self.serving.as_ref().and_then(Serving::take_control) {
+            self.command(Command::Params(Box::new(p.clone())));
+            self.params_from_source = Some(p);
+        }
+        let n = self.advance(dt_s);
+        self.publish();
+        n
+    }
+
+    fn advance(&mut self, dt_s: f64) -> usize {
         if let Some(live) = self.live.as_mut() {
             let n = live.drain(&mut self.playback, self.playing);
+            if let Some(p) = live.take_params() {
+                self.playback.set_params(p.clone());
+                self.params_from_source = Some(p);
+            }
             let (pings, decode) = live.counters();
             self.info.stats.pings = pings;
             self.info.stats.decode = decode;

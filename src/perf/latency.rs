@@ -102,6 +102,7 @@ pub fn measure_latency(
             record: None,
             forward: None,
             serve: with_viewer.then(|| "ws://127.0.0.1:0".to_string()),
+            serve_control: false,
         },
         line_tx,
     )?;

@@ -1,7 +1,9 @@
-//! Byte-level codecs: Tritech SeaNet, the Blue Robotics Ping protocol and NMEA 0183 heading.
+//! Byte-level codecs: Tritech SeaNet, the Blue Robotics Ping protocol, NMEA 0183 heading and the
+//! viewer's side of the Foxglove WebSocket protocol.
 //! Every decoder is an incremental state machine: feed it bytes in chunks of any size, take
 //! frames out, and read what it skipped. Every decoder has an encoder beside it.
 
+pub mod foxglove_ws;
 pub mod nmea;
 pub mod ping;
 pub mod ping360_discovery;

@@ -1,12 +1,12 @@
 //! The JSON line format of `extract` and `live --headless`; other tools parse it, so the field
 //! names and meanings are a contract (README, "Output formats").
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::engine::Snapshot;
 
 /// One piece of a wall as printed.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct SegmentLine {
     /// Bearing of the piece's first point, clockwise (deg).
     pub start_deg: f64,
@@ -15,7 +15,7 @@ pub struct SegmentLine {
 }
 
 /// One wall as printed.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct WallLine {
     /// Id the wall keeps while it persists (never reused within a run).
     pub id: u64,
@@ -36,7 +36,7 @@ pub struct WallLine {
 }
 
 /// The target as printed.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct TargetLine {
     /// Id of the wall chosen.
     pub id: u64,
@@ -49,7 +49,7 @@ pub struct TargetLine {
 }
 
 /// One line of output.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct ExtractLine {
     /// Time since the first ping (s, rounded to the microsecond).
     pub time_s: f64,

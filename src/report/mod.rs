@@ -4,6 +4,7 @@ pub mod dump;
 pub mod extract;
 pub mod foxglove;
 pub mod json;
+pub mod remote_snapshot;
 pub mod results;
 
 pub use dump::ReportError;

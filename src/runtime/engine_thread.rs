@@ -37,6 +37,8 @@ pub struct LiveOptions {
     pub forward: Option<crate::source::live::EventSender>,
     /// Publish the dive over the Foxglove WebSocket protocol here (`ws://HOST:PORT`).
     pub serve: Option<String>,
+    /// Let WebSocket clients change the parameters (`--serve-control`).
+    pub serve_control: bool,
 }
 
 /// The running engine thread.
@@ -47,6 +49,7 @@ pub struct EngineHandle {
     pub latest: Arc<Mutex<Option<Arc<Snapshot>>>>,
     /// The port the WebSocket server listens on, when serving.
     pub serve_port: Option<u16>,
+
     thread: Option<JoinHandle<Result<(), String>>>,
 }
 
@@ -96,9 +99,21 @@ pub fn spawn_engine(
         }
         None => None,
     };
-    let served = opts.serve.as_deref().map(Served::start).transpose()?;
-    let serve_port = served.as_ref().map(Served::port);
     let (cmd_tx, cmd_rx) = crossbeam_channel::unbounded();
+    let control = opts.serve_control.then(|| {
+        let tx = cmd_tx.clone();
+        let apply: super::serve::ApplyParams = Box::new(move |p: Params| {
+            let _ = tx.send(EngineCommand::Params(Box::new(p)));
+        });
+        apply
+    });
+    let served = opts
+        .serve
+        .as_deref()
+        .map(|spec| Served::start(spec, x.engine().params(), control))
+        .transpose()?;
+    let serve_port = served.as_ref().map(Served::port);
+
     let latest = Arc::new(Mutex::new(None));
     let mut w = Worker {
         x,
@@ -123,6 +138,9 @@ pub fn spawn_engine(
                             let t = w.x.engine().snapshot().time_s;
                             if let Some((r, _)) = w.recorder.as_mut() {
                                 r.params(t, &p).map_err(|e| e.to_string())?;
+                            }
+                            if let Some(s) = &w.served {
+                                s.params(t, &p);
                             }
                             w.x.set_params(*p);
                         }
@@ -182,10 +200,8 @@ impl Worker {
                 c.send(snap);
             }
             let shared = Arc::new(snap.clone());
-            if let (Event::Ping(p), Some(s), Some(b)) =
-                (&ev, self.served.as_ref(), self.x.last_bearing_deg())
-            {
-                s.ping(p, b);
+            if let Some(s) = self.served.as_ref() {
+                s.event(&ev, self.x.last_bearing_deg());
                 s.update(shared.clone());
             }
             if let Ok(mut l) = self.latest.lock() {
@@ -197,10 +213,10 @@ impl Worker {
                 w.update(r, self.x.engine().snapshot(), &line)
                     .map_err(|e| e.to_string())?;
             }
-            if let Some(s) = self.served.as_ref() {
-                s.line(self.x.engine().snapshot().time_s, &line);
-            }
             let _ = self.lines.send(line);
+        }
+        if !is_ping && let Some(s) = self.served.as_ref() {
+            s.event(&ev, None);
         }
         if let Some(f) = &self.forward {
             f.send(ev);

@@ -39,6 +39,8 @@ pub struct LiveConfig {
     pub forward: bool,
     /// Publish over the Foxglove WebSocket protocol (`ws://HOST:PORT`).
     pub serve: Option<String>,
+    /// Let WebSocket clients change the parameters.
+    pub serve_control: bool,
 }
 
 /// A running live pipeline; dropping it stops the threads.
@@ -83,6 +85,7 @@ pub fn start(config: LiveConfig) -> Result<LivePipeline, String> {
             record: config.record,
             forward,
             serve: config.serve,
+            serve_control: config.serve_control,
         },
         line_tx,
     )?;

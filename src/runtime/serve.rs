@@ -1,25 +1,36 @@
 //! `--serve ws://HOST:PORT`: the dive published live over the Foxglove WebSocket protocol (the
-//! `foxglove` crate's server), so any number of Foxglove apps — or a second laptop on the boat —
-//! watch the same channels a recording carries (`/sonar/sweep`, `/walls`, `/tf`, `/target`,
-//! `/extraction`). Clients are read-only: the server offers no parameters, services or client
-//! publishing. It binds only the address given (127.0.0.1 unless a LAN address is asked for).
+//! `foxglove` crate's server), so any number of Foxglove apps — or a second sonarwall in
+//! `view ws://…` — watch the channels a recording carries: the raw ones (`/sonar/raw`,
+//! `/sonar/ping`, `/heading`, `/vehicle`, `/params`, so a remote viewer decodes the dive as a
+//! replay would) and the results (`/sonar/sweep`, `/walls`, `/tf`, `/target`, and `/extraction`
+//! at every ping). Clients are read-only unless `--serve-control` offers the engine parameters
+//! (Foxglove's Parameters panel). It binds only the address given (127.0.0.1 unless a LAN
+//! address is asked for).
 
-use std::sync::Arc;
+use std::collections::BTreeMap;
+use std::sync::{Arc, Mutex};
 
 use foxglove::messages::{FrameTransform, PointCloud, SceneUpdate};
+use foxglove::websocket::{
+    AnyClient, Capability, GetParametersResponder, Parameter, ParameterHandler, ParameterValue,
+    SetParametersResponder,
+};
 use foxglove::{
     Channel, ChannelBuilder, Context, PartialMetadata, RawChannel, Schema, WebSocketServer,
     WebSocketServerHandle,
 };
 
+use crate::engine::Params;
 use crate::engine::Snapshot;
+use crate::engine::param_table::{self, PARAMS};
 use crate::report::foxglove::{
     SWEEP, SWEEP_FLOOR, TARGET, TARGET_SCHEMA, TF, WALLS, frame_transform, scene_update,
     sweep_cloud, target_json,
 };
 use crate::report::json::{EXTRACTION_SCHEMA, ExtractLine};
-use crate::source::Ping;
 use crate::source::event::to_ns;
+use crate::source::record::{self, PingJson, VEHICLE_SCHEMA};
+use crate::source::{Event, WireProtocol};
 
 /// Reads `ws://HOST:PORT` (a bare `HOST:PORT` too); the host must be given.
 pub fn parse_serve(spec: &str) -> Result<(String, u16), String> {
@@ -41,14 +52,20 @@ pub fn parse_serve(spec: &str) -> Result<(String, u16), String> {
 
 /// What the engine thread hands to the publisher thread.
 enum Publish {
-    Ping(Ping, f64),
+    /// An event as it went into the engine, with the ping's global bearing.
+    Event(Event, Option<f64>),
+    /// The snapshot after a ping.
     Update(Arc<Snapshot>),
-    Line(f64, String),
+    /// New parameters.
+    Params(f64, Box<Params>),
 }
 
 /// Updates queued for the publisher; when viewers or the network fall behind, newer updates
 /// are dropped rather than slowing the engine.
-const PUBLISH_QUEUE: usize = 256;
+const PUBLISH_QUEUE: usize = 1024;
+
+/// How often the parameters are sent again for viewers that joined since (s of dive time).
+const PARAMS_REPEAT_S: f64 = 1.0;
 
 /// A running server and its publisher thread. The engine thread only queues what to publish:
 /// encoding and sending happen on the publisher, so viewers cannot delay the controller.
@@ -57,38 +74,75 @@ pub struct Served {
     port: u16,
     clients: Arc<dyn Fn() -> usize + Send + Sync>,
     thread: Option<std::thread::JoinHandle<()>>,
+    /// The parameters in force, as the control handler reads them.
+    params: Arc<Mutex<Params>>,
     /// Updates dropped because the publisher was behind.
     pub dropped: std::sync::atomic::AtomicU64,
 }
 
 /// The server's channels, owned by the publisher thread.
 struct Channels {
-    /// Kept alive: channels and the server refer to it weakly.
-    _ctx: Arc<Context>,
+    /// Kept alive (channels and the server refer to it weakly); raw channels are added to it
+    /// when their protocol first appears.
+    ctx: Arc<Context>,
     sweep: Channel<PointCloud>,
     walls: Channel<SceneUpdate>,
     tf: Channel<FrameTransform>,
     target: Arc<RawChannel>,
     extraction: Arc<RawChannel>,
+    raw: BTreeMap<&'static str, Arc<RawChannel>>,
+    ping: Arc<RawChannel>,
+    heading: Arc<RawChannel>,
+    vehicle: Arc<RawChannel>,
+    params: Arc<RawChannel>,
+    /// The parameters last published and when (dive time).
+    last_params: Option<(f64, Vec<u8>)>,
+    /// Time of the first ping (the `/extraction` lines count from it).
+    t0: Option<f64>,
 }
 
 fn json_channel(
     ctx: &Arc<Context>,
     topic: &str,
     name: &str,
-    schema: &str,
+    schema: Option<&str>,
 ) -> Result<Arc<RawChannel>, String> {
     ChannelBuilder::new(topic)
         .context(ctx)
         .message_encoding("json")
-        .schema(Schema::new(name, "jsonschema", schema.as_bytes().to_vec()))
+        .schema(schema.map(|s| Schema::new(name, "jsonschema", s.as_bytes().to_vec())))
         .build_raw()
         .map_err(|e| e.to_string())
 }
 
+fn bytes_channel(
+    ctx: &Arc<Context>,
+    topic: &str,
+    meta: BTreeMap<String, String>,
+) -> Result<Arc<RawChannel>, String> {
+    ChannelBuilder::new(topic)
+        .context(ctx)
+        .message_encoding("application/octet-stream")
+        .metadata(meta)
+        .build_raw()
+        .map_err(|e| e.to_string())
+}
+
+fn at(t_s: f64) -> PartialMetadata {
+    PartialMetadata {
+        log_time: Some(to_ns(t_s)),
+    }
+}
+
 impl Served {
-    /// Starts a server on `spec` (`ws://HOST:PORT`; port 0 picks a free one).
-    pub fn start(spec: &str) -> Result<Self, String> {
+    /// Starts a server on `spec` (`ws://HOST:PORT`; port 0 picks a free one) publishing a dive
+    /// extracted with `params`; with `control`, clients may change the parameters (each
+    /// accepted change is handed to it).
+    pub fn start(
+        spec: &str,
+        params: &Params,
+        control: Option<ApplyParams>,
+    ) -> Result<Self, String> {
         let (host, port) = parse_serve(spec)?;
         let ctx = Context::new();
         let ch = Channels {
@@ -101,23 +155,45 @@ impl Served {
             tf: ChannelBuilder::new(TF)
                 .context(&ctx)
                 .build::<FrameTransform>(),
-            target: json_channel(&ctx, TARGET, "sonarwall.Target", TARGET_SCHEMA)?,
+            target: json_channel(&ctx, TARGET, "sonarwall.Target", Some(TARGET_SCHEMA))?,
             extraction: json_channel(
                 &ctx,
-                crate::source::record::EXTRACTION,
+                record::EXTRACTION,
                 "sonarwall.Extraction",
-                EXTRACTION_SCHEMA,
+                Some(EXTRACTION_SCHEMA),
             )?,
-            _ctx: ctx.clone(),
+            raw: BTreeMap::new(),
+            ping: json_channel(&ctx, record::PING, "", None)?,
+            heading: json_channel(&ctx, record::HEADING, "", None)?,
+            vehicle: json_channel(
+                &ctx,
+                record::VEHICLE,
+                "sonarwall.Vehicle",
+                Some(VEHICLE_SCHEMA),
+            )?,
+            params: json_channel(&ctx, record::PARAMS, "", None)?,
+            last_params: None,
+            t0: None,
+            ctx: ctx.clone(),
         };
-        let server = WebSocketServer::new()
+        let shared = Arc::new(Mutex::new(params.clone()));
+        let mut server = WebSocketServer::new()
             .name("sonarwall")
             .context(&ctx)
-            .bind(host, port)
+            .bind(host, port);
+        if let Some(c) = control {
+            server = server
+                .capabilities([Capability::Parameters])
+                .parameter_handler(Arc::new(ParamsHandler {
+                    params: shared.clone(),
+                    apply: c,
+                }));
+        }
+        let server = server
             .start_blocking()
             .map_err(|e| format!("{spec}: {e}"))?;
         let port = server.port();
-        let server = Arc::new(std::sync::Mutex::new(Some(server)));
+        let server = Arc::new(Mutex::new(Some(server)));
         let count = server.clone();
         let clients: Arc<dyn Fn() -> usize + Send + Sync> = Arc::new(move || {
             count
@@ -127,9 +203,12 @@ impl Served {
                 .unwrap_or(0)
         });
         let (tx, rx) = crossbeam_channel::bounded::<Publish>(PUBLISH_QUEUE);
+        let mut ch = ch;
+        let first = params.clone();
         let thread = std::thread::Builder::new()
             .name("foxglove publisher".into())
             .spawn(move || {
+                ch.publish(Publish::Params(0.0, Box::new(first)));
                 for p in rx {
                     ch.publish(p);
                 }
@@ -143,6 +222,7 @@ impl Served {
             port,
             clients,
             thread: Some(thread),
+            params: shared,
             dropped: Default::default(),
         })
     }
@@ -166,37 +246,33 @@ impl Served {
         }
     }
 
-    /// One ping's echoes at its global bearing.
-    pub fn ping(&self, p: &Ping, bearing_deg: f64) {
-        if self.clients() > 0 {
-            self.queue(Publish::Ping(p.clone(), bearing_deg));
+    /// An event as the engine took it; `bearing_deg` is a ping's global bearing.
+    pub fn event(&self, ev: &Event, bearing_deg: Option<f64>) {
+        if self.clients() > 0 && !matches!(ev, Event::Skipped(_)) {
+            self.queue(Publish::Event(ev.clone(), bearing_deg));
         }
     }
 
-    /// The walls, transform and target of the newest snapshot (every ping, live).
+    /// The walls, transform, target and extraction line of the newest snapshot (every ping).
     pub fn update(&self, s: Arc<Snapshot>) {
         if self.clients() > 0 {
             self.queue(Publish::Update(s));
         }
     }
 
-    /// An extraction line when one is due.
-    pub fn line(&self, time_s: f64, line: &ExtractLine) {
-        if self.clients() > 0 {
-            self.queue(Publish::Line(time_s, line.to_json()));
+    /// The parameters changed (from the console, a file or a client).
+    pub fn params(&self, time_s: f64, p: &Params) {
+        if let Ok(mut cur) = self.params.lock() {
+            *cur = p.clone();
         }
+        self.queue(Publish::Params(time_s, Box::new(p.clone())));
     }
 }
 
 impl Channels {
-    fn publish(&self, p: Publish) {
+    fn publish(&mut self, p: Publish) {
         match p {
-            Publish::Ping(p, bearing) => {
-                if self.sweep.has_sinks() {
-                    self.sweep
-                        .log_with_time(&sweep_cloud(&p, bearing, SWEEP_FLOOR), to_ns(p.time_s));
-                }
-            }
+            Publish::Event(ev, bearing) => self.event(&ev, bearing),
             Publish::Update(s) => {
                 let t = to_ns(s.time_s);
                 if self.walls.has_sinks() {
@@ -208,14 +284,166 @@ impl Channels {
                     self.target
                         .log_with_meta(&j, PartialMetadata { log_time: Some(t) });
                 }
+                let t0 = self.t0.unwrap_or(s.time_s);
+                let line = ExtractLine::from_snapshot(&s, t0).to_json();
+                self.extraction.log_with_meta(line.as_bytes(), at(s.time_s));
+                // Viewers that joined since the last change learn the parameters in force.
+                if let Some((when, json)) = &self.last_params
+                    && (s.time_s - when).abs() >= PARAMS_REPEAT_S
+                {
+                    self.params.log_with_meta(json, at(s.time_s));
+                    self.last_params = Some((s.time_s, json.clone()));
+                }
             }
-            Publish::Line(t, json) => self.extraction.log_with_meta(
-                json.as_bytes(),
-                PartialMetadata {
-                    log_time: Some(to_ns(t)),
-                },
-            ),
+            Publish::Params(t, p) => {
+                if let Ok(j) = serde_json::to_vec(&*p) {
+                    self.params.log_with_meta(&j, at(t));
+                    self.last_params = Some((t, j));
+                }
+            }
         }
+    }
+
+    /// The `/sonar/raw` channel of `protocol`, advertised with the first frame (one per
+    /// protocol seen, as in a recording).
+    fn raw_channel(&mut self, protocol: WireProtocol) -> Option<Arc<RawChannel>> {
+        if let Some(c) = self.raw.get(protocol.name()) {
+            return Some(c.clone());
+        }
+        let meta = BTreeMap::from([("protocol".to_string(), protocol.name().to_string())]);
+        let c = bytes_channel(&self.ctx, record::RAW, meta).ok()?;
+        self.raw.insert(protocol.name(), c.clone());
+        Some(c)
+    }
+
+    fn event(&mut self, ev: &Event, bearing: Option<f64>) {
+        match ev {
+            Event::Ping(p) => {
+                self.t0.get_or_insert(p.time_s);
+                match &p.device.frame {
+                    Some(f) => {
+                        if let Some(c) = self.raw_channel(f.protocol) {
+                            c.log_with_meta(&f.bytes, at(p.time_s));
+                        }
+                    }
+                    None => {
+                        let j = PingJson {
+                            time_s: p.time_s,
+                            head_angle_deg: p.head_angle_deg,
+                            bin_length_m: p.bin_length_m,
+                            intensities: p.intensities.clone(),
+                            step_deg: p.device.step_deg,
+                            range_m: p.device.range_m,
+                        };
+                        if let Ok(b) = serde_json::to_vec(&j) {
+                            self.ping.log_with_meta(&b, at(p.time_s));
+                        }
+                    }
+                }
+                if let Some(b) = bearing
+                    && self.sweep.has_sinks()
+                {
+                    self.sweep
+                        .log_with_time(&sweep_cloud(p, b, SWEEP_FLOOR), to_ns(p.time_s));
+                }
+            }
+            Event::Heading(h) => {
+                let j = serde_json::json!({ "degrees": h.degrees }).to_string();
+                self.heading.log_with_meta(j.as_bytes(), at(h.time_s));
+            }
+            Event::Vehicle(v) => {
+                if let Ok(b) = serde_json::to_vec(v) {
+                    self.vehicle.log_with_meta(&b, at(v.time_s));
+                }
+            }
+            Event::Skipped(_) => {}
+        }
+    }
+}
+
+/// `--serve-control`: the engine parameters as Foxglove parameters, named by their TOML keys
+/// (`filter.threshold`, …); a change is checked like a loaded file and refused ones keep their
+/// value.
+struct ParamsHandler {
+    params: Arc<Mutex<Params>>,
+    apply: ApplyParams,
+}
+
+/// Where a client's accepted parameter change goes (the engine thread, or the console).
+pub type ApplyParams = Box<dyn Fn(Params) + Send + Sync>;
+
+/// A parameter's value in the protocol's types (None: an optional parameter that is off).
+fn to_parameter(p: &Params, key: &str) -> Parameter {
+    match param_table::get(p, key) {
+        serde_json::Value::Bool(b) => Parameter::bool(key, b),
+        serde_json::Value::Number(n) if n.is_i64() => {
+            Parameter::integer(key, n.as_i64().unwrap_or(0))
+        }
+        serde_json::Value::Number(n) => Parameter::float64(key, n.as_f64().unwrap_or(0.0)),
+        serde_json::Value::String(s) => Parameter::string(key, s),
+        _ => Parameter::empty(key),
+    }
+}
+
+/// The protocol's value as JSON for [`param_table::set`].
+fn to_json(v: &ParameterValue) -> Option<serde_json::Value> {
+    Some(match v {
+        ParameterValue::Integer(i) => serde_json::json!(i),
+        ParameterValue::Float64(f) => serde_json::json!(f),
+        ParameterValue::Bool(b) => serde_json::json!(b),
+        ParameterValue::String(s) => serde_json::json!(s),
+        _ => return None,
+    })
+}
+
+impl ParameterHandler for ParamsHandler {
+    fn get(
+        &self,
+        _client: AnyClient,
+        names: Vec<String>,
+        _request_id: Option<String>,
+        responder: GetParametersResponder,
+    ) {
+        let p = self.params.lock().map(|p| p.clone()).unwrap_or_default();
+        let out = PARAMS
+            .iter()
+            .filter(|m| names.is_empty() || names.iter().any(|n| n == m.key))
+            .map(|m| to_parameter(&p, m.key))
+            .collect();
+        responder.respond(out);
+    }
+
+    fn set(
+        &self,
+        _client: AnyClient,
+        parameters: Vec<Parameter>,
+        _request_id: Option<String>,
+        responder: SetParametersResponder,
+    ) {
+        let Ok(mut cur) = self.params.lock() else {
+            responder.respond(Vec::new());
+            return;
+        };
+        let mut next = cur.clone();
+        for q in &parameters {
+            let v = q
+                .value
+                .as_ref()
+                .and_then(to_json)
+                .unwrap_or(serde_json::Value::Null);
+            if let Ok(n) = param_table::set(&next, &q.name, v) {
+                next = n;
+            }
+        }
+        if next != *cur {
+            *cur = next.clone();
+            (self.apply)(next);
+        }
+        let out = parameters
+            .iter()
+            .map(|q| to_parameter(&cur, &q.name))
+            .collect();
+        responder.respond(out);
     }
 }
 

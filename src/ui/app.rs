@@ -8,9 +8,10 @@ use egui::{Key, Panel, Ui};
 
 use super::frame_history::FrameHistory;
 use super::screenshots::Screenshots;
+use super::serve_menu::{ServeAction, ServeMenu};
 use super::settings::Settings;
 use super::source_bar::SourceBar;
-use super::start::{AutoRun, StartSource};
+use super::start::{AutoRun, ServeRequest, StartSource};
 use super::sweep::SweepState;
 use super::{display_bar, inspector, status, sweep, timeline, tuning, wall_table};
 use crate::console::{Command, Session};
@@ -35,6 +36,9 @@ pub struct ConsoleApp {
     last_index: Option<usize>,
     auto: AutoRun,
     frame_count: u32,
+    serve_menu: ServeMenu,
+    /// Serve every source opened (kept across opens, like the menu's fields).
+    serve: Option<ServeRequest>,
 }
 
 impl ConsoleApp {
@@ -57,6 +61,8 @@ impl ConsoleApp {
             last_index: None,
             auto,
             frame_count: 0,
+            serve_menu: ServeMenu::default(),
+            serve: None,
         };
         if app.auto.all_overlays {
             let o = &mut app.settings.overlays;
@@ -86,15 +92,21 @@ impl ConsoleApp {
             StartSource::Live(cfg, heading, record) => {
                 Session::live((**cfg).clone(), heading, record.as_deref(), params)
             }
+            StartSource::Remote(url) => Session::remote(url, params),
         };
         match r {
             Ok(mut s) => {
                 s.command(Command::Speed(self.settings.speed));
-                if !matches!(start, StartSource::Live(..)) {
+                if !matches!(start, StartSource::Live(..) | StartSource::Remote(_)) {
                     s.command(Command::StepRevolution(1)); // show the first full revolution
                 }
-                self.session = Some(s);
                 self.error = None;
+                if let Some(r) = &self.serve
+                    && let Err(e) = s.serve(Some(&r.spec), r.control)
+                {
+                    self.error = Some(e);
+                }
+                self.session = Some(s);
                 // A new source starts with a fresh view: no measurement from the last one.
                 self.sweep = SweepState::default();
                 self.sweep.selected_bearing = Some(45.0);
@@ -104,6 +116,25 @@ impl ConsoleApp {
                 }
             }
             Err(e) => self.error = Some(e),
+        }
+    }
+
+    /// Publishes every source opened from now on (and the one open) at `req`'s address; `None`
+    /// stops.
+    pub fn serve(&mut self, req: Option<ServeRequest>) {
+        if let Some(r) = &req {
+            self.serve_menu.spec = r.spec.clone();
+            self.serve_menu.control = r.control;
+        }
+        self.serve = req.clone();
+        if let Some(s) = self.session.as_mut()
+            && let Err(e) = s.serve(
+                req.as_ref().map(|r| r.spec.as_str()),
+                req.as_ref().is_some_and(|r| r.control),
+            )
+        {
+            self.error = Some(e);
+            self.serve = None;
         }
     }
 
@@ -173,14 +204,25 @@ impl ConsoleApp {
             // the recording).
             self.session = None;
         }
+        let serving = self.session.as_ref().and_then(Session::serving);
+        let menu = &mut self.serve_menu;
+        let mut action = None;
         let shot = display_bar::ui(
             ui,
             &mut self.settings,
             self.error.as_deref(),
             self.screenshots.message.as_deref(),
+            |ui| action = menu.ui(ui, serving),
         );
         if shot {
             self.screenshots.request(ui.ctx());
+        }
+        match action {
+            Some(ServeAction::Start(spec, control)) => {
+                self.serve(Some(ServeRequest { spec, control }))
+            }
+            Some(ServeAction::Stop) => self.serve(None),
+            None => {}
         }
     }
 
@@ -203,6 +245,10 @@ impl ConsoleApp {
         self.keyboard(ui);
         if let Some(s) = self.session.as_mut() {
             s.tick(dt);
+            // A remote's parameters, or a change a client made: the panel shows what is used.
+            if let Some(p) = s.take_params_from_source() {
+                self.settings.params = p;
+            }
             if s.index() != self.last_index {
                 self.last_index = s.index();
                 self.last_ping_wall = Some(now);

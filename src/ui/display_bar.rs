@@ -6,13 +6,14 @@ use egui::Ui;
 use super::palette;
 use super::settings::Settings;
 
-/// Draws the display and overlay rows, with the last error and message; returns true when a
-/// screenshot was asked for.
+/// Draws the display and overlay rows, with the last error and message and `extra` at the end
+/// of the first row; returns true when a screenshot was asked for.
 pub fn ui(
     ui: &mut Ui,
     settings: &mut Settings,
     error: Option<&str>,
     message: Option<&str>,
+    extra: impl FnOnce(&mut Ui),
 ) -> bool {
     let mut shot = false;
     ui.horizontal_wrapped(|ui| {
@@ -32,6 +33,7 @@ pub fn ui(
         ui.add(egui::Slider::new(&mut settings.contrast, 0.3..=3.0).text("contrast"));
         ui.checkbox(&mut settings.north_up, "north up");
         shot = ui.button("Screenshot").clicked();
+        extra(ui);
     });
     ui.horizontal_wrapped(|ui| {
         let o = &mut settings.overlays;

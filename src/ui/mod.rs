@@ -6,6 +6,7 @@ pub mod frame_history;
 pub mod inspector;
 pub mod palette;
 pub mod screenshots;
+pub mod serve_menu;
 pub mod settings;
 pub mod source_bar;
 pub mod start;
@@ -16,7 +17,7 @@ pub mod tuning;
 pub mod wall_table;
 
 pub use app::ConsoleApp;
-pub use start::{AutoRun, StartSource};
+pub use start::{AutoRun, ServeRequest, StartSource};
 
 /// Writes an egui image as PNG.
 pub fn save_png(path: &std::path::Path, img: &egui::ColorImage) -> Result<(), String> {
@@ -38,7 +39,7 @@ pub fn save_png(path: &std::path::Path, img: &egui::ColorImage) -> Result<(), St
 }
 
 /// Opens the console window.
-pub fn run(start: StartSource, auto: AutoRun) -> Result<(), String> {
+pub fn run(start: StartSource, auto: AutoRun, serve: Option<ServeRequest>) -> Result<(), String> {
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_inner_size([1366.0, 768.0])
@@ -58,7 +59,9 @@ pub fn run(start: StartSource, auto: AutoRun) -> Result<(), String> {
                     .and_then(|s| eframe::get_value(s, eframe::APP_KEY))
                     .unwrap_or_default()
             };
-            Ok(Box::new(ConsoleApp::new(settings, start, auto)))
+            let mut app = ConsoleApp::new(settings, start, auto);
+            app.serve(serve);
+            Ok(Box::new(app))
         }),
     )
     .map_err(|e| format!("cannot open the console window ({e}); without a display use `sonarwall extract FILE` or `sonarwall live --headless`"))

@@ -181,8 +181,8 @@ impl SourceBar {
         .labelled_by(l.id)
         .on_hover_text(
             "any serial device path (e.g. a /dev/serial/by-id/… link), udp://HOST:PORT \
-             (a Ping360 behind BlueOS: udp://192.168.2.2:9092) or tcp://HOST:PORT (a serial \
-             device server)",
+             (a Ping360 behind BlueOS: udp://192.168.2.2:9092), tcp://HOST:PORT (a serial \
+             device server) or ws://HOST:PORT (watch another sonarwall's --serve)",
         );
         egui::ComboBox::from_label("listed")
             .selected_text(format!("{} found", listed.len() + self.found.len()))
@@ -279,6 +279,9 @@ impl SourceBar {
             .on_hover_text("open the port or address as a live source")
             .clicked();
         connect.then(|| {
+            if port.starts_with("ws://") {
+                return StartSource::Remote(port);
+            }
             let configure = (self.protocol == WireProtocol::Ping360).then(ScanConfig::default);
             let cfg = SerialConfig {
                 port,

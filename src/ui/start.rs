@@ -18,6 +18,17 @@ pub enum StartSource {
         crate::source::live::heading::HeadingInput,
         Option<PathBuf>,
     ),
+    /// A remote sonarwall serving at `ws://HOST:PORT`, watched as a pure viewer.
+    Remote(String),
+}
+
+/// Publish the console over the Foxglove WebSocket protocol (`--serve`, `--serve-control`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ServeRequest {
+    /// `ws://HOST:PORT`.
+    pub spec: String,
+    /// Clients may change the parameters.
+    pub control: bool,
 }
 
 /// Options for automated runs (CI screenshots).

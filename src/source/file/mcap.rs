@@ -3,34 +3,21 @@
 //! record by record too. No length read from the file is allocated before it is checked against
 //! what remains of the file.
 
-use std::collections::{HashMap, VecDeque};
+use std::collections::BTreeMap;
 use std::io::{BufReader, Read};
 use std::path::{Path, PathBuf};
 
 use crate::engine::Params;
-use crate::protocol::{ping, tritech};
-use crate::source::file::ping_stream::PingPings;
-use crate::source::file::tritech_raw::TritechPings;
+use crate::source::Event;
+use crate::source::file::channel_decode::ChannelDecoder;
 use crate::source::input::{
     Format, Input, InputError, InputStream, ReadOptions, ReadStats, Recording,
 };
-use crate::source::record::{HEADING, MAGIC, PING, PingJson, RAW, from_ns};
-use crate::source::{DeviceMeta, Event, Heading, Ping, WireProtocol};
+use crate::source::record::MAGIC;
 
 /// True when `sample` starts like an MCAP file.
 pub fn is_mcap(sample: &[u8]) -> bool {
     sample.starts_with(MAGIC)
-}
-
-#[derive(Debug, Clone)]
-enum Kind {
-    Raw(WireProtocol),
-    Skipped,
-    Ping,
-    Heading,
-    Vehicle,
-    Params,
-    Other,
 }
 
 /// Longest record accepted; a longer length field is corruption.
@@ -43,15 +30,7 @@ pub struct McapReader {
     pos: u64,
     /// Length of the input: no record may claim more than what remains of it.
     total: u64,
-    channels: HashMap<u16, Kind>,
-    tritech: TritechPings,
-    ping360: PingPings,
-    json_pings: u64,
-    headings: u64,
-    params: Vec<(f64, Params)>,
-    offsets: Vec<u64>,
-    queue: VecDeque<Event>,
-    skipped: u64,
+    channels: ChannelDecoder,
     /// Chunks that could not be read (compressed, or a bad header).
     bad_records: u64,
     done: bool,
@@ -88,27 +67,19 @@ impl McapReader {
             r: Some(r),
             pos: got as u64,
             total: input.len()?,
-            channels: HashMap::new(),
-            tritech: TritechPings::new(opts),
-            ping360: PingPings::new(opts),
-            json_pings: 0,
-            headings: 0,
-            params: Vec::new(),
-            offsets: Vec::new(),
-            queue: VecDeque::new(),
-            skipped: 0,
+            channels: ChannelDecoder::new(opts),
             bad_records: 0,
             done: got < 8, // a file cut inside (or before) its magic holds no messages
         };
         if me.done {
-            me.skipped = got as u64;
+            me.channels.skip(got as u64);
         }
         Ok(me)
     }
 
     /// Parameter changes seen so far (time, parameters).
     pub fn params(&self) -> &[(f64, Params)] {
-        &self.params
+        self.channels.params()
     }
 
     /// Reads one record: Ok(None) at a clean or cut end. A length is checked against what
@@ -121,14 +92,14 @@ impl McapReader {
         let left = self.total.saturating_sub(start);
         let mut head = [0u8; 9];
         if left < 9 || r.read_exact(&mut head).is_err() {
-            self.skipped += left;
+            self.channels.skip(left);
             return Ok(None);
         }
         let len = u64::from_le_bytes(head[1..9].try_into().unwrap_or([0; 8]));
         if len > left - 9 {
             // Cut mid-record, or a length no file this size can hold: everything before it has
             // been replayed.
-            self.skipped += left;
+            self.channels.skip(left);
             return Ok(None);
         }
         if len > MAX_RECORD {
@@ -140,7 +111,7 @@ impl McapReader {
         }
         let mut body = vec![0u8; len as usize];
         if r.read_exact(&mut body).is_err() {
-            self.skipped += left;
+            self.channels.skip(left);
             return Ok(None);
         }
         self.pos += 9 + len;
@@ -167,7 +138,7 @@ impl McapReader {
         let header = (f.u64(), f.u64(), f.u64(), f.u32(), f.string(), f.u64());
         let (Some(_), Some(_), Some(_), Some(_), Some(compression), Some(n)) = header else {
             self.bad_records += 1;
-            self.skipped += 9 + body.len() as u64;
+            self.channels.skip(9 + body.len() as u64);
             return;
         };
         let records_at = start + 9 + (body.len() - f.0.len()) as u64;
@@ -175,7 +146,7 @@ impl McapReader {
             Some(r) if compression.is_empty() => r,
             _ => {
                 self.bad_records += 1;
-                self.skipped += 9 + body.len() as u64;
+                self.channels.skip(9 + body.len() as u64);
                 return;
             }
         };
@@ -193,7 +164,7 @@ impl McapReader {
             self.dispatch(op, &records[pos + 9..end], records_at + pos as u64);
             pos = end;
         }
-        self.skipped += (records.len() - pos) as u64;
+        self.channels.skip((records.len() - pos) as u64);
     }
 
     fn channel(&mut self, b: &[u8]) {
@@ -203,109 +174,19 @@ impl McapReader {
         else {
             return;
         };
-        let mut meta = HashMap::new();
+        let mut meta = BTreeMap::new();
         if let Some(map_len) = c.u32() {
             let mut m = Fields(c.take(map_len as usize).unwrap_or(&[]));
             while let (Some(k), Some(v)) = (m.string(), m.string()) {
                 meta.insert(k, v);
             }
         }
-        let kind = match topic.as_str() {
-            RAW => match meta
-                .get("protocol")
-                .and_then(|p| WireProtocol::from_name(p))
-            {
-                Some(p) => Kind::Raw(p),
-                None => Kind::Other,
-            },
-            PING => Kind::Ping,
-            HEADING => Kind::Heading,
-            crate::source::record::VEHICLE => Kind::Vehicle,
-            crate::source::record::PARAMS => Kind::Params,
-            crate::source::record::SKIPPED => Kind::Skipped,
-            _ => Kind::Other,
-        };
-        self.channels.insert(id, kind);
+        self.channels.channel(u64::from(id), &topic, &meta);
     }
 
     fn message(&mut self, channel: u16, log_time: u64, data: &[u8], offset: u64) {
-        let t = from_ns(log_time);
-        match self.channels.get(&channel).cloned().unwrap_or(Kind::Other) {
-            Kind::Raw(WireProtocol::Tritech) => {
-                let mut f = tritech::Framer::new();
-                f.push(data);
-                if let Some(mut p) = f.finish() {
-                    p.offset = offset;
-                    if let Some(e) = self.tritech.event(&p, Some(t)) {
-                        self.offsets.push(offset);
-                        self.queue.push_back(e);
-                    }
-                } else {
-                    self.tritech.stats.decode.bad_messages += 1;
-                }
-            }
-            Kind::Raw(WireProtocol::Ping360) => {
-                let mut f = ping::Framer::new();
-                f.push(data);
-                match f.finish() {
-                    Some(fr) => {
-                        if let Some(e) = self.ping360.event(&fr, Some(t), offset) {
-                            self.offsets.push(offset);
-                            self.queue.push_back(e);
-                        }
-                    }
-                    None => self.ping360.stats.decode.bad_messages += 1,
-                }
-            }
-            Kind::Ping => match serde_json::from_slice::<PingJson>(data) {
-                Ok(j) => {
-                    self.json_pings += 1;
-                    self.offsets.push(offset);
-                    self.queue.push_back(Event::Ping(Ping {
-                        time_s: j.time_s,
-                        head_angle_deg: j.head_angle_deg,
-                        bin_length_m: j.bin_length_m,
-                        intensities: j.intensities,
-                        device: DeviceMeta {
-                            step_deg: j.step_deg,
-                            range_m: j.range_m,
-                            ..DeviceMeta::default()
-                        },
-                    }));
-                }
-                Err(_) => self.skipped += data.len() as u64,
-            },
-            Kind::Heading => {
-                let deg = serde_json::from_slice::<serde_json::Value>(data)
-                    .ok()
-                    .and_then(|v| v["degrees"].as_f64());
-                if let Some(d) = deg {
-                    self.headings += 1;
-                    self.queue.push_back(Event::Heading(Heading {
-                        time_s: t,
-                        degrees: d,
-                    }));
-                }
-            }
-            Kind::Vehicle => match serde_json::from_slice::<crate::source::Vehicle>(data) {
-                Ok(v) => self.queue.push_back(Event::Vehicle(v)),
-                Err(_) => self.skipped += data.len() as u64,
-            },
-            Kind::Skipped => {
-                self.skipped += data.len() as u64;
-                self.queue
-                    .push_back(Event::Skipped(crate::source::SkippedBytes {
-                        time_ns: log_time,
-                        bytes: data.to_vec(),
-                    }));
-            }
-            Kind::Params => {
-                if let Ok(p) = serde_json::from_slice::<Params>(data) {
-                    self.params.push((t, p));
-                }
-            }
-            Kind::Other => {}
-        }
+        self.channels
+            .message(u64::from(channel), log_time, data, offset);
     }
 }
 
@@ -343,7 +224,7 @@ impl Iterator for McapReader {
     type Item = Result<Event, InputError>;
     fn next(&mut self) -> Option<Self::Item> {
         loop {
-            if let Some(e) = self.queue.pop_front() {
+            if let Some(e) = self.channels.queue.pop_front() {
                 return Some(Ok(e));
             }
             if self.done {
@@ -370,18 +251,9 @@ impl Recording for McapReader {
         Format::Mcap
     }
     fn stats(&self) -> ReadStats {
-        let (t, p) = (self.tritech.stats, self.ping360.stats);
-        let mut s = ReadStats {
-            pings: t.pings + p.pings + self.json_pings,
-            headings: self.headings,
-            ..ReadStats::default()
-        };
-        s.decode.frames = s.pings;
-        s.decode.bad_messages = t.decode.bad_messages + p.decode.bad_messages + self.bad_records;
-        s.decode.bytes_skipped = self.skipped;
-        s
+        self.channels.stats(self.bad_records)
     }
     fn ping_offsets(&self) -> &[u64] {
-        &self.offsets
+        self.channels.ping_offsets()
     }
 }

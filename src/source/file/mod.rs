@@ -1,6 +1,7 @@
 //! Recorded inputs: every format a user is likely to hold, detected by content, read as a stream
 //! of [`Event`]s without loading the file whole, with a byte-offset index of every ping.
 
+pub mod channel_decode;
 pub mod detect;
 pub mod girona;
 pub mod mcap;

@@ -8,6 +8,7 @@ pub mod heading;
 pub mod heading_status;
 pub mod link;
 pub mod mavlink_heading;
+pub mod remote;
 pub mod serial;
 pub mod sonar_control;
 

@@ -20,9 +20,10 @@ use crate::source::file::ping_stream::PingPings;
 use crate::source::file::tritech_raw::TritechPings;
 
 /// Where a live source stands.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum SourceState {
     /// Opening the port.
+    #[default]
     Connecting,
     /// Pings arriving.
     Streaming,
@@ -55,7 +56,7 @@ impl std::fmt::Display for SourceState {
 }
 
 /// What a reader reports.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct SourceStatus {
     /// State.
     pub state: SourceState,
