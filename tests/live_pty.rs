@@ -528,6 +528,7 @@ fn ping360_over(auto_transmit: bool, udp: bool, mavlink: Option<bool>) {
             sector_deg: None,
             eight_bit: true,
             auto_transmit,
+            frequency_khz: 750,
         }),
     );
     // The headings (and attitudes) join the sonar's events on their way to the engine.
@@ -1205,4 +1206,139 @@ fn the_console_discovers_a_ping360_and_follows_one_on_udp_with_mavlink_heading()
     stop.store(true, Ordering::Relaxed);
     let _ = head.join();
     let _ = ap.join();
+}
+
+/// A fake Tritech head that takes mtHeadCommand: its pings then have the range, bins and gain
+/// asked for. Every command it receives goes to `commands`.
+fn configurable_head(
+    mut master: TTYPort,
+    pings: Arc<Vec<Ping>>,
+    commands: crossbeam_channel::Sender<tritech::HeadCommand>,
+    stop: Arc<AtomicBool>,
+) -> std::thread::JoinHandle<()> {
+    let _ = master.set_timeout(Duration::from_millis(10));
+    std::thread::spawn(move || {
+        let mut f = Framer::new();
+        let mut buf = [0u8; 512];
+        let (mut range, mut gain, mut i) = (20.0f64, 60u8, 0usize);
+        while !stop.load(Ordering::Relaxed) {
+            let n = match master.read(&mut buf) {
+                Ok(0) => break,
+                Ok(n) => n,
+                Err(e) if timed_out(&e) => continue,
+                Err(_) => break,
+            };
+            f.push(&buf[..n]);
+            while let Some(p) = f.next_packet() {
+                let reply = match p.msg_type() {
+                    mt::SEND_VERSION => VersionData {
+                        software: 1,
+                        info_bits: 0,
+                        serial: 7,
+                        program_length: 0,
+                        checksum: 0,
+                        node_id: 2,
+                    }
+                    .encode(),
+                    mt::HEAD_COMMAND => {
+                        if let Some(hc) = tritech::HeadCommand::decode(&p) {
+                            range = f64::from(hc.range_scale) / 10.0;
+                            gain = hc.gain;
+                            let _ = commands.send(hc);
+                        }
+                        Vec::new()
+                    }
+                    mt::SEND_DATA => {
+                        std::thread::sleep(Duration::from_millis(5));
+                        let mut ping = pings[i % pings.len()].clone();
+                        i += 1;
+                        ping.bin_length_m = range / ping.intensities.len() as f64;
+                        ping.device.range_m = Some(range);
+                        ping.device.gain = Some(f64::from(gain));
+                        HeadData::from_ping(&ping, 1500.0).encode()
+                    }
+                    _ => Vec::new(),
+                };
+                if master.write_all(&reply).is_err() {
+                    return;
+                }
+            }
+        }
+    })
+}
+
+#[test]
+fn the_console_changes_the_range_of_a_live_head() {
+    use egui_kittest::kittest::Queryable;
+    use sonarwall::source::live::heading::HeadingInput;
+    use sonarwall::ui::settings::Settings;
+    use sonarwall::ui::{AutoRun, ConsoleApp, StartSource};
+    let (pings, _) = pool_pings();
+    let (master, slave) = TTYPort::pair().expect("pty pair");
+    let stop = Arc::new(AtomicBool::new(false));
+    let (cmd_tx, cmd_rx) = crossbeam_channel::unbounded();
+    let head = configurable_head(master, Arc::new(pings), cmd_tx, stop.clone());
+    let cfg = SerialConfig {
+        port: slave.name().expect("name"),
+        baud: 115_200,
+        protocol: WireProtocol::Tritech,
+        configure: None, // the head keeps its own settings (20 m) until the operator picks one
+        options: Default::default(),
+    };
+    let app = ConsoleApp::new(
+        Settings::default(),
+        StartSource::Live(Box::new(cfg), HeadingInput::None, None),
+        AutoRun::default(),
+    );
+    let mut h = egui_kittest::Harness::builder()
+        .with_size(egui::vec2(1366.0, 768.0))
+        .build_ui_state(
+            |ui, app: &mut ConsoleApp| app.show_with_dt(ui, 1.0 / 60.0),
+            app,
+        );
+    let newest_range = |h: &egui_kittest::Harness<'static, ConsoleApp>| {
+        h.state()
+            .session
+            .as_ref()
+            .and_then(|s| s.head_reports())
+            .and_then(|d| d.range_m)
+    };
+    wait_for("pings at the head's own range", 30.0, || {
+        h.run_steps(1);
+        newest_range(&h).is_some_and(|r| (r - 20.0).abs() < 0.5)
+    });
+    assert!(cmd_rx.try_recv().is_err(), "nothing configured yet");
+    assert!(
+        h.query_by_label_contains("head reports: range 20.0 m")
+            .is_some()
+    );
+    // The operator picks 10 m in the sonar panel.
+    h.get_by_label("range").click();
+    h.run_steps(2);
+    h.get_by_label("10 m").click();
+    h.run_steps(2);
+    let hc = cmd_rx
+        .recv_timeout(Duration::from_secs(10))
+        .expect("the head received an mtHeadCommand");
+    assert_eq!(hc.range_scale, 100, "10 m");
+    wait_for("pings at the new range", 30.0, || {
+        h.run_steps(1);
+        newest_range(&h).is_some_and(|r| (r - 10.0).abs() < 0.2)
+    });
+    // The sweep follows: its image now spans the head's new range.
+    let image_range = h
+        .state_mut()
+        .session
+        .as_mut()
+        .expect("session")
+        .image_mut()
+        .range_m;
+    assert!((image_range - 10.0).abs() < 0.2, "{image_range} m");
+    assert!(
+        h.query_by_label_contains("head reports: range 10.0 m")
+            .is_some()
+    );
+    drop(h);
+    stop.store(true, Ordering::Relaxed);
+    let _ = head.join();
 }

@@ -116,6 +116,13 @@ impl LiveFollower {
         }
     }
 
+    /// Changes the live head's scan (a remote sonarwall's head is not this console's to set).
+    pub fn configure(&self, c: crate::source::live::ScanConfig) {
+        if let Feed::Pipeline(pl) = &self.feed {
+            pl.serial.configure(c);
+        }
+    }
+
     /// The newest extraction the source made.
     fn newest(&mut self) -> Option<Arc<Snapshot>> {
         match &mut self.feed {

@@ -149,6 +149,13 @@ impl Playback {
         {
             self.t0 = p.time_s;
         }
+        // A live head whose range changed (or was unknown): the sweep starts again at its range.
+        if let Some(p) = i.and_then(|i| self.timeline.pings.get(i)) {
+            let r = p.bin_length_m * p.intensities.len() as f64;
+            if r > 0.0 && (r - self.image.range_m).abs() > 0.05 * self.image.range_m {
+                self.image.clear(r);
+            }
+        }
         i
     }
 

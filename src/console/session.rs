@@ -67,6 +67,20 @@ pub struct Session {
     params_from_source: Option<Params>,
     /// Publishing what is shown over the Foxglove WebSocket protocol.
     serving: Option<Serving>,
+    /// A live head's protocol and the scan last asked of it.
+    sonar: Option<SonarControl>,
+}
+
+/// What the console asks of a live head, and whether it has asked yet (a Tritech head started
+/// without `--range` keeps its own settings until the operator changes one).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SonarControl {
+    /// The head's protocol.
+    pub protocol: crate::source::WireProtocol,
+    /// The scan asked for (or the defaults the panel starts from).
+    pub config: crate::source::live::ScanConfig,
+    /// True once a configuration was sent.
+    pub sent: bool,
 }
 
 impl Session {
@@ -84,6 +98,7 @@ impl Session {
             live: None,
             params_from_source: None,
             serving: None,
+            sonar: None,
         })
     }
 
@@ -99,6 +114,11 @@ impl Session {
     ) -> Result<Self, String> {
         let name = format!("live: {} ({})", cfg.port, cfg.protocol.name());
         let range = cfg.configure.map(|c| c.range_m).unwrap_or(30.0);
+        let sonar = SonarControl {
+            protocol: cfg.protocol,
+            config: cfg.configure.unwrap_or_default(),
+            sent: cfg.configure.is_some(),
+        };
         let pipeline = crate::runtime::live::start(crate::runtime::LiveConfig {
             serial: cfg,
             heading: heading.clone(),
@@ -122,6 +142,7 @@ impl Session {
             live: Some(LiveFollower::new(pipeline)),
             params_from_source: None,
             serving: None,
+            sonar: Some(sonar),
         })
     }
 
@@ -142,6 +163,7 @@ impl Session {
             live: Some(follower),
             params_from_source: None,
             serving: None,
+            sonar: None,
         })
     }
 
@@ -169,6 +191,27 @@ impl Session {
             };
             sv.publish(&self.playback, shown);
         }
+    }
+
+    /// A live head's protocol and the scan asked of it (None for recordings and remotes).
+    pub fn sonar(&self) -> Option<SonarControl> {
+        self.sonar
+    }
+
+    /// Changes the live head's scan: sent to the head at once (Tritech mtHeadCommand) or used
+    /// from its next transmission (Ping360). The sweep image follows a new range.
+    pub fn configure_sonar(&mut self, c: crate::source::live::ScanConfig) {
+        let (Some(s), Some(l)) = (self.sonar.as_mut(), self.live.as_ref()) else {
+            return;
+        };
+        s.config = c;
+        s.sent = true;
+        l.configure(c);
+    }
+
+    /// What the newest ping says of the head's settings (range, gain, step, sector).
+    pub fn head_reports(&self) -> Option<&crate::source::DeviceMeta> {
+        self.playback.timeline.pings.last().map(|p| &p.device)
     }
 
     /// True for a live source of any kind (a sonar here or a remote sonarwall).

@@ -87,6 +87,7 @@ pub fn measure_latency(
                 sector_deg: None,
                 eight_bit: true,
                 auto_transmit: false,
+                frequency_khz: 750,
             };
             (port, WireProtocol::Ping360, Some(scan), head, None)
         }

@@ -13,7 +13,7 @@ use super::settings::Settings;
 use super::source_bar::SourceBar;
 use super::start::{AutoRun, ServeRequest, StartSource};
 use super::sweep::SweepState;
-use super::{display_bar, inspector, status, sweep, timeline, tuning, wall_table};
+use super::{display_bar, inspector, sonar_panel, status, sweep, timeline, tuning, wall_table};
 use crate::console::{Command, Session};
 
 /// The console application.
@@ -299,14 +299,28 @@ impl ConsoleApp {
             && let Some(s) = self.session.as_ref()
         {
             let sel = self.sweep.selected_bearing;
-            Panel::right("inspector")
+            let change = Panel::right("inspector")
                 .resizable(true)
                 .default_size(360.0)
                 .show(ui, |ui| {
-                    wall_table::show(ui, s.snapshot(), &mut self.sweep.selected_wall);
-                    ui.separator();
-                    inspector::show(ui, s, sel);
-                });
+                    egui::ScrollArea::vertical()
+                        .show(ui, |ui| {
+                            let change = s.sonar().and_then(|sonar| {
+                                let c = sonar_panel::show(ui, sonar, s.head_reports());
+                                ui.separator();
+                                c
+                            });
+                            wall_table::show(ui, s.snapshot(), &mut self.sweep.selected_wall);
+                            ui.separator();
+                            inspector::show(ui, s, sel);
+                            change
+                        })
+                        .inner
+                })
+                .inner;
+            if let (Some(c), Some(s)) = (change, self.session.as_mut()) {
+                s.configure_sonar(c);
+            }
         }
         egui::CentralPanel::default().show(ui, |ui| match self.session.as_mut() {
             Some(s) => sweep::show(ui, s, &self.settings, &mut self.sweep),

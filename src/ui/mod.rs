@@ -8,6 +8,7 @@ pub mod palette;
 pub mod screenshots;
 pub mod serve_menu;
 pub mod settings;
+pub mod sonar_panel;
 pub mod source_bar;
 pub mod start;
 pub mod status;

@@ -97,6 +97,7 @@ pub struct SerialHandle {
     stop: Arc<AtomicBool>,
     /// Shared status.
     pub status: Arc<Mutex<SourceStatus>>,
+    configure: crossbeam_channel::Sender<ScanConfig>,
     thread: Option<JoinHandle<()>>,
 }
 
@@ -107,6 +108,13 @@ impl SerialHandle {
             .lock()
             .map(|s| s.clone())
             .unwrap_or_else(|e| e.into_inner().clone())
+    }
+
+    /// Changes the scan while the head runs (range, gain, step, sector, frequency): sent at once
+    /// (Tritech mtHeadCommand) or used from the next transmission (Ping360), and kept for
+    /// reconnections.
+    pub fn configure(&self, c: ScanConfig) {
+        let _ = self.configure.send(c);
     }
 
     /// Stops the thread and waits for it.
@@ -187,6 +195,12 @@ impl Driver {
                 *framer = kept_ping(ping::Framer::new());
                 control.on_connect()
             }
+        }
+    }
+    fn reconfigure(&mut self, c: ScanConfig) -> Vec<u8> {
+        match self {
+            Driver::Tritech { control, .. } => control.reconfigure(c),
+            Driver::Ping360 { control, .. } => control.reconfigure(c),
         }
     }
     fn on_quiet(&mut self) -> Vec<u8> {
@@ -315,13 +329,15 @@ pub fn spawn_serial(cfg: SerialConfig, tx: EventSender) -> SerialHandle {
         device: None,
     }));
     let (s2, st2) = (stop.clone(), status.clone());
+    let (configure, changes) = crossbeam_channel::unbounded();
     let thread = std::thread::Builder::new()
         .name(format!("serial {}", cfg.port))
-        .spawn(move || run(cfg, tx, s2, st2))
+        .spawn(move || run(cfg, tx, s2, st2, changes))
         .ok();
     SerialHandle {
         stop,
         status,
+        configure,
         thread,
     }
 }
@@ -334,10 +350,11 @@ fn set(status: &Mutex<SourceStatus>, f: impl FnOnce(&mut SourceStatus)) {
 }
 
 fn run(
-    cfg: SerialConfig,
+    mut cfg: SerialConfig,
     tx: EventSender,
     stop: Arc<AtomicBool>,
     status: Arc<Mutex<SourceStatus>>,
+    changes: crossbeam_channel::Receiver<ScanConfig>,
 ) {
     let mut attempt = 0u32;
     let mut earlier = DecodeStats::default();
@@ -372,6 +389,13 @@ fn run(
             if stop.load(Ordering::Relaxed) {
                 set(&status, |s| s.state = SourceState::Stopped);
                 return;
+            }
+            if let Some(c) = changes.try_iter().last() {
+                cfg.configure = Some(c);
+                let bytes = driver.reconfigure(c);
+                if !bytes.is_empty() && port.write_all(&bytes).is_err() {
+                    break;
+                }
             }
             match port.read(&mut buf) {
                 Ok(0) => {}

@@ -25,6 +25,8 @@ pub struct ScanConfig {
     /// Ping360: let the head sweep by itself (2602 auto_transmit) instead of commanding each
     /// step with 2601 transducer.
     pub auto_transmit: bool,
+    /// Ping360 transmit frequency (kHz, 500–1000; Tritech heads ignore it).
+    pub frequency_khz: u16,
 }
 
 impl Default for ScanConfig {
@@ -37,8 +39,21 @@ impl Default for ScanConfig {
             sector_deg: None,
             eight_bit: true,
             auto_transmit: false,
+            frequency_khz: 750,
         }
     }
+}
+
+/// Ping360 transmit frequencies accepted (kHz).
+pub const PING360_FREQUENCY_KHZ: (u16, u16) = (500, 1000);
+
+/// The mtHeadCommand for a configuration.
+fn head_command(c: &ScanConfig) -> Vec<u8> {
+    let to_bearing =
+        |a: f64| ((a * 6400.0 / 360.0 + 3200.0).round() as i64).rem_euclid(6400) as u16;
+    let sector = c.sector_deg.map(|(l, r)| (to_bearing(l), to_bearing(r)));
+    let step = (c.step_deg * 6400.0 / 360.0).round().clamp(1.0, 255.0) as u8;
+    HeadCommand::for_range(c.range_m, c.bins, 1500.0, step, c.gain, c.eight_bit, sector).encode()
 }
 
 /// Tritech conversation state.
@@ -71,30 +86,25 @@ impl TritechControl {
             mt::VERSION_DATA | mt::ALIVE if !self.handshaken => {
                 self.handshaken = true;
                 let mut out = Vec::new();
-                if let Some(c) = self.config {
-                    let to_bearing = |a: f64| {
-                        ((a * 6400.0 / 360.0 + 3200.0).round() as i64).rem_euclid(6400) as u16
-                    };
-                    let sector = c.sector_deg.map(|(l, r)| (to_bearing(l), to_bearing(r)));
-                    let step = (c.step_deg * 6400.0 / 360.0).round().clamp(1.0, 255.0) as u8;
-                    out.extend(
-                        HeadCommand::for_range(
-                            c.range_m,
-                            c.bins,
-                            1500.0,
-                            step,
-                            c.gain,
-                            c.eight_bit,
-                            sector,
-                        )
-                        .encode(),
-                    );
+                if let Some(c) = &self.config {
+                    out.extend(head_command(c));
                 }
                 out.extend(tritech::mt_send_data(self.ms()));
                 out
             }
             mt::HEAD_DATA => tritech::mt_send_data(self.ms()),
             _ => Vec::new(),
+        }
+    }
+
+    /// The operator changed the scan: the mtHeadCommand to send now (once the head has
+    /// answered; before that, the handshake sends it).
+    pub fn reconfigure(&mut self, c: ScanConfig) -> Vec<u8> {
+        self.config = Some(c);
+        if self.handshaken {
+            head_command(&c)
+        } else {
+            Vec::new()
         }
     }
 
@@ -110,6 +120,12 @@ impl TritechControl {
     fn ms(&self) -> u32 {
         (self.start.elapsed().as_millis() % u128::from(u32::MAX)) as u32
     }
+}
+
+/// Gradians into (−200, 200], so a sector given as head angles compares.
+fn wrap_grad(a: i32) -> i32 {
+    let w = a.rem_euclid(400);
+    if w > 200 { w - 400 } else { w }
 }
 
 /// Ping360 stepping state.
@@ -138,6 +154,28 @@ impl Ping360Control {
         ((self.config.step_deg / 0.9).round() as i32).max(1)
     }
 
+    fn frequency(&self) -> u16 {
+        self.config
+            .frequency_khz
+            .clamp(PING360_FREQUENCY_KHZ.0, PING360_FREQUENCY_KHZ.1)
+    }
+
+    /// The operator changed the scan: the next transmission uses it (from the current angle,
+    /// brought into a new sector); an automatic sweep is restarted with it at once.
+    pub fn reconfigure(&mut self, c: ScanConfig) -> Vec<u8> {
+        self.config = c;
+        if let Some((lo, hi)) = c.sector_deg {
+            let (lo, hi) = ((lo / 0.9).round() as i32, (hi / 0.9).round() as i32);
+            let a = wrap_grad(self.angle);
+            self.angle = a.clamp(lo, hi);
+        }
+        if c.auto_transmit {
+            self.auto_transmit()
+        } else {
+            Vec::new()
+        }
+    }
+
     /// Samples and sample period for the configured range.
     fn sampling(&self) -> (u16, u16) {
         let c = self.config;
@@ -161,7 +199,7 @@ impl Ping360Control {
             gain_setting: c.gain.min(2),
             transmit_duration: 20,
             sample_period: period,
-            transmit_frequency: 750,
+            transmit_frequency: self.frequency(),
             number_of_samples: samples,
             sweep: AutoSweep {
                 start_angle: start,
@@ -182,7 +220,7 @@ impl Ping360Control {
             angle: self.angle.rem_euclid(400) as u16,
             transmit_duration: 20,
             sample_period: period,
-            transmit_frequency: 750,
+            transmit_frequency: self.frequency(),
             number_of_samples: samples,
             transmit: 1,
         }
@@ -268,6 +306,58 @@ mod tests {
         let r = c.on_packet(&packet(head.encode()));
         assert_eq!(r.len(), 18);
         assert_eq!(r[10], mt::SEND_DATA);
+    }
+
+    #[test]
+    fn a_tritech_change_sends_a_head_command_once_the_head_has_answered() {
+        let mut c = TritechControl::new(None);
+        let _ = c.on_connect();
+        let wider = ScanConfig {
+            range_m: 35.0,
+            ..ScanConfig::default()
+        };
+        assert!(c.reconfigure(wider).is_empty(), "not before the handshake");
+        let alive = tritech::Alive {
+            head_time_ms: 1,
+            motor_position: 3200,
+            head_info: 0x40,
+        }
+        .encode();
+        // The handshake now sends the configuration asked for.
+        let hs = c.on_packet(&packet(alive));
+        let hc = HeadCommand::decode(&packet(hs[..82].to_vec())).expect("mtHeadCommand");
+        assert_eq!(hc.range_scale, 350);
+        let r = c.reconfigure(ScanConfig {
+            range_m: 12.5,
+            gain: 90,
+            ..wider
+        });
+        let hc = HeadCommand::decode(&packet(r)).expect("mtHeadCommand");
+        assert_eq!((hc.range_scale, hc.gain), (125, 90));
+    }
+
+    #[test]
+    fn a_ping360_change_takes_effect_at_the_next_transmission() {
+        let mut c = Ping360Control::new(ScanConfig::default());
+        let _ = c.on_connect();
+        assert!(
+            c.reconfigure(ScanConfig {
+                range_m: 5.0,
+                frequency_khz: 900,
+                sector_deg: Some((-45.0, 45.0)),
+                ..ScanConfig::default()
+            })
+            .is_empty()
+        );
+        let mut f = ping::Framer::new();
+        f.push(&c.on_quiet());
+        let fr = f.next_frame().expect("a transducer command");
+        let t = ping::Transducer::decode(&fr).expect("2601");
+        assert_eq!(t.transmit_frequency, 900);
+        let (samples, period) = (f64::from(t.number_of_samples), f64::from(t.sample_period));
+        let range = samples * period * 25e-9 * 1500.0 / 2.0;
+        assert!((range - 5.0).abs() < 0.05, "{range} m");
+        assert!(c.angle >= -50 && c.angle <= 50, "{} gradians", c.angle);
     }
 
     #[test]
