@@ -1,6 +1,7 @@
-//! Checks the screenshot `scripts/screenshot` takes of the real console under Xvfb: not blank,
-//! the dark sweep background in the middle, and walls drawn in cluster colours on it. Skips (and
-//! says so) when SONARWALL_SCREENSHOT is not set, as in a plain `cargo test`.
+//! Checks the screenshots `scripts/screenshot` takes of the real console under Xvfb (at
+//! 1366×768, 1024×700 and 1920×1080): each the size asked for, not blank, the dark sweep
+//! background in the middle, and walls drawn in cluster colours on it. Skips (and says so) when
+//! SONARWALL_SCREENSHOT (the paths, separated by ':') is not set, as in a plain `cargo test`.
 
 fn load(path: &str) -> (usize, usize, Vec<[u8; 4]>) {
     let f = std::fs::File::open(path).unwrap_or_else(|e| panic!("{path}: {e}"));
@@ -27,13 +28,34 @@ fn load(path: &str) -> (usize, usize, Vec<[u8; 4]>) {
 }
 
 #[test]
-fn the_console_screenshot_shows_the_sweep() {
-    let Ok(path) = std::env::var("SONARWALL_SCREENSHOT") else {
+fn the_console_screenshots_show_the_sweep() {
+    let Ok(paths) = std::env::var("SONARWALL_SCREENSHOT") else {
         eprintln!("SKIPPED: SONARWALL_SCREENSHOT not set (scripts/screenshot sets it)");
         return;
     };
-    let (w, h, px) = load(&path);
-    assert!(w >= 1000 && h >= 600, "{w}×{h}");
+    for path in paths.split(':').filter(|p| !p.is_empty()) {
+        check(path);
+    }
+}
+
+/// The size a screenshot's name asks for (`console-1024x700.png`), 1366×768 for `console.png`.
+fn expected_size(path: &str) -> (usize, usize) {
+    let name = path.rsplit('/').next().unwrap_or(path);
+    name.strip_prefix("console-")
+        .and_then(|r| r.strip_suffix(".png"))
+        .and_then(|r| r.split_once('x'))
+        .and_then(|(w, h)| Some((w.parse().ok()?, h.parse().ok()?)))
+        .unwrap_or((1366, 768))
+}
+
+fn check(path: &str) {
+    let (w, h, px) = load(path);
+    let (ew, eh) = expected_size(path);
+    // The window is the size asked for (a pixel or two may go to the window manager).
+    assert!(
+        w.abs_diff(ew) <= 4 && h.abs_diff(eh) <= 4,
+        "{path}: {w}×{h}, expected {ew}×{eh}"
+    );
     // Not blank: many distinct colours and a real spread of brightness.
     let luma: Vec<f64> = px
         .iter()

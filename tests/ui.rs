@@ -3,6 +3,7 @@
 use egui::accesskit::Role;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
+use sonarwall::console::Command;
 use sonarwall::ui::settings::Settings;
 use sonarwall::ui::{AutoRun, ConsoleApp, StartSource};
 
@@ -15,8 +16,38 @@ fn harness() -> Harness<'static, ConsoleApp> {
             |ui, app: &mut ConsoleApp| app.show_with_dt(ui, 1.0 / 60.0),
             app,
         );
+    // The demo opens playing from its first ping; these tests start from its first revolution.
+    h.state_mut().command(Command::Pause);
+    h.state_mut().command(Command::StepRevolution(1));
     h.run_steps(10); // let the panels settle into their sizes
     h
+}
+
+#[test]
+fn the_demo_opens_playing_from_its_first_ping_and_says_when_it_ends() {
+    let app = ConsoleApp::new(Settings::default(), StartSource::Demo, AutoRun::default());
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1366.0, 768.0))
+        .build_ui_state(
+            |ui, app: &mut ConsoleApp| app.show_with_dt(ui, 1.0 / 60.0),
+            app,
+        );
+    h.run_steps(3);
+    let s = h.state().session.as_ref().expect("demo");
+    assert!(s.playing, "the demo moves");
+    assert!(
+        s.index().is_some_and(|i| i < 5),
+        "from its first ping: {:?}",
+        s.index()
+    );
+    h.get_by_label("Pause");
+    h.state_mut().command(Command::End);
+    h.state_mut().command(Command::Play);
+    let near_end = h.state().session.as_ref().map_or(0, |s| s.len() - 2);
+    h.state_mut().command(Command::Seek(near_end));
+    h.run_steps(30);
+    assert!(!h.state().session.as_ref().expect("demo").playing);
+    assert!(h.query_by_label_contains("end of recording").is_some());
 }
 
 #[test]
@@ -187,6 +218,7 @@ fn nothing_is_clipped_at_1024_by_700() {
             |ui, app: &mut ConsoleApp| app.show_with_dt(ui, 1.0 / 60.0),
             app,
         );
+    h.state_mut().command(Command::Pause);
     h.run_steps(10);
     // Every control of the top bar and the timeline lies wholly inside the window.
     for label in [
@@ -194,7 +226,9 @@ fn nothing_is_clipped_at_1024_by_700() {
         "Demo",
         "Simulate",
         "Connect",
+        "Discover",
         "Screenshot",
+        "Serve",
         "tuning",
         "inspector",
         "|< Home",
@@ -205,6 +239,17 @@ fn nothing_is_clipped_at_1024_by_700() {
         assert!(
             r.min.x >= 0.0 && r.min.y >= 0.0 && r.max.x <= w && r.max.y <= hgt,
             "{label} at {r:?} is outside the {w}×{hgt} window"
+        );
+    }
+    // The status bar keeps to one line: what does not fit is folded into "…", not cut off.
+    for part in ["last ping", "pings/s", "engine ", "…"] {
+        let Some(node) = h.query_by_label_contains(part) else {
+            continue; // folded (or nothing to fold)
+        };
+        let r = node.rect();
+        assert!(
+            r.max.x <= w && r.max.y <= hgt,
+            "status '{part}' at {r:?} is outside the {w}×{hgt} window"
         );
     }
 }

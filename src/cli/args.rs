@@ -166,6 +166,21 @@ pub struct LiveArgs {
     pub params: Option<PathBuf>,
 }
 
+/// Reads `WIDTHxHEIGHT`.
+fn parse_window(s: &str) -> Result<(f32, f32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("{s}: expected WIDTHxHEIGHT, e.g. 1024x700"))?;
+    let n = |v: &str| {
+        v.trim()
+            .parse::<f32>()
+            .ok()
+            .filter(|x| (400.0..=8000.0).contains(x))
+            .ok_or_else(|| format!("{s}: expected sizes between 400 and 8000"))
+    };
+    Ok((n(w)?, n(h)?))
+}
+
 /// `view` options.
 #[derive(Args)]
 pub struct ViewArgs {
@@ -186,6 +201,9 @@ pub struct ViewArgs {
     /// Turn every overlay on.
     #[arg(long)]
     pub all_overlays: bool,
+    /// Window size in logical points, WIDTHxHEIGHT (default 1366x768).
+    #[arg(long, value_name = "WxH", value_parser = parse_window)]
+    pub window: Option<(f32, f32)>,
     /// Publish what the console shows over the Foxglove WebSocket protocol at ws://HOST:PORT
     /// (the same channels as `live --headless --serve`).
     #[arg(long, value_name = "ws://HOST:PORT")]

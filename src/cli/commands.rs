@@ -169,6 +169,7 @@ pub fn view(a: ViewArgs) -> Result<(), Failure> {
         frames: a.frames,
         play_speed: a.play,
         all_overlays: a.all_overlays,
+        window: a.window,
     };
     let serve = serve_request(a.serve.as_deref(), a.serve_control)?;
     sonarwall::ui::run(start, auto, serve).map_err(Failure::Input)

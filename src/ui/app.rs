@@ -97,8 +97,14 @@ impl ConsoleApp {
         match r {
             Ok(mut s) => {
                 s.command(Command::Speed(self.settings.speed));
-                if !matches!(start, StartSource::Live(..) | StartSource::Remote(_)) {
-                    s.command(Command::StepRevolution(1)); // show the first full revolution
+                match start {
+                    // The demo is the first thing a new operator sees: it moves from its first ping.
+                    StartSource::Demo => s.command(Command::Play),
+                    // A recording opens on its first full revolution, ready to be scrubbed.
+                    StartSource::File(_) | StartSource::Simulator(_) => {
+                        s.command(Command::StepRevolution(1))
+                    }
+                    StartSource::Live(..) | StartSource::Remote(_) => {}
                 }
                 self.error = None;
                 if let Some(r) = &self.serve
@@ -110,7 +116,7 @@ impl ConsoleApp {
                 // A new source starts with a fresh view: no measurement from the last one.
                 self.sweep = SweepState::default();
                 self.sweep.selected_bearing = Some(45.0);
-                if let StartSource::File(p) = start {
+                if let StartSource::File(p) = &start {
                     self.settings.last_path = p.display().to_string();
                     self.source_bar.path = self.settings.last_path.clone();
                 }
@@ -331,6 +337,13 @@ impl ConsoleApp {
             }
         });
         self.save_screenshot();
+        if self.frame_count == 0
+            && let Some((w, h)) = self.auto.window
+        {
+            // The size asked for wins over a size restored from an earlier session.
+            ui.ctx()
+                .send_viewport_cmd(egui::ViewportCommand::InnerSize(egui::vec2(w, h)));
+        }
         self.frame_count += 1;
         if self.auto.screenshot.is_some() {
             if self.frame_count == self.auto.frames.max(3) {

@@ -43,9 +43,11 @@ pub fn save_png(path: &std::path::Path, img: &egui::ColorImage) -> Result<(), St
 pub fn run(start: StartSource, auto: AutoRun, serve: Option<ServeRequest>) -> Result<(), String> {
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
-            .with_inner_size([1366.0, 768.0])
+            .with_inner_size(auto.window.map_or([1366.0, 768.0], |(w, h)| [w, h]))
             .with_min_inner_size([900.0, 600.0])
             .with_title("sonarwall"),
+        // A size asked for (and an automated run) is not overridden by the last window's.
+        persist_window: auto.window.is_none() && auto.screenshot.is_none(),
         ..Default::default()
     };
     eframe::run_native(

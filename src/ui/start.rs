@@ -42,4 +42,6 @@ pub struct AutoRun {
     pub play_speed: Option<f64>,
     /// Turn every overlay on (for measuring the frame time).
     pub all_overlays: bool,
+    /// Window size (logical points) instead of 1366×768.
+    pub window: Option<(f32, f32)>,
 }

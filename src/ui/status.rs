@@ -15,97 +15,149 @@ pub struct FrameStats {
     pub p95_ms: f32,
 }
 
-/// Draws the bar.
-pub fn show(ui: &mut Ui, session: Option<&Session>, frames: FrameStats, age_s: Option<f64>) {
-    // One line whatever the file name: the name is cut, in full on hover.
-    ui.horizontal(|ui| {
-        let Some(s) = session else {
-            ui.label("no source");
-            return;
-        };
-        let live = s.live_status();
-        let mode = if s.playing { "following" } else { "paused" };
-        let state = match &live {
-            // A head that never sent a ping is waiting, not stale.
-            Some((st, _)) if st.last_ping_s.is_none() => match st.state {
-                SourceState::Reconnecting { .. } | SourceState::Stopped => {
-                    format!("{} · no ping yet · {mode}", st.state)
-                }
-                _ => format!("waiting for the head — no ping yet · {mode}"),
-            },
-            Some((st, _)) => format!("{} · {mode}", st.state),
-            None if s.playing => "playing".to_string(),
-            None if s.at_end() => "end of recording".to_string(),
-            None => "paused".to_string(),
-        };
-        let full = format!("{} ({}) · {state}", s.info.name, s.info.format);
-        let name = super::display_bar::elide(&s.info.name, 40);
-        let source = ui
-            .label(format!("{name} ({}) · {state}", s.info.format))
-            .on_hover_text(&full);
-        if let Some(d) = live.as_ref().and_then(|(st, _)| st.device.as_deref()) {
-            source.on_hover_text(d);
+/// One item of the bar.
+struct Item {
+    text: String,
+    color: Option<Color32>,
+    hover: Option<String>,
+}
+
+impl Item {
+    fn new(text: String) -> Self {
+        Self {
+            text,
+            color: None,
+            hover: None,
         }
-        ui.separator();
-        let (pps, rev) = s.rates();
-        ui.label(format!("{pps:.1} pings/s · revolution {rev:.1} s"));
-        ui.separator();
-        let d = s.info.stats.decode;
-        let dropped = live.as_ref().map_or(0, |l| l.1);
-        ui.label(format!(
+    }
+    fn hover(mut self, h: impl Into<String>) -> Self {
+        self.hover = Some(h.into());
+        self
+    }
+    fn warn(mut self) -> Self {
+        self.color = Some(Color32::from_rgb(255, 170, 60));
+        self
+    }
+}
+
+/// Draws the bar: one line at any width. Items come in order of importance (source and state,
+/// data age, heading, rates, counters, timings); those that do not fit are folded into "…",
+/// whose hover lists them.
+pub fn show(ui: &mut Ui, session: Option<&Session>, frames: FrameStats, age_s: Option<f64>) {
+    let items = match session {
+        Some(s) => items(s, frames, age_s),
+        None => vec![Item::new("no source".into())],
+    };
+    ui.horizontal(|ui| {
+        let font = egui::TextStyle::Body.resolve(ui.style());
+        let gap = ui.spacing().item_spacing.x * 2.0 + 6.0;
+        let more_w = 24.0;
+        let mut left = ui.available_width();
+        for (k, it) in items.iter().enumerate() {
+            let w = ui.fonts_mut(|f| {
+                f.layout_no_wrap(it.text.clone(), font.clone(), Color32::WHITE)
+                    .size()
+                    .x
+            });
+            let last = k + 1 == items.len();
+            if w + gap + if last { 0.0 } else { more_w } > left && k > 0 {
+                let rest: Vec<&str> = items[k..].iter().map(|i| i.text.as_str()).collect();
+                ui.separator();
+                ui.label("…").on_hover_text(rest.join("\n"));
+                return;
+            }
+            if k > 0 {
+                ui.separator();
+            }
+            let text = match it.color {
+                Some(c) => RichText::new(&it.text).color(c),
+                None => RichText::new(&it.text),
+            };
+            let r = ui.add(egui::Label::new(text).truncate());
+            if let Some(h) = &it.hover {
+                r.on_hover_text(h);
+            }
+            left -= w + gap;
+        }
+    });
+}
+
+fn items(s: &Session, frames: FrameStats, age_s: Option<f64>) -> Vec<Item> {
+    let mut out = Vec::new();
+    let live = s.live_status();
+    let mode = if s.playing { "following" } else { "paused" };
+    let state = match &live {
+        // A head that never sent a ping is waiting, not stale.
+        Some((st, _)) if st.last_ping_s.is_none() => match st.state {
+            SourceState::Reconnecting { .. } | SourceState::Stopped => {
+                format!("{} · no ping yet · {mode}", st.state)
+            }
+            _ => format!("waiting for the head — no ping yet · {mode}"),
+        },
+        Some((st, _)) => format!("{} · {mode}", st.state),
+        None if s.playing => "playing".to_string(),
+        None if s.at_end() => "end of recording".to_string(),
+        None => "paused".to_string(),
+    };
+    // The name is cut, in full on hover (with what the device said of itself).
+    let mut full = format!("{} ({}) · {state}", s.info.name, s.info.format);
+    if let Some(d) = live.as_ref().and_then(|(st, _)| st.device.as_deref()) {
+        full = format!("{full}\n{d}");
+    }
+    let name = super::display_bar::elide(&s.info.name, 40);
+    out.push(Item::new(format!("{name} ({}) · {state}", s.info.format)).hover(full));
+    // Live: the age of the last ping received, paused or not; a recording: while playing.
+    let age_s = match &live {
+        Some((st, _)) => st.last_ping_s.map(|t| (now_s() - t).max(0.0)),
+        None => age_s,
+    };
+    out.push(match age_s {
+        Some(a) if a > 2.0 => Item::new(format!("STALE: last ping {a:.1} s ago")).warn(),
+        Some(a) => Item::new(format!("last ping {a:.1} s ago")),
+        None => Item::new("last ping —".into()),
+    });
+    out.push(match s.heading_status() {
+        Some(h) => {
+            let now = now_s();
+            let it = Item::new(h.describe(now));
+            match h.state(now) {
+                HeadingState::Streaming => it,
+                _ => it.warn(),
+            }
+        }
+        None => Item::new(format!("heading {:.1}°", s.snapshot().heading_deg)),
+    });
+    let (pps, rev) = s.rates();
+    out.push(Item::new(format!(
+        "{pps:.1} pings/s · revolution {rev:.1} s"
+    )));
+    let d = s.info.stats.decode;
+    let dropped = live.as_ref().map_or(0, |l| l.1);
+    out.push(
+        Item::new(format!(
             "skipped {} B · crc {} · bad {} · dropped {dropped}",
             d.bytes_skipped, d.checksum_errors, d.bad_messages
         ))
-        .on_hover_text(
+        .hover(
             "bytes skipped by the decoders · frames with a checksum error · well-framed but \
              inconsistent messages · events dropped because the engine fell behind",
-        );
-        ui.separator();
-        // Live: the age of the last ping received, paused or not; a recording: while playing.
-        let age_s = match &live {
-            Some((st, _)) => st.last_ping_s.map(|t| (now_s() - t).max(0.0)),
-            None => age_s,
-        };
-        match age_s {
-            Some(a) if a > 2.0 => {
-                ui.label(
-                    RichText::new(format!("STALE: last ping {a:.1} s ago"))
-                        .color(Color32::from_rgb(255, 170, 60)),
-                );
-            }
-            Some(a) => {
-                ui.label(format!("last ping {a:.1} s ago"));
-            }
-            None => {
-                ui.label("last ping —");
-            }
-        }
-        ui.separator();
-        match s.heading_status() {
-            Some(h) => {
-                let now = now_s();
-                let text = h.describe(now);
-                let label = match h.state(now) {
-                    HeadingState::Streaming => RichText::new(text),
-                    _ => RichText::new(text).color(Color32::from_rgb(255, 170, 60)),
-                };
-                ui.label(label);
-            }
-            None => {
-                ui.label(format!("heading {:.1}°", s.snapshot().heading_deg));
-            }
-        }
-        ui.separator();
-        ui.label(format!(
+        ),
+    );
+    if let Some((url, n)) = s.serving() {
+        out.push(Item::new(format!("serving {url} · {n} viewers")));
+    }
+    out.push(
+        Item::new(format!(
             "engine {:.0} µs · frame {:.1} ms",
             s.engine_us(),
             frames.last_ms
         ))
-        .on_hover_text(format!(
+        .hover(format!(
             "engine time per ping {:.1} µs; frame build {:.1} ms, p95 {:.1} ms over recent frames",
             s.engine_us(),
             frames.last_ms,
             frames.p95_ms
-        ));
-    });
+        )),
+    );
+    out
 }
