@@ -323,3 +323,48 @@ fn walls_keep_their_ids_and_colours_when_a_slider_moves_a_little() {
     assert_eq!(ids(&h), before, "the same walls keep their ids");
     assert_eq!(drawn_wall_colours(&h), colours, "and their colours");
 }
+
+#[test]
+fn a_recording_opens_from_the_picker_and_again_from_recent() {
+    let dir = std::env::temp_dir().join(format!("sonarwall-picker-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let file = dir.join("dive-a.mcap");
+    std::fs::copy(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/assets/demo.mcap"),
+        &file,
+    )
+    .expect("copy");
+    let mut h = harness();
+    assert!(h.state().settings.recent.is_empty());
+    // The picker starts in the folder of the file in the box.
+    h.state_mut().source_bar.path = dir.join("elsewhere.mcap").display().to_string();
+    h.get_by_label("Browse…").click();
+    h.run_steps(3);
+    h.get_by_label_contains("dive-a.mcap").click();
+    h.run_steps(2);
+    h.get_by_label("Open selected").click();
+    h.run_steps(3);
+    let name = |h: &Harness<'static, ConsoleApp>| {
+        h.state()
+            .session
+            .as_ref()
+            .map(|s| s.info.name.clone())
+            .unwrap_or_default()
+    };
+    assert_eq!(name(&h), "dive-a.mcap");
+    assert_eq!(
+        h.state().settings.recent,
+        vec![file.display().to_string()],
+        "remembered"
+    );
+    // Another source, then the recording again from Recent.
+    h.get_by_label("Demo").click();
+    h.run_steps(2);
+    assert_ne!(name(&h), "dive-a.mcap");
+    h.get_by_label("Recent").click();
+    h.run_steps(2);
+    h.get_by_label("dive-a.mcap").click();
+    h.run_steps(2);
+    assert_eq!(name(&h), "dive-a.mcap");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -118,6 +118,8 @@ impl ConsoleApp {
                 self.sweep.selected_bearing = Some(45.0);
                 if let StartSource::File(p) = &start {
                     self.settings.last_path = p.display().to_string();
+                    let shown = self.settings.last_path.clone();
+                    self.settings.remember(&shown);
                     self.source_bar.path = self.settings.last_path.clone();
                 }
             }
@@ -202,7 +204,8 @@ impl ConsoleApp {
             ui.ctx()
                 .request_repaint_after(std::time::Duration::from_millis(100));
         }
-        if let Some(start) = self.source_bar.ui(ui, live) {
+        let recent = self.settings.recent.clone();
+        if let Some(start) = self.source_bar.ui(ui, live, &recent) {
             self.open(start);
         }
         if live && self.source_bar.disconnect_requested() {

@@ -18,19 +18,22 @@ pub fn ui(
     let mut shot = false;
     ui.horizontal_wrapped(|ui| {
         ui.label("display:");
-        egui::ComboBox::from_label("palette")
+        let l = ui.label("palette");
+        egui::ComboBox::from_id_salt("palette")
             .selected_text(settings.palette.name())
             .show_ui(ui, |ui| {
                 for p in palette::Palette::ALL {
                     ui.selectable_value(&mut settings.palette, p, p.name());
                 }
-            });
-        ui.add(
-            egui::Slider::new(&mut settings.gain, 0.2..=5.0)
-                .logarithmic(true)
-                .text("gain"),
-        );
-        ui.add(egui::Slider::new(&mut settings.contrast, 0.3..=3.0).text("contrast"));
+            })
+            .response
+            .labelled_by(l.id);
+        let l = ui.label("gain");
+        ui.add(egui::Slider::new(&mut settings.gain, 0.2..=5.0).logarithmic(true))
+            .labelled_by(l.id);
+        let l = ui.label("contrast");
+        ui.add(egui::Slider::new(&mut settings.contrast, 0.3..=3.0))
+            .labelled_by(l.id);
         ui.checkbox(&mut settings.north_up, "north up");
         shot = ui.button("Screenshot").clicked();
         extra(ui);

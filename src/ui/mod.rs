@@ -2,6 +2,7 @@
 
 pub mod app;
 pub mod display_bar;
+pub mod file_picker;
 pub mod frame_history;
 pub mod inspector;
 pub mod palette;

@@ -63,6 +63,20 @@ pub struct Settings {
     pub last_path: String,
     /// Where screenshots go.
     pub screenshot_dir: String,
+    /// Recordings opened recently, newest first.
+    pub recent: Vec<String>,
+}
+
+/// Recent files kept.
+pub const RECENT: usize = 8;
+
+impl Settings {
+    /// Puts `path` first in the recent files (once), keeping at most [`RECENT`].
+    pub fn remember(&mut self, path: &str) {
+        self.recent.retain(|p| p != path);
+        self.recent.insert(0, path.to_string());
+        self.recent.truncate(RECENT);
+    }
 }
 
 impl Default for Settings {
@@ -79,6 +93,7 @@ impl Default for Settings {
             show_inspector: true,
             last_path: String::new(),
             screenshot_dir: ".".into(),
+            recent: Vec::new(),
         }
     }
 }
@@ -116,6 +131,7 @@ impl Settings {
             show_inspector: field(m, "show_inspector").unwrap_or(d.show_inspector),
             last_path: field(m, "last_path").unwrap_or(d.last_path),
             screenshot_dir: field(m, "screenshot_dir").unwrap_or(d.screenshot_dir),
+            recent: field(m, "recent").unwrap_or(d.recent),
         }
     }
 }

@@ -3,7 +3,7 @@
 //! (typed, or found by Ping360 discovery), with a heading input typed as on the command line.
 //! It owns only what the operator is typing or choosing; the app opens what it returns.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use egui::Ui;
@@ -41,6 +41,8 @@ pub struct SourceBar {
     pub found: Vec<FoundPing360>,
     /// What the last discovery gave, in words.
     discover_note: String,
+    /// The file picker behind Browse….
+    picker: super::file_picker::FilePicker,
 }
 
 impl SourceBar {
@@ -60,6 +62,7 @@ impl SourceBar {
             discovering: None,
             found: Vec::new(),
             discover_note: String::new(),
+            picker: Default::default(),
         }
     }
 
@@ -109,8 +112,12 @@ impl SourceBar {
 
     /// Draws the row (with Disconnect while a live source is open); returns the source to open
     /// when the operator asked for one.
-    pub fn ui(&mut self, ui: &mut Ui, live_open: bool) -> Option<StartSource> {
+    pub fn ui(&mut self, ui: &mut Ui, live_open: bool, recent: &[String]) -> Option<StartSource> {
         let mut open = None;
+        if let Some(p) = self.picker.show(ui.ctx()) {
+            self.path = p.display().to_string();
+            open = Some(StartSource::File(p));
+        }
         ui.horizontal_wrapped(|ui| {
             ui.strong("sonarwall");
             ui.separator();
@@ -124,16 +131,43 @@ impl SourceBar {
             if ui.button("Open").clicked() || enter {
                 open = Some(StartSource::File(PathBuf::from(self.path.trim())));
             }
+            if ui
+                .add_enabled(!self.picker.is_open(), egui::Button::new("Browse…"))
+                .on_hover_text("pick a recording in a file window")
+                .clicked()
+            {
+                self.picker.open(&self.path);
+            }
+            ui.add_enabled_ui(!recent.is_empty(), |ui| {
+                ui.menu_button("Recent", |ui| {
+                    for r in recent {
+                        let name = Path::new(r)
+                            .file_name()
+                            .map(|n| n.to_string_lossy().into_owned())
+                            .unwrap_or_else(|| r.clone());
+                        if ui.button(name).on_hover_text(r).clicked() {
+                            self.path = r.clone();
+                            open = Some(StartSource::File(PathBuf::from(r)));
+                            ui.close();
+                        }
+                    }
+                })
+                .response
+                .on_disabled_hover_text("no recording opened yet");
+            });
             if ui.button("Demo").clicked() {
                 open = Some(StartSource::Demo);
             }
-            egui::ComboBox::from_label("scene")
+            let l = ui.label("scene");
+            egui::ComboBox::from_id_salt("scene")
                 .selected_text(&self.scene)
                 .show_ui(ui, |ui| {
                     for (n, _) in SCENES {
                         ui.selectable_value(&mut self.scene, n.to_string(), n);
                     }
-                });
+                })
+                .response
+                .labelled_by(l.id);
             if ui
                 .button("Simulate")
                 .on_hover_text("run the simulator on the chosen scene")
@@ -184,7 +218,8 @@ impl SourceBar {
              (a Ping360 behind BlueOS: udp://192.168.2.2:9092), tcp://HOST:PORT (a serial \
              device server) or ws://HOST:PORT (watch another sonarwall's --serve)",
         );
-        egui::ComboBox::from_label("listed")
+        let l = ui.label("listed");
+        egui::ComboBox::from_id_salt("listed")
             .selected_text(format!("{} found", listed.len() + self.found.len()))
             .width(64.0)
             .show_ui(ui, |ui| {
@@ -198,7 +233,9 @@ impl SourceBar {
                     ui.selectable_value(&mut self.port, f.source(), f.source())
                         .on_hover_text(f.to_string());
                 }
-            });
+            })
+            .response
+            .labelled_by(l.id);
         // The menu stays open while the replies come in (closed by a click outside or "use").
         let keep_open = egui::containers::menu::MenuConfig::new()
             .close_behavior(egui::PopupCloseBehavior::CloseOnClickOutside);
@@ -228,20 +265,26 @@ impl SourceBar {
             });
         discover_button
             .on_hover_text("find Ethernet Ping360s (sends one datagram, only when asked)");
-        egui::ComboBox::from_label("protocol")
+        let l = ui.label("protocol");
+        egui::ComboBox::from_id_salt("protocol")
             .selected_text(self.protocol.name())
             .show_ui(ui, |ui| {
                 for p in [WireProtocol::Tritech, WireProtocol::Ping360] {
                     ui.selectable_value(&mut self.protocol, p, p.name());
                 }
-            });
-        egui::ComboBox::from_label("baud")
+            })
+            .response
+            .labelled_by(l.id);
+        let l = ui.label("baud");
+        egui::ComboBox::from_id_salt("baud")
             .selected_text(self.baud.to_string())
             .show_ui(ui, |ui| {
                 for b in [9600u32, 38_400, 57_600, 115_200, 230_400, 460_800] {
                     ui.selectable_value(&mut self.baud, b, b.to_string());
                 }
-            });
+            })
+            .response
+            .labelled_by(l.id);
         let l = ui.label("record");
         ui.add(
             egui::TextEdit::singleline(&mut self.record_path)

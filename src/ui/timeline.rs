@@ -57,13 +57,10 @@ pub fn show(ui: &mut Ui, session: &Session, speed: &mut f64) -> Vec<Command> {
             out.push(Command::End);
         }
         ui.separator();
+        let l = ui.label("speed");
         if ui
-            .add(
-                Slider::new(speed, 0.1..=50.0)
-                    .logarithmic(true)
-                    .text("speed")
-                    .suffix("×"),
-            )
+            .add(Slider::new(speed, 0.1..=50.0).logarithmic(true).suffix("×"))
+            .labelled_by(l.id)
             .changed()
         {
             out.push(Command::Speed(*speed));
