@@ -226,6 +226,8 @@ fn nothing_is_clipped_at_1024_by_700() {
         "Demo",
         "Simulate",
         "Connect",
+        "Browse…",
+        "Recent",
         "Discover",
         "Screenshot",
         "Serve",
@@ -243,7 +245,12 @@ fn nothing_is_clipped_at_1024_by_700() {
     }
     // The status bar keeps to one line: what does not fit is folded into "…", not cut off.
     for part in ["last ping", "pings/s", "engine ", "…"] {
-        let Some(node) = h.query_by_label_contains(part) else {
+        let found = if part == "…" {
+            h.query_by_label(part)
+        } else {
+            h.query_by_label_contains(part)
+        };
+        let Some(node) = found else {
             continue; // folded (or nothing to fold)
         };
         let r = node.rect();

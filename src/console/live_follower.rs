@@ -116,6 +116,25 @@ impl LiveFollower {
         }
     }
 
+    /// The engine thread's recording, for a sonar on this machine.
+    pub fn recording(&self) -> Option<crate::runtime::recording::RecordingStatus> {
+        match &self.feed {
+            Feed::Pipeline(p) => p.engine.recording.lock().ok().map(|r| r.clone()),
+            Feed::Remote { .. } => None,
+        }
+    }
+
+    /// Starts (Some) or stops (None) the engine thread's recording.
+    pub fn record(&self, path: Option<std::path::PathBuf>) {
+        if let Feed::Pipeline(p) = &self.feed {
+            let c = match path {
+                Some(p) => EngineCommand::StartRecording(p),
+                None => EngineCommand::StopRecording,
+            };
+            let _ = p.engine.commands.send(c);
+        }
+    }
+
     /// Changes the live head's scan (a remote sonarwall's head is not this console's to set).
     pub fn configure(&self, c: crate::source::live::ScanConfig) {
         if let Feed::Pipeline(pl) = &self.feed {

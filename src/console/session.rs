@@ -71,6 +71,15 @@ pub struct Session {
     sonar: Option<SonarControl>,
 }
 
+/// A live recording as the operator sees it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordingInfo {
+    /// The file, seconds recorded and bytes written, while recording.
+    pub file: Option<(std::path::PathBuf, f64, u64)>,
+    /// Why the last recording stopped by itself, or could not start.
+    pub error: Option<String>,
+}
+
 /// What the console asks of a live head, and whether it has asked yet (a Tritech head started
 /// without `--range` keeps its own settings until the operator changes one).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -207,6 +216,25 @@ impl Session {
         s.config = c;
         s.sent = true;
         l.configure(c);
+    }
+
+    /// The live recording: file, how long it has run, its size so far; or why it stopped.
+    pub fn recording(&self) -> Option<RecordingInfo> {
+        let st = self.live.as_ref()?.recording()?;
+        Some(RecordingInfo {
+            file: st.active.as_ref().map(|(p, since)| {
+                let bytes = std::fs::metadata(p).map(|m| m.len()).unwrap_or(0);
+                (p.clone(), since.elapsed().as_secs_f64(), bytes)
+            }),
+            error: st.error,
+        })
+    }
+
+    /// Starts recording the live source to `path` (MCAP), or stops with `None`; the dive goes on.
+    pub fn record(&self, path: Option<std::path::PathBuf>) {
+        if let Some(l) = &self.live {
+            l.record(path);
+        }
     }
 
     /// What the newest ping says of the head's settings (range, gain, step, sector).

@@ -7,19 +7,22 @@ use std::thread::JoinHandle;
 use crossbeam_channel::{Receiver, Sender, select};
 
 use super::controller::Controller;
+use super::recording::{LiveRecording, RecordingStatus};
 use super::serve::Served;
 use crate::engine::{Params, Snapshot};
 use crate::report::extract::{Every, Extractor};
 use crate::report::json::ExtractLine;
-use crate::report::results::ResultsWriter;
 use crate::source::Event;
-use crate::source::record::Recorder;
 
 /// Commands to the engine thread.
 #[derive(Debug, Clone)]
 pub enum EngineCommand {
     /// New parameters.
     Params(Box<Params>),
+    /// Start recording to this file (finishing one already running).
+    StartRecording(PathBuf),
+    /// Finish the recording; the dive goes on.
+    StopRecording,
     /// Finish (flush the recording) and stop.
     Stop,
 }
@@ -49,6 +52,8 @@ pub struct EngineHandle {
     pub latest: Arc<Mutex<Option<Arc<Snapshot>>>>,
     /// The port the WebSocket server listens on, when serving.
     pub serve_port: Option<u16>,
+    /// The recording being written (or why the last one stopped).
+    pub recording: Arc<Mutex<RecordingStatus>>,
 
     thread: Option<JoinHandle<Result<(), String>>>,
 }
@@ -90,15 +95,11 @@ pub fn spawn_engine(
         .as_deref()
         .map(Controller::open)
         .transpose()?;
-    let recorder = match &opts.record {
-        Some(p) => {
-            let mut r = Recorder::create(p).map_err(|e| format!("{}: {e}", p.display()))?;
-            r.flush_each = true;
-            let ch = ResultsWriter::new(&mut r).map_err(|e| format!("{}: {e}", p.display()))?;
-            Some((r, ch))
-        }
-        None => None,
-    };
+    let recording_status = Arc::new(Mutex::new(RecordingStatus::default()));
+    let mut recorder = LiveRecording::new(recording_status.clone());
+    if let Some(p) = &opts.record {
+        recorder.start(p, x.engine().params())?;
+    }
     let (cmd_tx, cmd_rx) = crossbeam_channel::unbounded();
     let control = opts.serve_control.then(|| {
         let tx = cmd_tx.clone();
@@ -136,14 +137,17 @@ pub fn spawn_engine(
                     recv(cmd_rx) -> c => match c {
                         Ok(EngineCommand::Params(p)) => {
                             let t = w.x.engine().snapshot().time_s;
-                            if let Some((r, _)) = w.recorder.as_mut() {
-                                r.params(t, &p).map_err(|e| e.to_string())?;
-                            }
+                            w.recorder.params(t, &p);
                             if let Some(s) = &w.served {
                                 s.params(t, &p);
                             }
                             w.x.set_params(*p);
                         }
+                        Ok(EngineCommand::StartRecording(path)) => {
+                            // A refused start is in the status for the console to show.
+                            let _ = w.recorder.start(&path, w.x.engine().params());
+                        }
+                        Ok(EngineCommand::StopRecording) => w.recorder.stop(),
                         Ok(EngineCommand::Stop) | Err(_) => {
                             // Drain what is already queued, then stop.
                             while let Ok(ev) = events.try_recv() {
@@ -157,9 +161,7 @@ pub fn spawn_engine(
             if let Some(line) = w.x.finish() {
                 let _ = w.lines.send(line);
             }
-            if let Some((r, _)) = w.recorder.take() {
-                r.finish().map_err(|e| e.to_string())?;
-            }
+            w.recorder.stop();
             Ok(())
         })
         .map_err(|e| e.to_string())?;
@@ -167,6 +169,7 @@ pub fn spawn_engine(
         commands: cmd_tx,
         latest,
         serve_port,
+        recording: recording_status,
         thread: Some(thread),
     })
 }
@@ -174,7 +177,7 @@ pub fn spawn_engine(
 struct Worker {
     x: Extractor,
     /// The recording and its result channels.
-    recorder: Option<(Recorder<std::io::BufWriter<std::fs::File>>, ResultsWriter)>,
+    recorder: LiveRecording,
     controller: Option<Controller>,
     latest: Arc<Mutex<Option<Arc<Snapshot>>>>,
     lines: Sender<ExtractLine>,
@@ -184,15 +187,13 @@ struct Worker {
 
 impl Worker {
     fn handle(&mut self, ev: Event) -> Result<(), String> {
-        if let Some((r, _)) = self.recorder.as_mut() {
-            r.event(&ev).map_err(|e| e.to_string())?;
-        }
+        self.recorder.event(&ev);
         let is_ping = matches!(ev, Event::Ping(_));
         let line = self.x.push(&ev);
-        if let (Event::Ping(p), Some((r, w)), Some(b)) =
-            (&ev, self.recorder.as_mut(), self.x.last_bearing_deg())
+        if let (Event::Ping(p), true, Some(b)) =
+            (&ev, self.recorder.active(), self.x.last_bearing_deg())
         {
-            w.ping(r, p, b).map_err(|e| e.to_string())?;
+            self.recorder.ping(p, b);
         }
         if is_ping {
             let snap = self.x.engine().snapshot();
@@ -209,10 +210,7 @@ impl Worker {
             }
         }
         if let Some(line) = line {
-            if let Some((r, w)) = self.recorder.as_mut() {
-                w.update(r, self.x.engine().snapshot(), &line)
-                    .map_err(|e| e.to_string())?;
-            }
+            self.recorder.update(self.x.engine().snapshot(), &line);
             let _ = self.lines.send(line);
         }
         if !is_ping && let Some(s) = self.served.as_ref() {

@@ -20,6 +20,7 @@ pub fn run(
     let mut last_heading = None;
     let mut last_device = None;
     let mut reported_drops = 0;
+    let mut last_recording_error = None;
     let dropped = || p.dropped.load(std::sync::atomic::Ordering::Relaxed);
     loop {
         if let Ok(line) = p.lines.recv_timeout(Duration::from_millis(100))
@@ -55,6 +56,11 @@ pub fn run(
                 let _ = writeln!(log, "sonarwall: {}", hs.describe(now));
                 last_heading = Some(kind);
             }
+        }
+        let rec_err = p.engine.recording.lock().ok().and_then(|r| r.error.clone());
+        if rec_err.is_some() && rec_err != last_recording_error {
+            let _ = writeln!(log, "sonarwall: {}", rec_err.as_deref().unwrap_or(""));
+            last_recording_error = rec_err;
         }
         let d = dropped();
         if d > reported_drops {

@@ -6,6 +6,7 @@ pub mod engine_thread;
 pub mod headless;
 pub mod live;
 pub mod obstacle_distance;
+pub mod recording;
 pub mod serve;
 
 pub use controller::{Controller, ControllerMessage};

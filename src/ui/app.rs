@@ -13,7 +13,9 @@ use super::settings::Settings;
 use super::source_bar::SourceBar;
 use super::start::{AutoRun, ServeRequest, StartSource};
 use super::sweep::SweepState;
-use super::{display_bar, inspector, sonar_panel, status, sweep, timeline, tuning, wall_table};
+use super::{
+    display_bar, inspector, recording_bar, sonar_panel, status, sweep, timeline, tuning, wall_table,
+};
 use crate::console::{Command, Session};
 
 /// The console application.
@@ -207,6 +209,15 @@ impl ConsoleApp {
         let recent = self.settings.recent.clone();
         if let Some(start) = self.source_bar.ui(ui, live, &recent) {
             self.open(start);
+        }
+        if let Some(info) = self.session.as_ref().and_then(Session::recording)
+            && let Some(a) = recording_bar::ui(ui, &info, &self.source_bar.record_path)
+            && let Some(s) = self.session.as_ref()
+        {
+            s.record(match a {
+                recording_bar::RecordAction::Start(p) => Some(p),
+                recording_bar::RecordAction::Stop => None,
+            });
         }
         if live && self.source_bar.disconnect_requested() {
             // Dropping the session stops its reader, heading and engine threads (and closes

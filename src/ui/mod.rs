@@ -6,6 +6,7 @@ pub mod file_picker;
 pub mod frame_history;
 pub mod inspector;
 pub mod palette;
+pub mod recording_bar;
 pub mod screenshots;
 pub mod serve_menu;
 pub mod settings;

@@ -29,7 +29,7 @@ pub struct SourceBar {
     protocol: WireProtocol,
     baud: u32,
     /// Record live sessions opened from the bar to this MCAP file (empty: no recording).
-    record_path: String,
+    pub record_path: String,
     disconnect: bool,
     /// The heading input as typed (`none`, `fixed:DEG`, `udp://…`, `mavlink:udpout:…`).
     pub heading: String,

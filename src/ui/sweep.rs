@@ -101,6 +101,68 @@ fn nice_step(range: f64) -> f64 {
         .unwrap_or(p * 10.0)
 }
 
+/// Steps of the colour bar.
+const BAR_STEPS: usize = 64;
+
+/// The colours of the intensity bar, low to high: the palette with the display gain and
+/// contrast applied, exactly as the sweep is painted.
+pub fn colour_bar(lut: &[Color32]) -> Vec<Color32> {
+    if lut.is_empty() {
+        return Vec::new();
+    }
+    (0..BAR_STEPS)
+        .map(|k| lut[(k * (lut.len() - 1)) / (BAR_STEPS - 1)])
+        .collect()
+}
+
+/// The intensity colour bar in the sweep's bottom-left corner, labelled 0 … 255.
+fn draw_colour_bar(painter: &egui::Painter, rect: Rect, lut: &[Color32], font: &FontId) {
+    let colours = colour_bar(lut);
+    if colours.is_empty() {
+        return;
+    }
+    let (w, h) = (160.0f32, 9.0f32);
+    let origin = rect.left_bottom() + vec2(12.0, -30.0);
+    let dx = w / colours.len() as f32;
+    for (k, c) in colours.iter().enumerate() {
+        let x = origin.x + k as f32 * dx;
+        painter.rect_filled(
+            Rect::from_min_max(pos2(x, origin.y), pos2(x + dx + 0.5, origin.y + h)),
+            0.0,
+            *c,
+        );
+    }
+    painter.rect_stroke(
+        Rect::from_min_size(origin, vec2(w, h)),
+        0.0,
+        Stroke::new(1.0, Color32::from_gray(120)),
+        egui::StrokeKind::Outside,
+    );
+    let label = Color32::from_rgb(150, 180, 210);
+    let below = origin.y + h + 2.0;
+    painter.text(
+        pos2(origin.x, below),
+        Align2::LEFT_TOP,
+        "0",
+        font.clone(),
+        label,
+    );
+    painter.text(
+        pos2(origin.x + w / 2.0, below),
+        Align2::CENTER_TOP,
+        "echo intensity",
+        font.clone(),
+        label,
+    );
+    painter.text(
+        pos2(origin.x + w, below),
+        Align2::RIGHT_TOP,
+        "255",
+        font.clone(),
+        label,
+    );
+}
+
 /// Draws the sweep view filling the available space.
 pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut SweepState) {
     if st.zoom <= 0.0 {
@@ -376,6 +438,7 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
             Color32::from_rgb(120, 255, 160),
         );
     }
+    draw_colour_bar(&painter, rect, &st.lut, &font);
     // Read-out of the pointer position, and the display mode.
     let mut info = format!(
         "{}   range {} m   zoom {:.1}×   heading {:.1}°",
@@ -480,6 +543,20 @@ fn update_texture(ui: &Ui, session: &mut Session, settings: &Settings, st: &mut 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_colour_bar_is_the_painted_scale_with_gain_applied() {
+        let plain = Palette::Grey.table(1.0, 1.0);
+        let bar = colour_bar(&plain);
+        assert_eq!(bar.len(), BAR_STEPS);
+        assert_eq!(bar[0], plain[0]);
+        assert_eq!(bar[BAR_STEPS - 1], plain[255]);
+        // More display gain: every step at least as bright, the middle brighter.
+        let bright = colour_bar(&Palette::Grey.table(3.0, 1.0));
+        assert!(bar.iter().zip(&bright).all(|(a, b)| b.r() >= a.r()));
+        assert!(bright[BAR_STEPS / 2].r() > bar[BAR_STEPS / 2].r());
+        assert!(colour_bar(&[]).is_empty());
+    }
 
     fn at(xf: &Xf, bearing_deg: f64) -> Vec2 {
         let b = bearing_deg.to_radians();

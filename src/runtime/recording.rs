@@ -1,0 +1,152 @@
+//! The live recording the engine thread writes (`--record`, the console's Record and Stop): every
+//! event as it went into the engine, the parameter changes and the result channels, flushed as it
+//! goes. A recording can start and stop while the dive goes on; a write error (disk full, the
+//! stick pulled) ends the recording and says why, never the dive.
+
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use crate::engine::{Params, Snapshot};
+use crate::report::json::ExtractLine;
+use crate::report::results::ResultsWriter;
+use crate::source::record::FileRecorder;
+use crate::source::{Event, Ping};
+
+/// What a console shows of the recording.
+#[derive(Debug, Clone, Default)]
+pub struct RecordingStatus {
+    /// The file being written and since when.
+    pub active: Option<(PathBuf, Instant)>,
+    /// Why the last recording stopped by itself (or could not start).
+    pub error: Option<String>,
+}
+
+/// The recording, owned by the engine thread.
+pub struct LiveRecording {
+    rec: Option<(FileRecorder, ResultsWriter)>,
+    status: Arc<Mutex<RecordingStatus>>,
+    /// The parameters in force at the start, written with the first event's time (so the
+    /// recording's clock starts at the dive's, not at zero).
+    pending_params: Option<Params>,
+}
+
+fn open(path: &Path) -> Result<(FileRecorder, ResultsWriter), String> {
+    let mut r = FileRecorder::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    r.flush_each = true;
+    let w = ResultsWriter::new(&mut r).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok((r, w))
+}
+
+impl LiveRecording {
+    /// Not recording yet; the status is shared with whoever shows it.
+    pub fn new(status: Arc<Mutex<RecordingStatus>>) -> Self {
+        Self {
+            rec: None,
+            status,
+            pending_params: None,
+        }
+    }
+
+    fn set(&self, f: impl FnOnce(&mut RecordingStatus)) {
+        if let Ok(mut s) = self.status.lock() {
+            f(&mut s);
+        }
+    }
+
+    /// Starts writing `path` (a recording already running is finished first); it starts with
+    /// the parameters in force, so it replays as it was shown.
+    pub fn start(&mut self, path: &Path, params: &Params) -> Result<(), String> {
+        self.stop();
+        match open(path) {
+            Ok(r) => {
+                self.rec = Some(r);
+                self.pending_params = Some(params.clone());
+                let p = path.to_path_buf();
+                self.set(|s| {
+                    s.active = Some((p, Instant::now()));
+                    s.error = None;
+                });
+                Ok(())
+            }
+            Err(e) => {
+                self.set(|s| s.error = Some(e.clone()));
+                Err(e)
+            }
+        }
+    }
+
+    /// Finishes the file (its summary and footer) and stops recording.
+    pub fn stop(&mut self) {
+        if let Some((r, _)) = self.rec.take() {
+            let path = self.path();
+            let res = r.finish();
+            self.set(|s| {
+                s.active = None;
+                if let Err(e) = res {
+                    s.error = Some(format!("{}: {e}", path.display()));
+                }
+            });
+        }
+    }
+
+    fn path(&self) -> PathBuf {
+        self.status
+            .lock()
+            .ok()
+            .and_then(|s| s.active.as_ref().map(|(p, _)| p.clone()))
+            .unwrap_or_default()
+    }
+
+    /// A write failed: the recording ends (what was written replays) and the error is kept.
+    fn fail(&mut self, e: std::io::Error) {
+        let path = self.path();
+        self.rec = None;
+        self.set(|s| {
+            s.active = None;
+            s.error = Some(format!("recording stopped: {}: {e}", path.display()));
+        });
+    }
+
+    fn write(&mut self, f: impl FnOnce(&mut FileRecorder, &ResultsWriter) -> std::io::Result<()>) {
+        if let Some((r, w)) = self.rec.as_mut()
+            && let Err(e) = f(r, w)
+        {
+            self.fail(e);
+        }
+    }
+
+    /// An event as the engine took it.
+    pub fn event(&mut self, ev: &Event) {
+        if let Some(p) = self.pending_params.take() {
+            let t = match ev {
+                Event::Ping(p) => p.time_s,
+                Event::Heading(h) => h.time_s,
+                Event::Vehicle(v) => v.time_s,
+                Event::Skipped(s) => crate::source::record::from_ns(s.time_ns),
+            };
+            self.write(|r, _| r.params(t, &p));
+        }
+        self.write(|r, _| r.event(ev));
+    }
+
+    /// True while a file is being written.
+    pub fn active(&self) -> bool {
+        self.rec.is_some()
+    }
+
+    /// A ping's echoes at its global bearing (`/sonar/sweep`).
+    pub fn ping(&mut self, p: &Ping, bearing_deg: f64) {
+        self.write(|r, w| w.ping(r, p, bearing_deg));
+    }
+
+    /// An extraction update.
+    pub fn update(&mut self, s: &Snapshot, line: &ExtractLine) {
+        self.write(|r, w| w.update(r, s, line));
+    }
+
+    /// A parameter change.
+    pub fn params(&mut self, time_s: f64, p: &Params) {
+        self.write(|r, _| r.params(time_s, p));
+    }
+}
