@@ -1,10 +1,28 @@
 //! Console frame build time without a renderer competing for the CPU: the real app state driven
-//! by egui_kittest, replaying the demo at 10× with every overlay on; prints the app's own p95.
+//! by egui_kittest, replaying the demo at 10× with every overlay on; prints the app's own p95,
+//! then the slowest frame around opens and seeks made through the UI (the Demo button, the
+//! Home/End and revolution keys), where the work happens inside the frame.
 
 use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
 use sonarwall::console::Command;
 use sonarwall::ui::settings::Settings;
 use sonarwall::ui::{AutoRun, ConsoleApp, StartSource};
+
+/// The slowest of the frame that does `act` and the three after it (the sweep texture is
+/// uploaded on the next one).
+fn worst_after(
+    h: &mut Harness<'static, ConsoleApp>,
+    act: impl FnOnce(&mut Harness<'static, ConsoleApp>),
+) -> f32 {
+    act(h);
+    let mut worst = 0.0f32;
+    for _ in 0..4 {
+        h.step();
+        worst = worst.max(h.state().last_frame_ms());
+    }
+    worst
+}
 
 fn main() {
     let auto = AutoRun {
@@ -27,6 +45,43 @@ fn main() {
     }
     let (p95, n) = h.state().playing_frame_p95_ms();
     println!(
-        "console frame build, demo at 10x, all overlays, headless: p95 {p95:.2} ms over {n} frames"
+        "console frame build, demo at 10x, all overlays, headless: p95 {p95:.2} ms over {n} frames (target <= 4 ms)"
     );
+    h.state_mut().command(Command::Pause);
+    h.step();
+    let mut worst = Vec::new();
+    worst.push((
+        "open the demo",
+        worst_after(&mut h, |h| h.get_by_label("Demo").click()),
+    ));
+    for (what, key, mods) in [
+        ("seek to the end", egui::Key::End, egui::Modifiers::NONE),
+        ("seek to the start", egui::Key::Home, egui::Modifiers::NONE),
+        (
+            "one revolution on",
+            egui::Key::ArrowRight,
+            egui::Modifiers::SHIFT,
+        ),
+        (
+            "one revolution on",
+            egui::Key::ArrowRight,
+            egui::Modifiers::SHIFT,
+        ),
+        ("seek to the end", egui::Key::End, egui::Modifiers::NONE),
+        (
+            "one revolution back",
+            egui::Key::ArrowLeft,
+            egui::Modifiers::SHIFT,
+        ),
+    ] {
+        worst.push((
+            what,
+            worst_after(&mut h, |h| h.key_press_modifiers(mods, key)),
+        ));
+    }
+    let max = worst.iter().map(|w| w.1).fold(0.0f32, f32::max);
+    for (what, ms) in &worst {
+        println!("  slowest frame after '{what}': {ms:.2} ms");
+    }
+    println!("slowest frame after an open or a seek: {max:.2} ms (target <= 30 ms)");
 }

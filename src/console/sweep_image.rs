@@ -1,5 +1,9 @@
-//! The polar sweep as a north-up raster: each ping paints its wedge (only pixels that changed),
-//! so the texture upload per ping is small.
+//! The polar sweep as a north-up raster: each ping paints its wedge, and only the 32-pixel tiles
+//! it touched are uploaded again (a thin diagonal wedge touches a fraction of its bounding box,
+//! and consecutive wedges share most of their tiles), so the texture upload per frame is small.
+
+/// Side of a dirty-tracking tile (pixels).
+const TILE: usize = 32;
 
 /// A square raster of intensities centred on the sonar, north up.
 #[derive(Debug, Clone)]
@@ -10,18 +14,22 @@ pub struct SweepImage {
     pub range_m: f64,
     /// Intensities, row-major, row 0 at the north edge.
     pub pixels: Vec<u8>,
-    /// Pixel rectangles changed since the last [`SweepImage::take_dirty`]: (x0, y0, x1, y1).
-    dirty: Vec<(usize, usize, usize, usize)>,
+    /// Tiles changed since the last [`SweepImage::take_dirty`], row-major.
+    dirty: Vec<bool>,
+    /// Tiles per side.
+    tiles: usize,
 }
 
 impl SweepImage {
     /// A blank image.
     pub fn new(size: usize, range_m: f64) -> Self {
+        let tiles = size.div_ceil(TILE);
         Self {
             size,
             range_m: range_m.max(0.1),
             pixels: vec![0; size * size],
-            dirty: vec![(0, 0, size, size)],
+            dirty: vec![true; tiles * tiles],
+            tiles,
         }
     }
 
@@ -29,24 +37,39 @@ impl SweepImage {
     pub fn clear(&mut self, range_m: f64) {
         self.range_m = range_m.max(0.1);
         self.pixels.iter_mut().for_each(|p| *p = 0);
-        self.dirty = vec![(0, 0, self.size, self.size)];
+        self.dirty.iter_mut().for_each(|d| *d = true);
     }
 
-    /// The rectangles changed since the last call: one per painted wedge (each small, so
-    /// uploading them is cheap), or their union once there are many.
+    /// The pixel rectangles (x0, y0, x1, y1) changed since the last call: in each row of tiles,
+    /// one rectangle per run of changed tiles (the whole image after a clear).
     pub fn take_dirty(&mut self) -> Vec<(usize, usize, usize, usize)> {
-        std::mem::take(&mut self.dirty)
-    }
-
-    fn mark(&mut self, x0: usize, y0: usize, x1: usize, y1: usize) {
-        if self.dirty.len() >= 32 {
-            let u = self.dirty.iter().fold((x0, y0, x1, y1), |(a, b, c, d), r| {
-                (a.min(r.0), b.min(r.1), c.max(r.2), d.max(r.3))
-            });
-            self.dirty = vec![u];
-        } else {
-            self.dirty.push((x0, y0, x1, y1));
+        if self.dirty.iter().all(|&d| d) {
+            self.dirty.iter_mut().for_each(|d| *d = false);
+            return vec![(0, 0, self.size, self.size)];
         }
+        let mut out = Vec::new();
+        for ty in 0..self.tiles {
+            let row = &mut self.dirty[ty * self.tiles..(ty + 1) * self.tiles];
+            let mut tx = 0;
+            while tx < self.tiles {
+                if !row[tx] {
+                    tx += 1;
+                    continue;
+                }
+                let start = tx;
+                while tx < self.tiles && row[tx] {
+                    row[tx] = false;
+                    tx += 1;
+                }
+                out.push((
+                    start * TILE,
+                    ty * TILE,
+                    (tx * TILE).min(self.size),
+                    ((ty + 1) * TILE).min(self.size),
+                ));
+            }
+        }
+        out
     }
 
     /// Paints one ping: the wedge `bearing ± width/2` (deg, compass) out to the image edge.
@@ -75,7 +98,6 @@ impl SweepImage {
                 (s, co)
             })
             .collect();
-        let (mut x0, mut y0, mut x1, mut y1) = (self.size, self.size, 0usize, 0usize);
         let px_per_bin = bin_length_m * scale;
         let mut r = 0.7;
         while r <= r_max {
@@ -89,15 +111,9 @@ impl SweepImage {
                 }
                 let (xi, yi) = (x as usize, y as usize);
                 self.pixels[yi * self.size + xi] = v;
-                x0 = x0.min(xi);
-                y0 = y0.min(yi);
-                x1 = x1.max(xi + 1);
-                y1 = y1.max(yi + 1);
+                self.dirty[(yi / TILE) * self.tiles + xi / TILE] = true;
             }
             r += 0.7;
-        }
-        if x1 > x0 && y1 > y0 {
-            self.mark(x0, y0, x1, y1);
         }
     }
 }
@@ -112,12 +128,43 @@ mod tests {
         im.take_dirty();
         im.paint(90.0, 4.0, 0.1, &[200; 100]);
         let d = im.take_dirty();
-        assert_eq!(d.len(), 1);
-        let (x0, _, x1, _) = d[0];
-        assert!(x0 >= 49 && x1 == 101, "{x0} {x1}");
+        // The tiles along the beam to the east: the centre's column of tiles to the edge.
+        assert!(!d.is_empty());
+        assert!(d.iter().all(|r| r.0 >= 32 && r.2 == 101), "{d:?}");
+        assert!(im.take_dirty().is_empty(), "taken once");
         assert_eq!(im.pixels[50 * 101 + 90], 200, "on the beam axis east");
         assert_eq!(im.pixels[50 * 101 + 10], 0, "nothing west");
         assert_eq!(im.pixels[10 * 101 + 50], 0, "nothing north");
+    }
+
+    #[test]
+    fn a_diagonal_wedge_uploads_far_less_than_its_bounding_box() {
+        let mut im = SweepImage::new(768, 20.0);
+        im.take_dirty();
+        let bins = [100u8; 500];
+        for k in 0..3 {
+            im.paint(45.0 + 1.8 * f64::from(k), 1.8, 0.04, &bins);
+        }
+        let area: usize = im
+            .take_dirty()
+            .iter()
+            .map(|r| (r.2 - r.0) * (r.3 - r.1))
+            .sum();
+        // Three wedges' bounding box is about 290 × 290 px.
+        assert!(area < 290 * 290 / 2, "{area} px uploaded");
+        // Every painted pixel lies in an uploaded rectangle.
+        im.paint(200.0, 1.8, 0.04, &bins);
+        let rects = im.take_dirty();
+        for y in 0..768 {
+            for x in 0..768 {
+                if im.pixels[y * 768 + x] != 0 && x < 384 && y > 384 {
+                    assert!(
+                        rects.iter().any(|r| x >= r.0 && x < r.2 && y >= r.1 && y < r.3),
+                        "({x}, {y}) painted but not uploaded"
+                    );
+                }
+            }
+        }
     }
 
     #[test]

@@ -155,6 +155,11 @@ impl ConsoleApp {
         }
     }
 
+    /// The build time of the last frame (ms).
+    pub fn last_frame_ms(&self) -> f32 {
+        self.frames.stats().last_ms
+    }
+
     /// The 95th-percentile frame build time over recent frames during playback (ms), and how
     /// many frames that covers.
     pub fn playing_frame_p95_ms(&self) -> (f32, usize) {

@@ -101,6 +101,21 @@ fn nice_step(range: f64) -> f64 {
         .unwrap_or(p * 10.0)
 }
 
+/// The pixels `lo..hi` of row `y` of a `size`-pixel square whose centres lie inside its
+/// inscribed disc (an empty span when none does).
+fn disc_span(y: usize, size: usize) -> (usize, usize) {
+    let half = size as f64 / 2.0;
+    let dy = y as f64 + 0.5 - half;
+    if dy.abs() >= half {
+        return (0, 0);
+    }
+    let w = (half * half - dy * dy).sqrt();
+    // Pixel x is inside when |x + 0.5 − half| ≤ w.
+    let lo = (half - w - 0.5).ceil().max(0.0) as usize;
+    let hi = ((half + w - 0.5).floor().max(-1.0) + 1.0) as usize;
+    (lo.min(size), hi.min(size).max(lo.min(size)))
+}
+
 /// Steps of the colour bar.
 const BAR_STEPS: usize = 64;
 
@@ -511,23 +526,18 @@ fn update_texture(ui: &Ui, session: &mut Session, settings: &Settings, st: &mut 
             continue;
         }
         let mut px = Vec::with_capacity((x1 - x0) * (y1 - y0));
-        // Outside the range disc nothing is drawn (the background shows, not the palette's 0).
-        let half = size as f64 / 2.0;
+        // Outside the range disc nothing is drawn (the background shows, not the palette's 0):
+        // each row's span inside the disc is found once, not pixel by pixel.
         for y in y0..y1 {
-            let dy = y as f64 + 0.5 - half;
-            px.extend(
-                img.pixels[y * size + x0..y * size + x1]
-                    .iter()
-                    .enumerate()
-                    .map(|(i, &v)| {
-                        let dx = (x0 + i) as f64 + 0.5 - half;
-                        if dx * dx + dy * dy > half * half {
-                            Color32::TRANSPARENT
-                        } else {
-                            st.lut[v as usize]
-                        }
-                    }),
-            );
+            let (lo, hi) = disc_span(y, size);
+            let (lo, hi) = (lo.clamp(x0, x1), hi.clamp(x0, x1));
+            let row = &img.pixels[y * size..(y + 1) * size];
+            px.extend(std::iter::repeat_n(Color32::TRANSPARENT, lo.max(x0) - x0));
+            px.extend(row[lo..hi.max(lo)].iter().map(|&v| st.lut[v as usize]));
+            px.extend(std::iter::repeat_n(
+                Color32::TRANSPARENT,
+                x1 - hi.max(lo),
+            ));
         }
         let part = egui::ColorImage::new([x1 - x0, y1 - y0], px);
         match &mut st.texture {
@@ -543,6 +553,21 @@ fn update_texture(ui: &Ui, session: &mut Session, settings: &Settings, st: &mut 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_disc_span_is_the_pixels_whose_centres_are_inside() {
+        for size in [7usize, 100, 101, 768] {
+            let half = size as f64 / 2.0;
+            for y in 0..size {
+                let (lo, hi) = disc_span(y, size);
+                for x in 0..size {
+                    let (dx, dy) = (x as f64 + 0.5 - half, y as f64 + 0.5 - half);
+                    let inside = dx * dx + dy * dy <= half * half;
+                    assert_eq!(x >= lo && x < hi, inside, "size {size}, ({x}, {y})");
+                }
+            }
+        }
+    }
 
     #[test]
     fn the_colour_bar_is_the_painted_scale_with_gain_applied() {
