@@ -103,7 +103,12 @@ impl SweepImage {
         while r <= r_max {
             let k = (r / px_per_bin) as usize;
             let Some(&v) = bins.get(k) else { break };
-            for &(s, co) in &dirs {
+            // As many directions as the arc at this radius needs, taken evenly from the
+            // precomputed ones (near the centre a few, at the edge all): planned 0.5 px apart,
+            // so the rounding of the pick leaves them under a pixel apart, with no holes.
+            let need = ((r * 2.0 * half / 0.5).ceil() as usize + 2).min(m);
+            for q in 0..need {
+                let (s, co) = dirs[q * (m - 1) / (need - 1).max(1)];
                 let x = c + s * r;
                 let y = c - co * r;
                 if x < 0.0 || y < 0.0 || x >= n || y >= n {
@@ -159,7 +164,9 @@ mod tests {
             for x in 0..768 {
                 if im.pixels[y * 768 + x] != 0 && x < 384 && y > 384 {
                     assert!(
-                        rects.iter().any(|r| x >= r.0 && x < r.2 && y >= r.1 && y < r.3),
+                        rects
+                            .iter()
+                            .any(|r| x >= r.0 && x < r.2 && y >= r.1 && y < r.3),
                         "({x}, {y}) painted but not uploaded"
                     );
                 }

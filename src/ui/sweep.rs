@@ -534,10 +534,7 @@ fn update_texture(ui: &Ui, session: &mut Session, settings: &Settings, st: &mut 
             let row = &img.pixels[y * size..(y + 1) * size];
             px.extend(std::iter::repeat_n(Color32::TRANSPARENT, lo.max(x0) - x0));
             px.extend(row[lo..hi.max(lo)].iter().map(|&v| st.lut[v as usize]));
-            px.extend(std::iter::repeat_n(
-                Color32::TRANSPARENT,
-                x1 - hi.max(lo),
-            ));
+            px.extend(std::iter::repeat_n(Color32::TRANSPARENT, x1 - hi.max(lo)));
         }
         let part = egui::ColorImage::new([x1 - x0, y1 - y0], px);
         match &mut st.texture {
