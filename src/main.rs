@@ -52,6 +52,13 @@ fn run(cli: Cli) -> Result<(), Failure> {
             r
         }
         Some(Command::Dump { file, input }) => commands::dump(&file, &input),
+        Some(Command::Export {
+            file,
+            walls,
+            every,
+            params,
+            input,
+        }) => commands::export(&file, &walls, every, params.as_deref(), &input),
         Some(Command::Simulate {
             scene,
             seconds,

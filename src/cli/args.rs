@@ -232,6 +232,24 @@ pub enum Command {
         #[arg(long, hide = true)]
         report_peak_rss: bool,
     },
+    /// Write every wall of every update of a recording as CSV or GeoJSON, with each segment's
+    /// end points in metres north and east of the sonar.
+    Export {
+        /// Recording to read.
+        file: PathBuf,
+        /// Output: OUT.csv (one row per wall segment, with a header) or OUT.geojson (a
+        /// FeatureCollection of LineStrings in the local metric frame).
+        #[arg(long, value_name = "OUT.csv|OUT.geojson")]
+        walls: PathBuf,
+        /// When an update is due.
+        #[arg(long, value_enum, default_value = "scan")]
+        every: Every,
+        /// Parameter file (TOML).
+        #[arg(long)]
+        params: Option<PathBuf>,
+        #[command(flatten)]
+        input: InputArgs,
+    },
     /// Print one CSV row per ping of a recording.
     Dump {
         /// Recording to read.

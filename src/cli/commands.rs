@@ -92,6 +92,35 @@ pub fn extract(
     out.flush().map_err(output)
 }
 
+/// `export FILE --walls OUT`.
+pub fn export(
+    file: &Path,
+    walls: &Path,
+    every: Every,
+    params: Option<&Path>,
+    input: &InputArgs,
+) -> Result<(), Failure> {
+    use sonarwall::report::export::{ExportFormat, export_recording};
+    let format = ExportFormat::from_path(walls).map_err(Failure::Usage)?;
+    let params = load_params(params)?;
+    let mut rec = open(file, input)?;
+    let f = std::fs::File::create(walls)
+        .map_err(|e| Failure::Input(format!("{}: {e}", walls.display())))?;
+    let mut out = BufWriter::new(f);
+    let result = export_recording(rec.as_mut(), params, every, format, &mut out);
+    out.flush()
+        .map_err(|e| Failure::Input(format!("{}: {e}", walls.display())))?;
+    let s = result.map_err(|e| Failure::Input(e.to_string()))?;
+    eprintln!(
+        "{}; {} updates, {} wall segments written to {}",
+        dump::summary(&rec.stats()),
+        s.updates,
+        s.segments,
+        walls.display()
+    );
+    Ok(())
+}
+
 /// `dump`.
 pub fn dump(path: &Path, input: &InputArgs) -> Result<(), Failure> {
     let mut rec = open(path, input)?;

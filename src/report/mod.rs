@@ -1,6 +1,7 @@
 //! Turning engine results into the command-line outputs other tools read.
 
 pub mod dump;
+pub mod export;
 pub mod extract;
 pub mod foxglove;
 pub mod json;

@@ -165,3 +165,112 @@ fn ports_discover_lists_a_ping360_answering_on_loopback_and_sends_nothing_otherw
     );
     assert!(err.contains("1 Ping360 answered"), "{err}");
 }
+
+#[test]
+fn export_writes_extract_s_walls_as_csv_and_as_geojson() {
+    let dir = common::temp_dir("export");
+    let demo = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/demo.mcap");
+    let (code, lines, err) = run(&["extract", demo]);
+    assert_eq!(code, 0, "{err}");
+    let lines: Vec<serde_json::Value> = lines
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("a JSON line"))
+        .collect();
+    assert!(lines.len() >= 5);
+    // What each update of extract holds: (ping, wall ids, segments).
+    let want: Vec<(u64, Vec<u64>, usize)> = lines
+        .iter()
+        .map(|l| {
+            let walls = l["walls"].as_array().expect("walls");
+            (
+                l["ping"].as_u64().expect("ping"),
+                walls
+                    .iter()
+                    .map(|w| w["id"].as_u64().expect("id"))
+                    .collect(),
+                walls
+                    .iter()
+                    .map(|w| w["segments"].as_array().map_or(0, Vec::len))
+                    .sum(),
+            )
+        })
+        .collect();
+
+    // CSV: a header, then one row per wall segment; per update the walls are extract's.
+    let csv = dir.join("walls.csv");
+    let (code, _, err) = run(&["export", demo, "--walls", csv.to_str().expect("utf8")]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&csv).expect("csv");
+    let mut rows = text.lines();
+    let header: Vec<&str> = rows.next().expect("header").split(',').collect();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("no column {name}"))
+    };
+    let (c_up, c_ping, c_id) = (col("update"), col("ping"), col("wall_id"));
+    let mut got: Vec<(u64, Vec<u64>, usize)> = Vec::new();
+    for r in rows {
+        let f: Vec<&str> = r.split(',').collect();
+        assert_eq!(f.len(), header.len(), "row {r}");
+        for v in &f[c_up..] {
+            v.parse::<f64>()
+                .unwrap_or_else(|_| panic!("not a number: {v} in {r}"));
+        }
+        let up: usize = f[c_up].parse().expect("update");
+        let id: u64 = f[c_id].parse().expect("id");
+        while got.len() <= up {
+            got.push((0, Vec::new(), 0));
+        }
+        let g = &mut got[up];
+        g.0 = f[c_ping].parse().expect("ping");
+        if !g.1.contains(&id) {
+            g.1.push(id);
+        }
+        g.2 += 1;
+    }
+    let with_walls: Vec<_> = want.iter().filter(|w| !w.1.is_empty()).cloned().collect();
+    let got: Vec<_> = got.into_iter().filter(|g| !g.1.is_empty()).collect();
+    assert_eq!(
+        got, with_walls,
+        "per update: ping, wall ids and segments as extract's"
+    );
+
+    // GeoJSON (RFC 7946 structure): a FeatureCollection of Features with LineString geometry,
+    // positions of two numbers, properties with the wall's id, ρ, α, rms and points.
+    let gj = dir.join("walls.geojson");
+    let (code, _, err) = run(&["export", demo, "--walls", gj.to_str().expect("utf8")]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&gj).expect("geojson")).expect("JSON");
+    assert_eq!(v["type"], "FeatureCollection");
+    let features = v["features"].as_array().expect("features");
+    let segments: usize = want.iter().map(|w| w.2).sum();
+    assert_eq!(features.len(), segments);
+    for f in features {
+        assert_eq!(f["type"], "Feature");
+        assert_eq!(f["geometry"]["type"], "LineString");
+        let pos = f["geometry"]["coordinates"]
+            .as_array()
+            .expect("coordinates");
+        assert!(pos.len() >= 2, "a LineString has two or more positions");
+        for p in pos {
+            let p = p.as_array().expect("a position");
+            assert_eq!(p.len(), 2);
+            assert!(p.iter().all(|c| c.as_f64().is_some_and(f64::is_finite)));
+        }
+        let props = f["properties"].as_object().expect("properties");
+        for k in ["id", "rho_m", "alpha_deg", "rms_m", "points"] {
+            assert!(props.contains_key(k), "property {k}");
+        }
+    }
+    // A file name that names no format is bad usage.
+    let (code, _, err) = run(&["export", demo, "--walls", "walls.txt"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("walls.txt: expected a .csv or .geojson"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
