@@ -375,3 +375,58 @@ fn a_recording_opens_from_the_picker_and_again_from_recent() {
     assert_eq!(name(&h), "dive-a.mcap");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn undo_after_three_changes_restores_the_first_values_and_re_extracts() {
+    let mut h = harness();
+    let walls = |h: &Harness<'static, ConsoleApp>| {
+        let s = h.state().session.as_ref().expect("session");
+        s.snapshot()
+            .walls
+            .iter()
+            .map(|w| (w.id, w.line.rho_m.to_bits()))
+            .collect::<Vec<_>>()
+    };
+    let first = walls(&h);
+    let p0 = h.state().settings.params.clone();
+    assert!(!first.is_empty());
+    // Three changes, each its own step (a pause between them, as between two drags).
+    for (label, v) in [("threshold", 250.0), ("run length", 6.0), ("margin", 9.0)] {
+        h.get_by_role_and_label(Role::Slider, label)
+            .set_value_accesskit(v);
+        h.run_steps(2);
+        std::thread::sleep(std::time::Duration::from_millis(900));
+    }
+    let s = h.state().session.as_ref().expect("session");
+    assert_eq!(s.params().filter.threshold, 250);
+    assert!(
+        s.snapshot().walls.is_empty(),
+        "nothing passes a threshold of 250"
+    );
+    assert_eq!(h.state().history.depth(), (3, 0));
+    assert!(h.query_by_label_contains("change log (3)").is_some());
+    // Ctrl+Z three times: the first values, and the walls extracted with them again.
+    for _ in 0..3 {
+        h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+        h.run_steps(2);
+    }
+    assert_eq!(h.state().settings.params, p0);
+    assert_eq!(h.state().session.as_ref().expect("s").params(), &p0);
+    assert_eq!(walls(&h), first, "re-extracted with the first values");
+    // Redo from the button brings the first change back.
+    h.get_by_label("Redo").click();
+    h.run_steps(2);
+    assert_eq!(h.state().settings.params.filter.threshold, 250);
+    // The log lists every step, newest first: three changes, three undos, one redo.
+    h.get_by_label_contains("change log (7)").click();
+    h.run_steps(2);
+    assert!(
+        h.query_all_by_label_contains("filter.threshold: 50 -> 250")
+            .count()
+            == 2
+    );
+    assert!(
+        h.query_by_label_contains("filter.threshold: 250 -> 50")
+            .is_some()
+    );
+}

@@ -4,6 +4,7 @@
 
 pub mod file_browser;
 pub mod live_follower;
+pub mod param_history;
 pub mod playback;
 pub mod serving;
 pub mod session;

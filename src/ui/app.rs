@@ -14,7 +14,8 @@ use super::source_bar::SourceBar;
 use super::start::{AutoRun, ServeRequest, StartSource};
 use super::sweep::SweepState;
 use super::{
-    display_bar, inspector, recording_bar, sonar_panel, status, sweep, timeline, tuning, wall_table,
+    change_log, display_bar, inspector, recording_bar, sonar_panel, status, sweep, timeline,
+    tuning, wall_table,
 };
 use crate::console::{Command, Session};
 
@@ -39,6 +40,8 @@ pub struct ConsoleApp {
     auto: AutoRun,
     frame_count: u32,
     serve_menu: ServeMenu,
+    /// Undo, redo and the change log of the parameters.
+    pub history: crate::console::param_history::ParamHistory,
     /// Serve every source opened (kept across opens, like the menu's fields).
     serve: Option<ServeRequest>,
 }
@@ -64,6 +67,7 @@ impl ConsoleApp {
             auto,
             frame_count: 0,
             serve_menu: ServeMenu::default(),
+            history: Default::default(),
             serve: None,
         };
         if app.auto.all_overlays {
@@ -171,6 +175,7 @@ impl ConsoleApp {
             return;
         }
         let mut cmds = Vec::new();
+        let mut undo = None;
         ui.input(|i| {
             let shift = i.modifiers.shift;
             if i.key_pressed(Key::Space) {
@@ -196,9 +201,56 @@ impl ConsoleApp {
             if i.key_pressed(Key::End) {
                 cmds.push(Command::End);
             }
+            if i.modifiers.command && i.key_pressed(Key::Z) {
+                undo = Some(!shift);
+            }
+            if i.modifiers.command && i.key_pressed(Key::Y) {
+                undo = Some(false);
+            }
         });
         for c in cmds {
             self.command(c);
+        }
+        match undo {
+            Some(true) => self.undo_params(),
+            Some(false) => self.redo_params(),
+            None => {}
+        }
+    }
+
+    /// Dive time of the ping shown (s), for the change log.
+    fn shown_time(&self) -> f64 {
+        self.session
+            .as_ref()
+            .and_then(|s| s.index().map(|i| s.time_of(i)))
+            .unwrap_or(0.0)
+    }
+
+    /// A parameter change the operator made: kept for undo and the change log, then applied.
+    fn change_params(&mut self, p: crate::engine::Params) {
+        let t = self.shown_time();
+        self.history.changed(&self.settings.params, &p, t);
+        self.apply_params(p);
+    }
+
+    fn apply_params(&mut self, p: crate::engine::Params) {
+        self.settings.params = p.clone();
+        self.command(Command::Params(Box::new(p)));
+    }
+
+    /// Undoes the last parameter change (Ctrl+Z).
+    pub fn undo_params(&mut self) {
+        let t = self.shown_time();
+        if let Some(p) = self.history.undo(&self.settings.params, t) {
+            self.apply_params(p);
+        }
+    }
+
+    /// Redoes the last undone change (Ctrl+Shift+Z, Ctrl+Y).
+    pub fn redo_params(&mut self) {
+        let t = self.shown_time();
+        if let Some(p) = self.history.redo(&self.settings.params, t) {
+            self.apply_params(p);
         }
     }
 
@@ -306,18 +358,27 @@ impl ConsoleApp {
         if self.settings.show_tuning {
             let mut p = self.settings.params.clone();
             let file = &mut self.params_file;
-            let changed = Panel::left("tuning")
+            let history = &self.history;
+            let (changed, step) = Panel::left("tuning")
                 .resizable(true)
                 .default_size(300.0)
                 .show(ui, |ui| {
                     egui::ScrollArea::vertical()
-                        .show(ui, |ui| tuning::show(ui, &mut p, file))
+                        .show(ui, |ui| {
+                            let step = change_log::show(ui, history);
+                            ui.separator();
+                            (tuning::show(ui, &mut p, file), step)
+                        })
                         .inner
                 })
                 .inner;
             if changed {
-                self.settings.params = p.clone();
-                self.command(Command::Params(Box::new(p)));
+                self.change_params(p);
+            }
+            match step {
+                Some(change_log::Step::Undo) => self.undo_params(),
+                Some(change_log::Step::Redo) => self.redo_params(),
+                None => {}
             }
         }
         if self.settings.show_inspector

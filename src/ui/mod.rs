@@ -1,6 +1,7 @@
 //! The operator console (egui/eframe): it renders the console state and sends commands.
 
 pub mod app;
+pub mod change_log;
 pub mod display_bar;
 pub mod file_picker;
 pub mod frame_history;
