@@ -1010,7 +1010,7 @@ fn obstacle_distance_reaches_the_autopilot_with_the_room_s_distances() {
         ap.local_addr().expect("addr")
     ))
     .expect("controller");
-    c.send(&snap);
+    c.send(&snap, &[]);
     let mut buf = [0u8; 512];
     let n = ap.recv(&mut buf).expect("a datagram");
     let mut r = mavlink::MavlinkReader::new(&buf[..n]);

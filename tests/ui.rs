@@ -430,3 +430,49 @@ fn undo_after_three_changes_restores_the_first_values_and_re_extracts() {
             .is_some()
     );
 }
+
+#[test]
+fn an_alarm_fires_when_a_wall_comes_within_the_threshold_and_its_marker_seeks() {
+    let mut h = harness();
+    assert!(h.state().session.as_ref().expect("s").alarms().is_empty());
+    // The demo's vehicle passes walls 3–4 m away: a 5 m threshold is crossed as it plays.
+    h.get_by_role_and_label(Role::Slider, "too close")
+        .set_value_accesskit(5.0);
+    h.run_steps(2);
+    h.state_mut().command(Command::Speed(20.0));
+    h.state_mut().command(Command::Play);
+    let mut t = 0;
+    while h.state().session.as_ref().expect("s").alarms().is_empty() {
+        h.run_steps(1);
+        t += 1;
+        assert!(t < 600, "no alarm in 10 s of frames");
+    }
+    h.state_mut().command(Command::Pause);
+    h.run_steps(2);
+    let alarms = h.state().session.as_ref().expect("s").alarms();
+    let (at, first) = alarms[0];
+    assert!(first.to_string().contains("too close"), "{first}");
+    assert!(
+        h.query_by_label_contains("ALARM").is_some(),
+        "the banner shows it"
+    );
+    assert!(
+        h.query_by_label_contains("alarms ").is_some(),
+        "and the status bar counts"
+    );
+    // Away from it, then back by clicking its marker on the timeline.
+    h.state_mut().command(Command::End);
+    h.run_steps(2);
+    assert!(
+        h.query_by_label_contains("ALARM").is_none(),
+        "an old alarm leaves the banner"
+    );
+    let marks = h.get_all_by_label_contains("alarm at ").count();
+    assert_eq!(marks, alarms.len(), "one marker per alarm");
+    h.get_all_by_label_contains("alarm at ")
+        .next()
+        .expect("a marker")
+        .click();
+    h.run_steps(2);
+    assert_eq!(h.state().session.as_ref().expect("s").index(), Some(at));
+}

@@ -7,6 +7,8 @@
 use std::collections::BTreeMap;
 
 use super::sweep_image::SweepImage;
+use crate::engine::alarms::{Alarm, AlarmWatch};
+use crate::engine::params::AlarmParams;
 use crate::engine::wall_filter;
 use crate::engine::{Engine, Params, Snapshot};
 use crate::source::replay::Timeline;
@@ -43,24 +45,30 @@ pub type TargetSample = (f64, f64, f64);
 const MIN_PAINT_DEG: f64 = 0.05;
 
 /// The numbers one extraction adds to the console.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Extracted {
     /// Engine time for it (µs).
     pub engine_us: f64,
     /// The target, as a history sample.
     pub target: Option<TargetSample>,
+    /// The alarms it raised.
+    pub alarms: Vec<Alarm>,
 }
 
 impl Extracted {
-    fn of(s: &Snapshot, t0: f64) -> Self {
+    fn of(s: &Snapshot, t0: f64, watch: &mut AlarmWatch, p: &AlarmParams) -> Self {
         Self {
             engine_us: s.timings.total.as_secs_f64() * 1e6,
             target: s
                 .target
                 .map(|t| (s.time_s - t0, t.rho_m, t.alpha_robot_deg)),
+            alarms: watch.update(s, p),
         }
     }
 }
+
+/// Alarms kept (the oldest go first).
+const ALARMS: usize = 10_000;
 
 /// A timeline with a cursor and the engine state at it.
 pub struct Playback {
@@ -70,6 +78,10 @@ pub struct Playback {
     clock: f64,
     pub(super) image: SweepImage,
     history: BTreeMap<i64, TargetSample>,
+    /// Alarm state over the pings shown.
+    watch: AlarmWatch,
+    /// Alarms raised, by time.
+    alarms: BTreeMap<i64, Alarm>,
     engine_us: f64,
     t0: f64,
 }
@@ -97,6 +109,8 @@ impl Playback {
             clock: t0,
             image: SweepImage::new(768, range),
             history: BTreeMap::new(),
+            watch: AlarmWatch::new(),
+            alarms: BTreeMap::new(),
             engine_us: 0.0,
             t0,
         })
@@ -200,14 +214,34 @@ impl Playback {
             return;
         };
         let p = self.timeline.ping_in(i);
-        let extracted = self.engine.push(&p).ok().map(|s| Extracted::of(s, self.t0));
+        let ap = self.engine.params().alarms.clone();
+        let (t0, watch) = (self.t0, &mut self.watch);
+        let extracted = self
+            .engine
+            .push(&p)
+            .ok()
+            .map(|s| Extracted::of(s, t0, watch, &ap));
         self.shown(i, extracted);
     }
 
     /// What an extraction adds to the picture: for a ping the console's engine took in, or the
     /// newest ping a live engine thread extracted.
-    pub fn extracted(&self, s: &Snapshot) -> Extracted {
-        Extracted::of(s, self.t0)
+    pub fn extracted(&mut self, s: &Snapshot) -> Extracted {
+        let ap = self.engine.params().alarms.clone();
+        Extracted::of(s, self.t0, &mut self.watch, &ap)
+    }
+
+    /// Alarms raised so far, each with the index of the ping that raised it, oldest first;
+    /// kept over seeks (an alarm raised again at the same ping replaces itself).
+    pub fn alarms(&self) -> Vec<(usize, Alarm)> {
+        let pings = &self.timeline.pings;
+        self.alarms
+            .values()
+            .map(|a| {
+                let i = pings.partition_point(|p| p.time_s < a.time_s);
+                (i.min(pings.len().saturating_sub(1)), *a)
+            })
+            .collect()
     }
 
     /// The one per-ping update, whichever engine extracted the ping: engine time and target
@@ -215,6 +249,12 @@ impl Playback {
     /// and clock moved.
     pub fn shown(&mut self, i: usize, extracted: Option<Extracted>) {
         if let Some(x) = extracted {
+            for a in &x.alarms {
+                self.alarms.insert(history_key(a.time_s - self.t0), *a);
+                while self.alarms.len() > ALARMS {
+                    self.alarms.pop_first();
+                }
+            }
             self.engine_us = if self.engine_us == 0.0 {
                 x.engine_us
             } else {
@@ -249,6 +289,10 @@ impl Playback {
         self.timeline.seek(&mut self.engine, i);
         self.index = Some(i);
         self.clock = self.timeline.pings[i].time_s;
+        // The watch starts again from what the seek shows: a jump raises nothing by itself.
+        self.watch = AlarmWatch::new();
+        let ap = self.engine.params().alarms.clone();
+        let _ = self.watch.update(self.engine.snapshot(), &ap);
         self.repaint_image();
     }
 

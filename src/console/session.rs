@@ -369,6 +369,11 @@ impl Session {
         &mut self.playback.image
     }
 
+    /// Alarms raised so far with the ping index of each, oldest first.
+    pub fn alarms(&self) -> Vec<(usize, crate::engine::alarms::Alarm)> {
+        self.playback.alarms()
+    }
+
     /// Target history for the strip chart.
     pub fn history(&self) -> &std::collections::BTreeMap<i64, TargetSample> {
         self.playback.history()

@@ -6,6 +6,7 @@
 //! [`refit`], [`merge`] (one line, one wall), [`track`] (wall ids) and [`target`]. The
 //! [`Engine`] strings them together and publishes a [`Snapshot`].
 
+pub mod alarms;
 pub mod clustering;
 pub mod line_fit;
 pub mod merge;

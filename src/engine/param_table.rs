@@ -68,6 +68,7 @@ pub const SECTIONS: &[(&str, &str)] = &[
     ("merge", "7 · One line, one wall"),
     ("track", "8 · Wall ids"),
     ("target", "9 · Target"),
+    ("alarms", "10 · Alarms"),
 ];
 
 const INF: f64 = f64::INFINITY;
@@ -468,6 +469,20 @@ pub const PARAMS: &[ParamMeta] = &[
         "m",
         real(0.0, false, INF, true, (0.0, 1.0)),
         "keep the current target while it is within this of the nearest wall; 0 = the paper",
+    ),
+    p(
+        "alarms.near_m",
+        "too close",
+        "m",
+        real(0.0, false, INF, true, (0.0, 5.0)),
+        "alarm when a wall is nearer than this, at any bearing (0 = off)",
+    ),
+    p(
+        "alarms.lost_revolutions",
+        "target lost after",
+        "revs",
+        int(1, 1000, (1, 10)),
+        "alarm when no wall is in the target sector for this many revolutions",
     ),
 ];
 

@@ -345,6 +345,26 @@ impl Default for TargetParams {
     }
 }
 
+/// Alarms for the operator (and the controller): a wall too close, the target lost, the target
+/// switched. They do not change the extraction.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AlarmParams {
+    /// A wall segment nearer the sonar than this, at any bearing (m).
+    pub near_m: f64,
+    /// Revolutions (or sweeps) without a wall in the target sector before "target lost".
+    pub lost_revolutions: u32,
+}
+
+impl Default for AlarmParams {
+    fn default() -> Self {
+        Self {
+            near_m: 0.5,
+            lost_revolutions: 2,
+        }
+    }
+}
+
 /// The whole pipeline's configuration.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
@@ -367,6 +387,8 @@ pub struct Params {
     pub track: TrackParams,
     /// Target selection.
     pub target: TargetParams,
+    /// Alarms.
+    pub alarms: AlarmParams,
 }
 
 /// Why a parameter set cannot be used.

@@ -1,12 +1,13 @@
 //! Controller output: one UDP datagram per extraction update, only to the address the user gave.
-//! JSON: `{"time_s", "valid", "rho_m", "alpha_deg", "alpha_robot_deg", "walls"}` (null values
-//! when no wall lies in the target sector).
+//! JSON: `{"time_s", "valid", "rho_m", "alpha_deg", "alpha_robot_deg", "walls", "alarms"}`
+//! (null values when no wall lies in the target sector; `alarms` lists what this ping raised).
 
 use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
 
 use serde::Serialize;
 
 use crate::engine::Snapshot;
+use crate::engine::alarms::Alarm;
 
 /// The datagram.
 #[derive(Debug, Clone, Serialize, PartialEq)]
@@ -23,11 +24,13 @@ pub struct ControllerMessage {
     pub alpha_robot_deg: Option<f64>,
     /// Walls extracted.
     pub walls: usize,
+    /// Alarms this ping raised (wall too close, target lost, target switched).
+    pub alarms: Vec<Alarm>,
 }
 
 impl ControllerMessage {
-    /// The message for a snapshot.
-    pub fn from_snapshot(s: &Snapshot) -> Self {
+    /// The message for a snapshot and the alarms it raised.
+    pub fn from_snapshot(s: &Snapshot, alarms: &[Alarm]) -> Self {
         Self {
             time_s: s.time_s,
             valid: s.target.is_some(),
@@ -35,6 +38,7 @@ impl ControllerMessage {
             alpha_deg: s.target.map(|t| t.alpha_deg),
             alpha_robot_deg: s.target.map(|t| t.alpha_robot_deg),
             walls: s.walls.len(),
+            alarms: alarms.to_vec(),
         }
     }
 }
@@ -85,10 +89,11 @@ impl Controller {
         })
     }
 
-    /// Sends the message for a snapshot (a send failure is counted, never fatal).
-    pub fn send(&mut self, s: &Snapshot) {
+    /// Sends the message for a snapshot and the alarms it raised (a send failure is counted,
+    /// never fatal).
+    pub fn send(&mut self, s: &Snapshot, alarms: &[Alarm]) {
         let data = match &mut self.output {
-            Output::Json => serde_json::to_vec(&ControllerMessage::from_snapshot(s)).ok(),
+            Output::Json => serde_json::to_vec(&ControllerMessage::from_snapshot(s, alarms)).ok(),
             Output::Obstacles(seq) => {
                 *seq = seq.wrapping_add(1);
                 // A companion computer's component of the GCS system.
@@ -106,6 +111,26 @@ impl Controller {
 #[cfg(test)]
 mod route_tests {
     use super::*;
+
+    #[test]
+    fn the_datagram_carries_the_alarms_raised() {
+        use crate::engine::alarms::{Alarm, AlarmKind};
+        let s = Snapshot::default();
+        let quiet = serde_json::to_value(ControllerMessage::from_snapshot(&s, &[])).expect("j");
+        assert_eq!(quiet["alarms"], serde_json::json!([]));
+        let a = Alarm {
+            time_s: 3.5,
+            kind: AlarmKind::TooClose {
+                id: 7,
+                distance_m: 0.4,
+            },
+        };
+        let v = serde_json::to_value(ControllerMessage::from_snapshot(&s, &[a])).expect("j");
+        assert_eq!(
+            v["alarms"],
+            serde_json::json!([{"time_s": 3.5, "kind": "too_close", "id": 7, "distance_m": 0.4}])
+        );
+    }
 
     #[test]
     fn a_loopback_controller_gets_a_loopback_socket() {

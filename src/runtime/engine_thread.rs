@@ -124,6 +124,7 @@ pub fn spawn_engine(
         lines,
         forward: opts.forward,
         served,
+        alarms: Default::default(),
     };
     let thread = std::thread::Builder::new()
         .name("engine".into())
@@ -183,6 +184,7 @@ struct Worker {
     lines: Sender<ExtractLine>,
     forward: Option<crate::source::live::EventSender>,
     served: Option<Served>,
+    alarms: crate::engine::alarms::AlarmWatch,
 }
 
 impl Worker {
@@ -197,8 +199,9 @@ impl Worker {
         }
         if is_ping {
             let snap = self.x.engine().snapshot();
+            let alarms = self.alarms.update(snap, &self.x.engine().params().alarms);
             if let Some(c) = self.controller.as_mut() {
-                c.send(snap);
+                c.send(snap, &alarms);
             }
             let shared = Arc::new(snap.clone());
             if let Some(s) = self.served.as_ref() {

@@ -46,6 +46,9 @@ pub struct ConsoleApp {
     serve: Option<ServeRequest>,
 }
 
+/// How long (s of dive time) an alarm stays in the banner.
+const ALARM_SHOWN_S: f64 = 5.0;
+
 impl ConsoleApp {
     /// A console with `settings`, opening `start`.
     pub fn new(settings: Settings, start: StartSource, auto: AutoRun) -> Self {
@@ -218,6 +221,41 @@ impl ConsoleApp {
         }
     }
 
+    /// The newest alarm while it is fresh (raised within the last 5 s of dive time up to the
+    /// ping shown), in a red strip across the window.
+    fn alarm_banner(&mut self, ui: &mut Ui) {
+        let Some(s) = self.session.as_ref() else {
+            return;
+        };
+        let alarms = s.alarms();
+        let now = self.shown_time();
+        let Some((i, a)) = alarms
+            .iter()
+            .rev()
+            .find(|(i, _)| Some(*i) <= s.index())
+            .copied()
+        else {
+            return;
+        };
+        let t = s.time_of(i);
+        if now - t > ALARM_SHOWN_S || t > now {
+            return;
+        }
+        Panel::top("alarm banner").show(ui, |ui| {
+            ui.horizontal(|ui| {
+                ui.label(
+                    egui::RichText::new(format!("ALARM  {t:.1} s  {a}"))
+                        .strong()
+                        .color(egui::Color32::from_rgb(255, 90, 70)),
+                );
+                ui.label(format!(
+                    "({} so far; red marks on the timeline)",
+                    alarms.len()
+                ));
+            });
+        });
+    }
+
     /// Dive time of the ping shown (s), for the change log.
     fn shown_time(&self) -> f64 {
         self.session
@@ -355,6 +393,7 @@ impl ConsoleApp {
                 self.command(c);
             }
         }
+        self.alarm_banner(ui);
         if self.settings.show_tuning {
             let mut p = self.settings.params.clone();
             let file = &mut self.params_file;

@@ -106,6 +106,10 @@ fn items(s: &Session, frames: FrameStats, age_s: Option<f64>) -> Vec<Item> {
     }
     let name = super::display_bar::elide(&s.info.name, 40);
     out.push(Item::new(format!("{name} ({}) · {state}", s.info.format)).hover(full));
+    let alarms = s.alarms().len();
+    if alarms > 0 {
+        out.push(Item::new(format!("alarms {alarms}")).warn());
+    }
     // Live: the age of the last ping received, paused or not; a recording: while playing.
     let age_s = match &live {
         Some((st, _)) => st.last_ping_s.map(|t| (now_s() - t).max(0.0)),

@@ -88,6 +88,39 @@ pub fn show(ui: &mut Ui, session: &Session, speed: &mut f64) -> Vec<Command> {
             if r.changed() && pos != idx {
                 out.push(Command::Seek(pos));
             }
+            // Alarm markers above the slider: hover for what happened, click to go there.
+            let alarms = session.alarms();
+            let rail = r
+                .rect
+                .shrink2(egui::vec2(ui.spacing().interact_size.y / 2.0, 0.0));
+            let color = egui::Color32::from_rgb(255, 90, 70);
+            for (k, (i, a)) in alarms.iter().enumerate() {
+                let x = rail.left() + rail.width() * (*i as f32 / (n.max(2) - 1) as f32);
+                let mark = egui::Rect::from_center_size(
+                    egui::pos2(x, r.rect.top() + 1.0),
+                    egui::vec2(7.0, 8.0),
+                );
+                let text = format!("alarm at {:.1} s: {a}", session.time_of(*i));
+                let m = ui.interact(
+                    mark,
+                    ui.scope_id().with(("alarm marker", k)),
+                    egui::Sense::click(),
+                );
+                m.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Button, true, text.clone()));
+                let m = m.on_hover_text(&text);
+                ui.painter().add(egui::Shape::convex_polygon(
+                    vec![
+                        mark.left_top(),
+                        mark.right_top(),
+                        egui::pos2(x, mark.bottom()),
+                    ],
+                    color,
+                    egui::Stroke::NONE,
+                ));
+                if m.clicked() {
+                    out.push(Command::Seek(*i));
+                }
+            }
         });
     }
     out
