@@ -154,7 +154,8 @@ pub struct LiveArgs {
     pub every: Every,
     /// Publish the dive over the Foxglove WebSocket protocol at ws://HOST:PORT for any number
     /// of read-only viewers (Foxglove: Open connection → Foxglove WebSocket). Binds only the
-    /// address given: ws://127.0.0.1:8765 for this machine, a LAN address for the boat.
+    /// address given: ws://127.0.0.1:8765 (or just :8765) for this machine, a LAN address for
+    /// the boat.
     #[arg(long, value_name = "ws://HOST:PORT")]
     pub serve: Option<String>,
     /// Let WebSocket clients change the engine parameters (Foxglove's Parameters panel);

@@ -5,7 +5,7 @@
 use std::time::{Duration, Instant};
 
 use crate::engine::Params;
-use crate::engine::param_table::{PARAMS, get};
+use crate::engine::param_table::{PARAMS, get_from, values};
 
 /// Changes of the same keys closer together than this are one undo step.
 const FOLD: Duration = Duration::from_millis(800);
@@ -54,10 +54,11 @@ pub struct ParamHistory {
 
 /// The keys whose values differ, with both values.
 fn diff(a: &Params, b: &Params) -> Vec<(&'static str, serde_json::Value, serde_json::Value)> {
+    let (ta, tb) = (values(a), values(b));
     PARAMS
         .iter()
         .filter_map(|m| {
-            let (x, y) = (get(a, m.key), get(b, m.key));
+            let (x, y) = (get_from(&ta, m.key), get_from(&tb, m.key));
             (x != y).then_some((m.key, x, y))
         })
         .collect()

@@ -575,9 +575,19 @@ fn tree(p: &Params) -> Value {
 
 /// The value of `key` (`Null` for an optional parameter that is off).
 pub fn get(p: &Params, key: &str) -> Value {
-    let (section, field) = key.split_once('.').unwrap_or((key, ""));
+    get_from(&tree(p), key)
+}
+
+/// Every value at once, for reading many keys with [`get_from`] (a panel drawing them all
+/// serialises the parameters once, not once per key).
+pub fn values(p: &Params) -> Value {
     tree(p)
-        .get(section)
+}
+
+/// The value of `key` in [`values`]' tree.
+pub fn get_from(tree: &Value, key: &str) -> Value {
+    let (section, field) = key.split_once('.').unwrap_or((key, ""));
+    tree.get(section)
         .and_then(|s| s.get(field))
         .cloned()
         .unwrap_or(Value::Null)

@@ -32,22 +32,18 @@ use crate::source::event::to_ns;
 use crate::source::record::{self, PingJson, VEHICLE_SCHEMA};
 use crate::source::{Event, WireProtocol};
 
-/// Reads `ws://HOST:PORT` (a bare `HOST:PORT` too); the host must be given.
+/// Reads `ws://HOST:PORT` (a bare `HOST:PORT` too); without a host (`ws://:8765`, `:8765`,
+/// `8765`) it binds 127.0.0.1 — this machine only; a LAN address only when given.
 pub fn parse_serve(spec: &str) -> Result<(String, u16), String> {
     let rest = spec.strip_prefix("ws://").unwrap_or(spec);
     let rest = rest.trim_end_matches('/');
-    let (host, port) = rest
-        .rsplit_once(':')
-        .ok_or_else(|| format!("{spec}: expected ws://HOST:PORT (e.g. ws://127.0.0.1:8765)"))?;
-    let port = port
-        .parse::<u16>()
-        .map_err(|_| format!("{spec}: expected a port number after the last ':'"))?;
-    if host.is_empty() {
-        return Err(format!(
-            "{spec}: expected a host (127.0.0.1 for this machine only)"
-        ));
-    }
-    Ok((host.trim_matches(['[', ']']).to_string(), port))
+    let (host, port) = rest.rsplit_once(':').unwrap_or(("", rest));
+    let port = port.parse::<u16>().map_err(|_| {
+        format!("{spec}: expected ws://HOST:PORT (e.g. ws://127.0.0.1:8765) or a port")
+    })?;
+    let host = host.trim_matches(['[', ']']);
+    let host = if host.is_empty() { "127.0.0.1" } else { host };
+    Ok((host.to_string(), port))
 }
 
 /// What the engine thread hands to the publisher thread.
@@ -468,7 +464,9 @@ mod tests {
             Ok(("127.0.0.1".into(), 8765))
         );
         assert_eq!(parse_serve("0.0.0.0:9000/"), Ok(("0.0.0.0".into(), 9000)));
-        assert!(parse_serve("ws://:8765").is_err());
+        // No host: this machine only.
+        assert_eq!(parse_serve("ws://:8765"), Ok(("127.0.0.1".into(), 8765)));
+        assert_eq!(parse_serve("8765"), Ok(("127.0.0.1".into(), 8765)));
         assert!(parse_serve("ws://localhost").is_err());
         assert!(parse_serve("ws://h:port").is_err());
     }

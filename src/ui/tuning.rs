@@ -6,7 +6,7 @@ use egui::{ComboBox, Slider, Ui};
 use serde_json::Value;
 
 use crate::engine::Params;
-use crate::engine::param_table::{Kind, PARAMS, ParamMeta, SECTIONS, get, set};
+use crate::engine::param_table::{Kind, PARAMS, ParamMeta, SECTIONS, get_from, set, values};
 use crate::engine::params::ClusterMethod;
 
 /// Where parameter files are loaded from and saved to, the last outcome, and why the last
@@ -91,6 +91,8 @@ pub fn show(ui: &mut Ui, p: &mut Params, file: &mut ParamsFile) -> bool {
             format!("refused: {why}"),
         );
     }
+    // Serialised once per frame, again only after a change.
+    let mut tree = values(p);
     for (section, heading) in SECTIONS {
         egui::CollapsingHeader::new(*heading)
             .default_open(true)
@@ -99,10 +101,11 @@ pub fn show(ui: &mut Ui, p: &mut Params, file: &mut ParamsFile) -> bool {
                     if !relevant(p, m.key) {
                         continue;
                     }
-                    if let Some(v) = widget(ui, m, get(p, m.key)) {
+                    if let Some(v) = widget(ui, m, get_from(&tree, m.key)) {
                         match set(p, m.key, v) {
                             Ok(np) => {
                                 *p = np;
+                                tree = values(p);
                                 file.refused = None;
                                 c = true;
                             }
