@@ -24,6 +24,8 @@ use tungstenite::client::IntoClientRequest;
 use tungstenite::stream::MaybeTlsStream;
 use tungstenite::{Message, WebSocket};
 
+mod common;
+
 /// The pool, one revolution per 200 pings, from a vehicle holding still.
 fn pool_pings() -> Vec<Ping> {
     let mut scene = load_scene("pool").expect("scene");
@@ -38,6 +40,22 @@ fn pool_pings() -> Vec<Ping> {
             _ => None,
         })
         .collect()
+}
+
+/// The benchmark's fake Tritech head on a pty, answering each mtSendData after 4 ms with the
+/// pool: the slave end, the stop flag and the head's thread.
+fn pool_head() -> (TTYPort, Arc<AtomicBool>, std::thread::JoinHandle<()>) {
+    let (master, slave) = TTYPort::pair().expect("pty pair");
+    let stop = Arc::new(AtomicBool::new(false));
+    let (sent, _) = crossbeam_channel::unbounded();
+    let head = tritech_on_pty(
+        master,
+        pool_pings(),
+        Duration::from_millis(4),
+        sent,
+        stop.clone(),
+    );
+    (slave, stop, head)
 }
 
 type Client = WebSocket<MaybeTlsStream<TcpStream>>;
@@ -116,17 +134,7 @@ fn messages(ws: &mut Client, sub: u32, n: usize) -> Vec<Vec<u8>> {
 
 #[test]
 fn two_viewers_watch_a_live_dive_and_a_third_that_drops_disturbs_nothing() {
-    let (master, slave) = TTYPort::pair().expect("pty pair");
-    let stop = Arc::new(AtomicBool::new(false));
-    // The benchmark's fake Tritech head, answering each mtSendData after 4 ms.
-    let (sent, _) = crossbeam_channel::unbounded();
-    let head = tritech_on_pty(
-        master,
-        pool_pings(),
-        Duration::from_millis(4),
-        sent,
-        stop.clone(),
-    );
+    let (slave, stop, head) = pool_head();
     let mut child = Command::new(env!("CARGO_BIN_EXE_sonarwall"))
         .args([
             "live",
@@ -221,16 +229,7 @@ struct Served {
 fn serve_pool(control: bool) -> Served {
     use sonarwall::source::live::SerialConfig;
     use sonarwall::source::live::heading::HeadingInput;
-    let (master, slave) = TTYPort::pair().expect("pty pair");
-    let stop = Arc::new(AtomicBool::new(false));
-    let (sent, _) = crossbeam_channel::unbounded();
-    let head = tritech_on_pty(
-        master,
-        pool_pings(),
-        Duration::from_millis(4),
-        sent,
-        stop.clone(),
-    );
+    let (slave, stop, head) = pool_head();
     let pipeline = sonarwall::runtime::live::start(sonarwall::runtime::LiveConfig {
         serial: SerialConfig {
             port: slave.name().expect("pty name"),
@@ -269,20 +268,9 @@ impl Served {
 
 #[test]
 fn a_second_console_shows_the_remote_walls() {
-    use sonarwall::ui::settings::Settings;
-    use sonarwall::ui::{AutoRun, ConsoleApp, StartSource};
+    use sonarwall::ui::StartSource;
     let served = serve_pool(false);
-    let app = ConsoleApp::new(
-        Settings::default(),
-        StartSource::Remote(served.url.clone()),
-        AutoRun::default(),
-    );
-    let mut h = egui_kittest::Harness::builder()
-        .with_size(egui::vec2(1366.0, 768.0))
-        .build_ui_state(
-            |ui, app: &mut ConsoleApp| app.show_with_dt(ui, 1.0 / 60.0),
-            app,
-        );
+    let mut h = common::console(StartSource::Remote(served.url.clone()), 1366.0, 768.0);
     let t = Instant::now();
     loop {
         h.run_steps(1);

@@ -64,14 +64,30 @@ fn fake_head(
 
 /// As [`fake_head`], waiting `pace` before each scan line (a head's real ping rate).
 fn fake_head_paced(
-    mut master: impl Read + Write + Send + 'static,
+    master: impl Read + Write + Send + 'static,
     pings: Arc<Vec<Ping>>,
     next: Arc<AtomicUsize>,
     garbage: bool,
     stop: Arc<AtomicBool>,
     pace: Duration,
 ) -> std::thread::JoinHandle<()> {
+    fake_head_with(master, pings, next, garbage, stop, pace, None)
+}
+
+/// The fake head; with `commands` (a sink and the head's own range and gain), it also takes
+/// mtHeadCommand: its pings have the head's own settings until one asks for others, and every
+/// command it receives goes to the sink.
+fn fake_head_with(
+    mut master: impl Read + Write + Send + 'static,
+    pings: Arc<Vec<Ping>>,
+    next: Arc<AtomicUsize>,
+    garbage: bool,
+    stop: Arc<AtomicBool>,
+    pace: Duration,
+    commands: Option<(crossbeam_channel::Sender<tritech::HeadCommand>, (f64, u8))>,
+) -> std::thread::JoinHandle<()> {
     std::thread::spawn(move || {
+        let mut asked: Option<(f64, u8)> = commands.as_ref().map(|c| c.1);
         let mut f = Framer::new();
         let mut buf = [0u8; 512];
         let mut seed = 17u64;
@@ -94,6 +110,15 @@ fn fake_head_paced(
                         node_id: 2,
                     }
                     .encode(),
+                    mt::HEAD_COMMAND => {
+                        if let (Some((tx, _)), Some(hc)) =
+                            (commands.as_ref(), tritech::HeadCommand::decode(&p))
+                        {
+                            asked = Some((f64::from(hc.range_scale) / 10.0, hc.gain));
+                            let _ = tx.send(hc);
+                        }
+                        Vec::new()
+                    }
                     mt::SEND_DATA => {
                         if !pace.is_zero() {
                             std::thread::sleep(pace);
@@ -106,7 +131,13 @@ fn fake_head_paced(
                                 out.push((seed >> 56) as u8 & 0x3F); // no '@' (0x40) in the garbage
                             }
                         }
-                        out.extend(HeadData::from_ping(&pings[i % pings.len()], 1500.0).encode());
+                        let mut ping = pings[i % pings.len()].clone();
+                        if let Some((range, gain)) = asked {
+                            ping.bin_length_m = range / ping.intensities.len() as f64;
+                            ping.device.range_m = Some(range);
+                            ping.device.gain = Some(f64::from(gain));
+                        }
+                        out.extend(HeadData::from_ping(&ping, 1500.0).encode());
                         out
                     }
                     _ => Vec::new(),
@@ -705,8 +736,8 @@ fn headings_over_udp_keep_the_walls_put_while_the_vehicle_turns() {
 #[test]
 fn the_console_follows_a_live_head() {
     use sonarwall::source::live::heading::HeadingInput;
-    use sonarwall::ui::settings::Settings;
-    use sonarwall::ui::{AutoRun, ConsoleApp, StartSource};
+
+    use sonarwall::ui::StartSource;
     let (pings, _) = pool_pings();
     let (master, slave) = TTYPort::pair().expect("pty pair");
     let stop = Arc::new(AtomicBool::new(false));
@@ -728,17 +759,11 @@ fn the_console_follows_a_live_head() {
         configure: None,
         options: Default::default(),
     };
-    let app = ConsoleApp::new(
-        Settings::default(),
+    let mut h = common::console(
         StartSource::Live(Box::new(cfg), HeadingInput::None, Some(rec.clone())),
-        AutoRun::default(),
+        1366.0,
+        768.0,
     );
-    let mut h = egui_kittest::Harness::builder()
-        .with_size(egui::vec2(1366.0, 768.0))
-        .build_ui_state(
-            |ui, app: &mut ConsoleApp| app.show_with_dt(ui, 1.0 / 60.0),
-            app,
-        );
     let t = Instant::now();
     while h.state().session.as_ref().map(|s| s.len()).unwrap_or(0) < 300 {
         assert!(t.elapsed().as_secs() < 60, "no live pings in the console");
@@ -778,8 +803,8 @@ fn the_console_follows_a_live_head() {
 fn a_silent_port_waits_for_the_head_and_disconnects() {
     use egui_kittest::kittest::Queryable;
     use sonarwall::source::live::heading::HeadingInput;
-    use sonarwall::ui::settings::Settings;
-    use sonarwall::ui::{AutoRun, ConsoleApp, StartSource};
+
+    use sonarwall::ui::StartSource;
     // A pty whose other end never answers: a port with no head on it.
     let (_master, slave) = TTYPort::pair().expect("pty pair");
     let cfg = SerialConfig {
@@ -789,17 +814,11 @@ fn a_silent_port_waits_for_the_head_and_disconnects() {
         configure: None,
         options: Default::default(),
     };
-    let app = ConsoleApp::new(
-        Settings::default(),
+    let mut h = common::console(
         StartSource::Live(Box::new(cfg), HeadingInput::None, None),
-        AutoRun::default(),
+        1366.0,
+        768.0,
     );
-    let mut h = egui_kittest::Harness::builder()
-        .with_size(egui::vec2(1366.0, 768.0))
-        .build_ui_state(
-            |ui, app: &mut ConsoleApp| app.show_with_dt(ui, 1.0 / 60.0),
-            app,
-        );
     // Past the 2 s after which a stream that had pings would be stale.
     let t = Instant::now();
     while t.elapsed() < Duration::from_millis(2600) {
@@ -1082,19 +1101,13 @@ fn headless_live_reports_states_in_words_and_the_dropped_count() {
 fn the_console_discovers_a_ping360_and_follows_one_on_udp_with_mavlink_heading() {
     use egui_kittest::kittest::Queryable;
     use sonarwall::source::live::heading_status::HeadingState;
-    use sonarwall::ui::settings::Settings;
-    use sonarwall::ui::{AutoRun, ConsoleApp, StartSource};
+
+    use sonarwall::ui::StartSource;
     // Discovery answered by a loopback fake (never a broadcast on these machines).
     let responder = std::net::UdpSocket::bind("127.0.0.1:0").expect("responder");
     let responder_addr = responder.local_addr().expect("addr");
     let answered = common::discovery_responder(responder);
-    let app = ConsoleApp::new(Settings::default(), StartSource::Demo, AutoRun::default());
-    let mut h = egui_kittest::Harness::builder()
-        .with_size(egui::vec2(1366.0, 768.0))
-        .build_ui_state(
-            |ui, app: &mut ConsoleApp| app.show_with_dt(ui, 1.0 / 60.0),
-            app,
-        );
+    let mut h = common::console(StartSource::Demo, 1366.0, 768.0);
     h.run_steps(5);
     h.state_mut().source_bar.discover_addr = responder_addr.to_string();
     h.get_by_label("Discover").click();
@@ -1208,76 +1221,26 @@ fn the_console_discovers_a_ping360_and_follows_one_on_udp_with_mavlink_heading()
     let _ = ap.join();
 }
 
-/// A fake Tritech head that takes mtHeadCommand: its pings then have the range, bins and gain
-/// asked for. Every command it receives goes to `commands`.
-fn configurable_head(
-    mut master: TTYPort,
-    pings: Arc<Vec<Ping>>,
-    commands: crossbeam_channel::Sender<tritech::HeadCommand>,
-    stop: Arc<AtomicBool>,
-) -> std::thread::JoinHandle<()> {
-    let _ = master.set_timeout(Duration::from_millis(10));
-    std::thread::spawn(move || {
-        let mut f = Framer::new();
-        let mut buf = [0u8; 512];
-        let (mut range, mut gain, mut i) = (20.0f64, 60u8, 0usize);
-        while !stop.load(Ordering::Relaxed) {
-            let n = match master.read(&mut buf) {
-                Ok(0) => break,
-                Ok(n) => n,
-                Err(e) if timed_out(&e) => continue,
-                Err(_) => break,
-            };
-            f.push(&buf[..n]);
-            while let Some(p) = f.next_packet() {
-                let reply = match p.msg_type() {
-                    mt::SEND_VERSION => VersionData {
-                        software: 1,
-                        info_bits: 0,
-                        serial: 7,
-                        program_length: 0,
-                        checksum: 0,
-                        node_id: 2,
-                    }
-                    .encode(),
-                    mt::HEAD_COMMAND => {
-                        if let Some(hc) = tritech::HeadCommand::decode(&p) {
-                            range = f64::from(hc.range_scale) / 10.0;
-                            gain = hc.gain;
-                            let _ = commands.send(hc);
-                        }
-                        Vec::new()
-                    }
-                    mt::SEND_DATA => {
-                        std::thread::sleep(Duration::from_millis(5));
-                        let mut ping = pings[i % pings.len()].clone();
-                        i += 1;
-                        ping.bin_length_m = range / ping.intensities.len() as f64;
-                        ping.device.range_m = Some(range);
-                        ping.device.gain = Some(f64::from(gain));
-                        HeadData::from_ping(&ping, 1500.0).encode()
-                    }
-                    _ => Vec::new(),
-                };
-                if master.write_all(&reply).is_err() {
-                    return;
-                }
-            }
-        }
-    })
-}
-
 #[test]
 fn the_console_changes_the_range_of_a_live_head() {
     use egui_kittest::kittest::Queryable;
     use sonarwall::source::live::heading::HeadingInput;
-    use sonarwall::ui::settings::Settings;
-    use sonarwall::ui::{AutoRun, ConsoleApp, StartSource};
+
+    use sonarwall::ui::{ConsoleApp, StartSource};
     let (pings, _) = pool_pings();
     let (master, slave) = TTYPort::pair().expect("pty pair");
     let stop = Arc::new(AtomicBool::new(false));
     let (cmd_tx, cmd_rx) = crossbeam_channel::unbounded();
-    let head = configurable_head(master, Arc::new(pings), cmd_tx, stop.clone());
+    // The head's own settings: 20 m, gain 60, until a command arrives.
+    let head = fake_head_with(
+        pty_master(master),
+        Arc::new(pings),
+        Arc::new(AtomicUsize::new(0)),
+        false,
+        stop.clone(),
+        Duration::from_millis(5),
+        Some((cmd_tx, (20.0, 60))),
+    );
     let cfg = SerialConfig {
         port: slave.name().expect("name"),
         baud: 115_200,
@@ -1285,17 +1248,11 @@ fn the_console_changes_the_range_of_a_live_head() {
         configure: None, // the head keeps its own settings (20 m) until the operator picks one
         options: Default::default(),
     };
-    let app = ConsoleApp::new(
-        Settings::default(),
+    let mut h = common::console(
         StartSource::Live(Box::new(cfg), HeadingInput::None, None),
-        AutoRun::default(),
+        1366.0,
+        768.0,
     );
-    let mut h = egui_kittest::Harness::builder()
-        .with_size(egui::vec2(1366.0, 768.0))
-        .build_ui_state(
-            |ui, app: &mut ConsoleApp| app.show_with_dt(ui, 1.0 / 60.0),
-            app,
-        );
     let newest_range = |h: &egui_kittest::Harness<'static, ConsoleApp>| {
         h.state()
             .session

@@ -4,18 +4,13 @@ use egui::accesskit::Role;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use sonarwall::console::Command;
-use sonarwall::ui::settings::Settings;
-use sonarwall::ui::{AutoRun, ConsoleApp, StartSource};
+use sonarwall::ui::{ConsoleApp, StartSource};
+
+mod common;
 
 /// Every test builds the app the same way: the bundled demo, default settings, 1366×768.
 fn harness() -> Harness<'static, ConsoleApp> {
-    let app = ConsoleApp::new(Settings::default(), StartSource::Demo, AutoRun::default());
-    let mut h = Harness::builder()
-        .with_size(egui::vec2(1366.0, 768.0))
-        .build_ui_state(
-            |ui, app: &mut ConsoleApp| app.show_with_dt(ui, 1.0 / 60.0),
-            app,
-        );
+    let mut h = common::console(StartSource::Demo, 1366.0, 768.0);
     // The demo opens playing from its first ping; these tests start from its first revolution.
     h.state_mut().command(Command::Pause);
     h.state_mut().command(Command::StepRevolution(1));
@@ -25,13 +20,7 @@ fn harness() -> Harness<'static, ConsoleApp> {
 
 #[test]
 fn the_demo_opens_playing_from_its_first_ping_and_says_when_it_ends() {
-    let app = ConsoleApp::new(Settings::default(), StartSource::Demo, AutoRun::default());
-    let mut h = Harness::builder()
-        .with_size(egui::vec2(1366.0, 768.0))
-        .build_ui_state(
-            |ui, app: &mut ConsoleApp| app.show_with_dt(ui, 1.0 / 60.0),
-            app,
-        );
+    let mut h = common::console(StartSource::Demo, 1366.0, 768.0);
     h.run_steps(3);
     let s = h.state().session.as_ref().expect("demo");
     assert!(s.playing, "the demo moves");
@@ -210,14 +199,8 @@ fn a_new_source_clears_the_measurement() {
 
 #[test]
 fn nothing_is_clipped_at_1024_by_700() {
-    let app = ConsoleApp::new(Settings::default(), StartSource::Demo, AutoRun::default());
     let (w, hgt) = (1024.0, 700.0);
-    let mut h = Harness::builder()
-        .with_size(egui::vec2(w, hgt))
-        .build_ui_state(
-            |ui, app: &mut ConsoleApp| app.show_with_dt(ui, 1.0 / 60.0),
-            app,
-        );
+    let mut h = common::console(StartSource::Demo, w, hgt);
     h.state_mut().command(Command::Pause);
     h.run_steps(10);
     // Every control of the top bar and the timeline lies wholly inside the window.

@@ -6,6 +6,7 @@
 //! console and the controller each keep a watch over the same snapshots and agree.
 
 use super::params::AlarmParams;
+use super::refit::Wall;
 use super::snapshot::Snapshot;
 
 /// What happened.
@@ -66,19 +67,12 @@ fn segment_distance(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] + t * d[0]).hypot(a[1] + t * d[1])
 }
 
-/// The nearest point of a snapshot's walls: (wall id, distance).
-pub fn nearest_wall(s: &Snapshot) -> Option<(u64, f64)> {
-    s.walls
+/// Distance from the sonar to the nearest point of a wall's segments (m).
+pub fn wall_distance(w: &Wall) -> f64 {
+    w.segments
         .iter()
-        .map(|w| {
-            let d = w
-                .segments
-                .iter()
-                .map(|g| segment_distance(g.start_ne, g.end_ne))
-                .fold(segment_distance(w.start_ne, w.end_ne), f64::min);
-            (w.id, d)
-        })
-        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|g| segment_distance(g.start_ne, g.end_ne))
+        .fold(segment_distance(w.start_ne, w.end_ne), f64::min)
 }
 
 /// The state alarms are raised from.
@@ -109,16 +103,14 @@ impl AlarmWatch {
         if p.near_m > 0.0 {
             let mut close = Vec::new();
             for w in &s.walls {
-                let single = Snapshot {
-                    walls: vec![w.clone()],
-                    ..Snapshot::default()
-                };
-                if let Some((id, d)) = nearest_wall(&single)
-                    && d < p.near_m
-                {
-                    close.push(id);
-                    if !self.close.contains(&id) {
-                        out.push(at(AlarmKind::TooClose { id, distance_m: d }));
+                let d = wall_distance(w);
+                if d < p.near_m {
+                    close.push(w.id);
+                    if !self.close.contains(&w.id) {
+                        out.push(at(AlarmKind::TooClose {
+                            id: w.id,
+                            distance_m: d,
+                        }));
                     }
                 }
             }

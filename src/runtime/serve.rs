@@ -323,14 +323,7 @@ impl Channels {
                         }
                     }
                     None => {
-                        let j = PingJson {
-                            time_s: p.time_s,
-                            head_angle_deg: p.head_angle_deg,
-                            bin_length_m: p.bin_length_m,
-                            intensities: p.intensities.clone(),
-                            step_deg: p.device.step_deg,
-                            range_m: p.device.range_m,
-                        };
+                        let j = PingJson::from_ping(p);
                         if let Ok(b) = serde_json::to_vec(&j) {
                             self.ping.log_with_meta(&b, at(p.time_s));
                         }

@@ -69,3 +69,24 @@ pub fn discovery_responder(sock: std::net::UdpSocket) -> std::thread::JoinHandle
         &buf[..n] == b"Discovery" && sock.send_to(&reply.encode(), from).is_ok()
     })
 }
+
+/// The console app with default settings opening `start`, driven by egui_kittest at `w`×`h`
+/// with 1/60 s per frame: how every console test builds it.
+pub fn console(
+    start: sonarwall::ui::StartSource,
+    w: f32,
+    h: f32,
+) -> egui_kittest::Harness<'static, sonarwall::ui::ConsoleApp> {
+    use sonarwall::ui::{AutoRun, ConsoleApp};
+    let app = ConsoleApp::new(
+        sonarwall::ui::settings::Settings::default(),
+        start,
+        AutoRun::default(),
+    );
+    egui_kittest::Harness::builder()
+        .with_size(egui::vec2(w, h))
+        .build_ui_state(
+            |ui, app: &mut ConsoleApp| app.show_with_dt(ui, 1.0 / 60.0),
+            app,
+        )
+}

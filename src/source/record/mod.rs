@@ -121,3 +121,17 @@ pub struct PingJson {
     /// Range (m).
     pub range_m: Option<f64>,
 }
+
+impl PingJson {
+    /// A ping as `/sonar/ping` carries it (pings without a wire frame).
+    pub fn from_ping(p: &crate::source::Ping) -> Self {
+        Self {
+            time_s: p.time_s,
+            head_angle_deg: p.head_angle_deg,
+            bin_length_m: p.bin_length_m,
+            intensities: p.intensities.clone(),
+            step_deg: p.device.step_deg,
+            range_m: p.device.range_m,
+        }
+    }
+}

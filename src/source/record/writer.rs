@@ -132,14 +132,7 @@ impl<W: Write + Seek> Recorder<W> {
                 id
             }
         };
-        let j = PingJson {
-            time_s: p.time_s,
-            head_angle_deg: p.head_angle_deg,
-            bin_length_m: p.bin_length_m,
-            intensities: p.intensities.clone(),
-            step_deg: p.device.step_deg,
-            range_m: p.device.range_m,
-        };
+        let j = PingJson::from_ping(p);
         let data = serde_json::to_vec(&j).map_err(std::io::Error::other)?;
         self.put(id, p.time_s, &data)
     }
