@@ -47,7 +47,7 @@ fn read_options(a: &InputArgs) -> Result<(Option<Format>, ReadOptions), Failure>
     Ok((a.input_format, opts))
 }
 
-fn open(path: &Path, input: &InputArgs) -> Result<Box<dyn file::Recording>, Failure> {
+fn open(path: &Path, input: &InputArgs) -> Result<Box<dyn file::Recording + Send>, Failure> {
     let (format, opts) = read_options(input)?;
     file::open(path, format, &opts).map_err(|e| Failure::Input(e.to_string()))
 }

@@ -181,22 +181,83 @@ where
 }
 
 /// Runs a recording through the engine and writes JSON lines to `out`; stops at the first
-/// unreadable part of the input, after writing the lines before it.
+/// unreadable part of the input, after writing the lines before it. The recording is read and
+/// decoded on a second thread, in batches, while this one extracts: reading a long log costs
+/// about as much as extracting it.
 pub fn extract_recording(
-    rec: &mut dyn crate::source::file::Recording,
+    rec: &mut (dyn crate::source::file::Recording + Send),
     params: Params,
     every: Every,
     out: &mut impl Write,
 ) -> Result<ExtractSummary, ReportError> {
     let mut x = Extractor::new(params, every).map_err(ReportError::Params)?;
-    for ev in &mut *rec {
-        let ev = ev.map_err(ReportError::Input)?;
-        if let Some(line) = x.push(&ev) {
+    let (tx, rx) = crossbeam_channel::bounded::<Vec<ReadItem>>(READ_AHEAD_BATCHES);
+    // Spent batches go back to be freed where they were allocated: frees from the other thread
+    // would contend for the allocator's lock.
+    let (spent_tx, spent_rx) = crossbeam_channel::bounded::<Vec<ReadItem>>(2 * READ_AHEAD_BATCHES);
+    std::thread::scope(|scope| {
+        scope.spawn(move || read_batches(rec, &tx, &spent_rx));
+        // Dropping `rx` on an early return stops the reader at its next batch.
+        let rx = rx;
+        for mut batch in &rx {
+            // The reader ends a batch at its first error.
+            let failed = match batch.last() {
+                Some(Err(_)) => batch.pop().and_then(|r| r.err()),
+                _ => None,
+            };
+            for ev in batch.iter().flatten() {
+                if let Some(line) = x.push(ev) {
+                    writeln!(out, "{}", line.to_json()).map_err(ReportError::Output)?;
+                }
+            }
+            let _ = spent_tx.try_send(batch);
+            if let Some(e) = failed {
+                return Err(ReportError::Input(e));
+            }
+        }
+        if let Some(line) = x.finish() {
             writeln!(out, "{}", line.to_json()).map_err(ReportError::Output)?;
         }
+        Ok(x.summary())
+    })
+}
+
+type ReadItem = Result<Event, crate::source::file::InputError>;
+
+/// Events per batch handed from the reading thread to the extracting one.
+const READ_BATCH: usize = 128;
+/// Batches the reader may be ahead by.
+const READ_AHEAD_BATCHES: usize = 8;
+
+/// Reads `rec` to its end or its first error, in batches (an error ends its batch); stops when
+/// the receiver is gone. Frees the batches that come back spent.
+fn read_batches(
+    rec: &mut (dyn crate::source::file::Recording + Send),
+    tx: &crossbeam_channel::Sender<Vec<ReadItem>>,
+    spent: &crossbeam_channel::Receiver<Vec<ReadItem>>,
+) {
+    let mut batch = Vec::with_capacity(READ_BATCH);
+    for ev in rec {
+        let failed = ev.is_err();
+        batch.push(ev);
+        if failed || batch.len() == READ_BATCH {
+            let next = match spent.try_recv() {
+                Ok(mut old) => {
+                    old.clear();
+                    old
+                }
+                Err(_) => Vec::with_capacity(READ_BATCH),
+            };
+            let full = std::mem::replace(&mut batch, next);
+            if tx.send(full).is_err() || failed {
+                return;
+            }
+            while let Ok(old) = spent.try_recv() {
+                drop(old);
+            }
+        }
     }
-    if let Some(line) = x.finish() {
-        writeln!(out, "{}", line.to_json()).map_err(ReportError::Output)?;
+    if !batch.is_empty() {
+        let _ = tx.send(batch);
     }
-    Ok(x.summary())
 }

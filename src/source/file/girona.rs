@@ -63,6 +63,109 @@ impl Lines {
 /// any other number rounded and clamped to 0–255 (as `f64` parsing would give); false when a
 /// token is no number.
 fn parse_bins(text: &str, out: &mut Vec<u8>) -> bool {
+    let base = out.len();
+    if parse_plain_bins(text.as_bytes(), out) {
+        return true;
+    }
+    out.truncate(base);
+    parse_any_bins(text, out)
+}
+
+/// The fast path of [`parse_bins`] for text of unsigned integers of at most three digits and
+/// whitespace (what the logs hold). It never walks the text token by token: a mask of the digit
+/// bytes is built eight bytes at a time, token starts and ends are read off it 64 bytes at a
+/// time, and each token's value comes from its (at most three) bytes, so no step waits on the
+/// length of the token before it. Appends the values, clamped to 255, and returns true;
+/// returns false (with `out` holding garbage past its old length) on any other text, for the
+/// general path.
+fn parse_plain_bins(b: &[u8], out: &mut Vec<u8>) -> bool {
+    let plain = b.iter().fold(true, |ok, &c| {
+        ok & (c.wrapping_sub(b'0') < 10
+            || c == b' '
+            || c == b'\t'
+            || c == b'\n'
+            || c == b'\r'
+            || c == 0x0c)
+    });
+    if !plain {
+        return false;
+    }
+    let n = b.len();
+    let base = out.len();
+    // At most one token per two bytes.
+    out.resize(base + n / 2 + 1, 0);
+    let dst = &mut out[base..];
+    let mut k = 0;
+    let digit = |i: usize| u32::from(b.get(i).map_or(0, |c| c.wrapping_sub(b'0')));
+    // Whether the previous block's last byte was a digit, and where a token still open at
+    // its end started (`usize::MAX`: none).
+    let (mut carry, mut open) = (0u64, usize::MAX);
+    // One block more than the text covers, so a token ending on its last byte is closed.
+    for block in 0..n / 64 + 1 {
+        let at = block * 64;
+        let d = digit_mask(b.get(at..).unwrap_or(&[]));
+        let mut starts = d & !((d << 1) | carry);
+        // The byte just after each token.
+        let mut ends = !d & ((d << 1) | carry);
+        carry = d >> 63;
+        while ends != 0 {
+            let end = at + ends.trailing_zeros() as usize;
+            ends &= ends - 1;
+            let start = if open != usize::MAX {
+                std::mem::replace(&mut open, usize::MAX)
+            } else {
+                let s = at + starts.trailing_zeros() as usize;
+                starts &= starts.wrapping_sub(1);
+                s
+            };
+            let len = end - start;
+            if len > 3 {
+                return false;
+            }
+            let v = digit(end - 1)
+                + 10 * digit(end.wrapping_sub(2)) * u32::from(len >= 2)
+                + 100 * digit(end.wrapping_sub(3)) * u32::from(len >= 3);
+            dst[k] = v.min(255) as u8;
+            k += 1;
+        }
+        if starts != 0 {
+            open = at + starts.trailing_zeros() as usize;
+        }
+    }
+    out.truncate(base + k);
+    true
+}
+
+/// Bit j set when byte j of the first 64 bytes of `b` is an ASCII digit (bytes past the end
+/// count as spaces).
+fn digit_mask(b: &[u8]) -> u64 {
+    const ZEROS: u64 = 0x3030_3030_3030_3030;
+    const LOW7: u64 = 0x7f7f_7f7f_7f7f_7f7f;
+    const TO_HIGH_BIT: u64 = 0x7676_7676_7676_7676;
+    const ONE_PER_BYTE: u64 = 0x0101_0101_0101_0101;
+    // Gathers the low bit of each byte into the top byte, byte j to bit 56 + j.
+    const GATHER: u64 = 0x0102_0408_1020_4080;
+    let mut padded = [b' '; 64];
+    let block: &[u8] = match b.get(..64) {
+        Some(whole) => whole,
+        None => {
+            padded[..b.len()].copy_from_slice(b);
+            &padded
+        }
+    };
+    let mut mask = 0u64;
+    for (w, c) in block.chunks_exact(8).enumerate() {
+        // Each byte minus '0' (by xor: no borrow between bytes); a digit iff below 10.
+        let x = u64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]) ^ ZEROS;
+        let non_digit = ((((x & LOW7) + TO_HIGH_BIT) | x) >> 7) & ONE_PER_BYTE;
+        let bits = (non_digit.wrapping_mul(GATHER) >> 56) ^ 0xff;
+        mask |= bits << (8 * w);
+    }
+    mask
+}
+
+/// The general path of [`parse_bins`]: any token `f64` parsing accepts.
+fn parse_any_bins(text: &str, out: &mut Vec<u8>) -> bool {
     let b = text.as_bytes();
     let mut i = 0;
     let n = b.len();
@@ -245,19 +348,24 @@ impl GironaReader {
             let Some(_) = m.next_data()? else {
                 return Ok(None);
             };
-            let v: Vec<f64> = m
-                .text()
-                .split_whitespace()
-                .take(4)
-                .filter_map(|x| x.parse().ok())
-                .collect();
-            if let [t, _roll, _pitch, yaw] = v.as_slice()
+            let mut v = [0.0f64; 4];
+            let mut read = 0;
+            for (slot, x) in v.iter_mut().zip(m.text().split_whitespace()) {
+                match x.parse() {
+                    Ok(x) => {
+                        *slot = x;
+                        read += 1;
+                    }
+                    Err(_) => break,
+                }
+            }
+            if let (4, [t, _roll, _pitch, yaw]) = (read, v)
                 && t.is_finite()
                 && yaw.is_finite()
             {
                 return Ok(Some(Heading {
-                    time_s: *t,
-                    degrees: wrap360(*yaw),
+                    time_s: t,
+                    degrees: wrap360(yaw),
                 }));
             }
             self.stats.decode.bad_messages += 1;
@@ -339,5 +447,49 @@ mod tests {
         assert!(!parse_bins("1 2 x3", &mut w));
         let mut e = Vec::new();
         assert!(parse_bins("", &mut e) && e.is_empty());
+    }
+
+    #[test]
+    fn the_branch_free_path_reads_plain_bins_as_the_general_one_does() {
+        let cases = [
+            "7",
+            "0 1 22 255 256 999 042",
+            "  3\t4\r\n5  ",
+            "10 200 3 40 5 60 7 80 9",
+            " ",
+        ];
+        for text in cases {
+            let (mut fast, mut general) = (vec![9], vec![9]);
+            assert!(parse_plain_bins(text.as_bytes(), &mut fast), "{text:?}");
+            assert!(parse_any_bins(text, &mut general), "{text:?}");
+            assert_eq!(fast, general, "{text:?}");
+        }
+        for text in ["1 2.5", "1 -2", "1 x", "1 é", "1 0042", "1\x0b2"] {
+            assert!(
+                !parse_plain_bins(text.as_bytes(), &mut Vec::new()),
+                "{text:?}"
+            );
+        }
+        // Every mix of tokens of one to three digits and runs of whitespace.
+        let mut seed = 12345u64;
+        let mut rnd = |m: u64| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 33) % m
+        };
+        for _ in 0..500 {
+            let mut text = String::new();
+            for _ in 0..rnd(40) {
+                for _ in 0..1 + rnd(2) * rnd(3) {
+                    text.push([' ', '\t', '\r'][rnd(3) as usize]);
+                }
+                text.push_str(&rnd(1000).to_string());
+            }
+            let (mut fast, mut general) = (Vec::new(), Vec::new());
+            assert!(parse_plain_bins(text.as_bytes(), &mut fast), "{text:?}");
+            assert!(parse_any_bins(&text, &mut general), "{text:?}");
+            assert_eq!(fast, general, "{text:?}");
+        }
     }
 }

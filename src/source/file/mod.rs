@@ -27,7 +27,7 @@ pub fn open(
     path: &Path,
     format: Option<Format>,
     opts: &ReadOptions,
-) -> Result<Box<dyn Recording>, InputError> {
+) -> Result<Box<dyn Recording + Send>, InputError> {
     open_input(&Input::file(path), format, opts)
 }
 
@@ -37,7 +37,7 @@ pub fn open_input(
     input: &Input,
     format: Option<Format>,
     opts: &ReadOptions,
-) -> Result<Box<dyn Recording>, InputError> {
+) -> Result<Box<dyn Recording + Send>, InputError> {
     let format = match format {
         Some(f) => f,
         None => detect::detect_input(input)?,

@@ -10,6 +10,9 @@ use super::{InputError, InputStream};
 /// Longest line kept (bytes). A sonar line of 8192 bins as text is about 40 kB.
 pub const MAX_LINE: usize = 1 << 20;
 
+/// Bytes read from the file at a time: log lines run to kilobytes, and fewer reads cost less.
+const READ_BUFFER: usize = 64 * 1024;
+
 /// A text log, line by line.
 pub struct TextLines {
     path: PathBuf,
@@ -28,7 +31,7 @@ impl TextLines {
     pub fn new(path: &Path, r: InputStream) -> Self {
         Self {
             path: path.to_path_buf(),
-            r: BufReader::new(r),
+            r: BufReader::with_capacity(READ_BUFFER, r),
             line_no: 0,
             byte: 0,
             line: String::new(),
@@ -103,7 +106,7 @@ impl TextLines {
             if chunk.is_empty() {
                 return Ok((consumed, whole));
             }
-            let (take, done) = match chunk.iter().position(|&b| b == b'\n') {
+            let (take, done) = match find_newline(chunk) {
                 Some(i) => (i + 1, true),
                 None => (chunk.len(), false),
             };
@@ -120,6 +123,29 @@ impl TextLines {
             }
         }
     }
+}
+
+/// Position of the first b'\n' in `b`, eight bytes at a time (lines of logs run to kilobytes).
+fn find_newline(b: &[u8]) -> Option<usize> {
+    const ONES: u64 = 0x0101_0101_0101_0101;
+    const HIGH: u64 = 0x8080_8080_8080_8080;
+    const NEWLINES: u64 = ONES * b'\n' as u64;
+    let mut chunks = b.chunks_exact(8);
+    let mut at = 0;
+    for c in &mut chunks {
+        let w = u64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]) ^ NEWLINES;
+        // Zero bytes of w (newlines) set their high bit here; bytes before the first are exact.
+        let zero = w.wrapping_sub(ONES) & !w & HIGH;
+        if zero != 0 {
+            return Some(at + (zero.trailing_zeros() / 8) as usize);
+        }
+        at += 8;
+    }
+    chunks
+        .remainder()
+        .iter()
+        .position(|&x| x == b'\n')
+        .map(|i| at + i)
 }
 
 #[cfg(test)]
@@ -155,5 +181,21 @@ mod tests {
         assert_eq!(got[1].1, 4 + 4 + MAX_LINE as u64 + 11, "byte offsets too");
         assert_eq!(skipped, 2);
         assert_eq!(bytes, 4 + MAX_LINE as u64 + 11);
+    }
+
+    #[test]
+    fn newlines_are_found_wherever_they_are() {
+        for len in 0..40 {
+            for at in 0..=len {
+                let mut b = vec![b'x'; len];
+                if at < len {
+                    b[at] = b'\n';
+                    b.extend_from_slice(b"\n\n");
+                }
+                let expect = (at < len).then_some(at);
+                assert_eq!(super::find_newline(&b), expect, "len {len} at {at}");
+            }
+        }
+        assert_eq!(super::find_newline(&[0x8a, b'\n']), Some(1));
     }
 }
