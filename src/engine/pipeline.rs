@@ -91,10 +91,12 @@ pub struct Engine {
     all_dirty: bool,
     /// Window fit per centre entry, valid except near `changed`.
     fit_cache: Vec<Option<WindowFit>>,
+    /// Per centre entry, the bearings its window looked at (`window_fit::examined_arc`); a
+    /// change outside them leaves the cached fit valid. `None`: any change may affect it.
+    fit_arc: Vec<Option<(f64, f64)>>,
     seq: Vec<SeqPoint>,
     /// Sequence position of each snapshot fit's centre.
     fit_pos: Vec<usize>,
-    dirty: Vec<bool>,
     removed: Vec<(usize, f64)>,
     tracker: WallTracker,
     /// Filter time spent since the last refresh.
@@ -147,9 +149,9 @@ impl Engine {
             changed: Vec::new(),
             all_dirty: true,
             fit_cache: Vec::new(),
+            fit_arc: Vec::new(),
             seq: Vec::new(),
             fit_pos: Vec::new(),
-            dirty: Vec::new(),
             removed: Vec::new(),
             tracker: WallTracker::new(),
             pending_filter: Duration::ZERO,
@@ -210,6 +212,7 @@ impl Engine {
         self.last_head = None;
         self.hits.clear();
         self.fit_cache.clear();
+        self.fit_arc.clear();
         self.changed.clear();
         self.all_dirty = true;
         self.refit_cache.clear();
@@ -227,6 +230,26 @@ impl Engine {
     /// Takes in one ping without re-extracting (stages 1–2): for batch extraction once per scan
     /// and for loading a scan at once after a seek.
     pub fn insert(&mut self, ping: &PingIn) -> Result<(), PingRejected> {
+        self.insert_with(ping, None)
+    }
+
+    /// As [`Engine::insert`], with Algorithm 1 already run on this ping's profile (by a reading
+    /// thread, say): the result is used when it was found with the filter settings in force,
+    /// else Algorithm 1 runs again. The snapshot is the same either way.
+    pub fn insert_detected(
+        &mut self,
+        ping: &PingIn,
+        detected: &wall_filter::Detected,
+    ) -> Result<(), PingRejected> {
+        let hit = (detected.filter == self.params.filter).then_some(detected.hit);
+        self.insert_with(ping, hit)
+    }
+
+    fn insert_with(
+        &mut self,
+        ping: &PingIn,
+        hit: Option<Option<WallHit>>,
+    ) -> Result<(), PingRejected> {
         let t0 = Instant::now();
         if !ping.is_valid() {
             return Err(PingRejected::NotFinite);
@@ -262,7 +285,15 @@ impl Engine {
         }
         self.removed = removed;
         self.size_entry_state();
-        self.refilter(id);
+        match hit {
+            Some(hit) => {
+                // Placed exactly as `refilter` places it: at the bearing the buffer keeps.
+                let bearing = self.buffer.get(id).map_or(0.0, |s| s.bearing_deg);
+                let found = hit.map(|h| (h, PolarPoint::from_range_bearing(h.range_m, bearing)));
+                self.set_hit(id, found);
+            }
+            None => self.refilter(id),
+        }
         self.snapshot.pings += 1;
         self.snapshot.time_s = ping.time_s;
         self.snapshot.heading_deg = ping.heading_deg;
@@ -354,6 +385,7 @@ impl Engine {
         if self.hits.len() < n {
             self.hits.resize(n, None);
             self.fit_cache.resize(n, None);
+            self.fit_arc.resize(n, None);
         }
     }
 
@@ -368,6 +400,9 @@ impl Engine {
         if let Some(f) = self.fit_cache.get_mut(id) {
             *f = None;
         }
+        if let Some(a) = self.fit_arc.get_mut(id) {
+            *a = None;
+        }
     }
 
     /// New buffer geometry (mount offset or step): re-inserts the buffered pings in time order.
@@ -377,6 +412,7 @@ impl Engine {
         let pings = self.snapshot.pings;
         self.hits.clear();
         self.fit_cache.clear();
+        self.fit_arc.clear();
         self.changed.clear();
         let step = self.step_deg();
         let mut removed = Vec::new();
@@ -414,6 +450,11 @@ impl Engine {
             wall_filter::detect(&s.intensities, s.bin_length_m, &self.params.filter)
                 .map(|h| (h, PolarPoint::from_range_bearing(h.range_m, s.bearing_deg)))
         });
+        self.set_hit(k, new);
+    }
+
+    /// Entry k's wall point; records where it changed.
+    fn set_hit(&mut self, k: usize, new: Option<(WallHit, PolarPoint)>) {
         let Some(slot) = self.hits.get_mut(k) else {
             return;
         };
@@ -459,36 +500,10 @@ impl Engine {
         }
     }
 
-    /// Marks every sequence position within `reach` degrees of a changed bearing.
-    fn mark_dirty(&mut self, reach: f64) -> usize {
-        let n = self.seq.len();
-        self.dirty.clear();
-        self.dirty.resize(n, false);
-        if n == 0 {
-            return 0;
-        }
-        let mut count = 0;
-        for &x in &self.changed {
-            let lo = x - reach;
-            let start = self.seq.partition_point(|p| p.bearing_deg < wrap360(lo));
-            for i in 0..n {
-                let k = (start + i) % n;
-                let d = wrap360(self.seq[k].bearing_deg - lo);
-                if d > 2.0 * reach + 1e-9 {
-                    break;
-                }
-                if !self.dirty[k] {
-                    self.dirty[k] = true;
-                    count += 1;
-                }
-            }
-        }
-        count
-    }
-
-    /// Refits the windows that a change of points can have reached since the last refresh
-    /// (all after a parameter or step change). Each window depends only on the points within
-    /// [`window_fit::reach_deg`] of its centre, so this equals a full refit.
+    /// Refits the windows that a change of points since the last refresh can have reached (all
+    /// after a parameter or step change): a window is refitted when a changed bearing lies in
+    /// the arc it looked at to find its extent ([`window_fit::examined_arc`]); a change outside
+    /// that arc cannot alter what it found, so this equals a full refit.
     fn update_fits(&mut self) {
         let step = self.step_deg();
         if step != self.fitted_step {
@@ -499,27 +514,40 @@ impl Engine {
         let n = self.seq.len();
         let reach = window_fit::reach_deg(&p.fit) + 1e-6;
         let all = self.all_dirty || 2.0 * reach * self.changed.len() as f64 >= 360.0;
-        if !all {
-            self.mark_dirty(reach);
-        }
-        let p = &self.params;
         let stride = window_fit::centre_stride(&p.fit, step);
         for c in 0..n {
-            if all || self.dirty[c] {
-                let f = if window_fit::is_centre(&self.seq[c], stride) {
-                    window_fit::fit_window_at(
-                        &self.seq,
-                        c,
-                        &p.fit,
-                        &p.outlier,
-                        step,
-                        &mut self.fit_scratch,
-                    )
-                } else {
-                    None
-                };
-                self.fit_cache[self.seq[c].entry] = f;
+            let sp = &self.seq[c];
+            let entry = sp.entry;
+            if !window_fit::is_centre(sp, stride) {
+                // Never a window here; an entry that was a centre under other settings is
+                // cleared by the full refit those settings caused.
+                if all {
+                    self.fit_cache[entry] = None;
+                    self.fit_arc[entry] = None;
+                }
+                continue;
             }
+            let dirty = all
+                || match self.fit_arc[entry] {
+                    None => true,
+                    Some((from, to)) => {
+                        let span = wrap360(to - from) + 1e-9;
+                        self.changed.iter().any(|&x| wrap360(x - from) <= span)
+                    }
+                };
+            if !dirty {
+                continue;
+            }
+            let extent = window_fit::window_extent(&self.seq, c, &p.fit, step);
+            self.fit_arc[entry] = window_fit::examined_arc(&self.seq, c, extent);
+            self.fit_cache[entry] = window_fit::fit_window_with_extent(
+                &self.seq,
+                c,
+                extent,
+                &p.fit,
+                &p.outlier,
+                &mut self.fit_scratch,
+            );
         }
         self.changed.clear();
         self.all_dirty = false;

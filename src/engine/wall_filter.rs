@@ -89,6 +89,27 @@ pub fn detect(intensities: &[u8], bin_length_m: f64, p: &FilterParams) -> Option
     run(intensities, bin_length_m, p, None)
 }
 
+/// Algorithm 1's result for one profile together with the settings it was found with, so that
+/// it can run ahead of the engine (on a reading thread) and the engine can check it still
+/// applies: [`super::Engine::insert_detected`] re-runs Algorithm 1 when the settings differ.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Detected {
+    /// The settings used.
+    pub filter: FilterParams,
+    /// The wall bin found, if any.
+    pub hit: Option<WallHit>,
+}
+
+impl Detected {
+    /// Runs [`detect`] on a profile.
+    pub fn new(intensities: &[u8], bin_length_m: f64, p: &FilterParams) -> Self {
+        Self {
+            filter: p.clone(),
+            hit: detect(intensities, bin_length_m, p),
+        }
+    }
+}
+
 /// As [`detect`], also recording the threshold in force at every bin (for the A-scan plot);
 /// bins outside the range gate get the initial threshold.
 pub fn detect_with_trace(

@@ -212,9 +212,35 @@ pub fn fit_window_at(
     step_deg: f64,
     scratch: &mut FitScratch,
 ) -> Option<WindowFit> {
+    let extent = window_extent(seq, c, fit, step_deg);
+    fit_window_with_extent(seq, c, extent, fit, outliers, scratch)
+}
+
+/// The clockwise arc of bearings (from, to) that the window centred on `c` with extent `(l, r)`
+/// looked at to find its extent: its points and the next candidate on each side. A change of
+/// the point set outside this arc leaves the window as it is; `None` when the window spans (or
+/// nearly spans) the whole sequence, which any change may affect.
+pub fn examined_arc(seq: &[SeqPoint], c: usize, (l, r): (usize, usize)) -> Option<(f64, f64)> {
+    let n = seq.len();
+    if n == 0 || l + r + 3 > n {
+        return None;
+    }
+    let before = (c + n - l - 1) % n;
+    let after = (c + r + 1) % n;
+    Some((seq[before].bearing_deg, seq[after].bearing_deg))
+}
+
+/// As [`fit_window_at`], for a window whose extent [`window_extent`] already gave.
+pub fn fit_window_with_extent(
+    seq: &[SeqPoint],
+    c: usize,
+    (l, r): (usize, usize),
+    fit: &FitParams,
+    outliers: &OutlierParams,
+    scratch: &mut FitScratch,
+) -> Option<WindowFit> {
     let n = seq.len();
     let centre = seq.get(c)?;
-    let (l, r) = window_extent(seq, c, fit, step_deg);
     let len = l + r + 1;
     if len < fit.min_points {
         return None;

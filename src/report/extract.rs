@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::dump::ReportError;
 use super::json::ExtractLine;
+use crate::engine::wall_filter::Detected;
 use crate::engine::{Engine, Params};
 use crate::source::Event;
 use crate::source::feeder::{Feeder, ping_in};
@@ -97,6 +98,16 @@ impl Extractor {
 
     /// Takes one event; returns a line when one is due.
     pub fn push(&mut self, ev: &Event) -> Option<ExtractLine> {
+        self.push_detected(ev, None)
+    }
+
+    /// As [`Extractor::push`], with Algorithm 1 already run on a ping's profile (see
+    /// [`Engine::insert_detected`]); the lines are the same.
+    pub fn push_detected(
+        &mut self,
+        ev: &Event,
+        detected: Option<&Detected>,
+    ) -> Option<ExtractLine> {
         match ev {
             Event::Skipped(_) | Event::Vehicle(_) => None,
             Event::Heading(h) => {
@@ -113,11 +124,13 @@ impl Extractor {
                 let ping = ping_in(p, fed.heading_deg);
                 self.last_bearing =
                     Some(ping.bearing_deg(self.engine.params().buffer.mount_offset_deg));
-                let r = if self.per_ping {
-                    self.engine.push(&ping).map(|_| ())
-                } else {
-                    self.engine.insert(&ping)
+                let r = match detected {
+                    Some(d) => self.engine.insert_detected(&ping, d),
+                    None => self.engine.insert(&ping),
                 };
+                if self.per_ping && r.is_ok() {
+                    self.engine.refresh();
+                }
                 self.fresh = self.per_ping;
                 if r.is_err() {
                     self.summary.rejected_pings += 1;
@@ -182,31 +195,33 @@ where
 
 /// Runs a recording through the engine and writes JSON lines to `out`; stops at the first
 /// unreadable part of the input, after writing the lines before it. The recording is read and
-/// decoded on a second thread, in batches, while this one extracts: reading a long log costs
-/// about as much as extracting it.
+/// decoded, and Algorithm 1 run on each ping, on a second thread, in batches, while this one
+/// extracts: reading a long log costs about as much as extracting it.
 pub fn extract_recording(
     rec: &mut (dyn crate::source::file::Recording + Send),
     params: Params,
     every: Every,
     out: &mut impl Write,
 ) -> Result<ExtractSummary, ReportError> {
+    let filter = params.filter.clone();
     let mut x = Extractor::new(params, every).map_err(ReportError::Params)?;
     let (tx, rx) = crossbeam_channel::bounded::<Vec<ReadItem>>(READ_AHEAD_BATCHES);
     // Spent batches go back to be freed where they were allocated: frees from the other thread
     // would contend for the allocator's lock.
     let (spent_tx, spent_rx) = crossbeam_channel::bounded::<Vec<ReadItem>>(2 * READ_AHEAD_BATCHES);
     std::thread::scope(|scope| {
-        scope.spawn(move || read_batches(rec, &tx, &spent_rx));
+        scope.spawn(move || read_batches(rec, &filter, &tx, &spent_rx));
         // Dropping `rx` on an early return stops the reader at its next batch.
         let rx = rx;
         for mut batch in &rx {
             // The reader ends a batch at its first error.
             let failed = match batch.last() {
-                Some(Err(_)) => batch.pop().and_then(|r| r.err()),
+                Some((Err(_), _)) => batch.pop().and_then(|(r, _)| r.err()),
                 _ => None,
             };
-            for ev in batch.iter().flatten() {
-                if let Some(line) = x.push(ev) {
+            for (ev, detected) in &batch {
+                let Ok(ev) = ev else { continue };
+                if let Some(line) = x.push_detected(ev, detected.as_ref()) {
                     writeln!(out, "{}", line.to_json()).map_err(ReportError::Output)?;
                 }
             }
@@ -222,24 +237,34 @@ pub fn extract_recording(
     })
 }
 
-type ReadItem = Result<Event, crate::source::file::InputError>;
+/// An event read, with Algorithm 1's result when it is a ping.
+type ReadItem = (
+    Result<Event, crate::source::file::InputError>,
+    Option<Detected>,
+);
 
 /// Events per batch handed from the reading thread to the extracting one.
 const READ_BATCH: usize = 128;
 /// Batches the reader may be ahead by.
 const READ_AHEAD_BATCHES: usize = 8;
 
-/// Reads `rec` to its end or its first error, in batches (an error ends its batch); stops when
-/// the receiver is gone. Frees the batches that come back spent.
+/// Reads `rec` to its end or its first error, in batches (an error ends its batch), running
+/// Algorithm 1 on each ping; stops when the receiver is gone. Frees the batches that come back
+/// spent.
 fn read_batches(
     rec: &mut (dyn crate::source::file::Recording + Send),
+    filter: &crate::engine::params::FilterParams,
     tx: &crossbeam_channel::Sender<Vec<ReadItem>>,
     spent: &crossbeam_channel::Receiver<Vec<ReadItem>>,
 ) {
     let mut batch = Vec::with_capacity(READ_BATCH);
     for ev in rec {
         let failed = ev.is_err();
-        batch.push(ev);
+        let detected = match &ev {
+            Ok(Event::Ping(p)) => Some(Detected::new(&p.intensities, p.bin_length_m, filter)),
+            _ => None,
+        };
+        batch.push((ev, detected));
         if failed || batch.len() == READ_BATCH {
             let next = match spent.try_recv() {
                 Ok(mut old) => {

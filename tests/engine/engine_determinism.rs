@@ -29,6 +29,47 @@ fn same_result(a: &Snapshot, b: &Snapshot) {
     assert_eq!(geometry(a), geometry(b));
 }
 
+/// Pings of the pool with the heading jittering and every 13th ping dropped: uneven spacing,
+/// pings landing between older ones, holes.
+fn jittery_pings(slots: usize, pings: usize) -> Vec<(sonarwall::source::Ping, f64)> {
+    let mut seed = 7u64;
+    sonarwall::perf::scan_revolutions(slots, 300, 2)
+        .into_iter()
+        .take(pings)
+        .enumerate()
+        .filter(|(i, _)| i % 13 != 5)
+        .map(|(_, (p, h))| {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
+            let jitter = ((seed >> 33) as f64 / (1u64 << 31) as f64 - 0.5) * 1.5;
+            (p, h + jitter)
+        })
+        .collect()
+}
+
+#[test]
+fn incremental_fits_equal_a_full_refit_with_jitter_and_drops_at_any_step() {
+    for slots in [200, 800, 1600] {
+        let mut e = Engine::new(Params::default()).expect("params");
+        let (mut scratch, mut full) = (FitScratch::default(), Vec::new());
+        for (i, (p, h)) in jittery_pings(slots, slots + 300).iter().enumerate() {
+            let s = e.push(&ping_in(p, *h)).expect("ping").clone();
+            if i < slots / 2 {
+                continue;
+            }
+            let params = e.params();
+            fit_windows(
+                e.point_sequence(),
+                &params.fit,
+                &params.outlier,
+                e.step_deg(),
+                &mut scratch,
+                &mut full,
+            );
+            assert_eq!(s.fits, full, "{slots} slots, ping {i}");
+        }
+    }
+}
+
 #[test]
 fn incremental_fits_equal_a_full_refit_at_every_ping() {
     let pings = scan_pings(200, 300);
@@ -121,4 +162,36 @@ fn a_new_mount_offset_rebins_the_buffered_pings() {
     for (x, y) in turned.iter().zip(&got) {
         assert!((x - y).abs() < 1e-9, "{x} vs {y}");
     }
+}
+
+#[test]
+fn algorithm_1_run_ahead_equals_running_it_in_the_engine() {
+    use sonarwall::engine::wall_filter::Detected;
+    let pings = scan_pings(200, 300);
+    let params = Params::default();
+    let mut plain = Engine::new(params.clone()).expect("params");
+    let mut ahead = Engine::new(params.clone()).expect("params");
+    // Found with other settings: the engine must notice and run Algorithm 1 itself.
+    let mut stale = Engine::new(params.clone()).expect("params");
+    let mut other = params.filter.clone();
+    other.threshold = params.filter.threshold.saturating_add(40);
+    let mut differed = 0;
+    for (i, (p, h)) in pings.iter().enumerate() {
+        let ping = ping_in(p, *h);
+        plain.insert(&ping).expect("ping");
+        let d = Detected::new(&p.intensities, p.bin_length_m, &params.filter);
+        ahead.insert_detected(&ping, &d).expect("ping");
+        let wrong = Detected::new(&p.intensities, p.bin_length_m, &other);
+        differed += usize::from(wrong.hit != d.hit);
+        stale.insert_detected(&ping, &wrong).expect("ping");
+        if i % 50 == 49 {
+            let a = plain.refresh().clone();
+            same_result(&a, ahead.refresh());
+            same_result(&a, stale.refresh());
+        }
+    }
+    assert!(
+        differed > 0,
+        "the other settings must find other walls for the test to mean anything"
+    );
 }
