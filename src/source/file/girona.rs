@@ -59,81 +59,86 @@ impl Lines {
     }
 }
 
-/// Appends the whitespace-separated intensities of `text` to `out`: plain integers directly,
-/// any other number rounded and clamped to 0–255 (as `f64` parsing would give); false when a
-/// token is no number.
-fn parse_bins(text: &str, out: &mut Vec<u8>) -> bool {
-    let base = out.len();
-    if parse_plain_bins(text.as_bytes(), out) {
-        return true;
-    }
-    out.truncate(base);
-    parse_any_bins(text, out)
+/// Reads the intensities of IS lines; keeps its buffers from line to line.
+#[derive(Debug, Default)]
+struct BinParser {
+    /// The text with three spaces in front.
+    padded: Vec<u8>,
+    /// Per byte, the value of the number ending there.
+    values: Vec<u16>,
 }
 
-/// The fast path of [`parse_bins`] for text of unsigned integers of at most three digits and
-/// whitespace (what the logs hold). It never walks the text token by token: a mask of the digit
-/// bytes is built eight bytes at a time, token starts and ends are read off it 64 bytes at a
-/// time, and each token's value comes from its (at most three) bytes, so no step waits on the
-/// length of the token before it. Appends the values, clamped to 255, and returns true;
-/// returns false (with `out` holding garbage past its old length) on any other text, for the
-/// general path.
-fn parse_plain_bins(b: &[u8], out: &mut Vec<u8>) -> bool {
-    let plain = b.iter().fold(true, |ok, &c| {
-        ok & (c.wrapping_sub(b'0') < 10
-            || c == b' '
-            || c == b'\t'
-            || c == b'\n'
-            || c == b'\r'
-            || c == 0x0c)
-    });
-    if !plain {
-        return false;
+impl BinParser {
+    /// Appends the whitespace-separated intensities of `text` to `out`: plain integers
+    /// directly, any other number rounded and clamped to 0–255 (as `f64` parsing would give);
+    /// false when a token is no number.
+    fn parse(&mut self, text: &str, out: &mut Vec<u8>) -> bool {
+        let base = out.len();
+        if self.parse_plain(text.as_bytes(), out) {
+            return true;
+        }
+        out.truncate(base);
+        parse_any_bins(text, out)
     }
-    let n = b.len();
-    let base = out.len();
-    // At most one token per two bytes.
-    out.resize(base + n / 2 + 1, 0);
-    let dst = &mut out[base..];
-    let mut k = 0;
-    let digit = |i: usize| u32::from(b.get(i).map_or(0, |c| c.wrapping_sub(b'0')));
-    // Whether the previous block's last byte was a digit, and where a token still open at
-    // its end started (`usize::MAX`: none).
-    let (mut carry, mut open) = (0u64, usize::MAX);
-    // One block more than the text covers, so a token ending on its last byte is closed.
-    for block in 0..n / 64 + 1 {
-        let at = block * 64;
-        let d = digit_mask(b.get(at..).unwrap_or(&[]));
-        let mut starts = d & !((d << 1) | carry);
-        // The byte just after each token.
-        let mut ends = !d & ((d << 1) | carry);
-        carry = d >> 63;
-        while ends != 0 {
-            let end = at + ends.trailing_zeros() as usize;
-            ends &= ends - 1;
-            let start = if open != usize::MAX {
-                std::mem::replace(&mut open, usize::MAX)
-            } else {
-                let s = at + starts.trailing_zeros() as usize;
-                starts &= starts.wrapping_sub(1);
-                s
-            };
-            let len = end - start;
-            if len > 3 {
-                return false;
+
+    /// The fast path of [`BinParser::parse`] for text of unsigned integers of at most three
+    /// digits and whitespace (what the logs hold). Nothing walks the text token by token: one
+    /// pass the compiler vectorises gives, at every byte, the value of the number ending there
+    /// (from the byte and the two before it), a mask of digit bytes built 64 at a time gives
+    /// where tokens end, and each token costs a read of one value. Returns false (with `out`
+    /// holding garbage past its old length) on any other text, for the general path.
+    fn parse_plain(&mut self, b: &[u8], out: &mut Vec<u8>) -> bool {
+        let n = b.len();
+        self.padded.clear();
+        self.padded.extend_from_slice(b"   ");
+        self.padded.extend_from_slice(b);
+        self.values.clear();
+        self.values.resize(n, 0);
+        let p = &self.padded;
+        let (p0, p1, p2, p3) = (&p[3..n + 3], &p[2..n + 2], &p[1..n + 1], &p[..n]);
+        let digit = |c: u8| {
+            let d = c.wrapping_sub(b'0');
+            u16::from(if d < 10 { d } else { 0 })
+        };
+        let is_digit = |c: u8| u16::from(c.wrapping_sub(b'0') < 10);
+        let is_space =
+            |c: u8| u16::from(c == b' ' || c == b'\t' || c == b'\n' || c == b'\r' || c == 0x0c);
+        // Any byte neither digit nor whitespace, or four digits in a row: not plain.
+        let mut bad = 0u16;
+        let values = &mut self.values[..n];
+        for ((((v, &c0), &c1), &c2), &c3) in values.iter_mut().zip(p0).zip(p1).zip(p2).zip(p3) {
+            *v = digit(c0) + 10 * digit(c1) + 100 * digit(c2) * is_digit(c1);
+            bad |= (1 - (is_digit(c0) | is_space(c0)))
+                | (is_digit(c0) & is_digit(c1) & is_digit(c2) & is_digit(c3));
+        }
+        if bad != 0 {
+            return false;
+        }
+        let base = out.len();
+        // At most one token per two bytes.
+        out.resize(base + n / 2 + 1, 0);
+        let dst = &mut out[base..];
+        let mut k = 0;
+        // Whether the previous block's last byte was a digit.
+        let mut carry = 0u64;
+        // One block more than the text covers, so a token ending on its last byte is closed.
+        for block in 0..n / 64 + 1 {
+            let at = block * 64;
+            let d = digit_mask(b.get(at..).unwrap_or(&[]));
+            // The byte just after each token.
+            let mut ends = !d & ((d << 1) | carry);
+            carry = d >> 63;
+            while ends != 0 {
+                let end = at + ends.trailing_zeros() as usize;
+                ends &= ends - 1;
+                let v = self.values.get(end.wrapping_sub(1)).copied().unwrap_or(0);
+                dst[k] = v.min(255) as u8;
+                k += 1;
             }
-            let v = digit(end - 1)
-                + 10 * digit(end.wrapping_sub(2)) * u32::from(len >= 2)
-                + 100 * digit(end.wrapping_sub(3)) * u32::from(len >= 3);
-            dst[k] = v.min(255) as u8;
-            k += 1;
         }
-        if starts != 0 {
-            open = at + starts.trailing_zeros() as usize;
-        }
+        out.truncate(base + k);
+        true
     }
-    out.truncate(base + k);
-    true
 }
 
 /// Bit j set when byte j of the first 64 bytes of `b` is an ASCII digit (bytes past the end
@@ -164,7 +169,7 @@ fn digit_mask(b: &[u8]) -> u64 {
     mask
 }
 
-/// The general path of [`parse_bins`]: any token `f64` parsing accepts.
+/// The general path of [`BinParser::parse`]: any token `f64` parsing accepts.
 fn parse_any_bins(text: &str, out: &mut Vec<u8>) -> bool {
     let b = text.as_bytes();
     let mut i = 0;
@@ -262,6 +267,7 @@ pub struct GironaReader {
     stats: ReadStats,
     offsets: Vec<u64>,
     started: bool,
+    bins: BinParser,
 }
 
 impl GironaReader {
@@ -291,6 +297,7 @@ impl GironaReader {
             stats: ReadStats::default(),
             offsets: Vec::new(),
             started: false,
+            bins: BinParser::default(),
         })
     }
 
@@ -309,8 +316,10 @@ impl GironaReader {
             let time = fields.next().and_then(|x| x.trim().parse::<f64>().ok());
             let _sensor_ms = fields.next();
             let angle = fields.next().and_then(|x| x.trim().parse::<f64>().ok());
-            let mut b = Vec::with_capacity(text.len() / 3);
-            let parsed = fields.next().is_some_and(|rest| parse_bins(rest, &mut b));
+            let mut b = Vec::with_capacity(text.len() / 2 + 2);
+            let parsed = fields
+                .next()
+                .is_some_and(|rest| self.bins.parse(rest, &mut b));
             let bins: Result<Vec<u8>, ()> = if parsed { Ok(b) } else { Err(()) };
             match (time, angle, bins) {
                 (Some(t), Some(a), Ok(b)) if t.is_finite() && a.is_finite() && !b.is_empty() => {
@@ -441,12 +450,12 @@ mod tests {
     #[test]
     fn bins_parse_fast_and_as_numbers() {
         let mut v = Vec::new();
-        assert!(parse_bins("0 12  255 300\t7.6 -3 1e2 0042", &mut v));
+        assert!(BinParser::default().parse("0 12  255 300\t7.6 -3 1e2 0042", &mut v));
         assert_eq!(v, vec![0, 12, 255, 255, 8, 0, 100, 42]);
         let mut w = Vec::new();
-        assert!(!parse_bins("1 2 x3", &mut w));
+        assert!(!BinParser::default().parse("1 2 x3", &mut w));
         let mut e = Vec::new();
-        assert!(parse_bins("", &mut e) && e.is_empty());
+        assert!(BinParser::default().parse("", &mut e) && e.is_empty());
     }
 
     #[test]
@@ -460,13 +469,16 @@ mod tests {
         ];
         for text in cases {
             let (mut fast, mut general) = (vec![9], vec![9]);
-            assert!(parse_plain_bins(text.as_bytes(), &mut fast), "{text:?}");
+            assert!(
+                BinParser::default().parse_plain(text.as_bytes(), &mut fast),
+                "{text:?}"
+            );
             assert!(parse_any_bins(text, &mut general), "{text:?}");
             assert_eq!(fast, general, "{text:?}");
         }
         for text in ["1 2.5", "1 -2", "1 x", "1 é", "1 0042", "1\x0b2"] {
             assert!(
-                !parse_plain_bins(text.as_bytes(), &mut Vec::new()),
+                !BinParser::default().parse_plain(text.as_bytes(), &mut Vec::new()),
                 "{text:?}"
             );
         }
@@ -487,7 +499,10 @@ mod tests {
                 text.push_str(&rnd(1000).to_string());
             }
             let (mut fast, mut general) = (Vec::new(), Vec::new());
-            assert!(parse_plain_bins(text.as_bytes(), &mut fast), "{text:?}");
+            assert!(
+                BinParser::default().parse_plain(text.as_bytes(), &mut fast),
+                "{text:?}"
+            );
             assert!(parse_any_bins(&text, &mut general), "{text:?}");
             assert_eq!(fast, general, "{text:?}");
         }
