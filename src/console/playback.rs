@@ -140,6 +140,18 @@ impl Playback {
             .unwrap_or(0.0)
     }
 
+    /// The ping nearest a time since the first ping (s).
+    pub fn ping_at_time(&self, t_s: f64) -> usize {
+        let pings = &self.timeline.pings;
+        let t = self.t0 + t_s;
+        let i = pings.partition_point(|p| p.time_s < t);
+        match (i.checked_sub(1), pings.get(i)) {
+            (Some(j), Some(p)) if t - pings[j].time_s < p.time_s - t => j,
+            (Some(j), None) => j,
+            _ => i,
+        }
+    }
+
     /// The console engine's extraction at the cursor.
     pub fn snapshot(&self) -> &Snapshot {
         self.engine.snapshot()
@@ -148,6 +160,15 @@ impl Playback {
     /// Target history for the strip chart.
     pub fn history(&self) -> &BTreeMap<i64, TargetSample> {
         &self.history
+    }
+
+    /// A copy of the pings for a whole-recording pass.
+    pub fn pass_input(&self) -> super::history_pass::PassInput {
+        super::history_pass::PassInput {
+            pings: self.timeline.pings.clone(),
+            heading_at: self.timeline.heading_at.clone(),
+            revolutions: self.timeline.revolutions.clone(),
+        }
     }
 
     /// Engine time per ping, smoothed (µs).

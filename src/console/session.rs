@@ -4,6 +4,7 @@
 
 use std::path::Path;
 
+use super::history_pass::{HistoryPass, HistorySample};
 use super::live_follower::LiveFollower;
 use super::playback::Playback;
 pub use super::playback::{AScan, TargetSample};
@@ -69,7 +70,16 @@ pub struct Session {
     serving: Option<Serving>,
     /// A live head's protocol and the scan last asked of it.
     sonar: Option<SonarControl>,
+    /// The whole-recording target history (recordings only), recomputed on every parameter
+    /// change.
+    history_pass: Option<HistoryPass>,
+    /// When the pass is to start again: parameters still changing (a slider being dragged)
+    /// put it off.
+    history_due: Option<std::time::Instant>,
 }
+
+/// How long parameters must stay put before the whole-recording pass starts again.
+const HISTORY_DEBOUNCE: std::time::Duration = std::time::Duration::from_millis(300);
 
 /// A live recording as the operator sees it.
 #[derive(Debug, Clone, PartialEq)]
@@ -99,7 +109,7 @@ impl Session {
         timeline: Timeline,
         params: Params,
     ) -> Result<Self, String> {
-        Ok(Self {
+        let mut s = Self {
             info,
             playing: false,
             speed: 1.0,
@@ -108,7 +118,38 @@ impl Session {
             params_from_source: None,
             serving: None,
             sonar: None,
-        })
+            history_pass: None,
+            history_due: None,
+        };
+        s.restart_history_pass();
+        Ok(s)
+    }
+
+    /// Starts the whole-recording pass again with the parameters in force (a recording only:
+    /// a live timeline keeps growing, and its history is what was played).
+    fn restart_history_pass(&mut self) {
+        self.history_pass = None;
+        if self.live.is_none() && !self.is_empty() {
+            self.history_pass =
+                HistoryPass::start(self.playback.pass_input(), self.params().clone()).ok();
+        }
+    }
+
+    /// The whole-recording target history: its samples so far, and the share done while it
+    /// runs (`None` once finished; 0 while waiting for parameters to settle).
+    pub fn whole_history(&self) -> Option<(&[HistorySample], Option<f64>)> {
+        match &self.history_pass {
+            Some(h) => {
+                let running = h.finished().is_none().then(|| h.progress());
+                Some((h.samples(), running))
+            }
+            None => self.history_due.map(|_| (&[][..], Some(0.0))),
+        }
+    }
+
+    /// How long the last whole-recording pass took, once finished.
+    pub fn history_pass_time(&self) -> Option<std::time::Duration> {
+        self.history_pass.as_ref().and_then(HistoryPass::finished)
     }
 
     /// A live sonar on a serial port. The engine runs on its own thread (the pipeline headless
@@ -152,6 +193,8 @@ impl Session {
             params_from_source: None,
             serving: None,
             sonar: Some(sonar),
+            history_pass: None,
+            history_due: None,
         })
     }
 
@@ -173,6 +216,8 @@ impl Session {
             params_from_source: None,
             serving: None,
             sonar: None,
+            history_pass: None,
+            history_due: None,
         })
     }
 
@@ -338,6 +383,11 @@ impl Session {
         self.playback.time_of(i)
     }
 
+    /// The ping nearest a time since the first ping (s).
+    pub fn ping_at_time(&self, t_s: f64) -> usize {
+        self.playback.ping_at_time(t_s)
+    }
+
     /// True at the last ping of a recording.
     pub fn at_end(&self) -> bool {
         self.live.is_none() && self.playback.at_end()
@@ -459,6 +509,8 @@ impl Session {
                     sv.params(self.snapshot().time_s, &p);
                 }
                 self.playback.set_params(*p);
+                self.history_pass = None;
+                self.history_due = Some(std::time::Instant::now() + HISTORY_DEBOUNCE);
             }
         }
         self.publish();
@@ -472,6 +524,16 @@ impl Session {
             self.params_from_source = Some(p);
         }
         let n = self.advance(dt_s);
+        if self
+            .history_due
+            .is_some_and(|due| std::time::Instant::now() >= due)
+        {
+            self.history_due = None;
+            self.restart_history_pass();
+        }
+        if let Some(h) = self.history_pass.as_mut() {
+            h.poll();
+        }
         self.publish();
         n
     }

@@ -212,6 +212,26 @@ pub fn demo_seek_times(n: usize) -> Result<(Duration, Duration), String> {
     Ok((times[times.len() / 2], times[times.len() - 1]))
 }
 
+/// How long the console's whole-recording history pass takes on the demo, from opening it to
+/// the last sample (best of three).
+pub fn demo_history_pass() -> Result<Duration, String> {
+    use crate::console::Session;
+    let mut best = Duration::MAX;
+    for _ in 0..3 {
+        let mut s = Session::demo(Params::default())?;
+        let t = Instant::now();
+        while s.history_pass_time().is_none() {
+            if t.elapsed() > Duration::from_secs(30) {
+                return Err("the history pass did not finish in 30 s".into());
+            }
+            std::thread::sleep(Duration::from_micros(200));
+            s.tick(0.0);
+        }
+        best = best.min(s.history_pass_time().unwrap_or_default());
+    }
+    Ok(best)
+}
+
 /// Time `extract --every scan` takes over a recording (read, pair, batch-extract, write JSON to
 /// nowhere): (pings, pings per second).
 pub fn extract_pings_per_s(path: &std::path::Path) -> Result<(u64, f64), String> {

@@ -37,6 +37,11 @@ pub fn bench(reps: usize, rss: bool, latency: Option<usize>) -> Result<(), Strin
         p50.as_secs_f64() * 1e3,
         worst.as_secs_f64() * 1e3
     );
+    let pass = super::demo_history_pass()?;
+    println!(
+        "whole-recording history pass on the demo: {:.1} ms in the background (target < 500 ms)",
+        pass.as_secs_f64() * 1e3
+    );
     let capture = super::tritech_capture(64 << 20);
     println!(
         "raw Tritech decoding: {:.0} MB/s (64 MB, best of 3)",

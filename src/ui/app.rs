@@ -437,14 +437,19 @@ impl ConsoleApp {
                             });
                             wall_table::show(ui, s.snapshot(), &mut self.sweep.selected_wall);
                             ui.separator();
-                            inspector::show(ui, s, sel);
-                            change
+                            let seek = inspector::show(ui, s, sel);
+                            (change, seek)
                         })
                         .inner
                 })
                 .inner;
-            if let (Some(c), Some(s)) = (change, self.session.as_mut()) {
-                s.configure_sonar(c);
+            if let Some(s) = self.session.as_mut() {
+                if let Some(c) = change.0 {
+                    s.configure_sonar(c);
+                }
+                if let Some(i) = change.1 {
+                    s.command(Command::Seek(i));
+                }
             }
         }
         egui::CentralPanel::default().show(ui, |ui| match self.session.as_mut() {

@@ -8,8 +8,9 @@ use egui_plot::{Legend, Line, MarkerShape, Plot, PlotPoints, Points, VLine};
 use super::palette::cluster_color;
 use crate::console::Session;
 
-/// Draws the three plots stacked in the available space.
-pub fn show(ui: &mut Ui, session: &Session, selected_bearing: Option<f64>) {
+/// Draws the three plots stacked in the available space; returns the ping to go to when the
+/// target history was clicked.
+pub fn show(ui: &mut Ui, session: &Session, selected_bearing: Option<f64>) -> Option<usize> {
     let h = ((ui.available_height() - 90.0) / 3.0).max(120.0);
     ui.strong("A-scan");
     match selected_bearing.and_then(|b| session.a_scan(b)) {
@@ -130,37 +131,84 @@ pub fn show(ui: &mut Ui, session: &Session, selected_bearing: Option<f64>) {
                     .color(Color32::from_rgb(255, 80, 80)),
             );
         });
-    ui.strong("Target over time");
+    ui.horizontal(|ui| {
+        ui.strong("Target over time");
+        match session.whole_history() {
+            Some((_, Some(done))) => {
+                ui.add(
+                    egui::ProgressBar::new(done as f32)
+                        .desired_width(120.0)
+                        .text(format!("whole recording {:.0} %", done * 100.0)),
+                );
+            }
+            Some((samples, None)) => {
+                ui.weak(format!("whole recording: {} samples", samples.len()))
+                    .on_hover_text(
+                        "ρ* and α* over the whole recording (dim), computed in the background \
+                         with the parameters in force; bright: what has been played. Click to \
+                         go there.",
+                    );
+            }
+            None => {}
+        }
+    });
     // At most ~600 points per series: enough for the eye, cheap to draw every frame. Two plots
     // with their own units, time linked, the cursor as a vertical line; no legend over the data.
     let hist = session.history();
     let step = (hist.len() / 600).max(1);
     let rho: Vec<[f64; 2]> = hist.values().step_by(step).map(|h| [h.0, h.1]).collect();
     let alpha: Vec<[f64; 2]> = hist.values().step_by(step).map(|h| [h.0, h.2]).collect();
+    let whole = session.whole_history().map_or(&[][..], |(s, _)| s);
     let now = session.index().map(|i| session.time_of(i));
-    let strip =
-        |ui: &mut Ui, id: &str, label: &str, pts: Vec<[f64; 2]>, colour: Color32, x: bool| {
-            let mut plot = Plot::new(id)
-                .height(h / 2.0)
-                .link_axis(egui::Id::unique("target-time"), [true, false])
-                .link_cursor(egui::Id::unique("target-time"), [true, false])
-                .y_axis_label(label)
-                .show_axes([x, true]);
-            if x {
-                plot = plot.x_axis_label("time (s)");
-            }
-            plot.show(ui, |p| {
-                p.line(Line::new(label, PlotPoints::from(pts)).color(colour));
-                if let Some(t) = now {
-                    p.vline(egui_plot::VLine::new("cursor", t).color(Color32::from_gray(160)));
+    let mut seek = None;
+    let mut strip = |ui: &mut Ui,
+                     id: &str,
+                     label: &str,
+                     pts: Vec<[f64; 2]>,
+                     of: fn(&(f64, f64, u64)) -> f64,
+                     colour: Color32,
+                     x: bool| {
+        let mut plot = Plot::new(id)
+            .height(h / 2.0)
+            .link_axis(egui::Id::unique("target-time"), [true, false])
+            .link_cursor(egui::Id::unique("target-time"), [true, false])
+            .y_axis_label(label)
+            .show_axes([x, true]);
+        if x {
+            plot = plot.x_axis_label("time (s)");
+        }
+        let r = plot.show(ui, |p| {
+            // The whole recording, broken where no wall was in the sector.
+            for run in whole.chunk_by(|a, b| a.target.is_some() == b.target.is_some()) {
+                let line: Vec<[f64; 2]> = run
+                    .iter()
+                    .filter_map(|s| s.target.as_ref().map(|t| [s.time_s, of(t)]))
+                    .collect();
+                if !line.is_empty() {
+                    p.line(
+                        Line::new("whole recording", PlotPoints::from(line))
+                            .color(colour.gamma_multiply(0.35)),
+                    );
                 }
-            });
-        };
+            }
+            p.line(Line::new(label, PlotPoints::from(pts)).color(colour));
+            if let Some(t) = now {
+                p.vline(egui_plot::VLine::new("cursor", t).color(Color32::from_gray(160)));
+            }
+            p.pointer_coordinate()
+        });
+        if r.response.clicked()
+            && let Some(at) = r.inner
+        {
+            seek = Some(at.x);
+        }
+    };
     strip(
         ui,
         "target-rho",
         "ρ* (m)",
         rho,
+        |t| t.0,
         Color32::from_rgb(120, 255, 160),
         false,
     );
@@ -169,7 +217,9 @@ pub fn show(ui: &mut Ui, session: &Session, selected_bearing: Option<f64>) {
         "target-alpha",
         "α* robot (°)",
         alpha,
+        |t| t.1,
         Color32::from_rgb(255, 120, 200),
         true,
     );
+    seek.map(|t| session.ping_at_time(t))
 }

@@ -1,0 +1,192 @@
+//! The whole-recording target history: on opening a recording (and after every parameter
+//! change) a background thread runs the engine over every ping with per-scan batch extraction
+//! (pings go into the buffer and the rest of the pipeline runs only where a sample is due), so
+//! the strip chart shows ρ*, α*, the target's id and the wall count over the whole dive, not just
+//! what has been played. A newer pass replaces (and cancels) an older one; frames never wait
+//! for it.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+use crossbeam_channel::{Receiver, TryRecvError};
+
+use crate::engine::{Engine, Params};
+use crate::source::Ping;
+use crate::source::feeder::ping_in;
+
+/// One sample of the whole-recording history.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HistorySample {
+    /// Index of the ping it was taken at.
+    pub ping: usize,
+    /// Time since the first ping (s).
+    pub time_s: f64,
+    /// The target, if a wall was in the sector: (ρ* m, α* robot-relative deg, wall id).
+    pub target: Option<(f64, f64, u64)>,
+    /// Walls extracted.
+    pub walls: usize,
+}
+
+/// Samples per revolution at most (besides each revolution's end), for a smooth chart.
+const SAMPLES_PER_REVOLUTION: usize = 8;
+
+/// The pings a pass reads: a copy, so the thread needs nothing of the console.
+#[derive(Debug, Clone, Default)]
+pub struct PassInput {
+    /// Pings in order.
+    pub pings: Vec<Ping>,
+    /// The heading paired with each.
+    pub heading_at: Vec<f64>,
+    /// First ping of each revolution.
+    pub revolutions: Vec<usize>,
+}
+
+impl PassInput {
+    /// The pings after which a sample is taken: every revolution's last ping, a few evenly
+    /// spaced ones within each revolution, and the last ping.
+    pub fn sample_points(&self) -> Vec<usize> {
+        let n = self.pings.len();
+        let mut ends: Vec<usize> = self
+            .revolutions
+            .iter()
+            .skip(1)
+            .map(|&r| r.saturating_sub(1))
+            .collect();
+        if n > 0 {
+            ends.push(n - 1);
+        }
+        let per_rev = if self.revolutions.len() > 1 {
+            n / self.revolutions.len()
+        } else {
+            n
+        };
+        let stride = (per_rev / SAMPLES_PER_REVOLUTION).max(1);
+        let mut at: Vec<usize> = (stride - 1..n).step_by(stride).chain(ends).collect();
+        at.sort_unstable();
+        at.dedup();
+        at
+    }
+}
+
+/// A background pass and what it has found so far.
+pub struct HistoryPass {
+    cancel: Arc<AtomicBool>,
+    done: Arc<AtomicUsize>,
+    total: usize,
+    rx: Receiver<HistorySample>,
+    samples: Vec<HistorySample>,
+    started: Instant,
+    finished: Option<Duration>,
+}
+
+impl std::fmt::Debug for HistoryPass {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("HistoryPass")
+            .field("total", &self.total)
+            .field("samples", &self.samples.len())
+            .field("finished", &self.finished)
+            .finish()
+    }
+}
+
+impl HistoryPass {
+    /// Starts a pass over `input` with `params` on its own thread.
+    pub fn start(input: PassInput, params: Params) -> Result<Self, String> {
+        let engine = Engine::new(params).map_err(|e| e.to_string())?;
+        let cancel = Arc::new(AtomicBool::new(false));
+        let done = Arc::new(AtomicUsize::new(0));
+        let total = input.pings.len();
+        let (tx, rx) = crossbeam_channel::unbounded();
+        let (c, d) = (cancel.clone(), done.clone());
+        std::thread::Builder::new()
+            .name("history-pass".into())
+            .spawn(move || run(input, engine, &c, &d, &tx))
+            .map_err(|e| format!("cannot start the history pass: {e}"))?;
+        Ok(Self {
+            cancel,
+            done,
+            total,
+            rx,
+            samples: Vec::new(),
+            started: Instant::now(),
+            finished: None,
+        })
+    }
+
+    /// Takes in what the thread found since the last call.
+    pub fn poll(&mut self) {
+        loop {
+            match self.rx.try_recv() {
+                Ok(s) => self.samples.push(s),
+                Err(TryRecvError::Empty) => break,
+                Err(TryRecvError::Disconnected) => {
+                    if self.finished.is_none() {
+                        self.finished = Some(self.started.elapsed());
+                    }
+                    break;
+                }
+            }
+        }
+    }
+
+    /// Samples so far, in ping order.
+    pub fn samples(&self) -> &[HistorySample] {
+        &self.samples
+    }
+
+    /// Share of the pings done, 0–1.
+    pub fn progress(&self) -> f64 {
+        if self.total == 0 {
+            return 1.0;
+        }
+        self.done.load(Ordering::Relaxed) as f64 / self.total as f64
+    }
+
+    /// How long the whole pass took, once it has finished.
+    pub fn finished(&self) -> Option<Duration> {
+        self.finished
+    }
+}
+
+impl Drop for HistoryPass {
+    fn drop(&mut self) {
+        self.cancel.store(true, Ordering::Relaxed);
+    }
+}
+
+/// The pass itself: every ping into the buffer, the pipeline run at each sample point.
+fn run(
+    input: PassInput,
+    mut engine: Engine,
+    cancel: &AtomicBool,
+    done: &AtomicUsize,
+    tx: &crossbeam_channel::Sender<HistorySample>,
+) {
+    let t0 = input.pings.first().map_or(0.0, |p| p.time_s);
+    let points = input.sample_points();
+    let mut next = points.iter().copied().peekable();
+    for (i, (p, &h)) in input.pings.iter().zip(&input.heading_at).enumerate() {
+        if cancel.load(Ordering::Relaxed) {
+            return;
+        }
+        let _ = engine.insert(&ping_in(p, h));
+        if next.peek() == Some(&i) {
+            next.next();
+            let s = engine.refresh();
+            let sample = HistorySample {
+                ping: i,
+                time_s: p.time_s - t0,
+                target: s.target.map(|t| (t.rho_m, t.alpha_robot_deg, t.id)),
+                walls: s.walls.len(),
+            };
+            if tx.send(sample).is_err() {
+                return;
+            }
+        }
+        if i % 64 == 63 {
+            done.store(i + 1, Ordering::Relaxed);
+        }
+    }
+    done.store(input.pings.len(), Ordering::Relaxed);
+}

@@ -1,0 +1,115 @@
+//! The console as a review tool, driven through egui_kittest: the whole-recording target history
+//! computed in the background.
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use sonarwall::console::Command;
+use sonarwall::ui::{ConsoleApp, StartSource};
+
+mod common;
+
+/// Runs frames until the whole-recording pass has finished (at most ~20 s).
+fn until_history_done(h: &mut Harness<'static, ConsoleApp>) {
+    for _ in 0..2000 {
+        h.run_steps(1);
+        let done = h
+            .state()
+            .session
+            .as_ref()
+            .and_then(|s| s.whole_history())
+            .is_some_and(|(_, running)| running.is_none());
+        if done {
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    panic!("the whole-recording pass did not finish");
+}
+
+#[test]
+fn the_target_history_covers_the_whole_demo_right_after_opening_it() {
+    let mut h = common::console(StartSource::Demo, 1366.0, 768.0);
+    h.state_mut().command(Command::Pause);
+    until_history_done(&mut h);
+    h.run_steps(2);
+    let s = h.state().session.as_ref().expect("demo");
+    let (samples, _) = s.whole_history().expect("a recording has a whole history");
+    let samples = samples.to_vec();
+    // Played: a few pings at most. Covered: the whole recording.
+    assert!(s.index().is_some_and(|i| i < 50), "{:?}", s.index());
+    let last = samples.last().expect("samples");
+    assert_eq!(last.ping, s.len() - 1, "up to the last ping");
+    assert!((last.time_s - s.duration_s()).abs() < 1e-9);
+    let revolutions = s.revolution().1;
+    assert!(
+        samples.len() >= revolutions,
+        "{} samples for {revolutions} revolutions",
+        samples.len()
+    );
+    let with_target = samples.iter().filter(|x| x.target.is_some()).count();
+    assert!(
+        with_target * 10 >= samples.len() * 8,
+        "{with_target} of {}",
+        samples.len()
+    );
+    assert!(h.query_by_label_contains("whole recording:").is_some());
+
+    // Each sample is what playing to its ping shows (geometry; ids are numbered per run).
+    let mut h = h;
+    for x in samples.iter().step_by(samples.len() / 7 + 1) {
+        h.state_mut().command(Command::Seek(x.ping));
+        let s = h.state().session.as_ref().expect("demo");
+        let shown = s.snapshot();
+        assert_eq!(shown.walls.len(), x.walls, "walls at ping {}", x.ping);
+        match (shown.target, x.target) {
+            (Some(t), Some((rho, alpha, _))) => {
+                assert_eq!(
+                    (t.rho_m, t.alpha_robot_deg),
+                    (rho, alpha),
+                    "ping {}",
+                    x.ping
+                );
+            }
+            (None, None) => {}
+            (a, b) => panic!("ping {}: shown {a:?}, history {b:?}", x.ping),
+        }
+    }
+}
+
+#[test]
+fn a_parameter_change_recomputes_the_whole_history_with_a_progress_bar() {
+    let mut h = common::console(StartSource::Demo, 1366.0, 768.0);
+    h.state_mut().command(Command::Pause);
+    until_history_done(&mut h);
+    let before: Vec<_> = h
+        .state()
+        .session
+        .as_ref()
+        .and_then(|s| s.whole_history())
+        .map(|(x, _)| x.to_vec())
+        .unwrap_or_default();
+    let mut p = h.state().settings.params.clone();
+    p.filter.threshold = p.filter.threshold.saturating_add(60);
+    p.target.sector_min_deg = 20.0;
+    h.state_mut().command(Command::Params(Box::new(p)));
+    h.run_steps(2);
+    assert!(
+        h.query_by_label_contains("whole recording 0 %").is_some(),
+        "the progress bar shows while the pass waits and runs"
+    );
+    until_history_done(&mut h);
+    let after: Vec<_> = h
+        .state()
+        .session
+        .as_ref()
+        .and_then(|s| s.whole_history())
+        .map(|(x, _)| x.to_vec())
+        .unwrap_or_default();
+    assert_eq!(before.len(), after.len(), "the same sample points");
+    let differ = before
+        .iter()
+        .zip(&after)
+        .filter(|(a, b)| a.target.map(|t| (t.0, t.1)) != b.target.map(|t| (t.0, t.1)))
+        .count();
+    assert!(differ > 0, "new parameters, new history");
+}
