@@ -69,7 +69,10 @@ fn moving_a_slider_changes_the_walls_at_once() {
         s.snapshot().walls.is_empty(),
         "nothing passes a threshold of 250"
     );
-    h.get_by_label("Defaults").click();
+    // Back through the preset list.
+    h.get_by_label("preset").click();
+    h.run_steps(2);
+    h.get_by_label("default").click();
     h.run_steps(2);
     let after = h
         .state()

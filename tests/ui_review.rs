@@ -113,3 +113,35 @@ fn a_parameter_change_recomputes_the_whole_history_with_a_progress_bar() {
         .count();
     assert!(differ > 0, "new parameters, new history");
 }
+
+#[test]
+fn a_preset_saved_under_a_name_comes_back_from_the_list() {
+    let mut h = common::console(StartSource::Demo, 1366.0, 1000.0);
+    h.state_mut().command(Command::Pause);
+    h.run_steps(5);
+    let mut tuned = h.state().settings.params.clone();
+    tuned.filter.threshold = tuned.filter.threshold.saturating_add(17);
+    h.state_mut().settings.params = tuned.clone();
+    h.run_steps(2);
+    h.get_by_label("save as").focus();
+    h.get_by_label("save as").type_text("pool");
+    h.run_steps(2);
+    h.get_by_label("Save preset").click();
+    h.run_steps(2);
+    assert!(h.query_by_label_contains("preset \"pool\" saved").is_some());
+    assert_eq!(h.state().settings.presets.get("pool"), Some(&tuned));
+
+    // Pick "paper", then "pool" again: the tuned set is back and the engine runs with it.
+    for (name, expect) in [
+        ("paper", sonarwall::engine::Params::paper()),
+        ("pool", tuned),
+    ] {
+        h.get_by_label("preset").click();
+        h.run_steps(2);
+        h.get_by_label(name).click();
+        h.run_steps(3);
+        assert_eq!(h.state().settings.params, expect, "after picking {name}");
+        let s = h.state().session.as_ref().expect("demo");
+        assert_eq!(s.params(), &expect, "the engine has {name}");
+    }
+}

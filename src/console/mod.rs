@@ -7,6 +7,7 @@ pub mod history_pass;
 pub mod live_follower;
 pub mod param_history;
 pub mod playback;
+pub mod presets;
 pub mod serving;
 pub mod session;
 pub mod sweep_image;

@@ -397,6 +397,7 @@ impl ConsoleApp {
         if self.settings.show_tuning {
             let mut p = self.settings.params.clone();
             let file = &mut self.params_file;
+            let presets = &mut self.settings.presets;
             let history = &self.history;
             let (changed, step) = Panel::left("tuning")
                 .resizable(true)
@@ -406,7 +407,7 @@ impl ConsoleApp {
                         .show(ui, |ui| {
                             let step = change_log::show(ui, history);
                             ui.separator();
-                            (tuning::show(ui, &mut p, file), step)
+                            (tuning::show(ui, &mut p, file, presets), step)
                         })
                         .inner
                 })

@@ -65,6 +65,8 @@ pub struct Settings {
     pub screenshot_dir: String,
     /// Recordings opened recently, newest first.
     pub recent: Vec<String>,
+    /// The operator's named parameter sets.
+    pub presets: crate::console::presets::UserPresets,
 }
 
 /// Recent files kept.
@@ -94,6 +96,7 @@ impl Default for Settings {
             last_path: String::new(),
             screenshot_dir: ".".into(),
             recent: Vec::new(),
+            presets: Default::default(),
         }
     }
 }
@@ -132,6 +135,15 @@ impl Settings {
             last_path: field(m, "last_path").unwrap_or(d.last_path),
             screenshot_dir: field(m, "screenshot_dir").unwrap_or(d.screenshot_dir),
             recent: field(m, "recent").unwrap_or(d.recent),
+            presets: m
+                .get("presets")
+                .and_then(Value::as_object)
+                .map(|ps| {
+                    ps.iter()
+                        .map(|(name, v)| (name.clone(), lenient_params(v)))
+                        .collect()
+                })
+                .unwrap_or_default(),
         }
     }
 }
@@ -191,6 +203,9 @@ mod tests {
         s.params.filter.max_range_m = Some(12.5);
         s.params.refit.trim_m = None;
         s.overlays.fits = true;
+        let mut pool = Params::default();
+        pool.filter.threshold = 61;
+        s.presets.insert("pool".into(), pool);
         let text = ron::to_string(&s).expect("ron");
         let back: Settings = ron::from_str(&text).expect("back");
         assert_eq!(back, s);

@@ -5,6 +5,7 @@
 use egui::{ComboBox, Slider, Ui};
 use serde_json::Value;
 
+use crate::console::presets::{self, UserPresets};
 use crate::engine::Params;
 use crate::engine::param_table::{Kind, PARAMS, ParamMeta, SECTIONS, get_from, set, values};
 use crate::engine::params::ClusterMethod;
@@ -19,10 +20,83 @@ pub struct ParamsFile {
     pub message: Option<Result<String, String>>,
     /// The last change the parameters' rules refused, and why.
     pub refused: Option<String>,
+    /// Name field for saving a preset.
+    pub preset_name: String,
+}
+
+/// The preset picker (shipped and the operator's sets), and saving the set in force under a
+/// name; returns true when a preset was picked.
+fn presets_row(ui: &mut Ui, p: &mut Params, file: &mut ParamsFile, user: &mut UserPresets) -> bool {
+    let mut c = false;
+    ui.horizontal(|ui| {
+        let l = ui.label("preset");
+        let current = presets::name_of(user, p)
+            .unwrap_or("(modified)")
+            .to_string();
+        let mut pick = None;
+        ComboBox::from_id_salt("preset")
+            .selected_text(current.as_str())
+            .show_ui(ui, |ui| {
+                for (name, why, _) in presets::shipped() {
+                    if ui
+                        .selectable_label(current == name, name)
+                        .on_hover_text(why)
+                        .clicked()
+                    {
+                        pick = Some(name.to_string());
+                    }
+                }
+                for name in user.keys() {
+                    if ui
+                        .selectable_label(current == *name, name.as_str())
+                        .clicked()
+                    {
+                        pick = Some(name.clone());
+                    }
+                }
+            })
+            .response
+            .labelled_by(l.id);
+        if let Some(np) = pick.and_then(|n| presets::find(user, &n)) {
+            *p = np;
+            c = true;
+        }
+        if user.contains_key(&current)
+            && ui
+                .button("Delete")
+                .on_hover_text(format!("forget the preset \"{current}\""))
+                .clicked()
+        {
+            user.remove(&current);
+        }
+    });
+    ui.horizontal(|ui| {
+        let l = ui.label("save as");
+        ui.add(
+            egui::TextEdit::singleline(&mut file.preset_name)
+                .desired_width(120.0)
+                .hint_text("pool, tunnel…"),
+        )
+        .labelled_by(l.id);
+        if ui
+            .button("Save preset")
+            .on_hover_text("keep the parameters in force under this name")
+            .clicked()
+        {
+            file.message = Some(match presets::check_name(&file.preset_name) {
+                Ok(name) => {
+                    user.insert(name.to_string(), p.clone());
+                    Ok(format!("preset \"{name}\" saved"))
+                }
+                Err(e) => Err(e),
+            });
+        }
+    });
+    c
 }
 
 /// Draws the panel; returns true when a parameter changed.
-pub fn show(ui: &mut Ui, p: &mut Params, file: &mut ParamsFile) -> bool {
+pub fn show(ui: &mut Ui, p: &mut Params, file: &mut ParamsFile, presets: &mut UserPresets) -> bool {
     let mut c = false;
     ui.horizontal(|ui| {
         let l = ui.label("TOML");
@@ -66,24 +140,7 @@ pub fn show(ui: &mut Ui, p: &mut Params, file: &mut ParamsFile) -> bool {
         }
         None => {}
     }
-    ui.horizontal(|ui| {
-        if ui
-            .button("Defaults")
-            .on_hover_text("sonarwall's defaults (README: where they depart from the paper)")
-            .clicked()
-        {
-            *p = Params::default();
-            c = true;
-        }
-        if ui
-            .button("Paper preset")
-            .on_hover_text("Simpson (2012) taken literally")
-            .clicked()
-        {
-            *p = Params::paper();
-            c = true;
-        }
-    });
+    c |= presets_row(ui, p, file, presets);
     ui.separator();
     if let Some(why) = &file.refused {
         ui.colored_label(
