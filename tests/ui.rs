@@ -2,7 +2,7 @@
 
 use egui::accesskit::Role;
 use egui_kittest::Harness;
-use egui_kittest::kittest::Queryable;
+use egui_kittest::kittest::{NodeT, Queryable};
 use sonarwall::console::Command;
 use sonarwall::ui::{ConsoleApp, StartSource};
 
@@ -406,15 +406,24 @@ fn undo_after_three_changes_restores_the_first_values_and_re_extracts() {
     // The log lists every step, newest first: three changes, three undos, one redo.
     h.get_by_label_contains("change log (7)").click();
     h.run_steps(2);
-    assert!(
-        h.query_all_by_label_contains("filter.threshold: 50 -> 250")
+    // (Each change is also a timeline marker, "changed at …"; the log's lines are the rest.)
+    let log_lines = |h: &Harness<'static, ConsoleApp>, text: &str| {
+        h.query_all_by_label_contains(text)
+            .filter(|n| {
+                !n.accesskit_node()
+                    .label()
+                    .unwrap_or_default()
+                    .starts_with("changed at")
+            })
             .count()
-            == 2
+    };
+    assert_eq!(log_lines(&h, "filter.threshold: 50 -> 250"), 2);
+    assert_eq!(
+        h.get_all_by_label_contains("changed at ").count(),
+        7,
+        "one marker per change"
     );
-    assert!(
-        h.query_by_label_contains("filter.threshold: 250 -> 50")
-            .is_some()
-    );
+    assert!(log_lines(&h, "filter.threshold: 250 -> 50") > 0);
 }
 
 #[test]

@@ -145,3 +145,75 @@ fn a_preset_saved_under_a_name_comes_back_from_the_list() {
         assert_eq!(s.params(), &expect, "the engine has {name}");
     }
 }
+
+#[test]
+fn bookmarks_are_marked_saved_beside_the_recording_and_walked_with_the_marker_keys() {
+    let dir = common::temp_dir("bookmarks");
+    let rec = dir.join("dive.mcap");
+    std::fs::write(&rec, sonarwall::console::session::DEMO_MCAP).expect("write");
+    let mut h = common::console(StartSource::File(rec.clone()), 1366.0, 768.0);
+    h.state_mut().command(Command::Pause);
+    h.run_steps(3);
+    // Two bookmarks: one with a note typed in the timeline, by the button; one by the B key.
+    h.state_mut().command(Command::Seek(300));
+    h.run_steps(1);
+    h.get_by_label("note").focus();
+    h.get_by_label("note").type_text("doorway");
+    h.run_steps(1);
+    h.get_by_label("Bookmark").click();
+    h.run_steps(2);
+    h.state_mut().command(Command::Seek(900));
+    h.run_steps(2);
+    h.key_press(egui::Key::B);
+    h.run_steps(2);
+    let saved = std::fs::read_to_string(dir.join("dive.mcap.bookmarks.json")).expect("saved");
+    assert!(
+        saved.contains("doorway") && saved.contains("\"ping\": 900"),
+        "{saved}"
+    );
+    assert_eq!(h.get_all_by_label_contains("bookmark at ").count(), 2);
+
+    // A parameter change (at ping 900) is a marker too.
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "threshold")
+        .set_value_accesskit(120.0);
+    h.run_steps(2);
+    assert_eq!(h.get_all_by_label_contains("changed at ").count(), 1);
+    h.state_mut().command(Command::Home);
+    h.run_steps(2);
+
+    // Walk them: ] from the start goes to 300, then 900; [ goes back; a click seeks.
+    let index =
+        |h: &Harness<'static, ConsoleApp>| h.state().session.as_ref().and_then(|s| s.index());
+    h.key_press(egui::Key::CloseBracket);
+    h.run_steps(2);
+    assert_eq!(index(&h), Some(300));
+    h.key_press(egui::Key::CloseBracket);
+    h.run_steps(2);
+    assert_eq!(index(&h), Some(900));
+    h.key_press(egui::Key::OpenBracket);
+    h.run_steps(2);
+    assert_eq!(index(&h), Some(300));
+    h.state_mut().command(Command::End);
+    h.run_steps(2);
+    h.get_all_by_label_contains("bookmark at ")
+        .next()
+        .expect("a bookmark marker")
+        .click();
+    h.run_steps(2);
+    assert_eq!(index(&h), Some(300), "the first bookmark's marker");
+
+    // Opened again, the recording has its bookmarks back.
+    let h2 = common::console(StartSource::File(rec.clone()), 1366.0, 768.0);
+    let marks = h2
+        .state()
+        .session
+        .as_ref()
+        .expect("file")
+        .bookmarks()
+        .items()
+        .to_vec();
+    let pings: Vec<usize> = marks.iter().map(|b| b.ping).collect();
+    assert_eq!(pings, [300, 900]);
+    assert_eq!(marks[0].note, "doorway");
+    let _ = std::fs::remove_dir_all(&dir);
+}

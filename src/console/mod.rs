@@ -2,9 +2,11 @@
 //! the engine and what it produced, and the sweep image being painted. `src/ui` renders this
 //! and sends it commands; nothing here knows about egui.
 
+pub mod bookmarks;
 pub mod file_browser;
 pub mod history_pass;
 pub mod live_follower;
+pub mod markers;
 pub mod param_history;
 pub mod playback;
 pub mod presets;

@@ -4,8 +4,10 @@
 
 use std::path::Path;
 
+use super::bookmarks::Bookmarks;
 use super::history_pass::{HistoryPass, HistorySample};
 use super::live_follower::LiveFollower;
+use super::markers::{self, Marker, MarkerKind};
 use super::playback::Playback;
 pub use super::playback::{AScan, TargetSample};
 use super::serving::Serving;
@@ -41,6 +43,12 @@ pub enum Command {
     Speed(f64),
     /// New engine parameters (re-extracts the current scan at once).
     Params(Box<Params>),
+    /// Bookmark the ping shown, with a note.
+    Bookmark(String),
+    /// Remove the bookmark at this ping.
+    Unbookmark(usize),
+    /// Go to the next (true) or previous marker.
+    Marker(bool),
 }
 
 /// What is open.
@@ -76,6 +84,10 @@ pub struct Session {
     /// When the pass is to start again: parameters still changing (a slider being dragged)
     /// put it off.
     history_due: Option<std::time::Instant>,
+    /// The operator's bookmarks (saved beside a recording).
+    bookmarks: Bookmarks,
+    /// Parameter changes to mark on the timeline: (dive time s, what changed).
+    change_marks: Vec<(f64, String)>,
 }
 
 /// How long parameters must stay put before the whole-recording pass starts again.
@@ -120,6 +132,8 @@ impl Session {
             sonar: None,
             history_pass: None,
             history_due: None,
+            bookmarks: Bookmarks::in_memory(),
+            change_marks: Vec::new(),
         };
         s.restart_history_pass();
         Ok(s)
@@ -195,6 +209,8 @@ impl Session {
             sonar: Some(sonar),
             history_pass: None,
             history_due: None,
+            bookmarks: Bookmarks::in_memory(),
+            change_marks: Vec::new(),
         })
     }
 
@@ -218,6 +234,8 @@ impl Session {
             sonar: None,
             history_pass: None,
             history_due: None,
+            bookmarks: Bookmarks::in_memory(),
+            change_marks: Vec::new(),
         })
     }
 
@@ -320,7 +338,55 @@ impl Session {
 
     /// Opens a recording of any supported format.
     pub fn open(path: &Path, params: Params) -> Result<Self, String> {
-        Self::open_input(&file::Input::file(path), params)
+        let mut s = Self::open_input(&file::Input::file(path), params)?;
+        s.bookmarks = Bookmarks::beside(path);
+        Ok(s)
+    }
+
+    /// The operator's bookmarks.
+    pub fn bookmarks(&self) -> &Bookmarks {
+        &self.bookmarks
+    }
+
+    /// Tells the session which parameter changes to mark on the timeline: (dive time s, text).
+    pub fn set_change_marks(&mut self, marks: Vec<(f64, String)>) {
+        self.change_marks = marks;
+    }
+
+    /// The parameter changes marked on the timeline.
+    pub fn change_marks(&self) -> &[(f64, String)] {
+        &self.change_marks
+    }
+
+    /// Every timeline marker — alarms, parameter changes, bookmarks — in ping order.
+    pub fn markers(&self) -> Vec<Marker> {
+        let mut out: Vec<Marker> = self
+            .alarms()
+            .into_iter()
+            .map(|(i, a)| Marker {
+                ping: i,
+                kind: MarkerKind::Alarm,
+                text: format!("alarm at {:.1} s: {a}", self.time_of(i)),
+            })
+            .collect();
+        if !self.is_empty() {
+            out.extend(self.change_marks.iter().map(|(t, text)| Marker {
+                ping: self.ping_at_time(*t),
+                kind: MarkerKind::Params,
+                text: format!("changed at {t:.1} s: {text}"),
+            }));
+        }
+        out.extend(self.bookmarks.items().iter().map(|b| Marker {
+            ping: b.ping,
+            kind: MarkerKind::Bookmark,
+            text: if b.note.is_empty() {
+                format!("bookmark at {:.1} s", b.time_s)
+            } else {
+                format!("bookmark at {:.1} s: {}", b.time_s, b.note)
+            },
+        }));
+        out.sort_by_key(|m| m.ping);
+        out
     }
 
     /// Opens a recording held in a file or in memory.
@@ -501,6 +567,18 @@ impl Session {
             Command::Home => self.playback.seek(0),
             Command::End => self.playback.seek(last),
             Command::Speed(s) => self.speed = s.clamp(0.1, 50.0),
+            Command::Bookmark(note) => {
+                if let Some(i) = self.index() {
+                    let t = self.time_of(i);
+                    self.bookmarks.add(i, t, &note);
+                }
+            }
+            Command::Unbookmark(i) => self.bookmarks.remove(i),
+            Command::Marker(forward) => {
+                if let Some(i) = markers::step(&self.markers(), self.index(), forward) {
+                    self.playback.seek(i.min(last));
+                }
+            }
             Command::Params(p) => {
                 if let Some(l) = &self.live {
                     l.set_params(&p);

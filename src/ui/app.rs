@@ -44,6 +44,8 @@ pub struct ConsoleApp {
     pub history: crate::console::param_history::ParamHistory,
     /// Serve every source opened (kept across opens, like the menu's fields).
     serve: Option<ServeRequest>,
+    /// The note the next bookmark gets.
+    bookmark_note: String,
 }
 
 /// How long (s of dive time) an alarm stays in the banner.
@@ -72,6 +74,7 @@ impl ConsoleApp {
             serve_menu: ServeMenu::default(),
             history: Default::default(),
             serve: None,
+            bookmark_note: String::new(),
         };
         if app.auto.all_overlays {
             let o = &mut app.settings.overlays;
@@ -204,6 +207,15 @@ impl ConsoleApp {
             if i.key_pressed(Key::End) {
                 cmds.push(Command::End);
             }
+            if i.key_pressed(Key::B) && !i.modifiers.command {
+                cmds.push(Command::Bookmark(std::mem::take(&mut self.bookmark_note)));
+            }
+            if i.key_pressed(Key::OpenBracket) {
+                cmds.push(Command::Marker(false));
+            }
+            if i.key_pressed(Key::CloseBracket) {
+                cmds.push(Command::Marker(true));
+            }
             if i.modifiers.command && i.key_pressed(Key::Z) {
                 undo = Some(!shift);
             }
@@ -265,6 +277,24 @@ impl ConsoleApp {
     }
 
     /// A parameter change the operator made: kept for undo and the change log, then applied.
+    /// Hands the change log to the session as timeline markers when it grew (or the session is
+    /// new).
+    fn send_change_marks(&mut self) {
+        let Some(s) = self.session.as_mut() else {
+            return;
+        };
+        if s.change_marks().len() == self.history.log.len() {
+            return;
+        }
+        let marks = self
+            .history
+            .log
+            .iter()
+            .map(|c| (c.time_s, format!("{}: {} -> {}", c.key, c.old, c.new)))
+            .collect();
+        s.set_change_marks(marks);
+    }
+
     fn change_params(&mut self, p: crate::engine::Params) {
         let t = self.shown_time();
         self.history.changed(&self.settings.params, &p, t);
@@ -372,6 +402,7 @@ impl ConsoleApp {
                 ui.ctx().request_repaint();
             }
         }
+        self.send_change_marks();
         Panel::top("top").show(ui, |ui| self.top_bar(ui));
         let frames = self.frames.stats();
         let age = self
@@ -386,7 +417,9 @@ impl ConsoleApp {
         if let Some(s) = self.session.as_ref() {
             let mut speed = s.speed;
             let cmds = Panel::bottom("timeline")
-                .show(ui, |ui| timeline::show(ui, s, &mut speed))
+                .show(ui, |ui| {
+                    timeline::show(ui, s, &mut speed, &mut self.bookmark_note)
+                })
                 .inner;
             self.settings.speed = speed;
             for c in cmds {

@@ -2,10 +2,21 @@
 
 use egui::{Slider, Ui};
 
+use crate::console::markers::MarkerKind;
 use crate::console::{Command, Session};
 
-/// Draws the bar; returns the commands the operator gave.
-pub fn show(ui: &mut Ui, session: &Session, speed: &mut f64) -> Vec<Command> {
+/// The colour of a kind of marker.
+pub fn marker_colour(kind: MarkerKind) -> egui::Color32 {
+    match kind {
+        MarkerKind::Alarm => egui::Color32::from_rgb(255, 90, 70),
+        MarkerKind::Params => egui::Color32::from_rgb(110, 170, 255),
+        MarkerKind::Bookmark => egui::Color32::from_rgb(255, 210, 80),
+    }
+}
+
+/// Draws the bar; returns the commands the operator gave. `note` is the bookmark note field.
+pub fn show(ui: &mut Ui, session: &Session, speed: &mut f64, note: &mut String) -> Vec<Command> {
+    let markers = session.markers();
     let mut out = Vec::new();
     let n = session.len();
     let idx = session.index().unwrap_or(0);
@@ -66,6 +77,39 @@ pub fn show(ui: &mut Ui, session: &Session, speed: &mut f64) -> Vec<Command> {
             out.push(Command::Speed(*speed));
         }
         ui.separator();
+        if ui
+            .button("< Mark")
+            .on_hover_text("previous marker: alarm, parameter change or bookmark ([)")
+            .clicked()
+        {
+            out.push(Command::Marker(false));
+        }
+        if ui
+            .button("Mark >")
+            .on_hover_text("next marker (])")
+            .clicked()
+        {
+            out.push(Command::Marker(true));
+        }
+        let l = ui.label("note");
+        ui.add(
+            egui::TextEdit::singleline(note)
+                .desired_width(90.0)
+                .hint_text("doorway…"),
+        )
+        .labelled_by(l.id);
+        let saved = match session.bookmarks().path() {
+            Some(p) => format!("saved in {}", p.display()),
+            None => "kept for this session (the source has no file)".into(),
+        };
+        if ui
+            .button("Bookmark")
+            .on_hover_text(format!("bookmark this ping with the note (B); {saved}"))
+            .clicked()
+        {
+            out.push(Command::Bookmark(std::mem::take(note)));
+        }
+        ui.separator();
         let (rev, revs) = session.revolution();
         ui.label(format!(
             "ping {} / {}   t = {:.2} s / {:.1} s   revolution {} / {}",
@@ -88,37 +132,61 @@ pub fn show(ui: &mut Ui, session: &Session, speed: &mut f64) -> Vec<Command> {
             if r.changed() && pos != idx {
                 out.push(Command::Seek(pos));
             }
-            // Alarm markers above the slider: hover for what happened, click to go there.
-            let alarms = session.alarms();
+            // Markers above the slider: hover for what happened, click to go there; a
+            // right-click removes a bookmark.
             let rail = r
                 .rect
                 .shrink2(egui::vec2(ui.spacing().interact_size.y / 2.0, 0.0));
-            let color = egui::Color32::from_rgb(255, 90, 70);
-            for (k, (i, a)) in alarms.iter().enumerate() {
-                let x = rail.left() + rail.width() * (*i as f32 / (n.max(2) - 1) as f32);
+            for (k, m) in markers.iter().enumerate() {
+                let x = rail.left() + rail.width() * (m.ping as f32 / (n.max(2) - 1) as f32);
                 let mark = egui::Rect::from_center_size(
                     egui::pos2(x, r.rect.top() + 1.0),
                     egui::vec2(7.0, 8.0),
                 );
-                let text = format!("alarm at {:.1} s: {a}", session.time_of(*i));
-                let m = ui.interact(
+                let bookmark = m.kind == MarkerKind::Bookmark;
+                let text = if bookmark {
+                    format!("{} (right-click to remove)", m.text)
+                } else {
+                    m.text.clone()
+                };
+                let hit = ui.interact(
                     mark,
-                    ui.scope_id().with(("alarm marker", k)),
+                    ui.scope_id().with(("marker", k)),
                     egui::Sense::click(),
                 );
-                m.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Button, true, text.clone()));
-                let m = m.on_hover_text(&text);
-                ui.painter().add(egui::Shape::convex_polygon(
-                    vec![
+                hit.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Button, true, &m.text));
+                let hit = hit.on_hover_text(&text);
+                let colour = marker_colour(m.kind);
+                let shape = match m.kind {
+                    // Alarms point down at the slider, bookmarks are flags, changes diamonds.
+                    MarkerKind::Alarm => vec![
                         mark.left_top(),
                         mark.right_top(),
                         egui::pos2(x, mark.bottom()),
                     ],
-                    color,
+                    MarkerKind::Bookmark => vec![
+                        egui::pos2(x - 1.0, mark.top() - 2.0),
+                        egui::pos2(x + 4.0, mark.top() + 1.0),
+                        egui::pos2(x - 1.0, mark.top() + 4.0),
+                        egui::pos2(x - 1.0, mark.bottom()),
+                    ],
+                    MarkerKind::Params => vec![
+                        egui::pos2(x, mark.top()),
+                        egui::pos2(mark.right(), mark.center().y),
+                        egui::pos2(x, mark.bottom()),
+                        egui::pos2(mark.left(), mark.center().y),
+                    ],
+                };
+                ui.painter().add(egui::Shape::convex_polygon(
+                    shape,
+                    colour,
                     egui::Stroke::NONE,
                 ));
-                if m.clicked() {
-                    out.push(Command::Seek(*i));
+                if hit.clicked() {
+                    out.push(Command::Seek(m.ping));
+                }
+                if bookmark && hit.secondary_clicked() {
+                    out.push(Command::Unbookmark(m.ping));
                 }
             }
         });
