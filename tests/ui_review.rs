@@ -217,3 +217,55 @@ fn bookmarks_are_marked_saved_beside_the_recording_and_walked_with_the_marker_ke
     assert_eq!(marks[0].note, "doorway");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_export_menu_writes_the_walls_of_the_whole_recording() {
+    let dir = common::temp_dir("export-menu");
+    let out = dir.join("walls.geojson");
+    let mut h = common::console(StartSource::Demo, 1366.0, 768.0);
+    h.state_mut().command(Command::Pause);
+    h.run_steps(3);
+    h.get_by_label("Export").click();
+    h.run_steps(2);
+    // Replace the default file name with ours.
+    h.get_by_label("export to").focus();
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.get_by_label("export to")
+        .type_text(&out.display().to_string());
+    h.run_steps(2);
+    h.get_by_label("Export walls").click();
+    let mut t = 0;
+    while h.query_by_label_contains("wall segments to").is_none() {
+        h.run_steps(1);
+        std::thread::sleep(std::time::Duration::from_millis(10));
+        t += 1;
+        assert!(t < 1000, "the export did not finish");
+    }
+    let text = std::fs::read_to_string(&out).expect("written");
+    let v: serde_json::Value = serde_json::from_str(&text).expect("GeoJSON parses");
+    assert_eq!(v["type"], "FeatureCollection");
+    let features = v["features"].as_array().expect("features");
+    assert!(!features.is_empty());
+    assert!(
+        features
+            .iter()
+            .all(|f| f["geometry"]["type"] == "LineString")
+    );
+    // The same as `sonarwall export` with the same parameters.
+    let input =
+        sonarwall::source::file::Input::bytes("demo.mcap", sonarwall::console::session::DEMO_MCAP);
+    let mut rec =
+        sonarwall::source::file::open_input(&input, None, &Default::default()).expect("demo");
+    let mut direct = Vec::new();
+    let s = sonarwall::report::export::export_recording(
+        rec.as_mut(),
+        h.state().settings.params.clone(),
+        sonarwall::report::extract::Every::Scan,
+        sonarwall::report::export::ExportFormat::GeoJson,
+        &mut direct,
+    )
+    .expect("export");
+    assert_eq!(features.len() as u64, s.segments);
+    assert_eq!(text.as_bytes(), direct.as_slice());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -3,6 +3,7 @@
 //! and sends it commands; nothing here knows about egui.
 
 pub mod bookmarks;
+pub mod exporting;
 pub mod file_browser;
 pub mod history_pass;
 pub mod live_follower;

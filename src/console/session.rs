@@ -5,6 +5,7 @@
 use std::path::Path;
 
 use super::bookmarks::Bookmarks;
+use super::exporting::{Export, ExportStatus};
 use super::history_pass::{HistoryPass, HistorySample};
 use super::live_follower::LiveFollower;
 use super::markers::{self, Marker, MarkerKind};
@@ -88,6 +89,10 @@ pub struct Session {
     bookmarks: Bookmarks,
     /// Parameter changes to mark on the timeline: (dive time s, what changed).
     change_marks: Vec<(f64, String)>,
+    /// The recording's bytes (a file, or the demo in memory), for exporting it.
+    input: Option<file::Input>,
+    /// The last export started from the console.
+    export: Option<Export>,
 }
 
 /// How long parameters must stay put before the whole-recording pass starts again.
@@ -134,6 +139,8 @@ impl Session {
             history_due: None,
             bookmarks: Bookmarks::in_memory(),
             change_marks: Vec::new(),
+            input: None,
+            export: None,
         };
         s.restart_history_pass();
         Ok(s)
@@ -211,6 +218,8 @@ impl Session {
             history_due: None,
             bookmarks: Bookmarks::in_memory(),
             change_marks: Vec::new(),
+            input: None,
+            export: None,
         })
     }
 
@@ -236,6 +245,8 @@ impl Session {
             history_due: None,
             bookmarks: Bookmarks::in_memory(),
             change_marks: Vec::new(),
+            input: None,
+            export: None,
         })
     }
 
@@ -405,7 +416,30 @@ impl Session {
             format,
             stats: timeline.stats,
         };
-        Self::from_timeline(info, timeline, params)
+        let mut s = Self::from_timeline(info, timeline, params)?;
+        s.input = Some(input.clone());
+        Ok(s)
+    }
+
+    /// Writes the walls of the whole recording, extracted with the parameters in force, to
+    /// `out` (`.csv` or `.geojson`, as `sonarwall export` does), on a thread of its own.
+    pub fn export_walls(&mut self, out: &Path) -> Result<(), String> {
+        let input = self
+            .input
+            .clone()
+            .ok_or("only a recording can be exported (record a live dive first)")?;
+        self.export = Some(Export::start(
+            input,
+            self.params().clone(),
+            crate::report::extract::Every::Scan,
+            out,
+        )?);
+        Ok(())
+    }
+
+    /// Where the last export stands.
+    pub fn export_status(&mut self) -> Option<ExportStatus> {
+        self.export.as_mut().map(|e| e.status().clone())
     }
 
     /// The bundled demo dive.

@@ -17,6 +17,7 @@ use super::{
     change_log, display_bar, inspector, recording_bar, sonar_panel, status, sweep, timeline,
     tuning, wall_table,
 };
+use crate::console::exporting::ExportStatus;
 use crate::console::{Command, Session};
 
 /// The console application.
@@ -40,6 +41,7 @@ pub struct ConsoleApp {
     auto: AutoRun,
     frame_count: u32,
     serve_menu: ServeMenu,
+    export_menu: super::export_menu::ExportMenu,
     /// Undo, redo and the change log of the parameters.
     pub history: crate::console::param_history::ParamHistory,
     /// Serve every source opened (kept across opens, like the menu's fields).
@@ -72,6 +74,7 @@ impl ConsoleApp {
             auto,
             frame_count: 0,
             serve_menu: ServeMenu::default(),
+            export_menu: Default::default(),
             history: Default::default(),
             serve: None,
             bookmark_note: String::new(),
@@ -350,15 +353,40 @@ impl ConsoleApp {
             self.session = None;
         }
         let serving = self.session.as_ref().and_then(Session::serving);
+        let exported = self.session.as_mut().and_then(Session::export_status);
+        let can_export = self
+            .session
+            .as_ref()
+            .is_some_and(|s| s.live_status().is_none());
         let menu = &mut self.serve_menu;
+        let export_menu = &mut self.export_menu;
         let mut action = None;
+        let mut export_to = None;
         let shot = display_bar::ui(
             ui,
             &mut self.settings,
             self.error.as_deref(),
             self.screenshots.message.as_deref(),
-            |ui| action = menu.ui(ui, serving),
+            |ui| {
+                action = menu.ui(ui, serving);
+                if can_export {
+                    export_to = export_menu.ui(ui, exported.as_ref());
+                }
+            },
         );
+        let history_running = self
+            .session
+            .as_ref()
+            .and_then(Session::whole_history)
+            .is_some_and(|(_, running)| running.is_some());
+        if history_running || matches!(exported, Some(ExportStatus::Running(_))) {
+            // Progress to show even while nothing plays.
+            ui.ctx()
+                .request_repaint_after(std::time::Duration::from_millis(100));
+        }
+        if let (Some(path), Some(s)) = (export_to, self.session.as_mut()) {
+            self.error = s.export_walls(std::path::Path::new(&path)).err();
+        }
         if shot {
             self.screenshots.request(ui.ctx());
         }

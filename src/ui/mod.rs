@@ -3,6 +3,7 @@
 pub mod app;
 pub mod change_log;
 pub mod display_bar;
+pub mod export_menu;
 pub mod file_picker;
 pub mod frame_history;
 pub mod inspector;
