@@ -269,3 +269,73 @@ fn the_export_menu_writes_the_walls_of_the_whole_recording() {
     assert_eq!(text.as_bytes(), direct.as_slice());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_b_with_a_different_threshold_shows_other_walls_and_lists_the_difference() {
+    let dir = common::temp_dir("ab");
+    let toml = dir.join("b.toml");
+    let mut pb = sonarwall::engine::Params::default();
+    pb.filter.threshold = 250;
+    std::fs::write(&toml, pb.to_toml()).expect("write");
+    let mut h = common::console(StartSource::Demo, 1366.0, 1000.0);
+    h.state_mut().command(Command::Pause);
+    h.state_mut().command(Command::StepRevolution(2));
+    h.run_steps(3);
+    let walls_a = h
+        .state()
+        .session
+        .as_ref()
+        .map_or(0, |s| s.snapshot().walls.len());
+    assert!(walls_a > 0);
+    h.get_by_label("A/B comparison").click();
+    h.run_steps(2);
+    h.get_by_label("compare with a second set (B)").click();
+    h.run_steps(3);
+    assert!(h.query_by_label_contains("B equals A").is_some());
+    assert_eq!(h.get_all_by_label_contains("both: ").count(), walls_a);
+    // B from a file with a threshold nothing passes.
+    h.get_by_label("TOML").focus();
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.get_by_label("TOML")
+        .type_text(&toml.display().to_string());
+    h.run_steps(1);
+    h.get_by_label("Load B").click();
+    h.run_steps(3);
+    assert!(
+        h.query_by_label_contains("filter.threshold: A 50 · B 250")
+            .is_some()
+    );
+    assert_eq!(h.get_all_by_label_contains("only in A: ").count(), walls_a);
+    assert_eq!(h.query_all_by_label_contains("only in B: ").count(), 0);
+    assert!(
+        h.query_by_label_contains("target B: no wall in sector")
+            .is_some()
+    );
+    let s = h.state().session.as_ref().expect("demo");
+    assert_eq!(s.b_snapshot().map(|b| b.walls.len()), Some(0));
+    // Over the whole recording, every revolution's target differs.
+    let mut t = 0;
+    loop {
+        h.run_steps(1);
+        let r = h.state().session.as_ref().and_then(|s| s.ab_revolutions());
+        if let Some((differ, total, false)) = r {
+            assert!(
+                total >= 8 && differ * 10 >= total * 8,
+                "{differ} of {total}"
+            );
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+        t += 1;
+        assert!(t < 2000, "the passes did not finish");
+    }
+    assert!(h.query_by_label_contains("targets differ in").is_some());
+    // Swap: B's threshold goes into force.
+    h.get_by_label("Swap A and B").click();
+    h.run_steps(3);
+    assert_eq!(h.state().settings.params.filter.threshold, 250);
+    let s = h.state().session.as_ref().expect("demo");
+    assert!(s.snapshot().walls.is_empty());
+    assert_eq!(s.b_snapshot().map(|b| b.walls.len()), Some(walls_a));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -2,6 +2,7 @@
 //! the engine and what it produced, and the sweep image being painted. `src/ui` renders this
 //! and sends it commands; nothing here knows about egui.
 
+pub mod ab;
 pub mod bookmarks;
 pub mod exporting;
 pub mod file_browser;

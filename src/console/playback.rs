@@ -84,6 +84,9 @@ pub struct Playback {
     alarms: BTreeMap<i64, Alarm>,
     engine_us: f64,
     t0: f64,
+    /// The engine of a second parameter set (A/B comparison), fed exactly the pings the
+    /// console's engine is.
+    b: Option<Engine>,
 }
 
 impl Playback {
@@ -113,7 +116,34 @@ impl Playback {
             alarms: BTreeMap::new(),
             engine_us: 0.0,
             t0,
+            b: None,
         })
+    }
+
+    /// Compares with a second parameter set from now on (`None`: stops comparing); B's engine
+    /// is brought to the scan at the cursor at once.
+    pub fn set_b(&mut self, params: Option<Params>) -> Result<(), String> {
+        self.b = match params {
+            None => None,
+            Some(p) => {
+                let mut e = Engine::new(p).map_err(|e| e.to_string())?;
+                if let Some(i) = self.index {
+                    self.timeline.seek(&mut e, i);
+                }
+                Some(e)
+            }
+        };
+        Ok(())
+    }
+
+    /// B's extraction of the scan at the cursor and its parameters, while comparing.
+    pub fn b(&self) -> Option<&Engine> {
+        self.b.as_ref()
+    }
+
+    /// Index of the revolution ping `i` is in.
+    pub fn revolution_of(&self, i: usize) -> usize {
+        self.timeline.revolution_of(i)
     }
 
     /// Number of pings.
@@ -242,6 +272,9 @@ impl Playback {
             .push(&p)
             .ok()
             .map(|s| Extracted::of(s, t0, watch, &ap));
+        if let Some(b) = self.b.as_mut() {
+            let _ = b.push(&p);
+        }
         self.shown(i, extracted);
     }
 
@@ -308,6 +341,9 @@ impl Playback {
         }
         let i = i.min(self.len() - 1);
         self.timeline.seek(&mut self.engine, i);
+        if let Some(b) = self.b.as_mut() {
+            self.timeline.seek(b, i);
+        }
         self.index = Some(i);
         self.clock = self.timeline.pings[i].time_s;
         // The watch starts again from what the seek shows: a jump raises nothing by itself.

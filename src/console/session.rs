@@ -4,6 +4,7 @@
 
 use std::path::Path;
 
+use super::ab::{self, AbDiff};
 use super::bookmarks::Bookmarks;
 use super::exporting::{Export, ExportStatus};
 use super::history_pass::{HistoryPass, HistorySample};
@@ -50,6 +51,8 @@ pub enum Command {
     Unbookmark(usize),
     /// Go to the next (true) or previous marker.
     Marker(bool),
+    /// Compare with this second parameter set (B) from now on; `None` stops comparing.
+    CompareWith(Option<Box<Params>>),
 }
 
 /// What is open.
@@ -93,6 +96,8 @@ pub struct Session {
     input: Option<file::Input>,
     /// The last export started from the console.
     export: Option<Export>,
+    /// The whole-recording pass with the parameters being compared (B).
+    history_pass_b: Option<HistoryPass>,
 }
 
 /// How long parameters must stay put before the whole-recording pass starts again.
@@ -141,19 +146,63 @@ impl Session {
             change_marks: Vec::new(),
             input: None,
             export: None,
+            history_pass_b: None,
         };
         s.restart_history_pass();
         Ok(s)
     }
 
-    /// Starts the whole-recording pass again with the parameters in force (a recording only:
-    /// a live timeline keeps growing, and its history is what was played).
+    /// Starts the whole-recording pass again with the parameters in force, and with B's while
+    /// comparing (a recording only: a live timeline keeps growing, and its history is what was
+    /// played).
     fn restart_history_pass(&mut self) {
         self.history_pass = None;
+        self.history_pass_b = None;
         if self.live.is_none() && !self.is_empty() {
-            self.history_pass =
-                HistoryPass::start(self.playback.pass_input(), self.params().clone()).ok();
+            let input = self.playback.pass_input();
+            if let Some(b) = self.playback.b() {
+                self.history_pass_b = HistoryPass::start(input.clone(), b.params().clone()).ok();
+            }
+            self.history_pass = HistoryPass::start(input, self.params().clone()).ok();
         }
+    }
+
+    /// B's extraction of the scan shown, while comparing (not while following a live engine
+    /// thread, whose picture B does not see).
+    pub fn b_snapshot(&self) -> Option<&Snapshot> {
+        if self.following_live() {
+            return None;
+        }
+        self.playback.b().map(|e| e.snapshot())
+    }
+
+    /// While comparing: B's parameters and what differs between A's and B's extraction of the
+    /// scan shown.
+    pub fn ab(&self) -> Option<(&Params, AbDiff)> {
+        let b = self.playback.b()?;
+        Some((
+            b.params(),
+            ab::compare(self.playback.snapshot(), b.snapshot()),
+        ))
+    }
+
+    /// While comparing a recording, over the whole of it: (revolutions whose targets differ
+    /// between A and B, revolutions compared, still computing).
+    pub fn ab_revolutions(&self) -> Option<(usize, usize, bool)> {
+        let (a, b) = (self.history_pass.as_ref()?, self.history_pass_b.as_ref()?);
+        let running = a.finished().is_none() || b.finished().is_none();
+        // The last sample of each revolution, where both passes have one.
+        type Targets = (Option<(f64, f64)>, Option<(f64, f64)>);
+        let mut last: std::collections::BTreeMap<usize, Targets> = Default::default();
+        for (x, y) in a.samples().iter().zip(b.samples()) {
+            let t = |s: &HistorySample| s.target.map(|t| (t.0, t.1));
+            last.insert(self.playback.revolution_of(x.ping), (t(x), t(y)));
+        }
+        let differ = last
+            .values()
+            .filter(|(x, y)| ab::targets_differ(*x, *y))
+            .count();
+        Some((differ, last.len(), running))
     }
 
     /// The whole-recording target history: its samples so far, and the share done while it
@@ -220,6 +269,7 @@ impl Session {
             change_marks: Vec::new(),
             input: None,
             export: None,
+            history_pass_b: None,
         })
     }
 
@@ -247,6 +297,7 @@ impl Session {
             change_marks: Vec::new(),
             input: None,
             export: None,
+            history_pass_b: None,
         })
     }
 
@@ -613,6 +664,11 @@ impl Session {
                     self.playback.seek(i.min(last));
                 }
             }
+            Command::CompareWith(p) => {
+                if self.playback.set_b(p.map(|p| *p)).is_ok() {
+                    self.restart_history_pass();
+                }
+            }
             Command::Params(p) => {
                 if let Some(l) = &self.live {
                     l.set_params(&p);
@@ -643,7 +699,10 @@ impl Session {
             self.history_due = None;
             self.restart_history_pass();
         }
-        if let Some(h) = self.history_pass.as_mut() {
+        for h in [self.history_pass.as_mut(), self.history_pass_b.as_mut()]
+            .into_iter()
+            .flatten()
+        {
             h.poll();
         }
         self.publish();

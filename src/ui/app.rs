@@ -14,8 +14,8 @@ use super::source_bar::SourceBar;
 use super::start::{AutoRun, ServeRequest, StartSource};
 use super::sweep::SweepState;
 use super::{
-    change_log, display_bar, inspector, recording_bar, sonar_panel, status, sweep, timeline,
-    tuning, wall_table,
+    ab_panel, change_log, display_bar, inspector, recording_bar, sonar_panel, status, sweep,
+    timeline, tuning, wall_table,
 };
 use crate::console::exporting::ExportStatus;
 use crate::console::{Command, Session};
@@ -48,6 +48,8 @@ pub struct ConsoleApp {
     serve: Option<ServeRequest>,
     /// The note the next bookmark gets.
     bookmark_note: String,
+    /// The second parameter set while comparing (A/B).
+    b_params: Option<crate::engine::Params>,
 }
 
 /// How long (s of dive time) an alarm stays in the banner.
@@ -78,6 +80,7 @@ impl ConsoleApp {
             history: Default::default(),
             serve: None,
             bookmark_note: String::new(),
+            b_params: None,
         };
         if app.auto.all_overlays {
             let o = &mut app.settings.overlays;
@@ -112,6 +115,9 @@ impl ConsoleApp {
         match r {
             Ok(mut s) => {
                 s.command(Command::Speed(self.settings.speed));
+                if let Some(b) = &self.b_params {
+                    s.command(Command::CompareWith(Some(Box::new(b.clone()))));
+                }
                 match start {
                     // The demo is the first thing a new operator sees: it moves from its first ping.
                     StartSource::Demo => s.command(Command::Play),
@@ -280,6 +286,35 @@ impl ConsoleApp {
     }
 
     /// A parameter change the operator made: kept for undo and the change log, then applied.
+    /// Carries out an A/B action: B is kept here and handed to the session.
+    fn ab_action(&mut self, a: ab_panel::AbAction) {
+        use ab_panel::AbAction;
+        let a_params = self.settings.params.clone();
+        match a {
+            AbAction::Start | AbAction::CopyAToB => self.b_params = Some(a_params),
+            AbAction::Stop => self.b_params = None,
+            AbAction::Swap => {
+                if let Some(b) = self.b_params.replace(a_params) {
+                    self.change_params(b);
+                }
+            }
+            AbAction::LoadB(path) => {
+                let loaded = std::fs::read_to_string(&path)
+                    .map_err(|e| e.to_string())
+                    .and_then(|t| crate::engine::Params::from_toml(&t).map_err(|e| e.to_string()));
+                match loaded {
+                    Ok(p) => {
+                        self.b_params = Some(p);
+                        self.params_file.message = Some(Ok(format!("B loaded from {path}")));
+                    }
+                    Err(e) => self.params_file.message = Some(Err(format!("{path}: {e}"))),
+                }
+            }
+        }
+        let b = self.b_params.clone().map(Box::new);
+        self.command(Command::CompareWith(b));
+    }
+
     /// Hands the change log to the session as timeline markers when it grew (or the session is
     /// new).
     fn send_change_marks(&mut self) {
@@ -460,7 +495,8 @@ impl ConsoleApp {
             let file = &mut self.params_file;
             let presets = &mut self.settings.presets;
             let history = &self.history;
-            let (changed, step) = Panel::left("tuning")
+            let b = self.b_params.clone();
+            let (changed, step, ab) = Panel::left("tuning")
                 .resizable(true)
                 .default_size(300.0)
                 .show(ui, |ui| {
@@ -468,13 +504,18 @@ impl ConsoleApp {
                         .show(ui, |ui| {
                             let step = change_log::show(ui, history);
                             ui.separator();
-                            (tuning::show(ui, &mut p, file, presets), step)
+                            let ab = ab_panel::controls(ui, &p, b.as_ref(), &file.path);
+                            ui.separator();
+                            (tuning::show(ui, &mut p, file, presets), step, ab)
                         })
                         .inner
                 })
                 .inner;
             if changed {
                 self.change_params(p);
+            }
+            if let Some(a) = ab {
+                self.ab_action(a);
             }
             match step {
                 Some(change_log::Step::Undo) => self.undo_params(),
@@ -499,6 +540,7 @@ impl ConsoleApp {
                             });
                             wall_table::show(ui, s.snapshot(), &mut self.sweep.selected_wall);
                             ui.separator();
+                            ab_panel::table(ui, s);
                             let seek = inspector::show(ui, s, sel);
                             (change, seek)
                         })

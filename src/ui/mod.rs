@@ -1,5 +1,6 @@
 //! The operator console (egui/eframe): it renders the console state and sends commands.
 
+pub mod ab_panel;
 pub mod app;
 pub mod change_log;
 pub mod display_bar;

@@ -365,6 +365,19 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
             }
         }
     }
+    if ov.walls
+        && let Some(b) = session.b_snapshot()
+    {
+        // B's walls (A/B comparison), dashed beside A's.
+        let stroke = Stroke::new(2.0, super::ab_panel::B_COLOUR);
+        for w in &b.walls {
+            for seg in &w.segments {
+                let a = xf.to_screen(seg.start_ne[0], seg.start_ne[1]);
+                let z = xf.to_screen(seg.end_ne[0], seg.end_ne[1]);
+                painter.extend(Shape::dashed_line(&[a, z], stroke, 7.0, 5.0));
+            }
+        }
+    }
     if ov.target
         && let Some(t) = snap.target
         && let Some(w) = snap.walls.get(t.wall)
