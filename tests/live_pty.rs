@@ -841,6 +841,85 @@ fn a_silent_port_waits_for_the_head_and_disconnects() {
 }
 
 #[test]
+fn a_dropped_connection_leaves_source_markers_on_the_console_timeline() {
+    let (pings, _) = pool_pings();
+    let pings = Arc::new(pings);
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").expect("listen");
+    let addr = listener.local_addr().expect("addr");
+    let next = Arc::new(AtomicUsize::new(0));
+    let stop = Arc::new(AtomicBool::new(false));
+    // Serves 150 scan lines, drops the client, then serves again.
+    let server = {
+        let (pings, next, stop) = (pings.clone(), next.clone(), stop.clone());
+        std::thread::spawn(move || {
+            for round in 0..2 {
+                let Ok((conn, _)) = listener.accept() else {
+                    return;
+                };
+                conn.set_read_timeout(Some(Duration::from_millis(10)))
+                    .expect("timeout");
+                let this = Arc::new(AtomicBool::new(false));
+                let head = fake_head_paced(
+                    conn.try_clone().expect("clone"),
+                    pings.clone(),
+                    next.clone(),
+                    false,
+                    this.clone(),
+                    Duration::from_millis(2),
+                );
+                let t = Instant::now();
+                while !stop.load(Ordering::Relaxed)
+                    && (round == 1 || next.load(Ordering::Relaxed) < 150)
+                    && t.elapsed() < Duration::from_secs(60)
+                {
+                    std::thread::sleep(Duration::from_millis(5));
+                }
+                this.store(true, Ordering::Relaxed);
+                let _ = head.join();
+                let _ = conn.shutdown(std::net::Shutdown::Both);
+            }
+        })
+    };
+    let cfg = SerialConfig {
+        port: format!("tcp://{addr}"),
+        baud: 115_200,
+        protocol: WireProtocol::Tritech,
+        configure: None,
+        options: Default::default(),
+    };
+    let none = sonarwall::source::live::heading::HeadingInput::None;
+    let mut s =
+        sonarwall::console::Session::live(cfg, &none, None, Default::default()).expect("live");
+    let t = Instant::now();
+    loop {
+        s.tick(0.02);
+        let reconnected = s.live_status().is_some_and(|(st, _)| st.connections >= 2);
+        if reconnected && s.len() > 250 {
+            break;
+        }
+        assert!(t.elapsed() < Duration::from_secs(60), "no reconnect");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    stop.store(true, Ordering::Relaxed);
+    let marks: Vec<String> = s
+        .markers()
+        .into_iter()
+        .filter(|m| m.kind == sonarwall::console::markers::MarkerKind::Source)
+        .map(|m| m.text)
+        .collect();
+    drop(s);
+    let _ = server.join();
+    assert!(
+        marks.iter().any(|m| m.contains("reconnecting")),
+        "a marker where the link dropped: {marks:?}"
+    );
+    assert!(
+        marks.iter().any(|m| m.contains("streaming")),
+        "and one where pings came back: {marks:?}"
+    );
+}
+
+#[test]
 fn a_tritech_head_behind_a_tcp_server_survives_a_dropped_connection() {
     let (pings, truth) = pool_pings();
     let pings = Arc::new(pings);

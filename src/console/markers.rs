@@ -1,5 +1,5 @@
 //! Timeline markers: where something happened in the recording — an alarm, a parameter
-//! change, a bookmark — gathered in one list the timeline draws and the next/previous-marker
+//! change, a bookmark, a live source stalling or reconnecting — gathered in one list the timeline draws and the next/previous-marker
 //! keys walk.
 
 /// What a marker marks.
@@ -11,6 +11,8 @@ pub enum MarkerKind {
     Params,
     /// The operator's bookmark.
     Bookmark,
+    /// A live source's state changed: stalled, reconnecting, streaming again.
+    Source,
 }
 
 /// One marker.

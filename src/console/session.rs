@@ -98,6 +98,11 @@ pub struct Session {
     export: Option<Export>,
     /// The whole-recording pass with the parameters being compared (B).
     history_pass_b: Option<HistoryPass>,
+    /// A live source's state changes (stalled, reconnecting, streaming again) as timeline
+    /// markers: (ping index, what happened).
+    state_marks: Vec<(usize, String)>,
+    /// The live source's last state, to see it change.
+    last_state: Option<std::mem::Discriminant<crate::source::live::SourceState>>,
 }
 
 /// How long parameters must stay put before the whole-recording pass starts again.
@@ -147,6 +152,8 @@ impl Session {
             input: None,
             export: None,
             history_pass_b: None,
+            state_marks: Vec::new(),
+            last_state: None,
         };
         s.restart_history_pass();
         Ok(s)
@@ -270,6 +277,8 @@ impl Session {
             input: None,
             export: None,
             history_pass_b: None,
+            state_marks: Vec::new(),
+            last_state: None,
         })
     }
 
@@ -298,6 +307,8 @@ impl Session {
             input: None,
             export: None,
             history_pass_b: None,
+            state_marks: Vec::new(),
+            last_state: None,
         })
     }
 
@@ -438,6 +449,11 @@ impl Session {
                 text: format!("changed at {t:.1} s: {text}"),
             }));
         }
+        out.extend(self.state_marks.iter().map(|(i, text)| Marker {
+            ping: *i,
+            kind: MarkerKind::Source,
+            text: text.clone(),
+        }));
         out.extend(self.bookmarks.items().iter().map(|b| Marker {
             ping: b.ping,
             kind: MarkerKind::Bookmark,
@@ -719,6 +735,15 @@ impl Session {
             let (pings, decode) = live.counters();
             self.info.stats.pings = pings;
             self.info.stats.decode = decode;
+            let state = live.status().0.state;
+            let kind = std::mem::discriminant(&state);
+            if self.last_state.is_some_and(|k| k != kind) {
+                let at = self.playback.len().saturating_sub(1);
+                let t = self.playback.time_of(at);
+                self.state_marks
+                    .push((at, format!("source at {t:.1} s: {state}")));
+            }
+            self.last_state = Some(kind);
             return n;
         }
         if !self.playing {

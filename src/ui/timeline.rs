@@ -11,6 +11,7 @@ pub fn marker_colour(kind: MarkerKind) -> egui::Color32 {
         MarkerKind::Alarm => egui::Color32::from_rgb(255, 90, 70),
         MarkerKind::Params => egui::Color32::from_rgb(110, 170, 255),
         MarkerKind::Bookmark => egui::Color32::from_rgb(255, 210, 80),
+        MarkerKind::Source => egui::Color32::from_rgb(190, 190, 190),
     }
 }
 
@@ -169,6 +170,12 @@ pub fn show(ui: &mut Ui, session: &Session, speed: &mut f64, note: &mut String) 
                         egui::pos2(x + 4.0, mark.top() + 1.0),
                         egui::pos2(x - 1.0, mark.top() + 4.0),
                         egui::pos2(x - 1.0, mark.bottom()),
+                    ],
+                    MarkerKind::Source => vec![
+                        mark.left_top(),
+                        mark.right_top(),
+                        mark.right_bottom(),
+                        mark.left_bottom(),
                     ],
                     MarkerKind::Params => vec![
                         egui::pos2(x, mark.top()),
