@@ -55,10 +55,20 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Some(Command::Export {
             file,
             walls,
+            image,
+            at,
             every,
             params,
             input,
-        }) => commands::export(&file, &walls, every, params.as_deref(), &input),
+        }) => {
+            if let Some(walls) = &walls {
+                commands::export(&file, walls, every, params.as_deref(), &input)?;
+            }
+            match &image {
+                Some(png) => commands::export_image(&file, png, at, params.as_deref()),
+                None => Ok(()),
+            }
+        }
         Some(Command::Simulate {
             scene,
             seconds,

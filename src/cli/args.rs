@@ -240,8 +240,19 @@ pub enum Command {
         file: PathBuf,
         /// Output: OUT.csv (one row per wall segment, with a header) or OUT.geojson (a
         /// FeatureCollection of LineStrings in the local metric frame).
-        #[arg(long, value_name = "OUT.csv|OUT.geojson")]
-        walls: PathBuf,
+        #[arg(
+            long,
+            value_name = "OUT.csv|OUT.geojson",
+            required_unless_present = "image"
+        )]
+        walls: Option<PathBuf>,
+        /// Also (or only) a PNG of the sweep at the last ping (or at --at), north up, with the
+        /// wall points, the walls and the target drawn on it.
+        #[arg(long, value_name = "OUT.png")]
+        image: Option<PathBuf>,
+        /// The ping (0-based) the image shows; default the last one.
+        #[arg(long, value_name = "PING", requires = "image")]
+        at: Option<usize>,
         /// When an update is due.
         #[arg(long, value_enum, default_value = "scan")]
         every: Every,

@@ -121,6 +121,54 @@ pub fn export(
     Ok(())
 }
 
+/// `export --image`: the sweep at ping `at` (default the last) with its overlays, as a PNG.
+pub fn export_image(
+    file: &Path,
+    png: &Path,
+    at: Option<usize>,
+    params: Option<&Path>,
+) -> Result<(), Failure> {
+    use sonarwall::console::{Command, Session};
+    let params = load_params(params)?;
+    let mut s = Session::open(file, params).map_err(Failure::Input)?;
+    if s.is_empty() {
+        return Err(Failure::Input(format!(
+            "{}: no pings to draw",
+            file.display()
+        )));
+    }
+    let last = s.len() - 1;
+    let i = match at {
+        Some(i) if i > last => {
+            return Err(Failure::Usage(format!(
+                "--at {i}: {} has pings 0 to {last}",
+                file.display()
+            )));
+        }
+        Some(i) => i,
+        None => last,
+    };
+    s.command(Command::Seek(i));
+    let settings = sonarwall::ui::settings::Settings::default();
+    let image = s.image_mut().clone();
+    let img = sonarwall::ui::sweep_png::render(
+        &image,
+        s.snapshot(),
+        settings.palette,
+        settings.gain,
+        settings.contrast,
+    );
+    sonarwall::ui::save_png(png, &img).map_err(Failure::Input)?;
+    eprintln!(
+        "{}: ping {i} of {}, {} walls, drawn to {}",
+        file.display(),
+        s.len(),
+        s.snapshot().walls.len(),
+        png.display()
+    );
+    Ok(())
+}
+
 /// `dump`.
 pub fn dump(path: &Path, input: &InputArgs) -> Result<(), Failure> {
     let mut rec = open(path, input)?;

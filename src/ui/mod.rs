@@ -18,6 +18,7 @@ pub mod source_bar;
 pub mod start;
 pub mod status;
 pub mod sweep;
+pub mod sweep_png;
 pub mod timeline;
 pub mod tuning;
 pub mod wall_table;

@@ -274,3 +274,32 @@ fn export_writes_extract_s_walls_as_csv_and_as_geojson() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn export_image_draws_the_sweep_with_its_walls_and_target() {
+    let dir = common::temp_dir("export-image");
+    let demo = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/demo.mcap");
+    let png_path = dir.join("sweep.png");
+    let out = png_path.to_string_lossy().into_owned();
+    let (code, _, err) = run(&["export", demo, "--image", &out, "--at", "900"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("ping 900 of 1801"), "{err}");
+    let decoder = png::Decoder::new(std::io::BufReader::new(
+        std::fs::File::open(&png_path).expect("written"),
+    ));
+    let mut reader = decoder.read_info().expect("a PNG");
+    let mut buf = vec![0; reader.output_buffer_size().expect("size")];
+    let info = reader.next_frame(&mut buf).expect("frame");
+    assert_eq!((info.width, info.height), (768, 768));
+    let px: Vec<&[u8]> = buf[..info.buffer_size()].chunks(4).collect();
+    // The target wall is drawn white, the echoes in the palette: both are there.
+    let white = px.iter().filter(|p| p[..3] == [255, 255, 255]).count();
+    let lit = px.iter().filter(|p| p[0] > 60).count();
+    assert!(white > 150, "{white} white pixels: the target wall");
+    assert!(lit > 2000, "{lit} lit pixels: the sweep");
+    // A ping past the end is refused, naming the range.
+    let (code, _, err) = run(&["export", demo, "--image", &out, "--at", "5000"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("pings 0 to 1800"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
