@@ -1,7 +1,9 @@
-//! Console frame build time without a renderer competing for the CPU: the real app state driven
-//! by egui_kittest, replaying the demo at 10× with every overlay on; prints the app's own p95,
-//! then the slowest frame around opens and seeks made through the UI (the Demo button, the
-//! Home/End and revolution keys), where the work happens inside the frame.
+//! Console frame build time without a renderer competing for the CPU, replaying the demo at 10×
+//! with every overlay on: the app's own p95 on a plain egui context (as eframe runs it, without
+//! the AccessKit tree it builds only for a screen reader), then the same driven by egui_kittest
+//! (which builds that tree every frame), then the slowest frame around opens and seeks made
+//! through the UI (the Demo button, the Home/End and revolution keys), where the work happens
+//! inside the frame.
 
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
@@ -24,7 +26,37 @@ fn worst_after(
     worst
 }
 
+/// The playback p95 as the console builds frames for eframe: a plain egui context, no
+/// renderer, and no AccessKit tree (eframe builds one only while a screen reader is attached).
+fn p95_without_accessibility_tree() -> (f32, usize) {
+    let auto = AutoRun {
+        all_overlays: true,
+        play_speed: Some(10.0),
+        ..AutoRun::default()
+    };
+    let mut app = ConsoleApp::new(Settings::default(), StartSource::Demo, auto);
+    let ctx = egui::Context::default();
+    let input = || egui::RawInput {
+        screen_rect: Some(egui::Rect::from_min_size(
+            egui::Pos2::ZERO,
+            egui::vec2(1366.0, 768.0),
+        )),
+        ..Default::default()
+    };
+    let _ = ctx.run_ui(input(), |ui| app.show_with_dt(ui, 1.0 / 60.0));
+    app.command(Command::Home);
+    app.command(Command::Play);
+    for _ in 0..520 {
+        let _ = ctx.run_ui(input(), |ui| app.show_with_dt(ui, 1.0 / 60.0));
+    }
+    app.playing_frame_p95_ms()
+}
+
 fn main() {
+    let (p95, n) = p95_without_accessibility_tree();
+    println!(
+        "console frame build, demo at 10x, all overlays, headless: p95 {p95:.2} ms over {n} frames (target <= 4 ms)"
+    );
     let auto = AutoRun {
         all_overlays: true,
         play_speed: Some(10.0),
@@ -45,7 +77,7 @@ fn main() {
     }
     let (p95, n) = h.state().playing_frame_p95_ms();
     println!(
-        "console frame build, demo at 10x, all overlays, headless: p95 {p95:.2} ms over {n} frames (target <= 4 ms)"
+        "the same through egui_kittest, which also builds the AccessKit tree every frame: p95 {p95:.2} ms over {n} frames"
     );
     h.state_mut().command(Command::Pause);
     h.step();

@@ -431,6 +431,9 @@ fn an_alarm_fires_when_a_wall_comes_within_the_threshold_and_its_marker_seeks() 
     let mut h = harness();
     assert!(h.state().session.as_ref().expect("s").alarms().is_empty());
     // The demo's vehicle passes walls 3–4 m away: a 5 m threshold is crossed as it plays.
+    // (The alarms stage opens with a click, as the operator would open it.)
+    h.get_by_label("10 · Alarms").click_accesskit();
+    h.run_steps(5);
     h.get_by_role_and_label(Role::Slider, "too close")
         .set_value_accesskit(5.0);
     h.run_steps(2);

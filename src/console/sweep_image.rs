@@ -107,8 +107,18 @@ impl SweepImage {
             // precomputed ones (near the centre a few, at the edge all): planned 0.5 px apart,
             // so the rounding of the pick leaves them under a pixel apart, with no holes.
             let need = ((r * 2.0 * half / 0.5).ceil() as usize + 2).min(m);
-            for q in 0..need {
-                let (s, co) = dirs[q * (m - 1) / (need - 1).max(1)];
+            // Direction q is dirs[⌊q (m − 1) / (need − 1)⌋], stepped without a division.
+            let den = (need - 1).max(1);
+            let (whole, part) = ((m - 1) / den, (m - 1) % den);
+            let (mut at, mut acc) = (0usize, 0usize);
+            for _ in 0..need {
+                let (s, co) = dirs[at.min(m - 1)];
+                at += whole;
+                acc += part;
+                if acc >= den {
+                    acc -= den;
+                    at += 1;
+                }
                 let x = c + s * r;
                 let y = c - co * r;
                 if x < 0.0 || y < 0.0 || x >= n || y >= n {
@@ -183,5 +193,25 @@ mod tests {
         // North of the centre (row 100) at 5.05 m: 10 px per metre → row 100 − 50.5.
         assert_eq!(im.pixels[49 * 201 + 100], 255);
         assert_eq!(im.pixels[60 * 201 + 100], 0);
+    }
+
+    #[test]
+    fn the_stepped_directions_are_the_divided_ones() {
+        for m in [2usize, 3, 7, 100, 4096] {
+            for need in 1..=m.min(300) {
+                let den = (need - 1).max(1);
+                let (whole, part) = ((m - 1) / den, (m - 1) % den);
+                let (mut at, mut acc) = (0usize, 0usize);
+                for q in 0..need {
+                    assert_eq!(at.min(m - 1), q * (m - 1) / den, "m {m} need {need} q {q}");
+                    at += whole;
+                    acc += part;
+                    if acc >= den {
+                        acc -= den;
+                        at += 1;
+                    }
+                }
+            }
+        }
     }
 }

@@ -95,6 +95,11 @@ fn presets_row(ui: &mut Ui, p: &mut Params, file: &mut ParamsFile, user: &mut Us
     c
 }
 
+/// The stages open when the console starts: Algorithm 1 (what an operator tunes first for a
+/// new sonar or water) and the target. The others open with a click and stay as left; laying out
+/// all fifty-odd rows every frame would cost more than the sweep.
+const OPEN_AT_START: [&str; 2] = ["filter", "target"];
+
 /// Draws the panel; returns true when a parameter changed.
 pub fn show(ui: &mut Ui, p: &mut Params, file: &mut ParamsFile, presets: &mut UserPresets) -> bool {
     let mut c = false;
@@ -152,7 +157,7 @@ pub fn show(ui: &mut Ui, p: &mut Params, file: &mut ParamsFile, presets: &mut Us
     let mut tree = values(p);
     for (section, heading) in SECTIONS {
         egui::CollapsingHeader::new(*heading)
-            .default_open(true)
+            .default_open(OPEN_AT_START.contains(section))
             .show(ui, |ui| {
                 for m in PARAMS.iter().filter(|m| in_section(m, section)) {
                     if !relevant(p, m.key) {
