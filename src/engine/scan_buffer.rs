@@ -177,17 +177,19 @@ impl ScanBuffer {
         let tol = replace_tolerance(spacing, step_deg);
         // Arcs to clear, as (start, length) clockwise.
         let mut arcs = [(wrap360(b - tol), 2.0 * tol), (0.0, 0.0)];
-        if let Some((p, d)) = advance {
+        // Where the one entry a ping usually replaces still stands in `order` (its slot is
+        // reused below instead of shifting the order twice).
+        let hole = if let Some((p, d)) = advance {
             arcs[1] = if d >= 0.0 {
                 (p.bearing_deg, d)
             } else {
                 (b, -d)
             };
             let keep = p.id;
-            self.remove_in_arcs(&arcs, Some(keep), removed);
+            self.remove_in_arcs(&arcs, Some(keep), removed)
         } else {
-            self.remove_in_arcs(&arcs, None, removed);
-        }
+            self.remove_in_arcs(&arcs, None, removed)
+        };
         let id = match self.free.pop() {
             Some(id) => id,
             None => {
@@ -196,6 +198,21 @@ impl ScanBuffer {
                 self.store.len() - 1
             }
         };
+        // The new entry's place, found while the replaced one (by its old bearing) still stands.
+        let pos = self
+            .order
+            .partition_point(|&o| (self.store[o].bearing_deg, o) < (b, id));
+        match hole {
+            Some(p) if pos > p => {
+                self.order[p..pos].rotate_left(1);
+                self.order[pos - 1] = id;
+            }
+            Some(p) => {
+                self.order[pos..=p].rotate_right(1);
+                self.order[pos] = id;
+            }
+            None => self.order.insert(pos, id),
+        }
         let s = &mut self.store[id];
         s.time_s = look.time_s;
         s.bearing_deg = b;
@@ -207,10 +224,6 @@ impl ScanBuffer {
         s.intensities.clear();
         s.intensities.extend_from_slice(intensities);
         self.live[id] = true;
-        let pos = self
-            .order
-            .partition_point(|&o| (self.store[o].bearing_deg, o) < (b, id));
-        self.order.insert(pos, id);
         self.previous = Some(Previous {
             id,
             bearing_deg: b,
@@ -220,13 +233,15 @@ impl ScanBuffer {
     }
 
     /// Removes every entry (but `keep`) whose bearing lies in one of the clockwise arcs, the
-    /// start of each arc excluded when its length is positive.
+    /// start of each arc excluded when its length is positive. A single entry removed is left
+    /// standing in `order` (its storage still holds it) and its position returned, for the
+    /// caller to reuse; with more, none is.
     fn remove_in_arcs(
         &mut self,
         arcs: &[(f64, f64)],
         keep: Option<usize>,
         removed: &mut Vec<(usize, f64)>,
-    ) {
+    ) -> Option<usize> {
         let start = removed.len();
         for &(from, len) in arcs {
             if len <= 0.0 {
@@ -258,8 +273,16 @@ impl ScanBuffer {
                 self.live[id] = false;
                 self.free.push(id);
             }
-            if removed.len() - start <= 4 {
-                // The usual case, one or two entries: remove them where they are.
+            if removed.len() - start == 1 {
+                // The usual case: one entry, whose place the caller reuses.
+                let (id, b) = removed[start];
+                let from = self.position(b);
+                if let Some(off) = self.order[from..].iter().position(|&o| o == id) {
+                    return Some(from + off);
+                }
+                self.order.retain(|&o| o != id);
+            } else if removed.len() - start <= 4 {
+                // A few entries: remove them where they are.
                 for &(id, b) in &removed[start..] {
                     let from = self.position(b);
                     if let Some(off) = self.order[from..].iter().position(|&o| o == id) {
@@ -271,6 +294,7 @@ impl ScanBuffer {
                 self.order.retain(|&id| live[id]);
             }
         }
+        None
     }
 
     /// Drops every entry older than `now_s − max_age_s`, appending what it removed to `removed`.
@@ -546,5 +570,54 @@ mod tests {
         assert!(!c.complete());
         c.add(358.2, 1.8);
         assert!(c.complete());
+    }
+
+    #[test]
+    fn the_order_stays_sorted_and_complete_under_any_sequence_of_looks() {
+        let mut seed = 99u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for case in 0..40 {
+            let mut buf = ScanBuffer::new();
+            let step = [0.225, 0.9, 1.8, 3.6][case % 4];
+            let (mut bearing, mut t) = (rnd() * 360.0, 0.0);
+            let mut removed = Vec::new();
+            for k in 0..600u64 {
+                // Steps forward, sometimes back (a sector scan turning), jitter, gaps.
+                let dir = if (k / 97) % 2 == 0 { 1.0 } else { -1.0 };
+                bearing += dir * step * (1.0 + 0.6 * (rnd() - 0.5))
+                    + if rnd() < 0.02 { 20.0 } else { 0.0 };
+                t += 0.05 + if rnd() < 0.01 { 3.0 } else { 0.0 };
+                let look = Look {
+                    time_s: t,
+                    bearing_deg: bearing,
+                    head_angle_deg: 0.0,
+                    heading_deg: 0.0,
+                    bin_length_m: 0.1,
+                    ping: k,
+                };
+                removed.clear();
+                buf.insert(&look, &[1, 2, 3], step, &mut removed);
+                let keys: Vec<(f64, usize)> = buf
+                    .order
+                    .iter()
+                    .map(|&o| (buf.store[o].bearing_deg, o))
+                    .collect();
+                assert!(
+                    keys.windows(2).all(|w| w[0] < w[1]),
+                    "case {case} ping {k}: unsorted"
+                );
+                let live = buf.live.iter().filter(|&&l| l).count();
+                assert_eq!(live, buf.order.len(), "case {case} ping {k}");
+                assert!(
+                    buf.order.iter().all(|&o| buf.live[o]),
+                    "case {case} ping {k}: stale id"
+                );
+            }
+        }
     }
 }
