@@ -116,4 +116,26 @@ fn main() {
         println!("  slowest frame after '{what}': {ms:.2} ms");
     }
     println!("slowest frame after an open or a seek: {max:.2} ms (target <= 30 ms)");
+    // A parameter change starts the whole-recording pass again once the parameters have stayed
+    // put for 0.3 s, inside some later frame: the slowest frame over the next second.
+    let mut p = h.state().settings.params.clone();
+    p.filter.threshold = p.filter.threshold.saturating_add(10);
+    h.state_mut().command(Command::Params(Box::new(p)));
+    let mut slowest = 0.0f32;
+    for _ in 0..60 {
+        std::thread::sleep(std::time::Duration::from_millis(16));
+        h.step();
+        slowest = slowest.max(h.state().last_frame_ms());
+    }
+    let done = h
+        .state()
+        .session
+        .as_ref()
+        .and_then(|s| s.history_pass_time())
+        .map_or("not finished".into(), |d| {
+            format!("finished in {:.1} ms", d.as_secs_f64() * 1e3)
+        });
+    println!(
+        "slowest frame while the whole-recording pass restarts and runs: {slowest:.2} ms (target <= 16 ms; pass {done})"
+    );
 }
