@@ -339,3 +339,19 @@ fn a_b_with_a_different_threshold_shows_other_walls_and_lists_the_difference() {
     assert_eq!(s.b_snapshot().map(|b| b.walls.len()), Some(walls_a));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn parameter_changes_mark_only_the_timeline_of_the_source_they_were_made_on() {
+    let mut h = common::console(StartSource::Demo, 1366.0, 768.0);
+    h.state_mut().command(Command::Pause);
+    h.run_steps(3);
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "threshold")
+        .set_value_accesskit(90.0);
+    h.run_steps(2);
+    assert_eq!(h.get_all_by_label_contains("changed at ").count(), 1);
+    // Another source: the change is still in the log, but not on this timeline.
+    h.state_mut().open(StartSource::Simulator("pool".into()));
+    h.run_steps(3);
+    assert!(h.query_by_label_contains("changed at ").is_none());
+    assert_eq!(h.state().history.log.len(), 1);
+}

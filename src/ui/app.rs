@@ -50,6 +50,8 @@ pub struct ConsoleApp {
     bookmark_note: String,
     /// The second parameter set while comparing (A/B).
     b_params: Option<crate::engine::Params>,
+    /// Change-log entries from before the open source was opened (not marked on its timeline).
+    marks_from: usize,
 }
 
 /// How long (s of dive time) an alarm stays in the banner.
@@ -81,6 +83,7 @@ impl ConsoleApp {
             serve: None,
             bookmark_note: String::new(),
             b_params: None,
+            marks_from: 0,
         };
         if app.auto.all_overlays {
             let o = &mut app.settings.overlays;
@@ -134,6 +137,8 @@ impl ConsoleApp {
                     self.error = Some(e);
                 }
                 self.session = Some(s);
+                // The change log goes on; only the changes made on this source mark its timeline.
+                self.marks_from = self.history.log.len();
                 // A new source starts with a fresh view: no measurement from the last one.
                 self.sweep = SweepState::default();
                 self.sweep.selected_bearing = Some(45.0);
@@ -315,18 +320,17 @@ impl ConsoleApp {
         self.command(Command::CompareWith(b));
     }
 
-    /// Hands the change log to the session as timeline markers when it grew (or the session is
-    /// new).
+    /// Hands the changes made since the source opened to the session as timeline markers, when
+    /// there are new ones.
     fn send_change_marks(&mut self) {
         let Some(s) = self.session.as_mut() else {
             return;
         };
-        if s.change_marks().len() == self.history.log.len() {
+        let log = self.history.log.get(self.marks_from..).unwrap_or_default();
+        if s.change_marks().len() == log.len() {
             return;
         }
-        let marks = self
-            .history
-            .log
+        let marks = log
             .iter()
             .map(|c| (c.time_s, format!("{}: {} -> {}", c.key, c.old, c.new)))
             .collect();
