@@ -286,3 +286,93 @@ fn read_batches(
         let _ = tx.send(batch);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::source::file::{Format, InputError, ReadStats, Recording};
+    use crate::source::sim::{EchoModel, Scene, Simulator};
+
+    /// A recording of simulated events that fails after `fail_at` of them, if given.
+    struct Failing {
+        events: std::vec::IntoIter<Event>,
+        read: usize,
+        fail_at: Option<usize>,
+    }
+
+    impl Iterator for Failing {
+        type Item = Result<Event, InputError>;
+        fn next(&mut self) -> Option<Self::Item> {
+            if self.fail_at == Some(self.read) {
+                self.fail_at = None;
+                self.events = Vec::new().into_iter();
+                return Some(Err(InputError::at_line(
+                    std::path::Path::new("dive.log"),
+                    77,
+                    "expected a ping",
+                )));
+            }
+            self.read += 1;
+            self.events.next().map(Ok)
+        }
+    }
+
+    impl Recording for Failing {
+        fn format(&self) -> Format {
+            Format::Girona
+        }
+        fn stats(&self) -> ReadStats {
+            ReadStats::default()
+        }
+        fn ping_offsets(&self) -> &[u64] {
+            &[]
+        }
+    }
+
+    #[test]
+    fn the_threaded_extraction_writes_what_came_before_an_error_and_then_reports_it() {
+        let mut scene = Scene::rectangular_pool();
+        scene.duration_s = 40.0;
+        let events: Vec<Event> = Simulator::new(scene, EchoModel::default(), 3).collect();
+        // Whole: the lines extract_to writes.
+        let mut whole = Vec::new();
+        extract_to(events.iter(), Params::default(), Every::Scan, &mut whole).expect("whole");
+        let whole = String::from_utf8(whole).expect("utf8");
+        let mut rec = Failing {
+            events: events.clone().into_iter(),
+            read: 0,
+            fail_at: None,
+        };
+        let mut out = Vec::new();
+        let s = extract_recording(&mut rec, Params::default(), Every::Scan, &mut out)
+            .expect("no error: every event read");
+        assert_eq!(
+            String::from_utf8(out).expect("utf8"),
+            whole,
+            "same lines on two threads"
+        );
+        assert!(s.lines >= 3);
+        // Failing two thirds in: the lines before it, then the error naming file and line.
+        let cut = events.len() * 2 / 3;
+        let mut rec = Failing {
+            events: events.clone().into_iter(),
+            read: 0,
+            fail_at: Some(cut),
+        };
+        let mut out = Vec::new();
+        let err = extract_recording(&mut rec, Params::default(), Every::Scan, &mut out)
+            .expect_err("the error");
+        assert!(
+            err.to_string()
+                .contains("dive.log: line 77: expected a ping"),
+            "{err}"
+        );
+        let partial = String::from_utf8(out).expect("utf8");
+        let written: Vec<&str> = partial.lines().collect();
+        assert!(!written.is_empty() && written.len() < whole.lines().count());
+        assert!(
+            whole.starts_with(&partial),
+            "the lines before the error are the whole run's"
+        );
+    }
+}
