@@ -355,3 +355,38 @@ fn parameter_changes_mark_only_the_timeline_of_the_source_they_were_made_on() {
     assert!(h.query_by_label_contains("changed at ").is_none());
     assert_eq!(h.state().history.log.len(), 1);
 }
+
+#[test]
+fn b_is_edited_in_its_own_panel_and_a_stays_as_it_is() {
+    let mut h = common::console(StartSource::Demo, 1366.0, 1200.0);
+    h.state_mut().command(Command::Pause);
+    h.run_steps(3);
+    let a = h.state().settings.params.clone();
+    h.get_by_label("A/B comparison").click();
+    h.run_steps(2);
+    h.get_by_label("compare with a second set (B)").click();
+    h.run_steps(2);
+    h.get_by_label("B's parameters").click();
+    h.run_steps(3);
+    // B's panel comes first in the tree (it sits above A's): its preset list.
+    h.get_all_by_label("preset")
+        .next()
+        .expect("B's preset list")
+        .click();
+    h.run_steps(2);
+    h.get_by_label("paper").click();
+    h.run_steps(3);
+    let s = h.state().session.as_ref().expect("demo");
+    let (b, _) = s.ab().expect("comparing");
+    assert_eq!(
+        b,
+        &sonarwall::engine::Params::paper(),
+        "B is the paper preset"
+    );
+    assert_eq!(s.params(), &a, "A is as it was");
+    assert_eq!(h.state().settings.params, a);
+    assert!(
+        h.query_by_label_contains("filter.pick: A").is_some(),
+        "the keys that differ are listed"
+    );
+}

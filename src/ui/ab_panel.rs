@@ -24,10 +24,20 @@ pub enum AbAction {
     Swap,
     /// B from this TOML file.
     LoadB(String),
+    /// B edited in its own tuning panel.
+    SetB(Params),
 }
 
-/// The controls, under the tuning panel's parameter file row; `path` is that row's file.
-pub fn controls(ui: &mut Ui, a: &Params, b: Option<&Params>, path: &str) -> Option<AbAction> {
+/// The controls, under the tuning panel's parameter file row; `path` is that row's file. B's own
+/// tuning panel (folded) edits B key by key, with its own file row and the preset list.
+pub fn controls(
+    ui: &mut Ui,
+    a: &Params,
+    b: Option<&Params>,
+    path: &str,
+    b_file: &mut super::tuning::ParamsFile,
+    presets: &mut crate::console::presets::UserPresets,
+) -> Option<AbAction> {
     let mut action = None;
     egui::CollapsingHeader::new("A/B comparison")
         .default_open(b.is_some())
@@ -72,6 +82,17 @@ pub fn controls(ui: &mut Ui, a: &Params, b: Option<&Params>, path: &str) -> Opti
             for (key, va, vb) in keys {
                 ui.label(format!("{key}: A {va} · B {vb}"));
             }
+            egui::CollapsingHeader::new("B's parameters")
+                .default_open(false)
+                .show(ui, |ui| {
+                    // Its own ids: the same widgets as A's panel, for another set.
+                    ui.push_id("b-params", |ui| {
+                        let mut edited = b.clone();
+                        if super::tuning::show(ui, &mut edited, b_file, presets) {
+                            action = Some(AbAction::SetB(edited));
+                        }
+                    });
+                });
         });
     action
 }

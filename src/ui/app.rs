@@ -52,6 +52,8 @@ pub struct ConsoleApp {
     b_params: Option<crate::engine::Params>,
     /// Change-log entries from before the open source was opened (not marked on its timeline).
     marks_from: usize,
+    /// B's parameter file row and messages (A/B comparison).
+    b_params_file: tuning::ParamsFile,
 }
 
 /// How long (s of dive time) an alarm stays in the banner.
@@ -84,6 +86,10 @@ impl ConsoleApp {
             bookmark_note: String::new(),
             b_params: None,
             marks_from: 0,
+            b_params_file: tuning::ParamsFile {
+                path: "b.toml".into(),
+                ..Default::default()
+            },
         };
         if app.auto.all_overlays {
             let o = &mut app.settings.overlays;
@@ -298,6 +304,7 @@ impl ConsoleApp {
         match a {
             AbAction::Start | AbAction::CopyAToB => self.b_params = Some(a_params),
             AbAction::Stop => self.b_params = None,
+            AbAction::SetB(p) => self.b_params = Some(p),
             AbAction::Swap => {
                 if let Some(b) = self.b_params.replace(a_params) {
                     self.change_params(b);
@@ -497,6 +504,7 @@ impl ConsoleApp {
         if self.settings.show_tuning {
             let mut p = self.settings.params.clone();
             let file = &mut self.params_file;
+            let b_file = &mut self.b_params_file;
             let presets = &mut self.settings.presets;
             let history = &self.history;
             let b = self.b_params.clone();
@@ -508,7 +516,8 @@ impl ConsoleApp {
                         .show(ui, |ui| {
                             let step = change_log::show(ui, history);
                             ui.separator();
-                            let ab = ab_panel::controls(ui, &p, b.as_ref(), &file.path);
+                            let ab =
+                                ab_panel::controls(ui, &p, b.as_ref(), &file.path, b_file, presets);
                             ui.separator();
                             (tuning::show(ui, &mut p, file, presets), step, ab)
                         })
