@@ -25,7 +25,7 @@ pub enum AbAction {
     /// B from this TOML file.
     LoadB(String),
     /// B edited in its own tuning panel.
-    SetB(Params),
+    SetB(Box<Params>),
 }
 
 /// The controls, under the tuning panel's parameter file row; `path` is that row's file. B's own
@@ -89,7 +89,7 @@ pub fn controls(
                     ui.push_id("b-params", |ui| {
                         let mut edited = b.clone();
                         if super::tuning::show(ui, &mut edited, b_file, presets) {
-                            action = Some(AbAction::SetB(edited));
+                            action = Some(AbAction::SetB(Box::new(edited)));
                         }
                     });
                 });

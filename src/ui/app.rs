@@ -304,7 +304,7 @@ impl ConsoleApp {
         match a {
             AbAction::Start | AbAction::CopyAToB => self.b_params = Some(a_params),
             AbAction::Stop => self.b_params = None,
-            AbAction::SetB(p) => self.b_params = Some(p),
+            AbAction::SetB(p) => self.b_params = Some(*p),
             AbAction::Swap => {
                 if let Some(b) = self.b_params.replace(a_params) {
                     self.change_params(b);
