@@ -840,17 +840,23 @@ fn a_silent_port_waits_for_the_head_and_disconnects() {
     assert!(h.query_by_label("Disconnect").is_none());
 }
 
-#[test]
-fn a_dropped_connection_leaves_source_markers_on_the_console_timeline() {
-    let (pings, _) = pool_pings();
-    let pings = Arc::new(pings);
+/// A fake Tritech head behind a TCP server on loopback: serves `pings` (`pace` apart), drops
+/// the client after `drop_after` scan lines, then serves the next client until `stop` (or 60 s).
+fn tcp_head_that_drops(
+    pings: Arc<Vec<Ping>>,
+    drop_after: usize,
+    pace: Duration,
+) -> (
+    std::net::SocketAddr,
+    Arc<AtomicBool>,
+    std::thread::JoinHandle<()>,
+) {
     let listener = std::net::TcpListener::bind("127.0.0.1:0").expect("listen");
     let addr = listener.local_addr().expect("addr");
     let next = Arc::new(AtomicUsize::new(0));
     let stop = Arc::new(AtomicBool::new(false));
-    // Serves 150 scan lines, drops the client, then serves again.
     let server = {
-        let (pings, next, stop) = (pings.clone(), next.clone(), stop.clone());
+        let stop = stop.clone();
         std::thread::spawn(move || {
             for round in 0..2 {
                 let Ok((conn, _)) = listener.accept() else {
@@ -865,11 +871,11 @@ fn a_dropped_connection_leaves_source_markers_on_the_console_timeline() {
                     next.clone(),
                     false,
                     this.clone(),
-                    Duration::from_millis(2),
+                    pace,
                 );
                 let t = Instant::now();
                 while !stop.load(Ordering::Relaxed)
-                    && (round == 1 || next.load(Ordering::Relaxed) < 150)
+                    && (round == 1 || next.load(Ordering::Relaxed) < drop_after)
                     && t.elapsed() < Duration::from_secs(60)
                 {
                     std::thread::sleep(Duration::from_millis(5));
@@ -880,6 +886,14 @@ fn a_dropped_connection_leaves_source_markers_on_the_console_timeline() {
             }
         })
     };
+    (addr, stop, server)
+}
+
+#[test]
+fn a_dropped_connection_leaves_source_markers_on_the_console_timeline() {
+    let (pings, _) = pool_pings();
+    let pings = Arc::new(pings);
+    let (addr, stop, server) = tcp_head_that_drops(pings, 150, Duration::from_millis(2));
     let cfg = SerialConfig {
         port: format!("tcp://{addr}"),
         baud: 115_200,
@@ -923,42 +937,8 @@ fn a_dropped_connection_leaves_source_markers_on_the_console_timeline() {
 fn a_tritech_head_behind_a_tcp_server_survives_a_dropped_connection() {
     let (pings, truth) = pool_pings();
     let pings = Arc::new(pings);
-    let listener = std::net::TcpListener::bind("127.0.0.1:0").expect("listen");
-    let addr = listener.local_addr().expect("addr");
-    let next = Arc::new(AtomicUsize::new(0));
-    let stop = Arc::new(AtomicBool::new(false));
     // The serial server: serves the head, drops the client after 300 scan lines, serves again.
-    let server = {
-        let (pings, next, stop) = (pings.clone(), next.clone(), stop.clone());
-        std::thread::spawn(move || {
-            for round in 0..2 {
-                let Ok((conn, _)) = listener.accept() else {
-                    return;
-                };
-                conn.set_read_timeout(Some(Duration::from_millis(10)))
-                    .expect("timeout");
-                let this = Arc::new(AtomicBool::new(false));
-                let head = fake_head_paced(
-                    conn.try_clone().expect("clone"),
-                    pings.clone(),
-                    next.clone(),
-                    false,
-                    this.clone(),
-                    Duration::ZERO,
-                );
-                let t = Instant::now();
-                while !stop.load(Ordering::Relaxed)
-                    && (round == 1 || next.load(Ordering::Relaxed) < 300)
-                    && t.elapsed() < Duration::from_secs(60)
-                {
-                    std::thread::sleep(Duration::from_millis(5));
-                }
-                this.store(true, Ordering::Relaxed);
-                let _ = head.join();
-                let _ = conn.shutdown(std::net::Shutdown::Both);
-            }
-        })
-    };
+    let (addr, stop, server) = tcp_head_that_drops(pings.clone(), 300, Duration::ZERO);
     let (serial, engine, line_rx, tx) =
         pipeline(format!("tcp://{addr}"), WireProtocol::Tritech, None);
     wait_for("pings after the reconnect", 60.0, || {

@@ -26,6 +26,18 @@ fn until_history_done(h: &mut Harness<'static, ConsoleApp>) {
     panic!("the whole-recording pass did not finish");
 }
 
+/// The whole-recording history's samples so far.
+fn whole_samples(
+    h: &Harness<'static, ConsoleApp>,
+) -> Vec<sonarwall::console::history_pass::HistorySample> {
+    h.state()
+        .session
+        .as_ref()
+        .and_then(|s| s.whole_history())
+        .map(|(x, _)| x.to_vec())
+        .unwrap_or_default()
+}
+
 #[test]
 fn the_target_history_covers_the_whole_demo_right_after_opening_it() {
     let mut h = common::console(StartSource::Demo, 1366.0, 768.0);
@@ -81,13 +93,7 @@ fn a_parameter_change_recomputes_the_whole_history_with_a_progress_bar() {
     let mut h = common::console(StartSource::Demo, 1366.0, 768.0);
     h.state_mut().command(Command::Pause);
     until_history_done(&mut h);
-    let before: Vec<_> = h
-        .state()
-        .session
-        .as_ref()
-        .and_then(|s| s.whole_history())
-        .map(|(x, _)| x.to_vec())
-        .unwrap_or_default();
+    let before = whole_samples(&h);
     let mut p = h.state().settings.params.clone();
     p.filter.threshold = p.filter.threshold.saturating_add(60);
     p.target.sector_min_deg = 20.0;
@@ -98,13 +104,7 @@ fn a_parameter_change_recomputes_the_whole_history_with_a_progress_bar() {
         "the progress bar shows while the pass waits and runs"
     );
     until_history_done(&mut h);
-    let after: Vec<_> = h
-        .state()
-        .session
-        .as_ref()
-        .and_then(|s| s.whole_history())
-        .map(|(x, _)| x.to_vec())
-        .unwrap_or_default();
+    let after = whole_samples(&h);
     assert_eq!(before.len(), after.len(), "the same sample points");
     let differ = before
         .iter()

@@ -99,14 +99,9 @@ pub fn compare(a: &Snapshot, b: &Snapshot) -> AbDiff {
 
 /// The keys whose values differ between two parameter sets: (key, A's value, B's value).
 pub fn differing_keys(a: &Params, b: &Params) -> Vec<(&'static str, String, String)> {
-    use crate::engine::param_table::{PARAMS, get_from, values};
-    let (ta, tb) = (values(a), values(b));
-    PARAMS
-        .iter()
-        .filter_map(|m| {
-            let (x, y) = (get_from(&ta, m.key), get_from(&tb, m.key));
-            (x != y).then(|| (m.key, x.to_string(), y.to_string()))
-        })
+    crate::engine::param_table::diff(a, b)
+        .into_iter()
+        .map(|(k, x, y)| (k, x.to_string(), y.to_string()))
         .collect()
 }
 

@@ -91,8 +91,9 @@ impl std::fmt::Debug for HistoryPass {
 }
 
 impl HistoryPass {
-    /// Starts a pass over `input` with `params` on its own thread.
-    pub fn start(input: PassInput, params: Params) -> Result<Self, String> {
+    /// Starts a pass over `input` with `params` on its own thread (passes with other parameters
+    /// share the same copy of the pings).
+    pub fn start(input: Arc<PassInput>, params: Params) -> Result<Self, String> {
         let engine = Engine::new(params).map_err(|e| e.to_string())?;
         let cancel = Arc::new(AtomicBool::new(false));
         let done = Arc::new(AtomicUsize::new(0));
@@ -101,7 +102,7 @@ impl HistoryPass {
         let (c, d) = (cancel.clone(), done.clone());
         std::thread::Builder::new()
             .name("history-pass".into())
-            .spawn(move || run(input, engine, &c, &d, &tx))
+            .spawn(move || run(&input, engine, &c, &d, &tx))
             .map_err(|e| format!("cannot start the history pass: {e}"))?;
         Ok(Self {
             cancel,
@@ -157,7 +158,7 @@ impl Drop for HistoryPass {
 
 /// The pass itself: every ping into the buffer, the pipeline run at each sample point.
 fn run(
-    input: PassInput,
+    input: &PassInput,
     mut engine: Engine,
     cancel: &AtomicBool,
     done: &AtomicUsize,

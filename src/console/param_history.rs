@@ -5,7 +5,7 @@
 use std::time::{Duration, Instant};
 
 use crate::engine::Params;
-use crate::engine::param_table::{PARAMS, get_from, values};
+use crate::engine::param_table::diff;
 
 /// Changes of the same keys closer together than this are one undo step.
 const FOLD: Duration = Duration::from_millis(800);
@@ -50,18 +50,6 @@ pub struct ParamHistory {
     redo: Vec<Params>,
     /// Every change, oldest first.
     pub log: Vec<Change>,
-}
-
-/// The keys whose values differ, with both values.
-fn diff(a: &Params, b: &Params) -> Vec<(&'static str, serde_json::Value, serde_json::Value)> {
-    let (ta, tb) = (values(a), values(b));
-    PARAMS
-        .iter()
-        .filter_map(|m| {
-            let (x, y) = (get_from(&ta, m.key), get_from(&tb, m.key));
-            (x != y).then_some((m.key, x, y))
-        })
-        .collect()
 }
 
 impl ParamHistory {

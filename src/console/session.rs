@@ -130,21 +130,23 @@ pub struct SonarControl {
 }
 
 impl Session {
-    /// A session over an in-memory timeline.
-    pub fn from_timeline(
+    /// The state every source starts from: a live source plays (follows) at once, a recording
+    /// waits paused.
+    fn new(
         info: SourceInfo,
-        timeline: Timeline,
-        params: Params,
-    ) -> Result<Self, String> {
-        let mut s = Self {
+        playback: Playback,
+        live: Option<LiveFollower>,
+        sonar: Option<SonarControl>,
+    ) -> Self {
+        Self {
             info,
-            playing: false,
+            playing: live.is_some(),
             speed: 1.0,
-            playback: Playback::new(timeline, params, None)?,
-            live: None,
+            playback,
+            live,
             params_from_source: None,
             serving: None,
-            sonar: None,
+            sonar,
             history_pass: None,
             history_due: None,
             bookmarks: Bookmarks::in_memory(),
@@ -154,7 +156,16 @@ impl Session {
             history_pass_b: None,
             state_marks: Vec::new(),
             last_state: None,
-        };
+        }
+    }
+
+    /// A session over an in-memory timeline.
+    pub fn from_timeline(
+        info: SourceInfo,
+        timeline: Timeline,
+        params: Params,
+    ) -> Result<Self, String> {
+        let mut s = Self::new(info, Playback::new(timeline, params, None)?, None, None);
         s.restart_history_pass();
         Ok(s)
     }
@@ -166,7 +177,7 @@ impl Session {
         self.history_pass = None;
         self.history_pass_b = None;
         if self.live.is_none() && !self.is_empty() {
-            let input = self.playback.pass_input();
+            let input = std::sync::Arc::new(self.playback.pass_input());
             if let Some(b) = self.playback.b() {
                 self.history_pass_b = HistoryPass::start(input.clone(), b.params().clone()).ok();
             }
@@ -257,29 +268,18 @@ impl Session {
             serve: None,
             serve_control: false,
         })?;
-        Ok(Self {
-            info: SourceInfo {
-                name,
-                format: "serial".into(),
-                stats: ReadStats::default(),
-            },
-            playing: true,
-            speed: 1.0,
-            playback: Playback::new(Timeline::live(), params, Some(range))?,
-            live: Some(LiveFollower::new(pipeline)),
-            params_from_source: None,
-            serving: None,
-            sonar: Some(sonar),
-            history_pass: None,
-            history_due: None,
-            bookmarks: Bookmarks::in_memory(),
-            change_marks: Vec::new(),
-            input: None,
-            export: None,
-            history_pass_b: None,
-            state_marks: Vec::new(),
-            last_state: None,
-        })
+        let info = SourceInfo {
+            name,
+            format: "serial".into(),
+            stats: ReadStats::default(),
+        };
+        let playback = Playback::new(Timeline::live(), params, Some(range))?;
+        Ok(Self::new(
+            info,
+            playback,
+            Some(LiveFollower::new(pipeline)),
+            Some(sonar),
+        ))
     }
 
     /// A pure viewer of a remote sonarwall serving at `url` (`ws://HOST:PORT`): its events fill
@@ -287,29 +287,13 @@ impl Session {
     /// the console's own engine (pausing shows the same walls from the same parameters).
     pub fn remote(url: &str, params: Params) -> Result<Self, String> {
         let follower = LiveFollower::remote(url)?;
-        Ok(Self {
-            info: SourceInfo {
-                name: format!("remote: {url}"),
-                format: "sonarwall (Foxglove WebSocket)".into(),
-                stats: ReadStats::default(),
-            },
-            playing: true,
-            speed: 1.0,
-            playback: Playback::new(Timeline::live(), params, None)?,
-            live: Some(follower),
-            params_from_source: None,
-            serving: None,
-            sonar: None,
-            history_pass: None,
-            history_due: None,
-            bookmarks: Bookmarks::in_memory(),
-            change_marks: Vec::new(),
-            input: None,
-            export: None,
-            history_pass_b: None,
-            state_marks: Vec::new(),
-            last_state: None,
-        })
+        let info = SourceInfo {
+            name: format!("remote: {url}"),
+            format: "sonarwall (Foxglove WebSocket)".into(),
+            stats: ReadStats::default(),
+        };
+        let playback = Playback::new(Timeline::live(), params, None)?;
+        Ok(Self::new(info, playback, Some(follower), None))
     }
 
     /// Publishes what this console shows at `spec` (`ws://HOST:PORT`); `control` lets clients

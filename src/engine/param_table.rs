@@ -584,6 +584,19 @@ pub fn values(p: &Params) -> Value {
     tree(p)
 }
 
+/// The keys whose values differ between two sets, with both values (the change log, the A/B
+/// comparison).
+pub fn diff(a: &Params, b: &Params) -> Vec<(&'static str, Value, Value)> {
+    let (ta, tb) = (values(a), values(b));
+    PARAMS
+        .iter()
+        .filter_map(|m| {
+            let (x, y) = (get_from(&ta, m.key), get_from(&tb, m.key));
+            (x != y).then_some((m.key, x, y))
+        })
+        .collect()
+}
+
 /// The value of `key` in [`values`]' tree.
 pub fn get_from(tree: &Value, key: &str) -> Value {
     let (section, field) = key.split_once('.').unwrap_or((key, ""));

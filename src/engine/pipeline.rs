@@ -286,12 +286,7 @@ impl Engine {
         self.removed = removed;
         self.size_entry_state();
         match hit {
-            Some(hit) => {
-                // Placed exactly as `refilter` places it: at the bearing the buffer keeps.
-                let bearing = self.buffer.get(id).map_or(0.0, |s| s.bearing_deg);
-                let found = hit.map(|h| (h, PolarPoint::from_range_bearing(h.range_m, bearing)));
-                self.set_hit(id, found);
-            }
+            Some(hit) => self.set_hit(id, hit),
             None => self.refilter(id),
         }
         self.snapshot.pings += 1;
@@ -446,15 +441,19 @@ impl Engine {
 
     /// Algorithm 1 on entry k's profile; records where the wall point changed.
     fn refilter(&mut self, k: usize) {
-        let new = self.buffer.get(k).and_then(|s| {
-            wall_filter::detect(&s.intensities, s.bin_length_m, &self.params.filter)
-                .map(|h| (h, PolarPoint::from_range_bearing(h.range_m, s.bearing_deg)))
-        });
-        self.set_hit(k, new);
+        let hit = self
+            .buffer
+            .get(k)
+            .and_then(|s| wall_filter::detect(&s.intensities, s.bin_length_m, &self.params.filter));
+        self.set_hit(k, hit);
     }
 
-    /// Entry k's wall point; records where it changed.
-    fn set_hit(&mut self, k: usize, new: Option<(WallHit, PolarPoint)>) {
+    /// Entry k's wall bin (or none), placed at the bearing the buffer keeps for it; records
+    /// where the wall point changed.
+    fn set_hit(&mut self, k: usize, hit: Option<WallHit>) {
+        let new = hit
+            .zip(self.buffer.get(k))
+            .map(|(h, s)| (h, PolarPoint::from_range_bearing(h.range_m, s.bearing_deg)));
         let Some(slot) = self.hits.get_mut(k) else {
             return;
         };
