@@ -5,6 +5,7 @@
 //! Potentials are sums of exp(−‖xᵢ − xⱼ‖² / (r²/4)) (eq. 5), computed by [`super::potential`].
 
 use super::line_fit::Line;
+use super::max_tree::MaxTree;
 use super::params::{ClusterMethod, ClusterParams};
 use super::potential::{self, PotentialScratch};
 
@@ -23,17 +24,100 @@ pub struct Cluster {
     pub members: Vec<usize>,
 }
 
-/// Reusable buffers for clustering.
+/// Reusable buffers for clustering, and the potentials of the previous call: when most lines
+/// are the same as last time (a new ping refits a few windows), only the rows of the lines that
+/// left or joined are evaluated. Potentials are exact fixed-point sums, so the result is the same
+/// bits as computing them afresh ([`potential::FIXED_ONE`]).
 #[derive(Debug, Default, Clone)]
 pub struct ClusterScratch {
     u: Vec<f64>,
     v: Vec<f64>,
+    /// ρ offset and scale of the normalisation in force.
+    lo: f64,
+    span: f64,
     potential: Vec<f64>,
     grid: PotentialScratch,
     /// Single-precision copies of u and v, padded for the vectorised kernel rows.
     uf: Vec<f32>,
     vf: Vec<f32>,
     row: Vec<f32>,
+    tree: MaxTree,
+    /// Fixed-point potentials of the current lines.
+    fixed: Vec<i64>,
+    memo: Memo,
+    /// Per current line, the previous line it equals (`u32::MAX`: new).
+    matched: Vec<u32>,
+    removed: Vec<usize>,
+    best_d2: Vec<f64>,
+    best_k: Vec<u32>,
+    /// Whether the last call updated the previous potentials (for tests and benchmarks).
+    updated: bool,
+}
+
+/// What the previous call's potentials were computed from.
+#[derive(Debug, Default, Clone)]
+struct Memo {
+    valid: bool,
+    lines: Vec<Line>,
+    uf: Vec<f32>,
+    vf: Vec<f32>,
+    fixed: Vec<i64>,
+    /// (lo, span, radius) bits.
+    key: (u64, u64, u64),
+}
+
+/// Most lines that may change for the incremental update to be used; beyond it the grid
+/// computes every potential afresh (cheaper when most rows would be evaluated anyway).
+fn incremental_limit(n: usize) -> usize {
+    n / 4
+}
+
+/// Bitwise equality of two lines (the potentials see exactly these bits).
+#[inline]
+fn same(a: &Line, b: &Line) -> bool {
+    a.rho_m.to_bits() == b.rho_m.to_bits() && a.alpha_deg.to_bits() == b.alpha_deg.to_bits()
+}
+
+/// Lookahead of [`diff`] when the sequences disagree.
+const RESYNC: usize = 24;
+
+/// Matches `cur` against `prev`, both in bearing order: `matched[i]` is the index of a previous
+/// line bitwise equal to current line i (each used once, order kept) or `u32::MAX`; `removed`
+/// receives the previous lines left unmatched. Greedy with a short lookahead: a refit changes a
+/// contiguous run of windows, so runs of equal lines resynchronise at once. Any matching of equal
+/// lines gives the same potentials; a poor one only costs time.
+fn diff(prev: &[Line], cur: &[Line], matched: &mut Vec<u32>, removed: &mut Vec<usize>) {
+    matched.clear();
+    matched.resize(cur.len(), u32::MAX);
+    removed.clear();
+    let (n, m) = (cur.len(), prev.len());
+    let (mut i, mut j) = (0, 0);
+    while i < n && j < m {
+        if same(&cur[i], &prev[j]) {
+            matched[i] = j as u32;
+            i += 1;
+            j += 1;
+            continue;
+        }
+        let mut step = None;
+        for d in 1..=RESYNC {
+            if i + d < n && same(&cur[i + d], &prev[j]) {
+                step = Some((d, 0));
+            } else if j + d < m && same(&cur[i], &prev[j + d]) {
+                step = Some((0, d));
+            } else if i + d < n && j + d < m && same(&cur[i + d], &prev[j + d]) {
+                step = Some((d, d));
+            }
+            if step.is_some() {
+                break;
+            }
+        }
+        let (di, dj) = step.unwrap_or((1, 1));
+        i += di;
+        removed.extend(j..j + dj);
+        j += dj;
+    }
+    removed.extend(j..m);
 }
 
 /// Clusters `lines`; `labels[i]` receives the index in `out` of line i's cluster, or `None` for
@@ -83,6 +167,8 @@ fn normalise(lines: &[Line], rho_scale: Option<f64>, s: &mut ClusterScratch) {
             (lo, if hi - lo > 1e-9 { hi - lo } else { 1.0 })
         }
     };
+    s.lo = lo;
+    s.span = span;
     for l in lines {
         s.u.push((l.rho_m - lo) / span);
         s.v.push(l.alpha_deg / 360.0);
@@ -96,13 +182,84 @@ fn normalise(lines: &[Line], rho_scale: Option<f64>, s: &mut ClusterScratch) {
     s.vf.resize(potential::padded(lines.len()), 0.0);
 }
 
-/// Eq. 5 for every line.
-fn initial_potentials(s: &mut ClusterScratch, radius: f64) {
-    potential::potentials(&s.u, &s.v, radius, &mut s.grid, &mut s.potential);
+/// Eq. 5 for every line: from the previous call's potentials when the normalisation and the
+/// radius are unchanged and few lines differ, else afresh.
+fn initial_potentials(lines: &[Line], s: &mut ClusterScratch, radius: f64) {
+    let n = lines.len();
+    let key = (s.lo.to_bits(), s.span.to_bits(), radius.to_bits());
+    let mut incremental = false;
+    if s.memo.valid && s.memo.key == key {
+        diff(&s.memo.lines, lines, &mut s.matched, &mut s.removed);
+        let added = s.matched.iter().filter(|&&m| m == u32::MAX).count();
+        incremental = added + s.removed.len() <= incremental_limit(n);
+    }
+    s.updated = incremental;
+    if incremental {
+        s.fixed.clear();
+        s.fixed.resize(potential::padded(n), 0);
+        for (i, &m) in s.matched.iter().enumerate() {
+            if m != u32::MAX {
+                s.fixed[i] = s.memo.fixed[m as usize];
+            }
+        }
+        for &r in &s.removed {
+            let (ua, va) = (s.memo.uf[r], s.memo.vf[r]);
+            potential::kernel_row_fixed(ua, va, &s.uf, &s.vf, n, radius, &mut s.fixed, true);
+        }
+        // New lines: their rows change everyone else's potential, and their own potential is
+        // the full sum of their row (written once every row has been added).
+        let mut own = std::mem::take(&mut s.memo.fixed);
+        own.clear();
+        for i in 0..n {
+            if s.matched[i] == u32::MAX {
+                let p = potential::kernel_row_fixed(
+                    s.uf[i],
+                    s.vf[i],
+                    &s.uf,
+                    &s.vf,
+                    n,
+                    radius,
+                    &mut s.fixed,
+                    false,
+                );
+                own.push(p);
+            }
+        }
+        let mut k = 0;
+        for i in 0..n {
+            if s.matched[i] == u32::MAX {
+                s.fixed[i] = own[k];
+                k += 1;
+            }
+        }
+        s.memo.fixed = own;
+        s.fixed.truncate(n);
+    } else {
+        potential::potentials(&s.u, &s.v, radius, &mut s.grid, &mut s.fixed);
+    }
+    s.potential.clear();
+    s.potential
+        .extend(s.fixed.iter().map(|&p| potential::fixed_to_f64(p)));
+    // Remember this call for the next.
+    let memo = &mut s.memo;
+    memo.valid = true;
+    memo.key = key;
+    memo.lines.clear();
+    memo.lines.extend_from_slice(lines);
+    memo.uf.clear();
+    memo.uf.extend_from_slice(&s.uf);
+    memo.vf.clear();
+    memo.vf.extend_from_slice(&s.vf);
+    memo.fixed.clear();
+    memo.fixed.extend_from_slice(&s.fixed);
 }
 
-/// Eq. 6: removes the chosen centre's influence with kernel radius `radius`.
-fn subtract(s: &mut ClusterScratch, center: usize, center_potential: f64, radius: f64) {
+/// The first and last line a centre's subtraction reached, if any.
+type Reach = Option<(usize, usize)>;
+
+/// Eq. 6: removes the chosen centre's influence with kernel radius `radius`. Returns the first
+/// and last line it reached (kernel above 0); the others keep their potentials bit for bit.
+fn subtract(s: &mut ClusterScratch, center: usize, center_potential: f64, radius: f64) -> Reach {
     let n = s.potential.len();
     s.row.resize(potential::padded(n), 0.0);
     potential::kernel_row(
@@ -117,6 +274,10 @@ fn subtract(s: &mut ClusterScratch, center: usize, center_potential: f64, radius
     for (p, &k) in s.potential.iter_mut().zip(&s.row) {
         *p -= center_potential * f64::from(k);
     }
+    let row = &s.row[..n];
+    let first = row.iter().position(|&k| k != 0.0)?;
+    let last = row.iter().rposition(|&k| k != 0.0)?;
+    Some((first, last))
 }
 
 /// Index of the largest potential (first one on ties, for determinism).
@@ -172,7 +333,7 @@ fn growing(
     labels: &mut [Option<usize>],
 ) {
     let mut radius = p.start_radius;
-    initial_potentials(s, radius);
+    initial_potentials(lines, s, radius);
     let mut c = argmax(&s.potential);
     let first = s.potential[c];
     if first <= 0.0 {
@@ -204,16 +365,24 @@ fn chiu(
 ) {
     let ra = p.chiu_radius;
     let rb = ra * p.chiu_squash;
-    initial_potentials(s, ra);
-    let first = s.potential[argmax(&s.potential)];
+    initial_potentials(lines, s, ra);
+    // The candidate each round is the largest potential (first on ties): a rejected candidate
+    // changes only its own potential, so the tree finds the next one in O(log n).
+    s.tree.rebuild(&s.potential);
+    let Some(top) = s.tree.best() else {
+        return;
+    };
+    let first = s.potential[top];
     if first <= 0.0 {
         return;
     }
-    let mut centers: Vec<(usize, f64)> = Vec::new();
+    let mut centers: Vec<(usize, f64, Reach)> = Vec::new();
     let mut tries = 0;
     while centers.len() < p.max_clusters && tries <= lines.len() {
         tries += 1;
-        let c = argmax(&s.potential);
+        let Some(c) = s.tree.best() else {
+            break;
+        };
         let pc = s.potential[c];
         if pc <= 0.0 || pc < p.chiu_reject * first || pc < p.min_potential {
             break;
@@ -221,32 +390,56 @@ fn chiu(
         let accept = pc > p.chiu_accept * first || {
             let dmin = centers
                 .iter()
-                .map(|&(j, _)| dist2(s, c, j).sqrt())
+                .map(|&(j, _, _)| dist2(s, c, j).sqrt())
                 .fold(f64::INFINITY, f64::min);
             dmin / ra + pc / first >= 1.0
         };
         if accept {
-            centers.push((c, pc));
-            subtract(s, c, pc, rb);
+            let reach = subtract(s, c, pc, rb);
+            if let Some((lo, hi)) = reach {
+                s.tree.update_range(&s.potential, lo, hi);
+            }
+            centers.push((c, pc, reach));
         } else {
             s.potential[c] = 0.0;
+            s.tree.update(&s.potential, c);
         }
     }
+    // Each line joins the nearest centre within rb (the first of equals), centre by centre.
     let rb2 = rb * rb;
-    let mut members: Vec<Vec<usize>> = vec![Vec::new(); centers.len()];
-    for (i, label) in labels.iter_mut().enumerate() {
-        let best = centers
-            .iter()
-            .enumerate()
-            .map(|(k, &(c, _))| (k, dist2(s, i, c)))
-            .filter(|&(_, d2)| d2 <= rb2)
-            .min_by(|a, b| a.1.total_cmp(&b.1));
-        if let Some((k, _)) = best {
-            members[k].push(i);
-            *label = Some(k);
+    let n = lines.len();
+    s.best_d2.clear();
+    s.best_d2.resize(n, f64::INFINITY);
+    s.best_k.clear();
+    s.best_k.resize(n, u32::MAX);
+    for (k, &(c, _, reach)) in centers.iter().enumerate() {
+        // Only lines the centre's subtraction reached can lie within rb of it (their kernel
+        // there is at least e⁻⁴, far above the cut-off).
+        let Some((lo, hi)) = reach else {
+            continue;
+        };
+        let (uc, vc) = (s.u[c], s.v[c]);
+        let k = k as u32;
+        for i in lo..=hi {
+            let du = s.u[i] - uc;
+            let dv = (s.v[i] - vc).abs();
+            let dv = dv.min(1.0 - dv);
+            let d2 = du * du + dv * dv;
+            let take = (d2 <= rb2) & (d2 < s.best_d2[i]);
+            // Selected without a branch: which lines join is unpredictable.
+            let mask = u32::from(take).wrapping_neg();
+            s.best_k[i] = (k & mask) | (s.best_k[i] & !mask);
+            s.best_d2[i] = s.best_d2[i].min(if take { d2 } else { f64::INFINITY });
         }
     }
-    for ((c, pc), m) in centers.into_iter().zip(members) {
+    let mut members: Vec<Vec<usize>> = vec![Vec::new(); centers.len()];
+    for (i, (label, &k)) in labels.iter_mut().zip(&s.best_k).enumerate() {
+        if k != u32::MAX {
+            members[k as usize].push(i);
+            *label = Some(k as usize);
+        }
+    }
+    for ((c, pc, _), m) in centers.into_iter().zip(members) {
         out.push(Cluster {
             center: c,
             center_line: lines[c],
@@ -388,7 +581,7 @@ mod tests {
         let lines = three_groups();
         let mut s = ClusterScratch::default();
         normalise(&lines, None, &mut s);
-        initial_potentials(&mut s, 0.05);
+        initial_potentials(&lines, &mut s, 0.05);
         let k = 4.0 / (0.05f64 * 0.05);
         for i in 0..lines.len() {
             let brute: f64 = (0..lines.len()).map(|j| (-k * dist2(&s, i, j)).exp()).sum();
@@ -398,5 +591,65 @@ mod tests {
                 "{i}"
             );
         }
+    }
+
+    #[test]
+    fn clustering_with_the_previous_calls_potentials_equals_clustering_afresh() {
+        // A sequence of line sets as pings produce them: a run of lines refitted somewhere
+        // (sometimes across the start and end of the sequence at once), a line inserted or
+        // dropped, a duplicate, an extreme ρ that moves the normalisation, a different radius.
+        let mut r = {
+            let mut s = 17u64;
+            move || {
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (s >> 11) as f64 / (1u64 << 53) as f64
+            }
+        };
+        let mut lines = three_groups();
+        lines.extend(group(4.2, 10.0, 30, 0.03));
+        let mut kept = ClusterScratch::default();
+        let mut used_incremental = 0;
+        for step in 0..300 {
+            let n = lines.len();
+            match step % 7 {
+                0..=2 => {
+                    let at = (r() * n as f64) as usize;
+                    for k in 0..(1 + (r() * 8.0) as usize) {
+                        let l = &mut lines[(at + k) % n];
+                        l.rho_m += 0.01 * (r() - 0.5);
+                        l.alpha_deg = crate::geom::wrap360(l.alpha_deg + (r() - 0.5));
+                    }
+                }
+                3 if n > 20 => {
+                    lines.remove((r() * n as f64) as usize);
+                }
+                4 => {
+                    let at = (r() * n as f64) as usize;
+                    let copy = lines[at];
+                    lines.insert(at, copy);
+                }
+                5 => {
+                    let at = (r() * n as f64) as usize;
+                    lines[at].rho_m = 1.0 + 7.0 * r();
+                }
+                _ => {}
+            }
+            let mut p = ClusterParams::default();
+            if step % 50 == 49 {
+                p.chiu_radius = 0.08;
+            }
+            let (mut a, mut la) = (Vec::new(), Vec::new());
+            cluster(&lines, &p, &mut kept, &mut a, &mut la);
+            used_incremental += usize::from(kept.updated);
+            let mut fresh = ClusterScratch::default();
+            let (mut b, mut lb) = (Vec::new(), Vec::new());
+            cluster(&lines, &p, &mut fresh, &mut b, &mut lb);
+            assert_eq!(kept.fixed, fresh.fixed, "step {step}: potentials");
+            assert_eq!(a, b, "step {step}: clusters");
+            assert_eq!(la, lb, "step {step}: labels");
+        }
+        assert!(used_incremental > 100, "{used_incremental}");
     }
 }

@@ -9,6 +9,7 @@
 pub mod alarms;
 pub mod clustering;
 pub mod line_fit;
+pub mod max_tree;
 pub mod merge;
 pub mod outlier;
 pub mod param_table;

@@ -54,6 +54,26 @@ pub fn kernel(ua: f32, va: f32, ub: f32, vb: f32, k: f32, cutoff2: f32) -> f32 {
     if d2 < cutoff2 { e } else { 0.0 }
 }
 
+/// Fixed-point units per unit of potential: each kernel term is rounded down to a multiple of
+/// 2⁻²⁴ before it is summed, so sums are exact integers that do not depend on the order of
+/// summation. That is what lets [`kernel_row_fixed`] update potentials incrementally and still
+/// give, bit for bit, what [`potentials`] computes from scratch.
+pub const FIXED_ONE: f64 = 16_777_216.0;
+
+/// [`FIXED_ONE`] in single precision (a power of two, so the product is exact).
+const FIXED_ONE_F32: f32 = 16_777_216.0;
+
+/// A kernel term in fixed point (at most 2²⁴).
+#[inline(always)]
+fn quantise(e: f32) -> i64 {
+    i64::from((e * FIXED_ONE_F32) as i32)
+}
+
+/// A fixed-point potential as a number.
+pub fn fixed_to_f64(p: i64) -> f64 {
+    p as f64 / FIXED_ONE
+}
+
 /// Most grid cells along each axis of the unit square.
 const MAX_CELLS_PER_AXIS: usize = 256;
 
@@ -67,7 +87,7 @@ pub struct PotentialScratch {
     /// Coordinates and potentials in cell order, padded by `PAD` far-away entries.
     su: Vec<f32>,
     sv: Vec<f32>,
-    sp: Vec<f32>,
+    sp: Vec<i64>,
     neighbours: Vec<usize>,
 }
 
@@ -89,11 +109,12 @@ fn kernel_constants(radius: f64) -> (f32, f32) {
     (k as f32, (KERNEL_FLOOR_EXPONENT / k) as f32)
 }
 
-/// Potentials of all points (u, v) for radius r into `out`: Σⱼ exp(−‖xᵢ − xⱼ‖² / (r²/4)).
-pub fn potentials(u: &[f64], v: &[f64], radius: f64, s: &mut PotentialScratch, out: &mut Vec<f64>) {
+/// Potentials of all points (u, v) for radius r into `out`, in fixed point ([`FIXED_ONE`]):
+/// Σⱼ exp(−‖xᵢ − xⱼ‖² / (r²/4)), each term rounded down to the fixed-point grid.
+pub fn potentials(u: &[f64], v: &[f64], radius: f64, s: &mut PotentialScratch, out: &mut Vec<i64>) {
     let n = u.len().min(v.len());
     out.clear();
-    out.resize(n, 0.0);
+    out.resize(n, 0);
     if n == 0 {
         return;
     }
@@ -139,46 +160,24 @@ pub fn potentials(u: &[f64], v: &[f64], radius: f64, s: &mut PotentialScratch, o
     s.su.extend([PAD_VALUE; PAD]);
     s.sv.extend([0.0; PAD]);
     s.sp.clear();
-    s.sp.resize(n + PAD, 0.0);
+    s.sp.resize(n + PAD, 0);
     let grid = Grid { nu, nv, k, cutoff2 };
     let mut neighbours = std::mem::take(&mut s.neighbours);
+    let (cell_start, su, sv) = (&s.cell_start, &s.su, &s.sv);
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: AVX2 was detected at run time just above.
-            unsafe {
-                pairs_avx2(
-                    &grid,
-                    &s.cell_start,
-                    &s.su,
-                    &s.sv,
-                    &mut s.sp,
-                    &mut neighbours,
-                )
-            };
+            unsafe { pairs_avx2(&grid, cell_start, su, sv, &mut s.sp, &mut neighbours) };
         } else {
-            pairs_scalar(
-                &grid,
-                &s.cell_start,
-                &s.su,
-                &s.sv,
-                &mut s.sp,
-                &mut neighbours,
-            );
+            pairs_scalar(&grid, cell_start, su, sv, &mut s.sp, &mut neighbours);
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
-    pairs_scalar(
-        &grid,
-        &s.cell_start,
-        &s.su,
-        &s.sv,
-        &mut s.sp,
-        &mut neighbours,
-    );
+    pairs_scalar(&grid, cell_start, su, sv, &mut s.sp, &mut neighbours);
     s.neighbours = neighbours;
     for (pos, &i) in s.order.iter().enumerate() {
-        out[i as usize] = f64::from(s.sp[pos]);
+        out[i as usize] = s.sp[pos];
     }
 }
 
@@ -197,9 +196,9 @@ struct Grid {
 fn walk_pairs(
     g: &Grid,
     cell_start: &[u32],
-    sp: &mut [f32],
+    sp: &mut [i64],
     neighbours: &mut Vec<usize>,
-    mut row: impl FnMut(usize, usize, usize, &mut [f32]) -> f32,
+    mut row: impl FnMut(usize, usize, usize, &mut [i64]) -> i64,
 ) {
     let (nu, nv) = (g.nu, g.nv);
     for iu in 0..nu {
@@ -221,7 +220,7 @@ fn walk_pairs(
             for a in a0..a1 {
                 // Within the cell: the line itself (e⁰ = 1) and the lines after it.
                 let acc = row(a, a + 1, a1, sp);
-                sp[a] += 1.0 + acc;
+                sp[a] += FIXED_ONE as i64 + acc;
             }
             for &d in neighbours.iter() {
                 let (b0, b1) = (cell_start[d] as usize, cell_start[d + 1] as usize);
@@ -234,128 +233,20 @@ fn walk_pairs(
     }
 }
 
-/// Sums eight partial lanes in a fixed tree order.
-#[inline(always)]
-fn reduce(l: [f32; LANES]) -> f32 {
-    ((l[0] + l[1]) + (l[2] + l[3])) + ((l[4] + l[5]) + (l[6] + l[7]))
-}
-
-/// One point (ua, va) against the run [b0, b1): adds each kernel value to `sp[j]` and returns
-/// their sum, kept in eight partial sums by position in the run.
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn row_scalar(
-    g: &Grid,
-    su: &[f32],
-    sv: &[f32],
-    ua: f32,
-    va: f32,
-    b0: usize,
-    b1: usize,
-    sp: &mut [f32],
-) -> f32 {
-    let mut lanes = [0.0f32; LANES];
-    for j in b0..b1 {
-        let t = kernel(ua, va, su[j], sv[j], g.k, g.cutoff2);
-        lanes[(j - b0) % LANES] += t;
-        sp[j] += t;
-    }
-    reduce(lanes)
-}
-
 fn pairs_scalar(
     g: &Grid,
     cell_start: &[u32],
     su: &[f32],
     sv: &[f32],
-    sp: &mut [f32],
+    sp: &mut [i64],
     nb: &mut Vec<usize>,
 ) {
     walk_pairs(g, cell_start, sp, nb, |a, b0, b1, sp| {
-        row_scalar(g, su, sv, su[a], sv[a], b0, b1, sp)
+        fixed_row_scalar(g.k, g.cutoff2, su, sv, su[a], sv[a], b0, b1, sp, false)
     });
 }
 
-/// The scalar row, eight lanes at a time; lanes past the run's end are masked to +0, which
-/// leaves every sum unchanged, so the result equals `row_scalar` bit for bit.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-#[allow(clippy::too_many_arguments)]
-fn row_avx2(
-    g: &Grid,
-    su: &[f32],
-    sv: &[f32],
-    ua: f32,
-    va: f32,
-    b0: usize,
-    b1: usize,
-    sp: &mut [f32],
-) -> f32 {
-    use std::arch::x86_64::*;
-    let set = _mm256_set1_ps;
-    let (vua, vva, one, negk, cut) = (set(ua), set(va), set(1.0), set(-g.k), set(g.cutoff2));
-    let sign = set(-0.0);
-    let (lo, hi) = (set(-87.0), set(0.0));
-    let (log2e, magic, ln2hi, ln2lo) = (set(LOG2E), set(MAGIC), set(LN2_HI), set(LN2_LO));
-    let bias = _mm256_set1_epi32(MAGIC.to_bits().wrapping_sub(127) as i32);
-    let end = _mm256_set1_epi32(b1 as i32);
-    let steps = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-    let c: [__m256; 7] = POLY.map(|x| _mm256_set1_ps(x));
-    let mut acc = _mm256_setzero_ps();
-    let mut j = b0;
-    // Reads and writes reach j + 7 < b1 + PAD ≤ len, guaranteed by the padding.
-    assert!(
-        b1 + PAD <= su.len()
-            && b1 + PAD <= sv.len()
-            && b1 + PAD <= sp.len()
-            && b1 < i32::MAX as usize
-    );
-    while j < b1 {
-        // SAFETY: j + 8 ≤ b1 + 7 < len for all three slices (asserted above).
-        let (ubv, vbv, pv) = unsafe {
-            (
-                _mm256_loadu_ps(su.as_ptr().add(j)),
-                _mm256_loadu_ps(sv.as_ptr().add(j)),
-                _mm256_loadu_ps(sp.as_ptr().add(j)),
-            )
-        };
-        let du = _mm256_sub_ps(vua, ubv);
-        let dv = _mm256_andnot_ps(sign, _mm256_sub_ps(vva, vbv));
-        let dv = _mm256_min_ps(dv, _mm256_sub_ps(one, dv));
-        let d2 = _mm256_add_ps(_mm256_mul_ps(du, du), _mm256_mul_ps(dv, dv));
-        let x = _mm256_min_ps(_mm256_max_ps(_mm256_mul_ps(negk, d2), lo), hi);
-        let t = _mm256_add_ps(_mm256_mul_ps(x, log2e), magic);
-        let kf = _mm256_sub_ps(t, magic);
-        let r = _mm256_sub_ps(
-            _mm256_sub_ps(x, _mm256_mul_ps(kf, ln2hi)),
-            _mm256_mul_ps(kf, ln2lo),
-        );
-        let r2 = _mm256_mul_ps(r, r);
-        let r4 = _mm256_mul_ps(r2, r2);
-        let p01 = _mm256_add_ps(c[0], _mm256_mul_ps(c[1], r));
-        let p23 = _mm256_add_ps(c[2], _mm256_mul_ps(c[3], r));
-        let p45 = _mm256_add_ps(c[4], _mm256_mul_ps(c[5], r));
-        let lo_part = _mm256_add_ps(p01, _mm256_mul_ps(r2, p23));
-        let hi_part = _mm256_add_ps(p45, _mm256_mul_ps(r2, c[6]));
-        let p = _mm256_add_ps(lo_part, _mm256_mul_ps(r4, hi_part));
-        let bits = _mm256_slli_epi32(_mm256_sub_epi32(_mm256_castps_si256(t), bias), 23);
-        let e = _mm256_mul_ps(p, _mm256_castsi256_ps(bits));
-        let idx = _mm256_add_epi32(_mm256_set1_epi32(j as i32), steps);
-        let in_run = _mm256_castsi256_ps(_mm256_cmpgt_epi32(end, idx));
-        let keep = _mm256_and_ps(_mm256_cmp_ps(d2, cut, _CMP_LT_OQ), in_run);
-        let e = _mm256_and_ps(e, keep);
-        acc = _mm256_add_ps(acc, e);
-        // SAFETY: as above.
-        unsafe { _mm256_storeu_ps(sp.as_mut_ptr().add(j), _mm256_add_ps(pv, e)) };
-        j += LANES;
-    }
-    let mut lanes = [0.0f32; LANES];
-    // SAFETY: `lanes` holds eight f32.
-    unsafe { _mm256_storeu_ps(lanes.as_mut_ptr(), acc) };
-    reduce(lanes)
-}
-
+/// The grid walk with the vectorised rows inlined into it.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn pairs_avx2(
@@ -363,13 +254,241 @@ fn pairs_avx2(
     cell_start: &[u32],
     su: &[f32],
     sv: &[f32],
-    sp: &mut [f32],
+    sp: &mut [i64],
     nb: &mut Vec<usize>,
 ) {
     // Closures inherit the enclosing function's target features, so the call is safe here.
     walk_pairs(g, cell_start, sp, nb, |a, b0, b1, sp| {
-        row_avx2(g, su, sv, su[a], sv[a], b0, b1, sp)
+        fixed_row_avx2(g.k, g.cutoff2, su, sv, su[a], sv[a], b0, b1, sp, false)
     });
+}
+
+/// One point (ua, va) against the run [b0, b1) of `su`/`sv`: adds (or, with `subtract`,
+/// removes) each kernel term in fixed point to `sp[j]` and returns their sum. The vectorised
+/// path is taken where the processor has AVX2; both give the same integers.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn fixed_row(
+    k: f32,
+    cutoff2: f32,
+    su: &[f32],
+    sv: &[f32],
+    ua: f32,
+    va: f32,
+    b0: usize,
+    b1: usize,
+    sp: &mut [i64],
+    subtract: bool,
+) -> i64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: AVX2 was detected at run time just above.
+            return unsafe { fixed_row_avx2(k, cutoff2, su, sv, ua, va, b0, b1, sp, subtract) };
+        }
+    }
+    fixed_row_scalar(k, cutoff2, su, sv, ua, va, b0, b1, sp, subtract)
+}
+
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn fixed_row_scalar(
+    k: f32,
+    cutoff2: f32,
+    su: &[f32],
+    sv: &[f32],
+    ua: f32,
+    va: f32,
+    b0: usize,
+    b1: usize,
+    sp: &mut [i64],
+    subtract: bool,
+) -> i64 {
+    let mut sum = 0i64;
+    for j in b0..b1 {
+        let q = quantise(kernel(ua, va, su[j], sv[j], k, cutoff2));
+        sum += q;
+        if subtract {
+            sp[j] -= q;
+        } else {
+            sp[j] += q;
+        }
+    }
+    sum
+}
+
+/// The kernel of (ua, va) against eight points, lanes at or past `end` masked to +0: the same
+/// IEEE operations as [`kernel`], so the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn kernel8(
+    c: &Consts,
+    ubv: std::arch::x86_64::__m256,
+    vbv: std::arch::x86_64::__m256,
+    j: usize,
+) -> std::arch::x86_64::__m256 {
+    use std::arch::x86_64::*;
+    let du = _mm256_sub_ps(c.ua, ubv);
+    let dv = _mm256_andnot_ps(c.sign, _mm256_sub_ps(c.va, vbv));
+    let dv = _mm256_min_ps(dv, _mm256_sub_ps(c.one, dv));
+    let d2 = _mm256_add_ps(_mm256_mul_ps(du, du), _mm256_mul_ps(dv, dv));
+    let x = _mm256_min_ps(_mm256_max_ps(_mm256_mul_ps(c.negk, d2), c.lo), c.hi);
+    let t = _mm256_add_ps(_mm256_mul_ps(x, c.log2e), c.magic);
+    let kf = _mm256_sub_ps(t, c.magic);
+    let r = _mm256_sub_ps(
+        _mm256_sub_ps(x, _mm256_mul_ps(kf, c.ln2hi)),
+        _mm256_mul_ps(kf, c.ln2lo),
+    );
+    let p = &c.poly;
+    let r2 = _mm256_mul_ps(r, r);
+    let r4 = _mm256_mul_ps(r2, r2);
+    let p01 = _mm256_add_ps(p[0], _mm256_mul_ps(p[1], r));
+    let p23 = _mm256_add_ps(p[2], _mm256_mul_ps(p[3], r));
+    let p45 = _mm256_add_ps(p[4], _mm256_mul_ps(p[5], r));
+    let lo_part = _mm256_add_ps(p01, _mm256_mul_ps(r2, p23));
+    let hi_part = _mm256_add_ps(p45, _mm256_mul_ps(r2, p[6]));
+    let poly = _mm256_add_ps(lo_part, _mm256_mul_ps(r4, hi_part));
+    let bits = _mm256_slli_epi32(_mm256_sub_epi32(_mm256_castps_si256(t), c.bias), 23);
+    let e = _mm256_mul_ps(poly, _mm256_castsi256_ps(bits));
+    let idx = _mm256_add_epi32(_mm256_set1_epi32(j as i32), c.steps);
+    let in_run = _mm256_castsi256_ps(_mm256_cmpgt_epi32(c.end, idx));
+    let keep = _mm256_and_ps(_mm256_cmp_ps(d2, c.cut, _CMP_LT_OQ), in_run);
+    _mm256_and_ps(e, keep)
+}
+
+/// Broadcast constants of one row.
+#[cfg(target_arch = "x86_64")]
+struct Consts {
+    ua: std::arch::x86_64::__m256,
+    va: std::arch::x86_64::__m256,
+    one: std::arch::x86_64::__m256,
+    negk: std::arch::x86_64::__m256,
+    cut: std::arch::x86_64::__m256,
+    sign: std::arch::x86_64::__m256,
+    lo: std::arch::x86_64::__m256,
+    hi: std::arch::x86_64::__m256,
+    log2e: std::arch::x86_64::__m256,
+    magic: std::arch::x86_64::__m256,
+    ln2hi: std::arch::x86_64::__m256,
+    ln2lo: std::arch::x86_64::__m256,
+    bias: std::arch::x86_64::__m256i,
+    end: std::arch::x86_64::__m256i,
+    steps: std::arch::x86_64::__m256i,
+    poly: [std::arch::x86_64::__m256; 7],
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn consts(k: f32, cutoff2: f32, ua: f32, va: f32, b1: usize) -> Consts {
+    use std::arch::x86_64::*;
+    let set = _mm256_set1_ps;
+    Consts {
+        ua: set(ua),
+        va: set(va),
+        one: set(1.0),
+        negk: set(-k),
+        cut: set(cutoff2),
+        sign: set(-0.0),
+        lo: set(-87.0),
+        hi: set(0.0),
+        log2e: set(LOG2E),
+        magic: set(MAGIC),
+        ln2hi: set(LN2_HI),
+        ln2lo: set(LN2_LO),
+        bias: _mm256_set1_epi32(MAGIC.to_bits().wrapping_sub(127) as i32),
+        end: _mm256_set1_epi32(b1 as i32),
+        steps: _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
+        poly: POLY.map(|x| _mm256_set1_ps(x)),
+    }
+}
+
+/// [`fixed_row_scalar`] eight lanes at a time.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+#[allow(clippy::too_many_arguments)]
+fn fixed_row_avx2(
+    k: f32,
+    cutoff2: f32,
+    su: &[f32],
+    sv: &[f32],
+    ua: f32,
+    va: f32,
+    b0: usize,
+    b1: usize,
+    sp: &mut [i64],
+    subtract: bool,
+) -> i64 {
+    use std::arch::x86_64::*;
+    // Reads and writes reach j + 7 < b1 + PAD ≤ len, guaranteed by the padding.
+    assert!(
+        b1 + PAD <= su.len()
+            && b1 + PAD <= sv.len()
+            && b1 + PAD <= sp.len()
+            && b1 < i32::MAX as usize
+    );
+    let c = consts(k, cutoff2, ua, va, b1);
+    let scale = _mm256_set1_ps(FIXED_ONE_F32);
+    let mut acc_lo = _mm256_setzero_si256();
+    let mut acc_hi = _mm256_setzero_si256();
+    let mut j = b0;
+    while j < b1 {
+        // SAFETY: j + 8 ≤ b1 + 7 < len for all three slices (asserted above).
+        let (ubv, vbv) = unsafe {
+            (
+                _mm256_loadu_ps(su.as_ptr().add(j)),
+                _mm256_loadu_ps(sv.as_ptr().add(j)),
+            )
+        };
+        let e = kernel8(&c, ubv, vbv, j);
+        let q = _mm256_cvttps_epi32(_mm256_mul_ps(e, scale));
+        let q_lo = _mm256_cvtepi32_epi64(_mm256_castsi256_si128(q));
+        let q_hi = _mm256_cvtepi32_epi64(_mm256_extracti128_si256::<1>(q));
+        acc_lo = _mm256_add_epi64(acc_lo, q_lo);
+        acc_hi = _mm256_add_epi64(acc_hi, q_hi);
+        // SAFETY: as above; i64 lanes j..j+8 lie inside `sp`.
+        unsafe {
+            let p_lo = sp.as_mut_ptr().add(j) as *mut __m256i;
+            let p_hi = sp.as_mut_ptr().add(j + 4) as *mut __m256i;
+            let (a, b) = (_mm256_loadu_si256(p_lo), _mm256_loadu_si256(p_hi));
+            let (a, b) = if subtract {
+                (_mm256_sub_epi64(a, q_lo), _mm256_sub_epi64(b, q_hi))
+            } else {
+                (_mm256_add_epi64(a, q_lo), _mm256_add_epi64(b, q_hi))
+            };
+            _mm256_storeu_si256(p_lo, a);
+            _mm256_storeu_si256(p_hi, b);
+        }
+        j += LANES;
+    }
+    let mut lanes = [0i64; 8];
+    // SAFETY: `lanes` holds eight i64.
+    unsafe {
+        _mm256_storeu_si256(lanes.as_mut_ptr() as *mut __m256i, acc_lo);
+        _mm256_storeu_si256(lanes.as_mut_ptr().add(4) as *mut __m256i, acc_hi);
+    }
+    lanes.iter().sum()
+}
+
+/// Adds the fixed-point kernel terms of one point (ua, va) against the first `n` points to
+/// `out` (or, with `subtract`, removes them) and returns their sum: how a line that joins or
+/// leaves the set changes every other line's potential. `u`, `v` and `out` need
+/// [`padded`]`(n)` entries, the extra ones of `u`, `v` set to [`PAD_VALUE`] and 0.
+#[allow(clippy::too_many_arguments)]
+pub fn kernel_row_fixed(
+    ua: f32,
+    va: f32,
+    u: &[f32],
+    v: &[f32],
+    n: usize,
+    radius: f64,
+    out: &mut [i64],
+    subtract: bool,
+) -> i64 {
+    let (k, cutoff2) = kernel_constants(radius);
+    fixed_row(k, cutoff2, u, v, ua, va, 0, n, out, subtract)
 }
 
 /// Kernel values of one point (ua, va) against the first `n` points: `out[j] = exp(−‖a − xⱼ‖² /
@@ -377,22 +496,51 @@ fn pairs_avx2(
 /// ones set to [`PAD_VALUE`] (u) and 0 (v); eq. 6 uses this to subtract a centre's influence.
 pub fn kernel_row(ua: f32, va: f32, u: &[f32], v: &[f32], n: usize, radius: f64, out: &mut [f32]) {
     let (k, cutoff2) = kernel_constants(radius);
-    let g = Grid {
-        nu: 1,
-        nv: 1,
-        k,
-        cutoff2,
-    };
     out.iter_mut().for_each(|x| *x = 0.0);
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: AVX2 was detected at run time just above.
-            unsafe { row_avx2(&g, u, v, ua, va, 0, n, out) };
+            unsafe { kernel_row_avx2(k, cutoff2, u, v, ua, va, n, out) };
             return;
         }
     }
-    row_scalar(&g, u, v, ua, va, 0, n, out);
+    for j in 0..n {
+        out[j] = kernel(ua, va, u[j], v[j], k, cutoff2);
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+fn kernel_row_avx2(
+    k: f32,
+    cutoff2: f32,
+    u: &[f32],
+    v: &[f32],
+    ua: f32,
+    va: f32,
+    n: usize,
+    out: &mut [f32],
+) {
+    use std::arch::x86_64::*;
+    assert!(n + PAD <= u.len() && n + PAD <= v.len() && n + PAD <= out.len());
+    assert!(n < i32::MAX as usize);
+    let c = consts(k, cutoff2, ua, va, n);
+    let mut j = 0;
+    while j < n {
+        // SAFETY: j + 8 ≤ n + 7 < len for all three slices (asserted above).
+        unsafe {
+            let e = kernel8(
+                &c,
+                _mm256_loadu_ps(u.as_ptr().add(j)),
+                _mm256_loadu_ps(v.as_ptr().add(j)),
+                j,
+            );
+            _mm256_storeu_ps(out.as_mut_ptr().add(j), e);
+        }
+        j += LANES;
+    }
 }
 
 #[cfg(test)]
@@ -449,9 +597,10 @@ mod tests {
         for radius in [0.02, 0.05, 0.2, 0.9] {
             potentials(&u, &v, radius, &mut s, &mut out);
             let k = 4.0 / (radius * radius);
-            for (i, got) in out.iter().enumerate() {
+            for (i, &got) in out.iter().enumerate() {
+                let got = fixed_to_f64(got);
                 let brute: f64 = (0..u.len()).map(|j| (-k * dist2(&u, &v, i, j)).exp()).sum();
-                // Only terms below 1e-6 each may be dropped.
+                // Only terms below 1e-6 each may be dropped, and each is rounded down by < 2⁻²⁴.
                 assert!(
                     (brute - got).abs() < 1e-6 * u.len() as f64 + 1e-5 * brute,
                     "r {radius} i {i}: {brute} vs {got}"
@@ -460,31 +609,80 @@ mod tests {
         }
     }
 
+    /// The single-precision coordinates the kernels see, padded.
+    fn singles(u: &[f64], v: &[f64]) -> (Vec<f32>, Vec<f32>) {
+        let mut uf: Vec<f32> = u.iter().map(|&x| x as f32).collect();
+        let mut vf: Vec<f32> = v.iter().map(|&x| x as f32).collect();
+        uf.resize(padded(u.len()), PAD_VALUE);
+        vf.resize(padded(v.len()), 0.0);
+        (uf, vf)
+    }
+
     #[test]
-    fn simd_and_scalar_paths_are_bit_identical() {
+    fn the_grid_drops_only_zero_terms_and_both_code_paths_agree_exactly() {
         let (u, v) = random_points(333, 5);
+        let (uf, vf) = singles(&u, &v);
         let mut s = PotentialScratch::default();
         let mut fast = Vec::new();
-        potentials(&u, &v, 0.05, &mut s, &mut fast);
-        // Recompute with the scalar walker on the same sorted data.
-        let mut sp = vec![0.0f32; s.sp.len()];
-        let (k, cutoff2) = kernel_constants(0.05);
-        let cell = (KERNEL_FLOOR_EXPONENT * 0.05 * 0.05 / 4.0f64).sqrt() * (1.0 + 1e-6);
-        let umin = u.iter().copied().fold(f64::INFINITY, f64::min);
-        let umax = u.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let g = Grid {
-            nu: ((umax - umin) / cell).floor() as usize + 1,
-            nv: (1.0 / cell).floor() as usize,
-            k,
-            cutoff2,
-        };
-        pairs_scalar(&g, &s.cell_start, &s.su, &s.sv, &mut sp, &mut Vec::new());
-        for (pos, &i) in s.order.iter().enumerate() {
-            assert_eq!(
-                f64::from(sp[pos]).to_bits(),
-                fast[i as usize].to_bits(),
-                "line {i}"
-            );
+        for radius in [0.01, 0.05, 0.3] {
+            potentials(&u, &v, radius, &mut s, &mut fast);
+            let (k, cutoff2) = kernel_constants(radius);
+            for i in 0..u.len() {
+                // Every pair, scalar, in fixed point: the grid may skip only terms that are 0.
+                let mut sink = vec![0i64; padded(u.len())];
+                let brute = fixed_row_scalar(
+                    k,
+                    cutoff2,
+                    &uf,
+                    &vf,
+                    uf[i],
+                    vf[i],
+                    0,
+                    u.len(),
+                    &mut sink,
+                    false,
+                );
+                assert_eq!(brute, fast[i], "r {radius} line {i}");
+                let mut out = vec![0i64; padded(u.len())];
+                let row =
+                    kernel_row_fixed(uf[i], vf[i], &uf, &vf, u.len(), radius, &mut out, false);
+                assert_eq!(row, brute, "r {radius} line {i}: vectorised row");
+                assert_eq!(out, sink, "r {radius} line {i}: vectorised terms");
+            }
         }
+    }
+
+    #[test]
+    fn adding_and_removing_rows_updates_potentials_exactly() {
+        // Potentials of a set, then points removed and others added row by row, equal the
+        // potentials of the new set computed from scratch, to the last unit.
+        let (u, v) = random_points(300, 9);
+        let (keep, gone) = (0..250, 250..300);
+        let (nu, nv) = random_points(40, 11);
+        let mut s = PotentialScratch::default();
+        let mut before = Vec::new();
+        potentials(&u, &v, 0.05, &mut s, &mut before);
+        let mut cu: Vec<f64> = u[keep.clone()].to_vec();
+        let mut cv: Vec<f64> = v[keep.clone()].to_vec();
+        cu.extend(&nu);
+        cv.extend(&nv);
+        let (cuf, cvf) = singles(&cu, &cv);
+        let (uf, vf) = singles(&u, &v);
+        let n = cu.len();
+        let mut p = vec![0i64; padded(n)];
+        p[..250].copy_from_slice(&before[..250]);
+        for r in gone {
+            kernel_row_fixed(uf[r], vf[r], &cuf, &cvf, n, 0.05, &mut p, true);
+        }
+        let mut own = Vec::new();
+        for a in 250..n {
+            own.push(kernel_row_fixed(
+                cuf[a], cvf[a], &cuf, &cvf, n, 0.05, &mut p, false,
+            ));
+        }
+        p[250..n].copy_from_slice(&own);
+        let mut fresh = Vec::new();
+        potentials(&cu, &cv, 0.05, &mut s, &mut fresh);
+        assert_eq!(&p[..n], &fresh[..]);
     }
 }
