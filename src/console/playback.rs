@@ -80,6 +80,8 @@ pub struct Playback {
     history: BTreeMap<i64, TargetSample>,
     /// Alarm state over the pings shown.
     watch: AlarmWatch,
+    /// Pings were taken in since the last extraction.
+    unextracted: bool,
     /// Alarms raised, by time.
     alarms: BTreeMap<i64, Alarm>,
     engine_us: f64,
@@ -113,6 +115,7 @@ impl Playback {
             image: SweepImage::new(768, range),
             history: BTreeMap::new(),
             watch: AlarmWatch::new(),
+            unextracted: false,
             alarms: BTreeMap::new(),
             engine_us: 0.0,
             t0,
@@ -240,7 +243,19 @@ impl Playback {
                 }
                 break;
             }
-            self.advance();
+            // Only the last ping due in this frame is shown, so only it is extracted; the ones
+            // before it are taken in and painted (at 1× a frame rarely holds more than one).
+            let more_due = n + 1 < 5000
+                && self
+                    .timeline
+                    .pings
+                    .get(next + 1)
+                    .is_some_and(|p| p.time_s <= self.clock);
+            if more_due {
+                self.take_in_unextracted();
+            } else {
+                self.advance();
+            }
             n += 1;
             if n >= 5000 {
                 self.clock = t;
@@ -267,15 +282,33 @@ impl Playback {
         let p = self.timeline.ping_in(i);
         let ap = self.engine.params().alarms.clone();
         let (t0, watch) = (self.t0, &mut self.watch);
-        let extracted = self
-            .engine
-            .push(&p)
-            .ok()
-            .map(|s| Extracted::of(s, t0, watch, &ap));
+        let stale = std::mem::take(&mut self.unextracted);
+        let extracted = match self.engine.push(&p) {
+            Ok(s) => Some(Extracted::of(s, t0, watch, &ap)),
+            // A ping the engine refused still shows the pings taken in before it.
+            Err(_) if stale => Some(Extracted::of(self.engine.refresh(), t0, watch, &ap)),
+            Err(_) => None,
+        };
         if let Some(b) = self.b.as_mut() {
-            let _ = b.push(&p);
+            let _ = b.insert(&p);
+            b.refresh();
         }
         self.shown(i, extracted);
+    }
+
+    /// Takes the next ping in and paints it without extracting: a ping that another one after it
+    /// in the same frame hides. Geometry does not depend on when extraction runs, so the next
+    /// extraction shows what extracting this ping would have led to.
+    fn take_in_unextracted(&mut self) {
+        let Some(i) = self.next_index() else {
+            return;
+        };
+        let p = self.timeline.ping_in(i);
+        self.unextracted |= self.engine.insert(&p).is_ok();
+        if let Some(b) = self.b.as_mut() {
+            let _ = b.insert(&p);
+        }
+        self.shown(i, None);
     }
 
     /// What an extraction adds to the picture: for a ping the console's engine took in, or the
@@ -341,6 +374,7 @@ impl Playback {
         }
         let i = i.min(self.len() - 1);
         self.timeline.seek(&mut self.engine, i);
+        self.unextracted = false;
         if let Some(b) = self.b.as_mut() {
             self.timeline.seek(b, i);
         }
@@ -482,5 +516,52 @@ impl Playback {
             threshold,
             wall_bin: hit.map(|h| h.bin),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::source::sim::{EchoModel, Scene, Simulator};
+
+    fn pool_timeline() -> Timeline {
+        let mut scene = Scene::rectangular_pool();
+        scene.duration_s = 30.0;
+        let mut t = Timeline::live();
+        for ev in Simulator::new(scene, EchoModel::default(), 3) {
+            t.push(ev);
+        }
+        t
+    }
+
+    #[test]
+    fn a_frame_holding_many_pings_extracts_once_and_shows_what_extracting_each_gives() {
+        let mut fast = Playback::new(pool_timeline(), Params::default(), None).unwrap();
+        let mut each = Playback::new(pool_timeline(), Params::default(), None).unwrap();
+        // 0.25 s of recording a frame: several pings each time.
+        let mut frames = 0;
+        while !fast.at_end() {
+            fast.play(0.25);
+            frames += 1;
+            let i = fast.index().unwrap();
+            while each.index() != Some(i) {
+                each.advance();
+            }
+            let (a, b) = (fast.snapshot(), each.snapshot());
+            assert_eq!(a.points.len(), b.points.len(), "ping {i}");
+            assert_eq!(a.walls.len(), b.walls.len(), "ping {i}");
+            for (wa, wb) in a.walls.iter().zip(&b.walls) {
+                assert_eq!(wa.line, wb.line, "ping {i}");
+                assert_eq!(wa.members, wb.members, "ping {i}");
+            }
+            let target = |s: &Snapshot| s.target.map(|t| (t.rho_m, t.alpha_robot_deg));
+            assert_eq!(target(a), target(b), "ping {i}");
+            assert_eq!(fast.image.pixels, each.image.pixels, "ping {i}: the sweep");
+        }
+        let pings = fast.len();
+        assert!(frames * 3 < pings, "{frames} frames for {pings} pings");
+        // One target sample per extraction: per frame, not per ping.
+        assert!(fast.history().len() <= frames, "{}", fast.history().len());
+        assert!(each.history().len() > frames, "{}", each.history().len());
     }
 }

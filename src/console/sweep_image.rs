@@ -1,6 +1,10 @@
 //! The polar sweep as a north-up raster: each ping paints its wedge, and only the 32-pixel tiles
 //! it touched are uploaded again (a thin diagonal wedge touches a fraction of its bounding box,
 //! and consecutive wedges share most of their tiles), so the texture upload per frame is small.
+//! The pixels of the range disc are indexed once by bearing ([`PolarIndex`]), so a wedge visits
+//! exactly its own pixels, each once.
+
+use std::sync::{Arc, Mutex};
 
 /// Side of a dirty-tracking tile (pixels).
 const TILE: usize = 32;
@@ -18,6 +22,86 @@ pub struct SweepImage {
     dirty: Vec<bool>,
     /// Tiles per side.
     tiles: usize,
+    /// The disc's pixels by bearing, shared by every image of this size.
+    index: Arc<PolarIndex>,
+}
+
+/// Bearing buckets of a [`PolarIndex`] (0.088° each).
+const BUCKETS: usize = 4096;
+
+/// The pixels of an image's range disc grouped by the bearing of their centres: bucket q holds
+/// `pixel[start[q]..start[q + 1]]`, with each pixel's distance from the centre (px) and its tile.
+pub struct PolarIndex {
+    start: Vec<u32>,
+    pixel: Vec<u32>,
+    radius: Vec<f32>,
+    tile: Vec<u16>,
+}
+
+impl std::fmt::Debug for PolarIndex {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "PolarIndex({} pixels)", self.pixel.len())
+    }
+}
+
+impl PolarIndex {
+    /// Indexes the disc of a `size` × `size` image (a counting sort by bucket).
+    fn build(size: usize) -> Self {
+        let c = size as f64 / 2.0;
+        let tiles = size.div_ceil(TILE);
+        let bucket_of = |x: usize, y: usize| -> Option<(usize, f32)> {
+            let (dx, dy) = (x as f64 + 0.5 - c, y as f64 + 0.5 - c);
+            let r = dx.hypot(dy);
+            if r > c {
+                return None;
+            }
+            let bearing = dx.atan2(-dy).rem_euclid(std::f64::consts::TAU);
+            let q = ((bearing / std::f64::consts::TAU * BUCKETS as f64) as usize).min(BUCKETS - 1);
+            Some((q, r as f32))
+        };
+        let mut count = vec![0u32; BUCKETS + 1];
+        let mut found = Vec::with_capacity(size * size);
+        for y in 0..size {
+            for x in 0..size {
+                if let Some((q, r)) = bucket_of(x, y) {
+                    count[q + 1] += 1;
+                    found.push((q as u16, (y * size + x) as u32, r));
+                }
+            }
+        }
+        for q in 0..BUCKETS {
+            count[q + 1] += count[q];
+        }
+        let start = count.clone();
+        let n = found.len();
+        let (mut pixel, mut radius, mut tile) = (vec![0u32; n], vec![0f32; n], vec![0u16; n]);
+        for (q, px, r) in found {
+            let at = count[q as usize] as usize;
+            count[q as usize] += 1;
+            let (x, y) = (px as usize % size, px as usize / size);
+            pixel[at] = px;
+            radius[at] = r;
+            tile[at] = ((y / TILE) * tiles + x / TILE) as u16;
+        }
+        Self {
+            start,
+            pixel,
+            radius,
+            tile,
+        }
+    }
+
+    /// The index for images of side `size`, built on first use and kept.
+    fn shared(size: usize) -> Arc<Self> {
+        static CACHE: Mutex<Vec<(usize, Arc<PolarIndex>)>> = Mutex::new(Vec::new());
+        let mut cache = CACHE.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((_, ix)) = cache.iter().find(|(s, _)| *s == size) {
+            return ix.clone();
+        }
+        let ix = Arc::new(Self::build(size));
+        cache.push((size, ix.clone()));
+        ix
+    }
 }
 
 impl SweepImage {
@@ -30,6 +114,7 @@ impl SweepImage {
             pixels: vec![0; size * size],
             dirty: vec![true; tiles * tiles],
             tiles,
+            index: PolarIndex::shared(size),
         }
     }
 
@@ -72,9 +157,9 @@ impl SweepImage {
         out
     }
 
-    /// Paints one ping: the wedge `bearing ± width/2` (deg, compass) out to the image edge.
-    /// Samples the wedge in polar steps of 0.7 pixel (radially and across), so the work is
-    /// proportional to the wedge's area, with no holes at any range.
+    /// Paints one ping: the wedge `bearing ± width/2` (deg, compass), widened by 0.05° each side,
+    /// out to the ping's range or the image edge. A pixel belongs to the wedges that hold its
+    /// bearing bucket's centre, so wedges that meet leave no holes at any range.
     pub fn paint(&mut self, bearing_deg: f64, width_deg: f64, bin_length_m: f64, bins: &[u8]) {
         if bins.is_empty()
             || bin_length_m.is_nan()
@@ -84,51 +169,30 @@ impl SweepImage {
         {
             return;
         }
-        let n = self.size as f64;
-        let c = n / 2.0;
+        let c = self.size as f64 / 2.0;
         let scale = c / self.range_m; // pixels per metre
-        let r_max = (bins.len() as f64 * bin_length_m).min(self.range_m) * scale;
-        let half = (width_deg.clamp(0.05, 30.0) / 2.0 + 0.05).to_radians();
-        let b = bearing_deg.to_radians();
-        let m = ((r_max * 2.0 * half / 0.7).ceil() as usize + 2).min(4096);
-        let dirs: Vec<(f64, f64)> = (0..m)
-            .map(|j| {
-                let t = b - half + 2.0 * half * j as f64 / (m - 1) as f64;
-                let (s, co) = t.sin_cos();
-                (s, co)
-            })
-            .collect();
-        let px_per_bin = bin_length_m * scale;
-        let mut r = 0.7;
-        while r <= r_max {
-            let k = (r / px_per_bin) as usize;
-            let Some(&v) = bins.get(k) else { break };
-            // As many directions as the arc at this radius needs, taken evenly from the
-            // precomputed ones (near the centre a few, at the edge all): planned 0.5 px apart,
-            // so the rounding of the pick leaves them under a pixel apart, with no holes.
-            let need = ((r * 2.0 * half / 0.5).ceil() as usize + 2).min(m);
-            // Direction q is dirs[⌊q (m − 1) / (need − 1)⌋], stepped without a division.
-            let den = (need - 1).max(1);
-            let (whole, part) = ((m - 1) / den, (m - 1) % den);
-            let (mut at, mut acc) = (0usize, 0usize);
-            for _ in 0..need {
-                let (s, co) = dirs[at.min(m - 1)];
-                at += whole;
-                acc += part;
-                if acc >= den {
-                    acc -= den;
-                    at += 1;
-                }
-                let x = c + s * r;
-                let y = c - co * r;
-                if x < 0.0 || y < 0.0 || x >= n || y >= n {
+        let r_max = ((bins.len() as f64 * bin_length_m).min(self.range_m) * scale) as f32;
+        let bins_per_px = (1.0 / (bin_length_m * scale)) as f32;
+        let half = width_deg.clamp(0.05, 30.0) / 2.0 + 0.05;
+        let per_bucket = 360.0 / BUCKETS as f64;
+        // Buckets whose centre (q + ½) lies in [lo, hi].
+        let first = ((bearing_deg - half) / per_bucket - 0.5).ceil() as i64;
+        let last = ((bearing_deg + half) / per_bucket - 0.5).floor() as i64;
+        let ix = &self.index;
+        for q in first..=last.min(first + BUCKETS as i64 - 1) {
+            let q = q.rem_euclid(BUCKETS as i64) as usize;
+            let (a, b) = (ix.start[q] as usize, ix.start[q + 1] as usize);
+            for e in a..b {
+                let r = ix.radius[e];
+                if r > r_max {
                     continue;
                 }
-                let (xi, yi) = (x as usize, y as usize);
-                self.pixels[yi * self.size + xi] = v;
-                self.dirty[(yi / TILE) * self.tiles + xi / TILE] = true;
+                let Some(&v) = bins.get((r * bins_per_px) as usize) else {
+                    continue;
+                };
+                self.pixels[ix.pixel[e] as usize] = v;
+                self.dirty[ix.tile[e] as usize] = true;
             }
-            r += 0.7;
         }
     }
 }
@@ -196,22 +260,49 @@ mod tests {
     }
 
     #[test]
-    fn the_stepped_directions_are_the_divided_ones() {
-        for m in [2usize, 3, 7, 100, 4096] {
-            for need in 1..=m.min(300) {
-                let den = (need - 1).max(1);
-                let (whole, part) = ((m - 1) / den, (m - 1) % den);
-                let (mut at, mut acc) = (0usize, 0usize);
-                for q in 0..need {
-                    assert_eq!(at.min(m - 1), q * (m - 1) / den, "m {m} need {need} q {q}");
-                    at += whole;
-                    acc += part;
-                    if acc >= den {
-                        acc -= den;
-                        at += 1;
+    fn a_revolution_of_wedges_paints_the_whole_disc_and_nothing_outside_it() {
+        for (size, step) in [(101usize, 0.225f64), (768, 0.9), (768, 3.6), (201, 1.8)] {
+            let mut im = SweepImage::new(size, 10.0);
+            let bins = [7u8; 200];
+            let mut b = 0.3;
+            while b < 360.3 {
+                im.paint(b % 360.0, step, 0.05, &bins);
+                b += step;
+            }
+            let c = size as f64 / 2.0;
+            for y in 0..size {
+                for x in 0..size {
+                    let r = (x as f64 + 0.5 - c).hypot(y as f64 + 0.5 - c);
+                    let v = im.pixels[y * size + x];
+                    if r <= c - 0.5 {
+                        assert_eq!(v, 7, "size {size} step {step}: hole at ({x}, {y})");
+                    } else if r > c {
+                        assert_eq!(v, 0, "size {size}: ({x}, {y}) outside the disc painted");
                     }
                 }
             }
         }
+    }
+
+    #[test]
+    fn a_wedge_paints_only_pixels_near_its_bearing() {
+        let mut im = SweepImage::new(401, 10.0);
+        im.paint(30.0, 2.0, 0.05, &[9u8; 200]);
+        let c = 200.5;
+        let mut painted = 0;
+        for y in 0..401 {
+            for x in 0..401 {
+                if im.pixels[y * 401 + x] != 0 {
+                    painted += 1;
+                    let b = (x as f64 + 0.5 - c)
+                        .atan2(c - (y as f64 + 0.5))
+                        .to_degrees()
+                        .rem_euclid(360.0);
+                    assert!((b - 30.0).abs() <= 1.05 + 0.1, "({x}, {y}) at {b}°");
+                }
+            }
+        }
+        // About 2.1/360 of the disc's 126 000 pixels.
+        assert!((600..900).contains(&painted), "{painted}");
     }
 }
