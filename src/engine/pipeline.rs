@@ -94,6 +94,14 @@ pub struct Engine {
     /// Per centre entry, the bearings its window looked at (`window_fit::examined_arc`); a
     /// change outside them leaves the cached fit valid. `None`: any change may affect it.
     fit_arc: Vec<Option<(f64, f64)>>,
+    /// Per centre entry, a number new each time its window is fitted: a window with the same
+    /// number holds the same points as when it was fitted (a change in its examined arc refits
+    /// it), so clusters of the same windows refit the same points.
+    fit_gen: Vec<u64>,
+    next_gen: u64,
+    /// Generation of each snapshot fit.
+    fit_gens: Vec<u64>,
+    key: Vec<u64>,
     seq: Vec<SeqPoint>,
     /// Sequence position of each snapshot fit's centre.
     fit_pos: Vec<usize>,
@@ -119,9 +127,9 @@ pub struct Engine {
 /// One cluster refit kept for the next refresh.
 #[derive(Debug, Clone)]
 struct CachedRefit {
-    /// (entry, ping number) of every point of the union, in sequence order: ping numbers tell
-    /// a reused entry id apart.
-    key: Vec<(usize, u64)>,
+    /// Generations of the cluster's windows, in fit order: the same windows unrefitted hold the
+    /// same points, so their union refits to the same wall.
+    key: Vec<u64>,
     /// The wall, its `members` as buffer entries instead of positions.
     wall: Option<super::refit::Wall>,
 }
@@ -150,6 +158,10 @@ impl Engine {
             all_dirty: true,
             fit_cache: Vec::new(),
             fit_arc: Vec::new(),
+            fit_gen: Vec::new(),
+            next_gen: 0,
+            fit_gens: Vec::new(),
+            key: Vec::new(),
             seq: Vec::new(),
             fit_pos: Vec::new(),
             removed: Vec::new(),
@@ -381,6 +393,7 @@ impl Engine {
             self.hits.resize(n, None);
             self.fit_cache.resize(n, None);
             self.fit_arc.resize(n, None);
+            self.fit_gen.resize(n, 0);
         }
     }
 
@@ -539,6 +552,8 @@ impl Engine {
             }
             let extent = window_fit::window_extent(&self.seq, c, &p.fit, step);
             self.fit_arc[entry] = window_fit::examined_arc(&self.seq, c, extent);
+            self.next_gen += 1;
+            self.fit_gen[entry] = self.next_gen;
             self.fit_cache[entry] = window_fit::fit_window_with_extent(
                 &self.seq,
                 c,
@@ -552,10 +567,12 @@ impl Engine {
         self.all_dirty = false;
         self.snapshot.fits.clear();
         self.fit_pos.clear();
+        self.fit_gens.clear();
         for (c, sp) in self.seq.iter().enumerate() {
             if let Some(f) = self.fit_cache[sp.entry] {
                 self.snapshot.fits.push(f);
                 self.fit_pos.push(c);
+                self.fit_gens.push(self.fit_gen[sp.entry]);
             }
         }
     }
@@ -614,51 +631,55 @@ impl Engine {
             if c.members.len() < p.cluster.min_members {
                 continue;
             }
-            let fits = &snap.fits;
-            let fit_pos = &self.fit_pos;
-            refit::union_of_windows(
-                c.members.iter().map(|&m| (fit_pos[m], &fits[m])),
-                n,
-                &mut self.refit_scratch,
-                &mut self.union,
-            );
+            self.key.clear();
+            self.key.extend(c.members.iter().map(|&m| self.fit_gens[m]));
             let seq = &self.seq;
-            let key: Vec<(usize, u64)> = self
-                .union
-                .iter()
-                .map(|&k| (seq[k].entry, seq[k].ping))
-                .collect();
-            let wall = match previous.iter().position(|e| e.key == key) {
+            let (wall, key) = match previous.iter().position(|e| e.key == self.key) {
                 Some(i) => {
                     let cached = previous.swap_remove(i);
-                    cached.wall.map(|mut w| {
+                    let wall = cached.wall.clone().map(|mut w| {
                         for m in &mut w.members {
                             *m = self.pos_of[*m];
                         }
                         w.cluster = ci;
                         w
-                    })
+                    });
+                    self.refit_cache.push(cached);
+                    (wall, None)
                 }
-                None => refit::refit_points(
-                    &self.seq,
-                    &self.union,
-                    p.fit.method,
-                    &p.refit,
-                    &rule,
-                    ci,
-                    &mut self.refit_scratch,
-                ),
+                None => {
+                    let fits = &snap.fits;
+                    let fit_pos = &self.fit_pos;
+                    refit::union_of_windows(
+                        c.members.iter().map(|&m| (fit_pos[m], &fits[m])),
+                        n,
+                        &mut self.refit_scratch,
+                        &mut self.union,
+                    );
+                    let wall = refit::refit_points(
+                        seq,
+                        &self.union,
+                        p.fit.method,
+                        &p.refit,
+                        &rule,
+                        ci,
+                        &mut self.refit_scratch,
+                    );
+                    (wall, Some(self.key.clone()))
+                }
             };
-            let as_entries = wall.clone().map(|mut w| {
-                for m in &mut w.members {
-                    *m = seq[*m].entry;
-                }
-                w
-            });
-            self.refit_cache.push(CachedRefit {
-                key,
-                wall: as_entries,
-            });
+            if let Some(key) = key {
+                let as_entries = wall.clone().map(|mut w| {
+                    for m in &mut w.members {
+                        *m = seq[*m].entry;
+                    }
+                    w
+                });
+                self.refit_cache.push(CachedRefit {
+                    key,
+                    wall: as_entries,
+                });
+            }
             if let Some(w) = wall {
                 snap.walls.push(w);
             }

@@ -195,3 +195,37 @@ fn algorithm_1_run_ahead_equals_running_it_in_the_engine() {
         "the other settings must find other walls for the test to mean anything"
     );
 }
+
+#[test]
+fn caches_kept_from_ping_to_ping_change_no_result() {
+    // The engine keeps window fits, clustering potentials and cluster refits from one ping to
+    // the next. An engine extracting after every ping, one extracting only now and then, and a
+    // new engine given the same pings must agree exactly (ids aside), with jitter and drops.
+    for slots in [200, 800, 1600] {
+        let pings = jittery_pings(slots, 2 * slots);
+        let mut each = Engine::new(Params::default()).expect("params");
+        let mut seldom = Engine::new(Params::default()).expect("params");
+        let mut checked = 0;
+        for (i, (p, h)) in pings.iter().enumerate() {
+            let ping = ping_in(p, *h);
+            let a = each.push(&ping).expect("ping").clone();
+            seldom.insert(&ping).expect("ping");
+            if i % 37 == 36 {
+                same_result(&a, seldom.refresh());
+                checked += 1;
+            }
+            if i % 151 == 150 {
+                let mut fresh = Engine::new(Params::default()).expect("params");
+                for (q, g) in &pings[..=i] {
+                    fresh.insert(&ping_in(q, *g)).expect("ping");
+                }
+                same_result(&a, fresh.refresh());
+            }
+        }
+        assert!(checked > 8, "{slots} slots");
+        assert!(
+            !each.snapshot().walls.is_empty(),
+            "{slots} slots: no walls to compare"
+        );
+    }
+}
