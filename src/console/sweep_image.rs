@@ -31,7 +31,7 @@ const BUCKETS: usize = 4096;
 
 /// The pixels of an image's range disc grouped by the bearing of their centres: bucket q holds
 /// `pixel[start[q]..start[q + 1]]`, with each pixel's distance from the centre (px) and its tile.
-pub struct PolarIndex {
+struct PolarIndex {
     start: Vec<u32>,
     pixel: Vec<u32>,
     radius: Vec<f32>,

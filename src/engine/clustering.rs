@@ -50,6 +50,8 @@ pub struct ClusterScratch {
     removed: Vec<usize>,
     best_d2: Vec<f64>,
     best_k: Vec<u32>,
+    /// Member lists of the previous call's clusters, kept for their allocations.
+    member_pool: Vec<Vec<usize>>,
     /// Whether the last call updated the previous potentials (for tests and benchmarks).
     updated: bool,
 }
@@ -129,7 +131,9 @@ pub fn cluster(
     out: &mut Vec<Cluster>,
     labels: &mut Vec<Option<usize>>,
 ) {
-    out.clear();
+    s.member_pool.extend(out.drain(..).map(|c| c.members));
+    // Only Chiu's clusters draw from the pool; it never holds more than one call's lists.
+    s.member_pool.truncate(out.capacity().max(64));
     labels.clear();
     labels.resize(lines.len(), None);
     if lines.is_empty() {
@@ -432,7 +436,13 @@ fn chiu(
             s.best_d2[i] = s.best_d2[i].min(if take { d2 } else { f64::INFINITY });
         }
     }
-    let mut members: Vec<Vec<usize>> = vec![Vec::new(); centers.len()];
+    // Member lists reuse the previous call's allocations.
+    let mut members: Vec<Vec<usize>> = Vec::with_capacity(centers.len());
+    for _ in 0..centers.len() {
+        let mut m = s.member_pool.pop().unwrap_or_default();
+        m.clear();
+        members.push(m);
+    }
     for (i, (label, &k)) in labels.iter_mut().zip(&s.best_k).enumerate() {
         if k != u32::MAX {
             members[k as usize].push(i);

@@ -233,6 +233,7 @@ fn walk_pairs(
     }
 }
 
+/// The grid walk with the scalar rows (no AVX2).
 fn pairs_scalar(
     g: &Grid,
     cell_start: &[u32],
