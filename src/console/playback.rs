@@ -47,7 +47,8 @@ const MIN_PAINT_DEG: f64 = 0.05;
 /// The numbers one extraction adds to the console.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Extracted {
-    /// Engine time for it (µs).
+    /// Engine time for it (µs); per ping once [`Playback::advance`] spreads it over the pings the
+    /// extraction covered.
     pub engine_us: f64,
     /// The target, as a history sample.
     pub target: Option<TargetSample>,
@@ -80,8 +81,8 @@ pub struct Playback {
     history: BTreeMap<i64, TargetSample>,
     /// Alarm state over the pings shown.
     watch: AlarmWatch,
-    /// Pings were taken in since the last extraction.
-    unextracted: bool,
+    /// Pings taken in since the last extraction.
+    unextracted: usize,
     /// Alarms raised, by time.
     alarms: BTreeMap<i64, Alarm>,
     engine_us: f64,
@@ -115,7 +116,7 @@ impl Playback {
             image: SweepImage::new(768, range),
             history: BTreeMap::new(),
             watch: AlarmWatch::new(),
-            unextracted: false,
+            unextracted: 0,
             alarms: BTreeMap::new(),
             engine_us: 0.0,
             t0,
@@ -282,13 +283,21 @@ impl Playback {
         let p = self.timeline.ping_in(i);
         let ap = self.engine.params().alarms.clone();
         let (t0, watch) = (self.t0, &mut self.watch);
-        let stale = std::mem::take(&mut self.unextracted);
-        let extracted = match self.engine.push(&p) {
-            Ok(s) => Some(Extracted::of(s, t0, watch, &ap)),
+        let before = std::mem::take(&mut self.unextracted);
+        let (extracted, pings) = match self.engine.push(&p) {
+            Ok(s) => (Some(Extracted::of(s, t0, watch, &ap)), before + 1),
             // A ping the engine refused still shows the pings taken in before it.
-            Err(_) if stale => Some(Extracted::of(self.engine.refresh(), t0, watch, &ap)),
-            Err(_) => None,
+            Err(_) if before > 0 => (
+                Some(Extracted::of(self.engine.refresh(), t0, watch, &ap)),
+                before,
+            ),
+            Err(_) => (None, 0),
         };
+        // The engine time shown is per ping: one extraction covered them all.
+        let extracted = extracted.map(|mut x| {
+            x.engine_us /= pings.max(1) as f64;
+            x
+        });
         if let Some(b) = self.b.as_mut() {
             let _ = b.insert(&p);
             b.refresh();
@@ -304,7 +313,7 @@ impl Playback {
             return;
         };
         let p = self.timeline.ping_in(i);
-        self.unextracted |= self.engine.insert(&p).is_ok();
+        self.unextracted += usize::from(self.engine.insert(&p).is_ok());
         if let Some(b) = self.b.as_mut() {
             let _ = b.insert(&p);
         }
@@ -374,7 +383,7 @@ impl Playback {
         }
         let i = i.min(self.len() - 1);
         self.timeline.seek(&mut self.engine, i);
-        self.unextracted = false;
+        self.unextracted = 0;
         if let Some(b) = self.b.as_mut() {
             self.timeline.seek(b, i);
         }
