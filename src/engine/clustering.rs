@@ -48,6 +48,8 @@ pub struct ClusterScratch {
     /// Per current line, the previous line it equals (`u32::MAX`: new).
     matched: Vec<u32>,
     removed: Vec<usize>,
+    /// Full potentials of the new lines, written once every row has been added.
+    own: Vec<i64>,
     best_d2: Vec<f64>,
     best_k: Vec<u32>,
     /// Member lists of the previous call's clusters, kept for their allocations.
@@ -212,8 +214,7 @@ fn initial_potentials(lines: &[Line], s: &mut ClusterScratch, radius: f64) {
         }
         // New lines: their rows change everyone else's potential, and their own potential is
         // the full sum of their row (written once every row has been added).
-        let mut own = std::mem::take(&mut s.memo.fixed);
-        own.clear();
+        s.own.clear();
         for i in 0..n {
             if s.matched[i] == u32::MAX {
                 let p = potential::kernel_row_fixed(
@@ -226,17 +227,13 @@ fn initial_potentials(lines: &[Line], s: &mut ClusterScratch, radius: f64) {
                     &mut s.fixed,
                     false,
                 );
-                own.push(p);
+                s.own.push(p);
             }
         }
-        let mut k = 0;
-        for i in 0..n {
-            if s.matched[i] == u32::MAX {
-                s.fixed[i] = own[k];
-                k += 1;
-            }
+        let new_lines = (0..n).filter(|&i| s.matched[i] == u32::MAX);
+        for (i, &p) in new_lines.zip(&s.own) {
+            s.fixed[i] = p;
         }
-        s.memo.fixed = own;
         s.fixed.truncate(n);
     } else {
         potential::potentials(&s.u, &s.v, radius, &mut s.grid, &mut s.fixed);
