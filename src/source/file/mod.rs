@@ -4,6 +4,7 @@
 pub mod channel_decode;
 pub mod detect;
 pub mod girona;
+mod girona_bins;
 pub mod mcap;
 pub mod ping_stream;
 pub mod pingviewer;
