@@ -242,7 +242,7 @@ impl Engine {
     /// Takes in one ping without re-extracting (stages 1–2): for batch extraction once per scan
     /// and for loading a scan at once after a seek.
     pub fn insert(&mut self, ping: &PingIn) -> Result<(), PingRejected> {
-        self.insert_with(ping, None)
+        self.insert_with(ping, None, None)
     }
 
     /// As [`Engine::insert`], with Algorithm 1 already run on this ping's profile (by a reading
@@ -254,15 +254,29 @@ impl Engine {
         detected: &wall_filter::Detected,
     ) -> Result<(), PingRejected> {
         let hit = (detected.filter == self.params.filter).then_some(detected.hit);
-        self.insert_with(ping, hit)
+        self.insert_with(ping, hit, None)
+    }
+
+    /// As [`Engine::insert_detected`], moving the profile in from `profile` instead of copying
+    /// `ping.intensities` (which it does not read): afterwards `profile` holds the allocation
+    /// of a profile the buffer dropped, its contents unspecified. Batch extraction uses it so
+    /// that the extracting thread never touches the bytes another thread decoded.
+    pub fn insert_detected_owned(
+        &mut self,
+        ping: &PingIn,
+        profile: &mut Vec<u8>,
+        detected: &wall_filter::Detected,
+    ) -> Result<(), PingRejected> {
+        let hit = (detected.filter == self.params.filter).then_some(detected.hit);
+        self.insert_with(ping, hit, Some(profile))
     }
 
     fn insert_with(
         &mut self,
         ping: &PingIn,
         hit: Option<Option<WallHit>>,
+        profile: Option<&mut Vec<u8>>,
     ) -> Result<(), PingRejected> {
-        let t0 = Instant::now();
         if !ping.is_valid() {
             return Err(PingRejected::NotFinite);
         }
@@ -286,9 +300,12 @@ impl Engine {
         };
         let mut removed = std::mem::take(&mut self.removed);
         removed.clear();
-        let id = self
-            .buffer
-            .insert(&look, ping.intensities, step, &mut removed);
+        let id = match profile {
+            Some(v) => self.buffer.insert_swap(&look, v, step, &mut removed),
+            None => self
+                .buffer
+                .insert(&look, ping.intensities, step, &mut removed),
+        };
         if let Some(age) = self.params.buffer.max_age_s {
             self.buffer.expire(ping.time_s, age, &mut removed);
         }
@@ -299,13 +316,16 @@ impl Engine {
         self.size_entry_state();
         match hit {
             Some(hit) => self.set_hit(id, hit),
-            None => self.refilter(id),
+            None => {
+                let t0 = Instant::now();
+                self.refilter(id);
+                self.pending_filter += t0.elapsed();
+            }
         }
         self.snapshot.pings += 1;
         self.snapshot.time_s = ping.time_s;
         self.snapshot.heading_deg = ping.heading_deg;
         self.snapshot.head_angle_deg = ping.head_angle_deg;
-        self.pending_filter += t0.elapsed();
         Ok(())
     }
 

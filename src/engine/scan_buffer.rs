@@ -59,6 +59,12 @@ struct Previous {
     time_s: f64,
 }
 
+/// How a profile enters the buffer.
+enum Profile<'a> {
+    Copy(&'a [u8]),
+    Swap(&'a mut Vec<u8>),
+}
+
 /// Pings of one look around, ordered by global bearing. Entries have stable ids (indices into
 /// storage), so per-entry state elsewhere survives the insertion of others.
 #[derive(Debug, Clone, Default)]
@@ -69,7 +75,14 @@ pub struct ScanBuffer {
     /// Live ids sorted by bearing (ties by id).
     order: Vec<usize>,
     previous: Option<Previous>,
+    /// Positions in `order` of the entries an insert removes.
+    scratch: Vec<usize>,
+    /// Where the last insert placed its entry in `order`: where searches start.
+    hint: usize,
 }
+
+/// Steps [`ScanBuffer::partition_near`] walks before it falls back to a binary search.
+const NEAR_STEPS: usize = 8;
 
 /// Longest time between two pings of one sweep (s): slower than any head's ping rate, shorter
 /// than a stop and restart.
@@ -153,8 +166,26 @@ impl ScanBuffer {
 
     /// First position in `order` whose bearing is ≥ `b`.
     fn position(&self, b: f64) -> usize {
-        self.order
-            .partition_point(|&id| self.store[id].bearing_deg < b)
+        self.partition_near(|id| self.store[id].bearing_deg < b)
+    }
+
+    /// `order.partition_point(left)` for a predicate true on a prefix of `order`, looked for
+    /// first within a few steps of the last insert's position: the beam sweeps, so the next
+    /// ping lands beside the last one, and a short walk beats a binary search whose branches
+    /// the processor cannot predict.
+    fn partition_near(&self, left: impl Fn(usize) -> bool) -> usize {
+        let n = self.order.len();
+        let mut i = self.hint.min(n);
+        for _ in 0..NEAR_STEPS {
+            if i > 0 && !left(self.order[i - 1]) {
+                i -= 1;
+            } else if i < n && left(self.order[i]) {
+                i += 1;
+            } else {
+                return i;
+            }
+        }
+        self.order.partition_point(|&id| left(id))
     }
 
     /// Stores a ping, replacing the older looks it supersedes (module docs); returns its id and
@@ -163,6 +194,30 @@ impl ScanBuffer {
         &mut self,
         look: &Look,
         intensities: &[u8],
+        step_deg: f64,
+        removed: &mut Vec<(usize, f64)>,
+    ) -> usize {
+        self.insert_profile(look, Profile::Copy(intensities), step_deg, removed)
+    }
+
+    /// As [`ScanBuffer::insert`], moving the profile in instead of copying it: afterwards
+    /// `intensities` holds the allocation of a profile the buffer no longer keeps (its contents
+    /// unspecified), for the caller to reuse or free. Batch extraction hands profiles over this
+    /// way, so their bytes never cross to the extracting thread's cache.
+    pub fn insert_swap(
+        &mut self,
+        look: &Look,
+        intensities: &mut Vec<u8>,
+        step_deg: f64,
+        removed: &mut Vec<(usize, f64)>,
+    ) -> usize {
+        self.insert_profile(look, Profile::Swap(intensities), step_deg, removed)
+    }
+
+    fn insert_profile(
+        &mut self,
+        look: &Look,
+        profile: Profile,
         step_deg: f64,
         removed: &mut Vec<(usize, f64)>,
     ) -> usize {
@@ -199,20 +254,23 @@ impl ScanBuffer {
             }
         };
         // The new entry's place, found while the replaced one (by its old bearing) still stands.
-        let pos = self
-            .order
-            .partition_point(|&o| (self.store[o].bearing_deg, o) < (b, id));
-        match hole {
+        let pos = self.partition_near(|o| (self.store[o].bearing_deg, o) < (b, id));
+        self.hint = match hole {
             Some(p) if pos > p => {
                 self.order[p..pos].rotate_left(1);
                 self.order[pos - 1] = id;
+                pos - 1
             }
             Some(p) => {
                 self.order[pos..=p].rotate_right(1);
                 self.order[pos] = id;
+                pos
             }
-            None => self.order.insert(pos, id),
-        }
+            None => {
+                self.order.insert(pos, id);
+                pos
+            }
+        };
         let s = &mut self.store[id];
         s.time_s = look.time_s;
         s.bearing_deg = b;
@@ -221,8 +279,13 @@ impl ScanBuffer {
         s.bin_length_m = look.bin_length_m;
         s.ping = look.ping;
         s.spacing_deg = spacing;
-        s.intensities.clear();
-        s.intensities.extend_from_slice(intensities);
+        match profile {
+            Profile::Copy(bytes) => {
+                s.intensities.clear();
+                s.intensities.extend_from_slice(bytes);
+            }
+            Profile::Swap(v) => std::mem::swap(&mut s.intensities, v),
+        }
         self.live[id] = true;
         self.previous = Some(Previous {
             id,
@@ -243,58 +306,61 @@ impl ScanBuffer {
         removed: &mut Vec<(usize, f64)>,
     ) -> Option<usize> {
         let start = removed.len();
+        // Positions in `order` of what is removed (`order` is not touched until the end).
+        let mut at = std::mem::take(&mut self.scratch);
+        at.clear();
+        let n = self.order.len();
         for &(from, len) in arcs {
-            if len <= 0.0 {
+            if len <= 0.0 || n == 0 {
                 continue;
             }
             let len = len.min(360.0);
             let to = from + len;
-            let inside = |x: f64| {
-                let d = wrap360(x - from);
-                d > 0.0 && d <= len
-            };
-            // Walk positions from the arc start; an arc may run through north.
-            let n = self.order.len();
+            // Walk positions from the arc start, through north if the arc runs past it.
             let first = self.position(from);
-            for i in first..first + n {
-                let id = self.order[i % n];
+            let (tail, head) = (first..n, 0..first);
+            for i in tail.chain(head) {
+                let id = self.order[i];
                 let x = self.store[id].bearing_deg;
                 let x_unwrapped = if x < from { x + 360.0 } else { x };
                 if x_unwrapped > to + 1e-12 {
                     break;
                 }
-                if inside(x) && Some(id) != keep && !removed[start..].iter().any(|r| r.0 == id) {
+                let d = wrap360(x - from);
+                let inside = d > 0.0 && d <= len;
+                if inside && Some(id) != keep && !at.contains(&i) {
                     removed.push((id, x));
+                    at.push(i);
                 }
             }
         }
-        if removed.len() > start {
-            for &(id, _) in &removed[start..] {
-                self.live[id] = false;
-                self.free.push(id);
+        let hole = match at.len() {
+            0 => None,
+            // The usual case: one entry, whose place the caller reuses.
+            1 => Some(at[0]),
+            // A few: removed where they are, the last first so the others stay put.
+            2..=4 => {
+                at.sort_unstable();
+                for &i in at.iter().rev() {
+                    self.order.remove(i);
+                }
+                None
             }
-            if removed.len() - start == 1 {
-                // The usual case: one entry, whose place the caller reuses.
-                let (id, b) = removed[start];
-                let from = self.position(b);
-                if let Some(off) = self.order[from..].iter().position(|&o| o == id) {
-                    return Some(from + off);
+            _ => {
+                for &(id, _) in &removed[start..] {
+                    self.live[id] = false;
                 }
-                self.order.retain(|&o| o != id);
-            } else if removed.len() - start <= 4 {
-                // A few entries: remove them where they are.
-                for &(id, b) in &removed[start..] {
-                    let from = self.position(b);
-                    if let Some(off) = self.order[from..].iter().position(|&o| o == id) {
-                        self.order.remove(from + off);
-                    }
-                }
-            } else {
                 let live = &self.live;
                 self.order.retain(|&id| live[id]);
+                None
             }
+        };
+        for &(id, _) in &removed[start..] {
+            self.live[id] = false;
+            self.free.push(id);
         }
-        None
+        self.scratch = at;
+        hole
     }
 
     /// Drops every entry older than `now_s − max_age_s`, appending what it removed to `removed`.
@@ -617,6 +683,13 @@ mod tests {
                     buf.order.iter().all(|&o| buf.live[o]),
                     "case {case} ping {k}: stale id"
                 );
+                // The search from the last insert's place finds what a binary search finds,
+                // near it and far from it.
+                let near = wrap360(bearing + (rnd() - 0.5) * 4.0 * step);
+                for x in [near, rnd() * 360.0, wrap360(bearing)] {
+                    let want = buf.order.partition_point(|&o| buf.store[o].bearing_deg < x);
+                    assert_eq!(buf.position(x), want, "case {case} ping {k}: {x}");
+                }
             }
         }
     }

@@ -109,41 +109,76 @@ impl Extractor {
         detected: Option<&Detected>,
     ) -> Option<ExtractLine> {
         match ev {
+            Event::Ping(p) => self.push_ping(p, detected, None),
+            other => self.push_other(other),
+        }
+    }
+
+    /// As [`Extractor::push_detected`], moving a ping's profile into the engine's buffer when
+    /// Algorithm 1 already ran on it ([`Engine::insert_detected_owned`]): afterwards the ping's
+    /// `intensities` hold an old allocation, to be freed by whoever made the ping.
+    pub fn push_detected_owned(
+        &mut self,
+        ev: &mut Event,
+        detected: Option<&Detected>,
+    ) -> Option<ExtractLine> {
+        match ev {
+            Event::Ping(p) if detected.is_some() => {
+                let mut profile = std::mem::take(&mut p.intensities);
+                let line = self.push_ping(p, detected, Some(&mut profile));
+                p.intensities = profile;
+                line
+            }
+            other => self.push_detected(other, detected),
+        }
+    }
+
+    /// A ping; its profile from `profile` when given (moved in), else copied.
+    fn push_ping(
+        &mut self,
+        p: &crate::source::Ping,
+        detected: Option<&Detected>,
+        profile: Option<&mut Vec<u8>>,
+    ) -> Option<ExtractLine> {
+        let t0 = *self.t0.get_or_insert(p.time_s);
+        // Per-scan batch extraction: pings go into the buffer (Algorithm 1 included) and the
+        // rest of the pipeline runs once, when a line is due. Geometry then equals extracting
+        // after every ping (Engine docs).
+        let fed = self.feeder.ping(p);
+        let ping = ping_in(p, fed.heading_deg);
+        self.last_bearing = Some(ping.bearing_deg(self.engine.params().buffer.mount_offset_deg));
+        let r = match (detected, profile) {
+            (Some(d), Some(v)) => self.engine.insert_detected_owned(&ping, v, d),
+            (Some(d), None) => self.engine.insert_detected(&ping, d),
+            (None, _) => self.engine.insert(&ping),
+        };
+        if self.per_ping && r.is_ok() {
+            self.engine.refresh();
+        }
+        self.fresh = self.per_ping;
+        if r.is_err() {
+            self.summary.rejected_pings += 1;
+            return None;
+        }
+        self.summary.pings += 1;
+        self.dirty = true;
+        let due = match self.every {
+            Every::Ping => true,
+            Every::Scan => fed.scan_ended,
+        };
+        due.then(|| self.line(t0))
+    }
+
+    /// An event that is no ping.
+    fn push_other(&mut self, ev: &Event) -> Option<ExtractLine> {
+        match ev {
             Event::Skipped(_) | Event::Vehicle(_) => None,
             Event::Heading(h) => {
                 self.feeder.heading(*h);
                 self.summary.headings += 1;
                 None
             }
-            Event::Ping(p) => {
-                let t0 = *self.t0.get_or_insert(p.time_s);
-                // Per-scan batch extraction: pings go into the buffer (Algorithm 1 included)
-                // and the rest of the pipeline runs once, when a line is due. Geometry then
-                // equals extracting after every ping (Engine docs).
-                let fed = self.feeder.ping(p);
-                let ping = ping_in(p, fed.heading_deg);
-                self.last_bearing =
-                    Some(ping.bearing_deg(self.engine.params().buffer.mount_offset_deg));
-                let r = match detected {
-                    Some(d) => self.engine.insert_detected(&ping, d),
-                    None => self.engine.insert(&ping),
-                };
-                if self.per_ping && r.is_ok() {
-                    self.engine.refresh();
-                }
-                self.fresh = self.per_ping;
-                if r.is_err() {
-                    self.summary.rejected_pings += 1;
-                    return None;
-                }
-                self.summary.pings += 1;
-                self.dirty = true;
-                let due = match self.every {
-                    Every::Ping => true,
-                    Every::Scan => fed.scan_ended,
-                };
-                due.then(|| self.line(t0))
-            }
+            Event::Ping(p) => self.push_ping(p, None, None),
         }
     }
 
@@ -219,9 +254,9 @@ pub fn extract_recording(
                 Some((Err(_), _)) => batch.pop().and_then(|(r, _)| r.err()),
                 _ => None,
             };
-            for (ev, detected) in &batch {
+            for (ev, detected) in &mut batch {
                 let Ok(ev) = ev else { continue };
-                if let Some(line) = x.push_detected(ev, detected.as_ref()) {
+                if let Some(line) = x.push_detected_owned(ev, detected.as_ref()) {
                     writeln!(out, "{}", line.to_json()).map_err(ReportError::Output)?;
                 }
             }

@@ -175,6 +175,9 @@ fn algorithm_1_run_ahead_equals_running_it_in_the_engine() {
     let mut stale = Engine::new(params.clone()).expect("params");
     let mut other = params.filter.clone();
     other.threshold = params.filter.threshold.saturating_add(40);
+    // The profile moved in instead of copied (batch extraction), with right and stale results.
+    let mut moved = Engine::new(params.clone()).expect("params");
+    let mut moved_stale = Engine::new(params.clone()).expect("params");
     let mut differed = 0;
     for (i, (p, h)) in pings.iter().enumerate() {
         let ping = ping_in(p, *h);
@@ -184,12 +187,30 @@ fn algorithm_1_run_ahead_equals_running_it_in_the_engine() {
         let wrong = Detected::new(&p.intensities, p.bin_length_m, &other);
         differed += usize::from(wrong.hit != d.hit);
         stale.insert_detected(&ping, &wrong).expect("ping");
+        let bare = sonarwall::engine::PingIn {
+            intensities: &[],
+            ..ping
+        };
+        let mut profile = p.intensities.clone();
+        moved
+            .insert_detected_owned(&bare, &mut profile, &d)
+            .expect("ping");
+        let mut profile = p.intensities.clone();
+        moved_stale
+            .insert_detected_owned(&bare, &mut profile, &wrong)
+            .expect("ping");
         if i % 50 == 49 {
             let a = plain.refresh().clone();
             same_result(&a, ahead.refresh());
             same_result(&a, stale.refresh());
+            same_result(&a, moved.refresh());
+            same_result(&a, moved_stale.refresh());
         }
     }
+    // The buffers hold the same profiles: re-running Algorithm 1 on them agrees.
+    let a = plain.reprocess().clone();
+    same_result(&a, moved.reprocess());
+    same_result(&a, moved_stale.reprocess());
     assert!(
         differed > 0,
         "the other settings must find other walls for the test to mean anything"
