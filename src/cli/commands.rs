@@ -43,12 +43,23 @@ fn read_options(a: &InputArgs) -> Result<(Option<Format>, ReadOptions), Failure>
             },
         },
         untimed_interval_s: a.untimed_interval,
+        keep_frames: true,
     };
     Ok((a.input_format, opts))
 }
 
 fn open(path: &Path, input: &InputArgs) -> Result<Box<dyn file::Recording + Send>, Failure> {
     let (format, opts) = read_options(input)?;
+    file::open(path, format, &opts).map_err(|e| Failure::Input(e.to_string()))
+}
+
+/// [`open`] for commands that only extract: pings drop the frames they arrived in.
+fn open_to_extract(
+    path: &Path,
+    input: &InputArgs,
+) -> Result<Box<dyn file::Recording + Send>, Failure> {
+    let (format, mut opts) = read_options(input)?;
+    opts.keep_frames = false;
     file::open(path, format, &opts).map_err(|e| Failure::Input(e.to_string()))
 }
 
@@ -82,7 +93,7 @@ pub fn extract(
             );
         }
         Some(path) => {
-            let mut rec = open(path, input)?;
+            let mut rec = open_to_extract(path, input)?;
             let result = report::extract::extract_recording(rec.as_mut(), params, every, &mut out);
             out.flush().map_err(output)?;
             let s = result.map_err(|e| Failure::Input(e.to_string()))?;
@@ -103,7 +114,7 @@ pub fn export(
     use sonarwall::report::export::{ExportFormat, export_recording};
     let format = ExportFormat::from_path(walls).map_err(Failure::Usage)?;
     let params = load_params(params)?;
-    let mut rec = open(file, input)?;
+    let mut rec = open_to_extract(file, input)?;
     let f = std::fs::File::create(walls)
         .map_err(|e| Failure::Input(format!("{}: {e}", walls.display())))?;
     let mut out = BufWriter::new(f);

@@ -238,7 +238,11 @@ pub fn extract_pings_per_s(path: &std::path::Path) -> Result<(u64, f64), String>
     use crate::report::extract::{Every, extract_recording};
     use crate::source::file::{self, ReadOptions};
     let t = Instant::now();
-    let mut rec = file::open(path, None, &ReadOptions::default()).map_err(|e| e.to_string())?;
+    let opts = ReadOptions {
+        keep_frames: false,
+        ..ReadOptions::default()
+    };
+    let mut rec = file::open(path, None, &opts).map_err(|e| e.to_string())?;
     let sum = extract_recording(
         rec.as_mut(),
         Params::default(),

@@ -115,6 +115,9 @@ pub struct ReadOptions {
     pub tritech: PingOptions,
     /// Time between pings in formats that carry no time stamps (raw serial streams) (s).
     pub untimed_interval_s: f64,
+    /// Whether pings of raw streams keep the frame they arrived in ([`crate::source::WireFrame`]),
+    /// which re-recording needs; extraction does without, and saves a copy per ping.
+    pub keep_frames: bool,
 }
 
 impl Default for ReadOptions {
@@ -122,6 +125,7 @@ impl Default for ReadOptions {
         Self {
             tritech: PingOptions::default(),
             untimed_interval_s: 0.1,
+            keep_frames: true,
         }
     }
 }

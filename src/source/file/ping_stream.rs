@@ -46,7 +46,7 @@ impl PingPings {
                 self.stats.pings += 1;
                 self.offsets.push(offset);
                 let mut ping = d.to_ping(t, self.opts.tritech.speed_of_sound, step);
-                ping.device.frame = Some(WireFrame {
+                ping.device.frame = self.opts.keep_frames.then(|| WireFrame {
                     protocol: WireProtocol::Ping360,
                     bytes: f.bytes.as_slice().into(),
                 });

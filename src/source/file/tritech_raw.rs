@@ -40,7 +40,7 @@ impl TritechPings {
                 self.stats.pings += 1;
                 self.offsets.push(p.offset);
                 let mut ping = h.to_ping(t, &self.opts.tritech);
-                ping.device.frame = Some(WireFrame {
+                ping.device.frame = self.opts.keep_frames.then(|| WireFrame {
                     protocol: WireProtocol::Tritech,
                     bytes: p.bytes.as_slice().into(),
                 });
