@@ -330,22 +330,37 @@ mod tests {
 
     #[test]
     fn chunk_skipping_matches_the_plain_loop() {
-        // The trace variant never skips; both must agree on long noisy profiles.
+        // The trace variant never skips; both must agree on long noisy profiles with echoes
+        // of every length, at every run length, threshold and margin.
         let mut seed = 12345u64;
+        let mut rnd = |m: u64| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 33) % m
+        };
         let mut trace = Vec::new();
-        for _ in 0..200 {
-            let v: Vec<u8> = (0..700)
-                .map(|_| {
-                    seed = seed
-                        .wrapping_mul(6364136223846793005)
-                        .wrapping_add(1442695040888963407);
-                    ((seed >> 33) % 90) as u8
-                })
-                .collect();
-            let a = detect(&v, 0.02, &params());
-            let b = detect_with_trace(&v, 0.02, &params(), &mut trace);
-            assert_eq!(a, b);
+        let mut found = 0;
+        for case in 0..3000 {
+            let noise = 20 + rnd(120);
+            let mut v: Vec<u8> = (0..700).map(|_| rnd(noise) as u8).collect();
+            for _ in 0..rnd(6) {
+                let (at, len, level) = (rnd(690) as usize, 1 + rnd(40) as usize, rnd(256));
+                for x in v.iter_mut().skip(at).take(len) {
+                    *x = (level + rnd(20)).min(255) as u8;
+                }
+            }
+            let mut p = params();
+            p.run_length = [1, 2, 3, 4, 5, 8, 31, 32, 33][case % 9];
+            p.threshold = rnd(256) as u8;
+            p.threshold_margin = rnd(30) as u8;
+            p.initial_max = rnd(256) as u8;
+            let a = detect(&v, 0.02, &p);
+            let b = detect_with_trace(&v, 0.02, &p, &mut trace);
+            assert_eq!(a, b, "case {case}");
+            found += usize::from(a.is_some());
         }
+        assert!(found > 1000, "most cases must find a wall: {found}");
     }
 
     #[test]

@@ -175,16 +175,23 @@ pub fn window_extent(seq: &[SeqPoint], c: usize, fit: &FitParams, step_deg: f64)
             (None, Some(_)) => false,
             (None, None) => break,
         };
+        // Only the side that moved has a new candidate; the other's stays as it was unless
+        // the whole circle is now taken.
         if take_left {
             lo = prev(lo);
             l += 1;
+            lc = left_candidate(lo, l + r + 1);
+            if l + r + 1 >= n {
+                rc = None;
+            }
         } else {
             hi = next(hi);
             r += 1;
+            rc = right_candidate(hi, l + r + 1);
+            if l + r + 1 >= n {
+                lc = None;
+            }
         }
-        let taken = l + r + 1;
-        lc = left_candidate(lo, taken);
-        rc = right_candidate(hi, taken);
     }
     // … then everything within the angular half-width.
     while lc.is_some_and(|d| d <= half) {
@@ -248,8 +255,13 @@ pub fn fit_window_with_extent(
     scratch.points.clear();
     scratch.entries.clear();
     let first = (c + n - l) % n;
-    for i in 0..len {
-        let p = &seq[(first + i) % n];
+    // The window's positions, through the end of the sequence and on from its start.
+    let (tail, head) = (
+        first..n.min(first + len),
+        0..(first + len).saturating_sub(n),
+    );
+    for i in tail.chain(head) {
+        let p = &seq[i];
         scratch.points.push(p.point);
         scratch.entries.push(p.entry);
     }
