@@ -119,6 +119,13 @@ pub struct Engine {
     union: Vec<usize>,
     /// Sequence position of each buffer entry in the latest refresh (`usize::MAX`: no point).
     pos_of: Vec<usize>,
+    /// Entries inserted, removed or given another wall point since the last refresh: the
+    /// points of all others are as that refresh collected them.
+    touched: Vec<usize>,
+    /// Per entry, whether it is in `touched` (sized like `pos_of`).
+    touched_flag: Vec<bool>,
+    /// Sequence positions to drop, scratch of [`Engine::collect_points`].
+    drop_at: Vec<usize>,
     /// Refits of the previous refresh by the exact points they used, so a cluster over the very
     /// same points is not refitted again (exact: the refit depends on nothing else).
     refit_cache: Vec<CachedRefit>,
@@ -176,6 +183,9 @@ impl Engine {
             labels: Vec::new(),
             union: Vec::new(),
             pos_of: Vec::new(),
+            touched: Vec::new(),
+            touched_flag: Vec::new(),
+            drop_at: Vec::new(),
             refit_cache: Vec::new(),
         })
     }
@@ -226,6 +236,7 @@ impl Engine {
         self.fit_cache.clear();
         self.fit_arc.clear();
         self.changed.clear();
+        self.touched.clear();
         self.all_dirty = true;
         self.refit_cache.clear();
         self.tracker.reset();
@@ -421,6 +432,7 @@ impl Engine {
     fn forget(&mut self, id: usize) {
         if let Some(Some((_, pt))) = self.hits.get(id) {
             self.changed.push(wrap360(pt.bearing_rad.to_degrees()));
+            self.touched.push(id);
         }
         if let Some(h) = self.hits.get_mut(id) {
             *h = None;
@@ -495,40 +507,104 @@ impl Engine {
                 self.changed.push(wrap360(p.bearing_rad.to_degrees()));
             }
             *slot = new;
+            self.touched.push(k);
         }
     }
 
-    /// The wall points in bearing order, as windows see them.
+    /// The wall points in bearing order, as windows see them: the previous refresh's with the
+    /// touched entries taken out and put back where they now belong, or all afresh after a
+    /// parameter change or when many changed. Either way the same sequence.
     fn collect_points(&mut self) {
-        let snap = &mut self.snapshot;
-        snap.points.clear();
+        let cap = self.buffer.capacity();
+        let incremental = !self.all_dirty
+            && self.pos_of.len() == cap
+            && self.touched.len() <= self.seq.len() / 8 + 4;
+        if incremental {
+            self.update_points();
+        } else {
+            self.rebuild_points();
+        }
+        self.touched.clear();
+        self.snapshot.buffered = self.buffer.len();
+    }
+
+    /// The sequence point and wall point of a buffer entry, if it has a wall point.
+    fn point_of(&self, id: usize) -> Option<(SeqPoint, WallPoint)> {
+        let (Some(Some((h, pt))), Some(s)) = (self.hits.get(id), self.buffer.get(id)) else {
+            return None;
+        };
+        let seq = SeqPoint {
+            entry: id,
+            bearing_deg: s.bearing_deg,
+            spacing_deg: s.spacing_deg,
+            ping: s.ping,
+            point: *pt,
+        };
+        let wall = WallPoint {
+            entry: id,
+            bearing_deg: s.bearing_deg,
+            range_m: h.range_m,
+            north: pt.north,
+            east: pt.east,
+            bin: h.bin,
+            intensity: h.intensity,
+            time_s: s.time_s,
+            ping: s.ping,
+        };
+        Some((seq, wall))
+    }
+
+    /// Every point afresh, in the buffer's bearing order.
+    fn rebuild_points(&mut self) {
+        self.snapshot.points.clear();
         self.seq.clear();
         self.pos_of.clear();
         self.pos_of.resize(self.buffer.capacity(), usize::MAX);
-        snap.buffered = self.buffer.len();
-        for &id in self.buffer.ordered() {
-            let (Some(Some((h, pt))), Some(s)) = (self.hits.get(id), self.buffer.get(id)) else {
+        for i in 0..self.buffer.ordered().len() {
+            let id = self.buffer.ordered()[i];
+            if let Some((sp, wp)) = self.point_of(id) {
+                self.pos_of[id] = self.seq.len();
+                self.seq.push(sp);
+                self.snapshot.points.push(wp);
+            }
+        }
+    }
+
+    /// The touched entries out of the sequence, then back in at their place by (bearing, entry),
+    /// the buffer's own order.
+    fn update_points(&mut self) {
+        self.touched_flag.resize(self.pos_of.len(), false);
+        self.drop_at.clear();
+        let mut touched = std::mem::take(&mut self.touched);
+        touched.retain(|&id| {
+            let first = !self.touched_flag[id];
+            self.touched_flag[id] = true;
+            first
+        });
+        for &id in &touched {
+            if self.pos_of[id] != usize::MAX {
+                self.drop_at.push(self.pos_of[id]);
+            }
+        }
+        self.drop_at.sort_unstable();
+        for &at in self.drop_at.iter().rev() {
+            self.seq.remove(at);
+            self.snapshot.points.remove(at);
+        }
+        for &id in &touched {
+            self.touched_flag[id] = false;
+            let Some((sp, wp)) = self.point_of(id) else {
                 continue;
             };
-            self.pos_of[id] = self.seq.len();
-            self.seq.push(SeqPoint {
-                entry: id,
-                bearing_deg: s.bearing_deg,
-                spacing_deg: s.spacing_deg,
-                ping: s.ping,
-                point: *pt,
-            });
-            snap.points.push(WallPoint {
-                entry: id,
-                bearing_deg: s.bearing_deg,
-                range_m: h.range_m,
-                north: pt.north,
-                east: pt.east,
-                bin: h.bin,
-                intensity: h.intensity,
-                time_s: s.time_s,
-                ping: s.ping,
-            });
+            let key = (sp.bearing_deg, id);
+            let at = self.seq.partition_point(|q| (q.bearing_deg, q.entry) < key);
+            self.seq.insert(at, sp);
+            self.snapshot.points.insert(at, wp);
+        }
+        self.touched = touched;
+        self.pos_of.fill(usize::MAX);
+        for (i, sp) in self.seq.iter().enumerate() {
+            self.pos_of[sp.entry] = i;
         }
     }
 
