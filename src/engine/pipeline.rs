@@ -122,8 +122,6 @@ pub struct Engine {
     /// Entries inserted, removed or given another wall point since the last refresh: the
     /// points of all others are as that refresh collected them.
     touched: Vec<usize>,
-    /// Per entry, whether it is in `touched` (sized like `pos_of`).
-    touched_flag: Vec<bool>,
     /// Sequence positions to drop, scratch of [`Engine::collect_points`].
     drop_at: Vec<usize>,
     /// Refits of the previous refresh by the exact points they used, so a cluster over the very
@@ -184,7 +182,6 @@ impl Engine {
             union: Vec::new(),
             pos_of: Vec::new(),
             touched: Vec::new(),
-            touched_flag: Vec::new(),
             drop_at: Vec::new(),
             refit_cache: Vec::new(),
         })
@@ -573,14 +570,10 @@ impl Engine {
     /// The touched entries out of the sequence, then back in at their place by (bearing, entry),
     /// the buffer's own order.
     fn update_points(&mut self) {
-        self.touched_flag.resize(self.pos_of.len(), false);
         self.drop_at.clear();
         let mut touched = std::mem::take(&mut self.touched);
-        touched.retain(|&id| {
-            let first = !self.touched_flag[id];
-            self.touched_flag[id] = true;
-            first
-        });
+        touched.sort_unstable();
+        touched.dedup();
         for &id in &touched {
             if self.pos_of[id] != usize::MAX {
                 self.drop_at.push(self.pos_of[id]);
@@ -592,7 +585,6 @@ impl Engine {
             self.snapshot.points.remove(at);
         }
         for &id in &touched {
-            self.touched_flag[id] = false;
             let Some((sp, wp)) = self.point_of(id) else {
                 continue;
             };

@@ -334,6 +334,10 @@ impl ScanBuffer {
                 }
             }
         }
+        for &(id, _) in &removed[start..] {
+            self.live[id] = false;
+            self.free.push(id);
+        }
         let hole = match at.len() {
             0 => None,
             // The usual case: one entry, whose place the caller reuses.
@@ -347,18 +351,11 @@ impl ScanBuffer {
                 None
             }
             _ => {
-                for &(id, _) in &removed[start..] {
-                    self.live[id] = false;
-                }
                 let live = &self.live;
                 self.order.retain(|&id| live[id]);
                 None
             }
         };
-        for &(id, _) in &removed[start..] {
-            self.live[id] = false;
-            self.free.push(id);
-        }
         self.scratch = at;
         hole
     }

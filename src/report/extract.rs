@@ -109,8 +109,16 @@ impl Extractor {
         detected: Option<&Detected>,
     ) -> Option<ExtractLine> {
         match ev {
-            Event::Ping(p) => self.push_ping(p, detected, None),
-            other => self.push_other(other),
+            Event::Skipped(_) | Event::Vehicle(_) => None,
+            Event::Heading(h) => {
+                self.feeder.heading(*h);
+                self.summary.headings += 1;
+                None
+            }
+            Event::Ping(p) => match detected {
+                Some(d) => self.push_ping(p, Intake::Detected(d)),
+                None => self.push_ping(p, Intake::Plain),
+            },
         }
     }
 
@@ -122,24 +130,19 @@ impl Extractor {
         ev: &mut Event,
         detected: Option<&Detected>,
     ) -> Option<ExtractLine> {
-        match ev {
-            Event::Ping(p) if detected.is_some() => {
+        match (ev, detected) {
+            (Event::Ping(p), Some(d)) => {
                 let mut profile = std::mem::take(&mut p.intensities);
-                let line = self.push_ping(p, detected, Some(&mut profile));
+                let line = self.push_ping(p, Intake::Moved(d, &mut profile));
                 p.intensities = profile;
                 line
             }
-            other => self.push_detected(other, detected),
+            (other, detected) => self.push_detected(other, detected),
         }
     }
 
-    /// A ping; its profile from `profile` when given (moved in), else copied.
-    fn push_ping(
-        &mut self,
-        p: &crate::source::Ping,
-        detected: Option<&Detected>,
-        profile: Option<&mut Vec<u8>>,
-    ) -> Option<ExtractLine> {
+    /// A ping, taken into the engine as `intake` says.
+    fn push_ping(&mut self, p: &crate::source::Ping, intake: Intake) -> Option<ExtractLine> {
         let t0 = *self.t0.get_or_insert(p.time_s);
         // Per-scan batch extraction: pings go into the buffer (Algorithm 1 included) and the
         // rest of the pipeline runs once, when a line is due. Geometry then equals extracting
@@ -147,10 +150,10 @@ impl Extractor {
         let fed = self.feeder.ping(p);
         let ping = ping_in(p, fed.heading_deg);
         self.last_bearing = Some(ping.bearing_deg(self.engine.params().buffer.mount_offset_deg));
-        let r = match (detected, profile) {
-            (Some(d), Some(v)) => self.engine.insert_detected_owned(&ping, v, d),
-            (Some(d), None) => self.engine.insert_detected(&ping, d),
-            (None, _) => self.engine.insert(&ping),
+        let r = match intake {
+            Intake::Plain => self.engine.insert(&ping),
+            Intake::Detected(d) => self.engine.insert_detected(&ping, d),
+            Intake::Moved(d, v) => self.engine.insert_detected_owned(&ping, v, d),
         };
         if self.per_ping && r.is_ok() {
             self.engine.refresh();
@@ -167,19 +170,6 @@ impl Extractor {
             Every::Scan => fed.scan_ended,
         };
         due.then(|| self.line(t0))
-    }
-
-    /// An event that is no ping.
-    fn push_other(&mut self, ev: &Event) -> Option<ExtractLine> {
-        match ev {
-            Event::Skipped(_) | Event::Vehicle(_) => None,
-            Event::Heading(h) => {
-                self.feeder.heading(*h);
-                self.summary.headings += 1;
-                None
-            }
-            Event::Ping(p) => self.push_ping(p, None, None),
-        }
     }
 
     /// Global bearing of the last ping taken in (deg), for views of the raw sweep.
@@ -202,6 +192,16 @@ impl Extractor {
         }
         ExtractLine::from_snapshot(self.engine.snapshot(), t0)
     }
+}
+
+/// How a ping enters the engine.
+enum Intake<'a> {
+    /// Algorithm 1 runs in the engine, on a copy of the profile.
+    Plain,
+    /// Algorithm 1 already ran; the profile is copied.
+    Detected(&'a Detected),
+    /// Algorithm 1 already ran; the profile is moved in from the vector, which gets an old one.
+    Moved(&'a Detected, &'a mut Vec<u8>),
 }
 
 /// Runs a whole event stream through the engine and writes JSON lines to `out`.
