@@ -4,6 +4,7 @@
 //!
 //! Potentials are sums of exp(−‖xᵢ − xⱼ‖² / (r²/4)) (eq. 5), computed by [`super::potential`].
 
+use super::cluster_groups::{GroupScratch, Normalised};
 use super::line_fit::Line;
 use super::max_tree::MaxTree;
 use super::params::{ClusterMethod, ClusterParams};
@@ -56,6 +57,8 @@ pub struct ClusterScratch {
     member_pool: Vec<Vec<usize>>,
     /// Whether the last call updated the previous potentials (for tests and benchmarks).
     updated: bool,
+    /// Chiu's clustering group by group, with the previous call's groups.
+    groups: GroupScratch,
 }
 
 /// What the previous call's potentials were computed from.
@@ -90,7 +93,7 @@ const RESYNC: usize = 24;
 /// receives the previous lines left unmatched. Greedy with a short lookahead: a refit changes a
 /// contiguous run of windows, so runs of equal lines resynchronise at once. Any matching of equal
 /// lines gives the same potentials; a poor one only costs time.
-fn diff(prev: &[Line], cur: &[Line], matched: &mut Vec<u32>, removed: &mut Vec<usize>) {
+pub(super) fn diff(prev: &[Line], cur: &[Line], matched: &mut Vec<u32>, removed: &mut Vec<usize>) {
     matched.clear();
     matched.resize(cur.len(), u32::MAX);
     removed.clear();
@@ -144,7 +147,21 @@ pub fn cluster(
     normalise(lines, p.rho_scale_m, s);
     match p.method {
         ClusterMethod::Growing => growing(lines, p, s, out, labels),
-        ClusterMethod::Chiu => chiu(lines, p, s, out, labels),
+        ClusterMethod::Chiu => {
+            let normalised = Normalised {
+                lines,
+                u: &s.u,
+                v: &s.v,
+                lo: s.lo,
+                span: s.span,
+            };
+            let grouped = s
+                .groups
+                .chiu(&normalised, p, &mut s.member_pool, out, labels);
+            if !grouped {
+                chiu(lines, p, s, out, labels);
+            }
+        }
     }
 }
 
@@ -165,20 +182,19 @@ fn normalise(lines: &[Line], rho_scale: Option<f64>, s: &mut ClusterScratch) {
     let (lo, span) = match rho_scale {
         Some(scale) => (0.0, scale),
         None => {
-            let lo = lines.iter().map(|l| l.rho_m).fold(f64::INFINITY, f64::min);
-            let hi = lines
-                .iter()
-                .map(|l| l.rho_m)
-                .fold(f64::NEG_INFINITY, f64::max);
+            // ρ is never NaN (fits give finite lines), so plain comparisons find the range.
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for l in lines {
+                lo = if l.rho_m < lo { l.rho_m } else { lo };
+                hi = if l.rho_m > hi { l.rho_m } else { hi };
+            }
             (lo, if hi - lo > 1e-9 { hi - lo } else { 1.0 })
         }
     };
     s.lo = lo;
     s.span = span;
-    for l in lines {
-        s.u.push((l.rho_m - lo) / span);
-        s.v.push(l.alpha_deg / 360.0);
-    }
+    s.u.extend(lines.iter().map(|l| (l.rho_m - lo) / span));
+    s.v.extend(lines.iter().map(|l| l.alpha_deg / 360.0));
     s.uf.clear();
     s.vf.clear();
     s.uf.extend(s.u.iter().map(|&x| x as f32));
@@ -485,6 +501,18 @@ mod tests {
         (out, labels)
     }
 
+    /// Chiu's clustering of every line at once, potentials afresh: the reference the grouped
+    /// and incremental paths must equal bit for bit.
+    fn all_at_once(lines: &[Line], p: &ClusterParams) -> (Vec<Cluster>, Vec<Option<usize>>) {
+        let mut s = ClusterScratch::default();
+        let (mut out, mut labels) = (Vec::new(), vec![None; lines.len()]);
+        if !lines.is_empty() {
+            normalise(lines, p.rho_scale_m, &mut s);
+            chiu(lines, p, &mut s, &mut out, &mut labels);
+        }
+        (out, labels)
+    }
+
     fn three_groups() -> Vec<Line> {
         let mut lines = group(2.0, 45.0, 20, 0.05);
         lines.extend(group(5.0, 135.0, 15, 0.05));
@@ -618,6 +646,7 @@ mod tests {
         lines.extend(group(4.2, 10.0, 30, 0.03));
         let mut kept = ClusterScratch::default();
         let mut used_incremental = 0;
+        let mut groups_reused = 0;
         for step in 0..300 {
             let n = lines.len();
             match step % 7 {
@@ -647,16 +676,138 @@ mod tests {
             if step % 50 == 49 {
                 p.chiu_radius = 0.08;
             }
+            // Too few clusters allowed: the grouped run gives way to clustering all at once.
+            if step % 10 == 7 {
+                p.max_clusters = 2;
+            }
             let (mut a, mut la) = (Vec::new(), Vec::new());
             cluster(&lines, &p, &mut kept, &mut a, &mut la);
             used_incremental += usize::from(kept.updated);
+            groups_reused += kept.groups.reused;
             let mut fresh = ClusterScratch::default();
             let (mut b, mut lb) = (Vec::new(), Vec::new());
             cluster(&lines, &p, &mut fresh, &mut b, &mut lb);
-            assert_eq!(kept.fixed, fresh.fixed, "step {step}: potentials");
+            let (c, lc) = all_at_once(&lines, &p);
+            assert_eq!(a, c, "step {step}: clusters against all at once");
+            assert_eq!(la, lc, "step {step}: labels against all at once");
             assert_eq!(a, b, "step {step}: clusters");
             assert_eq!(la, lb, "step {step}: labels");
         }
-        assert!(used_incremental > 100, "{used_incremental}");
+        assert!(used_incremental > 5, "{used_incremental}");
+        assert!(groups_reused > 300, "{groups_reused}");
+    }
+
+    #[test]
+    fn a_kept_group_is_reclustered_when_the_first_potential_moves_its_thresholds() {
+        // A short wall that never changes beside a long one that grows ping by ping: the long
+        // wall raises the first potential until the short wall falls under the reject
+        // threshold, so the short wall's kept decisions must be taken again.
+        let short = group(6.0, 200.0, 9, 0.002);
+        let mut kept = ClusterScratch::default();
+        let p = ClusterParams::default();
+        let mut counts = Vec::new();
+        for len in (20..=400).step_by(20) {
+            let mut lines = group(3.0, 90.0, len, 0.002);
+            lines.extend(short.iter().copied());
+            let (mut a, mut la) = (Vec::new(), Vec::new());
+            cluster(&lines, &p, &mut kept, &mut a, &mut la);
+            let (b, lb) = all_at_once(&lines, &p);
+            assert_eq!(a, b, "long wall of {len}");
+            assert_eq!(la, lb, "long wall of {len}");
+            counts.push(a.len());
+        }
+        // The short wall was a cluster at first and is not at the end.
+        assert_eq!(counts.first(), Some(&2), "{counts:?}");
+        assert_eq!(counts.last(), Some(&1), "{counts:?}");
+    }
+
+    #[test]
+    fn clustering_group_by_group_equals_clustering_all_at_once() {
+        // Random scenes of walls (tight runs of lines in bearing order), stray lines, walls
+        // whose normals straddle north, walls at about the separation from each other, and
+        // the same scene nudged ping by ping so that cached groups meet a new first potential.
+        let mut r = {
+            let mut s = 5u64;
+            move || {
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (s >> 11) as f64 / (1u64 << 53) as f64
+            }
+        };
+        let mut reused = 0;
+        let mut fell_back = 0;
+        for scene in 0..120 {
+            let mut lines = Vec::new();
+            if scene % 6 == 5 {
+                // A wall seen by several hundred windows: its group's potentials come from the
+                // grid rather than pair by pair.
+                lines.extend(group(
+                    3.0 + r(),
+                    360.0 * r(),
+                    200 + (r() * 300.0) as usize,
+                    0.03,
+                ));
+            }
+            for _ in 0..1 + (r() * 7.0) as usize {
+                let rho = 0.5 + 8.0 * r();
+                let alpha = if r() < 0.2 {
+                    359.0 + 2.0 * r()
+                } else {
+                    360.0 * r()
+                };
+                let spread = 0.005 + 0.1 * r();
+                lines.extend(group(
+                    rho,
+                    crate::geom::wrap360(alpha),
+                    3 + (r() * 60.0) as usize,
+                    spread,
+                ));
+                if r() < 0.3 {
+                    // A neighbour at about the separation in ρ.
+                    lines.extend(group(
+                        rho + 0.4 + 0.6 * r(),
+                        alpha,
+                        5 + (r() * 20.0) as usize,
+                        0.01,
+                    ));
+                }
+                for _ in 0..(r() * 4.0) as usize {
+                    lines.push(Line {
+                        rho_m: 0.5 + 8.0 * r(),
+                        alpha_deg: 360.0 * r(),
+                    });
+                }
+            }
+            let mut p = ClusterParams::default();
+            match scene % 5 {
+                1 => p.chiu_radius = 0.02 + 0.1 * r(),
+                2 => p.chiu_squash = 0.8 + r(),
+                3 => p.rho_scale_m = Some(10.0),
+                4 => p.min_potential = 0.0,
+                _ => {}
+            }
+            let mut kept = ClusterScratch::default();
+            for nudge in 0..12 {
+                if nudge > 0 {
+                    let n = lines.len();
+                    let at = (r() * n as f64) as usize;
+                    for k in 0..1 + (r() * 6.0) as usize {
+                        let l = &mut lines[(at + k) % n];
+                        l.rho_m += 0.02 * (r() - 0.5);
+                        l.alpha_deg = crate::geom::wrap360(l.alpha_deg + 2.0 * (r() - 0.5));
+                    }
+                }
+                let (mut a, mut la) = (Vec::new(), Vec::new());
+                cluster(&lines, &p, &mut kept, &mut a, &mut la);
+                let (b, lb) = all_at_once(&lines, &p);
+                assert_eq!(a, b, "scene {scene} nudge {nudge}: clusters");
+                assert_eq!(la, lb, "scene {scene} nudge {nudge}: labels");
+                reused += kept.groups.reused;
+                fell_back += usize::from(kept.groups.reused + kept.groups.clustered == 0);
+            }
+        }
+        assert!(reused > 500, "{reused}");
+        assert!(fell_back < 200, "{fell_back}");
     }
 }

@@ -7,6 +7,7 @@
 //! [`Engine`] strings them together and publishes a [`Snapshot`].
 
 pub mod alarms;
+pub mod cluster_groups;
 pub mod clustering;
 pub mod line_fit;
 pub mod max_tree;

@@ -91,8 +91,9 @@ pub struct Engine {
     all_dirty: bool,
     /// Window fit per centre entry, valid except near `changed`.
     fit_cache: Vec<Option<WindowFit>>,
-    /// Per centre entry, the bearings its window looked at (`window_fit::examined_arc`); a
-    /// change outside them leaves the cached fit valid. `None`: any change may affect it.
+    /// Per centre entry, the bearings its window looked at (`window_fit::examined_arc`), as
+    /// the arc's start and clockwise length; a change outside them leaves the cached fit
+    /// valid. `None`: any change may affect it.
     fit_arc: Vec<Option<(f64, f64)>>,
     /// Per centre entry, a number new each time its window is fitted: a window with the same
     /// number holds the same points as when it was fitted (a change in its examined arc refits
@@ -101,6 +102,8 @@ pub struct Engine {
     next_gen: u64,
     /// Generation of each snapshot fit.
     fit_gens: Vec<u64>,
+    /// Buffer entry of each snapshot fit's centre.
+    fit_entries: Vec<usize>,
     key: Vec<u64>,
     seq: Vec<SeqPoint>,
     /// Sequence position of each snapshot fit's centre.
@@ -166,6 +169,7 @@ impl Engine {
             fit_gen: Vec::new(),
             next_gen: 0,
             fit_gens: Vec::new(),
+            fit_entries: Vec::new(),
             key: Vec::new(),
             seq: Vec::new(),
             fit_pos: Vec::new(),
@@ -615,6 +619,15 @@ impl Engine {
         let reach = window_fit::reach_deg(&p.fit) + 1e-6;
         let all = self.all_dirty || 2.0 * reach * self.changed.len() as f64 >= 360.0;
         let stride = window_fit::centre_stride(&p.fit, step);
+        // The snapshot's fits are listed in the same pass, in sequence order, and rewritten
+        // only where the entry or its fit (its generation) differs from the previous refresh's
+        // list: a ping usually replaces one entry by one that takes its id, so nearly every fit
+        // stays where it was.
+        let kept = (self.snapshot.fits.len())
+            .min(self.fit_entries.len())
+            .min(self.fit_gens.len());
+        let mut k = 0;
+        self.fit_pos.clear();
         for c in 0..n {
             let sp = &self.seq[c];
             let entry = sp.entry;
@@ -625,44 +638,57 @@ impl Engine {
                     self.fit_cache[entry] = None;
                     self.fit_arc[entry] = None;
                 }
-                continue;
+            } else {
+                let dirty = all
+                    || match self.fit_arc[entry] {
+                        None => true,
+                        Some((from, span)) => {
+                            self.changed.iter().any(|&x| wrap360(x - from) <= span)
+                        }
+                    };
+                if dirty {
+                    let extent = window_fit::window_extent(&self.seq, c, &p.fit, step);
+                    self.fit_arc[entry] = window_fit::examined_arc(&self.seq, c, extent)
+                        .map(|(from, to)| (from, wrap360(to - from) + 1e-9));
+                    self.next_gen += 1;
+                    self.fit_gen[entry] = self.next_gen;
+                    self.fit_cache[entry] = window_fit::fit_window_with_extent(
+                        &self.seq,
+                        c,
+                        extent,
+                        &p.fit,
+                        &p.outlier,
+                        &mut self.fit_scratch,
+                    );
+                }
             }
-            let dirty = all
-                || match self.fit_arc[entry] {
-                    None => true,
-                    Some((from, to)) => {
-                        let span = wrap360(to - from) + 1e-9;
-                        self.changed.iter().any(|&x| wrap360(x - from) <= span)
-                    }
-                };
-            if !dirty {
+            let Some(f) = &self.fit_cache[entry] else {
                 continue;
+            };
+            let generation = self.fit_gen[entry];
+            let snap = &mut self.snapshot;
+            if k < kept {
+                if self.fit_entries[k] != entry || self.fit_gens[k] != generation {
+                    snap.fits[k] = *f;
+                    self.fit_entries[k] = entry;
+                    self.fit_gens[k] = generation;
+                }
+            } else {
+                snap.fits.truncate(k);
+                self.fit_entries.truncate(k);
+                self.fit_gens.truncate(k);
+                snap.fits.push(*f);
+                self.fit_entries.push(entry);
+                self.fit_gens.push(generation);
             }
-            let extent = window_fit::window_extent(&self.seq, c, &p.fit, step);
-            self.fit_arc[entry] = window_fit::examined_arc(&self.seq, c, extent);
-            self.next_gen += 1;
-            self.fit_gen[entry] = self.next_gen;
-            self.fit_cache[entry] = window_fit::fit_window_with_extent(
-                &self.seq,
-                c,
-                extent,
-                &p.fit,
-                &p.outlier,
-                &mut self.fit_scratch,
-            );
+            self.fit_pos.push(c);
+            k += 1;
         }
         self.changed.clear();
         self.all_dirty = false;
-        self.snapshot.fits.clear();
-        self.fit_pos.clear();
-        self.fit_gens.clear();
-        for (c, sp) in self.seq.iter().enumerate() {
-            if let Some(f) = self.fit_cache[sp.entry] {
-                self.snapshot.fits.push(f);
-                self.fit_pos.push(c);
-                self.fit_gens.push(self.fit_gen[sp.entry]);
-            }
-        }
+        self.snapshot.fits.truncate(k);
+        self.fit_entries.truncate(k);
+        self.fit_gens.truncate(k);
     }
 
     /// Stages 3–7 over the current wall points.

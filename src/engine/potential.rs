@@ -181,6 +181,27 @@ pub fn potentials(u: &[f64], v: &[f64], radius: f64, s: &mut PotentialScratch, o
     }
 }
 
+/// Potentials of the first `n` single-precision points `u`, `v` pair by pair, without the grid:
+/// cheaper than [`potentials`] for a few hundred points, and the same integers (every pair's
+/// term is the same kernel value, and fixed-point sums do not depend on their order). `u` and
+/// `v` need [`padded`]`(n)` entries, the extra ones [`PAD_VALUE`] and 0.
+pub fn potentials_direct(u: &[f32], v: &[f32], n: usize, radius: f64, out: &mut Vec<i64>) {
+    out.clear();
+    out.resize(padded(n), 0);
+    let (k, cutoff2) = kernel_constants(radius);
+    for a in 0..n {
+        let acc = fixed_row(k, cutoff2, u, v, u[a], v[a], a + 1, n, out, false);
+        out[a] += FIXED_ONE as i64 + acc;
+    }
+    out.truncate(n);
+}
+
+/// Distance beyond which the kernel of radius r is exactly 0 (its cut-off), with a margin for
+/// single-precision rounding: points this far apart never interact.
+pub fn reach(radius: f64) -> f64 {
+    (KERNEL_FLOOR_EXPONENT * radius * radius / 4.0).sqrt() * 1.01 + 1e-6
+}
+
 struct Grid {
     nu: usize,
     nv: usize,

@@ -99,8 +99,10 @@ pub fn centre_stride(fit: &FitParams, step_deg: f64) -> u64 {
 }
 
 /// True when a window is centred on this point.
+#[inline]
 pub fn is_centre(p: &SeqPoint, stride: u64) -> bool {
-    p.ping % stride == 0
+    // Stride 1 (every ping a centre) is the usual case; skip the division there.
+    stride == 1 || p.ping % stride == 0
 }
 
 /// How far (deg) a window can reach from its centre: a change of the point set within this of

@@ -1,0 +1,644 @@
+//! Chiu's subtractive clustering ([`super::clustering`]) run group by group, so that a ping
+//! which refits a few windows of one wall re-clusters that wall only.
+//!
+//! Lines farther apart than every radius the algorithm uses (the kernel cut-offs of rₐ and r_b,
+//! and rₐ itself in the distance test) never influence each other: a centre's subtraction,
+//! membership and distance test leave them exactly as they were. The lines therefore fall into
+//! groups that cluster independently, given the first (largest) potential, which sets the
+//! accept and reject thresholds for all. The global algorithm picks candidates in order of
+//! potential (the lowest index among equals), and within a group the candidates come in that
+//! same order, so the global sequence is all groups' candidates sorted by (potential, index).
+//!
+//! A group whose lines are bit for bit those of a group of the previous call has the same
+//! potentials and the same candidates; its recorded decisions are re-checked against the new
+//! first potential and, when they all stand, reused. The result is the same bits as clustering
+//! every line at once; when the cluster count limit would cut the sequence short, or the lines
+//! form too many separate runs to group cheaply, the caller clusters everything at once.
+
+use super::clustering::{Cluster, diff};
+use super::line_fit::Line;
+use super::max_tree::MaxTree;
+use super::params::ClusterParams;
+use super::potential::{self, PotentialScratch};
+
+/// Most runs of consecutive close lines that are grouped; beyond it grouping costs more than
+/// it saves (pairs of runs are compared).
+const MAX_RUNS: usize = 96;
+
+/// Most groups kept for their buffers.
+const SPARE_GROUPS: usize = 2 * MAX_RUNS;
+
+/// Groups up to this many lines get their potentials pair by pair, bigger ones by the grid.
+const DIRECT_LIMIT: usize = 192;
+
+/// One candidate of a group's run: its decision and what the decision was taken from.
+#[derive(Debug, Clone, Copy)]
+struct Candidate {
+    local: u32,
+    potential: f64,
+    /// Distance to the nearest earlier centre of the group (∞: none).
+    dmin: f64,
+    accepted: bool,
+}
+
+/// How a group's run ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Stop {
+    /// At a candidate with this potential (below a threshold, or ≤ 0).
+    At(f64),
+    /// The group alone reached the cluster count limit.
+    Full,
+}
+
+/// A group's run, reusable while its lines and decisions stay the same.
+#[derive(Debug, Default, Clone)]
+struct Group {
+    lines: Vec<Line>,
+    /// Fixed-point initial potentials, per line of the group.
+    fixed: Vec<i64>,
+    /// Largest initial potential.
+    top: f64,
+    /// The first potential the run was made with (`None`: not run yet).
+    first: Option<f64>,
+    candidates: Vec<Candidate>,
+    stop: Option<Stop>,
+    /// Per line of the group, its centre among the accepted candidates (`u32::MAX`: none).
+    label: Vec<u32>,
+    /// Global index of each line, in this call.
+    index: Vec<u32>,
+}
+
+/// A run of lines consecutive in bearing order, each close to the one before: its bounding
+/// box in the normalised square, α unwrapped along the run.
+#[derive(Debug, Clone, Copy)]
+struct RunBox {
+    start: u32,
+    end: u32,
+    u_lo: f64,
+    u_hi: f64,
+    /// v range shifted so that `v_lo` lies in [0, 1); `full` when it covers the circle.
+    v_lo: f64,
+    v_hi: f64,
+    full: bool,
+}
+
+impl RunBox {
+    fn starting(i: usize, u: f64, v: f64) -> Self {
+        RunBox {
+            start: i as u32,
+            end: i as u32 + 1,
+            u_lo: u,
+            u_hi: u,
+            v_lo: v,
+            v_hi: v,
+            full: false,
+        }
+    }
+
+    /// Widens the box to a line at (u, unwrapped v).
+    #[inline]
+    fn take(&mut self, u: f64, v: f64) {
+        if u < self.u_lo {
+            self.u_lo = u;
+        }
+        if u > self.u_hi {
+            self.u_hi = u;
+        }
+        if v < self.v_lo {
+            self.v_lo = v;
+        }
+        if v > self.v_hi {
+            self.v_hi = v;
+        }
+    }
+
+    /// The run ending before line `end`, its α range shifted to start in [0, 1).
+    fn closed(mut self, end: usize) -> Self {
+        self.end = end as u32;
+        let shift = self.v_lo.floor();
+        self.full = self.v_hi - self.v_lo >= 0.5;
+        self.v_lo -= shift;
+        self.v_hi -= shift;
+        self
+    }
+}
+
+/// Reusable state: the previous call's groups and the buffers of this one.
+#[derive(Debug, Default, Clone)]
+pub struct GroupScratch {
+    /// Normalisation and parameter bits the cached groups were made under.
+    key: Option<[u64; 8]>,
+    cache: Vec<Group>,
+    groups: Vec<Group>,
+    /// Groups no longer used, kept for their buffers.
+    spare: Vec<Group>,
+    runs: Vec<RunBox>,
+    parent: Vec<u32>,
+    group_of_run: Vec<u32>,
+    uf: Vec<f32>,
+    vf: Vec<f32>,
+    u: Vec<f64>,
+    v: Vec<f64>,
+    pot: Vec<f64>,
+    row: Vec<f32>,
+    tree: MaxTree,
+    grid: PotentialScratch,
+    accepted: Vec<(f64, u32, u32, u32)>,
+    cluster_of: Vec<Vec<u32>>,
+    matched: Vec<u32>,
+    removed: Vec<usize>,
+    own: Vec<i64>,
+    /// Groups reused and groups clustered in the last call (for tests and benchmarks).
+    pub reused: usize,
+    /// Groups clustered afresh in the last call.
+    pub clustered: usize,
+}
+
+/// What the grouped clustering reads: the lines and their normalised coordinates.
+pub struct Normalised<'a> {
+    /// The lines, in bearing order.
+    pub lines: &'a [Line],
+    /// ρ coordinate in the unit square.
+    pub u: &'a [f64],
+    /// α / 360°.
+    pub v: &'a [f64],
+    /// Offset and scale of ρ.
+    pub lo: f64,
+    /// Scale of ρ.
+    pub span: f64,
+}
+
+/// Squared circular distance in the normalised square, as the clustering measures it.
+#[inline]
+fn d2(u: &[f64], v: &[f64], i: usize, j: usize) -> f64 {
+    let du = u[i] - u[j];
+    let mut dv = (v[i] - v[j]).abs();
+    if dv > 0.5 {
+        dv = 1.0 - dv;
+    }
+    du * du + dv * dv
+}
+
+/// Bitwise equality of two lines: the clustering sees exactly these bits.
+#[inline]
+fn same_line(x: &Line, y: &Line) -> bool {
+    x.rho_m.to_bits() == y.rho_m.to_bits() && x.alpha_deg.to_bits() == y.alpha_deg.to_bits()
+}
+
+/// Bitwise equality of two line sequences.
+#[inline]
+fn same(a: &[Line], b: &[Line]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| same_line(x, y))
+}
+
+fn find(parent: &mut [u32], mut i: u32) -> u32 {
+    while parent[i as usize] != i {
+        let up = parent[parent[i as usize] as usize];
+        parent[i as usize] = up;
+        i = up;
+    }
+    i
+}
+
+/// Lower bound of the distance between two run boxes (α circular).
+fn box_gap2(a: &RunBox, b: &RunBox) -> f64 {
+    let gu = (b.u_lo - a.u_hi).max(a.u_lo - b.u_hi).max(0.0);
+    let gv = if a.full || b.full {
+        0.0
+    } else {
+        [-2.0, -1.0, 0.0, 1.0, 2.0]
+            .iter()
+            .map(|k| ((b.v_lo + k) - a.v_hi).max(a.v_lo - (b.v_hi + k)).max(0.0))
+            .fold(f64::INFINITY, f64::min)
+    };
+    gu * gu + gv * gv
+}
+
+/// Whether a cached run still holds for `first`: every decision it took comes out the same.
+fn still_holds(g: &Group, first: f64, p: &ClusterParams) -> bool {
+    if g.first.map(f64::to_bits) == Some(first.to_bits()) {
+        return true;
+    }
+    if g.first.is_none() {
+        return false;
+    }
+    let ra = p.chiu_radius;
+    let stops = |pc: f64| pc <= 0.0 || pc < p.chiu_reject * first || pc < p.min_potential;
+    for c in &g.candidates {
+        let pc = c.potential;
+        if stops(pc) {
+            return false;
+        }
+        let accept = pc > p.chiu_accept * first || c.dmin / ra + pc / first >= 1.0;
+        if accept != c.accepted {
+            return false;
+        }
+    }
+    matches!(g.stop, Some(Stop::At(pc)) if stops(pc))
+}
+
+impl GroupScratch {
+    /// Forgets every cached group (after the method changed, say).
+    pub fn clear(&mut self) {
+        self.key = None;
+        self.retire_cache();
+    }
+
+    /// Moves the cached groups to the spares, whose buffers later groups reuse.
+    fn retire_cache(&mut self) {
+        let room = SPARE_GROUPS.saturating_sub(self.spare.len());
+        let take = self.cache.len().min(room);
+        self.spare.extend(self.cache.drain(..take));
+        self.cache.clear();
+    }
+
+    /// Clusters the lines with Chiu's method group by group; `false` when the caller must
+    /// cluster them all at once (nothing is written then).
+    pub fn chiu(
+        &mut self,
+        n: &Normalised,
+        p: &ClusterParams,
+        member_pool: &mut Vec<Vec<usize>>,
+        out: &mut Vec<Cluster>,
+        labels: &mut [Option<usize>],
+    ) -> bool {
+        let ra = p.chiu_radius;
+        let rb = ra * p.chiu_squash;
+        let key = [
+            n.lo.to_bits(),
+            n.span.to_bits(),
+            ra.to_bits(),
+            rb.to_bits(),
+            p.chiu_accept.to_bits(),
+            p.chiu_reject.to_bits(),
+            p.min_potential.to_bits(),
+            p.max_clusters as u64,
+        ];
+        if self.key != Some(key) {
+            self.retire_cache();
+            self.key = Some(key);
+        }
+        let sep = potential::reach(ra)
+            .max(potential::reach(rb))
+            .max(ra * 1.01);
+        if !self.group(n, sep * sep) {
+            self.retire_cache();
+            return false;
+        }
+        // Potentials of the groups not seen last time; the first potential over all.
+        self.reused = 0;
+        self.clustered = 0;
+        let mut first = f64::NEG_INFINITY;
+        for gi in 0..self.groups.len() {
+            let g = &self.groups[gi];
+            let hit = self.cache.iter().position(|c| same(&c.lines, &g.lines));
+            let mut g = std::mem::take(&mut self.groups[gi]);
+            match hit {
+                Some(h) => {
+                    let mut cached = self.cache.swap_remove(h);
+                    std::mem::swap(&mut cached.index, &mut g.index);
+                    if self.spare.len() < SPARE_GROUPS {
+                        self.spare.push(g);
+                    }
+                    g = cached;
+                }
+                None => {
+                    self.gather(n, &g.index);
+                    let len = g.index.len();
+                    if !self.update_potentials(n, &mut g, ra) {
+                        if len <= DIRECT_LIMIT {
+                            potential::potentials_direct(&self.uf, &self.vf, len, ra, &mut g.fixed);
+                        } else {
+                            potential::potentials(
+                                &self.u,
+                                &self.v,
+                                ra,
+                                &mut self.grid,
+                                &mut g.fixed,
+                            );
+                        }
+                    }
+                    let top = g.fixed.iter().copied().max().unwrap_or(0);
+                    g.top = potential::fixed_to_f64(top);
+                    g.first = None;
+                }
+            }
+            first = first.max(g.top);
+            self.groups[gi] = g;
+        }
+        // Cached groups not seen this call are dropped; this call's groups replace them.
+        self.retire_cache();
+        if first <= 0.0 {
+            self.keep_groups();
+            return true;
+        }
+        for gi in 0..self.groups.len() {
+            if still_holds(&self.groups[gi], first, p) {
+                self.reused += 1;
+                continue;
+            }
+            self.clustered += 1;
+            let mut g = std::mem::take(&mut self.groups[gi]);
+            self.gather(n, &g.index);
+            self.run(&mut g, first, p);
+            self.groups[gi] = g;
+        }
+        // Every accepted centre in global order: potential descending, index ascending.
+        self.accepted.clear();
+        for (gi, g) in self.groups.iter().enumerate() {
+            if g.stop == Some(Stop::Full) {
+                self.keep_groups();
+                return false;
+            }
+            for (rank, c) in g.candidates.iter().filter(|c| c.accepted).enumerate() {
+                let global = g.index[c.local as usize];
+                self.accepted
+                    .push((c.potential, global, gi as u32, rank as u32));
+            }
+        }
+        if self.accepted.len() > p.max_clusters {
+            self.keep_groups();
+            return false;
+        }
+        self.accepted
+            .sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        // Cluster number of each group's k-th centre.
+        self.cluster_of.resize_with(self.groups.len(), Vec::new);
+        for (g, map) in self.groups.iter().zip(&mut self.cluster_of) {
+            map.clear();
+            map.resize(g.candidates.iter().filter(|c| c.accepted).count(), 0);
+        }
+        for (k, &(_, _, gi, rank)) in self.accepted.iter().enumerate() {
+            self.cluster_of[gi as usize][rank as usize] = k as u32;
+        }
+        for (g, map) in self.groups.iter().zip(&self.cluster_of) {
+            for (&i, &l) in g.index.iter().zip(&g.label) {
+                if l != u32::MAX {
+                    labels[i as usize] = Some(map[l as usize] as usize);
+                }
+            }
+        }
+        let mut members: Vec<Vec<usize>> = Vec::with_capacity(self.accepted.len());
+        for _ in 0..self.accepted.len() {
+            let mut m = member_pool.pop().unwrap_or_default();
+            m.clear();
+            members.push(m);
+        }
+        for (i, l) in labels.iter().enumerate() {
+            if let Some(k) = *l {
+                members[k].push(i);
+            }
+        }
+        for (&(pc, c, _, _), m) in self.accepted.iter().zip(members) {
+            out.push(Cluster {
+                center: c as usize,
+                center_line: n.lines[c as usize],
+                potential: pc,
+                radius: rb,
+                members: m,
+            });
+        }
+        self.keep_groups();
+        true
+    }
+
+    /// Potentials of group `g` (its coordinates gathered) from a previous group that shares
+    /// lines with it: a group holds every line within the kernel's reach of its own, so each
+    /// potential is the old one less the rows of the lines that left and plus those of the
+    /// lines that joined (exact in fixed point). `false`: no such group, or too much changed.
+    fn update_potentials(&mut self, n: &Normalised, g: &mut Group, ra: f64) -> bool {
+        let len = g.lines.len();
+        let probes = [g.lines[0], g.lines[len / 2], g.lines[len - 1]];
+        let shares = |c: &Group| {
+            c.lines
+                .iter()
+                .any(|l| probes.iter().any(|p| same_line(l, p)))
+        };
+        let Some(old) = self.cache.iter().find(|c| shares(c)) else {
+            return false;
+        };
+        diff(&old.lines, &g.lines, &mut self.matched, &mut self.removed);
+        let added = self.matched.iter().filter(|&&m| m == u32::MAX).count();
+        if added + self.removed.len() > len / 2 {
+            return false;
+        }
+        let fixed = &mut g.fixed;
+        fixed.clear();
+        fixed.resize(potential::padded(len), 0);
+        for (f, &m) in fixed.iter_mut().zip(&self.matched) {
+            if m != u32::MAX {
+                *f = old.fixed[m as usize];
+            }
+        }
+        for &r in &self.removed {
+            let l = &old.lines[r];
+            let ur = ((l.rho_m - n.lo) / n.span) as f32;
+            let vr = (l.alpha_deg / 360.0) as f32;
+            potential::kernel_row_fixed(ur, vr, &self.uf, &self.vf, len, ra, fixed, true);
+        }
+        self.own.clear();
+        for i in 0..len {
+            if self.matched[i] == u32::MAX {
+                let own = potential::kernel_row_fixed(
+                    self.uf[i], self.vf[i], &self.uf, &self.vf, len, ra, fixed, false,
+                );
+                self.own.push(own);
+            }
+        }
+        let joined = (0..len).filter(|&i| self.matched[i] == u32::MAX);
+        for (i, &own) in joined.zip(&self.own) {
+            fixed[i] = own;
+        }
+        fixed.truncate(len);
+        true
+    }
+
+    /// This call's groups become the cache of the next.
+    fn keep_groups(&mut self) {
+        self.retire_cache();
+        self.cache.append(&mut self.groups);
+    }
+
+    /// Splits the lines into groups that cannot interact: runs of consecutive lines each
+    /// closer than `sep` to the one before, joined when their boxes come closer than `sep`.
+    /// Each group's lines and indices are in bearing order. `false`: too many runs.
+    fn group(&mut self, n: &Normalised, sep2: f64) -> bool {
+        let count = n.lines.len();
+        let (u, v) = (&n.u[..count], &n.v[..count]);
+        self.runs.clear();
+        // One pass: α is unwrapped along each run (each step taken the short way round), so a
+        // run's box holds its lines whatever side of north they lie.
+        let mut run = RunBox::starting(0, u[0], v[0]);
+        let mut at = v[0];
+        for i in 1..count {
+            let du = u[i] - u[i - 1];
+            let raw = v[i] - v[i - 1];
+            let dv = if raw > 0.5 {
+                raw - 1.0
+            } else if raw < -0.5 {
+                raw + 1.0
+            } else {
+                raw
+            };
+            if du * du + dv * dv < sep2 {
+                at += dv;
+                run.take(u[i], at);
+                continue;
+            }
+            if self.runs.len() + 1 == MAX_RUNS {
+                return false;
+            }
+            self.runs.push(run.closed(i));
+            run = RunBox::starting(i, u[i], v[i]);
+            at = v[i];
+        }
+        self.runs.push(run.closed(count));
+        let r = self.runs.len();
+        self.parent.clear();
+        self.parent.extend(0..r as u32);
+        for a in 0..r {
+            for b in a + 1..r {
+                if box_gap2(&self.runs[a], &self.runs[b]) < sep2 {
+                    let (ra, rb) = (
+                        find(&mut self.parent, a as u32),
+                        find(&mut self.parent, b as u32),
+                    );
+                    if ra != rb {
+                        self.parent[ra.max(rb) as usize] = ra.min(rb);
+                    }
+                }
+            }
+        }
+        // Groups numbered by their first run; lines gathered in bearing order.
+        self.group_of_run.clear();
+        self.group_of_run.resize(r, u32::MAX);
+        let mut groups = std::mem::take(&mut self.groups);
+        self.spare.append(&mut groups);
+        self.spare.truncate(SPARE_GROUPS);
+        for a in 0..r {
+            let root = find(&mut self.parent, a as u32) as usize;
+            if self.group_of_run[root] == u32::MAX {
+                self.group_of_run[root] = groups.len() as u32;
+                let mut g = self.spare.pop().unwrap_or_default();
+                g.first = None;
+                groups.push(g);
+            }
+            self.group_of_run[a] = self.group_of_run[root];
+        }
+        for g in &mut groups {
+            g.lines.clear();
+            g.index.clear();
+        }
+        for (a, run) in self.runs.iter().enumerate() {
+            let g = &mut groups[self.group_of_run[a] as usize];
+            g.index.extend(run.start..run.end);
+        }
+        for g in &mut groups {
+            g.index.sort_unstable();
+            g.lines.extend(g.index.iter().map(|&i| n.lines[i as usize]));
+        }
+        self.groups = groups;
+        true
+    }
+
+    /// Copies the coordinates of the lines `index` into the local buffers.
+    fn gather(&mut self, n: &Normalised, index: &[u32]) {
+        self.u.clear();
+        self.v.clear();
+        self.u.extend(index.iter().map(|&i| n.u[i as usize]));
+        self.v.extend(index.iter().map(|&i| n.v[i as usize]));
+        self.uf.clear();
+        self.vf.clear();
+        self.uf.extend(self.u.iter().map(|&x| x as f32));
+        self.vf.extend(self.v.iter().map(|&x| x as f32));
+        self.uf
+            .resize(potential::padded(index.len()), potential::PAD_VALUE);
+        self.vf.resize(potential::padded(index.len()), 0.0);
+    }
+
+    /// Chiu's loop and membership over one group (its coordinates gathered), as
+    /// [`super::clustering`] runs it over all lines.
+    fn run(&mut self, g: &mut Group, first: f64, p: &ClusterParams) {
+        let ra = p.chiu_radius;
+        let rb = ra * p.chiu_squash;
+        let len = g.index.len();
+        self.pot.clear();
+        self.pot
+            .extend(g.fixed.iter().map(|&x| potential::fixed_to_f64(x)));
+        self.tree.rebuild(&self.pot);
+        g.candidates.clear();
+        g.first = Some(first);
+        let mut centres = 0usize;
+        let stop = loop {
+            if centres == p.max_clusters {
+                break Stop::Full;
+            }
+            let Some(c) = self.tree.best() else {
+                break Stop::At(0.0);
+            };
+            let pc = self.pot[c];
+            if pc <= 0.0 || pc < p.chiu_reject * first || pc < p.min_potential {
+                break Stop::At(pc);
+            }
+            let dmin = g
+                .candidates
+                .iter()
+                .filter(|k| k.accepted)
+                .map(|k| d2(&self.u, &self.v, c, k.local as usize).sqrt())
+                .fold(f64::INFINITY, f64::min);
+            let accepted = pc > p.chiu_accept * first || dmin / ra + pc / first >= 1.0;
+            g.candidates.push(Candidate {
+                local: c as u32,
+                potential: pc,
+                dmin,
+                accepted,
+            });
+            if accepted {
+                centres += 1;
+                self.row.resize(potential::padded(len), 0.0);
+                potential::kernel_row(
+                    self.uf[c],
+                    self.vf[c],
+                    &self.uf,
+                    &self.vf,
+                    len,
+                    rb,
+                    &mut self.row,
+                );
+                for (x, &k) in self.pot.iter_mut().zip(&self.row) {
+                    *x -= pc * f64::from(k);
+                }
+                let row = &self.row[..len];
+                if let (Some(lo), Some(hi)) = (
+                    row.iter().position(|&k| k != 0.0),
+                    row.iter().rposition(|&k| k != 0.0),
+                ) {
+                    self.tree.update_range(&self.pot, lo, hi);
+                }
+            } else {
+                self.pot[c] = 0.0;
+                self.tree.update(&self.pot, c);
+            }
+        };
+        g.stop = Some(stop);
+        // Each line joins the nearest centre within r_b, the first of equals.
+        let rb2 = rb * rb;
+        g.label.clear();
+        g.label.resize(len, u32::MAX);
+        let (u, v) = (&self.u, &self.v);
+        for (i, label) in g.label.iter_mut().enumerate() {
+            let mut best = f64::INFINITY;
+            for (k, c) in g.candidates.iter().filter(|c| c.accepted).enumerate() {
+                let ci = c.local as usize;
+                let du = u[i] - u[ci];
+                let dv = (v[i] - v[ci]).abs();
+                let dv = dv.min(1.0 - dv);
+                let dd = du * du + dv * dv;
+                if dd <= rb2 && dd < best {
+                    best = dd;
+                    *label = k as u32;
+                }
+            }
+        }
+    }
+}
