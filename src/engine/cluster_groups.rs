@@ -148,6 +148,7 @@ pub struct GroupScratch {
     matched: Vec<u32>,
     removed: Vec<usize>,
     own: Vec<i64>,
+    rows: Vec<(f32, f32)>,
     /// Groups reused and groups clustered in the last call (for tests and benchmarks).
     pub reused: usize,
     /// Groups clustered afresh in the last call.
@@ -371,22 +372,21 @@ impl GroupScratch {
         for (k, &(_, _, gi, rank)) in self.accepted.iter().enumerate() {
             self.cluster_of[gi as usize][rank as usize] = k as u32;
         }
-        for (g, map) in self.groups.iter().zip(&self.cluster_of) {
-            for (&i, &l) in g.index.iter().zip(&g.label) {
-                if l != u32::MAX {
-                    labels[i as usize] = Some(map[l as usize] as usize);
-                }
-            }
-        }
         let mut members: Vec<Vec<usize>> = Vec::with_capacity(self.accepted.len());
         for _ in 0..self.accepted.len() {
             let mut m = member_pool.pop().unwrap_or_default();
             m.clear();
             members.push(m);
         }
-        for (i, l) in labels.iter().enumerate() {
-            if let Some(k) = *l {
-                members[k].push(i);
+        // A cluster lies within one group, whose lines are in bearing order: its members
+        // come out ascending.
+        for (g, map) in self.groups.iter().zip(&self.cluster_of) {
+            for (&i, &l) in g.index.iter().zip(&g.label) {
+                if l != u32::MAX {
+                    let k = map[l as usize] as usize;
+                    labels[i as usize] = Some(k);
+                    members[k].push(i as usize);
+                }
             }
         }
         for (&(pc, c, _, _), m) in self.accepted.iter().zip(members) {
@@ -430,22 +430,42 @@ impl GroupScratch {
                 *f = old.fixed[m as usize];
             }
         }
-        for &r in &self.removed {
+        // Rows of the lines that left, then of those that joined (whose own potential is the
+        // full sum of their row, written once every row has been added).
+        self.rows.clear();
+        self.rows.extend(self.removed.iter().map(|&r| {
             let l = &old.lines[r];
-            let ur = ((l.rho_m - n.lo) / n.span) as f32;
-            let vr = (l.alpha_deg / 360.0) as f32;
-            potential::kernel_row_fixed(ur, vr, &self.uf, &self.vf, len, ra, fixed, true);
-        }
+            (
+                ((l.rho_m - n.lo) / n.span) as f32,
+                (l.alpha_deg / 360.0) as f32,
+            )
+        }));
         self.own.clear();
-        for i in 0..len {
-            if self.matched[i] == u32::MAX {
-                let own = potential::kernel_row_fixed(
-                    self.uf[i], self.vf[i], &self.uf, &self.vf, len, ra, fixed, false,
-                );
-                self.own.push(own);
-            }
-        }
+        potential::kernel_rows_fixed(
+            &self.rows,
+            &self.uf,
+            &self.vf,
+            len,
+            ra,
+            fixed,
+            true,
+            &mut self.own,
+        );
+        self.rows.clear();
         let joined = (0..len).filter(|&i| self.matched[i] == u32::MAX);
+        self.rows
+            .extend(joined.clone().map(|i| (self.uf[i], self.vf[i])));
+        self.own.clear();
+        potential::kernel_rows_fixed(
+            &self.rows,
+            &self.uf,
+            &self.vf,
+            len,
+            ra,
+            fixed,
+            false,
+            &mut self.own,
+        );
         for (i, &own) in joined.zip(&self.own) {
             fixed[i] = own;
         }

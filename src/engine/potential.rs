@@ -513,6 +513,56 @@ pub fn kernel_row_fixed(
     fixed_row(k, cutoff2, u, v, ua, va, 0, n, out, subtract)
 }
 
+/// [`kernel_row_fixed`] for several points at once (one feature check, the constants shared):
+/// adds (or removes) each row to `out` and appends each row's sum to `sums`.
+#[allow(clippy::too_many_arguments)]
+pub fn kernel_rows_fixed(
+    rows: &[(f32, f32)],
+    u: &[f32],
+    v: &[f32],
+    n: usize,
+    radius: f64,
+    out: &mut [i64],
+    subtract: bool,
+    sums: &mut Vec<i64>,
+) {
+    let (k, cutoff2) = kernel_constants(radius);
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: AVX2 was detected at run time just above.
+            unsafe { rows_avx2(k, cutoff2, rows, u, v, n, out, subtract, sums) };
+            return;
+        }
+    }
+    for &(ua, va) in rows {
+        sums.push(fixed_row_scalar(
+            k, cutoff2, u, v, ua, va, 0, n, out, subtract,
+        ));
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+fn rows_avx2(
+    k: f32,
+    cutoff2: f32,
+    rows: &[(f32, f32)],
+    u: &[f32],
+    v: &[f32],
+    n: usize,
+    out: &mut [i64],
+    subtract: bool,
+    sums: &mut Vec<i64>,
+) {
+    for &(ua, va) in rows {
+        sums.push(fixed_row_avx2(
+            k, cutoff2, u, v, ua, va, 0, n, out, subtract,
+        ));
+    }
+}
+
 /// Kernel values of one point (ua, va) against the first `n` points: `out[j] = exp(−‖a − xⱼ‖² /
 /// (r²/4))`, 0 beyond the cut-off. `u`, `v` and `out` need [`padded`]`(n)` entries, the extra
 /// ones set to [`PAD_VALUE`] (u) and 0 (v); eq. 6 uses this to subtract a centre's influence.

@@ -88,7 +88,11 @@ pub fn union_of_windows<'a>(
         return;
     }
     for (c, f) in members {
-        let start = (c + n - f.left % n) % n;
+        let start = if f.left < n && c < n {
+            super::window_fit::wrap_index(c + n - f.left, n)
+        } else {
+            (c + n - f.left % n) % n
+        };
         s.intervals.push((start, start + f.len().min(n)));
     }
     s.intervals.sort_unstable();
@@ -98,9 +102,7 @@ pub fn union_of_windows<'a>(
     for &(a, b) in &s.intervals {
         let from = if first { a } else { a.max(covered_to) };
         first = false;
-        for k in from..b {
-            out.push(k);
-        }
+        out.extend(from..b);
         covered_to = covered_to.max(b);
         wrap_end = wrap_end.max(b);
     }

@@ -225,6 +225,13 @@ pub fn fit_window_at(
     fit_window_with_extent(seq, c, extent, fit, outliers, scratch)
 }
 
+/// `i mod n` for `i < 2n` without a division (a division costs tens of cycles, and the
+/// window code wraps positions several times per window).
+#[inline]
+pub fn wrap_index(i: usize, n: usize) -> usize {
+    if i >= n { i - n } else { i }
+}
+
 /// The clockwise arc of bearings (from, to) that the window centred on `c` with extent `(l, r)`
 /// looked at to find its extent: its points and the next candidate on each side. A change of
 /// the point set outside this arc leaves the window as it is; `None` when the window spans (or
@@ -234,8 +241,9 @@ pub fn examined_arc(seq: &[SeqPoint], c: usize, (l, r): (usize, usize)) -> Optio
     if n == 0 || l + r + 3 > n {
         return None;
     }
-    let before = (c + n - l - 1) % n;
-    let after = (c + r + 1) % n;
+    // l + r + 3 ≤ n, so both sums lie below 2n: one subtraction wraps them.
+    let before = wrap_index(c + n - l - 1, n);
+    let after = wrap_index(c + r + 1, n);
     Some((seq[before].bearing_deg, seq[after].bearing_deg))
 }
 
@@ -256,7 +264,11 @@ pub fn fit_window_with_extent(
     }
     scratch.points.clear();
     scratch.entries.clear();
-    let first = (c + n - l) % n;
+    let first = if l < n {
+        wrap_index(c + n - l, n)
+    } else {
+        (c + n - l % n) % n
+    };
     // The window's positions, through the end of the sequence and on from its start.
     let (tail, head) = (
         first..n.min(first + len),
@@ -273,7 +285,12 @@ pub fn fit_window_with_extent(
         center: centre.entry,
         center_deg: centre.bearing_deg,
         from_deg: seq[first].bearing_deg,
-        to_deg: seq[(c + r) % n].bearing_deg,
+        to_deg: seq[if r < n {
+            wrap_index(c + r, n)
+        } else {
+            (c + r) % n
+        }]
+        .bearing_deg,
         left: l,
         right: r,
         line,
