@@ -96,20 +96,14 @@ impl RunBox {
     }
 
     /// Widens the box to a line at (u, unwrapped v).
+    /// Branch-free: along a noisy wall each comparison goes either way at random, and a
+    /// mispredicted branch per line costs more than the whole update.
     #[inline]
     fn take(&mut self, u: f64, v: f64) {
-        if u < self.u_lo {
-            self.u_lo = u;
-        }
-        if u > self.u_hi {
-            self.u_hi = u;
-        }
-        if v < self.v_lo {
-            self.v_lo = v;
-        }
-        if v > self.v_hi {
-            self.v_hi = v;
-        }
+        self.u_lo = self.u_lo.min(u);
+        self.u_hi = self.u_hi.max(u);
+        self.v_lo = self.v_lo.min(v);
+        self.v_hi = self.v_hi.max(v);
     }
 
     /// The run ending before line `end`, its α range shifted to start in [0, 1).
@@ -654,10 +648,11 @@ impl GroupScratch {
                 let dv = (v[i] - v[ci]).abs();
                 let dv = dv.min(1.0 - dv);
                 let dd = du * du + dv * dv;
-                if dd <= rb2 && dd < best {
-                    best = dd;
-                    *label = k as u32;
-                }
+                let take = (dd <= rb2) & (dd < best);
+                // Selected without a branch: which lines join is unpredictable.
+                let mask = u32::from(take).wrapping_neg();
+                *label = (k as u32 & mask) | (*label & !mask);
+                best = best.min(if take { dd } else { f64::INFINITY });
             }
         }
     }
