@@ -2,9 +2,9 @@
 //!
 //! Stages, each its own module: [`wall_filter`] (Algorithm 1), [`scan_buffer`] (pings at their
 //! exact global bearings, Figure 6), [`window_fit`] with [`line_fit`] (Algorithm 2, eqs. 3–4,
-//! windows by angle), [`outlier`] (eq. 2 check), [`clustering`] (Algorithm 3, eqs. 5–6),
-//! [`refit`], [`merge`] (one line, one wall), [`track`] (wall ids) and [`target`]. The
-//! [`Engine`] strings them together and publishes a [`Snapshot`].
+//! windows by angle), [`outlier`] (eq. 2 check), [`clustering`] (Algorithm 3, eqs. 5–6, run
+//! group by group by [`cluster_groups`]), [`refit`], [`merge`] (one line, one wall), [`track`]
+//! (wall ids) and [`target`]. The [`Engine`] strings them together and publishes a [`Snapshot`].
 
 pub mod alarms;
 pub mod cluster_groups;
