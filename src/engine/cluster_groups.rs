@@ -17,13 +17,10 @@
 
 use super::clustering::{Cluster, diff};
 use super::line_fit::Line;
+use super::line_groups::{LineGrouper, MAX_RUNS};
 use super::max_tree::MaxTree;
 use super::params::ClusterParams;
 use super::potential::{self, PotentialScratch};
-
-/// Most runs of consecutive close lines that are grouped; beyond it grouping costs more than
-/// it saves (pairs of runs are compared).
-const MAX_RUNS: usize = 96;
 
 /// Most groups kept for their buffers.
 const SPARE_GROUPS: usize = 2 * MAX_RUNS;
@@ -68,55 +65,6 @@ struct Group {
     index: Vec<u32>,
 }
 
-/// A run of lines consecutive in bearing order, each close to the one before: its bounding
-/// box in the normalised square, α unwrapped along the run.
-#[derive(Debug, Clone, Copy)]
-struct RunBox {
-    start: u32,
-    end: u32,
-    u_lo: f64,
-    u_hi: f64,
-    /// v range shifted so that `v_lo` lies in [0, 1); `full` when it covers the circle.
-    v_lo: f64,
-    v_hi: f64,
-    full: bool,
-}
-
-impl RunBox {
-    fn starting(i: usize, u: f64, v: f64) -> Self {
-        RunBox {
-            start: i as u32,
-            end: i as u32 + 1,
-            u_lo: u,
-            u_hi: u,
-            v_lo: v,
-            v_hi: v,
-            full: false,
-        }
-    }
-
-    /// Widens the box to a line at (u, unwrapped v).
-    /// Branch-free: along a noisy wall each comparison goes either way at random, and a
-    /// mispredicted branch per line costs more than the whole update.
-    #[inline]
-    fn take(&mut self, u: f64, v: f64) {
-        self.u_lo = self.u_lo.min(u);
-        self.u_hi = self.u_hi.max(u);
-        self.v_lo = self.v_lo.min(v);
-        self.v_hi = self.v_hi.max(v);
-    }
-
-    /// The run ending before line `end`, its α range shifted to start in [0, 1).
-    fn closed(mut self, end: usize) -> Self {
-        self.end = end as u32;
-        let shift = self.v_lo.floor();
-        self.full = self.v_hi - self.v_lo >= 0.5;
-        self.v_lo -= shift;
-        self.v_hi -= shift;
-        self
-    }
-}
-
 /// Reusable state: the previous call's groups and the buffers of this one.
 #[derive(Debug, Default, Clone)]
 pub struct GroupScratch {
@@ -126,9 +74,7 @@ pub struct GroupScratch {
     groups: Vec<Group>,
     /// Groups no longer used, kept for their buffers.
     spare: Vec<Group>,
-    runs: Vec<RunBox>,
-    parent: Vec<u32>,
-    group_of_run: Vec<u32>,
+    grouper: LineGrouper,
     uf: Vec<f32>,
     vf: Vec<f32>,
     u: Vec<f64>,
@@ -186,29 +132,6 @@ fn same(a: &[Line], b: &[Line]) -> bool {
     a.len() == b.len() && a.iter().zip(b).all(|(x, y)| same_line(x, y))
 }
 
-fn find(parent: &mut [u32], mut i: u32) -> u32 {
-    while parent[i as usize] != i {
-        let up = parent[parent[i as usize] as usize];
-        parent[i as usize] = up;
-        i = up;
-    }
-    i
-}
-
-/// Lower bound of the distance between two run boxes (α circular).
-fn box_gap2(a: &RunBox, b: &RunBox) -> f64 {
-    let gu = (b.u_lo - a.u_hi).max(a.u_lo - b.u_hi).max(0.0);
-    let gv = if a.full || b.full {
-        0.0
-    } else {
-        [-2.0, -1.0, 0.0, 1.0, 2.0]
-            .iter()
-            .map(|k| ((b.v_lo + k) - a.v_hi).max(a.v_lo - (b.v_hi + k)).max(0.0))
-            .fold(f64::INFINITY, f64::min)
-    };
-    gu * gu + gv * gv
-}
-
 /// Whether a cached run still holds for `first`: every decision it took comes out the same.
 fn still_holds(g: &Group, first: f64, p: &ClusterParams) -> bool {
     if g.first.map(f64::to_bits) == Some(first.to_bits()) {
@@ -233,12 +156,6 @@ fn still_holds(g: &Group, first: f64, p: &ClusterParams) -> bool {
 }
 
 impl GroupScratch {
-    /// Forgets every cached group (after the method changed, say).
-    pub fn clear(&mut self) {
-        self.key = None;
-        self.retire_cache();
-    }
-
     /// Moves the cached groups to the spares, whose buffers later groups reuse.
     fn retire_cache(&mut self) {
         let room = SPARE_GROUPS.saturating_sub(self.spare.len());
@@ -473,79 +390,25 @@ impl GroupScratch {
         self.cache.append(&mut self.groups);
     }
 
-    /// Splits the lines into groups that cannot interact: runs of consecutive lines each
-    /// closer than `sep` to the one before, joined when their boxes come closer than `sep`.
-    /// Each group's lines and indices are in bearing order. `false`: too many runs.
+    /// This call's groups from the grouping: their lines and indices in bearing order, in
+    /// buffers reused from spare groups. `false`: too many runs to group.
     fn group(&mut self, n: &Normalised, sep2: f64) -> bool {
         let count = n.lines.len();
-        let (u, v) = (&n.u[..count], &n.v[..count]);
-        self.runs.clear();
-        // One pass: α is unwrapped along each run (each step taken the short way round), so a
-        // run's box holds its lines whatever side of north they lie.
-        let mut run = RunBox::starting(0, u[0], v[0]);
-        let mut at = v[0];
-        for i in 1..count {
-            let du = u[i] - u[i - 1];
-            let raw = v[i] - v[i - 1];
-            let dv = if raw > 0.5 {
-                raw - 1.0
-            } else if raw < -0.5 {
-                raw + 1.0
-            } else {
-                raw
-            };
-            if du * du + dv * dv < sep2 {
-                at += dv;
-                run.take(u[i], at);
-                continue;
-            }
-            if self.runs.len() + 1 == MAX_RUNS {
-                return false;
-            }
-            self.runs.push(run.closed(i));
-            run = RunBox::starting(i, u[i], v[i]);
-            at = v[i];
+        if !self.grouper.group(&n.u[..count], &n.v[..count], sep2) {
+            return false;
         }
-        self.runs.push(run.closed(count));
-        let r = self.runs.len();
-        self.parent.clear();
-        self.parent.extend(0..r as u32);
-        for a in 0..r {
-            for b in a + 1..r {
-                if box_gap2(&self.runs[a], &self.runs[b]) < sep2 {
-                    let (ra, rb) = (
-                        find(&mut self.parent, a as u32),
-                        find(&mut self.parent, b as u32),
-                    );
-                    if ra != rb {
-                        self.parent[ra.max(rb) as usize] = ra.min(rb);
-                    }
-                }
-            }
-        }
-        // Groups numbered by their first run; lines gathered in bearing order.
-        self.group_of_run.clear();
-        self.group_of_run.resize(r, u32::MAX);
         let mut groups = std::mem::take(&mut self.groups);
         self.spare.append(&mut groups);
         self.spare.truncate(SPARE_GROUPS);
-        for a in 0..r {
-            let root = find(&mut self.parent, a as u32) as usize;
-            if self.group_of_run[root] == u32::MAX {
-                self.group_of_run[root] = groups.len() as u32;
-                let mut g = self.spare.pop().unwrap_or_default();
-                g.first = None;
-                groups.push(g);
-            }
-            self.group_of_run[a] = self.group_of_run[root];
-        }
-        for g in &mut groups {
+        for _ in 0..self.grouper.count() {
+            let mut g = self.spare.pop().unwrap_or_default();
+            g.first = None;
             g.lines.clear();
             g.index.clear();
+            groups.push(g);
         }
-        for (a, run) in self.runs.iter().enumerate() {
-            let g = &mut groups[self.group_of_run[a] as usize];
-            g.index.extend(run.start..run.end);
+        for (gi, lines) in self.grouper.runs() {
+            groups[gi].index.extend(lines);
         }
         for g in &mut groups {
             g.index.sort_unstable();

@@ -10,6 +10,7 @@ pub mod alarms;
 pub mod cluster_groups;
 pub mod clustering;
 pub mod line_fit;
+pub mod line_groups;
 pub mod max_tree;
 pub mod merge;
 pub mod outlier;
