@@ -351,33 +351,22 @@ impl GroupScratch {
                 (l.alpha_deg / 360.0) as f32,
             )
         }));
-        self.own.clear();
-        potential::kernel_rows_fixed(
-            &self.rows,
-            &self.uf,
-            &self.vf,
-            len,
-            ra,
-            fixed,
-            true,
-            &mut self.own,
-        );
-        self.rows.clear();
+        let left = self.rows.len();
         let joined = (0..len).filter(|&i| self.matched[i] == u32::MAX);
         self.rows
             .extend(joined.clone().map(|i| (self.uf[i], self.vf[i])));
         self.own.clear();
         potential::kernel_rows_fixed(
             &self.rows,
+            left,
             &self.uf,
             &self.vf,
             len,
             ra,
             fixed,
-            false,
             &mut self.own,
         );
-        for (i, &own) in joined.zip(&self.own) {
+        for (i, &own) in joined.zip(&self.own[left..]) {
             fixed[i] = own;
         }
         fixed.truncate(len);

@@ -726,15 +726,7 @@ mod tests {
         // Random scenes of walls (tight runs of lines in bearing order), stray lines, walls
         // whose normals straddle north, walls at about the separation from each other, and
         // the same scene nudged ping by ping so that cached groups meet a new first potential.
-        let mut r = {
-            let mut s = 5u64;
-            move || {
-                s = s
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                (s >> 11) as f64 / (1u64 << 53) as f64
-            }
-        };
+        let mut r = crate::engine::test_rng::uniform(5);
         let mut reused = 0;
         let mut fell_back = 0;
         for scene in 0..120 {

@@ -193,15 +193,7 @@ mod tests {
 
     #[test]
     fn lines_of_different_groups_are_at_least_the_separation_apart() {
-        let mut r = {
-            let mut s = 11u64;
-            move || {
-                s = s
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                (s >> 11) as f64 / (1u64 << 53) as f64
-            }
-        };
+        let mut r = crate::engine::test_rng::uniform(11);
         let mut g = LineGrouper::default();
         let mut split = 0;
         for case in 0..300 {

@@ -22,6 +22,8 @@ pub mod refit;
 pub mod scan_buffer;
 pub mod snapshot;
 pub mod target;
+#[cfg(test)]
+pub(crate) mod test_rng;
 pub mod track;
 pub mod wall_filter;
 pub mod window_fit;

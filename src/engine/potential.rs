@@ -514,16 +514,17 @@ pub fn kernel_row_fixed(
 }
 
 /// [`kernel_row_fixed`] for several points at once (one feature check, the constants shared):
-/// adds (or removes) each row to `out` and appends each row's sum to `sums`.
+/// removes the rows of the first `leaving` points from `out`, adds those of the others, and
+/// appends each row's sum to `sums`.
 #[allow(clippy::too_many_arguments)]
 pub fn kernel_rows_fixed(
     rows: &[(f32, f32)],
+    leaving: usize,
     u: &[f32],
     v: &[f32],
     n: usize,
     radius: f64,
     out: &mut [i64],
-    subtract: bool,
     sums: &mut Vec<i64>,
 ) {
     let (k, cutoff2) = kernel_constants(radius);
@@ -531,11 +532,12 @@ pub fn kernel_rows_fixed(
     {
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: AVX2 was detected at run time just above.
-            unsafe { rows_avx2(k, cutoff2, rows, u, v, n, out, subtract, sums) };
+            unsafe { rows_avx2(k, cutoff2, rows, leaving, u, v, n, out, sums) };
             return;
         }
     }
-    for &(ua, va) in rows {
+    for (i, &(ua, va)) in rows.iter().enumerate() {
+        let subtract = i < leaving;
         sums.push(fixed_row_scalar(
             k, cutoff2, u, v, ua, va, 0, n, out, subtract,
         ));
@@ -549,14 +551,15 @@ fn rows_avx2(
     k: f32,
     cutoff2: f32,
     rows: &[(f32, f32)],
+    leaving: usize,
     u: &[f32],
     v: &[f32],
     n: usize,
     out: &mut [i64],
-    subtract: bool,
     sums: &mut Vec<i64>,
 ) {
-    for &(ua, va) in rows {
+    for (i, &(ua, va)) in rows.iter().enumerate() {
+        let subtract = i < leaving;
         sums.push(fixed_row_avx2(
             k, cutoff2, u, v, ua, va, 0, n, out, subtract,
         ));

@@ -1,0 +1,13 @@
+//! A small deterministic generator for the engine's randomised unit tests: the same cases on
+//! every run and every machine, with no dependency.
+
+/// Uniform numbers in [0, 1) from a 64-bit linear congruential generator seeded with `seed`.
+pub fn uniform(seed: u64) -> impl FnMut() -> f64 {
+    let mut s = seed;
+    move || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
