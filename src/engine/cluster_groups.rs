@@ -15,7 +15,7 @@
 //! every line at once; when the cluster count limit would cut the sequence short, or the lines
 //! form too many separate runs to group cheaply, the caller clusters everything at once.
 
-use super::clustering::{Cluster, diff};
+use super::clustering::{Cluster, circular_d2, diff, same};
 use super::line_fit::Line;
 use super::line_groups::{LineGrouper, MAX_RUNS};
 use super::max_tree::MaxTree;
@@ -109,27 +109,10 @@ pub struct Normalised<'a> {
     pub span: f64,
 }
 
-/// Squared circular distance in the normalised square, as the clustering measures it.
-#[inline]
-fn d2(u: &[f64], v: &[f64], i: usize, j: usize) -> f64 {
-    let du = u[i] - u[j];
-    let mut dv = (v[i] - v[j]).abs();
-    if dv > 0.5 {
-        dv = 1.0 - dv;
-    }
-    du * du + dv * dv
-}
-
-/// Bitwise equality of two lines: the clustering sees exactly these bits.
-#[inline]
-fn same_line(x: &Line, y: &Line) -> bool {
-    x.rho_m.to_bits() == y.rho_m.to_bits() && x.alpha_deg.to_bits() == y.alpha_deg.to_bits()
-}
-
 /// Bitwise equality of two line sequences.
 #[inline]
-fn same(a: &[Line], b: &[Line]) -> bool {
-    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| same_line(x, y))
+fn same_lines(a: &[Line], b: &[Line]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| same(x, y))
 }
 
 /// Whether a cached run still holds for `first`: every decision it took comes out the same.
@@ -203,7 +186,10 @@ impl GroupScratch {
         let mut first = f64::NEG_INFINITY;
         for gi in 0..self.groups.len() {
             let g = &self.groups[gi];
-            let hit = self.cache.iter().position(|c| same(&c.lines, &g.lines));
+            let hit = self
+                .cache
+                .iter()
+                .position(|c| same_lines(&c.lines, &g.lines));
             let mut g = std::mem::take(&mut self.groups[gi]);
             match hit {
                 Some(h) => {
@@ -320,11 +306,7 @@ impl GroupScratch {
     fn update_potentials(&mut self, n: &Normalised, g: &mut Group, ra: f64) -> bool {
         let len = g.lines.len();
         let probes = [g.lines[0], g.lines[len / 2], g.lines[len - 1]];
-        let shares = |c: &Group| {
-            c.lines
-                .iter()
-                .any(|l| probes.iter().any(|p| same_line(l, p)))
-        };
+        let shares = |c: &Group| c.lines.iter().any(|l| probes.iter().any(|p| same(l, p)));
         let Some(old) = self.cache.iter().find(|c| shares(c)) else {
             return false;
         };
@@ -450,7 +432,7 @@ impl GroupScratch {
                 .candidates
                 .iter()
                 .filter(|k| k.accepted)
-                .map(|k| d2(&self.u, &self.v, c, k.local as usize).sqrt())
+                .map(|k| circular_d2(&self.u, &self.v, c, k.local as usize).sqrt())
                 .fold(f64::INFINITY, f64::min);
             let accepted = pc > p.chiu_accept * first || dmin / ra + pc / first >= 1.0;
             g.candidates.push(Candidate {

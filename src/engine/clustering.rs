@@ -81,7 +81,7 @@ fn incremental_limit(n: usize) -> usize {
 
 /// Bitwise equality of two lines (the potentials see exactly these bits).
 #[inline]
-fn same(a: &Line, b: &Line) -> bool {
+pub(super) fn same(a: &Line, b: &Line) -> bool {
     a.rho_m.to_bits() == b.rho_m.to_bits() && a.alpha_deg.to_bits() == b.alpha_deg.to_bits()
 }
 
@@ -165,15 +165,22 @@ pub fn cluster(
     }
 }
 
-/// Squared distance in the normalised square, α circular.
+/// Squared distance of lines i and j in the normalised square (u = scaled ρ, v = α/360°), α
+/// circular: the one measure of the distance test and membership, at once or group by group.
 #[inline]
-fn dist2(s: &ClusterScratch, i: usize, j: usize) -> f64 {
-    let du = s.u[i] - s.u[j];
-    let mut dv = (s.v[i] - s.v[j]).abs();
+pub(super) fn circular_d2(u: &[f64], v: &[f64], i: usize, j: usize) -> f64 {
+    let du = u[i] - u[j];
+    let mut dv = (v[i] - v[j]).abs();
     if dv > 0.5 {
         dv = 1.0 - dv;
     }
     du * du + dv * dv
+}
+
+/// [`circular_d2`] over the scratch's normalised lines.
+#[inline]
+fn dist2(s: &ClusterScratch, i: usize, j: usize) -> f64 {
+    circular_d2(&s.u, &s.v, i, j)
 }
 
 fn normalise(lines: &[Line], rho_scale: Option<f64>, s: &mut ClusterScratch) {

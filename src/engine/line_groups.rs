@@ -173,13 +173,7 @@ impl LineGrouper {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn circular_d2(u: &[f64], v: &[f64], i: usize, j: usize) -> f64 {
-        let du = u[i] - u[j];
-        let dv = (v[i] - v[j]).abs();
-        let dv = dv.min(1.0 - dv);
-        du * du + dv * dv
-    }
+    use crate::engine::clustering::circular_d2;
 
     fn labels(g: &LineGrouper, n: usize) -> Vec<usize> {
         let mut out = vec![usize::MAX; n];

@@ -88,11 +88,7 @@ pub fn union_of_windows<'a>(
         return;
     }
     for (c, f) in members {
-        let start = if f.left < n && c < n {
-            super::window_fit::wrap_index(c + n - f.left, n)
-        } else {
-            (c + n - f.left % n) % n
-        };
+        let start = super::window_fit::ring_back(c, f.left, n);
         s.intervals.push((start, start + f.len().min(n)));
     }
     s.intervals.sort_unstable();

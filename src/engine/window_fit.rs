@@ -225,11 +225,23 @@ pub fn fit_window_at(
     fit_window_with_extent(seq, c, extent, fit, outliers, scratch)
 }
 
-/// `i mod n` for `i < 2n` without a division (a division costs tens of cycles, and the
-/// window code wraps positions several times per window).
+/// `i mod n` on the ring of sequence positions, without a division when `i < 2n`, the usual
+/// case (a division costs tens of cycles, and windows wrap positions several times each).
 #[inline]
 pub fn wrap_index(i: usize, n: usize) -> usize {
-    if i >= n { i - n } else { i }
+    if i < n {
+        i
+    } else if i < 2 * n {
+        i - n
+    } else {
+        i % n
+    }
+}
+
+/// The position `back` places before position `c` on the ring of `n` positions.
+#[inline]
+pub fn ring_back(c: usize, back: usize, n: usize) -> usize {
+    wrap_index(c + n - wrap_index(back, n), n)
 }
 
 /// The clockwise arc of bearings (from, to) that the window centred on `c` with extent `(l, r)`
@@ -241,8 +253,7 @@ pub fn examined_arc(seq: &[SeqPoint], c: usize, (l, r): (usize, usize)) -> Optio
     if n == 0 || l + r + 3 > n {
         return None;
     }
-    // l + r + 3 ≤ n, so both sums lie below 2n: one subtraction wraps them.
-    let before = wrap_index(c + n - l - 1, n);
+    let before = ring_back(c, l + 1, n);
     let after = wrap_index(c + r + 1, n);
     Some((seq[before].bearing_deg, seq[after].bearing_deg))
 }
@@ -264,11 +275,7 @@ pub fn fit_window_with_extent(
     }
     scratch.points.clear();
     scratch.entries.clear();
-    let first = if l < n {
-        wrap_index(c + n - l, n)
-    } else {
-        (c + n - l % n) % n
-    };
+    let first = ring_back(c, l, n);
     // The window's positions, through the end of the sequence and on from its start.
     let (tail, head) = (
         first..n.min(first + len),
@@ -285,12 +292,7 @@ pub fn fit_window_with_extent(
         center: centre.entry,
         center_deg: centre.bearing_deg,
         from_deg: seq[first].bearing_deg,
-        to_deg: seq[if r < n {
-            wrap_index(c + r, n)
-        } else {
-            (c + r) % n
-        }]
-        .bearing_deg,
+        to_deg: seq[wrap_index(c + r, n)].bearing_deg,
         left: l,
         right: r,
         line,
