@@ -108,6 +108,19 @@ pub struct Engine {
     seq: Vec<SeqPoint>,
     /// Sequence position of each snapshot fit's centre.
     fit_pos: Vec<usize>,
+    /// Per buffer entry, where its fit stood in the snapshot's list when the list was last
+    /// built (valid while `fit_entries` there names the entry).
+    fit_k: Vec<usize>,
+    /// Entries refitted by the latest refresh.
+    refitted: Vec<usize>,
+    /// True when the latest collection of points left every point where it was (a ping
+    /// replaced entries in place), so the fit list keeps its order; `moved` names the entries.
+    in_place: bool,
+    moved: Vec<usize>,
+    /// The fits rewritten in place by the latest refresh, with whether each was accepted
+    /// before; valid when `fits_patched` (else the fit list was built afresh).
+    fit_patches: Vec<(usize, bool)>,
+    fits_patched: bool,
     removed: Vec<(usize, f64)>,
     tracker: WallTracker,
     /// Filter time spent since the last refresh.
@@ -173,6 +186,12 @@ impl Engine {
             key: Vec::new(),
             seq: Vec::new(),
             fit_pos: Vec::new(),
+            fit_k: Vec::new(),
+            refitted: Vec::new(),
+            in_place: false,
+            moved: Vec::new(),
+            fit_patches: Vec::new(),
+            fits_patched: false,
             removed: Vec::new(),
             tracker: WallTracker::new(),
             pending_filter: Duration::ZERO,
@@ -517,6 +536,7 @@ impl Engine {
     /// parameter change or when many changed. Either way the same sequence.
     fn collect_points(&mut self) {
         let cap = self.buffer.capacity();
+        self.in_place = false;
         let incremental = !self.all_dirty
             && self.pos_of.len() == cap
             && self.touched.len() <= self.seq.len() / 8 + 4;
@@ -578,6 +598,15 @@ impl Engine {
         let mut touched = std::mem::take(&mut self.touched);
         touched.sort_unstable();
         touched.dedup();
+        if touched.iter().all(|&id| self.pos_of[id] != usize::MAX)
+            && let Some(in_place) = self.move_points(&touched)
+        {
+            self.in_place = in_place;
+            self.moved.clear();
+            self.moved.extend_from_slice(&touched);
+            self.touched = touched;
+            return;
+        }
         for &id in &touched {
             if self.pos_of[id] != usize::MAX {
                 self.drop_at.push(self.pos_of[id]);
@@ -604,6 +633,44 @@ impl Engine {
         }
     }
 
+    /// The common case of [`Self::update_points`]: every touched entry was in the sequence and
+    /// still has a point (a ping replaced an entry that keeps its id). Each moves to its new
+    /// place by rotating only the points between the old and the new place, instead of two
+    /// shifts of everything after them. `None`, with nothing changed, when an entry lost its
+    /// point; else whether every point kept its place.
+    fn move_points(&mut self, touched: &[usize]) -> Option<bool> {
+        if touched.iter().any(|&id| self.point_of(id).is_none()) {
+            return None;
+        }
+        let mut in_place = true;
+        for &id in touched {
+            let Some((sp, wp)) = self.point_of(id) else {
+                continue;
+            };
+            let old = self.pos_of[id];
+            let key = (sp.bearing_deg, id);
+            // The old point still stands at `old`, in order, so the predicate is monotone;
+            // without it the place is one less when it came before.
+            let p = self.seq.partition_point(|q| (q.bearing_deg, q.entry) < key);
+            let at = if p > old { p - 1 } else { p };
+            let (lo, hi) = (old.min(at), old.max(at));
+            in_place &= at == old;
+            if at < old {
+                self.seq[lo..=hi].rotate_right(1);
+                self.snapshot.points[lo..=hi].rotate_right(1);
+            } else if at > old {
+                self.seq[lo..=hi].rotate_left(1);
+                self.snapshot.points[lo..=hi].rotate_left(1);
+            }
+            self.seq[at] = sp;
+            self.snapshot.points[at] = wp;
+            for i in lo..=hi {
+                self.pos_of[self.seq[i].entry] = i;
+            }
+        }
+        Some(in_place)
+    }
+
     /// Refits the windows that a change of points since the last refresh can have reached (all
     /// after a parameter or step change): a window is refitted when a changed bearing lies in
     /// the arc it looked at to find its extent ([`window_fit::examined_arc`]); a change outside
@@ -614,21 +681,23 @@ impl Engine {
             self.all_dirty = true;
             self.fitted_step = step;
         }
-        let p = &self.params;
-        let n = self.seq.len();
-        let reach = window_fit::reach_deg(&p.fit) + 1e-6;
+        let reach = window_fit::reach_deg(&self.params.fit) + 1e-6;
         let all = self.all_dirty || 2.0 * reach * self.changed.len() as f64 >= 360.0;
+        self.refit_dirty(all, step);
+        self.fits_patched = !all && self.in_place && self.patch_fit_list();
+        if !self.fits_patched {
+            self.list_fits();
+        }
+        self.changed.clear();
+        self.all_dirty = false;
+    }
+
+    /// Refits every window a change can have reached (all of them when `all`), noting which.
+    fn refit_dirty(&mut self, all: bool, step: f64) {
+        let p = &self.params;
         let stride = window_fit::centre_stride(&p.fit, step);
-        // The snapshot's fits are listed in the same pass, in sequence order, and rewritten
-        // only where the entry or its fit (its generation) differs from the previous refresh's
-        // list: a ping usually replaces one entry by one that takes its id, so nearly every fit
-        // stays where it was.
-        let kept = (self.snapshot.fits.len())
-            .min(self.fit_entries.len())
-            .min(self.fit_gens.len());
-        let mut k = 0;
-        self.fit_pos.clear();
-        for c in 0..n {
+        self.refitted.clear();
+        for c in 0..self.seq.len() {
             let sp = &self.seq[c];
             let entry = sp.entry;
             if !window_fit::is_centre(sp, stride) {
@@ -638,30 +707,76 @@ impl Engine {
                     self.fit_cache[entry] = None;
                     self.fit_arc[entry] = None;
                 }
-            } else {
-                let dirty = all
-                    || match self.fit_arc[entry] {
-                        None => true,
-                        Some((from, span)) => {
-                            self.changed.iter().any(|&x| wrap360(x - from) <= span)
-                        }
-                    };
-                if dirty {
-                    let extent = window_fit::window_extent(&self.seq, c, &p.fit, step);
-                    self.fit_arc[entry] = window_fit::examined_arc(&self.seq, c, extent)
-                        .map(|(from, to)| (from, wrap360(to - from) + 1e-9));
-                    self.next_gen += 1;
-                    self.fit_gen[entry] = self.next_gen;
-                    self.fit_cache[entry] = window_fit::fit_window_with_extent(
-                        &self.seq,
-                        c,
-                        extent,
-                        &p.fit,
-                        &p.outlier,
-                        &mut self.fit_scratch,
-                    );
-                }
+                continue;
             }
+            let dirty = all
+                || match self.fit_arc[entry] {
+                    None => true,
+                    Some((from, span)) => self.changed.iter().any(|&x| wrap360(x - from) <= span),
+                };
+            if !dirty {
+                continue;
+            }
+            let extent = window_fit::window_extent(&self.seq, c, &p.fit, step);
+            self.fit_arc[entry] = window_fit::examined_arc(&self.seq, c, extent)
+                .map(|(from, to)| (from, wrap360(to - from) + 1e-9));
+            self.next_gen += 1;
+            self.fit_gen[entry] = self.next_gen;
+            self.fit_cache[entry] = window_fit::fit_window_with_extent(
+                &self.seq,
+                c,
+                extent,
+                &p.fit,
+                &p.outlier,
+                &mut self.fit_scratch,
+            );
+            self.refitted.push(entry);
+        }
+    }
+
+    /// Where an entry's fit stands in the snapshot's list, if it is listed.
+    fn listed_at(&self, entry: usize) -> Option<usize> {
+        let k = *self.fit_k.get(entry)?;
+        (self.fit_entries.get(k) == Some(&entry)).then_some(k)
+    }
+
+    /// Rewrites the refitted windows' fits where they stand in the snapshot's list, when the
+    /// list keeps its order and members: every point kept its place and every moved or
+    /// refitted entry has a fit exactly when it was listed. `false`, with nothing changed,
+    /// otherwise.
+    fn patch_fit_list(&mut self) -> bool {
+        let consistent = |e: &usize| self.listed_at(*e).is_some() == self.fit_cache[*e].is_some();
+        if !self.moved.iter().all(consistent) || !self.refitted.iter().all(consistent) {
+            return false;
+        }
+        self.fit_patches.clear();
+        for &e in &self.refitted {
+            let (Some(k), Some(f)) = (self.listed_at(e), &self.fit_cache[e]) else {
+                continue;
+            };
+            self.fit_patches
+                .push((k, self.snapshot.fits[k].rejected.is_none()));
+            self.snapshot.fits[k] = *f;
+            self.fit_gens[k] = self.fit_gen[e];
+        }
+        true
+    }
+
+    /// The snapshot's fits listed afresh, in sequence order. Fits are rewritten only where the
+    /// entry or its fit (its generation) differs from the previous list: a ping usually
+    /// replaces one entry by one that takes its id, so nearly every fit stays where it was.
+    fn list_fits(&mut self) {
+        let cap = self.fit_cache.len();
+        if self.fit_k.len() < cap {
+            self.fit_k.resize(cap, usize::MAX);
+        }
+        let kept = (self.snapshot.fits.len())
+            .min(self.fit_entries.len())
+            .min(self.fit_gens.len());
+        let mut k = 0;
+        self.fit_pos.clear();
+        for c in 0..self.seq.len() {
+            let entry = self.seq[c].entry;
             let Some(f) = &self.fit_cache[entry] else {
                 continue;
             };
@@ -681,14 +796,46 @@ impl Engine {
                 self.fit_entries.push(entry);
                 self.fit_gens.push(generation);
             }
+            self.fit_k[entry] = k;
             self.fit_pos.push(c);
             k += 1;
         }
-        self.changed.clear();
-        self.all_dirty = false;
         self.snapshot.fits.truncate(k);
         self.fit_entries.truncate(k);
         self.fit_gens.truncate(k);
+    }
+
+    /// The accepted fits and their lines, afresh.
+    fn list_lines(&mut self) {
+        self.accepted.clear();
+        self.lines.clear();
+        for (i, f) in self.snapshot.fits.iter().enumerate() {
+            if f.rejected.is_none() {
+                self.accepted.push(i);
+                self.lines.push(f.line);
+            }
+        }
+    }
+
+    /// The lines of fits rewritten in place, when none of them changed its verdict (so the
+    /// accepted list stays as it was); `false` otherwise, and the caller lists them afresh.
+    fn patch_lines(&mut self) -> bool {
+        let fits = &self.snapshot.fits;
+        if !self.fits_patched
+            || self.lines.len() != self.accepted.len()
+            || !(self.fit_patches.iter()).all(|&(k, was)| fits[k].rejected.is_none() == was)
+        {
+            return false;
+        }
+        for &(k, accepted) in &self.fit_patches {
+            if accepted {
+                let Ok(j) = self.accepted.binary_search(&k) else {
+                    return false;
+                };
+                self.lines[j] = fits[k].line;
+            }
+        }
+        true
     }
 
     /// Stages 3–7 over the current wall points.
@@ -702,16 +849,11 @@ impl Engine {
         self.snapshot.step_deg = self.fitted_step;
 
         let t2 = Instant::now();
+        if !self.patch_lines() {
+            self.list_lines();
+        }
         let p = &self.params;
         let snap = &mut self.snapshot;
-        self.accepted.clear();
-        self.lines.clear();
-        for (i, f) in snap.fits.iter().enumerate() {
-            if f.rejected.is_none() {
-                self.accepted.push(i);
-                self.lines.push(f.line);
-            }
-        }
         clustering::cluster(
             &self.lines,
             &p.cluster,

@@ -91,6 +91,27 @@ fn incremental_fits_equal_a_full_refit_at_every_ping() {
 }
 
 #[test]
+fn every_ping_equals_a_full_reextraction_with_jitter_and_drops() {
+    // A ping that replaces an entry in place patches the fit list and the clustered lines
+    // where they stand; one that moves points or changes a verdict lists them afresh. Either
+    // way each ping's result must equal re-extracting the buffer from nothing.
+    for slots in [200, 800] {
+        let pings = jittery_pings(slots, slots + slots / 2);
+        let mut each = Engine::new(Params::default()).expect("params");
+        let mut twin = Engine::new(Params::default()).expect("params");
+        for (i, (p, h)) in pings.iter().enumerate() {
+            let ping = ping_in(p, *h);
+            let a = each.push(&ping).expect("ping").clone();
+            twin.insert(&ping).expect("ping");
+            if i >= slots / 2 {
+                same_result(&a, twin.reprocess());
+            }
+        }
+        assert!(!each.snapshot().walls.is_empty(), "{slots} slots: no walls");
+    }
+}
+
+#[test]
 fn loading_a_revolution_equals_playing_it() {
     let pings = scan_pings(200, 300);
     let mut played = Engine::new(Params::default()).expect("params");
