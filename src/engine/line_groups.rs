@@ -38,12 +38,14 @@ impl RunBox {
     /// Widens the box to a line at (u, unwrapped v).
     /// Branch-free: along a noisy wall each comparison goes either way at random, and a
     /// mispredicted branch per line costs more than the whole update.
+    /// Plain comparisons rather than `f64::min`/`max`, whose NaN handling costs three more
+    /// instructions each (lines are finite).
     #[inline]
     fn take(&mut self, u: f64, v: f64) {
-        self.u_lo = self.u_lo.min(u);
-        self.u_hi = self.u_hi.max(u);
-        self.v_lo = self.v_lo.min(v);
-        self.v_hi = self.v_hi.max(v);
+        self.u_lo = if u < self.u_lo { u } else { self.u_lo };
+        self.u_hi = if u > self.u_hi { u } else { self.u_hi };
+        self.v_lo = if v < self.v_lo { v } else { self.v_lo };
+        self.v_hi = if v > self.v_hi { v } else { self.v_hi };
     }
 
     /// The run ending before line `end`, its α range shifted to start in [0, 1).

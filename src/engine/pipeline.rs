@@ -113,6 +113,11 @@ pub struct Engine {
     fit_k: Vec<usize>,
     /// Entries refitted by the latest refresh.
     refitted: Vec<usize>,
+    /// An upper bound of every window's examined arc (deg), exact after each pass over all
+    /// windows: a window can see a changed bearing only if its centre lies this close to it.
+    max_arc_deg: f64,
+    /// No window has an open arc (`None`: it looked at nearly the whole sequence).
+    arcs_closed: bool,
     /// True when the latest collection of points left every point where it was (a ping
     /// replaced entries in place), so the fit list keeps its order; `moved` names the entries.
     in_place: bool,
@@ -188,6 +193,8 @@ impl Engine {
             fit_pos: Vec::new(),
             fit_k: Vec::new(),
             refitted: Vec::new(),
+            max_arc_deg: 360.0,
+            arcs_closed: false,
             in_place: false,
             moved: Vec::new(),
             fit_patches: Vec::new(),
@@ -693,11 +700,43 @@ impl Engine {
     }
 
     /// Refits every window a change can have reached (all of them when `all`), noting which.
+    /// When every arc is closed and shorter than a half circle, only the centres within
+    /// `max_arc_deg` of a changed bearing are looked at; else every centre, which also makes
+    /// the bound exact again.
     fn refit_dirty(&mut self, all: bool, step: f64) {
-        let p = &self.params;
-        let stride = window_fit::centre_stride(&p.fit, step);
+        let stride = window_fit::centre_stride(&self.params.fit, step);
         self.refitted.clear();
-        for c in 0..self.seq.len() {
+        let n = self.seq.len();
+        if !all && self.arcs_closed && self.max_arc_deg < 180.0 {
+            let first_new = self.next_gen;
+            // A hair wider than the bound, for the rounding of the bearings' differences.
+            let s = self.max_arc_deg + 1e-6;
+            for i in 0..self.changed.len() {
+                let x = self.changed[i];
+                let from = |b: f64| self.seq.partition_point(|q| q.bearing_deg < b);
+                let to = |b: f64| self.seq.partition_point(|q| q.bearing_deg <= b);
+                let ranges = if x - s < 0.0 {
+                    [from(x - s + 360.0)..n, 0..to(x + s)]
+                } else if x + s >= 360.0 {
+                    [from(x - s)..n, 0..to(x + s - 360.0)]
+                } else {
+                    [from(x - s)..to(x + s), 0..0]
+                };
+                for c in ranges.into_iter().flatten() {
+                    let sp = &self.seq[c];
+                    // A window refitted for an earlier changed bearing is up to date.
+                    if window_fit::is_centre(sp, stride)
+                        && self.fit_gen[sp.entry] <= first_new
+                        && self.is_dirty(sp.entry)
+                    {
+                        self.refit_window(c, step);
+                    }
+                }
+            }
+            return;
+        }
+        let (mut max_arc, mut closed) = (0.0f64, true);
+        for c in 0..n {
             let sp = &self.seq[c];
             let entry = sp.entry;
             if !window_fit::is_centre(sp, stride) {
@@ -709,29 +748,50 @@ impl Engine {
                 }
                 continue;
             }
-            let dirty = all
-                || match self.fit_arc[entry] {
-                    None => true,
-                    Some((from, span)) => self.changed.iter().any(|&x| wrap360(x - from) <= span),
-                };
-            if !dirty {
-                continue;
+            if all || self.is_dirty(entry) {
+                self.refit_window(c, step);
             }
-            let extent = window_fit::window_extent(&self.seq, c, &p.fit, step);
-            self.fit_arc[entry] = window_fit::examined_arc(&self.seq, c, extent)
-                .map(|(from, to)| (from, wrap360(to - from) + 1e-9));
-            self.next_gen += 1;
-            self.fit_gen[entry] = self.next_gen;
-            self.fit_cache[entry] = window_fit::fit_window_with_extent(
-                &self.seq,
-                c,
-                extent,
-                &p.fit,
-                &p.outlier,
-                &mut self.fit_scratch,
-            );
-            self.refitted.push(entry);
+            match self.fit_arc[entry] {
+                Some((_, span)) => max_arc = max_arc.max(span),
+                None => closed = false,
+            }
         }
+        self.max_arc_deg = max_arc;
+        self.arcs_closed = closed;
+    }
+
+    /// Whether a changed bearing lies in the arc the entry's window examined.
+    fn is_dirty(&self, entry: usize) -> bool {
+        match self.fit_arc[entry] {
+            None => true,
+            Some((from, span)) => self.changed.iter().any(|&x| wrap360(x - from) <= span),
+        }
+    }
+
+    /// Fits the window centred at sequence position `c` afresh, with a new generation, and
+    /// widens the arc bound to its arc.
+    fn refit_window(&mut self, c: usize, step: f64) {
+        let p = &self.params;
+        let entry = self.seq[c].entry;
+        let extent = window_fit::window_extent(&self.seq, c, &p.fit, step);
+        let arc = window_fit::examined_arc(&self.seq, c, extent)
+            .map(|(from, to)| (from, wrap360(to - from) + 1e-9));
+        match arc {
+            Some((_, span)) => self.max_arc_deg = self.max_arc_deg.max(span),
+            None => self.arcs_closed = false,
+        }
+        self.fit_arc[entry] = arc;
+        self.next_gen += 1;
+        self.fit_gen[entry] = self.next_gen;
+        self.fit_cache[entry] = window_fit::fit_window_with_extent(
+            &self.seq,
+            c,
+            extent,
+            &p.fit,
+            &p.outlier,
+            &mut self.fit_scratch,
+        );
+        self.refitted.push(entry);
     }
 
     /// Where an entry's fit stands in the snapshot's list, if it is listed.
