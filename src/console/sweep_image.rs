@@ -1,7 +1,7 @@
 //! The polar sweep as a north-up raster: each ping paints its wedge, and only the 32-pixel tiles
 //! it touched are uploaded again (a thin diagonal wedge touches a fraction of its bounding box,
 //! and consecutive wedges share most of their tiles), so the texture upload per frame is small.
-//! The pixels of the range disc are indexed once by bearing ([`PolarIndex`]), so a wedge visits
+//! The pixels of the range disc are indexed once by bearing (`PolarIndex`), so a wedge visits
 //! exactly its own pixels, each once.
 
 use std::sync::{Arc, Mutex};

@@ -31,7 +31,7 @@ pub const RINGING_RISE: f32 = 24.0;
 const RINGING_SMOOTH: usize = 4;
 
 /// Number of leading bins of `bins` that are near-field ringing: when bin 0 is above
-/// `threshold`, the stretch over which the mean of the next [`RINGING_SMOOTH`] bins stays above
+/// `threshold`, the stretch over which the mean of the next `RINGING_SMOOTH` bins stays above
 /// the threshold and never rises more than [`RINGING_RISE`] above its lowest value so far. Zero
 /// when bin 0 is not bright. A wall echo that rises out of the tail ends the ringing where its
 /// rise begins, so the echo itself is still seen.

@@ -58,7 +58,7 @@ enum Check {
 }
 
 impl Framer {
-    /// A framer accepting packets up to [`DEFAULT_MAX_LEN`].
+    /// A framer accepting packets up to `DEFAULT_MAX_LEN`.
     pub fn new() -> Self {
         Self::with_max_len(DEFAULT_MAX_LEN)
     }

@@ -1,5 +1,5 @@
 //! Recorded inputs: every format a user is likely to hold, detected by content, read as a stream
-//! of [`Event`]s without loading the file whole, with a byte-offset index of every ping.
+//! of [`Event`](crate::source::Event)s without loading the file whole, with a byte-offset index of every ping.
 
 pub mod channel_decode;
 pub mod detect;
