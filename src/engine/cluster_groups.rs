@@ -184,6 +184,9 @@ impl GroupScratch {
         self.reused = 0;
         self.clustered = 0;
         let mut first = f64::NEG_INFINITY;
+        // The group whose coordinates the local buffers hold (usually the one group a ping
+        // changed, which is gathered once for its potentials and its run).
+        let mut gathered = None;
         for gi in 0..self.groups.len() {
             let g = &self.groups[gi];
             let hit = self
@@ -202,6 +205,7 @@ impl GroupScratch {
                 }
                 None => {
                     self.gather(n, &g.index);
+                    gathered = Some(gi);
                     let len = g.index.len();
                     if !self.update_potentials(n, &mut g, ra) {
                         if len <= DIRECT_LIMIT {
@@ -237,7 +241,10 @@ impl GroupScratch {
             }
             self.clustered += 1;
             let mut g = std::mem::take(&mut self.groups[gi]);
-            self.gather(n, &g.index);
+            if gathered != Some(gi) {
+                self.gather(n, &g.index);
+                gathered = Some(gi);
+            }
             self.run(&mut g, first, p);
             self.groups[gi] = g;
         }
@@ -378,11 +385,12 @@ impl GroupScratch {
             g.index.clear();
             groups.push(g);
         }
+        // Runs come in bearing order, so each group's lines are listed ascending.
         for (gi, lines) in self.grouper.runs() {
             groups[gi].index.extend(lines);
         }
         for g in &mut groups {
-            g.index.sort_unstable();
+            debug_assert!(g.index.is_sorted());
             g.lines.extend(g.index.iter().map(|&i| n.lines[i as usize]));
         }
         self.groups = groups;

@@ -103,11 +103,14 @@ impl LineGrouper {
         }
         // One pass: α is unwrapped along each run (each step taken the short way round), so a
         // run's box holds its lines whatever side of north they lie.
+        let (u, v) = (&u[..count], &v[..count]);
         let mut run = RunBox::starting(0, u[0], v[0]);
         let mut at = v[0];
-        for i in 1..count {
-            let du = u[i] - u[i - 1];
-            let raw = v[i] - v[i - 1];
+        // Pairs of neighbours by zipped slices: no bounds check per line.
+        let pairs = u.windows(2).zip(v.windows(2));
+        for (i, (us, vs)) in (1..count).zip(pairs) {
+            let du = us[1] - us[0];
+            let raw = vs[1] - vs[0];
             let dv = if raw > 0.5 {
                 raw - 1.0
             } else if raw < -0.5 {
@@ -117,15 +120,15 @@ impl LineGrouper {
             };
             if du * du + dv * dv < sep2 {
                 at += dv;
-                run.take(u[i], at);
+                run.take(us[1], at);
                 continue;
             }
             if self.runs.len() + 1 == MAX_RUNS {
                 return false;
             }
             self.runs.push(run.closed(i));
-            run = RunBox::starting(i, u[i], v[i]);
-            at = v[i];
+            run = RunBox::starting(i, us[1], vs[1]);
+            at = vs[1];
         }
         self.runs.push(run.closed(count));
         let r = self.runs.len();
@@ -163,7 +166,8 @@ impl LineGrouper {
         self.groups
     }
 
-    /// Each run of the last call as (group, its line indices), in bearing order.
+    /// Each run of the last call as (group, its line indices), in bearing order: a group's
+    /// runs come out ascending.
     pub fn runs(&self) -> impl Iterator<Item = (usize, std::ops::Range<u32>)> + '_ {
         self.runs
             .iter()
