@@ -640,15 +640,7 @@ mod tests {
         // A sequence of line sets as pings produce them: a run of lines refitted somewhere
         // (sometimes across the start and end of the sequence at once), a line inserted or
         // dropped, a duplicate, an extreme ρ that moves the normalisation, a different radius.
-        let mut r = {
-            let mut s = 17u64;
-            move || {
-                s = s
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                (s >> 11) as f64 / (1u64 << 53) as f64
-            }
-        };
+        let mut r = crate::engine::test_rng::uniform(17);
         let mut lines = three_groups();
         lines.extend(group(4.2, 10.0, 30, 0.03));
         let mut kept = ClusterScratch::default();

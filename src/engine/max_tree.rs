@@ -92,13 +92,8 @@ mod tests {
 
     #[test]
     fn agrees_with_a_linear_scan_through_random_updates_and_ties() {
-        let mut s = 7u64;
-        let mut r = move || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 33) as usize
-        };
+        let mut bits = crate::engine::test_rng::high_bits(7);
+        let mut r = move || bits() as usize;
         for n in [0usize, 1, 2, 3, 5, 8, 13, 100] {
             // Few distinct values, so ties are common; -0.0 and 0.0 compare equal.
             let pick = |x: usize| [0.0, -0.0, 1.0, 2.5, 2.5, -1.0][x % 6];

@@ -630,13 +630,7 @@ mod tests {
     }
 
     pub(super) fn random_points(n: usize, seed: u64) -> (Vec<f64>, Vec<f64>) {
-        let mut s = seed;
-        let mut r = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut r = crate::engine::test_rng::uniform(seed);
         let mut u = Vec::new();
         let mut v = Vec::new();
         for i in 0..n {

@@ -637,13 +637,7 @@ mod tests {
 
     #[test]
     fn the_order_stays_sorted_and_complete_under_any_sequence_of_looks() {
-        let mut seed = 99u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = crate::engine::test_rng::uniform(99);
         for case in 0..40 {
             let mut buf = ScanBuffer::new();
             let step = [0.225, 0.9, 1.8, 3.6][case % 4];

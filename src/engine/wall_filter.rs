@@ -332,13 +332,8 @@ mod tests {
     fn chunk_skipping_matches_the_plain_loop() {
         // The trace variant never skips; both must agree on long noisy profiles with echoes
         // of every length, at every run length, threshold and margin.
-        let mut seed = 12345u64;
-        let mut rnd = |m: u64| {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 33) % m
-        };
+        let mut bits = crate::engine::test_rng::high_bits(12345);
+        let mut rnd = |m: u64| bits() % m;
         let mut trace = Vec::new();
         let mut found = 0;
         for case in 0..3000 {
