@@ -102,6 +102,18 @@ pub fn subscribe(subs: &[(u32, u64)]) -> String {
     serde_json::json!({"op": "subscribe", "subscriptions": list}).to_string()
 }
 
+/// The channel of a subscription the server refused with the status "Unknown channel ID: N"
+/// (the Foxglove SDK's words). For a channel it has just advertised this is a race inside the
+/// server — it sends the advertisement before it registers the channel, so a quick subscribe
+/// can arrive first — and the subscription is simply lost; the viewer subscribes again.
+pub fn refused_channel(status_message: &str) -> Option<u64> {
+    status_message
+        .strip_prefix("Unknown channel ID: ")?
+        .trim()
+        .parse()
+        .ok()
+}
+
 /// The client's request to end subscriptions.
 pub fn unsubscribe(ids: &[u32]) -> String {
     serde_json::json!({"op": "unsubscribe", "subscriptionIds": ids}).to_string()
@@ -140,6 +152,11 @@ pub fn encode_message_data(subscription: u32, log_time_ns: u64, payload: &[u8]) 
     out.extend_from_slice(&log_time_ns.to_le_bytes());
     out.extend_from_slice(payload);
     out
+}
+
+/// A server status line (for tests and fakes).
+pub fn encode_status(level: u8, message: &str) -> String {
+    serde_json::json!({"op": "status", "level": level, "message": message}).to_string()
 }
 
 /// The server's advertisement of `channels` (for tests and fakes).
@@ -212,6 +229,21 @@ mod tests {
         other[0] = 2; // time
         assert_eq!(parse_binary(&other), None);
         assert!(parse_binary(&encode_message_data(1, 0, b"")).is_some());
+    }
+
+    #[test]
+    fn a_refused_subscription_names_its_channel() {
+        let text = encode_status(2, "Unknown channel ID: 10");
+        let Ok(ServerText::Status { level, message }) = parse_text(&text) else {
+            panic!("not a status");
+        };
+        assert_eq!((level, refused_channel(&message)), (2, Some(10)));
+        assert_eq!(refused_channel("Unknown channel ID: x"), None);
+        assert_eq!(
+            refused_channel("Client is already subscribed to channel 10"),
+            None
+        );
+        assert_eq!(refused_channel(""), None);
     }
 
     #[test]

@@ -31,6 +31,9 @@ const STALL: Duration = Duration::from_secs(2);
 const BACKOFF: (f64, f64) = (0.25, 4.0);
 /// How long one read waits before the stop flag is looked at again.
 const POLL: Duration = Duration::from_millis(100);
+/// Subscriptions refused by the server's race that are made again, per connection (more
+/// means the channel really is gone, or the server keeps refusing).
+const MAX_RESUBSCRIBE: u32 = 16;
 
 /// Topics subscribed to: the raw ones, the results and the parameters.
 const TOPICS: &[&str] = &[
@@ -212,6 +215,7 @@ impl Reader {
         // Subscription id → channel id and topic.
         let mut subs: std::collections::HashMap<u32, (u64, String)> = Default::default();
         let mut next_sub = 1u32;
+        let mut resubscribed = 0u32;
         let mut last_data = Instant::now();
         let mut name = String::new();
         let mut offset = 0u64;
@@ -258,7 +262,25 @@ impl Reader {
                         }
                     }
                     Ok(ServerText::Status { level, message }) if level >= 2 => {
-                        self.set(|s| s.last_error = Some(format!("{name}: {message}")));
+                        // A subscription the server lost to its own race (see
+                        // `refused_channel`): subscribe again, a bounded number of times.
+                        let lost = foxglove_ws::refused_channel(&message).and_then(|ch| {
+                            subs.iter()
+                                .find(|(_, (c, _))| *c == ch)
+                                .map(|(&sub, (c, topic))| (sub, *c, topic.clone()))
+                        });
+                        match lost {
+                            Some((old, ch, topic)) if resubscribed < MAX_RESUBSCRIBE => {
+                                resubscribed += 1;
+                                subs.remove(&old);
+                                subs.insert(next_sub, (ch, topic));
+                                let again = foxglove_ws::subscribe(&[(next_sub, ch)]);
+                                next_sub += 1;
+                                ws.send(Message::Text(again.into()))
+                                    .map_err(|e| format!("{}: {e}", self.url))?;
+                            }
+                            _ => self.set(|s| s.last_error = Some(format!("{name}: {message}"))),
+                        }
                     }
                     Ok(_) => {}
                     Err(e) => self.set(|s| s.last_error = Some(format!("{}: {e}", self.url))),
@@ -325,6 +347,112 @@ impl Reader {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::net::TcpListener;
+    use tungstenite::handshake::server::{Request, Response};
+
+    /// The channel id the fake server advertises.
+    const PING_CHANNEL: u64 = 7;
+
+    /// The id of the (first) subscription in a client's subscribe request.
+    fn subscription_id(text: &str) -> Option<u32> {
+        let v: serde_json::Value = serde_json::from_str(text).ok()?;
+        (v["op"] == "subscribe").then_some(())?;
+        v["subscriptions"][0]["id"].as_u64().map(|id| id as u32)
+    }
+
+    /// A server that refuses the first subscription as the Foxglove SDK does when the
+    /// subscribe overtakes its registration of the channel, then sends one ping on the
+    /// second; it returns the subscription ids it saw.
+    fn refusing_server(listener: TcpListener, payload: Vec<u8>) -> Vec<u32> {
+        let Ok((stream, _)) = listener.accept() else {
+            return Vec::new();
+        };
+        let _ = stream.set_read_timeout(Some(Duration::from_secs(10)));
+        let echo = |req: &Request, mut resp: Response| {
+            if let Some(p) = req.headers().get("Sec-WebSocket-Protocol") {
+                resp.headers_mut()
+                    .insert("Sec-WebSocket-Protocol", p.clone());
+            }
+            Ok(resp)
+        };
+        let Ok(mut ws) = tungstenite::accept_hdr(stream, echo) else {
+            return Vec::new();
+        };
+        let ping = foxglove_ws::AdvertisedChannel {
+            id: PING_CHANNEL,
+            topic: crate::source::record::PING.into(),
+            encoding: "json".into(),
+            schema_name: String::new(),
+            metadata: Default::default(),
+        };
+        let mut seen = Vec::new();
+        if ws
+            .send(Message::Text(foxglove_ws::encode_advertise(&[ping]).into()))
+            .is_err()
+        {
+            return seen;
+        }
+        // Bounded: each read waits at most 10 s, and the client closes when the test ends.
+        while let Ok(msg) = ws.read() {
+            let Message::Text(t) = msg else {
+                continue;
+            };
+            let Some(id) = subscription_id(&t) else {
+                continue;
+            };
+            seen.push(id);
+            let reply = if seen.len() == 1 {
+                let refusal = format!("Unknown channel ID: {PING_CHANNEL}");
+                Message::Text(foxglove_ws::encode_status(2, &refusal).into())
+            } else {
+                Message::Binary(foxglove_ws::encode_message_data(id, 1, &payload).into())
+            };
+            if ws.send(reply).is_err() {
+                break;
+            }
+        }
+        seen
+    }
+
+    #[test]
+    fn a_subscription_the_server_lost_is_made_again() {
+        let scene = crate::source::sim::Scene::rectangular_pool();
+        let model = crate::source::sim::EchoModel::default();
+        let ping = crate::source::sim::Simulator::new(scene, model, 1)
+            .find_map(|ev| match ev {
+                Event::Ping(p) => Some(p),
+                _ => None,
+            })
+            .expect("the pool pings");
+        let json = crate::source::record::PingJson::from_ping(&ping);
+        let payload = serde_json::to_vec(&json).expect("ping as JSON");
+        let listener = TcpListener::bind("127.0.0.1:0").expect("a loopback port");
+        let port = listener.local_addr().expect("its address").port();
+        let server = std::thread::spawn(move || refusing_server(listener, payload));
+
+        let (tx, rx) = super::super::channel::event_channel(64);
+        let viewer = spawn_remote(&format!("ws://127.0.0.1:{port}"), tx).expect("a viewer");
+        let deadline = Instant::now() + Duration::from_secs(10);
+        let got = loop {
+            match rx.recv_timeout(Duration::from_millis(50)) {
+                Ok(Event::Ping(p)) => break p,
+                Ok(_) => {}
+                Err(_) => assert!(
+                    Instant::now() < deadline,
+                    "no ping after the refusal: {:?}",
+                    viewer.status()
+                ),
+            }
+        };
+        assert_eq!(got.intensities, ping.intensities);
+        let status = viewer.status();
+        assert_eq!(status.pings, 1);
+        assert_eq!(status.last_error, None, "a refusal made good is no error");
+        drop(viewer);
+        let seen = server.join().expect("the server thread");
+        assert_eq!(seen.len(), 2, "one refused subscription, one made again");
+        assert_ne!(seen[0], seen[1], "the second subscription has a new id");
+    }
 
     #[test]
     fn viewer_addresses_are_websocket_urls_with_a_port() {
