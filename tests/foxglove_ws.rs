@@ -17,6 +17,7 @@ use foxglove::Decode;
 use foxglove::messages::SceneUpdate;
 use serialport::{SerialPort, TTYPort};
 use sonarwall::perf::fake_heads::tritech_on_pty;
+use sonarwall::protocol::foxglove_ws;
 use sonarwall::source::sim::wire::load_scene;
 use sonarwall::source::sim::{EchoModel, Simulator};
 use sonarwall::source::{Event, Ping};
@@ -430,6 +431,8 @@ fn a_console_serves_the_replay_it_plays() {
     // Channels come as they appear (the raw one with the first frame): subscribe as advertised.
     let (mut raw, mut lines, mut first_raw) = (0usize, Vec::<serde_json::Value>::new(), None);
     let mut subscribed = std::collections::BTreeMap::new();
+    let mut topic_of = std::collections::BTreeMap::new();
+    let mut next_sub = 1u64;
     let t = Instant::now();
     while raw < 100 || lines.is_empty() {
         assert!(
@@ -441,13 +444,24 @@ fn a_console_serves_the_replay_it_plays() {
         match ws.read() {
             Ok(Message::Text(text)) => {
                 let v: serde_json::Value = serde_json::from_str(&text).expect("JSON");
+                // A subscribe that overtook the server's registration of a channel it had
+                // just advertised is refused (the SDK's race): subscribe again, as a viewer does.
+                if let Some(ch) = v["message"].as_str().and_then(foxglove_ws::refused_channel)
+                    && let Some(topic) = topic_of.get(&ch).cloned()
+                {
+                    subscribe(&mut ws, next_sub, ch);
+                    subscribed.insert(topic, next_sub);
+                    next_sub += 1;
+                }
                 for c in v["channels"].as_array().into_iter().flatten() {
                     let topic = c["topic"].as_str().unwrap_or("").to_string();
                     if (topic == "/sonar/raw" || topic == "/extraction")
                         && !subscribed.contains_key(&topic)
                     {
-                        let sub = subscribed.len() as u64 + 1;
-                        subscribe(&mut ws, sub, c["id"].as_u64().expect("id"));
+                        let (sub, id) = (next_sub, c["id"].as_u64().expect("id"));
+                        next_sub += 1;
+                        subscribe(&mut ws, sub, id);
+                        topic_of.insert(id, topic.clone());
                         assert!(
                             topic != "/sonar/raw" || c["metadata"]["protocol"] == "tritech",
                             "the raw channel names its protocol: {c}"

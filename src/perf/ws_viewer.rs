@@ -8,6 +8,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
+use crate::protocol::foxglove_ws;
 use tungstenite::client::IntoClientRequest;
 use tungstenite::stream::MaybeTlsStream;
 use tungstenite::{Message, WebSocket};
@@ -42,21 +43,30 @@ impl Viewer {
         let received = Arc::new(AtomicU64::new(0));
         let (s2, r2) = (stop.clone(), received.clone());
         let thread = std::thread::spawn(move || {
-            let mut next_sub = 1u64;
+            let (mut next_sub, mut resubscribed) = (1u64, 0u32);
             while !s2.load(Ordering::Relaxed) {
                 match ws.read() {
                     Ok(Message::Text(t)) => {
                         let Ok(v) = serde_json::from_str::<serde_json::Value>(&t) else {
                             continue;
                         };
-                        if v["op"] != "advertise" {
+                        // Every channel advertised; and one whose subscription the server
+                        // refused in its advertise/register race, again (a few times at most).
+                        let refused = v["message"].as_str().and_then(foxglove_ws::refused_channel);
+                        let ids: Vec<u64> = if v["op"] == "advertise" {
+                            (v["channels"].as_array().into_iter().flatten())
+                                .filter_map(|c| c["id"].as_u64())
+                                .collect()
+                        } else if let Some(ch) = refused
+                            && resubscribed < 16
+                        {
+                            resubscribed += 1;
+                            vec![ch]
+                        } else {
                             continue;
-                        }
-                        let subs: Vec<serde_json::Value> = v["channels"]
-                            .as_array()
+                        };
+                        let subs: Vec<serde_json::Value> = ids
                             .into_iter()
-                            .flatten()
-                            .filter_map(|c| c["id"].as_u64())
                             .map(|id| {
                                 next_sub += 1;
                                 serde_json::json!({"id": next_sub, "channelId": id})
