@@ -58,7 +58,7 @@ impl Viewer {
                                 .filter_map(|c| c["id"].as_u64())
                                 .collect()
                         } else if let Some(ch) = refused
-                            && resubscribed < 16
+                            && resubscribed < foxglove_ws::MAX_RESUBSCRIBE
                         {
                             resubscribed += 1;
                             vec![ch]

@@ -114,6 +114,10 @@ pub fn refused_channel(status_message: &str) -> Option<u64> {
         .ok()
 }
 
+/// How many refused subscriptions a client makes again per connection; more means the channel
+/// really is gone or the server keeps refusing.
+pub const MAX_RESUBSCRIBE: u32 = 16;
+
 /// The client's request to end subscriptions.
 pub fn unsubscribe(ids: &[u32]) -> String {
     serde_json::json!({"op": "unsubscribe", "subscriptionIds": ids}).to_string()

@@ -96,8 +96,7 @@ impl Engine {
             let Some((sp, wp)) = self.point_of(id) else {
                 continue;
             };
-            let key = (sp.bearing_deg, id);
-            let at = self.seq.partition_point(|q| (q.bearing_deg, q.entry) < key);
+            let at = self.place_of(&sp);
             self.seq.insert(at, sp);
             self.snapshot.points.insert(at, wp);
         }
@@ -106,6 +105,12 @@ impl Engine {
         for (i, sp) in self.seq.iter().enumerate() {
             self.pos_of[sp.entry] = i;
         }
+    }
+
+    /// Where `sp` goes in the sequence: its place by (bearing, entry), the buffer's own order.
+    fn place_of(&self, sp: &SeqPoint) -> usize {
+        let key = (sp.bearing_deg, sp.entry);
+        self.seq.partition_point(|q| (q.bearing_deg, q.entry) < key)
     }
 
     /// The common case of [`Self::update_points`]: every touched entry was in the sequence and
@@ -123,10 +128,9 @@ impl Engine {
                 continue;
             };
             let old = self.pos_of[id];
-            let key = (sp.bearing_deg, id);
-            // The old point still stands at `old`, in order, so the predicate is monotone;
-            // without it the place is one less when it came before.
-            let p = self.seq.partition_point(|q| (q.bearing_deg, q.entry) < key);
+            // The old point still stands at `old`, in order, so the search holds; without it
+            // the place is one less when it came before.
+            let p = self.place_of(&sp);
             let at = if p > old { p - 1 } else { p };
             let (lo, hi) = (old.min(at), old.max(at));
             in_place &= at == old;

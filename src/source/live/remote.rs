@@ -31,9 +31,6 @@ const STALL: Duration = Duration::from_secs(2);
 const BACKOFF: (f64, f64) = (0.25, 4.0);
 /// How long one read waits before the stop flag is looked at again.
 const POLL: Duration = Duration::from_millis(100);
-/// Subscriptions refused by the server's race that are made again, per connection (more
-/// means the channel really is gone, or the server keeps refusing).
-const MAX_RESUBSCRIBE: u32 = 16;
 
 /// Topics subscribed to: the raw ones, the results and the parameters.
 const TOPICS: &[&str] = &[
@@ -270,7 +267,9 @@ impl Reader {
                                 .map(|(&sub, (c, topic))| (sub, *c, topic.clone()))
                         });
                         match lost {
-                            Some((old, ch, topic)) if resubscribed < MAX_RESUBSCRIBE => {
+                            Some((old, ch, topic))
+                                if resubscribed < foxglove_ws::MAX_RESUBSCRIBE =>
+                            {
                                 resubscribed += 1;
                                 subs.remove(&old);
                                 subs.insert(next_sub, (ch, topic));
