@@ -617,7 +617,7 @@ fn a_console_serves_on_the_same_port_across_three_changes_of_source() {
         if let Some(src) = source {
             h.state_mut().open(src);
         }
-        assert!(h.state().error.is_none(), "{:?}", h.state().error);
+        assert!(h.state().error().is_none(), "{:?}", h.state().error());
         h.state_mut().command(C::Speed(10.0));
         h.state_mut().command(C::Play);
         assert_eq!(

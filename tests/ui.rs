@@ -47,7 +47,7 @@ fn the_demo_loads_with_walls_and_a_target() {
     assert!(s.index().is_some());
     assert!(!s.snapshot().walls.is_empty());
     assert!(s.snapshot().target.is_some());
-    assert!(h.state().error.is_none());
+    assert!(h.state().error().is_none());
 }
 
 #[test]

@@ -27,8 +27,8 @@ pub struct ConsoleApp {
     pub settings: Settings,
     /// The open source.
     pub session: Option<Session>,
-    /// Last error to show.
-    pub error: Option<String>,
+    /// Messages floating over the sweep (they never move a control).
+    pub toasts: super::toasts::Toasts,
     /// Sweep view state.
     pub sweep: SweepState,
     /// The source row (public so tests can read what discovery found).
@@ -74,7 +74,7 @@ impl ConsoleApp {
             source_bar: SourceBar::new(&settings.last_path),
             settings,
             session: None,
-            error: None,
+            toasts: Default::default(),
             sweep: SweepState::default(),
             params_file: tuning::ParamsFile {
                 path: "params.toml".into(),
@@ -126,6 +126,12 @@ impl ConsoleApp {
         self.screenshots.message.as_deref()
     }
 
+    /// The last error shown (opening a source, serving, a parameter file), kept after its
+    /// message faded; `None` once a source opened without one.
+    pub fn error(&self) -> Option<&str> {
+        self.toasts.last_error()
+    }
+
     /// Opens a source, replacing the current one.
     pub fn open(&mut self, start: StartSource) {
         let params = self.settings.params.clone();
@@ -153,7 +159,10 @@ impl ConsoleApp {
                     }
                     StartSource::Live(..) | StartSource::Remote(_) => {}
                 }
-                self.error = None;
+                self.toasts.forget_error();
+                // A refusal was about the last source's session.
+                self.params_file.refused = None;
+                self.b_params_file.refused = None;
                 // The server goes on with the new source: the same port, the same clients
                 // (the old source is closed first, so nothing else holds its port).
                 let server = self.session.as_mut().and_then(Session::take_serving);
@@ -162,7 +171,9 @@ impl ConsoleApp {
                     (Some(sv), _) => s.adopt_serving(sv),
                     (None, Some(r)) => {
                         s.command(Command::Serve(Some((r.spec.clone(), r.control))));
-                        self.error = s.take_error();
+                        if let Some(e) = s.take_error() {
+                            self.toasts.error(e);
+                        }
                     }
                     (None, None) => {}
                 }
@@ -179,7 +190,7 @@ impl ConsoleApp {
                     self.source_bar.path = self.settings.last_path.clone();
                 }
             }
-            Err(e) => self.error = Some(e),
+            Err(e) => self.toasts.error(e),
         }
     }
 
@@ -194,7 +205,7 @@ impl ConsoleApp {
         if let Some(s) = self.session.as_mut() {
             s.command(Command::Serve(req.map(|r| (r.spec, r.control))));
             if let Some(e) = s.take_error() {
-                self.error = Some(e);
+                self.toasts.error(e);
                 self.serve = None;
             }
         }
@@ -276,19 +287,25 @@ impl ConsoleApp {
                 self.command(c);
             }
         }
-        self.alarm_banner(ui);
         self.tuning_panel(ui);
         self.inspector_panel(ui);
-        egui::CentralPanel::default().show(ui, |ui| match self.session.as_mut() {
-            Some(s) => sweep::show(ui, s, &self.settings, &mut self.sweep),
-            None => {
-                ui.centered_and_justified(|ui| {
-                    ui.label("open a recording, the demo or the simulator")
-                });
-            }
-        });
+        let central = egui::CentralPanel::default()
+            .show(ui, |ui| match self.session.as_mut() {
+                Some(s) => sweep::show(ui, s, &self.settings, &mut self.sweep),
+                None => {
+                    ui.centered_and_justified(|ui| {
+                        ui.label("open a recording, the demo or the simulator")
+                    });
+                }
+            })
+            .response
+            .rect;
         self.map_window(ui.ctx());
         self.save_screenshot();
+        self.drain_messages();
+        // Over the sweep, on their own layers: a message or an alarm moves no control.
+        self.alarm_banner(ui.ctx(), central);
+        self.toasts.show(ui.ctx(), central);
         if self.frame_count == 0
             && let Some((w, h)) = self.auto.window
         {
@@ -308,16 +325,33 @@ impl ConsoleApp {
         self.frames.push(ms, playing);
     }
 
+    /// The outcomes panels left for the operator (a file loaded, a preset saved, a change
+    /// refused, a map written), shown as messages.
+    fn drain_messages(&mut self) {
+        for m in [
+            self.params_file.message.take(),
+            self.b_params_file.message.take(),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            self.toasts.outcome(m);
+        }
+    }
+
     fn save_screenshot(&mut self) {
         let (p95, n) = self.frames.playing_p95_ms();
         let note = format!("frame build p95 {p95:.2} ms over {n} frames of playback");
         let auto = self.auto.screenshot.clone();
-        if self
-            .screenshots
-            .save_arrived(auto.as_deref(), &self.settings.screenshot_dir, &note)
-        {
-            println!("{}", self.screenshots.message.as_deref().unwrap_or(""));
-            std::process::exit(0);
+        let saved =
+            self.screenshots
+                .save_arrived(auto.as_deref(), &self.settings.screenshot_dir, &note);
+        if let Some(m) = saved {
+            if auto.is_some() {
+                println!("{}", self.screenshots.message.as_deref().unwrap_or(""));
+                std::process::exit(0);
+            }
+            self.toasts.outcome(m);
         }
     }
 }

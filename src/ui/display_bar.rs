@@ -6,15 +6,9 @@ use egui::Ui;
 use super::palette;
 use super::settings::Settings;
 
-/// Draws the display and overlay rows, with the last error and message and `extra` at the end
-/// of the first row; returns true when a screenshot was asked for.
-pub fn ui(
-    ui: &mut Ui,
-    settings: &mut Settings,
-    error: Option<&str>,
-    message: Option<&str>,
-    extra: impl FnOnce(&mut Ui),
-) -> bool {
+/// Draws the display and overlay rows, with `extra` at the end of the first row; returns true
+/// when a screenshot was asked for. (Messages are not here: they float over the sweep.)
+pub fn ui(ui: &mut Ui, settings: &mut Settings, extra: impl FnOnce(&mut Ui)) -> bool {
     let mut shot = false;
     ui.horizontal_wrapped(|ui| {
         ui.label("display:");
@@ -51,18 +45,6 @@ pub fn ui(
         ui.checkbox(&mut settings.show_tuning, "tuning");
         ui.checkbox(&mut settings.show_inspector, "inspector");
         ui.checkbox(&mut settings.show_map, "map");
-        // Long texts are cut to one line here, in full on hover.
-        if let Some(e) = error {
-            ui.separator();
-            ui.add(egui::Label::new(
-                egui::RichText::new(elide(e, 90)).color(ui.visuals().error_fg_color),
-            ))
-            .on_hover_text(e);
-        }
-        if let Some(m) = message {
-            ui.separator();
-            ui.label(elide(m, 90)).on_hover_text(m);
-        }
     });
     shot
 }

@@ -15,6 +15,8 @@ pub struct ExportMenu {
     pub map_path: String,
     /// How the last map export went.
     pub map_message: Option<String>,
+    /// An export to a file that exists, waiting for the operator's Overwrite or Cancel.
+    pub confirm: Option<ExportRequest>,
 }
 
 impl Default for ExportMenu {
@@ -23,6 +25,7 @@ impl Default for ExportMenu {
             path: "walls.csv".into(),
             map_path: "map.png".into(),
             map_message: None,
+            confirm: None,
         }
     }
 }
@@ -34,6 +37,22 @@ pub enum ExportRequest {
     Walls(String),
     /// The tunnel's map, to this file.
     Map(String),
+}
+
+impl ExportRequest {
+    /// The file it writes.
+    pub fn path(&self) -> &str {
+        match self {
+            Self::Walls(p) | Self::Map(p) => p,
+        }
+    }
+}
+
+/// `path` made absolute (messages name the file wherever the console was started).
+pub fn absolute(path: &str) -> String {
+    std::path::absolute(path.trim())
+        .map(|p| p.display().to_string())
+        .unwrap_or_else(|_| path.trim().to_string())
 }
 
 /// Writes the tunnel's map to `path`: GeoJSON, or a PNG picture (the same as `export --map`).
@@ -87,7 +106,7 @@ impl ExportMenu {
                     .add_enabled(!running, egui::Button::new("Export walls"))
                     .clicked()
                 {
-                    go = Some(ExportRequest::Walls(self.path.trim().to_string()));
+                    go = Some(ExportRequest::Walls(absolute(&self.path)));
                 }
                 match status {
                     Some(ExportStatus::Running(p)) => {
@@ -117,10 +136,30 @@ impl ExportMenu {
                         );
                 });
                 if ui.button("Export map").clicked() {
-                    go = Some(ExportRequest::Map(self.map_path.trim().to_string()));
+                    go = Some(ExportRequest::Map(absolute(&self.map_path)));
                 }
                 if let Some(m) = &self.map_message {
                     ui.label(m);
+                }
+                if let Some(c) = self.confirm.clone() {
+                    ui.separator();
+                    ui.colored_label(
+                        egui::Color32::from_rgb(230, 180, 60),
+                        format!("{} exists", c.path()),
+                    );
+                    ui.horizontal(|ui| {
+                        if ui.button("Overwrite").clicked() {
+                            self.confirm = None;
+                            go = Some(c);
+                        } else if ui.button("Cancel").clicked() {
+                            self.confirm = None;
+                        }
+                    });
+                    return;
+                }
+                // A file that exists is never written over without the operator's word.
+                if let Some(req) = go.take_if(|r| std::path::Path::new(r.path()).exists()) {
+                    self.confirm = Some(req);
                 }
             });
         button.on_hover_text("export the walls to CSV or GeoJSON, the map to PNG or GeoJSON");

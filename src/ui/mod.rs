@@ -24,6 +24,7 @@ pub mod sweep;
 pub mod sweep_png;
 pub mod target_readout;
 pub mod timeline;
+pub mod toasts;
 pub mod tuning;
 pub mod wall_table;
 

@@ -15,6 +15,8 @@ pub struct Screenshots {
 impl Screenshots {
     /// Asks egui for a screenshot of the next frame.
     pub fn request(&self, ctx: &egui::Context) {
+        // The picture arrives with the next frame: draw it now, not at the next input.
+        ctx.request_repaint();
         let slot = self.slot.clone();
         ctx.request_screenshot(move |img| {
             if let Ok(mut s) = slot.lock() {
@@ -23,11 +25,16 @@ impl Screenshots {
         });
     }
 
-    /// Saves a screenshot that has arrived: to `auto` when given, else to `dir` with a time
-    /// stamp. `note` is added to the message. Returns true when one was saved to `auto`.
-    pub fn save_arrived(&mut self, auto: Option<&Path>, dir: &str, note: &str) -> bool {
-        let img = self.slot.lock().ok().and_then(|mut s| s.take());
-        let Some(img) = img else { return false };
+    /// Saves a screenshot that has arrived: to `auto` when given (with `note`, the frame
+    /// timings an automated run reports), else to `dir` with a time stamp. Returns the message
+    /// for the operator (the absolute path, or why it failed) when one was saved.
+    pub fn save_arrived(
+        &mut self,
+        auto: Option<&Path>,
+        dir: &str,
+        note: &str,
+    ) -> Option<Result<String, String>> {
+        let img = self.slot.lock().ok().and_then(|mut s| s.take())?;
         let path = match auto {
             Some(p) => p.to_path_buf(),
             None => {
@@ -38,10 +45,17 @@ impl Screenshots {
                 PathBuf::from(dir).join(format!("sonarwall-{secs}.png"))
             }
         };
-        self.message = Some(match super::save_png(&path, &img) {
-            Ok(()) => format!("screenshot saved: {} ({note})", path.display()),
-            Err(e) => format!("screenshot failed: {}: {e}", path.display()),
+        let path = std::path::absolute(&path).unwrap_or(path);
+        let out = match super::save_png(&path, &img) {
+            Ok(()) if auto.is_some() => {
+                Ok(format!("screenshot saved: {} ({note})", path.display()))
+            }
+            Ok(()) => Ok(format!("screenshot saved: {}", path.display())),
+            Err(e) => Err(format!("screenshot failed: {}: {e}", path.display())),
+        };
+        self.message = Some(match &out {
+            Ok(m) | Err(m) => m.clone(),
         });
-        auto.is_some()
+        Some(out)
     }
 }

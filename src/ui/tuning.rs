@@ -16,10 +16,12 @@ use crate::engine::params::ClusterMethod;
 pub struct ParamsFile {
     /// Path field.
     pub path: String,
-    /// Outcome of the last load or save: what was done, or why it failed.
+    /// Outcome of the last load, save or refused change, for the app to show as a message and
+    /// clear (the panel itself never grows a row for it).
     pub message: Option<Result<String, String>>,
-    /// The last change the parameters' rules refused, and why.
-    pub refused: Option<String>,
+    /// The last change the parameters' rules refused: its key, and why (in the labels the
+    /// panel shows, not TOML keys).
+    pub refused: Option<(String, String)>,
     /// Name field for saving a preset.
     pub preset_name: String,
 }
@@ -133,26 +135,8 @@ pub fn show(ui: &mut Ui, p: &mut Params, file: &mut ParamsFile, presets: &mut Us
             });
         }
     });
-    match &file.message {
-        Some(Ok(m)) => {
-            ui.label(m.as_str());
-        }
-        // A failed load or save in the error colour, whole (it names the file and the line).
-        Some(Err(e)) => {
-            ui.add(
-                egui::Label::new(egui::RichText::new(e).color(ui.visuals().error_fg_color)).wrap(),
-            );
-        }
-        None => {}
-    }
     c |= presets_row(ui, p, file, presets);
     ui.separator();
-    if let Some(why) = &file.refused {
-        ui.colored_label(
-            egui::Color32::from_rgb(255, 110, 110),
-            format!("refused: {why}"),
-        );
-    }
     // Serialised once per frame, again only after a change.
     let mut tree = values(p);
     for (section, heading) in SECTIONS {
@@ -163,7 +147,18 @@ pub fn show(ui: &mut Ui, p: &mut Params, file: &mut ParamsFile, presets: &mut Us
                     if !relevant(p, m.key) {
                         continue;
                     }
-                    if let Some(v) = widget(ui, m, get_from(&tree, m.key)) {
+                    let refused = file.refused.as_ref().filter(|(k, _)| k == m.key);
+                    let asked = ui
+                        .horizontal(|ui| {
+                            let v = widget(ui, m, get_from(&tree, m.key));
+                            // Beside the control it is about, on its own row: nothing moves.
+                            if let Some((_, why)) = refused {
+                                ui.colored_label(REFUSED, "refused").on_hover_text(why);
+                            }
+                            v
+                        })
+                        .inner;
+                    if let Some(v) = asked {
                         match set(p, m.key, v) {
                             Ok(np) => {
                                 *p = np;
@@ -171,7 +166,11 @@ pub fn show(ui: &mut Ui, p: &mut Params, file: &mut ParamsFile, presets: &mut Us
                                 file.refused = None;
                                 c = true;
                             }
-                            Err(e) => file.refused = Some(e.0),
+                            Err(e) => {
+                                let why = with_labels(&e.0);
+                                file.message = Some(Err(format!("{}: refused: {why}", m.label)));
+                                file.refused = Some((m.key.to_string(), why));
+                            }
                         }
                     }
                 }
@@ -190,6 +189,23 @@ pub fn show(ui: &mut Ui, p: &mut Params, file: &mut ParamsFile, presets: &mut Us
             });
     }
     c && p.validate().is_ok()
+}
+
+/// The colour of a refused change.
+const REFUSED: egui::Color32 = egui::Color32::from_rgb(255, 110, 110);
+
+/// `why` with every parameter key replaced by its label in quotes (longest keys first, so no key
+/// is cut by a shorter one).
+pub fn with_labels(why: &str) -> String {
+    let mut metas: Vec<&ParamMeta> = PARAMS.iter().collect();
+    metas.sort_by_key(|m| std::cmp::Reverse(m.key.len()));
+    let mut out = why.to_string();
+    for m in metas {
+        if out.contains(m.key) {
+            out = out.replace(m.key, &format!("\"{}\"", m.label));
+        }
+    }
+    out
 }
 
 fn in_section(m: &ParamMeta, section: &str) -> bool {

@@ -1,7 +1,7 @@
 //! The top bar (source row, recording row, display and serve menus) and the alarm banner.
 
 use super::super::export_menu::ExportRequest;
-use egui::{Panel, Ui};
+use egui::Ui;
 
 use super::super::display_bar;
 use super::super::serve_menu::ServeAction;
@@ -12,8 +12,9 @@ use crate::console::exporting::ExportStatus;
 
 impl ConsoleApp {
     /// The newest alarm while it is fresh (raised within the last 5 s of dive time up to the
-    /// ping shown), in a red strip across the window.
-    pub(super) fn alarm_banner(&mut self, ui: &mut Ui) {
+    /// ping shown), in a red strip over the top of the sweep: it covers part of the picture,
+    /// never moves a control.
+    pub(super) fn alarm_banner(&mut self, ctx: &egui::Context, over: egui::Rect) {
         let Some(s) = self.session.as_ref() else {
             return;
         };
@@ -31,19 +32,28 @@ impl ConsoleApp {
         if now - t > ALARM_SHOWN_S || t > now {
             return;
         }
-        Panel::top("alarm banner").show(ui, |ui| {
-            ui.horizontal(|ui| {
-                ui.label(
-                    egui::RichText::new(format!("ALARM  {t:.1} s  {a}"))
-                        .strong()
-                        .color(egui::Color32::from_rgb(255, 90, 70)),
-                );
-                ui.label(format!(
-                    "({} so far; red marks on the timeline)",
-                    alarms.len()
-                ));
+        egui::Area::new(egui::Id::unique("alarm banner"))
+            .order(egui::Order::Foreground)
+            .fixed_pos(over.center_top() + egui::vec2(0.0, 28.0))
+            .pivot(egui::Align2::CENTER_TOP)
+            .interactable(false)
+            .show(ctx, |ui| {
+                egui::Frame::popup(ui.style())
+                    .fill(egui::Color32::from_rgba_unmultiplied(40, 0, 0, 220))
+                    .show(ui, |ui| {
+                        ui.horizontal(|ui| {
+                            ui.label(
+                                egui::RichText::new(format!("ALARM  {t:.1} s  {a}"))
+                                    .strong()
+                                    .color(egui::Color32::from_rgb(255, 90, 70)),
+                            );
+                            ui.label(format!(
+                                "({} so far; red marks on the timeline)",
+                                alarms.len()
+                            ));
+                        });
+                    });
             });
-        });
     }
 
     /// The source row, the recording row of a live source, the display row with its menus.
@@ -82,18 +92,12 @@ impl ConsoleApp {
         let export_menu = &mut self.export_menu;
         let mut action = None;
         let mut export_to = None;
-        let shot = display_bar::ui(
-            ui,
-            &mut self.settings,
-            self.error.as_deref(),
-            self.screenshots.message.as_deref(),
-            |ui| {
-                action = menu.ui(ui, serving);
-                if can_export {
-                    export_to = export_menu.ui(ui, exported.as_ref());
-                }
-            },
-        );
+        let shot = display_bar::ui(ui, &mut self.settings, |ui| {
+            action = menu.ui(ui, serving);
+            if can_export {
+                export_to = export_menu.ui(ui, exported.as_ref());
+            }
+        });
         let history_running = self
             .session
             .as_ref()
@@ -107,7 +111,9 @@ impl ConsoleApp {
         match (export_to, self.session.as_mut()) {
             (Some(ExportRequest::Walls(path)), Some(s)) => {
                 s.command(crate::console::Command::Export(path.into()));
-                self.error = s.take_error();
+                if let Some(e) = s.take_error() {
+                    self.toasts.error(e);
+                }
             }
             (Some(ExportRequest::Map(path)), Some(s)) => {
                 self.export_menu.map_message = Some(match s.tunnel_map() {

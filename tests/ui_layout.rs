@@ -1,0 +1,100 @@
+//! The console's layout holds still for the operator's hands: messages, alarms and refusals come
+//! and go without moving a control (issue 27, item 1).
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::{NodeT, Queryable};
+use sonarwall::console::Command;
+use sonarwall::ui::{ConsoleApp, StartSource};
+
+mod common;
+
+/// Every control on screen (buttons, sliders, check boxes, text fields, combo boxes) with its
+/// label and rectangle, in tree order.
+fn control_rects(h: &Harness<'static, ConsoleApp>) -> Vec<(String, egui::Rect)> {
+    use egui::accesskit::Role;
+    h.root()
+        .children_recursive()
+        .filter(|n| {
+            matches!(
+                n.accesskit_node().role(),
+                Role::Button
+                    | Role::Slider
+                    | Role::CheckBox
+                    | Role::TextInput
+                    | Role::ComboBox
+                    | Role::SpinButton
+            )
+        })
+        .map(|n| {
+            let label = n.accesskit_node().label().unwrap_or_default();
+            (format!("{:?} {label}", n.accesskit_node().role()), n.rect())
+        })
+        .collect()
+}
+
+/// Plays the demo one ping at a time from the start until an alarm has been raised and is
+/// still fresh; the index of the ping it was raised on.
+fn play_to_an_alarm(h: &mut Harness<'static, ConsoleApp>) -> usize {
+    for _ in 0..4000 {
+        h.state_mut().command(Command::Step(1));
+        h.run_steps(1);
+        let s = h.state().session.as_ref().expect("demo");
+        if let Some((i, _)) = s.alarms().last() {
+            return *i;
+        }
+    }
+    panic!("the demo raised no alarm");
+}
+
+#[test]
+fn no_control_moves_while_an_alarm_messages_and_a_refusal_come_and_go() {
+    let mut h = common::console(StartSource::Demo, 1366.0, 768.0);
+    h.state_mut().command(Command::Pause);
+    h.state_mut().command(Command::Home);
+    h.run_steps(10);
+    let alarm_at = play_to_an_alarm(&mut h);
+    h.run_steps(3);
+    assert!(
+        h.query_by_label_contains("ALARM").is_some(),
+        "the alarm of ping {alarm_at} is shown"
+    );
+    let with_alarm = control_rects(&h);
+    // Messages of every kind at once: an error, a saved preset, a refused parameter.
+    h.state_mut()
+        .toasts
+        .error("cannot serve on 127.0.0.1:1: permission denied");
+    h.get_by_label("save as").focus();
+    h.get_by_label("save as").type_text("pool");
+    h.run_steps(2);
+    h.get_by_label("Save preset").click();
+    h.run_steps(3);
+    assert!(h.query_by_label_contains("preset \"pool\" saved").is_some());
+    assert!(h.query_by_label_contains("permission denied").is_some());
+    let with_messages = control_rects(&h);
+    // Ten seconds on (the alarm is older than its 5 s): the banner is gone.
+    h.state_mut().command(Command::Seek(alarm_at + 400));
+    h.run_steps(3);
+    assert!(h.query_by_label_contains("ALARM").is_none());
+    let without = control_rects(&h);
+    assert!(without.len() > 40, "{} controls", without.len());
+    for (name, other) in [("alarm", &with_alarm), ("messages", &with_messages)] {
+        let moved: Vec<String> = without
+            .iter()
+            .zip(other.iter())
+            // By role and place: the wall table's rows hold other walls ten seconds on.
+            .filter(|(a, b)| {
+                a.0.split(' ').next() != b.0.split(' ').next()
+                    || (a.1.min - b.1.min).length() > 0.5
+                    || (a.1.height() - b.1.height()).abs() > 0.5
+            })
+            .map(|(a, b)| format!("{} at {:?} / {} at {:?}", a.0, a.1.min, b.0, b.1.min))
+            .take(5)
+            .collect();
+        assert!(
+            moved.is_empty() && without.len() == other.len(),
+            "with the {name} shown, controls moved or changed ({} vs {}): {moved:#?}",
+            without.len(),
+            other.len()
+        );
+    }
+}
