@@ -98,3 +98,75 @@ fn no_control_moves_while_an_alarm_messages_and_a_refusal_come_and_go() {
         );
     }
 }
+
+/// `r` lies wholly inside a `w`×`h` window.
+fn inside(r: egui::Rect, w: f32, h: f32) -> bool {
+    r.min.x >= 0.0 && r.min.y >= 0.0 && r.max.x <= w && r.max.y <= h
+}
+
+#[test]
+fn at_1024_by_700_the_sweep_gets_the_room_and_the_scrub_bar_is_whole_at_the_end() {
+    let (w, hgt) = (1024.0, 700.0);
+    let mut h = common::console(StartSource::Demo, w, hgt);
+    h.state_mut().command(Command::Pause);
+    h.run_steps(5);
+    h.state_mut().command(Command::End);
+    h.run_steps(5);
+    let disc = h.state().sweep.disc_px;
+    assert!(
+        disc >= 0.45 * hgt,
+        "the sweep's disc is {disc:.0} px, under 45 % of {hgt} px"
+    );
+    // The side panels share one, as tabs: both are reachable.
+    h.get_by_label("Inspector").click();
+    h.run_steps(3);
+    assert!(h.query_by_label_contains("A-scan").is_some());
+    h.get_by_label("Tuning").click();
+    h.run_steps(3);
+    assert!(h.query_all_by_label("threshold").next().is_some());
+    let len = h.state().session.as_ref().map_or(0, |s| s.len());
+    let slider = h.get_by_label("position").rect();
+    let readout = h
+        .get_by_label_contains(&format!("ping {len} / {len}"))
+        .rect();
+    assert!(inside(slider, w, hgt), "the scrub bar at {slider:?}");
+    assert!(inside(readout, w, hgt), "the readout at {readout:?}");
+    assert!(
+        readout.min.x >= slider.max.x,
+        "the readout lies beside the bar"
+    );
+}
+
+#[test]
+fn a_seven_digit_ping_count_keeps_the_scrub_bar_and_its_readout_whole() {
+    use sonarwall::ui::timeline::{Position, scrub_row};
+    for w in [1024.0, 1366.0] {
+        for index in [0, 1_234_566] {
+            let at = Position {
+                index: Some(index),
+                len: 1_234_567,
+                t_s: 61_728.35 * index as f64 / 1_234_566.0,
+                duration_s: 61_728.35,
+                revolution: (3086 * index / 1_234_566, 3087),
+            };
+            let mut h = Harness::builder()
+                .with_size(egui::vec2(w, 60.0))
+                .build_ui(move |ui| {
+                    let mut out = Vec::new();
+                    scrub_row(ui, &at, &[], &mut out);
+                });
+            h.run();
+            let slider = h.get_by_label("position").rect();
+            let text = format!("ping {} / 1234567", index + 1);
+            let readout = h.get_by_label_contains(&text).rect();
+            assert!(inside(slider, w, 60.0), "{w}: the bar at {slider:?}");
+            assert!(inside(readout, w, 60.0), "{w}: '{text}' at {readout:?}");
+            // The handle is drawn at the bar's value, inside the bar.
+            assert!(
+                slider.width() > 0.4 * w,
+                "{w}: a bar of {:.0} px",
+                slider.width()
+            );
+        }
+    }
+}

@@ -62,6 +62,8 @@ pub struct ConsoleApp {
     recording_bar: recording_bar::RecordingBar,
     /// The controller output row of a live source: the address being typed.
     controller_panel: super::controller_panel::ControllerPanel,
+    /// The tab the compact layout's one side panel shows.
+    side_tab: panels::SideTab,
 }
 
 /// How long (s of dive time) an alarm stays in the banner.
@@ -101,6 +103,7 @@ impl ConsoleApp {
             },
             recording_bar: Default::default(),
             controller_panel: Default::default(),
+            side_tab: Default::default(),
         };
         if let Some(n) = &app.auto.nav {
             app.source_bar.nav = n.display().to_string();
@@ -287,8 +290,7 @@ impl ConsoleApp {
                 self.command(c);
             }
         }
-        self.tuning_panel(ui);
-        self.inspector_panel(ui);
+        self.side_panels(ui);
         let central = egui::CentralPanel::default()
             .show(ui, |ui| match self.session.as_mut() {
                 Some(s) => sweep::show(ui, s, &self.settings, &mut self.sweep),

@@ -134,13 +134,17 @@ impl SourceBar {
                     .hint_text("path to a recording"),
             );
             let enter = field.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
-            ui.label("nav")
-                .on_hover_text("a navigation log (time,north_m,east_m CSV) to open the file with");
-            ui.add(
-                egui::TextEdit::singleline(&mut self.nav)
-                    .desired_width(90.0)
-                    .hint_text("nav.csv"),
-            );
+            ui.horizontal(|ui| {
+                let l = ui.label("nav").on_hover_text(
+                    "a navigation log (time,north_m,east_m CSV) to open the file with",
+                );
+                ui.add(
+                    egui::TextEdit::singleline(&mut self.nav)
+                        .desired_width(90.0)
+                        .hint_text("nav.csv"),
+                )
+                .labelled_by(l.id);
+            });
             if ui.button("Open").clicked() || enter {
                 open = Some(StartSource::File(PathBuf::from(self.path.trim())));
             }
@@ -171,16 +175,18 @@ impl SourceBar {
             if ui.button("Demo").clicked() {
                 open = Some(StartSource::Demo);
             }
-            let l = ui.label("scene");
-            egui::ComboBox::from_id_salt("scene")
-                .selected_text(&self.scene)
-                .show_ui(ui, |ui| {
-                    for (n, _) in SCENES {
-                        ui.selectable_value(&mut self.scene, n.to_string(), n);
-                    }
-                })
-                .response
-                .labelled_by(l.id);
+            ui.horizontal(|ui| {
+                let l = ui.label("scene");
+                egui::ComboBox::from_id_salt("scene")
+                    .selected_text(&self.scene)
+                    .show_ui(ui, |ui| {
+                        for (n, _) in SCENES {
+                            ui.selectable_value(&mut self.scene, n.to_string(), n);
+                        }
+                    })
+                    .response
+                    .labelled_by(l.id);
+            });
             if ui
                 .button("Simulate")
                 .on_hover_text("run the simulator on the chosen scene")
@@ -188,23 +194,18 @@ impl SourceBar {
             {
                 open = Some(StartSource::Simulator(self.scene.clone()));
             }
-            ui.separator();
-            if let Some(live) = self.serial_ui(ui) {
+        });
+        // The live row of its own: its labels and controls wrap together, never apart.
+        ui.horizontal_wrapped(|ui| {
+            ui.label("live:");
+            if let Some(live) = self.serial_ui(ui, live_open) {
                 open = Some(live);
-            }
-            if live_open
-                && ui
-                    .button("Disconnect")
-                    .on_hover_text("close the live source (its recording is finished)")
-                    .clicked()
-            {
-                self.disconnect = true;
             }
         });
         open
     }
 
-    fn serial_ui(&mut self, ui: &mut Ui) -> Option<StartSource> {
+    fn serial_ui(&mut self, ui: &mut Ui, live_open: bool) -> Option<StartSource> {
         if self
             .ports
             .as_ref()
@@ -219,36 +220,40 @@ impl SourceBar {
             self.port = first.name.clone();
         }
         self.poll_discovery();
-        let l = ui.label("port");
-        ui.add(
-            egui::TextEdit::singleline(&mut self.port)
-                .desired_width(110.0)
-                .hint_text("/dev/ttyUSB0"),
-        )
-        .labelled_by(l.id)
-        .on_hover_text(
-            "any serial device path (e.g. a /dev/serial/by-id/… link), udp://HOST:PORT \
-             (a Ping360 behind BlueOS: udp://192.168.2.2:9092), tcp://HOST:PORT (a serial \
-             device server) or ws://HOST:PORT (watch another sonarwall's --serve)",
-        );
-        let l = ui.label("listed");
-        egui::ComboBox::from_id_salt("listed")
-            .selected_text(format!("{} found", listed.len() + self.found.len()))
-            .width(64.0)
-            .show_ui(ui, |ui| {
-                for p in &listed {
-                    let r = ui.selectable_value(&mut self.port, p.name.clone(), &p.name);
-                    if let Some(u) = &p.usb {
-                        r.on_hover_text(u);
+        ui.horizontal(|ui| {
+            let l = ui.label("port");
+            ui.add(
+                egui::TextEdit::singleline(&mut self.port)
+                    .desired_width(110.0)
+                    .hint_text("/dev/ttyUSB0"),
+            )
+            .labelled_by(l.id)
+            .on_hover_text(
+                "any serial device path (e.g. a /dev/serial/by-id/… link), udp://HOST:PORT \
+                 (a Ping360 behind BlueOS: udp://192.168.2.2:9092), tcp://HOST:PORT (a serial \
+                 device server) or ws://HOST:PORT (watch another sonarwall's --serve)",
+            );
+        });
+        ui.horizontal(|ui| {
+            let l = ui.label("listed");
+            egui::ComboBox::from_id_salt("listed")
+                .selected_text(format!("{} found", listed.len() + self.found.len()))
+                .width(64.0)
+                .show_ui(ui, |ui| {
+                    for p in &listed {
+                        let r = ui.selectable_value(&mut self.port, p.name.clone(), &p.name);
+                        if let Some(u) = &p.usb {
+                            r.on_hover_text(u);
+                        }
                     }
-                }
-                for f in &self.found {
-                    ui.selectable_value(&mut self.port, f.source(), f.source())
-                        .on_hover_text(f.to_string());
-                }
-            })
-            .response
-            .labelled_by(l.id);
+                    for f in &self.found {
+                        ui.selectable_value(&mut self.port, f.source(), f.source())
+                            .on_hover_text(f.to_string());
+                    }
+                })
+                .response
+                .labelled_by(l.id);
+        });
         // The menu stays open while the replies come in (closed by a click outside or "use").
         let keep_open = egui::containers::menu::MenuConfig::new()
             .close_behavior(egui::PopupCloseBehavior::CloseOnClickOutside);
@@ -278,46 +283,48 @@ impl SourceBar {
             });
         discover_button
             .on_hover_text("find Ethernet Ping360s (sends one datagram, only when asked)");
-        let l = ui.label("protocol");
-        egui::ComboBox::from_id_salt("protocol")
-            .selected_text(self.protocol.name())
-            .show_ui(ui, |ui| {
-                for p in [WireProtocol::Tritech, WireProtocol::Ping360] {
-                    ui.selectable_value(&mut self.protocol, p, p.name());
-                }
-            })
-            .response
-            .labelled_by(l.id);
-        let l = ui.label("baud");
-        egui::ComboBox::from_id_salt("baud")
-            .selected_text(self.baud.to_string())
-            .show_ui(ui, |ui| {
-                for b in [9600u32, 38_400, 57_600, 115_200, 230_400, 460_800] {
-                    ui.selectable_value(&mut self.baud, b, b.to_string());
-                }
-            })
-            .response
-            .labelled_by(l.id);
-        let l = ui.label("heading");
-        ui.add(
-            egui::TextEdit::singleline(&mut self.heading)
-                .desired_width(100.0)
-                .hint_text("none"),
-        )
-        .labelled_by(l.id)
-        .on_hover_text(
-            "none, fixed:DEG, udp://HOST:PORT (NMEA), serial:PATH:BAUD (NMEA), \
-             mavlink:udpout:HOST:PORT (BlueOS: mavlink:udpout:192.168.2.2:14660) or \
-             mavlink:udpin:HOST:PORT",
-        );
+        ui.horizontal(|ui| {
+            let l = ui.label("protocol");
+            egui::ComboBox::from_id_salt("protocol")
+                .selected_text(self.protocol.name())
+                .show_ui(ui, |ui| {
+                    for p in [WireProtocol::Tritech, WireProtocol::Ping360] {
+                        ui.selectable_value(&mut self.protocol, p, p.name());
+                    }
+                })
+                .response
+                .labelled_by(l.id);
+        });
+        ui.horizontal(|ui| {
+            let l = ui.label("baud");
+            egui::ComboBox::from_id_salt("baud")
+                .selected_text(self.baud.to_string())
+                .show_ui(ui, |ui| {
+                    for b in [9600u32, 38_400, 57_600, 115_200, 230_400, 460_800] {
+                        ui.selectable_value(&mut self.baud, b, b.to_string());
+                    }
+                })
+                .response
+                .labelled_by(l.id);
+        });
+        ui.horizontal(|ui| {
+            let l = ui.label("heading");
+            ui.add(
+                egui::TextEdit::singleline(&mut self.heading)
+                    .desired_width(100.0)
+                    .hint_text("none"),
+            )
+            .labelled_by(l.id)
+            .on_hover_text(
+                "none, fixed:DEG, udp://HOST:PORT (NMEA), serial:PATH:BAUD (NMEA), \
+                 mavlink:udpout:HOST:PORT (BlueOS: mavlink:udpout:192.168.2.2:14660) or \
+                 mavlink:udpin:HOST:PORT",
+            );
+        });
         let heading = match self.heading.trim() {
             "" => Ok(HeadingInput::None),
             s => HeadingInput::parse(s),
         };
-        if let Err(e) = &heading {
-            ui.label(egui::RichText::new("bad heading").color(ui.visuals().error_fg_color))
-                .on_hover_text(e);
-        }
         let port = self.port.trim().to_string();
         let connect = ui
             .add_enabled(
@@ -325,7 +332,24 @@ impl SourceBar {
                 egui::Button::new("Connect"),
             )
             .on_hover_text("open the port or address as a live source")
+            .on_disabled_hover_text(match &heading {
+                Err(e) => format!("bad heading: {e}"),
+                Ok(_) => "type a port or an address first".into(),
+            })
             .clicked();
+        if live_open
+            && ui
+                .button("Disconnect")
+                .on_hover_text("close the live source (its recording is finished)")
+                .clicked()
+        {
+            self.disconnect = true;
+        }
+        // Last on the row, so it moves nothing when it comes and goes.
+        if let Err(e) = &heading {
+            ui.label(egui::RichText::new("bad heading").color(ui.visuals().error_fg_color))
+                .on_hover_text(e);
+        }
         connect.then(|| {
             if port.starts_with("ws://") {
                 return StartSource::Remote(port);

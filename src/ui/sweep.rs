@@ -26,6 +26,9 @@ pub struct SweepState {
     pub measure: Option<([f64; 2], [f64; 2])>,
     /// The wall picked in the wall table, highlighted.
     pub selected_wall: Option<u64>,
+    /// The diameter of the range ring at zoom 1 in the last frame (px): how much room the
+    /// layout gave the sweep.
+    pub disc_px: f32,
     /// The selection before the last click, restored when that click turns out to be the first
     /// of a double-click (which resets the view).
     before_click: Option<f64>,
@@ -194,14 +197,16 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
     let heading = session.snapshot().heading_deg;
     let stale = session.stale_age_s();
     let range = session.image_mut().range_m;
-    let px_per_m = rect.width().min(rect.height()) / 2.0 / range as f32 * st.zoom * 0.95;
+    // The disc below the two header lines, so no header text lies over a bearing label.
+    let disc = Rect::from_min_max(rect.min + vec2(0.0, HEADER_PX), rect.max);
+    st.disc_px = 2.0 * disc_scale(disc, range, 1.0) * range as f32;
     let xf = Xf {
-        center: rect.center(),
-        px_per_m,
+        center: disc.center(),
+        px_per_m: disc_scale(disc, range, st.zoom),
         rot: view_rotation(settings.north_up, heading),
         pan: st.pan_ne,
     };
-    interact::interact(ui, &resp, rect, range, &xf, st);
+    interact::interact(ui, &resp, disc, range, &xf, st);
     let offset = session.image_mut().offset_from_vehicle();
     layers::image(&painter, &xf, range, offset, st);
 
@@ -235,6 +240,15 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
     );
 }
 
+/// The height of the sweep's header (two lines: the view's state, then the target).
+const HEADER_PX: f32 = 44.0;
+
+/// Pixels per metre of the disc in `disc` at `zoom`: the range ring and its bearing labels
+/// (at 1.04 of the range) fit inside at zoom 1.
+fn disc_scale(disc: Rect, range: f64, zoom: f32) -> f32 {
+    disc.width().min(disc.height()) / 2.0 / range as f32 * zoom * 0.91
+}
+
 /// How much of the vehicle's track the sweep shows (s).
 const TRAIL_S: f64 = 120.0;
 
@@ -259,17 +273,6 @@ fn no_data(ui: &mut Ui, rect: Rect, age_s: f64) {
 
 /// Length of the vehicle icon (px).
 const VEHICLE_PX: f32 = 18.0;
-
-/// Where a label of `size` whose bottom-left corner would be at `want` goes so that it lies
-/// wholly inside `rect` (4 px from its edges): its top-left corner.
-fn label_inside(rect: Rect, want: egui::Pos2, size: Vec2) -> egui::Pos2 {
-    let inner = rect.shrink(4.0);
-    let x = want.x.min(inner.right() - size.x).max(inner.left());
-    let y = (want.y - size.y)
-        .min(inner.bottom() - size.y)
-        .max(inner.top());
-    pos2(x, y)
-}
 
 fn update_texture(ui: &Ui, session: &mut Session, settings: &Settings, st: &mut SweepState) {
     let key = (
@@ -355,27 +358,6 @@ mod tests {
     fn at(xf: &Xf, bearing_deg: f64) -> Vec2 {
         let b = bearing_deg.to_radians();
         xf.to_screen(b.cos(), b.sin()) - xf.center
-    }
-
-    #[test]
-    fn a_label_near_an_edge_is_moved_inside_the_view() {
-        let rect = Rect::from_min_size(pos2(0.0, 0.0), vec2(400.0, 300.0));
-        let size = vec2(220.0, 16.0);
-        for want in [
-            pos2(390.0, 200.0),
-            pos2(-50.0, 5.0),
-            pos2(300.0, 320.0),
-            pos2(10.0, 100.0),
-        ] {
-            let at = label_inside(rect, want, size);
-            let r = Rect::from_min_size(at, size);
-            assert!(rect.contains_rect(r), "{want:?} → {r:?}");
-        }
-        assert_eq!(
-            label_inside(rect, pos2(10.0, 100.0), size),
-            pos2(10.0, 84.0),
-            "unmoved when inside"
-        );
     }
 
     #[test]

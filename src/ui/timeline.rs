@@ -2,7 +2,7 @@
 
 use egui::{Slider, Ui};
 
-use crate::console::markers::MarkerKind;
+use crate::console::markers::{Marker, MarkerKind};
 use crate::console::{Command, Mode, Session};
 
 /// The colour of a kind of marker.
@@ -18,16 +18,13 @@ pub fn marker_colour(kind: MarkerKind) -> egui::Color32 {
 /// Draws the bar; returns the commands the operator gave. `note` is the bookmark note field.
 pub fn show(ui: &mut Ui, session: &Session, speed: &mut f64, note: &mut String) -> Vec<Command> {
     let mut out = Vec::new();
-    ui.horizontal(|ui| {
+    // Wrapped by the window's width only: nothing on this row changes length with the ping.
+    ui.horizontal_wrapped(|ui| {
         transport(ui, session, &mut out);
         ui.separator();
         speed_and_marks(ui, session, speed, note, &mut out);
-        ui.separator();
-        position(ui, session);
     });
-    if !session.is_empty() {
-        scrub(ui, session, &mut out);
-    }
+    scrub(ui, session, &mut out);
     out
 }
 
@@ -139,35 +136,100 @@ fn speed_and_marks(
     }
 }
 
-/// Where the cursor is: ping, time and revolution.
-fn position(ui: &mut Ui, session: &Session) {
-    let n = session.len();
-    let idx = session.index().unwrap_or(0);
-    let (rev, revs) = session.revolution();
-    ui.label(format!(
-        "ping {} / {}   t = {:.2} s / {:.1} s   revolution {} / {}",
-        session.index().map(|i| i + 1).unwrap_or(0),
-        n,
-        session.time_of(idx),
-        session.duration_s(),
-        rev + 1,
-        revs
-    ));
+/// Where the cursor is in the recording, as the readout beside the scrub bar says it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Position {
+    /// The ping shown (0-based), if any.
+    pub index: Option<usize>,
+    /// Pings in the recording.
+    pub len: usize,
+    /// Dive time of the ping shown (s).
+    pub t_s: f64,
+    /// Length of the recording (s).
+    pub duration_s: f64,
+    /// The revolution shown (0-based) and how many there are.
+    pub revolution: (usize, usize),
+}
+
+impl Position {
+    /// Where `session` is.
+    pub fn of(session: &Session) -> Self {
+        Self {
+            index: session.index(),
+            len: session.len(),
+            t_s: session.time_of(session.index().unwrap_or(0)),
+            duration_s: session.duration_s(),
+            revolution: session.revolution(),
+        }
+    }
+
+    /// The readout: ping and revolution 1-based (as everywhere on screen), time.
+    fn text(&self) -> String {
+        let rev = if self.len == 0 {
+            0
+        } else {
+            self.revolution.0 + 1
+        };
+        let ping = self.index.map_or(0, |i| i + 1);
+        Self::format(
+            ping,
+            self.len,
+            self.t_s,
+            self.duration_s,
+            rev,
+            self.revolution.1,
+        )
+    }
+
+    fn format(ping: usize, len: usize, t: f64, dur: f64, rev: usize, revs: usize) -> String {
+        format!("ping {ping} / {len}   t = {t:.2} s / {dur:.1} s   revolution {rev} / {revs}")
+    }
+
+    /// The readout's width: that of its longest text (every digit as wide as an 8), so the
+    /// slider keeps its length while the numbers grow.
+    fn width(&self, ui: &Ui) -> f32 {
+        let (len, dur, revs) = (self.len, self.duration_s, self.revolution.1);
+        let longest =
+            Self::format(len, len, dur, dur, revs, revs).replace(|c: char| c.is_ascii_digit(), "8");
+        let font = egui::TextStyle::Body.resolve(ui.style());
+        let galley = ui
+            .painter()
+            .layout_no_wrap(longest, font, egui::Color32::WHITE);
+        galley.size().x + 8.0
+    }
 }
 
 /// The scrub slider over the whole recording, with its markers above it: hover for what
 /// happened, click to go there; a right-click removes a bookmark.
 fn scrub(ui: &mut Ui, session: &Session, out: &mut Vec<Command>) {
-    let markers = session.markers();
-    let n = session.len();
-    let idx = session.index().unwrap_or(0);
+    scrub_row(ui, &Position::of(session), &session.markers(), out);
+}
+
+/// The scrub row of a recording at `at` with its `markers` (public for the layout tests).
+pub fn scrub_row(ui: &mut Ui, at: &Position, markers: &[Marker], out: &mut Vec<Command>) {
+    let n = at.len;
+    let idx = at.index.unwrap_or(0);
     let mut pos = idx;
+    // Room above the slider for the markers, clear of the buttons' row.
+    ui.add_space(6.0);
     ui.horizontal(|ui| {
         let l = ui.label("position");
-        ui.spacing_mut().slider_width = ui.available_width() - 20.0;
-        let r = ui
-            .add(Slider::new(&mut pos, 0..=n - 1).show_value(false))
-            .labelled_by(l.id);
+        let readout = at.width(ui);
+        // Slider and readout both whole inside the window, however long the numbers get (the
+        // slider's handle overhangs its rail by its radius at either end).
+        let handle = ui.spacing().interact_size.y;
+        ui.spacing_mut().slider_width =
+            (ui.available_width() - readout - ui.spacing().item_spacing.x * 2.0 - handle).max(40.0);
+        let r = ui.add_enabled(
+            n > 0,
+            Slider::new(&mut pos, 0..=n.saturating_sub(1)).show_value(false),
+        );
+        ui.allocate_ui_with_layout(
+            egui::vec2(readout, ui.spacing().interact_size.y),
+            egui::Layout::left_to_right(egui::Align::Center),
+            |ui| ui.label(at.text()),
+        );
+        let r = r.labelled_by(l.id);
         if r.changed() && pos != idx {
             out.push(Command::Seek(pos));
         }

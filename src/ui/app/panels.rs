@@ -6,30 +6,81 @@ use super::super::{ab_panel, change_log, inspector, sonar_panel, tuning, wall_ta
 use super::ConsoleApp;
 use crate::console::Command;
 
+/// Below this window width (points) the two side panels share one, as tabs: the sweep keeps
+/// the room it needs (at 1024 px two panels left it a 260 px disc).
+pub const COMPACT_BELOW: f32 = 1280.0;
+
+/// Which panel the shared side panel of the compact layout shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SideTab {
+    /// The parameters.
+    #[default]
+    Tuning,
+    /// Walls, A-scan, fits, target history.
+    Inspector,
+}
+
 impl ConsoleApp {
-    /// The tuning panel on the left: change log, A/B controls, the parameter sliders.
-    pub(super) fn tuning_panel(&mut self, ui: &mut Ui) {
-        if self.settings.show_tuning {
+    /// The side panels: tuning on the left and the inspector on the right, or, in a window
+    /// narrower than [`COMPACT_BELOW`], one panel on the right with a tab for each.
+    pub(super) fn side_panels(&mut self, ui: &mut Ui) {
+        let compact = ui.ctx().content_rect().width() < COMPACT_BELOW;
+        let (tuning, inspector) = (
+            self.settings.show_tuning,
+            self.settings.show_inspector && self.session.is_some(),
+        );
+        if !compact || !(tuning && inspector) {
+            if tuning {
+                Panel::left("tuning")
+                    .resizable(true)
+                    .default_size(if compact { 280.0 } else { 300.0 })
+                    .show(ui, |ui| self.tuning_contents(ui));
+            }
+            if inspector {
+                Panel::right("inspector")
+                    .resizable(true)
+                    .default_size(if compact { 330.0 } else { 360.0 })
+                    .show(ui, |ui| self.inspector_contents(ui));
+            }
+            return;
+        }
+        Panel::right("side")
+            .resizable(true)
+            .default_size(340.0)
+            .show(ui, |ui| {
+                ui.horizontal(|ui| {
+                    ui.selectable_value(&mut self.side_tab, SideTab::Tuning, "Tuning")
+                        .on_hover_text(
+                            "the parameters (the window is narrow: one panel at a time)",
+                        );
+                    ui.selectable_value(&mut self.side_tab, SideTab::Inspector, "Inspector")
+                        .on_hover_text("walls, A-scan, window fits and the target over time");
+                });
+                ui.separator();
+                match self.side_tab {
+                    SideTab::Tuning => self.tuning_contents(ui),
+                    SideTab::Inspector => self.inspector_contents(ui),
+                }
+            });
+    }
+
+    /// The tuning panel's contents: change log, A/B controls, the parameter sliders.
+    fn tuning_contents(&mut self, ui: &mut Ui) {
+        {
             let mut p = self.settings.params.clone();
             let file = &mut self.params_file;
             let b_file = &mut self.b_params_file;
             let presets = &mut self.settings.presets;
             let history = &self.history;
             let b = self.b_params.clone();
-            let (changed, step, ab) = Panel::left("tuning")
-                .resizable(true)
-                .default_size(300.0)
+            let (changed, step, ab) = egui::ScrollArea::vertical()
+                .id_salt("tuning scroll")
                 .show(ui, |ui| {
-                    egui::ScrollArea::vertical()
-                        .show(ui, |ui| {
-                            let step = change_log::show(ui, history);
-                            ui.separator();
-                            let ab =
-                                ab_panel::controls(ui, &p, b.as_ref(), &file.path, b_file, presets);
-                            ui.separator();
-                            (tuning::show(ui, &mut p, file, presets), step, ab)
-                        })
-                        .inner
+                    let step = change_log::show(ui, history);
+                    ui.separator();
+                    let ab = ab_panel::controls(ui, &p, b.as_ref(), &file.path, b_file, presets);
+                    ui.separator();
+                    (tuning::show(ui, &mut p, file, presets), step, ab)
                 })
                 .inner;
             if changed {
@@ -61,41 +112,34 @@ impl ConsoleApp {
         self.settings.show_map = open;
     }
 
-    /// The inspector on the right: the sonar and controller panels of a live head, walls, A/B,
+    /// The inspector's contents: the sonar and controller panels of a live head, walls, A/B,
     /// A-scan and fits.
-    pub(super) fn inspector_panel(&mut self, ui: &mut Ui) {
-        if self.settings.show_inspector
-            && let Some(s) = self.session.as_ref()
-        {
+    fn inspector_contents(&mut self, ui: &mut Ui) {
+        if let Some(s) = self.session.as_ref() {
             let sel = self.sweep.selected_bearing;
-            let change = Panel::right("inspector")
-                .resizable(true)
-                .default_size(360.0)
+            let change = egui::ScrollArea::vertical()
+                .id_salt("inspector scroll")
                 .show(ui, |ui| {
-                    egui::ScrollArea::vertical()
-                        .show(ui, |ui| {
-                            let change = s.sonar().and_then(|sonar| {
-                                let c = sonar_panel::show(ui, sonar, s.head_reports());
-                                ui.separator();
-                                c
-                            });
-                            let controller = s.controller().and_then(|st| {
-                                let c = self.controller_panel.show(ui, &st);
-                                ui.separator();
-                                c
-                            });
-                            wall_table::show(
-                                ui,
-                                s.snapshot(),
-                                s.stale_age_s(),
-                                &mut self.sweep.selected_wall,
-                            );
-                            ui.separator();
-                            ab_panel::table(ui, s);
-                            let seek = inspector::show(ui, s, sel);
-                            (change, seek, controller)
-                        })
-                        .inner
+                    let change = s.sonar().and_then(|sonar| {
+                        let c = sonar_panel::show(ui, sonar, s.head_reports());
+                        ui.separator();
+                        c
+                    });
+                    let controller = s.controller().and_then(|st| {
+                        let c = self.controller_panel.show(ui, &st);
+                        ui.separator();
+                        c
+                    });
+                    wall_table::show(
+                        ui,
+                        s.snapshot(),
+                        s.stale_age_s(),
+                        &mut self.sweep.selected_wall,
+                    );
+                    ui.separator();
+                    ab_panel::table(ui, s);
+                    let seek = inspector::show(ui, s, sel);
+                    (change, seek, controller)
                 })
                 .inner;
             if let Some(s) = self.session.as_mut() {

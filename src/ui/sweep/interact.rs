@@ -24,7 +24,7 @@ pub(super) fn interact(
             let before = xf.to_world(p);
             st.zoom = (st.zoom * zoom).clamp(0.3, 40.0);
             let xf2 = Xf {
-                px_per_m: rect.width().min(rect.height()) / 2.0 / range as f32 * st.zoom * 0.95,
+                px_per_m: super::disc_scale(rect, range, st.zoom),
                 ..*xf
             };
             let after = xf2.to_world(p);

@@ -7,8 +7,7 @@ use egui::{Align2, Color32, FontId, Mesh, Painter, Rect, Response, Shape, Stroke
 use super::super::palette::{cluster_color, wall_color};
 use super::super::settings::Settings;
 use super::{
-    STALE_COLOUR, SweepState, VEHICLE_PX, Xf, decimals_for, label_inside, nice_step, range_label,
-    trim_number,
+    STALE_COLOUR, SweepState, VEHICLE_PX, Xf, decimals_for, nice_step, range_label, trim_number,
 };
 use crate::engine::Snapshot;
 use crate::engine::params::TargetParams;
@@ -197,9 +196,9 @@ pub(super) fn target(
             }
             None => Color32::WHITE,
         };
+        // In the header's second line: a fixed place, over no wall and no bearing label.
         let galley = painter.layout_no_wrap(text, FontId::proportional(13.0), colour);
-        let at = label_inside(rect, foot + vec2(6.0, -6.0), galley.size());
-        painter.galley(at, galley, colour);
+        painter.galley(rect.left_top() + vec2(8.0, 24.0), galley, colour);
     }
     {
         // The target sector's two bounding bearings (robot-relative, so they turn with the
@@ -213,7 +212,7 @@ pub(super) fn target(
         }
         if snap.target.is_none() {
             painter.text(
-                rect.left_top() + vec2(10.0, 30.0),
+                rect.left_top() + vec2(8.0, 24.0),
                 Align2::LEFT_TOP,
                 "no wall in the target sector",
                 FontId::proportional(14.0),
