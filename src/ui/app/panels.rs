@@ -29,7 +29,7 @@ impl ConsoleApp {
             self.settings.show_tuning,
             self.settings.show_inspector && self.session.is_some(),
         );
-        if !compact || !(tuning && inspector) {
+        if !(compact && tuning && inspector) {
             if tuning {
                 Panel::left("tuning")
                     .resizable(true)
