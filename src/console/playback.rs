@@ -39,8 +39,18 @@ pub struct AScan {
     pub wall_bin: Option<usize>,
 }
 
-/// One target over time: (time since start s, ρ* m, α* relative deg).
-pub type TargetSample = (f64, f64, f64);
+/// The target of one extraction, for the strip chart: when, what (none: no wall in the
+/// sector, a gap on the chart) and with which parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TargetSample {
+    /// Time since the first ping (s).
+    pub time_s: f64,
+    /// ρ* (m) and α* robot-relative (deg), if a wall was in the sector.
+    pub target: Option<(f64, f64)>,
+    /// Which parameter set made it: [`Playback::params_generation`] at the time (the chart
+    /// keeps apart what other parameters made).
+    pub params: u32,
+}
 
 /// Narrowest wedge a ping paints (deg).
 const MIN_PAINT_DEG: f64 = 0.05;
@@ -63,9 +73,11 @@ impl Extracted {
     fn of(s: &Snapshot, t0: f64, watch: Option<&mut AlarmWatch>, p: &AlarmParams) -> Self {
         Self {
             engine_us: s.timings.total.as_secs_f64() * 1e6,
-            target: s
-                .target
-                .map(|t| (s.time_s - t0, t.rho_m, t.alpha_robot_deg)),
+            target: Some(TargetSample {
+                time_s: s.time_s - t0,
+                target: s.target.map(|t| (t.rho_m, t.alpha_robot_deg)),
+                params: 0,
+            }),
             alarms: watch.map(|w| w.update(s, p)).unwrap_or_default(),
         }
     }
@@ -84,6 +96,8 @@ pub struct Playback {
     history: BTreeMap<i64, TargetSample>,
     /// Alarm state over the pings shown.
     watch: AlarmWatch,
+    /// Counts the parameter changes: the history's samples carry it.
+    params_generation: u32,
     /// Pings taken in since the last extraction.
     unextracted: usize,
     /// Alarms raised, by time.
@@ -124,6 +138,7 @@ impl Playback {
             clock: t0,
             image: SweepImage::new(768, range),
             history: BTreeMap::new(),
+            params_generation: 0,
             watch: AlarmWatch::new(),
             unextracted: 0,
             alarms: BTreeMap::new(),
@@ -210,6 +225,11 @@ impl Playback {
     /// Target history for the strip chart.
     pub fn history(&self) -> &BTreeMap<i64, TargetSample> {
         &self.history
+    }
+
+    /// The parameter set in force, as the history's samples name it.
+    pub fn params_generation(&self) -> u32 {
+        self.params_generation
     }
 
     /// A copy of the pings for a whole-recording pass.
@@ -405,8 +425,9 @@ impl Playback {
             };
             // Kept by time over seeks and scrubs: what has been played anywhere stays, a ping
             // played again replaces its own sample.
-            if let Some(t) = x.target {
-                self.history.insert(history_key(t.0), t);
+            if let Some(mut t) = x.target {
+                t.params = self.params_generation;
+                self.history.insert(history_key(t.time_s), t);
                 while self.history.len() > HISTORY {
                     self.history.pop_first();
                 }
@@ -458,6 +479,7 @@ impl Playback {
     pub fn set_params(&mut self, p: Params) {
         let geometry = p.buffer.mount_offset_deg != self.engine.params().buffer.mount_offset_deg;
         if self.engine.set_params(p).is_ok() {
+            self.params_generation += 1;
             if let Some(i) = self.index {
                 self.relabel(i);
             }

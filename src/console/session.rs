@@ -294,6 +294,11 @@ impl Session {
         self.playback.alarms()
     }
 
+    /// The parameter set in force, as the target history's samples name it.
+    pub fn params_generation(&self) -> u32 {
+        self.playback.params_generation()
+    }
+
     /// Target history for the strip chart.
     pub fn history(&self) -> &std::collections::BTreeMap<i64, TargetSample> {
         self.playback.history()

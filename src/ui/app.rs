@@ -64,6 +64,8 @@ pub struct ConsoleApp {
     controller_panel: super::controller_panel::ControllerPanel,
     /// The tab the compact layout's one side panel shows.
     side_tab: panels::SideTab,
+    /// Sources opened so far: each starts with fresh plot views.
+    opened: u64,
 }
 
 /// How long (s of dive time) an alarm stays in the banner.
@@ -104,6 +106,7 @@ impl ConsoleApp {
             recording_bar: Default::default(),
             controller_panel: Default::default(),
             side_tab: Default::default(),
+            opened: 0,
         };
         if let Some(n) = &app.auto.nav {
             app.source_bar.nav = n.display().to_string();
@@ -163,6 +166,7 @@ impl ConsoleApp {
                     StartSource::Live(..) | StartSource::Remote(_) => {}
                 }
                 self.toasts.forget_error();
+                self.opened += 1;
                 // A refusal was about the last source's session.
                 self.params_file.refused = None;
                 self.b_params_file.refused = None;

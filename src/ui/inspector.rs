@@ -8,21 +8,52 @@ use egui_plot::{Legend, Line, MarkerShape, Plot, PlotPoints, Points, VLine};
 use super::palette::cluster_color;
 use crate::console::Session;
 use crate::console::history_pass::HistorySample;
+use crate::console::session::TargetSample;
 use crate::engine::Snapshot;
 
 /// Draws the three plots stacked in the available space; returns the ping to go to when the
 /// target history was clicked.
-pub fn show(ui: &mut Ui, session: &Session, selected_bearing: Option<f64>) -> Option<usize> {
+/// `source` counts the sources opened: each starts with fresh plot views.
+pub fn show(
+    ui: &mut Ui,
+    session: &Session,
+    selected_bearing: Option<f64>,
+    source: u64,
+) -> Option<usize> {
     let h = ((ui.available_height() - 90.0) / 3.0).max(120.0);
-    a_scan(ui, session, selected_bearing, h);
+    a_scan(ui, session, selected_bearing, h, source);
     ui.strong("Window fits (ρ, α)");
-    fits_plot(ui, session.snapshot(), h);
+    fits_plot(ui, session.snapshot(), h, source);
     history_header(ui, session);
-    target_strips(ui, session, h)
+    target_strips(ui, session, h, source)
+}
+
+/// The last drawn bounds of the inspector's plot `name` ("ascan", "rho_alpha"): x and y
+/// ranges, kept in egui's memory for whoever checks what the operator sees (the layout tests).
+pub fn plot_bounds(ctx: &egui::Context, name: &str) -> Option<[[f64; 2]; 2]> {
+    ctx.data(|d| d.get_temp(bounds_id(name)))
+}
+
+fn bounds_id(name: &str) -> egui::Id {
+    egui::Id::unique(("inspector plot bounds", name))
+}
+
+fn remember_bounds(ui: &Ui, name: &str, t: &egui_plot::PlotTransform) {
+    let b = t.bounds();
+    let v = [[b.min()[0], b.max()[0]], [b.min()[1], b.max()[1]]];
+    ui.ctx().data_mut(|d| d.insert_temp(bounds_id(name), v));
+}
+
+/// A plot of the inspector: the wheel scrolls the panel (it neither pans nor zooms the plot);
+/// a drag pans, a double-click resets; its view is its own for each source opened.
+fn plot(name: &'static str, source: u64) -> Plot<'static> {
+    Plot::new((name, source))
+        .allow_scroll(false)
+        .allow_zoom(false)
 }
 
 /// The A-scan of the picked bearing, with the threshold trace and the wall bin.
-fn a_scan(ui: &mut Ui, session: &Session, selected_bearing: Option<f64>, h: f32) {
+fn a_scan(ui: &mut Ui, session: &Session, selected_bearing: Option<f64>, h: f32, source: u64) {
     ui.strong("A-scan");
     match selected_bearing.and_then(|b| session.a_scan(b)) {
         Some(a) => {
@@ -46,7 +77,7 @@ fn a_scan(ui: &mut Ui, session: &Session, selected_bearing: Option<f64>, h: f32)
                 .enumerate()
                 .map(|(k, &v)| [r(k), f64::from(v)])
                 .collect();
-            Plot::new("ascan")
+            let r = plot("ascan", source)
                 .height(h)
                 .legend(Legend::default())
                 .x_axis_label("range (m)")
@@ -68,6 +99,7 @@ fn a_scan(ui: &mut Ui, session: &Session, selected_bearing: Option<f64>, h: f32)
                         );
                     }
                 });
+            remember_bounds(ui, "ascan", &r.transform);
         }
         None => {
             ui.label("click the sweep to pick a bearing");
@@ -78,8 +110,8 @@ fn a_scan(ui: &mut Ui, session: &Session, selected_bearing: Option<f64>, h: f32)
 
 /// The (ρ, α) scatter: rejected fits, fits no cluster took, each cluster with its centre, and
 /// the refitted walls.
-fn fits_plot(ui: &mut Ui, snap: &Snapshot, h: f32) {
-    Plot::new("rho_alpha")
+fn fits_plot(ui: &mut Ui, snap: &Snapshot, h: f32, source: u64) {
+    let r = plot("rho_alpha", source)
         .height(h)
         .x_axis_label("α (°)")
         .y_axis_label("ρ (m)")
@@ -150,6 +182,7 @@ fn fits_plot(ui: &mut Ui, snap: &Snapshot, h: f32) {
                     .color(Color32::from_rgb(255, 80, 80)),
             );
         });
+    remember_bounds(ui, "rho_alpha", &r.transform);
 }
 
 /// The title of the target strips, with the whole-recording pass's progress.
@@ -178,91 +211,189 @@ fn history_header(ui: &mut Ui, session: &Session) {
 }
 
 /// ρ* and α* over time on two time-linked strips; returns the ping clicked.
-fn target_strips(ui: &mut Ui, session: &Session, h: f32) -> Option<usize> {
-    // At most ~600 points per series: enough for the eye, cheap to draw every frame. Two plots
-    // with their own units, time linked, the cursor as a vertical line; no legend over the data.
+fn target_strips(ui: &mut Ui, session: &Session, h: f32, source: u64) -> Option<usize> {
+    // At most ~600 points per series (every sample without a target kept: it is a gap): enough
+    // for the eye, cheap to draw every frame. Two plots with their own units, time linked and
+    // the same width, the cursor as a vertical line; no legend over the data.
     let hist = session.history();
     let step = (hist.len() / 600).max(1);
-    let rho: Vec<[f64; 2]> = hist.values().step_by(step).map(|h| [h.0, h.1]).collect();
-    let alpha: Vec<[f64; 2]> = hist.values().step_by(step).map(|h| [h.0, h.2]).collect();
-    let whole = session.whole_history().map_or(&[][..], |(s, _)| s);
-    let now = session.index().map(|i| session.time_of(i));
-
+    let current = session.params_generation();
+    let whole = session.whole_history().map(|(s, _)| s);
+    let played: Vec<&TargetSample> = hist
+        .values()
+        .enumerate()
+        .filter(|(k, t)| k % step == 0 || t.target.is_none())
+        .map(|(_, t)| t)
+        // Made with other parameters: kept apart, and left out where the whole recording is
+        // recomputed with the parameters in force.
+        .filter(|t| t.params == current || whole.is_none())
+        .collect();
+    let whole = whole.unwrap_or(&[]);
+    let view = StripView {
+        now: session.index().map(|i| session.time_of(i)),
+        duration_s: session.duration_s(),
+        current,
+        group: ui.scope_id().with(("target-time", source)),
+    };
     let rho_strip = Strip {
         id: "target-rho",
-        label: "ρ* (m)",
+        title: "ρ* (m)",
         of: |t| t.0,
         colour: Color32::from_rgb(120, 255, 160),
         x_axis: false,
     };
     let alpha_strip = Strip {
         id: "target-alpha",
-        label: "α* robot (°)",
+        title: "α* robot (°)",
         of: |t| t.1,
         colour: Color32::from_rgb(255, 120, 200),
         x_axis: true,
     };
-    let a = rho_strip.show(ui, h, rho, whole, now);
-    let b = alpha_strip.show(ui, h, alpha, whole, now);
+    let a = rho_strip.show(ui, h, &played, whole, &view, source);
+    let b = alpha_strip.show(ui, h, &played, whole, &view, source);
     a.or(b).map(|t| session.ping_at_time(t))
 }
 
-/// Played samples further apart than this (s) are not joined: no target in between is a gap.
+/// Samples further apart than this (s), or than three times their usual spacing, are not
+/// joined: no ping in between is a gap.
 const MAX_JOIN_S: f64 = 2.0;
 
-/// Splits a time series where samples are more than [`MAX_JOIN_S`] apart.
-fn runs(pts: &[[f64; 2]]) -> impl Iterator<Item = &[[f64; 2]]> {
-    pts.chunk_by(|a, b| b[0] - a[0] <= MAX_JOIN_S)
+/// One point of a strip: time (s), the value if there was a target, the parameter set.
+type StripPoint = (f64, Option<f64>, u32);
+
+/// Splits a series into the lines to draw: broken where there was no target, where the
+/// parameters changed, and where samples lie further apart than [`MAX_JOIN_S`] or three times
+/// their median spacing.
+fn runs(pts: &[StripPoint]) -> Vec<(u32, Vec<[f64; 2]>)> {
+    let mut gaps: Vec<f64> = pts.windows(2).map(|w| w[1].0 - w[0].0).collect();
+    gaps.sort_by(f64::total_cmp);
+    let usual = gaps.get(gaps.len() / 2).copied().unwrap_or(0.0);
+    let join = MAX_JOIN_S.max(3.0 * usual);
+    let mut out: Vec<(u32, Vec<[f64; 2]>)> = Vec::new();
+    let mut last: Option<StripPoint> = None;
+    for &(t, v, g) in pts {
+        let joined = last.is_some_and(|(lt, lv, lg)| lv.is_some() && lg == g && t - lt <= join);
+        if let Some(v) = v {
+            if !joined {
+                out.push((g, Vec::new()));
+            }
+            if let Some(run) = out.last_mut() {
+                run.1.push([t, v]);
+            }
+        }
+        last = Some((t, v, g));
+    }
+    out
+}
+
+/// The time spans (first and last sample, s) of the lines a strip drew in the last frame: of
+/// the whole recording, and of what was played with the parameters in force.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct StripSpans {
+    /// Lines of the whole-recording pass.
+    pub whole: Vec<[f64; 2]>,
+    /// Lines of the played history made with the parameters in force.
+    pub played: Vec<[f64; 2]>,
+}
+
+/// The spans the strip `id` ("target-rho" or "target-alpha") drew in the last frame (for the
+/// tests that check gaps are drawn as gaps).
+pub fn strip_spans(ctx: &egui::Context, id: &str) -> Option<StripSpans> {
+    ctx.data(|d| d.get_temp(spans_id(id)))
+}
+
+fn spans_id(id: &str) -> egui::Id {
+    egui::Id::unique(("target strip spans", id))
+}
+
+/// What both strips share: the cursor, the recording's length, the parameter set in force and
+/// the id linking their time axes.
+struct StripView {
+    now: Option<f64>,
+    duration_s: f64,
+    current: u32,
+    group: egui::Id,
 }
 
 /// One strip of the target history.
 struct Strip {
     id: &'static str,
-    label: &'static str,
-    of: fn(&(f64, f64, u64)) -> f64,
+    title: &'static str,
+    of: fn((f64, f64)) -> f64,
     colour: Color32,
     x_axis: bool,
 }
 
+/// Width of the strips' y axes (px): the same for both, so their time axes line up.
+const Y_AXIS_PX: f32 = 44.0;
+
 impl Strip {
-    /// Draws the whole recording (dim, broken where no wall was in the sector), what was played
-    /// (bright, broken at gaps) and the cursor; returns the time clicked.
+    /// Draws the whole recording (dim), what was played (bright; what earlier parameters made,
+    /// grey), each broken at gaps, and the cursor; returns the time clicked.
     fn show(
         &self,
         ui: &mut Ui,
         h: f32,
-        pts: Vec<[f64; 2]>,
+        played: &[&TargetSample],
         whole: &[HistorySample],
-        now: Option<f64>,
+        view: &StripView,
+        source: u64,
     ) -> Option<f64> {
-        let (label, of, colour) = (self.label, self.of, self.colour);
-        let mut plot = Plot::new(self.id)
-            .height(h / 2.0)
-            .link_axis(egui::Id::unique("target-time"), [true, false])
-            .link_cursor(egui::Id::unique("target-time"), [true, false])
-            .y_axis_label(label)
+        let (of, colour) = (self.of, self.colour);
+        ui.small(self.title);
+        let mut plot = plot(self.id, source)
+            .height((h / 2.0).max(80.0))
+            .link_axis(view.group, [true, false])
+            .link_cursor(view.group, [true, false])
+            .y_axis_min_width(Y_AXIS_PX)
+            .include_x(0.0)
+            .include_x(view.duration_s)
             .show_axes([self.x_axis, true]);
         if self.x_axis {
             plot = plot.x_axis_label("time (s)");
         }
+        let whole: Vec<StripPoint> = whole
+            .iter()
+            .map(|s| (s.time_s, s.target.map(|t| of((t.0, t.1))), 0))
+            .collect();
+        let played: Vec<StripPoint> = played
+            .iter()
+            .map(|s| (s.time_s, s.target.map(of), s.params))
+            .collect();
+        let whole_runs = runs(&whole);
+        let played_runs = runs(&played);
+        let spans = |r: &[(u32, Vec<[f64; 2]>)]| -> Vec<[f64; 2]> {
+            r.iter()
+                .filter_map(|(_, l)| Some([l.first()?[0], l.last()?[0]]))
+                .collect()
+        };
+        let current: Vec<(u32, Vec<[f64; 2]>)> = played_runs
+            .iter()
+            .filter(|(g, _)| *g == view.current)
+            .cloned()
+            .collect();
+        let drawn = StripSpans {
+            whole: spans(&whole_runs),
+            played: spans(&current),
+        };
+        ui.ctx()
+            .data_mut(|d| d.insert_temp(spans_id(self.id), drawn));
         let r = plot.show(ui, |p| {
-            // The whole recording, broken where no wall was in the sector.
-            for run in whole.chunk_by(|a, b| a.target.is_some() == b.target.is_some()) {
-                let line: Vec<[f64; 2]> = run
-                    .iter()
-                    .filter_map(|s| s.target.as_ref().map(|t| [s.time_s, of(t)]))
-                    .collect();
-                if !line.is_empty() {
-                    p.line(
-                        Line::new("whole recording", PlotPoints::from(line))
-                            .color(colour.gamma_multiply(0.35)),
-                    );
-                }
+            for (_, line) in whole_runs {
+                p.line(
+                    Line::new("whole recording", PlotPoints::from(line))
+                        .color(colour.gamma_multiply(0.35)),
+                );
             }
-            for run in runs(&pts) {
-                p.line(Line::new(label, PlotPoints::from(run.to_vec())).color(colour));
+            for (g, line) in played_runs {
+                let (name, c) = if g == view.current {
+                    (self.title, colour)
+                } else {
+                    ("earlier parameters", Color32::from_gray(110))
+                };
+                p.line(Line::new(name, PlotPoints::from(line)).color(c));
             }
-            if let Some(t) = now {
+            if let Some(t) = view.now {
                 p.vline(egui_plot::VLine::new("cursor", t).color(Color32::from_gray(160)));
             }
             p.pointer_coordinate()
@@ -280,8 +411,23 @@ mod tests {
 
     #[test]
     fn a_gap_in_the_played_history_is_drawn_as_a_gap() {
-        let pts = [[0.0, 1.0], [0.5, 1.0], [1.0, 1.1], [9.0, 2.0], [9.4, 2.0]];
-        let r: Vec<usize> = runs(&pts).map(<[[f64; 2]]>::len).collect();
-        assert_eq!(r, [3, 2], "the 8 s without a target splits the line");
+        let at = |t: f64, v: Option<f64>, g: u32| (t, v, g);
+        let pts = [
+            at(0.0, Some(1.0), 0),
+            at(0.5, Some(1.0), 0),
+            at(1.0, Some(1.1), 0),
+            // 8 s without a ping
+            at(9.0, Some(2.0), 0),
+            at(9.5, None, 0),
+            at(10.0, Some(2.0), 0),
+            at(10.5, Some(2.1), 1),
+            at(11.0, Some(2.1), 1),
+        ];
+        let r: Vec<usize> = runs(&pts).iter().map(|(_, l)| l.len()).collect();
+        assert_eq!(
+            r,
+            [3, 1, 1, 2],
+            "split by the 8 s without pings, the ping without a target, the new parameters"
+        );
     }
 }

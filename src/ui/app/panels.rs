@@ -138,7 +138,7 @@ impl ConsoleApp {
                     );
                     ui.separator();
                     ab_panel::table(ui, s);
-                    let seek = inspector::show(ui, s, sel);
+                    let seek = inspector::show(ui, s, sel, self.opened);
                     (change, seek, controller)
                 })
                 .inner;
