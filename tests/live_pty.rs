@@ -74,9 +74,10 @@ fn fake_head_paced(
     fake_head_with(master, pings, next, garbage, stop, pace, None)
 }
 
-/// The fake head; with `commands` (a sink and the head's own range and gain), it also takes
-/// mtHeadCommand: its pings have the head's own settings until one asks for others, and every
-/// command it receives goes to the sink.
+/// The fake head; with `commands` (a sink, the head's own range and gain, and whether it takes
+/// what it is asked), it also reads mtHeadCommand: its pings have the head's own settings until
+/// one asks for others (a head that does not take commands keeps them), and every command it
+/// receives goes to the sink.
 fn fake_head_with(
     mut master: impl Read + Write + Send + 'static,
     pings: Arc<Vec<Ping>>,
@@ -84,7 +85,11 @@ fn fake_head_with(
     garbage: bool,
     stop: Arc<AtomicBool>,
     pace: Duration,
-    commands: Option<(crossbeam_channel::Sender<tritech::HeadCommand>, (f64, u8))>,
+    commands: Option<(
+        crossbeam_channel::Sender<tritech::HeadCommand>,
+        (f64, u8),
+        bool,
+    )>,
 ) -> std::thread::JoinHandle<()> {
     std::thread::spawn(move || {
         let mut asked: Option<(f64, u8)> = commands.as_ref().map(|c| c.1);
@@ -111,10 +116,12 @@ fn fake_head_with(
                     }
                     .encode(),
                     mt::HEAD_COMMAND => {
-                        if let (Some((tx, _)), Some(hc)) =
+                        if let (Some((tx, _, takes)), Some(hc)) =
                             (commands.as_ref(), tritech::HeadCommand::decode(&p))
                         {
-                            asked = Some((f64::from(hc.range_scale) / 10.0, hc.gain));
+                            if *takes {
+                                asked = Some((f64::from(hc.range_scale) / 10.0, hc.gain));
+                            }
                             let _ = tx.send(hc);
                         }
                         Vec::new()
@@ -1335,7 +1342,7 @@ fn the_console_discovers_a_ping360_and_follows_one_on_udp_with_mavlink_heading()
 
 #[test]
 fn the_console_changes_the_range_of_a_live_head() {
-    use egui_kittest::kittest::Queryable;
+    use egui_kittest::kittest::{NodeT, Queryable};
     use sonarwall::source::live::heading::HeadingInput;
 
     use sonarwall::ui::{ConsoleApp, StartSource};
@@ -1351,7 +1358,7 @@ fn the_console_changes_the_range_of_a_live_head() {
         false,
         stop.clone(),
         Duration::from_millis(5),
-        Some((cmd_tx, (20.0, 60))),
+        Some((cmd_tx, (20.0, 60), true)),
     );
     let cfg = SerialConfig {
         port: slave.name().expect("name"),
@@ -1379,9 +1386,16 @@ fn the_console_changes_the_range_of_a_live_head() {
         h.run_steps(1);
         newest_range(&h).is_some_and(|r| (r - 20.0).abs() < 0.5)
     });
+    h.run_steps(2);
+    // The controls start from what the head reports.
+    let control = format!("{:?}", h.get_by_label("range").accesskit_node());
+    assert!(
+        control.contains("20 m"),
+        "the range control reads 20 m: {control}"
+    );
     assert!(cmd_rx.try_recv().is_err(), "nothing configured yet");
     assert!(
-        h.query_by_label_contains("head reports: range 20.0 m")
+        h.query_by_label_contains("head reports: range 20 m")
             .is_some()
     );
     // The operator picks 10 m in the sonar panel.
@@ -1407,9 +1421,104 @@ fn the_console_changes_the_range_of_a_live_head() {
         .range_m;
     assert!((image_range - 10.0).abs() < 0.2, "{image_range} m");
     assert!(
-        h.query_by_label_contains("head reports: range 10.0 m")
+        h.query_by_label_contains("head reports: range 10 m")
             .is_some()
     );
+    assert!(h.query_by_label_contains("not taken").is_none());
+    drop(h);
+    stop.store(true, Ordering::Relaxed);
+    let _ = head.join();
+}
+
+#[test]
+fn the_sonar_panel_starts_from_the_head_s_settings_and_flags_one_it_did_not_take() {
+    use egui_kittest::kittest::{NodeT, Queryable};
+    use sonarwall::source::live::heading::HeadingInput;
+    use sonarwall::ui::StartSource;
+    let (pings, _) = pool_pings();
+    let (master, slave) = TTYPort::pair().expect("pty pair");
+    let stop = Arc::new(AtomicBool::new(false));
+    let (cmd_tx, cmd_rx) = crossbeam_channel::unbounded();
+    // A head at 12 m, gain 58, that does not take commands.
+    let head = fake_head_with(
+        pty_master(master),
+        Arc::new(pings),
+        Arc::new(AtomicUsize::new(0)),
+        false,
+        stop.clone(),
+        Duration::from_millis(5),
+        Some((cmd_tx, (12.0, 58), false)),
+    );
+    let cfg = SerialConfig {
+        port: slave.name().expect("name"),
+        baud: 115_200,
+        protocol: WireProtocol::Tritech,
+        configure: None,
+        options: Default::default(),
+    };
+    let mut h = common::console(
+        StartSource::Live(Box::new(sonarwall::console::LiveStart::new(
+            cfg,
+            HeadingInput::None,
+        ))),
+        1366.0,
+        1000.0,
+    );
+    wait_for("pings from the head", 30.0, || {
+        h.run_steps(1);
+        h.state()
+            .session
+            .as_ref()
+            .and_then(|s| s.head_reports())
+            .is_some_and(|d| d.range_m.is_some())
+    });
+    h.run_steps(2);
+    let shown = h
+        .state()
+        .session
+        .as_ref()
+        .and_then(|s| s.head_state())
+        .expect("a live head")
+        .shown;
+    assert_eq!(
+        (shown.range_m, shown.gain),
+        (12.0, 58),
+        "the head's own settings"
+    );
+    let control = format!("{:?}", h.get_by_label("range").accesskit_node());
+    assert!(
+        control.contains("12 m"),
+        "the range control reads 12 m: {control}"
+    );
+    assert!(
+        h.query_by_label_contains("head reports: range 12 m")
+            .is_some()
+    );
+    // The operator asks for 10 m; the head keeps 12 m.
+    h.get_by_label("range").click();
+    h.run_steps(2);
+    h.get_by_label("10 m").click();
+    h.run_steps(2);
+    let hc = cmd_rx
+        .recv_timeout(Duration::from_secs(10))
+        .expect("the head received an mtHeadCommand");
+    assert_eq!(
+        (hc.range_scale, hc.gain),
+        (100, 58),
+        "10 m at the head's own gain"
+    );
+    wait_for("the refusal flagged", 30.0, || {
+        h.run_steps(1);
+        h.query_by_label_contains("not taken: range 10 m (the head reports 12 m)")
+            .is_some()
+    });
+    // Sent again on request.
+    h.get_by_label("Send again").click();
+    h.run_steps(2);
+    let again = cmd_rx
+        .recv_timeout(Duration::from_secs(10))
+        .expect("sent again");
+    assert_eq!(again.range_scale, 100);
     drop(h);
     stop.store(true, Ordering::Relaxed);
     let _ = head.join();

@@ -6,6 +6,7 @@ pub mod ab;
 pub mod bookmarks;
 pub mod exporting;
 pub mod file_browser;
+pub mod head_state;
 pub mod history_pass;
 pub mod live_follower;
 pub mod markers;

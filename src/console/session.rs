@@ -155,6 +155,9 @@ pub struct SonarControl {
     pub config: crate::source::live::ScanConfig,
     /// True once a configuration was sent.
     pub sent: bool,
+    /// Pings on the timeline when it was last sent (the head has had the pings since to take
+    /// it).
+    pub sent_at_ping: usize,
 }
 
 impl Session {

@@ -4,6 +4,7 @@
 
 use egui::Ui;
 
+use crate::console::head_state::{HeadState, range_text};
 use crate::console::session::SonarControl;
 use crate::source::live::ScanConfig;
 use crate::source::live::sonar_control::PING360_FREQUENCY_KHZ;
@@ -26,20 +27,11 @@ const TRITECH_STEPS: &[(f64, &str)] = &[
 /// Ping360 gain settings.
 const PING360_GAINS: &[(u8, &str)] = &[(0, "low"), (1, "normal"), (2, "high")];
 
-/// A range as listed: whole metres without decimals.
-fn range_text(r: f64) -> String {
-    if r.fract() == 0.0 {
-        format!("{r:.0} m")
-    } else {
-        format!("{r} m")
-    }
-}
-
 /// What the head reports, in one line.
 pub fn reported(d: &DeviceMeta) -> String {
     let mut parts = Vec::new();
     if let Some(r) = d.range_m {
-        parts.push(format!("range {r:.1} m"));
+        parts.push(format!("range {}", range_text(r)));
     }
     if let Some(g) = d.gain {
         parts.push(format!("gain {g:.0}"));
@@ -54,19 +46,66 @@ pub fn reported(d: &DeviceMeta) -> String {
     parts.join(" · ")
 }
 
-/// Draws the controls; returns the configuration to send when the operator changed one.
-pub fn show(ui: &mut Ui, sonar: SonarControl, head: Option<&DeviceMeta>) -> Option<ScanConfig> {
-    let mut c = sonar.config;
+/// The colour of a setting the head has not taken.
+const UNTAKEN: egui::Color32 = egui::Color32::from_rgb(255, 170, 60);
+
+/// The head's state under its report, always on one row (the controls below never move): its
+/// own settings kept, a command being taken, the settings asked that it has not taken (with a
+/// button to send them again), or all taken. Returns true when asked to send again.
+fn state_row(ui: &mut Ui, state: &HeadState, sent: bool) -> bool {
+    let mut again = false;
+    ui.horizontal(|ui| {
+        if !sent {
+            ui.weak("the head keeps its own settings until one is changed here");
+        } else if state.waiting {
+            ui.weak("sent; waiting for the head's next pings");
+        } else if state.untaken.is_empty() {
+            ui.weak("the head has taken the settings asked");
+        } else {
+            again = ui
+                .button("Send again")
+                .on_hover_text("send the settings asked for to the head once more")
+                .clicked();
+            let text: Vec<String> = state
+                .untaken
+                .iter()
+                .map(|u| {
+                    format!(
+                        "{} {} (the head reports {})",
+                        u.setting, u.asked, u.reported
+                    )
+                })
+                .collect();
+            let text = format!("not taken: {}", text.join(", "));
+            ui.add(egui::Label::new(egui::RichText::new(&text).color(UNTAKEN)).truncate())
+                .on_hover_text(format!(
+                    "{text}. The head's pings still carry its own setting. A Micron takes a \
+                     command at its next scan line: a head that keeps its setting may be in a \
+                     mode that ignores commands (check it in its own tool), or the command was \
+                     lost on the link."
+                ));
+        }
+    });
+    again
+}
+
+/// Draws the controls; returns the configuration to send when the operator changed one (or
+/// asked to send it again).
+pub fn show(
+    ui: &mut Ui,
+    sonar: SonarControl,
+    state: &HeadState,
+    head: Option<&DeviceMeta>,
+) -> Option<ScanConfig> {
+    let mut c = state.shown;
     let mut commit = false;
     ui.strong("sonar");
     match head {
         Some(d) => ui.label(format!("head reports: {}", reported(d))),
         None => ui.label("head reports: nothing yet"),
     };
-    if !sonar.sent {
-        ui.label(
-            egui::RichText::new("the head keeps its own settings until one is changed here").weak(),
-        );
+    if state_row(ui, state, sonar.sent) {
+        return Some(sonar.config);
     }
     let l = ui.label("range");
     egui::ComboBox::from_id_salt("sonar range")
@@ -141,7 +180,7 @@ pub fn show(ui: &mut Ui, sonar: SonarControl, head: Option<&DeviceMeta>) -> Opti
             commit |= r.drag_stopped() || (r.changed() && !r.dragged());
         }
     }
-    (commit && (c != sonar.config || !sonar.sent)).then_some(c)
+    (commit && (c != state.shown || !sonar.sent)).then_some(c)
 }
 
 #[cfg(test)]
@@ -159,10 +198,8 @@ mod tests {
         };
         assert_eq!(
             reported(&d),
-            "range 20.0 m · gain 60 · step 0.450° · sector -45°…45°"
+            "range 20 m · gain 60 · step 0.450° · sector -45°…45°"
         );
         assert_eq!(reported(&DeviceMeta::default()), "full circle");
-        assert_eq!(range_text(7.5), "7.5 m");
-        assert_eq!(range_text(10.0), "10 m");
     }
 }

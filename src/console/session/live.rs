@@ -66,6 +66,7 @@ impl Session {
             protocol: cfg.protocol,
             config: cfg.configure.unwrap_or_default(),
             sent: cfg.configure.is_some(),
+            sent_at_ping: 0,
         };
         let pipeline = crate::runtime::live::start(crate::runtime::LiveConfig {
             serial: cfg,

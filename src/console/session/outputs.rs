@@ -41,10 +41,31 @@ impl Session {
             return;
         };
         l.configure(c);
+        let pings = self.playback.timeline.pings.len();
         if let Some(s) = self.sonar.as_mut() {
             s.config = c;
             s.sent = true;
+            s.sent_at_ping = pings;
         }
+    }
+
+    /// What the sonar panel shows of a live head: the settings its controls start from and
+    /// those asked of it that it has not taken.
+    pub fn head_state(&self) -> Option<crate::console::head_state::HeadState> {
+        let s = self.sonar?;
+        let since = self
+            .playback
+            .timeline
+            .pings
+            .len()
+            .saturating_sub(s.sent_at_ping);
+        Some(crate::console::head_state::head_state(
+            s.protocol,
+            &s.config,
+            s.sent,
+            self.head_reports(),
+            since,
+        ))
     }
 
     /// What the newest ping says of the head's settings (range, gain, step, sector).

@@ -120,8 +120,8 @@ impl ConsoleApp {
             let change = egui::ScrollArea::vertical()
                 .id_salt("inspector scroll")
                 .show(ui, |ui| {
-                    let change = s.sonar().and_then(|sonar| {
-                        let c = sonar_panel::show(ui, sonar, s.head_reports());
+                    let change = s.sonar().zip(s.head_state()).and_then(|(sonar, st)| {
+                        let c = sonar_panel::show(ui, sonar, &st, s.head_reports());
                         ui.separator();
                         c
                     });
