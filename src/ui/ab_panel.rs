@@ -88,7 +88,7 @@ pub fn controls(
                     // Its own ids: the same widgets as A's panel, for another set.
                     ui.push_id("b-params", |ui| {
                         let mut edited = b.clone();
-                        if super::tuning::show(ui, &mut edited, b_file, presets) {
+                        if super::tuning::show(ui, &mut edited, b_file, presets).is_some() {
                             action = Some(AbAction::SetB(Box::new(edited)));
                         }
                     });

@@ -66,6 +66,8 @@ pub struct ConsoleApp {
     side_tab: panels::SideTab,
     /// Sources opened so far: each starts with fresh plot views.
     opened: u64,
+    /// The shortcut list is open (F1, ?).
+    pub show_shortcuts: bool,
 }
 
 /// How long (s of dive time) an alarm stays in the banner.
@@ -107,6 +109,7 @@ impl ConsoleApp {
             controller_panel: Default::default(),
             side_tab: Default::default(),
             opened: 0,
+            show_shortcuts: false,
         };
         if let Some(n) = &app.auto.nav {
             app.source_bar.nav = n.display().to_string();

@@ -24,14 +24,20 @@ pub fn show(ui: &mut Ui, h: &ParamHistory) -> Option<Step> {
     ui.horizontal(|ui| {
         if ui
             .add_enabled(undo > 0, egui::Button::new("Undo"))
-            .on_hover_text("undo the last parameter change (Ctrl+Z)")
+            .on_hover_text(super::shortcuts::tip(
+                "undo the last parameter change",
+                "undo the last parameter change",
+            ))
             .clicked()
         {
             step = Some(Step::Undo);
         }
         if ui
             .add_enabled(redo > 0, egui::Button::new("Redo"))
-            .on_hover_text("redo the change undone last (Ctrl+Shift+Z)")
+            .on_hover_text(super::shortcuts::tip(
+                "redo the change undone last",
+                "redo (also Ctrl+Y)",
+            ))
             .clicked()
         {
             step = Some(Step::Redo);
@@ -44,7 +50,7 @@ pub fn show(ui: &mut Ui, h: &ParamHistory) -> Option<Step> {
                 ui.label("no change yet");
             }
             for c in h.log.iter().rev().take(SHOWN) {
-                ui.label(egui::RichText::new(c.to_string()).small());
+                ui.label(c.to_string()).on_hover_text(c.details());
             }
         });
     step

@@ -16,6 +16,7 @@ pub mod recording_bar;
 pub mod screenshots;
 pub mod serve_menu;
 pub mod settings;
+pub mod shortcuts;
 pub mod sonar_panel;
 pub mod source_bar;
 pub mod start;

@@ -2,6 +2,7 @@
 
 use egui::{Slider, Ui};
 
+use super::shortcuts::tip;
 use crate::console::markers::{Marker, MarkerKind};
 use crate::console::{Command, Mode, Session};
 
@@ -32,21 +33,21 @@ pub fn show(ui: &mut Ui, session: &Session, speed: &mut f64, note: &mut String) 
 fn transport(ui: &mut Ui, session: &Session, out: &mut Vec<Command>) {
     if ui
         .button("|< Home")
-        .on_hover_text("first ping (Home)")
+        .on_hover_text(tip("go to the first ping", "first ping"))
         .clicked()
     {
         out.push(Command::Home);
     }
     if ui
         .button("<< Rev")
-        .on_hover_text("one revolution back (Shift+←)")
+        .on_hover_text(tip("one revolution back", "one revolution back"))
         .clicked()
     {
         out.push(Command::StepRevolution(-1));
     }
     if ui
         .button("< Ping")
-        .on_hover_text("one ping back (←)")
+        .on_hover_text(tip("one ping back", "one ping back"))
         .clicked()
     {
         out.push(Command::Step(-1));
@@ -59,26 +60,30 @@ fn transport(ui: &mut Ui, session: &Session, out: &mut Vec<Command>) {
         Mode::Replay { playing: false } => "Play",
         Mode::Live { following: false } | Mode::Remote { following: false } => "Follow live",
     };
-    if ui.button(play).on_hover_text("Space").clicked() {
+    if ui
+        .button(play)
+        .on_hover_text(tip("play or pause", "play / pause (live: follow / hold)"))
+        .clicked()
+    {
         out.push(Command::TogglePlay);
     }
     if ui
         .button("Ping >")
-        .on_hover_text("one ping forward (→)")
+        .on_hover_text(tip("one ping forward", "one ping forward"))
         .clicked()
     {
         out.push(Command::Step(1));
     }
     if ui
         .button("Rev >>")
-        .on_hover_text("one revolution forward (Shift+→)")
+        .on_hover_text(tip("one revolution forward", "one revolution forward"))
         .clicked()
     {
         out.push(Command::StepRevolution(1));
     }
     if ui
         .button("End >|")
-        .on_hover_text("last ping (End)")
+        .on_hover_text(tip("go to the last ping", "last ping"))
         .clicked()
     {
         out.push(Command::End);
@@ -104,33 +109,44 @@ fn speed_and_marks(
     ui.separator();
     if ui
         .button("< Mark")
-        .on_hover_text("previous marker: alarm, parameter change or bookmark ([)")
+        .on_hover_text(tip(
+            "previous marker: alarm, parameter change or bookmark",
+            "previous marker",
+        ))
         .clicked()
     {
         out.push(Command::Marker(false));
     }
     if ui
         .button("Mark >")
-        .on_hover_text("next marker (])")
+        .on_hover_text(tip("next marker", "next marker"))
         .clicked()
     {
         out.push(Command::Marker(true));
     }
     let l = ui.label("note");
-    ui.add(
-        egui::TextEdit::singleline(note)
-            .desired_width(90.0)
-            .hint_text("doorway…"),
-    )
-    .labelled_by(l.id);
+    let field = ui
+        .add(
+            egui::TextEdit::singleline(note)
+                .desired_width(90.0)
+                .hint_text("doorway…"),
+        )
+        .labelled_by(l.id)
+        .on_hover_text("the next bookmark's note; Enter bookmarks this ping with it");
+    // Enter in the note bookmarks, as the button does.
+    let enter = field.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
     let saved = match session.bookmarks().path() {
         Some(p) => format!("saved in {}", p.display()),
         None => "kept for this session (the source has no file)".into(),
     };
     if ui
         .button("Bookmark")
-        .on_hover_text(format!("bookmark this ping with the note (B); {saved}"))
+        .on_hover_text(tip(
+            &format!("bookmark this ping with the note; {saved}"),
+            "bookmark this ping (with the note)",
+        ))
         .clicked()
+        || enter
     {
         out.push(Command::Bookmark(std::mem::take(note)));
     }

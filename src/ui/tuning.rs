@@ -5,6 +5,7 @@
 use egui::{ComboBox, Slider, Ui};
 use serde_json::Value;
 
+use crate::console::param_history::How;
 use crate::console::presets::{self, UserPresets};
 use crate::engine::Params;
 use crate::engine::param_table::{Kind, PARAMS, ParamMeta, SECTIONS, get_from, set, values};
@@ -27,9 +28,14 @@ pub struct ParamsFile {
 }
 
 /// The preset picker (shipped and the operator's sets), and saving the set in force under a
-/// name; returns true when a preset was picked.
-fn presets_row(ui: &mut Ui, p: &mut Params, file: &mut ParamsFile, user: &mut UserPresets) -> bool {
-    let mut c = false;
+/// name; returns the name of the preset picked.
+fn presets_row(
+    ui: &mut Ui,
+    p: &mut Params,
+    file: &mut ParamsFile,
+    user: &mut UserPresets,
+) -> Option<String> {
+    let mut c = None;
     ui.horizontal(|ui| {
         let l = ui.label("preset");
         let current = presets::name_of(user, p)
@@ -59,9 +65,9 @@ fn presets_row(ui: &mut Ui, p: &mut Params, file: &mut ParamsFile, user: &mut Us
             })
             .response
             .labelled_by(l.id);
-        if let Some(np) = pick.and_then(|n| presets::find(user, &n)) {
+        if let Some((name, np)) = pick.and_then(|n| presets::find(user, &n).map(|p| (n, p))) {
             *p = np;
-            c = true;
+            c = Some(name);
         }
         if user.contains_key(&current)
             && ui
@@ -102,9 +108,15 @@ fn presets_row(ui: &mut Ui, p: &mut Params, file: &mut ParamsFile, user: &mut Us
 /// all fifty-odd rows every frame would cost more than the sweep.
 const OPEN_AT_START: [&str; 2] = ["filter", "target"];
 
-/// Draws the panel; returns true when a parameter changed.
-pub fn show(ui: &mut Ui, p: &mut Params, file: &mut ParamsFile, presets: &mut UserPresets) -> bool {
+/// Draws the panel; returns how the parameters changed, when they did.
+pub fn show(
+    ui: &mut Ui,
+    p: &mut Params,
+    file: &mut ParamsFile,
+    presets: &mut UserPresets,
+) -> Option<How> {
     let mut c = false;
+    let mut how = How::Edit;
     ui.horizontal(|ui| {
         let l = ui.label("TOML");
         ui.add(
@@ -122,6 +134,7 @@ pub fn show(ui: &mut Ui, p: &mut Params, file: &mut ParamsFile, presets: &mut Us
                     Ok(np) => {
                         *p = np;
                         c = true;
+                        how = How::Loaded(file.path.clone());
                         Ok(format!("loaded {}", file.path))
                     }
                     Err(e) => Err(format!("{}: {e}", file.path)),
@@ -135,7 +148,10 @@ pub fn show(ui: &mut Ui, p: &mut Params, file: &mut ParamsFile, presets: &mut Us
             });
         }
     });
-    c |= presets_row(ui, p, file, presets);
+    if let Some(name) = presets_row(ui, p, file, presets) {
+        c = true;
+        how = How::Preset(name);
+    }
     ui.separator();
     // Serialised once per frame, again only after a change.
     let mut tree = values(p);
@@ -188,7 +204,7 @@ pub fn show(ui: &mut Ui, p: &mut Params, file: &mut ParamsFile, presets: &mut Us
                 }
             });
     }
-    c && p.validate().is_ok()
+    (c && p.validate().is_ok()).then_some(how)
 }
 
 /// The colour of a refused change.

@@ -90,12 +90,20 @@ impl ConsoleApp {
             .is_some_and(|s| s.live_status().is_none());
         let menu = &mut self.serve_menu;
         let export_menu = &mut self.export_menu;
+        let shortcuts = &mut self.show_shortcuts;
         let mut action = None;
         let mut export_to = None;
         let shot = display_bar::ui(ui, &mut self.settings, |ui| {
             action = menu.ui(ui, serving);
             if can_export {
                 export_to = export_menu.ui(ui, exported.as_ref());
+            }
+            if ui
+                .button("Keys")
+                .on_hover_text("the keyboard shortcuts (F1 or ?)")
+                .clicked()
+            {
+                *shortcuts = !*shortcuts;
             }
         });
         let history_running = self

@@ -1,4 +1,5 @@
-//! Keyboard shortcuts: play, step, seek, bookmark, markers, undo and redo.
+//! Keyboard shortcuts: play, step, seek, bookmark, markers, undo and redo, a live head's range
+//! and gain, the shortcut list (the table of them all is `ui::shortcuts`).
 
 use egui::{Key, Ui};
 
@@ -53,14 +54,70 @@ impl ConsoleApp {
             if i.modifiers.command && i.key_pressed(Key::Y) {
                 undo = Some(false);
             }
+            if i.key_pressed(Key::F1) || i.key_pressed(Key::Questionmark) {
+                self.show_shortcuts = !self.show_shortcuts;
+            }
+            if i.key_pressed(Key::Escape) {
+                self.show_shortcuts = false;
+            }
+            let range = match (i.key_pressed(Key::PageUp), i.key_pressed(Key::PageDown)) {
+                (true, false) => 1,
+                (false, true) => -1,
+                _ => 0,
+            };
+            let gain = match (
+                i.key_pressed(Key::Plus) || i.key_pressed(Key::Equals),
+                i.key_pressed(Key::Minus),
+            ) {
+                (true, false) => 1,
+                (false, true) => -1,
+                _ => 0,
+            };
+            if let Some(c) = self.head_step(range, gain) {
+                cmds.push(Command::Sonar(c));
+            }
         });
         for c in cmds {
             self.command(c);
+        }
+        if self.show_shortcuts {
+            super::super::shortcuts::window(ui.ctx(), &mut self.show_shortcuts);
         }
         match undo {
             Some(true) => self.undo_params(),
             Some(false) => self.redo_params(),
             None => {}
         }
+    }
+}
+
+impl ConsoleApp {
+    /// A live head's scan with the range `range` steps along the offered ranges and the gain
+    /// `gain` steps (10 for a Tritech head, one setting for a Ping360) from what the panel
+    /// shows; `None` when nothing changes or no head is live.
+    fn head_step(&self, range: i32, gain: i32) -> Option<crate::source::live::ScanConfig> {
+        use super::super::sonar_panel::RANGES_M;
+        if range == 0 && gain == 0 {
+            return None;
+        }
+        let s = self.session.as_ref()?;
+        let (sonar, state) = (s.sonar()?, s.head_state()?);
+        let mut c = state.shown;
+        if range != 0 {
+            let next = if range > 0 {
+                RANGES_M.iter().find(|&&r| r > c.range_m + 1e-6)
+            } else {
+                RANGES_M.iter().rev().find(|&&r| r < c.range_m - 1e-6)
+            };
+            c.range_m = *next?;
+        }
+        if gain != 0 {
+            let (step, max) = match sonar.protocol {
+                crate::source::WireProtocol::Tritech => (10, 210),
+                crate::source::WireProtocol::Ping360 => (1, 2),
+            };
+            c.gain = (i32::from(c.gain) + gain * step).clamp(0, max) as u8;
+        }
+        (c != state.shown).then_some(c)
     }
 }

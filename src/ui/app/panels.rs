@@ -83,8 +83,9 @@ impl ConsoleApp {
                     (tuning::show(ui, &mut p, file, presets), step, ab)
                 })
                 .inner;
-            if changed {
-                self.change_params(p);
+            if let Some(how) = changed {
+                let held = ui.input(|i| i.pointer.any_down());
+                self.change_params(p, how, held);
             }
             if let Some(a) = ab {
                 self.ab_action(a);

@@ -3,6 +3,7 @@
 use super::super::ab_panel;
 use super::ConsoleApp;
 use crate::console::Command;
+use crate::console::param_history::How;
 
 impl ConsoleApp {
     /// Dive time of the ping shown (s), for the change log.
@@ -13,7 +14,6 @@ impl ConsoleApp {
             .unwrap_or(0.0)
     }
 
-    /// A parameter change the operator made: kept for undo and the change log, then applied.
     /// Carries out an A/B action: B is kept here and handed to the session.
     pub(super) fn ab_action(&mut self, a: ab_panel::AbAction) {
         use ab_panel::AbAction;
@@ -24,7 +24,7 @@ impl ConsoleApp {
             AbAction::SetB(p) => self.b_params = Some(*p),
             AbAction::Swap => {
                 if let Some(b) = self.b_params.replace(a_params) {
-                    self.change_params(b);
+                    self.change_params(b, How::Loaded("B (swapped)".into()), false);
                 }
             }
             AbAction::LoadB(path) => {
@@ -54,16 +54,16 @@ impl ConsoleApp {
         if s.change_marks().len() == log.len() {
             return;
         }
-        let marks = log
-            .iter()
-            .map(|c| (c.time_s, format!("{}: {} -> {}", c.key, c.old, c.new)))
-            .collect();
+        let marks = log.iter().map(|c| (c.time_s, c.to_string())).collect();
         s.set_change_marks(marks);
     }
 
-    pub(super) fn change_params(&mut self, p: crate::engine::Params) {
+    /// A parameter change the operator made (`how`; `held`: the pointer is still down on the
+    /// control): kept for undo and the change log, then applied.
+    pub(super) fn change_params(&mut self, p: crate::engine::Params, how: How, held: bool) {
         let t = self.shown_time();
-        self.history.changed(&self.settings.params, &p, t);
+        self.history
+            .changed(&self.settings.params, &p, t, how, held);
         self.apply_params(p);
     }
 
