@@ -68,6 +68,9 @@ pub struct ConsoleApp {
     opened: u64,
     /// The shortcut list is open (F1, ?).
     pub show_shortcuts: bool,
+    /// What the engine did with the wall point picked, for this frame (the sweep highlights it,
+    /// the inspector tells it).
+    pub story: Option<crate::console::explain::PointStory>,
 }
 
 /// How long (s of dive time) an alarm stays in the banner.
@@ -110,6 +113,7 @@ impl ConsoleApp {
             side_tab: Default::default(),
             opened: 0,
             show_shortcuts: false,
+            story: None,
         };
         if let Some(n) = &app.auto.nav {
             app.source_bar.nav = n.display().to_string();
@@ -297,10 +301,12 @@ impl ConsoleApp {
                 self.command(c);
             }
         }
+        self.story = self.point_story();
         self.side_panels(ui);
+        let story = self.story.as_ref();
         let central = egui::CentralPanel::default()
             .show(ui, |ui| match self.session.as_mut() {
-                Some(s) => sweep::show(ui, s, &self.settings, &mut self.sweep),
+                Some(s) => sweep::show(ui, s, &self.settings, &mut self.sweep, story),
                 None => {
                     ui.centered_and_justified(|ui| {
                         ui.label("open a recording, the demo or the simulator")
@@ -332,6 +338,15 @@ impl ConsoleApp {
         let ms = start.elapsed().as_secs_f32() * 1000.0;
         let playing = self.session.as_ref().is_some_and(|s| s.is_playing());
         self.frames.push(ms, playing);
+    }
+
+    /// The explanation of the wall point picked in the snapshot shown (none once the point has
+    /// left the scan buffer).
+    fn point_story(&self) -> Option<crate::console::explain::PointStory> {
+        use crate::console::explain::{explain_point, point_of_ping};
+        let s = self.session.as_ref()?;
+        let i = point_of_ping(s.snapshot(), self.sweep.selected_point?)?;
+        explain_point(s.snapshot(), s.params(), i)
     }
 
     /// The outcomes panels left for the operator (a file loaded, a preset saved, a change

@@ -7,6 +7,7 @@ use egui_plot::{Legend, Line, MarkerShape, Plot, PlotPoints, Points, VLine};
 
 use super::palette::cluster_color;
 use crate::console::Session;
+use crate::console::explain::PointStory;
 use crate::console::history_pass::HistorySample;
 use crate::console::session::TargetSample;
 use crate::engine::Snapshot;
@@ -14,16 +15,19 @@ use crate::engine::Snapshot;
 /// Draws the three plots stacked in the available space; returns the ping to go to when the
 /// target history was clicked.
 /// `source` counts the sources opened: each starts with fresh plot views.
+/// `story` is the explanation of the wall point picked: its window and cluster are marked in
+/// the (ρ, α) plot.
 pub fn show(
     ui: &mut Ui,
     session: &Session,
     selected_bearing: Option<f64>,
     source: u64,
+    story: Option<&PointStory>,
 ) -> Option<usize> {
     let h = ((ui.available_height() - 90.0) / 3.0).max(120.0);
     a_scan(ui, session, selected_bearing, h, source);
     ui.strong("Window fits (ρ, α)");
-    fits_plot(ui, session.snapshot(), h, source);
+    fits_plot(ui, session.snapshot(), h, source, story);
     history_header(ui, session);
     target_strips(ui, session, h, source)
 }
@@ -102,7 +106,9 @@ fn a_scan(ui: &mut Ui, session: &Session, selected_bearing: Option<f64>, h: f32,
             remember_bounds(ui, "ascan", &r.transform);
         }
         None => {
-            ui.label("click the sweep to pick a bearing");
+            ui.label(
+                "click the sweep to pick a bearing, a wall point to see why it went where it did",
+            );
             ui.add_space(h);
         }
     }
@@ -110,7 +116,7 @@ fn a_scan(ui: &mut Ui, session: &Session, selected_bearing: Option<f64>, h: f32,
 
 /// The (ρ, α) scatter: rejected fits, fits no cluster took, each cluster with its centre, and
 /// the refitted walls.
-fn fits_plot(ui: &mut Ui, snap: &Snapshot, h: f32, source: u64) {
+fn fits_plot(ui: &mut Ui, snap: &Snapshot, h: f32, source: u64, story: Option<&PointStory>) {
     let r = plot("rho_alpha", source)
         .height(h)
         .x_axis_label("α (°)")
@@ -170,6 +176,9 @@ fn fits_plot(ui: &mut Ui, snap: &Snapshot, h: f32, source: u64) {
                     .color(Color32::WHITE),
                 );
             }
+            if let Some(story) = story {
+                mark_story(p, snap, story);
+            }
             let walls: Vec<[f64; 2]> = snap
                 .walls
                 .iter()
@@ -183,6 +192,37 @@ fn fits_plot(ui: &mut Ui, snap: &Snapshot, h: f32, source: u64) {
             );
         });
     remember_bounds(ui, "rho_alpha", &r.transform);
+}
+
+/// The explained point's window (a ring) and its cluster's lines (bold) in the (ρ, α) plot.
+fn mark_story(p: &mut egui_plot::PlotUi<'_>, snap: &Snapshot, story: &PointStory) {
+    let seen = |l: &crate::engine::Line| {
+        let l = snap.line_seen(l);
+        [l.alpha_deg, l.rho_m]
+    };
+    if let Some(c) = story.cluster
+        && let Some(cl) = snap.clusters.get(c)
+    {
+        let pts: Vec<[f64; 2]> = cl
+            .members
+            .iter()
+            .filter_map(|&m| snap.fits.get(m).map(|f| seen(&f.line)))
+            .collect();
+        p.points(
+            Points::new("explained cluster", PlotPoints::from(pts))
+                .color(cluster_color(c))
+                .radius(4.0),
+        );
+    }
+    if let Some(f) = story.window.as_ref().and_then(|w| snap.fits.get(w.fit)) {
+        p.points(
+            Points::new("explained window", PlotPoints::from(vec![seen(&f.line)]))
+                .shape(MarkerShape::Circle)
+                .filled(false)
+                .radius(8.0)
+                .color(Color32::from_rgb(120, 220, 255)),
+        );
+    }
 }
 
 /// The title of the target strips, with the whole-recording pass's progress.

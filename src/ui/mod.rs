@@ -5,6 +5,7 @@ pub mod app;
 pub mod change_log;
 pub mod controller_panel;
 pub mod display_bar;
+pub mod explain_view;
 pub mod export_menu;
 pub mod file_picker;
 pub mod frame_history;

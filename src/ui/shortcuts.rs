@@ -123,7 +123,10 @@ pub fn window(ctx: &egui::Context, open: &mut bool) {
                         ui.end_row();
                     }
                 });
-            ui.weak("the sweep: wheel to zoom, drag to pan, double-click to reset, right-drag to measure");
+            ui.weak(
+                "the sweep: wheel to zoom, drag to pan, double-click to reset, right-drag to \
+                 measure, click a wall point to see what each stage did with it",
+            );
         });
 }
 

@@ -29,6 +29,11 @@ pub struct SweepState {
     /// The diameter of the range ring at zoom 1 in the last frame (px): how much room the
     /// layout gave the sweep.
     pub disc_px: f32,
+    /// The wall point picked to be explained, by its ping's running number (stable while the
+    /// snapshot changes).
+    pub selected_point: Option<u64>,
+    /// The last frame's world-to-screen transform.
+    xf: Option<Xf>,
     /// The selection before the last click, restored when that click turns out to be the first
     /// of a double-click (which resets the view).
     before_click: Option<f64>,
@@ -185,7 +190,14 @@ fn draw_colour_bar(painter: &egui::Painter, rect: Rect, lut: &[Color32], font: &
 }
 
 /// Draws the sweep view filling the available space.
-pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut SweepState) {
+/// Draws the sweep; `story` is the explanation of the wall point picked, to highlight.
+pub fn show(
+    ui: &mut Ui,
+    session: &mut Session,
+    settings: &Settings,
+    st: &mut SweepState,
+    story: Option<&crate::console::explain::PointStory>,
+) {
     if st.zoom <= 0.0 {
         st.zoom = 1.0;
     }
@@ -207,6 +219,25 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
         pan: st.pan_ne,
     };
     interact::interact(ui, &resp, disc, range, &xf, st);
+    st.xf = Some(xf);
+    if resp.clicked()
+        && !resp.double_clicked()
+        && let Some(at) = resp.interact_pointer_pos()
+    {
+        // A click on (or within 8 px of) a wall point picks it to be explained; elsewhere it
+        // only picks the bearing.
+        let snap = session.snapshot();
+        st.selected_point = snap
+            .points
+            .iter()
+            .map(|p| {
+                let [n, e] = snap.point_ne(p);
+                (p.ping, xf.to_screen(n, e).distance(at))
+            })
+            .filter(|(_, d)| *d <= PICK_PX)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(ping, _)| ping);
+    }
     let offset = session.image_mut().offset_from_vehicle();
     layers::image(&painter, &xf, range, offset, st);
 
@@ -221,6 +252,9 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
     }
     if ov.points {
         layers::points(&painter, &xf, snap);
+    }
+    if let Some(story) = story {
+        layers::explained(&painter, &xf, snap, story);
     }
     if ov.walls {
         layers::walls(&painter, &xf, snap, st.selected_wall, session.b_snapshot());
@@ -238,6 +272,16 @@ pub fn show(ui: &mut Ui, session: &mut Session, settings: &Settings, st: &mut Sw
     layers::readout(
         &painter, rect, &resp, &xf, settings, range, st.zoom, heading, font,
     );
+}
+
+/// How near a click must be to a wall point to pick it (px).
+const PICK_PX: f32 = 8.0;
+
+impl SweepState {
+    /// Where a point (north, east of the vehicle; m) was drawn in the last frame.
+    pub fn screen_of(&self, ne: [f64; 2]) -> Option<egui::Pos2> {
+        self.xf.map(|x| x.to_screen(ne[0], ne[1]))
+    }
 }
 
 /// The height of the sweep's header (two lines: the view's state, then the target).

@@ -139,7 +139,12 @@ impl ConsoleApp {
                     );
                     ui.separator();
                     ab_panel::table(ui, s);
-                    let seek = inspector::show(ui, s, sel, self.opened);
+                    if let Some(story) = &self.story
+                        && super::super::explain_view::show(ui, story)
+                    {
+                        self.sweep.selected_point = None;
+                    }
+                    let seek = inspector::show(ui, s, sel, self.opened, self.story.as_ref());
                     (change, seek, controller)
                 })
                 .inner;

@@ -96,6 +96,49 @@ pub(super) fn fits(painter: &Painter, xf: &Xf, snap: &Snapshot, rejected: bool) 
     }
 }
 
+/// The point being explained: its window's points ringed, the window's line (red when eq. 2
+/// rejected it), the other lines of its cluster bold in the cluster's colour.
+pub(super) fn explained(
+    painter: &Painter,
+    xf: &Xf,
+    snap: &Snapshot,
+    story: &crate::console::explain::PointStory,
+) {
+    if let Some(c) = story.cluster
+        && let Some(cl) = snap.clusters.get(c)
+    {
+        for &m in &cl.members {
+            if let Some([p, q]) = snap.fits.get(m).and_then(|f| snap.fit_ends(f)) {
+                let ends = [xf.to_screen(p[0], p[1]), xf.to_screen(q[0], q[1])];
+                painter.line_segment(ends, Stroke::new(2.5, cluster_color(c)));
+            }
+        }
+    }
+    let ring = Color32::from_rgb(120, 220, 255);
+    if let Some(w) = &story.window {
+        for &k in &w.points {
+            if let Some(p) = snap.points.get(k) {
+                let [n, e] = snap.point_ne(p);
+                painter.circle_stroke(xf.to_screen(n, e), 3.5, Stroke::new(1.2, ring));
+            }
+        }
+        let colour = if w.rejected.is_some() {
+            Color32::from_rgb(255, 80, 80)
+        } else {
+            Color32::WHITE
+        };
+        if let Some([p, q]) = snap.fits.get(w.fit).and_then(|f| snap.fit_ends(f)) {
+            let ends = [xf.to_screen(p[0], p[1]), xf.to_screen(q[0], q[1])];
+            painter.line_segment(ends, Stroke::new(2.0, colour));
+        }
+    }
+    if let Some(p) = snap.points.get(story.point) {
+        let [n, e] = snap.point_ne(p);
+        let at = xf.to_screen(n, e);
+        painter.circle_stroke(at, 6.0, Stroke::new(2.0, Color32::from_rgb(255, 240, 120)));
+    }
+}
+
 /// The vehicle's track (with navigation): where it has been, as seen from where it is.
 pub(super) fn trail(painter: &Painter, xf: &Xf, track: &[[f64; 2]]) {
     if track.len() < 2 {
