@@ -81,7 +81,7 @@ fn a_click_on_a_wall_point_shows_its_window_its_verdict_its_cluster_and_its_wall
     assert_eq!(story.cluster, Some(c));
     assert_eq!(story.window.as_ref().map(|w| w.points.len()), Some(f.len()));
     for text in [
-        format!("ping {} at", ping + 1),
+        format!("1 · Algorithm 1: ping {} at", ping + 1),
         format!("3 · window fit: {} points", f.len()),
         format!("4 · eq. 2: accepted: largest error {:.3} m", f.max_error_m),
         format!(

@@ -34,6 +34,20 @@ pub struct HeadState {
     pub waiting: bool,
 }
 
+/// Ranges offered (m), as a sonar's range selector lists them.
+pub const RANGES_M: &[f64] = &[
+    1.0, 2.0, 3.0, 5.0, 7.5, 10.0, 15.0, 20.0, 30.0, 40.0, 50.0, 75.0,
+];
+
+/// A range a head reports (bins × bin length: 10.169 m for a 10 m setting) as the setting it
+/// is: the offered range within 3 % of it, else to the decimetre.
+pub fn range_setting_text(r: f64) -> String {
+    match RANGES_M.iter().find(|&&s| (r - s).abs() <= 0.03 * s) {
+        Some(&s) => range_text(s),
+        None => range_text((r * 10.0).round() / 10.0),
+    }
+}
+
 /// A range as the head's settings are: to the centimetre, without trailing zeros ("10 m",
 /// "7.5 m", "10.17 m").
 pub fn range_text(r: f64) -> String {
@@ -180,5 +194,8 @@ mod tests {
         assert!(s.untaken.is_empty(), "{:?}", s.untaken);
         assert_eq!(range_text(10.169), "10.17 m");
         assert_eq!(range_text(7.5), "7.5 m");
+        assert_eq!(range_setting_text(10.169), "10 m");
+        assert_eq!(range_setting_text(50.689), "50 m");
+        assert_eq!(range_setting_text(12.34), "12.3 m");
     }
 }

@@ -302,6 +302,12 @@ impl Session {
         self.playback.params_generation()
     }
 
+    /// True when the source gave any heading (a compass, a vehicle's attitude): without one the
+    /// screen says "no heading", not 0°.
+    pub fn has_heading(&self) -> bool {
+        !self.playback.timeline().headings.is_empty() || self.heading_status().is_some()
+    }
+
     /// Target history for the strip chart.
     pub fn history(&self) -> &std::collections::BTreeMap<i64, TargetSample> {
         self.playback.history()

@@ -56,18 +56,38 @@ fn plot(name: &'static str, source: u64) -> Plot<'static> {
         .allow_zoom(false)
 }
 
+/// A ping further than this from the bearing picked (deg) is not the picked line's: said so.
+const FAR_FROM_PICK_DEG: f64 = 5.0;
+
 /// The A-scan of the picked bearing, with the threshold trace and the wall bin.
 fn a_scan(ui: &mut Ui, session: &Session, selected_bearing: Option<f64>, h: f32, source: u64) {
     ui.strong("A-scan");
-    match selected_bearing.and_then(|b| session.a_scan(b)) {
-        Some(a) => {
-            ui.label(format!(
+    match selected_bearing.and_then(|b| session.a_scan(b).map(|a| (b, a))) {
+        Some((picked, a)) => {
+            // Pings are numbered from 1 on screen, as on the timeline.
+            let off = crate::geom::bearing_diff(a.bearing_deg, picked);
+            let header = format!(
                 "ping {} at {:.1}°, {} bins of {:.1} mm",
-                a.ping,
+                a.ping + 1,
                 a.bearing_deg,
                 a.intensities.len(),
                 a.bin_length_m * 1000.0
-            ));
+            );
+            if off > FAR_FROM_PICK_DEG {
+                // One line either way (cut, whole on hover): the plot below never moves.
+                let text = format!(
+                    "no ping near {picked:.1}° in this scan; the nearest: {header} ({off:.1}° away)"
+                );
+                ui.add(
+                    egui::Label::new(
+                        egui::RichText::new(&text).color(Color32::from_rgb(255, 170, 60)),
+                    )
+                    .truncate(),
+                )
+                .on_hover_text(text);
+            } else {
+                ui.add(egui::Label::new(header).truncate());
+            }
             let r = |k: usize| k as f64 * a.bin_length_m;
             let prof: Vec<[f64; 2]> = a
                 .intensities

@@ -10,10 +10,7 @@ use crate::source::live::ScanConfig;
 use crate::source::live::sonar_control::PING360_FREQUENCY_KHZ;
 use crate::source::{DeviceMeta, WireProtocol};
 
-/// Ranges offered (m), as a sonar's range selector lists them.
-pub const RANGES_M: &[f64] = &[
-    1.0, 2.0, 3.0, 5.0, 7.5, 10.0, 15.0, 20.0, 30.0, 40.0, 50.0, 75.0,
-];
+pub use crate::console::head_state::RANGES_M;
 
 /// Tritech step sizes (deg) by their SeaNet names.
 const TRITECH_STEPS: &[(f64, &str)] = &[

@@ -147,7 +147,11 @@ fn items(s: &Session, frames: FrameStats, age_s: Option<f64>) -> Vec<Item> {
                 _ => it.warn(),
             }
         }
-        None => Item::new(format!("heading {:.1}°", s.snapshot().heading_deg)),
+        None if s.has_heading() => Item::new(format!("heading {:.1}°", s.snapshot().heading_deg)),
+        None => Item::new("no heading".into()).hover(
+            "the source gives no heading: bearings are head angles, north is the vehicle's \
+             forward axis",
+        ),
     });
     if let Some((line, stale)) = s.nav_status() {
         let it = Item::new(line);

@@ -269,8 +269,17 @@ pub fn show(
     if let Some(age) = stale {
         no_data(ui, rect, age);
     }
+    let shown_heading = session.has_heading().then_some(heading);
     layers::readout(
-        &painter, rect, &resp, &xf, settings, range, st.zoom, heading, font,
+        &painter,
+        rect,
+        &resp,
+        &xf,
+        settings,
+        range,
+        st.zoom,
+        shown_heading,
+        font,
     );
 }
 

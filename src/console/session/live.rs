@@ -53,6 +53,16 @@ impl LiveStart {
     }
 }
 
+/// What a live source's port is, as the status bar names it.
+fn link_kind(port: &str) -> &'static str {
+    match port.split_once("://").map(|(scheme, _)| scheme) {
+        Some("udp") => "UDP",
+        Some("tcp") => "TCP",
+        Some("ws") => "WebSocket",
+        _ => "serial",
+    }
+}
+
 impl Session {
     /// A live sonar on a serial port or network address. The engine runs on its own thread
     /// (the pipeline headless `live` runs, with the same controller output) and the console
@@ -61,6 +71,7 @@ impl Session {
     pub fn live(start: &LiveStart, params: Params) -> Result<Self, String> {
         let cfg = start.serial.clone();
         let name = format!("live: {} ({})", cfg.port, cfg.protocol.name());
+        let link = link_kind(&cfg.port);
         let range = cfg.configure.map(|c| c.range_m).unwrap_or(30.0);
         let sonar = SonarControl {
             protocol: cfg.protocol,
@@ -82,7 +93,7 @@ impl Session {
         })?;
         let info = SourceInfo {
             name,
-            format: "serial".into(),
+            format: link.into(),
             stats: ReadStats::default(),
         };
         let mut playback = Playback::new(Timeline::live(), params, Some(range))?;

@@ -73,9 +73,32 @@ impl ConsoleApp {
             let presets = &mut self.settings.presets;
             let history = &self.history;
             let b = self.b_params.clone();
+            // Following a remote sonarwall, what is shown is its engine's work, with its
+            // parameters: nothing here would change it.
+            let remote = self.session.as_ref().and_then(|s| match s.mode() {
+                crate::console::Mode::Remote { following } => Some(following),
+                _ => None,
+            });
             let (changed, step, ab) = egui::ScrollArea::vertical()
                 .id_salt("tuning scroll")
                 .show(ui, |ui| {
+                    match remote {
+                        Some(true) => {
+                            ui.colored_label(
+                                egui::Color32::from_rgb(230, 180, 60),
+                                "showing the remote sonarwall's engine and its parameters: \
+                                 pause to tune this console's own extraction of its pings",
+                            );
+                            ui.disable();
+                        }
+                        Some(false) => {
+                            ui.weak(
+                                "paused: this console's engine extracts the remote's pings \
+                                 with the parameters below",
+                            );
+                        }
+                        None => {}
+                    }
                     let step = change_log::show(ui, history);
                     ui.separator();
                     let ab = ab_panel::controls(ui, &p, b.as_ref(), &file.path, b_file, presets);

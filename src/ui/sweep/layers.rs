@@ -6,9 +6,7 @@ use egui::{Align2, Color32, FontId, Mesh, Painter, Rect, Response, Shape, Stroke
 
 use super::super::palette::{cluster_color, wall_color};
 use super::super::settings::Settings;
-use super::{
-    STALE_COLOUR, SweepState, VEHICLE_PX, Xf, decimals_for, nice_step, range_label, trim_number,
-};
+use super::{STALE_COLOUR, SweepState, VEHICLE_PX, Xf, nice_step, range_label};
 use crate::engine::Snapshot;
 use crate::engine::params::TargetParams;
 use crate::geom::{wrap180, wrap360};
@@ -297,9 +295,17 @@ pub(super) fn vehicle(
     );
     if let Some(b) = st.selected_bearing {
         let t = b.to_radians();
-        painter.line_segment(
-            [o, xf.to_screen(range * t.cos(), range * t.sin())],
-            Stroke::new(1.0, Color32::from_rgb(255, 120, 200)),
+        let pick = Color32::from_rgb(255, 120, 200);
+        let end = xf.to_screen(range * t.cos(), range * t.sin());
+        painter.line_segment([o, end], Stroke::new(1.0, pick));
+        // Named where it ends, inside the range ring: the line the A-scan shows.
+        let at = xf.to_screen(range * 0.8 * t.cos(), range * 0.8 * t.sin());
+        painter.text(
+            at + vec2(6.0, -6.0),
+            Align2::LEFT_BOTTOM,
+            format!("A-scan {b:.1}°"),
+            font.clone(),
+            pick,
         );
     }
     if let Some((a, b)) = st.measure {
@@ -327,21 +333,22 @@ pub(super) fn readout(
     settings: &Settings,
     range: f64,
     zoom: f32,
-    heading: f64,
+    heading: Option<f64>,
     font: FontId,
 ) {
     // Read-out of the pointer position, and the display mode.
     let mut info = format!(
-        "{}   range {} m   zoom {:.1}×   heading {:.1}°",
+        "{}   range {}   zoom {:.1}×   {}",
         if settings.north_up {
             "north up"
         } else {
             "head up"
         },
-        trim_number(range, decimals_for(range / 4.0)),
+        crate::console::head_state::range_setting_text(range),
         zoom,
-        heading
+        heading.map_or("no heading".to_string(), |h| format!("heading {h:.1}°"))
     );
+    let heading = heading.unwrap_or(0.0);
     if let Some(p) = resp.hover_pos() {
         let w = xf.to_world(p);
         let r = w[0].hypot(w[1]);
