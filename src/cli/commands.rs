@@ -230,17 +230,29 @@ pub fn export_image(
     s.command(Command::Seek(i));
     let settings = sonarwall::ui::settings::Settings::default();
     let image = s.image_mut().clone();
+    let name = file.file_name().map_or_else(
+        || file.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    );
+    let caption = format!(
+        "{name} · ping {} of {} · t = {:.2} s",
+        i + 1,
+        s.len(),
+        s.time_of(i)
+    );
     let img = sonarwall::ui::sweep_png::render(
         &image,
         s.snapshot(),
         settings.palette,
         settings.gain,
         settings.contrast,
+        &caption,
     );
     sonarwall::ui::save_png(png, &img).map_err(Failure::Input)?;
     eprintln!(
-        "{}: ping {i} of {}, {} walls, drawn to {}",
+        "{}: ping {} of {} (index {i}), {} walls, drawn to {}",
         file.display(),
+        i + 1,
         s.len(),
         s.snapshot().walls.len(),
         png.display()

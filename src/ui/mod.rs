@@ -13,6 +13,7 @@ pub mod inspector;
 pub mod map_png;
 pub mod map_view;
 pub mod palette;
+pub mod raster_text;
 pub mod recording_bar;
 pub mod screenshots;
 pub mod serve_menu;

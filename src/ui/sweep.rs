@@ -98,11 +98,13 @@ fn trim_number(v: f64, decimals: usize) -> String {
 }
 
 /// A range ring's label with the precision its spacing needs (a 2 m view: 0.5 m, 1.0 m, …).
-fn range_label(r: f64, step: f64) -> String {
+/// A ring's label: its range to the precision its spacing needs.
+pub(crate) fn range_label(r: f64, step: f64) -> String {
     format!("{} m", trim_number(r, decimals_for(step)))
 }
 
-fn nice_step(range: f64) -> f64 {
+/// The spacing of the range rings: 1, 2 or 5 × a power of ten, about a quarter of the range.
+pub(crate) fn nice_step(range: f64) -> f64 {
     let raw = range / 4.0;
     let p = 10f64.powf(raw.log10().floor());
     [1.0, 2.0, 5.0, 10.0]
@@ -270,6 +272,16 @@ pub fn show(
         no_data(ui, rect, age);
     }
     let shown_heading = session.has_heading().then_some(heading);
+    // When the picture is from: the dive time of the ping shown, at the header's right end.
+    if let Some(i) = session.index() {
+        painter.text(
+            rect.right_top() + vec2(-8.0, 6.0),
+            egui::Align2::RIGHT_TOP,
+            format!("t = {:.2} s", session.time_of(i)),
+            font.clone(),
+            Color32::from_rgb(190, 200, 210),
+        );
+    }
     layers::readout(
         &painter,
         rect,

@@ -271,15 +271,33 @@ fn export_image_draws_the_sweep_with_its_walls_and_target() {
     let out = png_path.to_string_lossy().into_owned();
     let (code, _, err) = run(&["export", demo, "--image", &out, "--at", "900"]);
     assert_eq!(code, 0, "{err}");
-    assert!(err.contains("ping 900 of 1801"), "{err}");
+    // On screen and in messages pings count from 1; --at takes the 0-based index.
+    assert!(err.contains("ping 901 of 1801 (index 900)"), "{err}");
     let decoder = png::Decoder::new(std::io::BufReader::new(
         std::fs::File::open(&png_path).expect("written"),
     ));
     let mut reader = decoder.read_info().expect("a PNG");
     let mut buf = vec![0; reader.output_buffer_size().expect("size")];
     let info = reader.next_frame(&mut buf).expect("frame");
-    assert_eq!((info.width, info.height), (768, 768));
+    // The 768 px sweep in a frame for its labels.
+    assert_eq!(info.width, info.height);
+    assert!(info.width > 768, "{}", info.width);
+    let w = info.width as usize;
     let px: Vec<&[u8]> = buf[..info.buffer_size()].chunks(4).collect();
+    // Text in the frame: the caption at the top left, the legend at the bottom right, the
+    // north arrow at the top right (light pixels where the frame is otherwise dark).
+    let light = |x0: usize, x1: usize, y0: usize, y1: usize| {
+        (y0..y1)
+            .flat_map(|y| (x0..x1).map(move |x| (x, y)))
+            .filter(|&(x, y)| px[y * w + x][..3].iter().all(|&v| v > 150))
+            .count()
+    };
+    assert!(
+        light(0, 300, 0, 45) > 100,
+        "the caption and the target line"
+    );
+    assert!(light(w - 200, w, w - 80, w) > 100, "the legend");
+    assert!(light(w - 60, w, 0, 80) > 20, "the north arrow");
     // The target wall is drawn white, the echoes in the palette: both are there.
     let white = px.iter().filter(|p| p[..3] == [255, 255, 255]).count();
     let lit = px.iter().filter(|p| p[0] > 60).count();

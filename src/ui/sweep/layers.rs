@@ -180,6 +180,24 @@ pub(super) fn walls(
                 }
                 painter.line_segment([a, b], Stroke::new(3.0, wall_color(w.id)));
             }
+            // Its id beside its longest piece, on the side away from the sonar (as the wall
+            // table and the exported picture name it).
+            if let Some(seg) = w.segments.iter().max_by_key(|s| s.points) {
+                let mid = [
+                    (seg.start_ne[0] + seg.end_ne[0]) / 2.0,
+                    (seg.start_ne[1] + seg.end_ne[1]) / 2.0,
+                ];
+                let r = mid[0].hypot(mid[1]).max(1e-6);
+                let out = f64::from(12.0 / xf.px_per_m);
+                let at = xf.to_screen(mid[0] + mid[0] / r * out, mid[1] + mid[1] / r * out);
+                painter.text(
+                    at,
+                    Align2::CENTER_CENTER,
+                    w.id.to_string(),
+                    FontId::proportional(13.0),
+                    wall_color(w.id),
+                );
+            }
         }
     }
     if let Some(b) = b {
@@ -298,11 +316,12 @@ pub(super) fn vehicle(
         let pick = Color32::from_rgb(255, 120, 200);
         let end = xf.to_screen(range * t.cos(), range * t.sin());
         painter.line_segment([o, end], Stroke::new(1.0, pick));
-        // Named where it ends, inside the range ring: the line the A-scan shows.
-        let at = xf.to_screen(range * 0.8 * t.cos(), range * 0.8 * t.sin());
+        // Named near its end, below and left of the line (the ring labels lie above and right
+        // of their rings): the line the A-scan shows.
+        let at = xf.to_screen(range * 0.9 * t.cos(), range * 0.9 * t.sin());
         painter.text(
-            at + vec2(6.0, -6.0),
-            Align2::LEFT_BOTTOM,
+            at + vec2(-6.0, 6.0),
+            Align2::RIGHT_TOP,
             format!("A-scan {b:.1}°"),
             font.clone(),
             pick,
