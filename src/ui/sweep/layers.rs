@@ -316,12 +316,26 @@ pub(super) fn vehicle(
         let pick = Color32::from_rgb(255, 120, 200);
         let end = xf.to_screen(range * t.cos(), range * t.sin());
         painter.line_segment([o, end], Stroke::new(1.0, pick));
-        // Named near its end, below and left of the line (the ring labels lie above and right
-        // of their rings): the line the A-scan shows.
+        // Named near its end, on its clockwise side (the ring labels lie on the other side):
+        // the line the A-scan shows.
         let at = xf.to_screen(range * 0.9 * t.cos(), range * 0.9 * t.sin());
+        let d = (end - o).normalized();
+        let side = vec2(-d.y, d.x);
+        let anchor = Align2([
+            if side.x >= 0.0 {
+                egui::Align::Min
+            } else {
+                egui::Align::Max
+            },
+            if side.y >= 0.0 {
+                egui::Align::Min
+            } else {
+                egui::Align::Max
+            },
+        ]);
         painter.text(
-            at + vec2(-6.0, 6.0),
-            Align2::RIGHT_TOP,
+            at + side * 8.0,
+            anchor,
             format!("A-scan {b:.1}°"),
             font.clone(),
             pick,
