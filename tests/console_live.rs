@@ -429,3 +429,40 @@ fn the_console_shows_the_alarms_the_controller_was_sent() {
         "{sent:?} vs walls {ids:?}"
     );
 }
+
+#[test]
+fn record_and_stop_from_the_recording_row_say_where_the_dive_was_kept() {
+    use egui_kittest::kittest::Queryable;
+    let dir = common::temp_dir("console-stop");
+    let head = TcpHead::start(pool_pings(), Duration::from_millis(2));
+    let start = LiveStart::new(tritech_at(head.addr), HeadingInput::None);
+    let mut h = common::console(
+        sonarwall::ui::StartSource::Live(Box::new(start)),
+        1366.0,
+        768.0,
+    );
+    h.state_mut().settings.recordings_dir = dir.display().to_string();
+    h.run_steps(3);
+    h.get_by_label("Record").click();
+    let t = Instant::now();
+    while h.query_by_label("Stop recording").is_none() {
+        assert!(t.elapsed().as_secs() < 30, "the recording did not start");
+        h.run_steps(1);
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    h.run_steps(2);
+    h.get_by_label("Stop recording").click();
+    h.run_steps(3);
+    let files = files_in(&dir);
+    assert_eq!(files.len(), 1, "{files:?}");
+    let kept = std::path::absolute(dir.join(&files[0])).expect("absolute");
+    let said = format!("recording stopped and kept: {}", kept.display());
+    assert!(
+        h.query_by_label_contains(&said).is_some(),
+        "the operator is told: {said}; messages: {:?}",
+        h.state().toasts.texts().collect::<Vec<_>>()
+    );
+    drop(h);
+    let _ = std::fs::remove_dir_all(&dir);
+}

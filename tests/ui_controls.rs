@@ -165,3 +165,88 @@ fn enter_in_the_bookmark_note_bookmarks_the_ping_with_it() {
     assert_eq!(marks[0].ping, at);
     assert!(marks[0].text.contains("doorway"), "{}", marks[0].text);
 }
+
+#[test]
+fn a_refused_value_is_flagged_beside_its_slider_by_its_label_and_cleared_by_a_new_source() {
+    use egui::accesskit::Role;
+    let mut h = demo();
+    // "3 · Window fits" opens with a click; "min points" above "window" is refused.
+    h.get_by_label_contains("3 · Window fits").click();
+    h.run_steps(3);
+    let before = h.state().settings.params.clone();
+    h.get_by_role_and_label(Role::Slider, "min points")
+        .set_value_accesskit(40.0);
+    h.run_steps(3);
+    assert_eq!(
+        h.state().settings.params,
+        before,
+        "the refused value is not applied"
+    );
+    let flag = h.get_by_label("refused");
+    let slider = h.get_by_role_and_label(Role::Slider, "min points").rect();
+    assert!(
+        (flag.rect().center().y - slider.center().y).abs() < 12.0,
+        "the flag is on the slider's row: {:?} vs {slider:?}",
+        flag.rect()
+    );
+    let why = h
+        .state()
+        .toasts
+        .texts()
+        .map(str::to_string)
+        .collect::<Vec<_>>();
+    assert!(
+        why.iter()
+            .any(|t| t.contains("min points: refused") && t.contains("\"window\"")),
+        "the message names the labels, not the TOML keys: {why:?}"
+    );
+    assert!(
+        why.iter().all(|t| !t.contains("fit.window_points")),
+        "{why:?}"
+    );
+    h.state_mut().open(StartSource::Demo);
+    h.run_steps(3);
+    assert!(
+        h.query_by_label("refused").is_none(),
+        "cleared on a new source"
+    );
+}
+
+#[test]
+fn export_asks_before_writing_over_a_file() {
+    let dir = common::temp_dir("export-overwrite");
+    let out = dir.join("walls.csv");
+    std::fs::write(&out, "kept\n").expect("write");
+    let mut h = demo();
+    h.state_mut().export_menu.path = out.display().to_string();
+    h.get_by_label("Export").click();
+    h.run_steps(2);
+    h.get_by_label("Export walls").click();
+    h.run_steps(3);
+    assert!(
+        h.query_by_label_contains(&format!("{} exists", out.display()))
+            .is_some()
+    );
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    assert_eq!(
+        std::fs::read_to_string(&out).expect("read"),
+        "kept\n",
+        "not written over"
+    );
+    h.get_by_label("Cancel").click();
+    h.run_steps(2);
+    assert_eq!(std::fs::read_to_string(&out).expect("read"), "kept\n");
+    h.get_by_label("Export walls").click();
+    h.run_steps(2);
+    h.get_by_label("Overwrite").click();
+    let mut t = 0;
+    while h.query_by_label_contains("wall segments to").is_none() {
+        h.run_steps(1);
+        std::thread::sleep(std::time::Duration::from_millis(10));
+        t += 1;
+        assert!(t < 1000, "the export did not finish");
+    }
+    let text = std::fs::read_to_string(&out).expect("read");
+    assert!(text.lines().count() > 10, "written on the operator's word");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -73,6 +73,17 @@ impl ConsoleApp {
         if let Some(info) = self.session.as_ref().and_then(Session::recording)
             && let Some(c) = self.recording_bar.ui(ui, &info, &mut self.settings)
         {
+            // Stopping says what was kept, and where.
+            if let (crate::console::Command::Record(None), Some((path, secs, bytes))) =
+                (&c, &info.file)
+            {
+                let path = std::path::absolute(path).unwrap_or_else(|_| path.clone());
+                self.toasts.info(format!(
+                    "recording stopped and kept: {} ({secs:.0} s, {:.1} MB)",
+                    path.display(),
+                    *bytes as f64 / 1e6
+                ));
+            }
             self.command(c);
         }
         if live && self.source_bar.disconnect_requested() {
