@@ -113,6 +113,7 @@ fn at_1024_by_700_the_sweep_gets_the_room_and_the_scrub_bar_is_whole_at_the_end(
     h.state_mut().command(Command::End);
     h.run_steps(5);
     let disc = h.state().sweep.disc_px;
+    eprintln!("disc at 1024×700: {disc:.0} px ({:.0} % of the height)", 100.0 * disc / hgt);
     assert!(
         disc >= 0.45 * hgt,
         "the sweep's disc is {disc:.0} px, under 45 % of {hgt} px"
