@@ -318,7 +318,7 @@ pub(super) fn vehicle(
         painter.line_segment([o, end], Stroke::new(1.0, pick));
         // Named near its end, on its clockwise side (the ring labels lie on the other side):
         // the line the A-scan shows.
-        let at = xf.to_screen(range * 0.9 * t.cos(), range * 0.9 * t.sin());
+        let at = xf.to_screen(range * 0.75 * t.cos(), range * 0.75 * t.sin());
         let d = (end - o).normalized();
         let side = vec2(-d.y, d.x);
         let anchor = Align2([
