@@ -68,6 +68,14 @@ fn no_control_moves_while_an_alarm_messages_and_a_refusal_come_and_go() {
     h.run_steps(2);
     h.get_by_label("Save preset").click();
     h.run_steps(3);
+    // A value the rules refuse (a threshold over 255), flagged beside its slider.
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "threshold")
+        .set_value_accesskit(300.0);
+    h.run_steps(3);
+    assert!(
+        h.query_by_label("refused").is_some(),
+        "the refusal is flagged"
+    );
     assert!(h.query_by_label_contains("preset \"pool\" saved").is_some());
     assert!(h.query_by_label_contains("permission denied").is_some());
     let with_messages = control_rects(&h);
@@ -113,7 +121,10 @@ fn at_1024_by_700_the_sweep_gets_the_room_and_the_scrub_bar_is_whole_at_the_end(
     h.state_mut().command(Command::End);
     h.run_steps(5);
     let disc = h.state().sweep.disc_px;
-    eprintln!("disc at 1024×700: {disc:.0} px ({:.0} % of the height)", 100.0 * disc / hgt);
+    eprintln!(
+        "disc at 1024×700: {disc:.0} px ({:.0} % of the height)",
+        100.0 * disc / hgt
+    );
     assert!(
         disc >= 0.45 * hgt,
         "the sweep's disc is {disc:.0} px, under 45 % of {hgt} px"
