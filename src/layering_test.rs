@@ -14,21 +14,47 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("engine", &["geom"]),
     ("source", &["geom", "protocol", "engine"]),
     ("report", &["geom", "protocol", "engine", "source"]),
+    ("calibration", &["geom", "engine", "source", "report"]),
     (
         "runtime",
         &["geom", "protocol", "engine", "source", "report"],
     ),
     (
         "console",
-        &["geom", "protocol", "engine", "source", "report", "runtime"],
+        &[
+            "geom",
+            "protocol",
+            "engine",
+            "source",
+            "report",
+            "runtime",
+            "calibration",
+        ],
     ),
     (
         "perf",
         &[
-            "geom", "protocol", "engine", "source", "report", "runtime", "console",
+            "geom",
+            "protocol",
+            "engine",
+            "source",
+            "report",
+            "runtime",
+            "console",
+            "calibration",
         ],
     ),
-    ("ui", &["geom", "engine", "source", "report", "console"]),
+    (
+        "ui",
+        &[
+            "geom",
+            "engine",
+            "source",
+            "report",
+            "console",
+            "calibration",
+        ],
+    ),
 ];
 
 /// Top-level modules whose parts are checked for cycles among themselves.

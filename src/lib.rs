@@ -1,6 +1,7 @@
 //! sonarwall: real-time wall extraction for mechanically scanning imaging sonars, and the
 //! operator console around it.
 
+pub mod calibration;
 pub mod console;
 pub mod engine;
 pub mod geom;

@@ -61,6 +61,20 @@ pub struct InputArgs {
     pub nav: Option<PathBuf>,
 }
 
+/// How walls are matched to a pool's truth (README "Pool calibration").
+#[derive(Args, Clone, Copy)]
+pub struct TolArgs {
+    /// Largest ρ error of a match (m).
+    #[arg(long, default_value_t = 0.15)]
+    pub rho_tol: f64,
+    /// Largest α error of a match (deg).
+    #[arg(long, default_value_t = 3.0)]
+    pub alpha_tol: f64,
+    /// Beams that must meet a truth wall first for it to be expected in a revolution.
+    #[arg(long, default_value_t = 12)]
+    pub min_beams: usize,
+}
+
 /// A live head on a serial port, as `live` and `record --sonar` take it. Nothing here has a
 /// clap default value (the defaults are in the accessors): a defaulted argument would make
 /// `record`'s optional head look present and demand --sonar from `record --from`.
@@ -302,6 +316,59 @@ pub enum Command {
         #[command(flatten)]
         input: InputArgs,
     },
+    /// Score the walls of every revolution against a pool's truth: a table, a summary line,
+    /// exit status 0 only when every revolution passes.
+    Score {
+        /// The recording.
+        file: PathBuf,
+        /// The truth (JSON); FILE.truth.json beside the recording when absent.
+        #[arg(long)]
+        truth: Option<PathBuf>,
+        /// Engine parameters (TOML); the defaults when absent.
+        #[arg(long)]
+        params: Option<PathBuf>,
+        #[command(flatten)]
+        tol: TolArgs,
+        #[command(flatten)]
+        input: InputArgs,
+    },
+    /// Search parameter keys for the set that scores best against a pool's truth; writes it.
+    Tune {
+        /// The recording.
+        file: PathBuf,
+        /// The truth (JSON); FILE.truth.json beside the recording when absent.
+        #[arg(long)]
+        truth: Option<PathBuf>,
+        /// The starting parameters (TOML); the defaults when absent.
+        #[arg(long)]
+        params: Option<PathBuf>,
+        /// Keys to search, comma-separated (default: filter.threshold, filter.initial_max,
+        /// fit.window_deg, cluster.chiu_radius, outlier.max_point_error_m).
+        #[arg(long)]
+        keys: Option<String>,
+        /// Wall-clock seconds at most.
+        #[arg(long, default_value_t = 60.0)]
+        budget: f64,
+        /// Evaluations at most (one pass over the recording each).
+        #[arg(long, default_value_t = 240)]
+        evals: usize,
+        /// Seed of the random phase (same seed and evaluations: same result).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// A second recording to score the best set on (guards against over-fitting).
+        #[arg(long)]
+        holdout: Option<PathBuf>,
+        /// The holdout's truth; HOLDOUT.truth.json when absent.
+        #[arg(long)]
+        holdout_truth: Option<PathBuf>,
+        /// Where the best set goes (TOML; never over an existing file).
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        tol: TolArgs,
+        #[command(flatten)]
+        input: InputArgs,
+    },
     /// Simulate a scene: an MCAP recording, or with --protocol a raw byte stream.
     Simulate {
         /// A shipped scene (pool, cistern, tunnel, well) or a scene TOML file.
@@ -316,7 +383,9 @@ pub enum Command {
         /// Write a raw stream in this protocol instead of MCAP.
         #[arg(long, value_parser = values::choice(values::PROTOCOLS))]
         protocol: Option<WireProtocol>,
-        /// Ground truth (JSON): every wall's ρ, α per revolution, beams that hit it, the target.
+        /// Ground truth (JSON, the truth format `score` and `tune` read): the scene's walls,
+        /// the sonar's track, and per revolution every wall's ρ, α, the beams that hit it and
+        /// the target.
         #[arg(long)]
         truth: Option<PathBuf>,
         /// Random seed.

@@ -69,7 +69,7 @@ fn with_nav(
 }
 
 /// [`open`] for commands that only extract: pings drop the frames they arrived in.
-fn open_to_extract(
+pub(super) fn open_to_extract(
     path: &Path,
     input: &InputArgs,
 ) -> Result<Box<dyn file::Recording + Send>, Failure> {
@@ -290,10 +290,16 @@ pub fn simulate(
     {
         return Err(Failure::Usage(format!("--seconds {s}: expected 0–86400")));
     }
-    let sc = sonarwall::source::sim::wire::load_scene(scene).map_err(Failure::Input)?;
+    let mut sc = sonarwall::source::sim::wire::load_scene(scene).map_err(Failure::Input)?;
+    if let Some(s) = seconds {
+        sc.duration_s = s;
+    }
     let output = protocol.map_or(SimOutput::Mcap, SimOutput::Raw);
-    let s = simulate_to_file(sc, seconds, seed, output, out, truth, &mut results)
+    let s = simulate_to_file(sc.clone(), None, seed, output, out, None, &mut results)
         .map_err(|e| Failure::Input(format!("{}: {e}", out.display())))?;
+    if let Some(t) = truth {
+        super::calibrate::write_scene_truth(&sc, s.first_ping_s, &s.truth, t)?;
+    }
     eprintln!(
         "{}: {} pings, {} headings, {} revolutions of truth",
         out.display(),

@@ -2,6 +2,7 @@
 //! subcommand ([`commands`]). `main` parses, dispatches and maps a [`Failure`] to an exit code.
 
 pub mod args;
+pub mod calibrate;
 pub mod commands;
 pub mod values;
 

@@ -29,6 +29,8 @@ pub struct SimSummary {
     pub headings: u64,
     /// Ground truth, one entry per revolution or sweep.
     pub truth: Vec<TruthRevolution>,
+    /// Time of the first ping (s): truth given "since the first ping" is counted from it.
+    pub first_ping_s: f64,
 }
 
 /// Runs `scene` (for `seconds` when given) and writes it to `out`; writes the truth as JSON to
@@ -53,6 +55,13 @@ pub fn simulate_to_file(
     let (events, revs) =
         simulate_with_truth(scene, EchoModel::default(), seed, &TargetParams::default());
     let (mut pings, mut headings) = (0u64, 0u64);
+    let first_ping_s = events
+        .iter()
+        .find_map(|e| match e {
+            Event::Ping(p) => Some(p.time_s),
+            _ => None,
+        })
+        .unwrap_or(0.0);
     match output {
         SimOutput::Raw(p) => {
             let mut w = std::io::BufWriter::new(std::fs::File::create(out)?);
@@ -108,5 +117,6 @@ pub fn simulate_to_file(
         pings,
         headings,
         truth: revs,
+        first_ping_s,
     })
 }

@@ -1,0 +1,251 @@
+//! Pool calibration (issue 28): `score` against a pool's truth passes every revolution of the
+//! shipped scenes with the defaults and fails every wall with a threshold no echo passes; its
+//! numbers equal a hand check of one revolution; `tune` from a bad set reaches a set that
+//! passes everything, deterministically, and `score` confirms the file it wrote.
+
+use std::path::Path;
+
+use sonarwall::calibration::{Tolerances, Truth, TuneSpec, score_events, tune};
+use sonarwall::engine::Params;
+use sonarwall::report::extract::{Every, Extractor};
+use sonarwall::source::Event;
+
+mod common;
+
+/// Simulates `scene` to `dir/NAME.mcap` with its truth beside it; the recording's path.
+fn simulated(dir: &Path, scene: &str, seconds: Option<f64>) -> std::path::PathBuf {
+    let out = dir.join(format!("{scene}.mcap"));
+    let truth = dir.join(format!("{scene}.mcap.truth.json"));
+    let mut args = vec![
+        "simulate".to_string(),
+        "--scene".into(),
+        scene.into(),
+        "--out".into(),
+        out.display().to_string(),
+        "--truth".into(),
+        truth.display().to_string(),
+    ];
+    if let Some(s) = seconds {
+        args.extend(["--seconds".into(), s.to_string()]);
+    }
+    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+    let (code, _, err) = common::sonarwall(&refs);
+    assert_eq!(code, 0, "{err}");
+    out
+}
+
+#[test]
+fn score_passes_every_revolution_of_the_shipped_scenes_and_fails_every_wall_at_threshold_250() {
+    let dir = common::temp_dir("score-scenes");
+    for scene in ["pool", "cistern", "tunnel", "well"] {
+        let rec = simulated(&dir, scene, None);
+        let path = rec.display().to_string();
+        let (code, out, err) = common::sonarwall(&["score", &path]);
+        assert_eq!(code, 0, "{scene}: {out}{err}");
+        let last = out.lines().last().unwrap_or_default();
+        let revs: usize = last
+            .split('/')
+            .next()
+            .and_then(|n| n.trim().parse().ok())
+            .unwrap_or(0);
+        assert!(revs >= 3, "{scene}: {last}");
+        assert!(
+            last.starts_with(&format!("{revs}/{revs} revolutions pass")),
+            "{scene}: {last}"
+        );
+    }
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "[filter]\nthreshold = 250\ninitial_max = 250\n").expect("write");
+    let pool = dir.join("pool.mcap").display().to_string();
+    let (code, out, err) =
+        common::sonarwall(&["score", &pool, "--params", &bad.display().to_string()]);
+    assert_eq!(code, 1, "{out}{err}");
+    assert!(err.contains("6 of 6 revolutions fail"), "{err}");
+    let summary = out.lines().last().unwrap_or_default();
+    assert!(summary.contains("walls found 0/24"), "{summary}");
+    // Each revolution names every wall missed.
+    let rows: Vec<&str> = out.lines().filter(|l| l.contains("FAIL")).collect();
+    assert_eq!(rows.len(), 6);
+    assert!(
+        rows.iter()
+            .all(|r| r.contains("missed wall 0, wall 1, wall 2, wall 3")),
+        "{rows:#?}"
+    );
+    // A truth that is not one: named, with its line.
+    let broken = dir.join("broken.truth.json");
+    std::fs::write(
+        &broken,
+        "{\n  \"format\": \"sonarwall-truth\",\n  \"version\": 1,\n  \"walls\": [oops]\n}\n",
+    )
+    .expect("write");
+    let (code, _, err) =
+        common::sonarwall(&["score", &pool, "--truth", &broken.display().to_string()]);
+    assert_eq!(code, 1);
+    assert!(err.contains("broken.truth.json: line 4"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Every event of a recording.
+fn events(path: &Path) -> Vec<Event> {
+    let mut rec = sonarwall::source::file::open(path, None, &Default::default()).expect("open");
+    rec.as_mut().map(|e| e.expect("event")).collect()
+}
+
+#[test]
+fn the_score_of_one_revolution_equals_a_hand_check() {
+    let dir = common::temp_dir("score-hand");
+    let rec = simulated(&dir, "pool", Some(30.0));
+    let evs = events(&rec);
+    let truth = Truth::load(&dir.join("pool.mcap.truth.json")).expect("truth");
+    let p = Params::default();
+    let score = score_events(&evs, &p, &truth, &Tolerances::default()).expect("score");
+    assert!(score.revolutions.len() >= 3);
+    // The extraction's own lines, one per revolution.
+    let mut x = Extractor::new(p, Every::Scan).expect("params");
+    let lines: Vec<_> = evs.iter().filter_map(|e| x.push(e)).collect();
+    let k = 1;
+    let (r, line) = (&score.revolutions[k], &lines[k]);
+    assert_eq!(r.ping, line.ping);
+    // The pool of assets/scenes/pool.toml by hand: walls at north 4.5 and -3.5, east 7 and -5;
+    // the sonar drifts from (0, 0) to (0.2, 0.1) over 60 s.
+    let t = line.time_s;
+    let (n, e) = (0.2 * t / 60.0, 0.1 * t / 60.0);
+    let hand = [
+        (4.5 - n, 0.0),
+        (7.0 - e, 90.0),
+        (3.5 + n, 180.0),
+        (5.0 + e, 270.0),
+    ];
+    assert_eq!(r.expected.len(), 4, "all four walls are in range");
+    for m in &r.expected {
+        let (rho, alpha) = hand
+            .iter()
+            .copied()
+            .find(|h| {
+                (h.1 - m.truth_alpha_deg).abs() < 1e-6 || (h.1 - m.truth_alpha_deg).abs() > 359.9
+            })
+            .expect("a wall of the pool");
+        assert!(
+            (m.truth_rho_m - rho).abs() < 1e-9,
+            "{} vs {rho}",
+            m.truth_rho_m
+        );
+        let (id, dr, da) = m.found.expect("found");
+        let w = line
+            .walls
+            .iter()
+            .find(|w| w.id == id)
+            .expect("the wall found");
+        assert!((dr - (w.rho_m - rho)).abs() < 1e-9);
+        let mut want_da = w.alpha_deg - alpha;
+        if want_da > 180.0 {
+            want_da -= 360.0;
+        }
+        if want_da <= -180.0 {
+            want_da += 360.0;
+        }
+        assert!((da - want_da).abs() < 1e-9, "{da} vs {want_da}");
+        assert!(dr.abs() < 0.05 && da.abs() < 1.0, "{dr} {da}");
+    }
+    // The target by hand: the nearest wall whose normal is 0–90° right of the heading.
+    let nearest = hand
+        .iter()
+        .filter(|h| {
+            let mut a = h.1 - line.heading_deg;
+            while a <= -180.0 {
+                a += 360.0;
+            }
+            while a > 180.0 {
+                a -= 360.0;
+            }
+            (3.0..=87.0).contains(&a)
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    // (A wall on the sector's edge may be taken or not: the hand check uses the narrowed sector.)
+    if let Some(h) = nearest {
+        let truth_target = r
+            .truth_target
+            .and_then(|t| r.expected.iter().find(|m| m.truth == t))
+            .map(|m| m.truth_alpha_deg);
+        assert_eq!(
+            truth_target.map(f64::round),
+            Some(h.1),
+            "the truth's target"
+        );
+    }
+    assert!(r.pass);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn tune_from_a_bad_set_reaches_one_that_passes_everything_and_score_confirms_it() {
+    let dir = common::temp_dir("tune");
+    let rec = simulated(&dir, "pool", Some(30.0));
+    let evs = events(&rec);
+    let truth = Truth::load(&dir.join("pool.mcap.truth.json")).expect("truth");
+    let tol = Tolerances::default();
+    let mut bad = Params::default();
+    bad.filter.threshold = 250;
+    bad.filter.initial_max = 250;
+    let spec = TuneSpec {
+        evals: 60,
+        budget_s: 600.0,
+        seed: 7,
+        ..TuneSpec::default()
+    };
+    let mut seen = 0;
+    let r = tune(&evs, &truth, &tol, &bad, &spec, |p| {
+        seen = p.done;
+        true
+    })
+    .expect("tune");
+    assert!(!r.start_score.all_pass());
+    assert!(r.best_score.all_pass(), "{}", r.best_score.summary().line());
+    assert!(!r.budget_hit && seen >= 2);
+    assert!(r.changed.iter().any(|(k, _, _)| *k == "filter.threshold"));
+    // Deterministic: the same seed, the same set.
+    let again = tune(&evs, &truth, &tol, &bad, &spec, |_| true).expect("tune");
+    assert_eq!(again.best, r.best);
+    // The CLI writes it; it loads as parameters and `score` passes with it.
+    let bad_file = dir.join("bad.toml");
+    std::fs::write(&bad_file, bad.to_toml()).expect("write");
+    let out = dir.join("best.toml");
+    let (code, stdout, err) = common::sonarwall(&[
+        "tune",
+        &rec.display().to_string(),
+        "--params",
+        &bad_file.display().to_string(),
+        "--evals",
+        "60",
+        "--seed",
+        "7",
+        "--out",
+        &out.display().to_string(),
+    ]);
+    assert_eq!(code, 0, "{stdout}{err}");
+    assert!(
+        stdout.contains("best:  3/3 revolutions pass")
+            || stdout.contains("best:  4/4 revolutions pass"),
+        "{stdout}"
+    );
+    let loaded =
+        Params::from_toml(&std::fs::read_to_string(&out).expect("written")).expect("loads");
+    assert_eq!(loaded, r.best, "the CLI found the same set");
+    let (code, s, e) = common::sonarwall(&[
+        "score",
+        &rec.display().to_string(),
+        "--params",
+        &out.display().to_string(),
+    ]);
+    assert_eq!(code, 0, "{s}{e}");
+    // Never over an existing file.
+    let (code, _, err) = common::sonarwall(&[
+        "tune",
+        &rec.display().to_string(),
+        "--out",
+        &out.display().to_string(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("never written over"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
