@@ -138,4 +138,36 @@ fn main() {
     println!(
         "slowest frame while the whole-recording pass restarts and runs: {slowest:.2} ms (target <= 16 ms; pass {done})"
     );
+    // Tune on the demo (its own truth), from a threshold nothing passes: the search runs on a
+    // thread of its own; the slowest frame while it runs.
+    let mut bad = h.state().settings.params.clone();
+    bad.filter.threshold = 250;
+    bad.filter.initial_max = 250;
+    h.state_mut().settings.params = bad.clone();
+    h.state_mut()
+        .command(Command::Params(Box::new(bad.clone())));
+    let started = std::time::Instant::now();
+    h.state_mut()
+        .calibration
+        .start_tune(&bad, sonarwall::calibration::TuneSpec::default())
+        .expect("the demo has its truth");
+    let (mut slowest, mut frames) = (0.0f32, 0usize);
+    loop {
+        std::thread::sleep(std::time::Duration::from_millis(16));
+        h.step();
+        frames += 1;
+        slowest = slowest.max(h.state().last_frame_ms());
+        match h.state().calibration.tune_state() {
+            Some(sonarwall::console::calibrating::TuneState::Running(_)) => {}
+            _ => break,
+        }
+    }
+    let outcome = match h.state().calibration.tune_state() {
+        Some(sonarwall::console::calibrating::TuneState::Done(r)) => r.best_score.summary().line(),
+        other => format!("{other:?}"),
+    };
+    println!(
+        "slowest frame while Tune runs: {slowest:.2} ms over {frames} frames (target <= 16 ms); the search took {:.1} s: {outcome}",
+        started.elapsed().as_secs_f64()
+    );
 }

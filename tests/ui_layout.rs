@@ -165,7 +165,7 @@ fn a_seven_digit_ping_count_keeps_the_scrub_bar_and_its_readout_whole() {
                 .with_size(egui::vec2(w, 60.0))
                 .build_ui(move |ui| {
                     let mut out = Vec::new();
-                    scrub_row(ui, &at, &[], &mut out);
+                    scrub_row(ui, &at, &[], &[], &mut out);
                 });
             h.run();
             let slider = h.get_by_label("position").rect();

@@ -4,6 +4,7 @@
 
 pub mod ab;
 pub mod bookmarks;
+pub mod calibrating;
 pub mod explain;
 pub mod exporting;
 pub mod file_browser;

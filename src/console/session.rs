@@ -30,6 +30,10 @@ pub use navigation::TRAIL_POINTS;
 /// The bundled demo dive (a simulated pass through the multi-chamber cistern).
 pub const DEMO_MCAP: &[u8] = include_bytes!("../../assets/demo.mcap");
 
+/// The demo's truth: the cistern scene's walls and the sonar's track (README "Pool
+/// calibration").
+pub const DEMO_TRUTH: &str = include_str!("../../assets/demo.mcap.truth.json");
+
 /// What the operator asks for.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Command {
@@ -129,6 +133,11 @@ pub struct Session {
     error: Option<String>,
     /// The live source's last state, to see it change.
     last_state: Option<std::mem::Discriminant<crate::source::live::SourceState>>,
+    /// Where a pass of its own (a score, a Tune search) gets the source's events.
+    event_source: Option<super::calibrating::EventSource>,
+    /// The truth the source comes with (beside the recording, the demo's, a scene's), or why
+    /// the one beside it could not be read.
+    own_truth: Option<Result<(crate::calibration::Truth, super::calibrating::TruthOrigin), String>>,
 }
 
 /// How long parameters must stay put before the whole-recording pass starts again.
@@ -195,6 +204,8 @@ impl Session {
             ledgers: LedgerCache::default(),
             error: None,
             last_state: None,
+            event_source: None,
+            own_truth: None,
         }
     }
 
@@ -300,6 +311,26 @@ impl Session {
     /// The parameter set in force, as the target history's samples name it.
     pub fn params_generation(&self) -> u32 {
         self.playback.params_generation()
+    }
+
+    /// The recording's file, when the source is one (not the demo in memory, not live).
+    pub fn recording_path(&self) -> Option<&std::path::Path> {
+        self.input
+            .as_ref()
+            .filter(|i| !i.in_memory())
+            .map(|i| i.path())
+    }
+
+    /// Where a pass of its own gets the source's events (none for a live dive).
+    pub fn event_source(&self) -> Option<super::calibrating::EventSource> {
+        self.event_source.clone()
+    }
+
+    /// The truth the source comes with, or why the one beside it could not be read.
+    pub fn own_truth(
+        &self,
+    ) -> Option<&Result<(crate::calibration::Truth, super::calibrating::TruthOrigin), String>> {
+        self.own_truth.as_ref()
     }
 
     /// True when the source gave any heading (a compass, a vehicle's attitude): without one the

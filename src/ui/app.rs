@@ -3,6 +3,7 @@
 //! fits lines.
 
 mod bars;
+mod calibrate;
 mod keys;
 mod panels;
 mod params;
@@ -71,6 +72,10 @@ pub struct ConsoleApp {
     /// What the engine did with the wall point picked, for this frame (the sweep highlights it,
     /// the inspector tells it).
     pub story: Option<crate::console::explain::PointStory>,
+    /// Pool calibration: the truth, the scores, the Tune search.
+    pub calibration: crate::console::calibrating::Calibration,
+    /// The pool calibration section's fields.
+    pub calibration_panel: super::calibration_panel::CalibrationPanel,
 }
 
 /// How long (s of dive time) an alarm stays in the banner.
@@ -114,6 +119,8 @@ impl ConsoleApp {
             opened: 0,
             show_shortcuts: false,
             story: None,
+            calibration: Default::default(),
+            calibration_panel: Default::default(),
         };
         if let Some(n) = &app.auto.nav {
             app.source_bar.nav = n.display().to_string();
@@ -191,6 +198,7 @@ impl ConsoleApp {
                     }
                     (None, None) => {}
                 }
+                self.calibration = self.calibration_for(&s);
                 self.session = Some(s);
                 // The change log goes on; only the changes made on this source mark its timeline.
                 self.marks_from = self.history.log.len();
@@ -275,6 +283,9 @@ impl ConsoleApp {
             }
         }
         self.send_change_marks();
+        self.calibration
+            .keep_scored(&self.settings.params, self.b_params.as_ref());
+        self.calibration.poll();
         Panel::top("top").show(ui, |ui| self.top_bar(ui));
         if let Some(s) = self.session.as_ref() {
             Panel::top("target").show(ui, |ui| target_readout::show(ui, s));
@@ -289,11 +300,12 @@ impl ConsoleApp {
         Panel::bottom("status").show(ui, |ui| {
             status::show(ui, self.session.as_ref(), frames, age)
         });
+        let verdicts = self.verdicts();
         if let Some(s) = self.session.as_ref() {
             let mut speed = s.speed;
             let cmds = Panel::bottom("timeline")
                 .show(ui, |ui| {
-                    timeline::show(ui, s, &mut speed, &mut self.bookmark_note)
+                    timeline::show(ui, s, &mut speed, &mut self.bookmark_note, &verdicts)
                 })
                 .inner;
             self.settings.speed = speed;
@@ -303,10 +315,18 @@ impl ConsoleApp {
         }
         self.story = self.point_story();
         self.side_panels(ui);
+        let (truth, preview) = self.truth_overlay();
         let story = self.story.as_ref();
         let central = egui::CentralPanel::default()
             .show(ui, |ui| match self.session.as_mut() {
-                Some(s) => sweep::show(ui, s, &self.settings, &mut self.sweep, story),
+                Some(s) => sweep::show(
+                    ui,
+                    s,
+                    &self.settings,
+                    &mut self.sweep,
+                    story,
+                    (&truth, preview),
+                ),
                 None => {
                     ui.centered_and_justified(|ui| {
                         ui.label("open a recording, the demo or the simulator")

@@ -2,6 +2,7 @@
 
 pub mod ab_panel;
 pub mod app;
+pub mod calibration_panel;
 pub mod change_log;
 pub mod controller_panel;
 pub mod display_bar;

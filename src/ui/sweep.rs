@@ -192,13 +192,15 @@ fn draw_colour_bar(painter: &egui::Painter, rect: Rect, lut: &[Color32], font: &
 }
 
 /// Draws the sweep view filling the available space.
-/// Draws the sweep; `story` is the explanation of the wall point picked, to highlight.
+/// Draws the sweep; `story` is the explanation of the wall point picked, to highlight;
+/// `truth` the pool's walls as the vehicle sees them (and whether they are a preview).
 pub fn show(
     ui: &mut Ui,
     session: &mut Session,
     settings: &Settings,
     st: &mut SweepState,
     story: Option<&crate::console::explain::PointStory>,
+    truth: (&[[[f64; 2]; 2]], bool),
 ) {
     if st.zoom <= 0.0 {
         st.zoom = 1.0;
@@ -258,6 +260,7 @@ pub fn show(
     if let Some(story) = story {
         layers::explained(&painter, &xf, snap, story);
     }
+    layers::truth(&painter, &xf, truth.0, truth.1);
     if ov.walls {
         layers::walls(&painter, &xf, snap, st.selected_wall, session.b_snapshot());
     }

@@ -17,7 +17,14 @@ pub fn marker_colour(kind: MarkerKind) -> egui::Color32 {
 }
 
 /// Draws the bar; returns the commands the operator gave. `note` is the bookmark note field.
-pub fn show(ui: &mut Ui, session: &Session, speed: &mut f64, note: &mut String) -> Vec<Command> {
+/// `verdicts` are the pool calibration's revolutions (empty without a truth).
+pub fn show(
+    ui: &mut Ui,
+    session: &Session,
+    speed: &mut f64,
+    note: &mut String,
+    verdicts: &[Verdict],
+) -> Vec<Command> {
     let mut out = Vec::new();
     // Wrapped by the window's width only: nothing on this row changes length with the ping.
     ui.horizontal_wrapped(|ui| {
@@ -25,8 +32,27 @@ pub fn show(ui: &mut Ui, session: &Session, speed: &mut f64, note: &mut String) 
         ui.separator();
         speed_and_marks(ui, session, speed, note, &mut out);
     });
-    scrub(ui, session, &mut out);
+    scrub_row(
+        ui,
+        &Position::of(session),
+        &session.markers(),
+        verdicts,
+        &mut out,
+    );
     out
+}
+
+/// One scored revolution on the timeline: its pings, whether it passed, what to say on hover.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Verdict {
+    /// Its first ping (0-based).
+    pub first: usize,
+    /// Its last ping.
+    pub last: usize,
+    /// It passed.
+    pub pass: bool,
+    /// What it says on hover.
+    pub text: String,
 }
 
 /// Home, a revolution or a ping back, play/pause (or follow live), forward, end.
@@ -215,14 +241,16 @@ impl Position {
     }
 }
 
-/// The scrub slider over the whole recording, with its markers above it: hover for what
+/// The scrub row of a recording at `at` with its `markers` above the slider and the scored
+/// revolutions' `verdicts` along its foot (public for the layout tests): hover for what
 /// happened, click to go there; a right-click removes a bookmark.
-fn scrub(ui: &mut Ui, session: &Session, out: &mut Vec<Command>) {
-    scrub_row(ui, &Position::of(session), &session.markers(), out);
-}
-
-/// The scrub row of a recording at `at` with its `markers` (public for the layout tests).
-pub fn scrub_row(ui: &mut Ui, at: &Position, markers: &[Marker], out: &mut Vec<Command>) {
+pub fn scrub_row(
+    ui: &mut Ui,
+    at: &Position,
+    markers: &[Marker],
+    verdicts: &[Verdict],
+    out: &mut Vec<Command>,
+) {
     let n = at.len;
     let idx = at.index.unwrap_or(0);
     let mut pos = idx;
@@ -254,6 +282,7 @@ pub fn scrub_row(ui: &mut Ui, at: &Position, markers: &[Marker], out: &mut Vec<C
         let rail = r
             .rect
             .shrink2(egui::vec2(ui.spacing().interact_size.y / 2.0, 0.0));
+        verdict_strip(ui, rail, n, verdicts, out);
         for (k, m) in markers.iter().enumerate() {
             let x = rail.left() + rail.width() * (m.ping as f32 / (n.max(2) - 1) as f32);
             let mark = egui::Rect::from_center_size(
@@ -288,6 +317,42 @@ pub fn scrub_row(ui: &mut Ui, at: &Position, markers: &[Marker], out: &mut Vec<C
             }
         }
     });
+}
+
+/// The scored revolutions along the slider's foot, green passing, red failing; a failing one
+/// is a click to go there.
+fn verdict_strip(
+    ui: &Ui,
+    rail: egui::Rect,
+    n: usize,
+    verdicts: &[Verdict],
+    out: &mut Vec<Command>,
+) {
+    let x_of = |i: usize| rail.left() + rail.width() * (i as f32 / (n.max(2) - 1) as f32);
+    for (k, v) in verdicts.iter().enumerate() {
+        let band = egui::Rect::from_x_y_ranges(
+            x_of(v.first)..=x_of(v.last).max(x_of(v.first) + 2.0),
+            rail.bottom() - 3.0..=rail.bottom(),
+        );
+        let colour = if v.pass {
+            super::calibration_panel::PASS
+        } else {
+            super::calibration_panel::FAIL
+        };
+        ui.painter()
+            .rect_filled(band, 0.0, colour.gamma_multiply(0.8));
+        if !v.pass {
+            let hit = ui.interact(
+                band.expand2(egui::vec2(0.0, 3.0)),
+                ui.scope_id().with(("verdict", k)),
+                egui::Sense::click(),
+            );
+            hit.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Button, true, &v.text));
+            if hit.on_hover_text(&v.text).clicked() {
+                out.push(Command::Seek(v.first));
+            }
+        }
+    }
 }
 
 /// A marker's outline: alarms point down at the slider, bookmarks are flags, parameter

@@ -21,6 +21,11 @@ impl Session {
         }
     }
 
+    /// B's parameters, while comparing.
+    pub fn b_params(&self) -> Option<&crate::engine::Params> {
+        self.playback.b().map(crate::engine::Engine::params)
+    }
+
     /// B's extraction of the scan shown, while comparing (not while following a live engine
     /// thread, whose picture B does not see).
     pub fn b_snapshot(&self) -> Option<&Snapshot> {

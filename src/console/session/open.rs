@@ -3,8 +3,10 @@
 
 use std::path::Path;
 
-use super::{DEMO_MCAP, Session, SourceInfo};
+use super::{DEMO_MCAP, DEMO_TRUTH, Session, SourceInfo};
+use crate::calibration::{Truth, truth_path};
 use crate::console::bookmarks::Bookmarks;
+use crate::console::calibrating::{EventSource, TruthOrigin};
 use crate::console::exporting::{Export, ExportStatus};
 use crate::console::live_follower::LiveFollower;
 use crate::console::playback::Playback;
@@ -82,6 +84,18 @@ impl Session {
         };
         let mut s = Self::from_timeline(info, timeline, params)?;
         s.input = Some(input.clone());
+        s.event_source = Some(EventSource::Input(
+            input.clone(),
+            nav.map(Path::to_path_buf),
+        ));
+        if !input.in_memory() {
+            // The truth kept beside the recording comes back with it; a damaged one is named.
+            let beside = truth_path(path);
+            if beside.exists() {
+                s.own_truth =
+                    Some(Truth::load(&beside).map(|t| (t, TruthOrigin::File(beside.clone()))));
+            }
+        }
         Ok(s)
     }
 
@@ -111,6 +125,12 @@ impl Session {
         let input = file::Input::bytes("demo.mcap", DEMO_MCAP);
         let mut s = Self::open_input(&input, params)?;
         s.info.name = "demo dive (Malta cistern, simulated)".into();
+        s.own_truth = Some(Truth::from_json("the demo's truth", DEMO_TRUTH).map(|t| {
+            (
+                t,
+                TruthOrigin::Shipped("the demo's (the cistern scene)".into()),
+            )
+        }));
         Ok(s)
     }
 
@@ -118,12 +138,25 @@ impl Session {
     pub fn simulated(scene: &str, params: Params) -> Result<Self, String> {
         let sc = load_scene(scene)?;
         let name = format!("simulator: {}", sc.name);
-        let timeline = Timeline::from_events(WireSimulator::new(sc, Default::default(), 1));
+        let events: Vec<crate::source::Event> =
+            WireSimulator::new(sc.clone(), Default::default(), 1).collect();
+        let first_ping = events.iter().find_map(|e| match e {
+            crate::source::Event::Ping(p) => Some(p.time_s),
+            _ => None,
+        });
+        let events = std::sync::Arc::new(events);
+        let timeline = Timeline::from_events(events.iter().cloned());
         let info = SourceInfo {
             name,
             format: "simulator".into(),
             stats: timeline.stats,
         };
-        Self::from_timeline(info, timeline, params)
+        let mut s = Self::from_timeline(info, timeline, params)?;
+        s.event_source = Some(EventSource::Events(events));
+        s.own_truth = Some(Ok((
+            Truth::of_scene(&sc, first_ping.unwrap_or(0.0)),
+            TruthOrigin::Shipped(format!("the scene's ({})", sc.name)),
+        )));
+        Ok(s)
     }
 }

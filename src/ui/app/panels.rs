@@ -79,7 +79,9 @@ impl ConsoleApp {
                 crate::console::Mode::Remote { following } => Some(following),
                 _ => None,
             });
-            let (changed, step, ab) = egui::ScrollArea::vertical()
+            let (calibration, calibration_panel) = (&self.calibration, &mut self.calibration_panel);
+            let shown = self.session.as_ref().and_then(|s| s.index());
+            let (changed, step, ab, cal) = egui::ScrollArea::vertical()
                 .id_salt("tuning scroll")
                 .show(ui, |ui| {
                     match remote {
@@ -103,9 +105,14 @@ impl ConsoleApp {
                     ui.separator();
                     let ab = ab_panel::controls(ui, &p, b.as_ref(), &file.path, b_file, presets);
                     ui.separator();
-                    (tuning::show(ui, &mut p, file, presets), step, ab)
+                    let cal = calibration_panel.ui(ui, calibration, shown);
+                    ui.separator();
+                    (tuning::show(ui, &mut p, file, presets), step, ab, cal)
                 })
                 .inner;
+            if let Some(a) = cal {
+                self.calibration_action(a);
+            }
             if let Some(how) = changed {
                 let held = ui.input(|i| i.pointer.any_down());
                 self.change_params(p, how, held);

@@ -94,6 +94,24 @@ pub(super) fn fits(painter: &Painter, xf: &Xf, snap: &Snapshot, rejected: bool) 
     }
 }
 
+/// The pool's truth (or the pool being entered, brighter), dashed, as the vehicle sees it.
+pub(super) fn truth(painter: &Painter, xf: &Xf, walls: &[[[f64; 2]; 2]], preview: bool) {
+    let colour = if preview {
+        Color32::from_rgb(120, 255, 140)
+    } else {
+        Color32::from_rgba_unmultiplied(120, 255, 140, 150)
+    };
+    for [a, b] in walls {
+        let ends = [xf.to_screen(a[0], a[1]), xf.to_screen(b[0], b[1])];
+        painter.extend(Shape::dashed_line(
+            &ends,
+            Stroke::new(1.5, colour),
+            6.0,
+            6.0,
+        ));
+    }
+}
+
 /// The point being explained: its window's points ringed, the window's line (red when eq. 2
 /// rejected it), the other lines of its cluster bold in the cluster's colour.
 pub(super) fn explained(
