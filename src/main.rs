@@ -34,6 +34,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
             frames: 30,
             all_overlays: false,
             map: false,
+            calibration: false,
             nav: None,
             window: None,
             serve: None,

@@ -249,3 +249,34 @@ fn tune_from_a_bad_set_reaches_one_that_passes_everything_and_score_confirms_it(
     assert!(err.contains("never written over"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_shipped_truth_files_are_their_scenes_truth() {
+    use sonarwall::source::sim::wire::load_scene;
+    use sonarwall::source::sim::{EchoModel, Simulator};
+    let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+    for scene in ["pool", "cistern", "tunnel", "well"] {
+        let sc = load_scene(scene).expect("scene");
+        let first = Simulator::new(sc.clone(), EchoModel::default(), 1)
+            .find_map(|e| match e {
+                Event::Ping(p) => Some(p.time_s),
+                _ => None,
+            })
+            .expect("a ping");
+        let want = Truth::of_scene(&sc, first);
+        let file = assets.join(format!("scenes/{scene}.truth.json"));
+        let got = Truth::load(&file).expect("shipped truth");
+        assert_eq!(got.walls, want.walls, "{scene}");
+        assert_eq!(got.track.len(), want.track.len(), "{scene}");
+        for (a, b) in got.track.iter().zip(&want.track) {
+            assert!(
+                a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-9),
+                "{scene}: {a:?} {b:?}"
+            );
+        }
+    }
+    // The demo is the cistern scene.
+    let demo = Truth::load(&assets.join("demo.mcap.truth.json")).expect("demo truth");
+    let cistern = Truth::load(&assets.join("scenes/cistern.truth.json")).expect("cistern");
+    assert_eq!(demo, cistern);
+}

@@ -241,6 +241,9 @@ pub struct ViewArgs {
     /// Open the Map window (the tunnel's map along the dive).
     #[arg(long)]
     pub map: bool,
+    /// Open the pool calibration section (the source's truth on the sweep, its score).
+    #[arg(long)]
+    pub calibration: bool,
     /// A navigation log of the dive (CSV: time,north_m,east_m[,depth_m]), as `extract --nav`.
     #[arg(long, value_name = "NAV.csv")]
     pub nav: Option<PathBuf>,

@@ -344,6 +344,7 @@ pub fn view(a: ViewArgs) -> Result<(), Failure> {
         play_speed: a.play,
         all_overlays: a.all_overlays,
         show_map: a.map,
+        show_calibration: a.calibration,
         nav: a.nav,
         window: a.window,
     };

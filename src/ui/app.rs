@@ -128,6 +128,7 @@ impl ConsoleApp {
         if app.auto.show_map {
             app.settings.show_map = true;
         }
+        app.calibration_panel.open_at_start = app.auto.show_calibration;
         if app.auto.all_overlays {
             let o = &mut app.settings.overlays;
             (o.points, o.fits, o.rejected, o.walls, o.target, o.grid) =

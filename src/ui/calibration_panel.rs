@@ -38,6 +38,10 @@ pub struct CalibrationPanel {
     pub path: String,
     /// The name for a preset of the best set.
     pub preset_name: String,
+    /// The section is open (the truth is drawn on the sweep only then).
+    pub open: bool,
+    /// Open the section in the first frame (`view --calibration`).
+    pub open_at_start: bool,
 }
 
 /// Colour of a passing revolution.
@@ -63,8 +67,9 @@ impl CalibrationPanel {
         shown: Option<usize>,
     ) -> Option<CalibrationAction> {
         let mut action = None;
-        egui::CollapsingHeader::new("Pool calibration (score, tune)")
+        let r = egui::CollapsingHeader::new("Pool calibration (score, tune)")
             .id_salt("calibration")
+            .default_open(self.open_at_start)
             .show(ui, |ui| {
                 self.truth_rows(ui, cal, &mut action);
                 ui.separator();
@@ -72,6 +77,7 @@ impl CalibrationPanel {
                 ui.separator();
                 self.tune_rows(ui, cal, &mut action);
             });
+        self.open = r.body_returned.is_some();
         action
     }
 
@@ -101,10 +107,13 @@ impl CalibrationPanel {
             let l = ui.label("truth file");
             ui.add(
                 egui::TextEdit::singleline(&mut self.path)
-                    .desired_width(140.0)
+                    .desired_width(ui.available_width().min(220.0))
                     .hint_text("FILE.truth.json"),
             )
-            .labelled_by(l.id);
+            .labelled_by(l.id)
+            .on_hover_text(self.path.clone());
+        });
+        ui.horizontal(|ui| {
             if ui.button("Load truth").clicked() {
                 *action = Some(CalibrationAction::LoadTruth(self.path.trim().to_string()));
             }

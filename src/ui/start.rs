@@ -42,6 +42,8 @@ pub struct AutoRun {
     pub window: Option<(f32, f32)>,
     /// Open the Map window.
     pub show_map: bool,
+    /// Open the pool calibration section.
+    pub show_calibration: bool,
     /// A navigation log to open the recording with.
     pub nav: Option<PathBuf>,
 }

@@ -275,10 +275,11 @@ pub fn show(
         no_data(ui, rect, age);
     }
     let shown_heading = session.has_heading().then_some(heading);
-    // When the picture is from: the dive time of the ping shown, at the header's right end.
+    // When the picture is from: the dive time of the ping shown, at the right end of the
+    // header's second line (the first is as long as the pointer's read-out).
     if let Some(i) = session.index() {
         painter.text(
-            rect.right_top() + vec2(-8.0, 6.0),
+            rect.right_top() + vec2(-8.0, 24.0),
             egui::Align2::RIGHT_TOP,
             format!("t = {:.2} s", session.time_of(i)),
             font.clone(),

@@ -35,9 +35,13 @@ impl ConsoleApp {
     }
 
     /// The truth's walls as the vehicle sees them at the ping shown (north, east of the sonar),
-    /// for the sweep: the pool being entered while it is previewed, else the truth in force.
+    /// for the sweep while the calibration section is open: the pool being entered while it is
+    /// previewed, else the truth in force.
     pub(super) fn truth_overlay(&self) -> (Vec<[[f64; 2]; 2]>, bool) {
         let preview = self.calibration_panel.preview;
+        if !self.calibration_panel.open && !preview {
+            return (Vec::new(), false);
+        }
         let pool;
         let truth = if preview {
             pool = self.calibration_panel.pool.truth();
