@@ -238,6 +238,47 @@ fn tune_from_a_bad_set_reaches_one_that_passes_everything_and_score_confirms_it(
         &out.display().to_string(),
     ]);
     assert_eq!(code, 0, "{s}{e}");
+    // A second recording (another seed) scores the best set too: over-fitting shows there.
+    let other = dir.join("other");
+    std::fs::create_dir_all(&other).expect("dir");
+    let (code, _, err) = common::sonarwall(&[
+        "simulate",
+        "--scene",
+        "pool",
+        "--seconds",
+        "30",
+        "--seed",
+        "2",
+        "--out",
+        &other.join("pool.mcap").display().to_string(),
+        "--truth",
+        &other.join("pool.mcap.truth.json").display().to_string(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let out2 = dir.join("best2.toml");
+    let (code, stdout, err) = common::sonarwall(&[
+        "tune",
+        &rec.display().to_string(),
+        "--params",
+        &bad_file.display().to_string(),
+        "--evals",
+        "30",
+        "--holdout",
+        &other.join("pool.mcap").display().to_string(),
+        "--out",
+        &out2.display().to_string(),
+    ]);
+    assert_eq!(code, 0, "{stdout}{err}");
+    let holdout: Vec<&str> = stdout
+        .lines()
+        .skip_while(|l| !l.starts_with("holdout "))
+        .collect();
+    assert_eq!(holdout.len(), 3, "{stdout}");
+    assert!(
+        holdout[1].contains("start: 0/3 revolutions pass"),
+        "{stdout}"
+    );
+    assert!(holdout[2].contains("best:"), "{stdout}");
     // Never over an existing file.
     let (code, _, err) = common::sonarwall(&[
         "tune",

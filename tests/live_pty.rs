@@ -1523,3 +1523,60 @@ fn the_sonar_panel_starts_from_the_head_s_settings_and_flags_one_it_did_not_take
     stop.store(true, Ordering::Relaxed);
     let _ = head.join();
 }
+
+#[test]
+fn two_heading_talkers_on_one_port_give_one_talker_s_headings_and_the_other_is_reported() {
+    use sonarwall::protocol::nmea::checksum;
+    use sonarwall::source::heading_track::HeadingTrack;
+    use sonarwall::source::live::heading::{HeadingInput, spawn_heading};
+    let port = 20_000 + (std::process::id() % 20_000) as u16 + 7;
+    let addr = format!("127.0.0.1:{port}");
+    let (tx, rx) = event_channel(10_000);
+    let h = spawn_heading(&HeadingInput::Udp(addr.clone()), tx)
+        .expect("udp heading")
+        .expect("a thread");
+    let sock = std::net::UdpSocket::bind("127.0.0.1:0").expect("bind");
+    let line = |body: &str| format!("${body}*{:02X}\r\n", checksum(body));
+    // A compass and a gyro every 100 ms, 0.1 ms apart, and an absurd line now and then.
+    for k in 0..20 {
+        sock.send_to(line("HCHDT,10.0,T").as_bytes(), &addr)
+            .expect("send");
+        std::thread::sleep(Duration::from_micros(100));
+        sock.send_to(line("HEHDT,12.0,T").as_bytes(), &addr)
+            .expect("send");
+        if k % 5 == 0 {
+            sock.send_to(line("HCHDT,999999,T").as_bytes(), &addr)
+                .expect("send");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let t = Instant::now();
+    let mut got = Vec::new();
+    while t.elapsed() < Duration::from_secs(5) && got.len() < 20 {
+        if let Ok(Event::Heading(x)) = rx.recv_timeout(Duration::from_millis(100)) {
+            got.push(x);
+        }
+    }
+    assert_eq!(got.len(), 20, "one heading per compass line: {got:?}");
+    assert!(got.iter().all(|x| x.degrees == 10.0), "{got:?}");
+    let status = h.status();
+    assert_eq!(status.talker.as_deref(), Some("HCHDT"));
+    assert_eq!(status.other_talkers, 20);
+    assert!(
+        status
+            .describe(status.last_heading_s.unwrap_or(0.0))
+            .contains("20 from other talkers ignored")
+    );
+    // Paired with pings between the readings (extrapolated as live), every heading is 10°.
+    let mut track = HeadingTrack::default();
+    track.extrapolate = true;
+    for x in &got {
+        track.update(*x);
+    }
+    let last = got.last().map_or(0.0, |x| x.time_s);
+    for dt in [0.0, 0.01, 0.05, 0.2] {
+        let p = track.at(last + dt);
+        assert!((p - 10.0).abs() < 1e-9, "{p}");
+    }
+    drop(h);
+}

@@ -10,6 +10,10 @@ use crate::geom::wrap360;
 /// a bad message, not a heading that wraps to something plausible.
 pub const MAX_FIELD_VALUE: f64 = 1e6;
 
+/// The largest heading field taken (deg, either sign): a compass sends 0–360; 400 is no
+/// heading, not 40°.
+pub const MAX_HEADING_FIELD: f64 = 360.0;
+
 /// A parsed heading sentence.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HeadingFix {
@@ -17,6 +21,9 @@ pub struct HeadingFix {
     pub degrees: f64,
     /// Sentence type, e.g. "HDT".
     pub kind: &'static str,
+    /// The talker ("HC" a magnetic compass, "HE" a gyro, "IN" an integrated navigator; "RO"
+    /// for `$ROV` lines): two talkers on one port are two sources.
+    pub talker: [u8; 2],
 }
 
 /// Why a line was not a heading.
@@ -85,20 +92,31 @@ pub fn parse(line: &str) -> Result<HeadingFix, NmeaError> {
             _ => Err(NmeaError::BadField),
         }
     };
+    let heading = || {
+        num(1).and_then(|v| {
+            if v.abs() <= MAX_HEADING_FIELD {
+                Ok(v)
+            } else {
+                Err(NmeaError::BadField)
+            }
+        })
+    };
     let degrees = match kind {
-        "HDG" => num(1)? + signed(2, 3)? + signed(4, 5)?,
+        "HDG" => heading()? + signed(2, 3)? + signed(4, 5)?,
         "THS" => {
             // Status V means the heading is not valid.
             if f.get(2).map(|s| s.trim()) == Some("V") {
                 return Err(NmeaError::BadField);
             }
-            num(1)?
+            heading()?
         }
-        _ => num(1)?,
+        _ => heading()?,
     };
+    let t = tag.as_bytes();
     Ok(HeadingFix {
         degrees: wrap360(degrees),
         kind,
+        talker: [t[0], t[1]],
     })
 }
 
@@ -217,6 +235,13 @@ mod tests {
         assert_eq!(parse("$GPGGA,1,2,3"), Err(NmeaError::Unsupported));
         assert_eq!(parse("$HEHDT,abc,T"), Err(NmeaError::BadField));
         assert_eq!(parse("$HCHDT,1e308,T"), Err(NmeaError::BadField));
+        // A heading beyond a turn is no heading (400 is not 40°).
+        assert_eq!(parse("$HCHDT,400.0,T"), Err(NmeaError::BadField));
+        assert_eq!(parse("$HCHDT,999999,T"), Err(NmeaError::BadField));
+        assert_eq!(parse("$HCHDG,361.0,,,,"), Err(NmeaError::BadField));
+        // Each sentence names its talker.
+        assert_eq!(parse("$HEHDT,12.0,T").map(|h| h.talker), Ok(*b"HE"));
+        assert_eq!(parse("$HCHDT,10.0,T").map(|h| h.talker), Ok(*b"HC"));
         assert_eq!(parse("$HCHDT,-2e6,T"), Err(NmeaError::BadField));
         assert_eq!(parse("garbage"), Err(NmeaError::NotASentence));
     }

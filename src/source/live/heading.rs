@@ -96,6 +96,23 @@ impl Drop for HeadingHandle {
     }
 }
 
+/// True when `h` comes from the talker followed: the first heard (its talker id and sentence);
+/// the others are counted and reported, never mixed in (as one autopilot is followed on
+/// MAVLink).
+fn follows(status: &SharedHeadingStatus, h: &crate::protocol::nmea::HeadingFix) -> bool {
+    let id = format!("{}{}", String::from_utf8_lossy(&h.talker), h.kind);
+    let mut ok = true;
+    update(status, |s| match &s.talker {
+        Some(t) if *t != id => {
+            s.other_talkers += 1;
+            ok = false;
+        }
+        Some(_) => {}
+        None => s.talker = Some(id.clone()),
+    });
+    ok
+}
+
 /// Starts the input; `Fixed` sends one heading now, `None` nothing.
 pub fn spawn_heading(
     input: &HeadingInput,
@@ -128,11 +145,13 @@ pub fn spawn_heading(
                     if let Ok(n) = sock.recv(&mut buf) {
                         let t = now_s();
                         let mut emit = |h: crate::protocol::nmea::HeadingFix| {
-                            heard(&st, t, h.degrees);
-                            tx.send(Event::Heading(Heading {
-                                time_s: t,
-                                degrees: h.degrees,
-                            }));
+                            if follows(&st, &h) {
+                                heard(&st, t, h.degrees);
+                                tx.send(Event::Heading(Heading {
+                                    time_s: t,
+                                    degrees: h.degrees,
+                                }));
+                            }
                         };
                         dec.push(&buf[..n], &mut emit);
                         dec.finish(&mut emit);
@@ -163,11 +182,13 @@ pub fn spawn_heading(
                         Ok(n) => {
                             let t = now_s();
                             dec.push(&buf[..n], |h| {
-                                heard(&st, t, h.degrees);
-                                tx.send(Event::Heading(Heading {
-                                    time_s: t,
-                                    degrees: h.degrees,
-                                }));
+                                if follows(&st, &h) {
+                                    heard(&st, t, h.degrees);
+                                    tx.send(Event::Heading(Heading {
+                                        time_s: t,
+                                        degrees: h.degrees,
+                                    }));
+                                }
                             });
                         }
                         Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}

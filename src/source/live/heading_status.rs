@@ -30,6 +30,11 @@ pub struct HeadingStatus {
     pub navs: u64,
     /// Receive time of the last position fix (Unix s).
     pub last_nav_s: Option<f64>,
+    /// The NMEA talker and sentence followed ("HCHDT"), once heard: one port may carry
+    /// several (a gyro's HDT and a compass's HDG), and mixing them makes every heading random.
+    pub talker: Option<String>,
+    /// Sentences from other talkers, not used.
+    pub other_talkers: u64,
 }
 
 /// The state of a heading input at one moment.
@@ -72,7 +77,14 @@ impl HeadingStatus {
             Some((sys, comp)) => format!(" (autopilot {sys}/{comp})"),
             None => String::new(),
         };
-        let mut s = format!("heading {}{who}: {state}", self.source);
+        let talker = match &self.talker {
+            Some(t) if self.other_talkers > 0 => {
+                format!(" ({t}; {} from other talkers ignored)", self.other_talkers)
+            }
+            Some(t) => format!(" ({t})"),
+            None => String::new(),
+        };
+        let mut s = format!("heading {}{who}{talker}: {state}", self.source);
         if let (HeadingState::Streaming, Some(d)) = (state, self.last_degrees) {
             s.push_str(&format!(" · {d:.1}°"));
         }

@@ -32,6 +32,10 @@ const OUR_SYSTEM: u32 = 255;
 const OUR_COMPONENT: u8 = 191;
 /// How often udpout sends its HEARTBEAT.
 const HEARTBEAT_EVERY: Duration = Duration::from_secs(1);
+/// The largest ATTITUDE yaw taken (rad): a little over half a turn either way, as the
+/// autopilot sends −π…π (some send 0…2π).
+const MAX_YAW_RAD: f64 = 2.0 * std::f64::consts::PI + 0.01;
+
 /// VFR_HUD is used only while ATTITUDE has been absent this long.
 const ATTITUDE_FRESH: Duration = Duration::from_secs(1);
 
@@ -142,7 +146,10 @@ impl HeadingFollower {
                 continue;
             }
             match msg {
-                MavMessage::ATTITUDE(a) if a.yaw.is_finite() => {
+                // A yaw beyond a turn (1e30 rad) is not a heading that wraps to a plausible one.
+                MavMessage::ATTITUDE(a)
+                    if a.yaw.is_finite() && f64::from(a.yaw).abs() <= MAX_YAW_RAD =>
+                {
                     self.autopilot.get_or_insert(from);
                     self.last_attitude = Some(Instant::now());
                     out.push(Reading::Heading(crate::geom::wrap360(
@@ -190,9 +197,11 @@ impl HeadingFollower {
                     if v.alt.is_finite() {
                         self.depth_m = Some(-f64::from(v.alt));
                     }
+                    // VFR_HUD's heading is whole degrees 0–360: 32767 is no heading.
                     if self
                         .last_attitude
                         .is_none_or(|t| t.elapsed() > ATTITUDE_FRESH)
+                        && (0..=360).contains(&v.heading)
                     {
                         out.push(Reading::Heading(crate::geom::wrap360(f64::from(v.heading))));
                     }
@@ -345,6 +354,30 @@ mod tests {
         assert!(headings(f.datagram(&hud)).is_empty(), "ATTITUDE is fresh");
         let mut fresh = HeadingFollower::default();
         assert_eq!(headings(fresh.datagram(&hud)), vec![45.0]);
+    }
+
+    #[test]
+    fn absurd_yaws_and_hud_headings_are_no_headings() {
+        let mut f = HeadingFollower::default();
+        let mut d = autopilot_heartbeat(1);
+        d.extend(attitude(1, 1e30));
+        assert!(headings(f.datagram(&d)).is_empty(), "yaw 1e30 rad");
+        let hud = |heading: i16| {
+            frame(
+                1,
+                &MavMessage::VFR_HUD(VFR_HUD_DATA {
+                    heading,
+                    ..Default::default()
+                }),
+            )
+        };
+        let mut fresh = HeadingFollower::default();
+        assert!(
+            headings(fresh.datagram(&hud(32767))).is_empty(),
+            "heading 32767"
+        );
+        assert!(headings(fresh.datagram(&hud(-5))).is_empty(), "heading -5");
+        assert_eq!(headings(fresh.datagram(&hud(360))), vec![0.0]);
     }
 
     fn headings(r: Vec<Reading>) -> Vec<f64> {
