@@ -43,6 +43,8 @@ pub struct Framer {
     buf: StreamBuf,
     max_len: usize,
     frames: u64,
+    /// The stream has ended (`finish`): nothing more will come.
+    ending: bool,
 }
 
 impl Default for Framer {
@@ -69,6 +71,7 @@ impl Framer {
             buf: StreamBuf::default(),
             max_len: max_len.clamp(MIN_LEN, 0xFFFF),
             frames: 0,
+            ending: false,
         }
     }
 
@@ -115,13 +118,25 @@ impl Framer {
                 return None;
             };
             self.buf.skip(at);
-            match self.check() {
-                Check::Valid(n) => {
-                    let (offset, bytes) = self.buf.take(n);
-                    self.frames += 1;
-                    return Some(Packet { offset, bytes });
-                }
-                Check::NeedMore => return None,
+            match self.check_at(0) {
+                // A whole valid packet starting inside the span this header claims: the header
+                // is a stray (a false one, or a packet cut short), not the start of a packet
+                // that swallows the ones after it.
+                Check::Valid(n) => match self.inner_packet(n) {
+                    Inner::Packet(k) => self.buf.skip(k),
+                    // A packet may be starting inside: wait for it to show (at the end of the
+                    // stream, the packet is taken).
+                    Inner::Pending if !self.ending => return None,
+                    Inner::Pending | Inner::None => {
+                        let (offset, bytes) = self.buf.take(n);
+                        self.frames += 1;
+                        return Some(Packet { offset, bytes });
+                    }
+                },
+                Check::NeedMore => match self.inner_packet(self.buf.rest().len()) {
+                    Inner::Packet(k) => self.buf.skip(k),
+                    Inner::Pending | Inner::None => return None,
+                },
                 Check::Invalid => self.buf.skip(1),
             }
         }
@@ -129,25 +144,45 @@ impl Framer {
 
     /// End of stream: whatever is still buffered (a cut packet) is counted as skipped.
     pub fn finish(&mut self) -> Option<Packet> {
-        // A false start may hide a real packet behind it: retry from every later '@'.
-        loop {
+        // No more bytes come: a packet that waited for a possible one inside it is taken, and a
+        // false start may hide a real packet behind it: retry from every later '@'.
+        self.ending = true;
+        let p = loop {
             if let Some(p) = self.next_packet() {
-                return Some(p);
+                break Some(p);
             }
             if self.buf.is_empty() {
-                return None;
+                break None;
             }
             self.buf.skip(1);
-        }
+        };
+        self.ending = false;
+        p
     }
 
-    fn check(&self) -> Check {
+    /// Whether a packet starts inside the first `span` buffered bytes (after the first): a
+    /// whole valid one, one that may be (a consistent header still arriving), or none.
+    fn inner_packet(&self, span: usize) -> Inner {
         let b = self.buf.rest();
-        if b.len() < 7 {
-            return Check::NeedMore;
+        let span = span.min(b.len());
+        let mut pending = false;
+        for k in (1..span).filter(|&k| b[k] == b'@') {
+            match self.check_at(k) {
+                Check::Valid(_) => return Inner::Packet(k),
+                Check::NeedMore => pending = true,
+                Check::Invalid => {}
+            }
         }
+        if pending { Inner::Pending } else { Inner::None }
+    }
+
+    /// Whether a packet starts at buffered byte `at` and how long it is; `NeedMore` only while
+    /// every byte there so far is consistent with a header (hex digits, the binary length
+    /// matching them, a length in range).
+    fn check_at(&self, at: usize) -> Check {
+        let b = &self.buf.rest()[at..];
         let mut hex = 0usize;
-        for &c in &b[1..5] {
+        for &c in b.iter().take(5).skip(1) {
             let d = match c {
                 b'0'..=b'9' => c - b'0',
                 b'A'..=b'F' => c - b'A' + 10,
@@ -156,8 +191,14 @@ impl Framer {
             };
             hex = hex * 16 + d as usize;
         }
-        let bin = u16::from_le_bytes([b[5], b[6]]) as usize;
-        if hex != bin || hex < MIN_LEN || hex > self.max_len {
+        if b.len() < 5 {
+            return Check::NeedMore;
+        }
+        if hex < MIN_LEN || hex > self.max_len {
+            return Check::Invalid;
+        }
+        let le = (hex as u16).to_le_bytes();
+        if b.get(5).is_some_and(|&x| x != le[0]) || b.get(6).is_some_and(|&x| x != le[1]) {
             return Check::Invalid;
         }
         let n = hex + 6;
@@ -170,6 +211,16 @@ impl Framer {
             Check::Valid(n)
         }
     }
+}
+
+/// What lies inside a packet's claimed span.
+enum Inner {
+    /// A whole valid packet starts here.
+    Packet(usize),
+    /// A header still arriving may start a packet there.
+    Pending,
+    /// No packet starts there.
+    None,
 }
 
 #[cfg(test)]
@@ -208,6 +259,65 @@ mod tests {
         assert_eq!(got.len(), 1);
         assert_eq!(got[0].offset, 10);
         assert_eq!(f.stats().bytes_skipped, 10 + 3);
+    }
+
+    /// A well-formed packet of length field `len`: bytes 7–12 a header, then payload bytes of
+    /// every value (LF and '@' among them, as intensities are), then the terminator.
+    fn packet(len: usize, seed: u8) -> Vec<u8> {
+        let mut p = vec![b'@'];
+        p.extend(format!("{len:04X}").bytes());
+        p.extend((len as u16).to_le_bytes());
+        p.extend([0x02, 0xFF, 0x0B, 0x02, 0x80, 0x02]);
+        p.extend((0..len - 8).map(|k| (k as u8).wrapping_mul(37).wrapping_add(seed)));
+        p.push(0x0A);
+        assert_eq!(p.len(), len + 6);
+        p
+    }
+
+    #[test]
+    fn a_stray_header_claiming_a_long_length_swallows_nothing() {
+        // 40 packets, each after a 14-byte stray "@1F40" header whose binary length matches.
+        let mut stray = vec![b'@', b'1', b'F', b'4', b'0', 0x40, 0x1F];
+        stray.extend([0x02, 0xFF, 0x0B, 0x02, 0x80, 0x02, 0x11]);
+        let mut stream = Vec::new();
+        let p = packet(300, 0x33);
+        for _ in 0..40 {
+            stream.extend(&stray);
+            stream.extend(&p);
+        }
+        let mut f = Framer::new();
+        f.push(&stream);
+        let mut got: Vec<Packet> = std::iter::from_fn(|| f.next_packet()).collect();
+        got.extend(f.finish());
+        assert_eq!(got.len(), 40, "every packet kept");
+        assert!(got.iter().all(|g| g.bytes == p), "none spliced");
+        assert_eq!(f.stats().bytes_skipped, 40 * 14, "the strays, counted");
+        // Live, the framer does not wait for the 8006 bytes the first stray claims.
+        let mut f = Framer::new();
+        f.push(&stray);
+        f.push(&p);
+        assert_eq!(f.next_packet().map(|g| g.bytes), Some(p.clone()));
+    }
+
+    #[test]
+    fn a_packet_cut_short_before_each_whole_one_is_never_spliced_with_it() {
+        let whole = packet(500, 0x21);
+        let mut stream = Vec::new();
+        for k in 0..400 {
+            // Cut after 13 to 412 bytes: its claimed end lands anywhere in the next packet.
+            stream.extend(&whole[..13 + k % 400]);
+            stream.extend(&whole);
+        }
+        let mut f = Framer::new();
+        // Fed in reads of 64 bytes, as from a serial port.
+        let mut got = Vec::new();
+        for chunk in stream.chunks(64) {
+            f.push(chunk);
+            got.extend(std::iter::from_fn(|| f.next_packet()));
+        }
+        got.extend(f.finish());
+        assert_eq!(got.len(), 400);
+        assert!(got.iter().all(|g| g.bytes == whole), "a spliced packet");
     }
 
     #[test]
