@@ -457,6 +457,11 @@ impl GroupScratch {
                 ) {
                     self.tree.update_range(&self.pot, lo, hi);
                 }
+                // A centre is never a candidate again, whatever its kernel gave itself (a
+                // radius of 1e-20 underflows to nothing: the same line was a centre up to
+                // max_clusters times, each time measured against every centre before it).
+                self.pot[c] = 0.0;
+                self.tree.update(&self.pot, c);
             } else {
                 self.pot[c] = 0.0;
                 self.tree.update(&self.pot, c);

@@ -295,6 +295,8 @@ fn growing(
         let prev = s.potential[c];
         radius *= p.radius_growth;
         subtract(s, c, prev, radius);
+        // A centre is never chosen again, whatever its kernel gave itself.
+        s.potential[c] = 0.0;
         c = argmax(&s.potential);
         if s.potential[c] <= first * p.stop_ratio || s.potential[c] < p.min_potential {
             break;
@@ -350,6 +352,9 @@ fn chiu(
             if let Some((lo, hi)) = reach {
                 s.tree.update_range(&s.potential, lo, hi);
             }
+            // A centre is never a candidate again (see `cluster_groups`).
+            s.potential[c] = 0.0;
+            s.tree.update(&s.potential, c);
             centers.push((c, pc, reach));
         } else {
             s.potential[c] = 0.0;

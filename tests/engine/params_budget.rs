@@ -115,3 +115,75 @@ fn the_radius_that_stalled_extraction_is_within_the_budget() {
         assert!(took < BUDGET, "radius {radius}: {took:?}");
     }
 }
+
+/// Time to extract a 600-ping scan once, then after each of 10 more pings, with `p`; the
+/// engine afterwards.
+fn extraction_time_600(p: &Params) -> (Duration, Engine) {
+    let pings = scan_pings(600, 500);
+    let mut engine = Engine::new(p.clone()).expect("valid");
+    let (scan, more) = pings.split_at(590);
+    let t = Instant::now();
+    feed(&mut engine, scan);
+    for (ping, heading) in more {
+        let _ = engine.push(&ping_in(ping, *heading));
+    }
+    (t.elapsed(), engine)
+}
+
+#[test]
+fn a_combination_that_stalled_for_minutes_extracts_a_600_ping_scan_within_the_budget() {
+    // Wide windows, permissive outliers, a radius of 1e-20, no potential floor and the most
+    // clusters the table allows: each line was made a centre again and again (up to
+    // max_clusters times, each against every centre before it).
+    for method in ["chiu", "growing"] {
+        let mut p = Params::default();
+        for (k, v) in [
+            ("fit.max_window_deg", Value::from(90.0)),
+            ("fit.window_deg", Value::from(90.0)),
+            ("outlier.max_point_error_m", Value::from(1000.0)),
+            ("outlier.max_mse_m2", Value::from(1000.0)),
+            ("outlier.max_incidence_deg", Value::from(89.9)),
+            ("cluster.method", Value::from(method)),
+            ("cluster.chiu_radius", Value::from(1e-20)),
+            ("cluster.start_radius", Value::from(1e-20)),
+            ("cluster.radius_growth", Value::from(1.0)),
+            ("cluster.stop_ratio", Value::from(1e-9)),
+            ("cluster.min_potential", Value::from(0.0)),
+            ("cluster.max_clusters", Value::from(100_000)),
+        ] {
+            p = set(&p, k, v).unwrap_or_else(|e| panic!("{k}: {e}"));
+        }
+        let (took, engine) = extraction_time_600(&p);
+        assert!(took < BUDGET, "{method}: {took:?}");
+        // No line is the centre of two clusters.
+        let s = engine.snapshot();
+        let mut centres: Vec<usize> = s.clusters.iter().map(|c| c.center).collect();
+        let n = centres.len();
+        centres.sort_unstable();
+        centres.dedup();
+        assert_eq!(
+            centres.len(),
+            n,
+            "{method}: a line is the centre of two clusters"
+        );
+        assert!(
+            n <= s.fits.len(),
+            "{method}: {n} clusters of {} lines",
+            s.fits.len()
+        );
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(8))]
+
+    /// Whole parameter sets drawn at once (every key from its bounds or its slider), over a
+    /// 600-ping scan: combinations, not one key at a time.
+    #[test]
+    fn whole_random_parameter_sets_extract_a_600_ping_scan_within_the_budget(seed in any::<u64>()) {
+        let p = params(seed ^ 0x600);
+        prop_assert!(p.validate().is_ok());
+        let (took, _) = extraction_time_600(&p);
+        prop_assert!(took < BUDGET, "{took:?} for {}", p.to_toml());
+    }
+}
