@@ -9,6 +9,7 @@ mod decoder_fuzz;
 mod format_round_trip;
 mod foxglove_channels;
 mod mcap_replay;
+mod mcap_resync;
 mod nav_input;
 mod real_data;
 mod reliability;

@@ -87,6 +87,11 @@ impl ChannelDecoder {
         self.channels.insert(id, kind);
     }
 
+    /// True when channel `id` has been declared (by a Channel record).
+    pub fn knows(&self, id: u64) -> bool {
+        self.channels.contains_key(&id)
+    }
+
     /// True when channel `id` carries something this decoder turns into events.
     pub fn decodes(&self, id: u64) -> bool {
         self.channels.get(&id).is_some_and(|k| *k != Kind::Other)

@@ -23,10 +23,49 @@ pub fn is_mcap(sample: &[u8]) -> bool {
 /// Longest record accepted; a longer length field is corruption.
 const MAX_RECORD: u64 = 1 << 28;
 
+/// Bytes read ahead while looking for the next record after damage, read again first.
+struct Rewound {
+    ahead: Vec<u8>,
+    at: usize,
+    inner: BufReader<InputStream>,
+}
+
+impl Read for Rewound {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        if self.at < self.ahead.len() {
+            let n = buf.len().min(self.ahead.len() - self.at);
+            buf[..n].copy_from_slice(&self.ahead[self.at..self.at + n]);
+            self.at += n;
+            if self.at == self.ahead.len() {
+                self.ahead = Vec::new();
+                self.at = 0;
+            }
+            return Ok(n);
+        }
+        self.inner.read(buf)
+    }
+}
+
+/// The record opcodes of MCAP (Header 0x01 … DataEnd 0x0F).
+const OPCODES: std::ops::RangeInclusive<u8> = 0x01..=0x0F;
+
+/// Whether a record starts at a place.
+enum Start {
+    /// It does, and the next one after it (or the end).
+    Yes,
+    /// It does not.
+    No,
+    /// More bytes are needed to tell.
+    NeedMore,
+}
+
+/// How much is read ahead at a time while looking for the next record (bytes).
+const RESYNC_WINDOW: usize = 1 << 20;
+
 /// Reader of an MCAP recording.
 pub struct McapReader {
     path: PathBuf,
-    r: Option<BufReader<InputStream>>,
+    r: Option<Rewound>,
     pos: u64,
     /// Length of the input: no record may claim more than what remains of it.
     total: u64,
@@ -64,7 +103,11 @@ impl McapReader {
         }
         let mut me = Self {
             path: path.to_path_buf(),
-            r: Some(r),
+            r: Some(Rewound {
+                ahead: Vec::new(),
+                at: 0,
+                inner: r,
+            }),
             pos: got as u64,
             total: input.len()?,
             channels: ChannelDecoder::new(opts),
@@ -84,38 +127,135 @@ impl McapReader {
 
     /// Reads one record: Ok(None) at a clean or cut end. A length is checked against what
     /// remains of the input before anything is allocated; a cut record's bytes count as skipped.
+    /// A record that cannot be one (an opcode MCAP does not have, a length the rest of the file
+    /// cannot hold) is damage: the bytes up to the next record that checks out are skipped and
+    /// counted, and reading goes on from there (one deleted byte must not lose the dive).
     fn record(&mut self) -> Result<Option<(u8, Vec<u8>, u64)>, InputError> {
-        let Some(r) = self.r.as_mut() else {
-            return Ok(None);
-        };
-        let start = self.pos;
-        let left = self.total.saturating_sub(start);
-        let mut head = [0u8; 9];
-        if left < 9 || r.read_exact(&mut head).is_err() {
-            self.channels.skip(left);
-            return Ok(None);
+        loop {
+            let Some(r) = self.r.as_mut() else {
+                return Ok(None);
+            };
+            let start = self.pos;
+            let left = self.total.saturating_sub(start);
+            let mut head = [0u8; 9];
+            if left < 9 || r.read_exact(&mut head).is_err() {
+                self.channels.skip(left);
+                return Ok(None);
+            }
+            let len = u64::from_le_bytes(head[1..9].try_into().unwrap_or([0; 8]));
+            if !OPCODES.contains(&head[0]) || len > left - 9 || len > MAX_RECORD {
+                if self.resync(start, head)? {
+                    continue;
+                }
+                // Nothing further checks out: a cut at the end, everything before it replayed.
+                self.channels.skip(left);
+                return Ok(None);
+            }
+            let mut body = vec![0u8; len as usize];
+            if r.read_exact(&mut body).is_err() {
+                self.channels.skip(left);
+                return Ok(None);
+            }
+            self.pos += 9 + len;
+            return Ok(Some((head[0], body, start)));
         }
-        let len = u64::from_le_bytes(head[1..9].try_into().unwrap_or([0; 8]));
-        if len > left - 9 {
-            // Cut mid-record, or a length no file this size can hold: everything before it has
-            // been replayed.
-            self.channels.skip(left);
-            return Ok(None);
+    }
+
+    /// After damage at `start` (`head` its nine bytes, already read): reads ahead for the next
+    /// place a record starts that checks out — an MCAP opcode, a length the file can hold, a
+    /// message on a declared channel, and another record right after it (or the end) — skips
+    /// to it and counts what was skipped. False when none is found before the end.
+    fn resync(&mut self, start: u64, head: [u8; 9]) -> Result<bool, InputError> {
+        let mut window = head[1..].to_vec();
+        let from = start + 1;
+        let mut scanned = 0usize;
+        loop {
+            let before = window.len();
+            let want = (window.len() + RESYNC_WINDOW).min((self.total - from) as usize);
+            window.resize(want, 0);
+            let mut got = before;
+            if let Some(r) = self.r.as_mut() {
+                while got < want {
+                    match r.read(&mut window[got..]) {
+                        Ok(0) => break,
+                        Ok(n) => got += n,
+                        Err(e) => {
+                            return Err(InputError::at_byte(
+                                &self.path,
+                                from + got as u64,
+                                e.to_string(),
+                            ));
+                        }
+                    }
+                }
+            }
+            window.truncate(got);
+            let at_end = got == before || from + got as u64 >= self.total;
+            let mut i = scanned;
+            while i + 9 <= window.len() {
+                match self.record_starts(&window, i, from, at_end) {
+                    Start::Yes => {
+                        self.channels.skip(1 + i as u64);
+                        self.pos = from + i as u64;
+                        let rest = window.split_off(i);
+                        if let Some(r) = self.r.as_mut() {
+                            let mut ahead = rest;
+                            if r.at < r.ahead.len() {
+                                ahead.extend_from_slice(&r.ahead[r.at..]);
+                            }
+                            r.ahead = ahead;
+                            r.at = 0;
+                        }
+                        return Ok(true);
+                    }
+                    Start::No => i += 1,
+                    Start::NeedMore => break,
+                }
+            }
+            scanned = i;
+            if at_end {
+                return Ok(false);
+            }
         }
-        if len > MAX_RECORD {
-            return Err(InputError::at_byte(
-                &self.path,
-                start,
-                format!("expected an MCAP record, found a length of {len}"),
-            ));
+    }
+
+    /// Whether a record that checks out starts at `w[i]` (stream offset `from + i`); `at_end`:
+    /// nothing follows `w`. It checks out when it and the two records after it (or as many as
+    /// there are before the end) each have an MCAP opcode and a length the file can hold, and a
+    /// message names a declared channel: a chance byte pattern rarely passes three times.
+    fn record_starts(&self, w: &[u8], i: usize, from: u64, at_end: bool) -> Start {
+        let mut k = i;
+        for _ in 0..3 {
+            let Some(h) = w.get(k..k + 9) else {
+                return if at_end { Start::No } else { Start::NeedMore };
+            };
+            let len = u64::from_le_bytes(h[1..9].try_into().unwrap_or([0xFF; 8]));
+            let room = self.total.saturating_sub(from + k as u64 + 9);
+            if !OPCODES.contains(&h[0]) || len > room || len > MAX_RECORD {
+                return Start::No;
+            }
+            if h[0] == 0x05 {
+                let Some(b) = w.get(k + 9..k + 11) else {
+                    return if at_end { Start::No } else { Start::NeedMore };
+                };
+                if len < 22
+                    || !self
+                        .channels
+                        .knows(u64::from(u16::from_le_bytes([b[0], b[1]])))
+                {
+                    return Start::No;
+                }
+            }
+            let next = k as u64 + 9 + len;
+            if from + next == self.total {
+                return Start::Yes;
+            }
+            let Ok(next) = usize::try_from(next) else {
+                return Start::No;
+            };
+            k = next;
         }
-        let mut body = vec![0u8; len as usize];
-        if r.read_exact(&mut body).is_err() {
-            self.channels.skip(left);
-            return Ok(None);
-        }
-        self.pos += 9 + len;
-        Ok(Some((head[0], body, start)))
+        Start::Yes
     }
 
     /// Handles one record (top level or inside a chunk) that starts at byte `start`.
