@@ -636,6 +636,7 @@ impl Params {
     /// Checks ranges that would make a stage meaningless, naming the offending key: each value
     /// against its range in [`PARAMS`] (this module, which knows every key), then the rules between values.
     pub fn validate(&self) -> Result<(), ParamsError> {
+        self.check_finite()?;
         check_ranges(self)?;
         let bad = |key: &str, what: &str| Err(ParamsError(format!("{key}: {what}")));
         let f = &self.fit;

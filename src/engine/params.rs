@@ -409,6 +409,10 @@ impl std::fmt::Display for ParamsError {
 
 impl std::error::Error for ParamsError {}
 
+/// The largest parameter file read (bytes): a whole set is under 4 kB; 700 000 unknown keys
+/// once took 326 MB to parse.
+pub const MAX_TOML_BYTES: usize = 1 << 20;
+
 impl Params {
     /// The paper's values taken literally: every number the paper states, and this crate's
     /// defaults where the paper states none (window size and outlier limits). Windows are the
@@ -430,9 +434,37 @@ impl Params {
 
     /// Parses a TOML document; missing keys take their defaults, unknown keys are an error.
     pub fn from_toml(text: &str) -> Result<Self, ParamsError> {
+        if text.len() > MAX_TOML_BYTES {
+            return Err(ParamsError(format!(
+                "a parameter file of {} bytes: at most {MAX_TOML_BYTES} are read (a whole set \
+                 is under 4 kB)",
+                text.len()
+            )));
+        }
         let p: Params = toml::from_str(text).map_err(|e| ParamsError(e.to_string()))?;
         p.validate()?;
         Ok(p)
+    }
+
+    /// Refuses NaN and infinities with the key's name: the range checks work on a JSON view
+    /// of the set, where a NaN reads as an unset optional key (or "must be set").
+    pub fn check_finite(&self) -> Result<(), ParamsError> {
+        let tree = toml::Value::try_from(self).map_err(|e| ParamsError(e.to_string()))?;
+        let Some(sections) = tree.as_table() else {
+            return Ok(());
+        };
+        for (section, keys) in sections {
+            for (key, v) in keys.as_table().into_iter().flatten() {
+                if let Some(x) = v.as_float()
+                    && !x.is_finite()
+                {
+                    return Err(ParamsError(format!(
+                        "{section}.{key}: must be a finite number, not {x}"
+                    )));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Renders as TOML, for saving what the operator tuned.
@@ -444,6 +476,31 @@ impl Params {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn nan_and_infinities_are_refused_by_their_key() {
+        for (text, key) in [
+            ("[refit]\ntrim_m = nan\n", "refit.trim_m"),
+            ("[filter]\nmax_range_m = inf\n", "filter.max_range_m"),
+            ("[buffer]\nmax_age_s = -inf\n", "buffer.max_age_s"),
+            (
+                "[outlier]\nmax_error_share = nan\n",
+                "outlier.max_error_share",
+            ),
+            ("[cluster]\nrho_scale_m = nan\n", "cluster.rho_scale_m"),
+            ("[filter]\nmin_range_m = nan\n", "filter.min_range_m"),
+        ] {
+            let e = Params::from_toml(text).expect_err(key);
+            assert!(e.0.starts_with(key) && e.0.contains("finite"), "{key}: {e}");
+        }
+        let big = format!("# {}\n", "x".repeat(MAX_TOML_BYTES));
+        assert!(
+            Params::from_toml(&big)
+                .expect_err("too big")
+                .0
+                .contains("at most")
+        );
+    }
 
     #[test]
     fn paper_preset_has_the_papers_numbers() {
