@@ -44,12 +44,12 @@ fn unreadable_inputs_exit_1_naming_file_and_place() {
     header[40..44].copy_from_slice(&1_000_000u32.to_le_bytes());
     let bad = dir.join("bad_offset.V4LOG");
     std::fs::write(&bad, &header).expect("write");
-    let (code, _, err) = run(&["extract", bad.to_str().expect("utf8")]);
-    assert_eq!(code, 1);
+    // A damaged data offset is damage, not the end: the records are searched for after the
+    // header (this one has none) and the damage is counted.
+    let (code, _, err) = run(&["dump", bad.to_str().expect("utf8")]);
+    assert_eq!(code, 0, "{err}");
     assert!(
-        err.contains(
-            "bad_offset.V4LOG: byte 40: data offset 1000000 lies outside the file (80 bytes)"
-        ),
+        err.contains("pings 0") && err.contains("bad messages 1"),
         "{err}"
     );
 

@@ -195,6 +195,27 @@ fn a_v4log_with_a_byte_lost_or_added_loses_only_the_damaged_record() {
 }
 
 #[test]
+fn a_v4log_with_a_damaged_data_offset_keeps_every_record() {
+    let Some(data) = common::shared_data() else {
+        return;
+    };
+    let src = data.join("tritech_seanet_90deg_target_moving_in.V4LOG");
+    let Ok(bytes) = std::fs::read(&src) else {
+        return;
+    };
+    let dir = common::temp_dir("rel-v4log-offset");
+    for bad in [16_838_651u32, 3, 0] {
+        let mut damaged = bytes.clone();
+        damaged[40..44].copy_from_slice(&bad.to_le_bytes());
+        let p = dir.join("offset.V4LOG");
+        std::fs::write(&p, &damaged).expect("write");
+        let (got, _) = pings_and_offsets(&p);
+        assert_eq!(got, 468, "data offset {bad}: {got} of 468 pings");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn a_ping_viewer_log_with_a_bad_length_or_a_lost_byte_loses_only_that_message() {
     let Some(data) = common::shared_data() else {
         return;

@@ -105,18 +105,15 @@ impl V4LogReader {
             index_offset: u32_at(&h, 56),
             opened_s: delphi_to_unix(f64::from_le_bytes(h[64..72].try_into().unwrap_or([0; 8]))),
         };
-        let data = u64::from(header.data_offset);
-        if data < HEADER_LEN || data > len {
-            return Err(InputError::at_byte(
-                path,
-                40,
-                format!("data offset {data} lies outside the file ({len} bytes)"),
-            ));
-        }
+        // A damaged data offset loses nothing: the records are searched for from the end of the
+        // header (the first read there fails and the forward search takes over).
+        let claimed = u64::from(header.data_offset);
+        let header_damaged = claimed < HEADER_LEN || claimed > len;
+        let data = if header_damaged { HEADER_LEN } else { claimed };
         // The index, when it is where the header says and holds nScanLines offsets in the file.
         let idx_off = u64::from(header.index_offset);
         let n = u64::from(header.scan_lines);
-        let index = if idx_off >= data && idx_off + 4 * n <= len && n > 0 {
+        let index = if !header_damaged && idx_off >= data && idx_off + 4 * n <= len && n > 0 {
             let mut raw = vec![0u8; (4 * n) as usize];
             file.seek(SeekFrom::Start(idx_off))
                 .and_then(|_| file.read_exact(&mut raw))
@@ -150,7 +147,7 @@ impl V4LogReader {
             cursor: data,
             last_time: None,
             last_start: None,
-            bad_records: 0,
+            bad_records: u64::from(header_damaged),
             done: false,
         })
     }
