@@ -14,11 +14,11 @@ fn main() -> ExitCode {
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Usage(msg)) => {
-            eprintln!("sonarwall: {msg}");
+            eprintln!("sonarwall: {}", cli::printable(&msg));
             ExitCode::from(2)
         }
         Err(Failure::Input(msg)) => {
-            eprintln!("sonarwall: {msg}");
+            eprintln!("sonarwall: {}", cli::printable(&msg));
             ExitCode::from(1)
         }
     }

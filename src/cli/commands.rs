@@ -498,7 +498,7 @@ pub fn record_live(
 /// answer the discovery datagram, each with the `--sonar` string that connects to it.
 pub fn ports(discover: Option<&str>) -> Result<(), Failure> {
     for p in sonarwall::source::live::serial::list_ports() {
-        println!("{p}");
+        println!("{}", super::printable(&p.to_string()));
     }
     if let Some(addr) = discover {
         use sonarwall::source::live::discovery::{DISCOVERY_WAIT, discover};
@@ -507,8 +507,9 @@ pub fn ports(discover: Option<&str>) -> Result<(), Failure> {
             "sonarwall: {} Ping360 answered discovery at {addr}",
             found.len()
         );
+        // A reply names its sender: printed with its control characters escaped.
         for f in found {
-            println!("{f}");
+            println!("{}", super::printable(&f.to_string()));
         }
     }
     Ok(())

@@ -309,3 +309,29 @@ fn export_image_draws_the_sweep_with_its_walls_and_target() {
     assert!(err.contains("pings 0 to 1800"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn no_terminal_escape_from_a_parameter_file_reaches_the_terminal() {
+    let dir = common::temp_dir("cli-escapes");
+    for (name, text) in [
+        (
+            "parse.toml",
+            "[filter]\nthreshold = \u{1b}]0;pwned\u{7}\u{1b}[31m\n",
+        ),
+        (
+            "variant.toml",
+            "[filter]\npick = \"\u{1b}]0;pwned\u{7}\u{1b}[31m\"\n",
+        ),
+    ] {
+        let p = dir.join(name);
+        std::fs::write(&p, text).expect("write");
+        let (code, _, err) = run(&["extract", "--params", p.to_str().expect("utf8")]);
+        assert_ne!(code, 0, "{name}: refused");
+        assert!(err.contains(name), "{name}: {err}");
+        assert!(
+            !err.chars().any(|c| c.is_control() && c != '\n'),
+            "{name}: a control character reached the terminal: {err:?}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
