@@ -331,3 +331,26 @@ fn every_reader_survives_structured_damage_under_a_150_mb_address_space_limit() 
     assert!(runs >= 12);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_text_log_with_a_bad_byte_near_its_start_is_still_recognised() {
+    let Some(data) = common::shared_data() else {
+        return;
+    };
+    let src = data.join("tritech_udphub_2017-11-02.csv");
+    let Ok(bytes) = std::fs::read(&src) else {
+        return;
+    };
+    let (want, _) = pings_and_offsets(&src);
+    assert!(want > 100, "{want}");
+    let dir = common::temp_dir("rel-text-byte");
+    for at in [300usize, 1000, 4000] {
+        let mut damaged = bytes.clone();
+        damaged[at] = 0xFF;
+        let p = dir.join("damaged.csv");
+        std::fs::write(&p, &damaged).expect("write");
+        let (got, _) = pings_and_offsets(&p);
+        assert!(got + 1 >= want, "byte {at}: {got} of {want} pings");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -55,12 +55,16 @@ pub fn detect_bytes(sample: &[u8], path: &Path) -> Option<Format> {
         return Some(Format::PingViewer);
     }
     let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
-    let text = std::str::from_utf8(&sample[..sample.len().min(4096)])
-        .ok()
-        .or_else(|| {
-            // A sample may end inside a multi-byte character; text formats here are ASCII anyway.
-            sample.iter().take(4096).all(|b| b.is_ascii()).then_some("")
-        });
+    // Text with a few damaged bytes is still text (its reader skips the lines they are on): a
+    // sample is text when at most 1 % of it (and at least a handful) is not UTF-8. A sample may
+    // also end inside a multi-byte character.
+    let head = &sample[..sample.len().min(4096)];
+    let lossy = String::from_utf8_lossy(head);
+    let bad = lossy
+        .chars()
+        .filter(|&c| c == char::REPLACEMENT_CHARACTER)
+        .count();
+    let text = (bad <= (head.len() / 100).max(4)).then_some(lossy.as_ref());
     if let Some(t) = text {
         let first = t.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
         if first.len() > 24
