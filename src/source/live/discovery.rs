@@ -22,9 +22,19 @@ pub struct FoundPing360 {
 }
 
 impl FoundPing360 {
-    /// The source string that connects to it (`udp://IP:12345`).
+    /// The source string that connects to it (`udp://IP:12345`): the address the reply came
+    /// from (the one known to answer), not the one its body claims.
     pub fn source(&self) -> String {
-        format!("udp://{}:{DATA_PORT}", self.reply.ip)
+        format!("udp://{}:{DATA_PORT}", self.from.ip())
+    }
+
+    /// The address the reply's body names, when it is a plausible unicast one and not the
+    /// sender's (a sonar behind a NAT, or a confused one): said beside it, never used.
+    pub fn claimed(&self) -> Option<std::net::Ipv4Addr> {
+        let ip = self.reply.ip;
+        let plausible = !(ip.is_unspecified() || ip.is_broadcast() || ip.is_multicast())
+            && ip.octets()[3] != 255;
+        (plausible && std::net::IpAddr::V4(ip) != self.from.ip()).then_some(ip)
     }
 }
 
@@ -37,7 +47,11 @@ impl std::fmt::Display for FoundPing360 {
             self.reply.device,
             self.reply.organization,
             self.reply.mac
-        )
+        )?;
+        match self.claimed() {
+            Some(ip) => write!(f, " (its reply names {ip})"),
+            None => Ok(()),
+        }
     }
 }
 
@@ -82,8 +96,16 @@ pub fn discover(addr: &str, wait: Duration) -> Result<Vec<FoundPing360>, String>
         let Ok((n, from)) = sock.recv_from(&mut buf) else {
             break;
         };
-        if let Some(reply) = DiscoveryReply::decode(&buf[..n])
-            && !found.iter().any(|f| f.reply == reply)
+        // A reply from a broadcast or unspecified address is no sonar to connect to.
+        let sender_ok = match from.ip() {
+            std::net::IpAddr::V4(ip) => {
+                !(ip.is_unspecified() || ip.is_broadcast() || ip.is_multicast())
+            }
+            std::net::IpAddr::V6(ip) => !(ip.is_unspecified() || ip.is_multicast()),
+        };
+        if sender_ok
+            && let Some(reply) = DiscoveryReply::decode(&buf[..n])
+            && !found.iter().any(|f| f.reply == reply && f.from == from)
         {
             found.push(FoundPing360 { reply, from });
         }
@@ -123,5 +145,31 @@ mod tests {
         assert_eq!(found.len(), 1, "{found:?}");
         assert_eq!(found[0].source(), "udp://127.0.0.1:12345");
         assert_eq!(found[0].from, addr);
+        assert_eq!(found[0].claimed(), None);
+    }
+
+    #[test]
+    fn the_sender_is_listed_and_a_different_address_in_the_body_only_said() {
+        let reply = |ip| FoundPing360 {
+            reply: DiscoveryReply {
+                device: "SONAR PING360".into(),
+                organization: "Blue Robotics".into(),
+                mac: "54-10-EC-79-7D-C5".into(),
+                ip,
+            },
+            from: "127.0.0.1:30303".parse().expect("addr"),
+        };
+        let f = reply(Ipv4Addr::new(10, 0, 0, 9));
+        assert_eq!(f.source(), "udp://127.0.0.1:12345");
+        assert!(f.to_string().ends_with("(its reply names 10.0.0.9)"), "{f}");
+        for absurd in [
+            Ipv4Addr::BROADCAST,
+            Ipv4Addr::UNSPECIFIED,
+            Ipv4Addr::new(192, 168, 2, 255),
+        ] {
+            let f = reply(absurd);
+            assert_eq!(f.claimed(), None, "{absurd}");
+            assert_eq!(f.source(), "udp://127.0.0.1:12345");
+        }
     }
 }
