@@ -1580,3 +1580,36 @@ fn two_heading_talkers_on_one_port_give_one_talker_s_headings_and_the_other_is_r
     }
     drop(h);
 }
+
+#[test]
+fn a_silent_head_reads_stalled_without_an_old_open_error() {
+    // The port appears only after a first failed open (a USB adapter plugged in late); the head
+    // behind it says nothing.
+    let dir = common::temp_dir("stalled-error");
+    let link = dir.join("ttyLATE");
+    let (_master, slave) = TTYPort::pair().expect("pty pair");
+    let cfg = SerialConfig {
+        port: link.display().to_string(),
+        baud: 115_200,
+        protocol: WireProtocol::Tritech,
+        configure: None,
+        options: Default::default(),
+    };
+    let (tx, _rx) = event_channel(1000);
+    let h = spawn_serial(cfg, tx);
+    wait_for("the first open to fail", 10.0, || {
+        h.status().last_error.is_some()
+    });
+    std::os::unix::fs::symlink(slave.name().expect("name"), &link).expect("link");
+    wait_for("a stalled head", 20.0, || {
+        matches!(h.status().state, SourceState::Stalled)
+    });
+    let s = h.status();
+    assert_eq!(
+        s.last_error, None,
+        "the old open error is history: {:?}",
+        s.last_error
+    );
+    drop(h);
+    let _ = std::fs::remove_dir_all(&dir);
+}

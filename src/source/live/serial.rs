@@ -390,7 +390,12 @@ fn run(
         };
         attempt = 0;
         let udp = Transport::parse(&cfg.port).is_udp();
-        set(&status, |s| s.connections += 1);
+        // Open again: an error from the attempts before is history, not what a silent head
+        // now says ("stalled" must not repeat an old "No such file or directory").
+        set(&status, |s| {
+            s.connections += 1;
+            s.last_error = None;
+        });
         let mut driver = Driver::new(&cfg);
         let _ = port.write_all(&driver.on_connect());
         let mut last_frame = Instant::now();
