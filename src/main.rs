@@ -78,35 +78,22 @@ fn run(cli: Cli) -> Result<(), Failure> {
             out,
             tol,
             input,
-        }) => {
-            let keys = match keys {
-                Some(k) => sonarwall::calibration::tune::parse_keys(&k).map_err(Failure::Usage)?,
-                None => sonarwall::calibration::tune::DEFAULT_KEYS.to_vec(),
-            };
-            if !(budget.is_finite() && budget > 0.0) || evals == 0 {
-                return Err(Failure::Usage(
-                    "--budget and --evals must be positive".into(),
-                ));
-            }
-            let tol = cli::calibrate::tolerances(tol.rho_tol, tol.alpha_tol, tol.min_beams)?;
-            cli::calibrate::tune_command(
-                cli::calibrate::TuneArgs {
-                    file: &file,
-                    truth: truth.as_deref(),
-                    params: params.as_deref(),
-                    spec: sonarwall::calibration::TuneSpec {
-                        keys,
-                        evals,
-                        budget_s: budget,
-                        seed,
-                    },
-                    holdout: holdout.as_deref().map(|h| (h, holdout_truth.as_deref())),
-                    out: &out,
-                    tol,
-                },
-                &input,
-            )
-        }
+        }) => cli::calibrate::tune_cli(
+            cli::calibrate::TuneCli {
+                file: &file,
+                truth: truth.as_deref(),
+                params: params.as_deref(),
+                keys: keys.as_deref(),
+                budget,
+                evals,
+                seed,
+                holdout: holdout.as_deref(),
+                holdout_truth: holdout_truth.as_deref(),
+                out: &out,
+                tol,
+            },
+            &input,
+        ),
         Some(Command::Export {
             file,
             walls,

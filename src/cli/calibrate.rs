@@ -144,6 +144,63 @@ pub fn score(
     }
 }
 
+/// `tune` as the command line gives it.
+pub struct TuneCli<'a> {
+    /// The recording.
+    pub file: &'a Path,
+    /// Its truth.
+    pub truth: Option<&'a Path>,
+    /// The starting parameters.
+    pub params: Option<&'a Path>,
+    /// `--keys`.
+    pub keys: Option<&'a str>,
+    /// `--budget` (s).
+    pub budget: f64,
+    /// `--evals`.
+    pub evals: usize,
+    /// `--seed`.
+    pub seed: u64,
+    /// `--holdout`.
+    pub holdout: Option<&'a Path>,
+    /// `--holdout-truth`.
+    pub holdout_truth: Option<&'a Path>,
+    /// `--out`.
+    pub out: &'a Path,
+    /// The tolerances.
+    pub tol: super::args::TolArgs,
+}
+
+/// `tune`: the command line checked, then [`tune_command`].
+pub fn tune_cli(a: TuneCli<'_>, input: &InputArgs) -> Result<(), Failure> {
+    let keys = match a.keys {
+        Some(k) => sonarwall::calibration::tune::parse_keys(k).map_err(Failure::Usage)?,
+        None => sonarwall::calibration::tune::DEFAULT_KEYS.to_vec(),
+    };
+    if !(a.budget.is_finite() && a.budget > 0.0) || a.evals == 0 {
+        return Err(Failure::Usage(
+            "--budget and --evals must be positive".into(),
+        ));
+    }
+    let tol = tolerances(a.tol.rho_tol, a.tol.alpha_tol, a.tol.min_beams)?;
+    tune_command(
+        TuneArgs {
+            file: a.file,
+            truth: a.truth,
+            params: a.params,
+            spec: TuneSpec {
+                keys,
+                evals: a.evals,
+                budget_s: a.budget,
+                seed: a.seed,
+            },
+            holdout: a.holdout.map(|h| (h, a.holdout_truth)),
+            out: a.out,
+            tol,
+        },
+        input,
+    )
+}
+
 /// What `tune` is asked.
 pub struct TuneArgs<'a> {
     /// The recording.

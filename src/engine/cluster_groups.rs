@@ -133,42 +133,9 @@ impl GroupScratch {
         self.cache.clear();
     }
 
-    /// Clusters the lines with Chiu's method group by group; `false` when the caller must
-    /// cluster them all at once (nothing is written then).
-    pub fn chiu(
-        &mut self,
-        n: &Normalised,
-        p: &ClusterParams,
-        member_pool: &mut Vec<Vec<usize>>,
-        out: &mut Vec<Cluster>,
-        labels: &mut [Option<usize>],
-    ) -> bool {
-        let ra = p.chiu_radius;
-        let rb = ra * p.chiu_squash;
-        let key = [
-            n.lo.to_bits(),
-            n.span.to_bits(),
-            ra.to_bits(),
-            rb.to_bits(),
-            p.chiu_accept.to_bits(),
-            p.chiu_reject.to_bits(),
-            p.min_potential.to_bits(),
-            p.max_clusters as u64,
-        ];
-        if self.key != Some(key) {
-            self.retire_cache();
-            self.key = Some(key);
-        }
-        let sep = potential::reach(ra)
-            .max(potential::reach(rb))
-            .max(ra * 1.01);
-        if !self.group(n, sep * sep) {
-            self.retire_cache();
-            return false;
-        }
-        // Potentials of the groups not seen last time; the first potential over all.
-        self.reused = 0;
-        self.clustered = 0;
+    /// The potentials of every group (those a cache entry holds are taken from it), the
+    /// largest of all, and the group whose coordinates the local buffers hold afterwards.
+    fn group_potentials(&mut self, n: &Normalised, ra: f64) -> (f64, Option<usize>) {
         let mut first = f64::NEG_INFINITY;
         // The group whose coordinates the local buffers hold (usually the one group a ping
         // changed, which is gathered once for its potentials and its run).
@@ -214,6 +181,46 @@ impl GroupScratch {
             first = first.max(g.top);
             self.groups[gi] = g;
         }
+        (first, gathered)
+    }
+
+    /// Clusters the lines with Chiu's method group by group; `false` when the caller must
+    /// cluster them all at once (nothing is written then).
+    pub fn chiu(
+        &mut self,
+        n: &Normalised,
+        p: &ClusterParams,
+        member_pool: &mut Vec<Vec<usize>>,
+        out: &mut Vec<Cluster>,
+        labels: &mut [Option<usize>],
+    ) -> bool {
+        let ra = p.chiu_radius;
+        let rb = ra * p.chiu_squash;
+        let key = [
+            n.lo.to_bits(),
+            n.span.to_bits(),
+            ra.to_bits(),
+            rb.to_bits(),
+            p.chiu_accept.to_bits(),
+            p.chiu_reject.to_bits(),
+            p.min_potential.to_bits(),
+            p.max_clusters as u64,
+        ];
+        if self.key != Some(key) {
+            self.retire_cache();
+            self.key = Some(key);
+        }
+        let sep = potential::reach(ra)
+            .max(potential::reach(rb))
+            .max(ra * 1.01);
+        if !self.group(n, sep * sep) {
+            self.retire_cache();
+            return false;
+        }
+        // Potentials of the groups not seen last time; the first potential over all.
+        self.reused = 0;
+        self.clustered = 0;
+        let (first, mut gathered) = self.group_potentials(n, ra);
         // Cached groups not seen this call are dropped; this call's groups replace them.
         self.retire_cache();
         if first <= 0.0 {

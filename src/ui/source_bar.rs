@@ -205,6 +205,39 @@ impl SourceBar {
         open
     }
 
+    /// The Discover menu: sends the Ping360 discovery datagram when asked and lists the replies.
+    fn discover_menu(&mut self, ui: &mut Ui) {
+        // The menu stays open while the replies come in (closed by a click outside or "use").
+        let keep_open = egui::containers::menu::MenuConfig::new()
+            .close_behavior(egui::PopupCloseBehavior::CloseOnClickOutside);
+        let (discover_button, _) = egui::containers::menu::MenuButton::new("Discover")
+            .config(keep_open)
+            .ui(ui, |ui| {
+                ui.label("send the Ping360 discovery datagram to");
+                let l = ui.label("discover at");
+                ui.add(egui::TextEdit::singleline(&mut self.discover_addr).desired_width(160.0))
+                    .labelled_by(l.id)
+                    .on_hover_text("the boat network's broadcast address, or one sonar's");
+                if ui
+                    .add_enabled(self.discovering.is_none(), egui::Button::new("Send"))
+                    .clicked()
+                {
+                    self.start_discovery();
+                }
+                if !self.discover_note.is_empty() {
+                    ui.label(&self.discover_note);
+                }
+                for f in &self.found {
+                    if ui.button(format!("use {}", f.source())).clicked() {
+                        self.port = f.source();
+                        ui.close();
+                    }
+                }
+            });
+        discover_button
+            .on_hover_text("find Ethernet Ping360s (sends one datagram, only when asked)");
+    }
+
     fn serial_ui(&mut self, ui: &mut Ui, live_open: bool) -> Option<StartSource> {
         if self
             .ports
@@ -254,35 +287,7 @@ impl SourceBar {
                 .response
                 .labelled_by(l.id);
         });
-        // The menu stays open while the replies come in (closed by a click outside or "use").
-        let keep_open = egui::containers::menu::MenuConfig::new()
-            .close_behavior(egui::PopupCloseBehavior::CloseOnClickOutside);
-        let (discover_button, _) = egui::containers::menu::MenuButton::new("Discover")
-            .config(keep_open)
-            .ui(ui, |ui| {
-                ui.label("send the Ping360 discovery datagram to");
-                let l = ui.label("discover at");
-                ui.add(egui::TextEdit::singleline(&mut self.discover_addr).desired_width(160.0))
-                    .labelled_by(l.id)
-                    .on_hover_text("the boat network's broadcast address, or one sonar's");
-                if ui
-                    .add_enabled(self.discovering.is_none(), egui::Button::new("Send"))
-                    .clicked()
-                {
-                    self.start_discovery();
-                }
-                if !self.discover_note.is_empty() {
-                    ui.label(&self.discover_note);
-                }
-                for f in &self.found {
-                    if ui.button(format!("use {}", f.source())).clicked() {
-                        self.port = f.source();
-                        ui.close();
-                    }
-                }
-            });
-        discover_button
-            .on_hover_text("find Ethernet Ping360s (sends one datagram, only when asked)");
+        self.discover_menu(ui);
         ui.horizontal(|ui| {
             let l = ui.label("protocol");
             egui::ComboBox::from_id_salt("protocol")

@@ -98,6 +98,17 @@ fn trim_number(v: f64, decimals: usize) -> String {
 }
 
 /// A range ring's label with the precision its spacing needs (a 2 m view: 0.5 m, 1.0 m, …).
+/// A bearing tick's label: the cardinal points by letter, the others in degrees.
+pub(crate) fn bearing_label(b: u32) -> String {
+    match b {
+        0 => "N".to_string(),
+        90 => "E".to_string(),
+        180 => "S".to_string(),
+        270 => "W".to_string(),
+        _ => format!("{b}°"),
+    }
+}
+
 /// A ring's label: its range to the precision its spacing needs.
 pub(crate) fn range_label(r: f64, step: f64) -> String {
     format!("{} m", trim_number(r, decimals_for(step)))

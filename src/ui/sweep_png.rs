@@ -154,13 +154,7 @@ fn frame(out: &mut ColorImage, text: &RasterText, c: f64, scale: f64, range: f64
             1.5,
             label,
         );
-        let txt = match b {
-            0 => "N".to_string(),
-            90 => "E".to_string(),
-            180 => "S".to_string(),
-            270 => "W".to_string(),
-            _ => format!("{b}°"),
-        };
+        let txt = super::sweep::bearing_label(b);
         let at = (c + s * (rr + 16.0), c - co * (rr + 16.0));
         text.draw(out, at, Align2::CENTER_CENTER, &txt, 14.0, label);
     }

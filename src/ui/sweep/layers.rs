@@ -64,13 +64,7 @@ pub(super) fn grid(painter: &Painter, xf: &Xf, range: f64, font: &FontId) {
         let a = xf.to_screen(range * c * 0.97, range * s * 0.97);
         let z = xf.to_screen(range * c, range * s);
         painter.line_segment([a, z], Stroke::new(1.5, label));
-        let txt = match b {
-            0 => "N".to_string(),
-            90 => "E".to_string(),
-            180 => "S".to_string(),
-            270 => "W".to_string(),
-            _ => format!("{b}°"),
-        };
+        let txt = super::bearing_label(b);
         let lp = xf.to_screen(range * c * 1.04, range * s * 1.04);
         painter.text(lp, Align2::CENTER_CENTER, txt, font.clone(), label);
     }
