@@ -251,6 +251,79 @@ fn a_ping_viewer_log_with_a_bad_length_or_a_lost_byte_loses_only_that_message() 
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Pings on the 0.9° grid with 300 bins of varied intensity, for writing in any format.
+fn grid_pings(n: usize, seed: u64) -> Vec<sonarwall::source::Ping> {
+    let mut s = seed;
+    (0..n)
+        .map(|i| sonarwall::source::Ping {
+            time_s: 1_600_000_000.0 + 0.1 * i as f64,
+            head_angle_deg: (i % 400) as f64 * 0.9,
+            bin_length_m: 0.0024,
+            intensities: (0..300)
+                .map(|_| {
+                    s = s
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    (s >> 58) as u8
+                })
+                .collect(),
+            device: sonarwall::source::DeviceMeta {
+                step_deg: Some(0.9),
+                ..Default::default()
+            },
+        })
+        .collect()
+}
+
+#[test]
+fn a_ping_viewer_log_with_a_foreign_capture_spliced_in_is_read_in_linear_work() {
+    use sonarwall::source::file::pingviewer::PingViewerReader;
+    use sonarwall::source::file::write;
+    // A Tritech capture's bytes hold many small big-endian u32s: each one read as a record
+    // length made the search read up to a megabyte at every position (68.7 s for 1.9 MB).
+    let mut log = Vec::new();
+    write::ping_viewer(&grid_pings(60, 3), 1500.0, &mut log).expect("encode");
+    let mut foreign = Vec::new();
+    write::tritech(&grid_pings(1500, 4), 1500.0, &mut foreign).expect("encode");
+    let mut tail = Vec::new();
+    write::ping_viewer(&grid_pings(60, 5), 1500.0, &mut tail).expect("encode");
+    // The second log's records without its header: everything after the first record's start.
+    let header_len = {
+        let r = PingViewerReader::open_input(
+            &file::Input::bytes("tail.bin", tail.clone()),
+            &ReadOptions::default(),
+        )
+        .expect("open");
+        r.bytes_read() as usize
+    };
+    let spliced = [&log[..], &foreign[..], &tail[header_len..]].concat();
+    let len = spliced.len() as u64;
+    let mut r = PingViewerReader::open_input(
+        &file::Input::bytes("spliced.bin", spliced),
+        &ReadOptions::default(),
+    )
+    .expect("open");
+    let pings = r
+        .by_ref()
+        .filter(|e| matches!(e, Ok(sonarwall::source::Event::Ping(_))))
+        .count();
+    assert_eq!(
+        pings, 120,
+        "every Ping Viewer record on either side is kept"
+    );
+    let st = sonarwall::source::file::Recording::stats(&r);
+    assert!(
+        st.decode.bytes_skipped >= foreign.len() as u64,
+        "the foreign bytes are counted as skipped: {st:?}"
+    );
+    assert!(
+        r.bytes_read() <= 8 * len,
+        "read {} bytes for a {len}-byte log ({} foreign)",
+        r.bytes_read(),
+        foreign.len()
+    );
+}
+
 /// Structured damage to a recording: a length-like field (at a frame or record boundary and a
 /// little inside) set to 0, 1, 0xFFFF or 0xFFFFFFFF, a byte inserted or deleted, a non-UTF-8
 /// byte: `count` variants spread over the file.

@@ -15,6 +15,10 @@ use crate::source::Event;
 pub const MAGIC: &str = "PingViewer sensor log file";
 /// Longest string or message accepted; a longer length field is corruption.
 const MAX_FIELD: u32 = 1 << 20;
+/// Longest time stamp a resynchronisation takes: "hhhh:mm:ss.zzz" is 14 UTF-16 units.
+const MAX_STAMP_BYTES: u32 = 64;
+/// A Ping message: "BR", u16 payload length, u16 id, two address bytes, payload, u16 checksum.
+const PING_OVERHEAD: u32 = 10;
 
 /// Header fields worth showing.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
@@ -38,6 +42,8 @@ pub struct PingViewerReader {
     skipped: u64,
     /// Good records read.
     records: u64,
+    /// Bytes read from the input, re-reads while resynchronising included.
+    bytes_read: u64,
     done: bool,
 }
 
@@ -46,6 +52,8 @@ struct Cursor<'a> {
     pos: &'a mut u64,
     /// Length of the file: no field may claim more than what remains.
     len: u64,
+    /// Bytes read through this cursor, added to.
+    read: &'a mut u64,
 }
 
 impl Cursor<'_> {
@@ -60,6 +68,7 @@ impl Cursor<'_> {
             .read_exact(&mut b)
             .map_err(|_| format!("expected {n} more bytes, found the end of the file"))?;
         *self.pos += n as u64;
+        *self.read += n as u64;
         Ok(b)
     }
     fn u32(&mut self) -> Result<u32, String> {
@@ -124,11 +133,13 @@ impl PingViewerReader {
         let len = input.len().unwrap_or(0);
         let mut file = BufReader::new(f);
         let mut pos = 0u64;
+        let mut bytes_read = 0u64;
         let header = {
             let mut c = Cursor {
                 r: &mut file,
                 pos: &mut pos,
                 len,
+                read: &mut bytes_read,
             };
             let err = |c: &Cursor, e: String| InputError::at_byte(path, *c.pos, e);
             let magic = c.string().map_err(|e| err(&c, e))?;
@@ -164,6 +175,7 @@ impl PingViewerReader {
             conv: PingPings::new(opts),
             skipped: 0,
             records: 0,
+            bytes_read,
             done: false,
         })
     }
@@ -172,22 +184,64 @@ impl PingViewerReader {
     pub fn header(&self) -> &Header {
         &self.header
     }
+
+    /// Bytes read from the input so far, counting those read again while resynchronising: a
+    /// measure of the reader's work, linear in the size of the log whatever the damage.
+    pub fn bytes_read(&self) -> u64 {
+        self.bytes_read
+    }
 }
 
 impl PingViewerReader {
-    /// The record (time stamp, message bytes) at byte `at`.
-    fn record_at(&mut self, at: u64) -> Result<(String, Vec<u8>), String> {
+    /// A cursor at byte `at`.
+    fn cursor_at(&mut self, at: u64) -> Result<Cursor<'_>, String> {
         let delta = at as i64 - self.pos as i64;
         self.file.seek_relative(delta).map_err(|e| e.to_string())?;
         self.pos = at;
-        let mut c = Cursor {
+        Ok(Cursor {
             r: &mut self.file,
             pos: &mut self.pos,
             len: self.len,
-        };
+            read: &mut self.bytes_read,
+        })
+    }
+
+    /// The record (time stamp, message bytes) at byte `at`.
+    fn record_at(&mut self, at: u64) -> Result<(String, Vec<u8>), String> {
+        let mut c = self.cursor_at(at)?;
         let stamp = c.string()?;
         let n = c.field_len("message")?.unwrap_or(0);
         Ok((stamp, c.bytes(n)?))
+    }
+
+    /// The record at byte `at` if it looks like one, tested cheapest first so that a search
+    /// reads a few bytes at each position, never the megabyte a foreign length claims: a short
+    /// even stamp length, a time stamp, a message length that one Ping message fills, "BR" and
+    /// the message's own payload length agreeing with it.
+    fn plausible_record_at(&mut self, at: u64) -> Option<(String, Vec<u8>)> {
+        let mut c = self.cursor_at(at).ok()?;
+        let stamp_bytes = c.u32().ok()?;
+        if stamp_bytes == 0 || stamp_bytes > MAX_STAMP_BYTES || stamp_bytes % 2 != 0 {
+            return None;
+        }
+        let units = c.bytes(stamp_bytes as usize).ok()?;
+        let units: Vec<u16> = units
+            .chunks_exact(2)
+            .map(|u| u16::from_be_bytes([u[0], u[1]]))
+            .collect();
+        let stamp = String::from_utf16(&units).ok()?;
+        parse_timestamp(&stamp)?;
+        let n = c.u32().ok()?;
+        if !(PING_OVERHEAD..=PING_OVERHEAD + u32::from(u16::MAX)).contains(&n) {
+            return None;
+        }
+        let head = c.bytes(4).ok()?;
+        let payload = u32::from(u16::from_le_bytes([head[2], head[3]]));
+        if &head[..2] != b"BR" || payload + PING_OVERHEAD != n {
+            return None;
+        }
+        let rest = c.bytes(n as usize - 4).ok()?;
+        Some((stamp, [head, rest].concat()))
     }
 
     /// A record worth taking: a time stamp and one whole, checksummed Ping message.
@@ -199,11 +253,12 @@ impl PingViewerReader {
 
     /// After a damaged record at `from`: the next position where a good record starts (a
     /// plausible QDataStream time stamp and a valid `BR` message), the bytes before it skipped.
+    /// Linear in the bytes searched: each position costs at most a few dozen bytes unless its
+    /// record is whole up to the message's checksum.
     fn resync(&mut self, from: u64) -> Option<(u64, String, Vec<u8>)> {
         let mut at = from + 1;
         while at + 8 <= self.len {
-            // A time stamp "hh:mm:ss.zzz" is a short even UTF-16 length: a cheap first test.
-            if let Ok((stamp, msg)) = self.record_at(at)
+            if let Some((stamp, msg)) = self.plausible_record_at(at)
                 && Self::good(&stamp, &msg)
             {
                 self.skipped += at - from;
