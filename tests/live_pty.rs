@@ -1613,3 +1613,105 @@ fn a_silent_head_reads_stalled_without_an_old_open_error() {
     drop(h);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn invalid_device_data_datagrams_are_counted_as_bad_messages_live_and_never_become_pings() {
+    use sonarwall::protocol::ping::DeviceData;
+    let sock = std::net::UdpSocket::bind("127.0.0.1:0").expect("bind");
+    sock.set_read_timeout(Some(Duration::from_millis(10)))
+        .expect("timeout");
+    let port = format!("udp://{}", sock.local_addr().expect("addr"));
+    let stop = Arc::new(AtomicBool::new(false));
+    // A head that answers the reader's first datagram with 50 rounds of one valid profile and
+    // three that cannot be one: an angle past 400 gradians, no sample period, a sample count
+    // that is not the data's.
+    let head = {
+        let stop = stop.clone();
+        std::thread::spawn(move || {
+            let mut buf = [0u8; 2048];
+            let mut peer = None;
+            let ping = Ping {
+                time_s: 1.0,
+                head_angle_deg: 90.0,
+                bin_length_m: 0.01,
+                intensities: vec![40; 200],
+                device: Default::default(),
+            };
+            let valid = DeviceData::from_ping(&ping, 1500.0);
+            let mut sent = 0usize;
+            let mut k = 0u16;
+            // Until stopped: the socket stays open (a closed one refuses the reader's writes).
+            while !stop.load(Ordering::Relaxed) {
+                if let Ok((_, from)) = sock.recv_from(&mut buf) {
+                    peer = Some(from);
+                }
+                let Some(peer) = peer.filter(|_| k < 50) else {
+                    continue;
+                };
+                let mut good = valid.clone();
+                good.angle = k * 8 % 400;
+                let mut far = valid.clone();
+                far.angle = 401 + k;
+                let mut no_period = valid.clone();
+                no_period.sample_period = 0;
+                let mut miscounted = valid.clone();
+                miscounted.number_of_samples = 199;
+                // One datagram with the four: lost or taken whole.
+                let datagram: Vec<u8> = [good, far, no_period, miscounted]
+                    .iter()
+                    .flat_map(|d| d.encode())
+                    .collect();
+                if sock.send_to(&datagram, peer).is_ok() {
+                    sent += 1;
+                }
+                k += 1;
+                std::thread::sleep(Duration::from_millis(2));
+            }
+            sent
+        })
+    };
+    let (tx, rx) = event_channel(100_000);
+    let serial = spawn_serial(
+        SerialConfig {
+            port,
+            baud: 115_200,
+            protocol: WireProtocol::Ping360,
+            configure: None,
+            options: Default::default(),
+        },
+        tx,
+    );
+    // Until every datagram is in, or the head has been silent for a second (one was lost).
+    let t = Instant::now();
+    let mut last = (0, Instant::now());
+    loop {
+        let frames = serial.status().decode.frames;
+        if frames != last.0 {
+            last = (frames, Instant::now());
+        }
+        if frames >= 200 || (frames > 0 && last.1.elapsed() > Duration::from_secs(1)) {
+            break;
+        }
+        assert!(
+            t.elapsed() < Duration::from_secs(30),
+            "timed out waiting for the head's datagrams: {:?}",
+            serial.status()
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let st = serial.status();
+    serial.stop();
+    stop.store(true, Ordering::Relaxed);
+    assert_eq!(head.join().unwrap_or(0), 50);
+    let pings = rx
+        .try_iter()
+        .filter(|e| matches!(e, Event::Ping(_)))
+        .count() as u64;
+    assert!(st.pings >= 40, "most datagrams arrive on loopback: {st:?}");
+    assert_eq!(
+        st.decode.bad_messages,
+        3 * st.pings,
+        "each datagram's three invalid profiles are counted: {st:?}"
+    );
+    assert_eq!(pings, st.pings, "only the valid profiles reach the engine");
+}

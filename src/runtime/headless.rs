@@ -110,8 +110,14 @@ pub fn run(
     }
     let _ = writeln!(
         log,
-        "pings {}, bytes {}, skipped {}, checksum errors {}, connections {}, events dropped {dropped}",
-        st.pings, st.bytes, st.decode.bytes_skipped, st.decode.checksum_errors, st.connections
+        "pings {}, bytes {}, skipped {}, checksum errors {}, bad messages {}, connections {}, \
+         events dropped {dropped}",
+        st.pings,
+        st.bytes,
+        st.decode.bytes_skipped,
+        st.decode.checksum_errors,
+        st.decode.bad_messages,
+        st.connections
     );
     Ok(st)
 }

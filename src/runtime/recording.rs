@@ -117,7 +117,7 @@ impl LiveRecording {
         self.rec = None;
         self.set(|s| {
             s.active = None;
-            s.error = Some(format!("recording stopped: {}: {e}", path.display()));
+            s.error = Some(stopped_message(&path, &e));
         });
     }
 
@@ -161,5 +161,37 @@ impl LiveRecording {
     /// A marker (bookmark, alarm, source change) on `/sonarwall/marker`.
     pub fn marker(&mut self, m: &Marker) {
         self.write(|r, _| r.marker(m));
+    }
+}
+
+/// What the operator reads when a write fails: a full disk said in plain words, with the file
+/// whose disk it is; anything else as the operating system put it.
+fn stopped_message(path: &Path, e: &std::io::Error) -> String {
+    if e.kind() == std::io::ErrorKind::StorageFull {
+        format!(
+            "no space left on the disk of {}: recording stopped (what was written replays)",
+            path.display()
+        )
+    } else {
+        format!("recording stopped: {}: {e}", path.display())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_full_disk_says_so_and_names_the_recording() {
+        let e = std::io::Error::from(std::io::ErrorKind::StorageFull);
+        let m = stopped_message(Path::new("/dives/a.mcap"), &e);
+        assert!(m.starts_with("no space left on"), "{m}");
+        assert!(
+            m.contains("/dives/a.mcap") && m.contains("recording stopped"),
+            "{m}"
+        );
+        let e = std::io::Error::from(std::io::ErrorKind::PermissionDenied);
+        let m = stopped_message(Path::new("/dives/a.mcap"), &e);
+        assert!(m.starts_with("recording stopped: /dives/a.mcap: "), "{m}");
     }
 }

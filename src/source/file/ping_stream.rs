@@ -35,6 +35,10 @@ impl PingPings {
     /// taken from the change of angle since the previous profile.
     pub fn event(&mut self, f: &Frame, time_s: Option<f64>, offset: u64) -> Option<Event> {
         match DeviceData::decode(f) {
+            Ok(Some(d)) if !is_profile(&d) => {
+                self.stats.decode.bad_messages += 1;
+                None
+            }
             Ok(Some(d)) => {
                 let t = time_s.unwrap_or(self.opts.untimed_time_s(self.stats.pings));
                 let step = self.last_angle.and_then(|a| {
@@ -59,4 +63,14 @@ impl PingPings {
             }
         }
     }
+}
+
+/// A device_data that can be a profile: an angle within the 400 gradians, a sample period, and
+/// as many samples as it says. Any other is a bad message, counted, never a ping (a bearing
+/// wrapped from 401 gradians, or bins of no length, would put walls where none are).
+fn is_profile(d: &DeviceData) -> bool {
+    d.angle < 400
+        && d.sample_period > 0
+        && !d.data.is_empty()
+        && usize::from(d.number_of_samples) == d.data.len()
 }

@@ -30,8 +30,13 @@ pub struct Recorder<W: Write + Seek> {
     pub flush_each: bool,
 }
 
+/// The writer's error as an I/O error, keeping the operating system's own (a full disk stays
+/// `StorageFull`, not "I/O error from writing, or reading a compression stream").
 fn err(e: mcap::McapError) -> std::io::Error {
-    std::io::Error::other(e.to_string())
+    match e {
+        mcap::McapError::Io(io) => io,
+        other => std::io::Error::other(other.to_string()),
+    }
 }
 
 impl Recorder<BufWriter<File>> {
@@ -265,5 +270,26 @@ impl<W: Write + Seek> Recorder<W> {
     pub fn finish(mut self) -> std::io::Result<()> {
         self.w.finish().map_err(err)?;
         Ok(())
+    }
+}
+
+#[cfg(all(test, target_os = "linux"))]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_full_disk_is_reported_as_the_operating_system_says_it() {
+        // /dev/full takes the header into the buffer and refuses every write to the device.
+        let Ok(f) = File::options().write(true).open("/dev/full") else {
+            panic!("/dev/full is missing on this Linux machine");
+        };
+        let e = match Recorder::new(BufWriter::new(f)).and_then(|mut r| {
+            r.flush_each = true;
+            (0..100).try_for_each(|i| r.heading(f64::from(i), 10.0))
+        }) {
+            Ok(()) => panic!("a write to /dev/full succeeded"),
+            Err(e) => e,
+        };
+        assert_eq!(e.kind(), std::io::ErrorKind::StorageFull, "{e}");
     }
 }
