@@ -706,3 +706,139 @@ fn a_served_moving_dive_grows_the_tunnel_map_in_the_viewer() {
     drop(ws);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Resident memory of process `pid` (bytes), from /proc.
+#[cfg(target_os = "linux")]
+fn rss_of(pid: u32) -> u64 {
+    std::fs::read_to_string(format!("/proc/{pid}/statm"))
+        .ok()
+        .and_then(|s| s.split_whitespace().nth(1)?.parse::<u64>().ok())
+        .map_or(0, |pages| pages * 4096)
+}
+
+/// Datagrams received on `sock` until `stop`: their arrival times.
+fn count_datagrams(
+    sock: std::net::UdpSocket,
+    stop: Arc<AtomicBool>,
+) -> std::thread::JoinHandle<Vec<Instant>> {
+    std::thread::spawn(move || {
+        let _ = sock.set_read_timeout(Some(Duration::from_millis(50)));
+        let mut buf = [0u8; 65536];
+        let mut at = Vec::new();
+        while !stop.load(Ordering::Relaxed) {
+            if sock.recv(&mut buf).is_ok() {
+                at.push(Instant::now());
+            }
+        }
+        at
+    })
+}
+
+/// The bound on what three viewers that never read may add to the server's resident memory:
+/// each one's queue holds at most `serve::MESSAGE_BACKLOG` messages (the README's figure).
+#[cfg(target_os = "linux")]
+const SLOW_VIEWERS_RSS_BOUND: u64 = 64 << 20;
+
+#[cfg(target_os = "linux")]
+#[test]
+fn viewers_that_never_read_keep_the_server_bounded_and_the_controller_at_its_rate() {
+    let (slave, stop, head) = pool_head();
+    let ctl = std::net::UdpSocket::bind("127.0.0.1:0").expect("controller socket");
+    let ctl_addr = ctl.local_addr().expect("addr");
+    let ctl_stop = Arc::new(AtomicBool::new(false));
+    let datagrams = count_datagrams(ctl, ctl_stop.clone());
+    let mut child = Command::new(env!("CARGO_BIN_EXE_sonarwall"))
+        .args(["live", "--headless", "--protocol", "tritech"])
+        .args(["--seconds", "45", "--sonar"])
+        .arg(slave.name().expect("pty name"))
+        .args(["--serve", "ws://127.0.0.1:0"])
+        .arg("--controller")
+        .arg(format!("udp://{ctl_addr}"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("live");
+    let mut err = BufReader::new(child.stderr.take().expect("stderr"));
+    let url = loop {
+        let mut line = String::new();
+        assert!(
+            err.read_line(&mut line).expect("stderr") > 0,
+            "live ended before serving"
+        );
+        if let Some(u) = line
+            .trim()
+            .strip_prefix("sonarwall: serving the Foxglove WebSocket protocol on ")
+        {
+            break u.to_string();
+        }
+    };
+    // Keep draining stderr so the child never blocks on it.
+    let drain = std::thread::spawn(move || {
+        let mut rest = String::new();
+        let _ = std::io::Read::read_to_string(&mut err, &mut rest);
+        rest
+    });
+    let pid = child.id();
+    // The controller's rate with no viewer: 4 s once it streams.
+    std::thread::sleep(Duration::from_secs(4));
+    let rss_before = rss_of(pid);
+    let t_quiet = Instant::now();
+    std::thread::sleep(Duration::from_secs(4));
+    let quiet = (t_quiet, Instant::now());
+    // Three viewers subscribe to every channel and never read again.
+    let mut viewers = Vec::new();
+    for _ in 0..3 {
+        let (mut ws, _) = connect(&url);
+        let ch = advertised(&mut ws, &["/walls", "/sonar/sweep", "/tf", "/target"]);
+        for (sub, (id, _)) in ch.values().enumerate() {
+            subscribe(&mut ws, sub as u64 + 1, *id);
+        }
+        viewers.push(ws);
+    }
+    let mut samples = Vec::new();
+    let t_slow = Instant::now();
+    while t_slow.elapsed() < Duration::from_secs(24) {
+        samples.push(rss_of(pid));
+        std::thread::sleep(Duration::from_millis(500));
+    }
+    let slow = (t_slow + Duration::from_secs(8), Instant::now());
+    let rss_peak = samples.iter().copied().max().unwrap_or(0);
+    let late = &samples[samples.len() / 2..];
+    let late_growth = late.iter().max().unwrap_or(&0) - late.iter().min().unwrap_or(&0);
+    let _ = child.kill();
+    let _ = child.wait();
+    let _ = drain.join();
+    ctl_stop.store(true, Ordering::Relaxed);
+    stop.store(true, Ordering::Relaxed);
+    let _ = head.join();
+    drop(viewers);
+    drop(slave);
+    let times = datagrams.join().expect("counter");
+    let rate = |(a, b): (Instant, Instant)| {
+        times.iter().filter(|&&t| t >= a && t < b).count() as f64 / (b - a).as_secs_f64()
+    };
+    let (r_quiet, r_slow) = (rate(quiet), rate(slow));
+    eprintln!(
+        "controller {r_quiet:.1}/s alone, {r_slow:.1}/s with three stuck viewers; resident \
+         {} MB before, {} MB at most, {} kB growth over the last 12 s",
+        rss_before >> 20,
+        rss_peak >> 20,
+        late_growth >> 10
+    );
+    assert!(r_quiet > 1.0, "the controller was fed: {r_quiet:.1}/s");
+    assert!(
+        r_slow >= 0.8 * r_quiet,
+        "stuck viewers slowed the controller: {r_slow:.1}/s from {r_quiet:.1}/s"
+    );
+    assert!(
+        rss_peak.saturating_sub(rss_before) <= SLOW_VIEWERS_RSS_BOUND,
+        "three stuck viewers added {} MB (bound {} MB)",
+        rss_peak.saturating_sub(rss_before) >> 20,
+        SLOW_VIEWERS_RSS_BOUND >> 20
+    );
+    assert!(
+        late_growth <= 8 << 20,
+        "memory still grew by {} MB in the last 12 s",
+        late_growth >> 20
+    );
+}

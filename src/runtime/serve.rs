@@ -63,6 +63,12 @@ const MAP_EVERY_S: f64 = 5.0;
 /// are dropped rather than slowing the engine.
 const PUBLISH_QUEUE: usize = 1024;
 
+/// Messages queued for each viewer (about 5 s of a fast head's pings, so a viewer on a link
+/// that stalls for a moment loses nothing); a viewer that reads slower than the dive loses its
+/// oldest (the SDK's policy), so one that never reads holds at most this many: three stuck
+/// viewers add about 5 MB, and `tests/foxglove_ws.rs` pins 64 MB.
+pub const MESSAGE_BACKLOG: usize = 1024;
+
 /// How often the parameters are sent again for viewers that joined since (s of dive time).
 const PARAMS_REPEAT_S: f64 = 1.0;
 
@@ -188,6 +194,7 @@ impl Served {
         let shared = Arc::new(Mutex::new(params.clone()));
         let mut server = WebSocketServer::new()
             .name("sonarwall")
+            .message_backlog_size(MESSAGE_BACKLOG)
             .context(&ctx)
             .bind(host, port);
         if let Some(c) = control {
