@@ -6,17 +6,53 @@ use std::path::{Path, PathBuf};
 use sonarwall::source::file::{self, ReadOptions, ReadStats};
 use sonarwall::source::{Event, Heading, Ping};
 
-/// `../shared/data`, or `None` with a note on stderr when this checkout has no copy of it.
+pub mod param_draw;
+
+/// The recordings in `../shared/data` that sonarwall reads (its README lists them; the
+/// `brping` decodes and the test vectors are reference text, the nav log a heading source).
+pub const SHARED_RECORDINGS: &[&str] = &[
+    "ping360_tank_A_reconstructed_pingviewer.bin",
+    "ping360_tank_A_reencoded.pingstream",
+    "ping360_tank_B_reencoded.pingstream",
+    "tritech_seanet_90deg_target_moving_in.V4LOG",
+    "tritech_udphub_2017-11-02.csv",
+    "tritech_udphub_2017-11-02_port4002_serial.bin",
+];
+
+/// `../shared/data`, or `None` when this checkout has no copy of it. Every call is logged
+/// (test name, ran or skipped) to `real-data.log` in Cargo's test temporary folder, which
+/// `scripts/test` counts and prints after the run, so a skip shows in the summary; with `CI`
+/// set, a missing folder fails the test that needed it, naming the folder.
 pub fn shared_data() -> Option<PathBuf> {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
-    if p.is_dir() {
-        Some(p)
-    } else {
-        eprintln!(
-            "SKIPPED: ../shared/data is absent, so the real recordings cannot be checked here"
-        );
-        None
+    let found = p.is_dir();
+    let test = std::thread::current()
+        .name()
+        .unwrap_or("(unnamed test)")
+        .to_string();
+    let log = Path::new(env!("CARGO_TARGET_TMPDIR")).join("real-data.log");
+    if let Ok(mut f) = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&log)
+    {
+        use std::io::Write;
+        let what = if found { "ran" } else { "SKIPPED" };
+        let _ = writeln!(f, "{what} {}::{test}", env!("CARGO_CRATE_NAME"));
     }
+    if found {
+        return Some(p);
+    }
+    assert!(
+        std::env::var_os("CI").is_none(),
+        "CI is set and {} is absent: the real-data tests must run in CI",
+        p.display()
+    );
+    eprintln!(
+        "SKIPPED: {} is absent, so the real recordings cannot be checked here",
+        p.display()
+    );
+    None
 }
 
 /// Reads a whole recording: pings, headings and the reader's counters.

@@ -1,96 +1,44 @@
-//! Any legal parameter set extracts a scan in bounded time: parameters drawn from the whole
-//! valid range of every key in the parameter table (extremes included), a 200-ping scan, one
-//! extraction each, under a fixed budget. A tiny clustering radius once took 30 s.
+//! Any legal parameter set extracts a scan, and its work is bounded by what the scan holds:
+//! parameters drawn from the whole valid range of every key in the parameter table (extremes
+//! included), over 200- and 600-ping scans: every extraction finishes, no line is the centre of
+//! two clusters and there are never more clusters than lines (a tiny clustering radius once made
+//! one line a centre again and again, for minutes). The time budget itself (2 s per whole set on
+//! a 600-ping scan) is timed in the optimised build, in `tests/release_checks.rs`.
 
-use std::time::{Duration, Instant};
-
+use crate::common::param_draw;
 use proptest::prelude::*;
 use serde_json::Value;
-use sonarwall::engine::param_table::{Kind, PARAMS, set};
+use sonarwall::engine::param_table::set;
 use sonarwall::engine::{Engine, Params};
 use sonarwall::perf::{feed, scan_pings};
 use sonarwall::source::feeder::ping_in;
 
-/// Budget for a 200-ping scan extracted once and then after each of 10 more pings, in the
-/// unoptimised test build (defaults take well under a second there).
-const BUDGET: Duration = Duration::from_secs(5);
-
-/// Time to extract a scan once, then after each of 10 more pings, with `p`.
-fn extraction_time(p: &Params) -> Duration {
-    let pings = scan_pings(200, 500);
+/// A scan of `n` pings extracted once, then after each of 10 more pings, with `p`; the engine.
+fn extract(p: &Params, n: usize) -> Engine {
+    let pings = scan_pings(n, 500);
     let mut engine = Engine::new(p.clone()).expect("valid");
-    let (scan, more) = pings.split_at(190);
-    let t = Instant::now();
+    let (scan, more) = pings.split_at(n - 10);
     feed(&mut engine, scan);
     for (ping, heading) in more {
         let _ = engine.push(&ping_in(ping, *heading));
     }
-    t.elapsed()
+    engine
 }
 
-/// A value for one parameter: its bounds (just inside open ones), or anywhere on its slider.
-fn draw(kind: &Kind, r: &mut impl FnMut() -> f64) -> Value {
-    let pick = r();
-    match *kind {
-        Kind::Int { lo, hi, ui } => {
-            let x = if pick < 0.25 {
-                lo
-            } else if pick < 0.5 {
-                hi
-            } else {
-                ui.0 + ((ui.1 - ui.0) as f64 * r()).round() as i64
-            };
-            Value::from(x)
-        }
-        Kind::Real {
-            lo,
-            lo_open,
-            hi,
-            hi_open,
-            ui,
-            optional,
-            ..
-        } => {
-            if optional.is_some() && pick < 0.2 {
-                return Value::Null;
-            }
-            let near = |b: f64, open: bool, toward: f64| {
-                if open { b + (toward - b) * 1e-6 } else { b }
-            };
-            let x = if pick < 0.4 && lo.is_finite() {
-                near(lo, lo_open, ui.1.max(lo + 1.0))
-            } else if pick < 0.6 && hi.is_finite() {
-                near(hi, hi_open, ui.0)
-            } else if pick < 0.6 {
-                1e6
-            } else {
-                ui.0 + (ui.1 - ui.0) * r()
-            };
-            Value::from(x)
-        }
-        Kind::Bool => Value::from(pick < 0.5),
-        Kind::Choice(names) => {
-            Value::from(names[((names.len() as f64 * pick) as usize).min(names.len() - 1)])
-        }
+/// The work bounds of a finished extraction: distinct centres, no more clusters than lines.
+fn bounded(label: &str, engine: &Engine) -> Result<(), String> {
+    let s = engine.snapshot();
+    let mut centres: Vec<usize> = s.clusters.iter().map(|c| c.center).collect();
+    let n = centres.len();
+    centres.sort_unstable();
+    centres.dedup();
+    if centres.len() != n {
+        return Err(format!("{label}: a line is the centre of two clusters"));
     }
-}
-
-/// Parameters drawn key by key from `seed`; a draw the rules between keys refuse is skipped.
-fn params(seed: u64) -> Params {
-    let mut s = seed | 1;
-    let mut r = move || {
-        s ^= s << 13;
-        s ^= s >> 7;
-        s ^= s << 17;
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    };
-    let mut p = Params::default();
-    for m in PARAMS {
-        if let Ok(next) = set(&p, m.key, draw(&m.kind, &mut r)) {
-            p = next;
-        }
+    if n > s.fits.len() {
+        return Err(format!("{label}: {n} clusters of {} lines", s.fits.len()));
     }
-    p
+    Ok(())
 }
 
 proptest! {
@@ -98,10 +46,10 @@ proptest! {
 
     #[test]
     fn any_valid_params_extract_a_scan_within_the_budget(seed in any::<u64>()) {
-        let p = params(seed);
+        let p = param_draw::params(seed);
         prop_assert!(p.validate().is_ok());
-        let took = extraction_time(&p);
-        prop_assert!(took < BUDGET, "{took:?} for {}", p.to_toml());
+        let engine = extract(&p, 200);
+        prop_assert!(bounded("200 pings", &engine).is_ok(), "{:?} for {}", bounded("", &engine), p.to_toml());
     }
 }
 
@@ -111,23 +59,9 @@ fn the_radius_that_stalled_extraction_is_within_the_budget() {
         let mut p = Params::default();
         p.cluster.chiu_radius = radius;
         p.cluster.start_radius = radius;
-        let took = extraction_time(&p);
-        assert!(took < BUDGET, "radius {radius}: {took:?}");
+        let engine = extract(&p, 200);
+        bounded(&format!("radius {radius}"), &engine).unwrap_or_else(|e| panic!("{e}"));
     }
-}
-
-/// Time to extract a 600-ping scan once, then after each of 10 more pings, with `p`; the
-/// engine afterwards.
-fn extraction_time_600(p: &Params) -> (Duration, Engine) {
-    let pings = scan_pings(600, 500);
-    let mut engine = Engine::new(p.clone()).expect("valid");
-    let (scan, more) = pings.split_at(590);
-    let t = Instant::now();
-    feed(&mut engine, scan);
-    for (ping, heading) in more {
-        let _ = engine.push(&ping_in(ping, *heading));
-    }
-    (t.elapsed(), engine)
 }
 
 #[test]
@@ -153,24 +87,8 @@ fn a_combination_that_stalled_for_minutes_extracts_a_600_ping_scan_within_the_bu
         ] {
             p = set(&p, k, v).unwrap_or_else(|e| panic!("{k}: {e}"));
         }
-        let (took, engine) = extraction_time_600(&p);
-        assert!(took < BUDGET, "{method}: {took:?}");
-        // No line is the centre of two clusters.
-        let s = engine.snapshot();
-        let mut centres: Vec<usize> = s.clusters.iter().map(|c| c.center).collect();
-        let n = centres.len();
-        centres.sort_unstable();
-        centres.dedup();
-        assert_eq!(
-            centres.len(),
-            n,
-            "{method}: a line is the centre of two clusters"
-        );
-        assert!(
-            n <= s.fits.len(),
-            "{method}: {n} clusters of {} lines",
-            s.fits.len()
-        );
+        let engine = extract(&p, 600);
+        bounded(method, &engine).unwrap_or_else(|e| panic!("{e}"));
     }
 }
 
@@ -181,9 +99,9 @@ proptest! {
     /// 600-ping scan: combinations, not one key at a time.
     #[test]
     fn whole_random_parameter_sets_extract_a_600_ping_scan_within_the_budget(seed in any::<u64>()) {
-        let p = params(seed ^ 0x600);
+        let p = param_draw::params(seed ^ 0x600);
         prop_assert!(p.validate().is_ok());
-        let (took, _) = extraction_time_600(&p);
-        prop_assert!(took < BUDGET, "{took:?} for {}", p.to_toml());
+        let engine = extract(&p, 600);
+        prop_assert!(bounded("600 pings", &engine).is_ok(), "{:?} for {}", bounded("", &engine), p.to_toml());
     }
 }

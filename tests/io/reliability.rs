@@ -90,9 +90,7 @@ fn a_non_utf8_byte_loses_one_line_of_a_text_log() {
         return;
     };
     let src = data.join("tritech_udphub_2017-11-02.csv");
-    let Ok(text) = std::fs::read(&src) else {
-        return;
-    };
+    let text = std::fs::read(&src).unwrap_or_else(|e| panic!("{}: {e}", src.display()));
     let (want, want_stats) = stats_of(&src);
     // A 0xFF byte in the middle of line 3001.
     let mut lines: Vec<Vec<u8>> = text
@@ -175,9 +173,7 @@ fn a_v4log_with_a_byte_lost_or_added_loses_only_the_damaged_record() {
         return;
     };
     let src = data.join("tritech_seanet_90deg_target_moving_in.V4LOG");
-    let Ok(bytes) = std::fs::read(&src) else {
-        return;
-    };
+    let bytes = std::fs::read(&src).unwrap_or_else(|e| panic!("{}: {e}", src.display()));
     let (want, offsets) = pings_and_offsets(&src);
     assert_eq!(want, 468);
     let at = offsets[234] as usize - 5; // inside record 233, so the index no longer matches
@@ -200,9 +196,7 @@ fn a_v4log_with_a_damaged_data_offset_keeps_every_record() {
         return;
     };
     let src = data.join("tritech_seanet_90deg_target_moving_in.V4LOG");
-    let Ok(bytes) = std::fs::read(&src) else {
-        return;
-    };
+    let bytes = std::fs::read(&src).unwrap_or_else(|e| panic!("{}: {e}", src.display()));
     let dir = common::temp_dir("rel-v4log-offset");
     for bad in [16_838_651u32, 3, 0] {
         let mut damaged = bytes.clone();
@@ -221,9 +215,7 @@ fn a_ping_viewer_log_with_a_bad_length_or_a_lost_byte_loses_only_that_message() 
         return;
     };
     let src = data.join("ping360_tank_A_reconstructed_pingviewer.bin");
-    let Ok(bytes) = std::fs::read(&src) else {
-        return;
-    };
+    let bytes = std::fs::read(&src).unwrap_or_else(|e| panic!("{}: {e}", src.display()));
     let (want, offsets) = pings_and_offsets(&src);
     assert_eq!(want, 99);
     let at = offsets[50] as usize;
@@ -370,9 +362,9 @@ fn every_reader_survives_structured_damage_under_a_150_mb_address_space_limit() 
             "tritech_udphub_2017-11-02_port4002_serial.bin",
             "tritech_udphub_2017-11-02.csv",
         ] {
-            if let Ok(b) = std::fs::read(data.join(name)) {
-                inputs.push((name.to_string(), b[..b.len().min(300_000)].to_vec()));
-            }
+            let b = std::fs::read(data.join(name))
+                .unwrap_or_else(|e| panic!("{}: {e}", data.join(name).display()));
+            inputs.push((name.to_string(), b[..b.len().min(300_000)].to_vec()));
         }
     }
     let bin = env!("CARGO_BIN_EXE_sonarwall");
@@ -411,9 +403,7 @@ fn a_text_log_with_a_bad_byte_near_its_start_is_still_recognised() {
         return;
     };
     let src = data.join("tritech_udphub_2017-11-02.csv");
-    let Ok(bytes) = std::fs::read(&src) else {
-        return;
-    };
+    let bytes = std::fs::read(&src).unwrap_or_else(|e| panic!("{}: {e}", src.display()));
     let (want, _) = pings_and_offsets(&src);
     assert!(want > 100, "{want}");
     let dir = common::temp_dir("rel-text-byte");

@@ -65,7 +65,8 @@ impl ChannelDecoder {
     }
 
     /// A channel: its id, topic and metadata (`protocol` on `/sonar/raw`). Topics this crate
-    /// does not write are remembered as nothing to decode.
+    /// does not write are remembered as nothing to decode; an id already decoded keeps its
+    /// meaning.
     pub fn channel(&mut self, id: u64, topic: &str, meta: &BTreeMap<String, String>) {
         let kind = match topic {
             RAW => match meta
@@ -84,7 +85,12 @@ impl ChannelDecoder {
             SKIPPED => Kind::Skipped,
             _ => Kind::Other,
         };
-        self.channels.insert(id, kind);
+        // The first definition that names something to decode stands: the summary's copy is
+        // read first, so a damaged Channel record in the data section cannot undo it.
+        let known = self.channels.get(&id).is_some_and(|k| *k != Kind::Other);
+        if !known {
+            self.channels.insert(id, kind);
+        }
     }
 
     /// True when channel `id` has been declared (by a Channel record).

@@ -30,16 +30,31 @@ struct Rewound {
     inner: BufReader<InputStream>,
 }
 
+impl Rewound {
+    /// Gives back `bytes`, just read: the next reads return them again (cheaply when they came
+    /// from the bytes already read ahead).
+    fn unread(&mut self, bytes: Vec<u8>) {
+        let n = bytes.len();
+        if n == 0 {
+            return;
+        }
+        if self.at >= n && self.ahead.get(self.at - n..self.at) == Some(&bytes[..]) {
+            self.at -= n;
+            return;
+        }
+        let mut back = bytes;
+        back.extend_from_slice(self.ahead.get(self.at..).unwrap_or(&[]));
+        self.ahead = back;
+        self.at = 0;
+    }
+}
+
 impl Read for Rewound {
     fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
         if self.at < self.ahead.len() {
             let n = buf.len().min(self.ahead.len() - self.at);
             buf[..n].copy_from_slice(&self.ahead[self.at..self.at + n]);
             self.at += n;
-            if self.at == self.ahead.len() {
-                self.ahead = Vec::new();
-                self.at = 0;
-            }
             return Ok(n);
         }
         self.inner.read(buf)
@@ -48,6 +63,13 @@ impl Read for Rewound {
 
 /// The record opcodes of MCAP (Header 0x01 … DataEnd 0x0F).
 const OPCODES: std::ops::RangeInclusive<u8> = 0x01..=0x0F;
+
+/// The records a data section holds (Header, Footer, Schema, Channel, Message, Chunk, Message
+/// Index, Attachment, Metadata, Data End); the index, statistics and offset records belong to
+/// the summary, so one met in the data section is damage.
+fn in_data_section(op: u8) -> bool {
+    matches!(op, 0x01..=0x07 | 0x09 | 0x0C | 0x0F)
+}
 
 /// Whether a record starts at a place.
 enum Start {
@@ -116,6 +138,12 @@ impl McapReader {
         };
         if me.done {
             me.channels.skip(got as u64);
+        } else {
+            // The summary's copies of the Channel records first: a damaged one in the data
+            // section then loses nothing.
+            for body in summary_channels(input, me.total) {
+                me.channel(&body);
+            }
         }
         Ok(me)
     }
@@ -143,7 +171,7 @@ impl McapReader {
                 return Ok(None);
             }
             let len = u64::from_le_bytes(head[1..9].try_into().unwrap_or([0; 8]));
-            if !OPCODES.contains(&head[0]) || len > left - 9 || len > MAX_RECORD {
+            if !in_data_section(head[0]) || len > left - 9 || len > MAX_RECORD {
                 if self.resync(start, head)? {
                     continue;
                 }
@@ -156,9 +184,78 @@ impl McapReader {
                 self.channels.skip(left);
                 return Ok(None);
             }
+            let next = self.peek_header();
+            if !self.record_checks_out(&head, &body, start, &next) {
+                // A false record (a byte added shifts the next header onto the last byte of a
+                // message, which can read as an index record claiming 70 kB): give its bytes
+                // back and search from the byte after its start.
+                if let Some(r) = self.r.as_mut() {
+                    let mut back = body;
+                    back.extend_from_slice(&next);
+                    r.unread(back);
+                }
+                if self.resync(start, head)? {
+                    continue;
+                }
+                self.channels.skip(left);
+                return Ok(None);
+            }
+            if let Some(r) = self.r.as_mut() {
+                r.unread(next);
+            }
             self.pos += 9 + len;
             return Ok(Some((head[0], body, start)));
         }
+    }
+
+    /// Up to nine bytes after the current place (the next record's header), read ahead; the
+    /// caller gives them back.
+    fn peek_header(&mut self) -> Vec<u8> {
+        let mut next = [0u8; 9];
+        let mut got = 0;
+        if let Some(r) = self.r.as_mut() {
+            while got < 9 {
+                match r.read(&mut next[got..]) {
+                    Ok(0) | Err(_) => break,
+                    Ok(n) => got += n,
+                }
+            }
+        }
+        next[..got].to_vec()
+    }
+
+    /// Whether a record read whole (header `head`, `body`, starting at byte `start`, `next` the
+    /// bytes after it) is one: a message names a declared channel, and a record not followed
+    /// by a record header that fits the file (nor by the end, nor being the data section's
+    /// end) must not hide the start of a chain of records inside the span it claims — a changed
+    /// length byte makes a message claim 65 kB, an added byte makes a message's last byte read
+    /// as an index record claiming 70 kB, and either would swallow the records inside. A record
+    /// right before damage, with nothing inside it, is kept.
+    fn record_checks_out(&self, head: &[u8; 9], body: &[u8], start: u64, next: &[u8]) -> bool {
+        let op = head[0];
+        if op == 0x05
+            && !(body.len() >= 22
+                && self
+                    .channels
+                    .knows(u64::from(u16::from_le_bytes([body[0], body[1]]))))
+        {
+            return false;
+        }
+        if (op == 0x03 && !schema_fills(body)) || (op == 0x04 && !channel_fills(body)) {
+            return false;
+        }
+        if op == 0x0F || op == 0x02 || next.len() < 9 {
+            return true;
+        }
+        let end = start + 9 + body.len() as u64;
+        let len = u64::from_le_bytes(next[1..9].try_into().unwrap_or([0xFF; 8]));
+        if in_data_section(next[0]) && len <= self.total.saturating_sub(end + 9) {
+            return true;
+        }
+        let window = [&head[1..], body, next].concat();
+        let from = start + 1;
+        !(0..window.len().saturating_sub(8))
+            .any(|i| matches!(self.record_starts(&window, i, from, false), Start::Yes))
     }
 
     /// After damage at `start` (`head` its nine bytes, already read): reads ahead for the next
@@ -231,7 +328,7 @@ impl McapReader {
             };
             let len = u64::from_le_bytes(h[1..9].try_into().unwrap_or([0xFF; 8]));
             let room = self.total.saturating_sub(from + k as u64 + 9);
-            if !OPCODES.contains(&h[0]) || len > room || len > MAX_RECORD {
+            if !in_data_section(h[0]) || len > room || len > MAX_RECORD {
                 return Start::No;
             }
             if h[0] == 0x05 {
@@ -358,6 +455,90 @@ impl<'a> Fields<'a> {
         self.take(n)
             .map(|b| String::from_utf8_lossy(b).into_owned())
     }
+}
+
+/// The bodies of the Channel records in the summary section, found through the footer at the
+/// end of a whole file; none when the file is cut, has no summary, or its footer or summary
+/// does not check out (every length is checked against the file before it is read).
+fn summary_channels(input: &Input, total: u64) -> Vec<Vec<u8>> {
+    use std::io::{Seek, SeekFrom};
+    // Footer record (opcode, length 20, summary start, summary offset start, CRC), then magic.
+    const TAIL: u64 = 9 + 20 + 8;
+    let mut out = Vec::new();
+    let Ok(mut f) = input.open() else {
+        return out;
+    };
+    let mut tail = [0u8; TAIL as usize];
+    if total < TAIL + 8
+        || f.seek(SeekFrom::Start(total - TAIL)).is_err()
+        || f.read_exact(&mut tail).is_err()
+        || tail[29..] != *MAGIC
+        || tail[0] != 0x02
+        || tail[1..9] != 20u64.to_le_bytes()
+    {
+        return out;
+    }
+    let summary = u64::from_le_bytes(tail[9..17].try_into().unwrap_or([0; 8]));
+    let end = total - TAIL;
+    // A byte lost or added before the summary moves it: look a few bytes either side of where
+    // the footer says it starts for records that end exactly at the footer.
+    let span = SUMMARY_SLACK + 1;
+    let lo = summary.saturating_sub(span).max(8);
+    if summary == 0 || lo >= end || end - lo > MAX_RECORD {
+        return out;
+    }
+    let mut bytes = vec![0u8; (end - lo) as usize];
+    if f.seek(SeekFrom::Start(lo)).is_err() || f.read_exact(&mut bytes).is_err() {
+        return out;
+    }
+    let base = (summary - lo) as i64;
+    for d in (0..=SUMMARY_SLACK as i64).flat_map(|d| [d, -d]) {
+        let Ok(at) = usize::try_from(base + d) else {
+            continue;
+        };
+        if let Some(channels) = summary_records(bytes.get(at..).unwrap_or(&[])) {
+            out = channels;
+            break;
+        }
+    }
+    out
+}
+
+/// Whether a Schema body is exactly its fields: u16 id, name, encoding, u32-long data.
+fn schema_fills(b: &[u8]) -> bool {
+    let mut c = Fields(b);
+    let whole = c.u16().is_some() && c.string().is_some() && c.string().is_some();
+    whole && c.u32().is_some_and(|n| c.0.len() == n as usize)
+}
+
+/// Whether a Channel body is exactly its fields: u16 id, u16 schema id, topic, message
+/// encoding, u32-long metadata map.
+fn channel_fills(b: &[u8]) -> bool {
+    let mut c = Fields(b);
+    let whole = c.u16().is_some() && c.u16().is_some() && c.string().is_some();
+    whole && c.string().is_some() && c.u32().is_some_and(|n| c.0.len() == n as usize)
+}
+
+/// How far from where the footer says the summary starts it is looked for (bytes).
+const SUMMARY_SLACK: u64 = 8;
+
+/// The Channel bodies of a run of records that fills `bytes` exactly, or None.
+fn summary_records(bytes: &[u8]) -> Option<Vec<Vec<u8>>> {
+    let mut out = Vec::new();
+    let mut at = 0usize;
+    while at < bytes.len() {
+        let head = bytes.get(at..at + 9)?;
+        if !OPCODES.contains(&head[0]) {
+            return None;
+        }
+        let len = usize::try_from(u64::from_le_bytes(head[1..9].try_into().ok()?)).ok()?;
+        let body = bytes.get(at + 9..at.checked_add(9 + len)?)?;
+        if head[0] == 0x04 {
+            out.push(body.to_vec());
+        }
+        at += 9 + len;
+    }
+    Some(out)
 }
 
 impl Iterator for McapReader {

@@ -293,9 +293,11 @@ impl Iterator for PingViewerReader {
             }
             let start = self.pos;
             let (start, stamp, msg) = match self.record_at(start) {
-                // Well framed (a time stamp, a message that fits): taken as it is, a bad message
-                // inside counted by the framer, as always.
-                Ok((stamp, msg)) if parse_timestamp(&stamp).is_some() => (start, stamp, msg),
+                // Well framed (a time stamp, a whole checksummed message that fits): taken.
+                // A record whose message does not check out is damage like a bad length: a
+                // byte lost inside makes it claim the first byte of the next record, which the
+                // search below then finds where it starts.
+                Ok((stamp, msg)) if Self::good(&stamp, &msg) => (start, stamp, msg),
                 other => {
                     // A damaged record (a bad length, a byte lost or added): search forward
                     // for the next good one, losing only this one. The header was valid, so

@@ -24,6 +24,11 @@ pub struct TextLines {
     pub skipped_lines: u64,
     /// Bytes of the skipped lines.
     pub skipped_bytes: u64,
+    /// Keep a line that is not UTF-8, its bad bytes as U+FFFD, for a reader that can salvage
+    /// the rest of it ([`TextLines::lossy`]).
+    lossy: bool,
+    /// Lines kept with bad bytes replaced (lossy only).
+    pub damaged_lines: u64,
 }
 
 impl TextLines {
@@ -37,7 +42,16 @@ impl TextLines {
             line: String::new(),
             skipped_lines: 0,
             skipped_bytes: 0,
+            lossy: false,
+            damaged_lines: 0,
         }
+    }
+
+    /// Lines that are not UTF-8 are kept with their bad bytes as U+FFFD (and counted in
+    /// `damaged_lines`) rather than skipped: for logs whose fields can be read one by one.
+    pub fn lossy(mut self) -> Self {
+        self.lossy = true;
+        self
     }
 
     /// The next readable line, its newline included: (1-based line number, byte offset of its
@@ -61,6 +75,11 @@ impl TextLines {
             match String::from_utf8(buf) {
                 Ok(s) => {
                     self.line = s;
+                    return Ok(Some((self.line_no, start)));
+                }
+                Err(e) if self.lossy => {
+                    self.damaged_lines += 1;
+                    self.line = String::from_utf8_lossy(e.as_bytes()).into_owned();
                     return Ok(Some((self.line_no, start)));
                 }
                 Err(e) => {

@@ -55,9 +55,14 @@ pub struct UdpHubReader {
     queue: VecDeque<Event>,
     headings: u64,
     bad_lines: u64,
+    /// Characters of damaged lines dropped (tokens that are not hex bytes, a bad time).
+    bytes_dropped: u64,
     last_time: f64,
     done: bool,
 }
+
+/// One line's datagram: receive time, port, bytes.
+type Datagram = (f64, String, Vec<u8>);
 
 enum Port {
     Tritech(Framer),
@@ -75,13 +80,14 @@ impl UdpHubReader {
         let path = input.path();
         Ok(Self {
             path: path.to_path_buf(),
-            lines: TextLines::new(path, input.open()?),
+            lines: TextLines::new(path, input.open()?).lossy(),
             line_no: 0,
             ports: Vec::new(),
             conv: TritechPings::new(opts),
             queue: VecDeque::new(),
             headings: 0,
             bad_lines: 0,
+            bytes_dropped: 0,
             last_time: 0.0,
             done: false,
         })
@@ -92,18 +98,7 @@ impl UdpHubReader {
             return Ok(false);
         };
         self.line_no = n;
-        let fields: Vec<&str> = self.lines.line().trim_end().splitn(4, ';').collect();
-        let parsed = (fields.len() == 4)
-            .then(|| parse_time(fields[0]))
-            .flatten()
-            .and_then(|t| {
-                let bytes: Option<Vec<u8>> = fields[3]
-                    .split_whitespace()
-                    .map(|h| u8::from_str_radix(h, 16).ok())
-                    .collect();
-                bytes.map(|b| (t, fields[2].to_string(), b))
-            });
-        let Some((t, port, bytes)) = parsed else {
+        let Some(((t, port, bytes), damage)) = self.parse_line() else {
             if self.line_no == 1 {
                 return Err(InputError::at_line(
                     &self.path,
@@ -114,6 +109,18 @@ impl UdpHubReader {
             self.bad_lines += 1;
             return Ok(true);
         };
+        let (port, damage) = match self.damaged_port(&port) {
+            Some(known) => (known, damage + 1),
+            None => (port, damage),
+        };
+        if damage > 0 {
+            self.bad_lines += 1;
+            self.bytes_dropped += damage;
+            // A damaged line names only a port already heard (its bytes join that stream).
+            if !self.ports.iter().any(|(p, _)| *p == port) {
+                return Ok(true);
+            }
+        }
         let idx = match self.ports.iter().position(|(p, _)| *p == port) {
             Some(i) => i,
             None => {
@@ -164,6 +171,64 @@ impl UdpHubReader {
             }
         }
         Ok(true)
+    }
+}
+
+impl UdpHubReader {
+    /// The current line's (time, port, bytes) and how many of its characters were damage: a
+    /// hex token that does not parse (a flipped or added byte, two tokens run together) is
+    /// dropped and counted, the rest kept, so one bad byte loses at most the packet it was in;
+    /// a damaged time is the previous line's. None when the line has no four fields.
+    fn parse_line(&self) -> Option<(Datagram, u64)> {
+        let line = self.lines.line().trim_end();
+        let fields: Vec<&str> = line.splitn(4, ';').collect();
+        if fields.len() != 4 {
+            return None;
+        }
+        let mut damage = 0u64;
+        let t = match parse_time(fields[0]) {
+            Some(t) => t,
+            None if self.line_no > 1 && self.last_time > 0.0 => {
+                damage += fields[0].len() as u64;
+                self.last_time
+            }
+            None => return None,
+        };
+        let mut bytes = Vec::with_capacity(fields[3].len() / 3 + 1);
+        for h in fields[3].split_whitespace() {
+            match u8::from_str_radix(h, 16) {
+                Ok(b) if h.len() <= 2 => bytes.push(b),
+                _ => damage += h.len() as u64,
+            }
+        }
+        Some(((t, fields[2].to_string(), bytes), damage))
+    }
+}
+
+impl UdpHubReader {
+    /// The port a damaged port field stands for: one byte changed to a non-digit, added, or
+    /// lost ("4\u{FFFD}02", "40\u{FFFD}02", "402" for 4002) when exactly one port heard so far
+    /// is that one edit away. A new port that is a plain number is a new port.
+    fn damaged_port(&self, port: &str) -> Option<String> {
+        if self.ports.iter().any(|(p, _)| p == port) {
+            return None;
+        }
+        let digits = !port.is_empty() && port.bytes().all(|b| b.is_ascii_digit());
+        let mut near = self.ports.iter().map(|(p, _)| p).filter(|p| {
+            let (a, b): (Vec<char>, Vec<char>) = (p.chars().collect(), port.chars().collect());
+            let changed =
+                a.len() == b.len() && a.iter().zip(&b).filter(|(x, y)| x != y).count() == 1;
+            let dropped = |long: &[char], short: &[char]| {
+                long.len() == short.len() + 1
+                    && (0..long.len())
+                        .any(|i| long[..i] == short[..i] && long[i + 1..] == short[i..])
+            };
+            ((changed || dropped(&b, &a)) && !digits) || dropped(&a, &b)
+        });
+        match (near.next(), near.next()) {
+            (Some(p), None) => Some(p.clone()),
+            _ => None,
+        }
     }
 }
 
@@ -226,7 +291,7 @@ impl Recording for UdpHubReader {
             }
         }
         s.decode.bad_messages += self.bad_lines + self.lines.skipped_lines;
-        s.decode.bytes_skipped += self.lines.skipped_bytes;
+        s.decode.bytes_skipped += self.lines.skipped_bytes + self.bytes_dropped;
         s
     }
     fn ping_offsets(&self) -> &[u64] {

@@ -1,0 +1,196 @@
+//! Checks that time a run, or read a recording thousands of times: they run in an optimised
+//! build (`scripts/test` runs `cargo test --release --test release_checks`); a debug build
+//! lists them as ignored, with that reason, so nothing here passes unseen.
+//!
+//! - Single-byte damage (a byte deleted, inserted, or flipped) at every 997th offset of the
+//!   demo MCAP, a `record --from` MCAP and every recording in `../shared/data`: at most the
+//!   damaged record's pings are lost, and no ping appears that was not there.
+//! - 200 whole parameter sets drawn at once from the table's ranges each extract a 600-ping
+//!   scan within 2 s.
+
+mod common;
+
+use std::time::{Duration, Instant};
+
+use sonarwall::source::Event;
+use sonarwall::source::file::{Input, ReadOptions, open_input};
+
+/// Every this many bytes a damage is made.
+const STRIDE: usize = 997;
+
+/// The pings of `bytes` (read as the format `name` is detected as) and where each starts.
+fn pings_of(name: &str, bytes: Vec<u8>) -> (usize, Vec<u64>) {
+    let input = Input::bytes(name, bytes);
+    let Ok(mut rec) = open_input(&input, None, &ReadOptions::default()) else {
+        return (0, Vec::new());
+    };
+    let n = rec
+        .as_mut()
+        .filter(|e| matches!(e, Ok(Event::Ping(_))))
+        .count();
+    (n, rec.ping_offsets().to_vec())
+}
+
+/// One damage at `at`: 0 deletes the byte, 1 inserts one before it, 2 flips its bits.
+fn damaged(bytes: &[u8], at: usize, kind: usize) -> Vec<u8> {
+    let mut b = bytes.to_vec();
+    match kind {
+        0 => {
+            b.remove(at);
+        }
+        1 => b.insert(at, 0xA5),
+        _ => b[at] ^= 0xFF,
+    }
+    b
+}
+
+/// The damages of one recording that lost more pings than allowed: (offset, kind, lost).
+/// `allowed` is how many pings one damaged record may hold.
+fn excess_losses(name: &str, bytes: &[u8], allowed: usize) -> (Vec<(usize, usize, i64)>, usize) {
+    let (whole, _) = pings_of(name, bytes.to_vec());
+    assert!(whole > 0, "{name}: no pings undamaged");
+    let cases: Vec<(usize, usize)> = (1..)
+        .map(|k| k * STRIDE)
+        .take_while(|&at| at < bytes.len())
+        .flat_map(|at| (0..3).map(move |kind| (at, kind)))
+        .collect();
+    let threads = std::thread::available_parallelism().map_or(2, |n| n.get());
+    let bad: Vec<(usize, usize, i64)> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..threads)
+            .map(|t| {
+                let cases = &cases;
+                s.spawn(move || {
+                    cases
+                        .iter()
+                        .skip(t)
+                        .step_by(threads)
+                        .filter_map(|&(at, kind)| {
+                            let (n, _) = pings_of(name, damaged(bytes, at, kind));
+                            let lost = whole as i64 - n as i64;
+                            (lost < 0 || lost > allowed as i64).then_some((at, kind, lost))
+                        })
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().expect("damage thread"))
+            .collect()
+    });
+    (bad, cases.len())
+}
+
+/// The recordings to damage: the demo, a `record --from` copy of a simulated raw Tritech
+/// stream, and every recording in `../shared/data`.
+fn recordings() -> Vec<(String, Vec<u8>)> {
+    let mut out = vec![(
+        "demo.mcap".to_string(),
+        sonarwall::console::session::DEMO_MCAP.to_vec(),
+    )];
+    let dir = common::temp_dir("release-damage");
+    let raw = dir.join("pool.tritech");
+    let mcap = dir.join("pool.mcap");
+    let (code, _, err) = common::sonarwall(&[
+        "simulate",
+        "--scene",
+        "pool",
+        "--protocol",
+        "tritech",
+        "--out",
+        raw.to_str().expect("path"),
+    ]);
+    assert_eq!(code, 0, "simulate: {err}");
+    let (code, _, err) = common::sonarwall(&[
+        "record",
+        "--from",
+        raw.to_str().expect("path"),
+        "--out",
+        mcap.to_str().expect("path"),
+    ]);
+    assert_eq!(code, 0, "record --from: {err}");
+    out.push((
+        "record-from.mcap".into(),
+        std::fs::read(&mcap).expect("record --from output"),
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+    if let Some(data) = common::shared_data() {
+        for name in common::SHARED_RECORDINGS {
+            let bytes = std::fs::read(data.join(name))
+                .unwrap_or_else(|e| panic!("{}: {e}", data.join(name).display()));
+            out.push((name.to_string(), bytes));
+        }
+    }
+    out
+}
+
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "reads recordings thousands of times: scripts/test runs it with --release"
+)]
+fn one_damaged_byte_at_every_997th_offset_loses_at_most_the_damaged_record() {
+    let mut report = Vec::new();
+    let mut failures = Vec::new();
+    for (name, bytes) in recordings() {
+        let t = Instant::now();
+        let (bad, n) = excess_losses(&name, &bytes, 1);
+        report.push(format!(
+            "{name}: {n} damages, {} over the bound ({:.1} s)",
+            bad.len(),
+            t.elapsed().as_secs_f64()
+        ));
+        for (at, kind, lost) in bad.into_iter().take(5) {
+            let what = ["deleted", "inserted before", "flipped"][kind];
+            failures.push(format!("{name}: byte {at} {what}: {lost} pings lost"));
+        }
+    }
+    eprintln!("{}", report.join("\n"));
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Time to extract a 600-ping scan once, then after each of 10 more pings.
+fn extraction_time_600(p: &sonarwall::engine::Params) -> Duration {
+    use sonarwall::perf::{feed, scan_pings};
+    use sonarwall::source::feeder::ping_in;
+    let pings = scan_pings(600, 500);
+    let mut engine = sonarwall::engine::Engine::new(p.clone()).expect("valid");
+    let (scan, more) = pings.split_at(590);
+    let t = Instant::now();
+    feed(&mut engine, scan);
+    for (ping, heading) in more {
+        let _ = engine.push(&ping_in(ping, *heading));
+    }
+    t.elapsed()
+}
+
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "a time budget for the optimised build: scripts/test runs it with --release"
+)]
+fn two_hundred_whole_parameter_sets_each_extract_a_600_ping_scan_within_two_seconds() {
+    let budget = Duration::from_secs(2);
+    let mut slowest = (Duration::ZERO, 0u64);
+    let mut over = Vec::new();
+    let mut total = Duration::ZERO;
+    for seed in 0..200u64 {
+        let p = common::param_draw::params(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x600);
+        assert!(p.validate().is_ok(), "seed {seed}");
+        let took = extraction_time_600(&p);
+        total += took;
+        if took > slowest.0 {
+            slowest = (took, seed);
+        }
+        if took > budget {
+            over.push(format!("seed {seed}: {took:?} for\n{}", p.to_toml()));
+        }
+    }
+    eprintln!(
+        "200 whole sets: {:?} on average, slowest {:?} (seed {})",
+        total / 200,
+        slowest.0,
+        slowest.1
+    );
+    assert!(over.is_empty(), "{}", over.join("\n"));
+}
