@@ -205,6 +205,15 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_talker_tag_that_splits_a_utf8_character_is_an_error_not_a_panic() {
+        // The decoder fuzz's saved case (tests/proptest-regressions/decoder_fuzz.txt): a
+        // five-byte tag whose third byte is inside "é" made `&tag[2..]` panic.
+        assert_eq!("Aéxx".len(), 5);
+        assert!(parse("$Aéxx,10.0,T").is_err());
+        assert!(parse("$€é,10.0").is_err());
+    }
+
+    #[test]
     fn parses_each_sentence_type() {
         assert_eq!(parse("$HEHDT,274.07,T*19").map(|h| h.degrees), Ok(274.07));
         assert_eq!(parse("$HCHDM,172.5,M*28").map(|h| h.kind), Ok("HDM"));

@@ -86,29 +86,90 @@ proptest! {
         merge in any::<bool>(),
         margin_m in 0.0f64..1.0,
     ) {
-        let mut p = Params::default();
-        p.filter.threshold = threshold;
-        p.filter.initial_max = initial_max;
-        p.filter.threshold_margin = margin;
-        p.filter.run_length = run_length;
-        p.filter.pick = [WallPick::Paper, WallPick::LeadingEdge, WallPick::Peak][pick as usize];
-        p.fit.window_points = window;
-        p.fit.window_deg = wdeg;
-        p.fit.gap_factor = gap;
-        p.fit.min_points = 2 + ((window - 2) as f64 * min_frac) as usize;
-        p.fit.method = if xy { FitMethod::Xy } else { FitMethod::Polar };
-        p.buffer.step_deg = slot;
-        p.filter.skip_ringing = ringing;
-        p.merge.enabled = merge;
-        p.target.switch_margin_m = margin_m;
-        p.buffer.max_age_s = age;
-        p.cluster.start_radius = radius;
-        p.cluster.radius_growth = growth;
-        p.cluster.chiu_radius = radius;
-        p.cluster.method = if chiu { ClusterMethod::Chiu } else { ClusterMethod::Growing };
-        let mut engine = Engine::new(p.clone()).expect("valid params");
-        for (i, (prof, head, heading, bin)) in pings.iter().enumerate() {
-            let s = engine.push(&PingIn {
+        let case = Case { pings, threshold, initial_max, margin, run_length, window, min_frac, slot, radius, growth, chiu, xy, pick, age, steps, wdeg, gap, ringing, merge, margin_m };
+        pings_and_params_hold(&case)?;
+    }
+}
+
+/// One draw of `arbitrary_pings_and_params_never_panic`: pings (profile, head angle, heading,
+/// bin length) and the parameters they are extracted with.
+#[derive(Debug, Clone)]
+struct Case {
+    pings: Vec<(Vec<u8>, f64, f64, f64)>,
+    threshold: u8,
+    initial_max: u8,
+    margin: u8,
+    run_length: u32,
+    window: usize,
+    min_frac: f64,
+    slot: Option<f64>,
+    radius: f64,
+    growth: f64,
+    chiu: bool,
+    xy: bool,
+    pick: u8,
+    age: Option<f64>,
+    steps: Option<f64>,
+    wdeg: f64,
+    gap: f64,
+    ringing: bool,
+    merge: bool,
+    margin_m: f64,
+}
+
+/// The property: extraction never panics, walls are no more than clusters, ids are unique,
+/// lines are normalised, segments hold every point, points are in bearing order.
+fn pings_and_params_hold(case: &Case) -> Result<(), TestCaseError> {
+    let Case {
+        pings,
+        threshold,
+        initial_max,
+        margin,
+        run_length,
+        window,
+        min_frac,
+        slot,
+        radius,
+        growth,
+        chiu,
+        xy,
+        pick,
+        age,
+        steps,
+        wdeg,
+        gap,
+        ringing,
+        merge,
+        margin_m,
+    } = case.clone();
+    let mut p = Params::default();
+    p.filter.threshold = threshold;
+    p.filter.initial_max = initial_max;
+    p.filter.threshold_margin = margin;
+    p.filter.run_length = run_length;
+    p.filter.pick = [WallPick::Paper, WallPick::LeadingEdge, WallPick::Peak][pick as usize];
+    p.fit.window_points = window;
+    p.fit.window_deg = wdeg;
+    p.fit.gap_factor = gap;
+    p.fit.min_points = 2 + ((window - 2) as f64 * min_frac) as usize;
+    p.fit.method = if xy { FitMethod::Xy } else { FitMethod::Polar };
+    p.buffer.step_deg = slot;
+    p.filter.skip_ringing = ringing;
+    p.merge.enabled = merge;
+    p.target.switch_margin_m = margin_m;
+    p.buffer.max_age_s = age;
+    p.cluster.start_radius = radius;
+    p.cluster.radius_growth = growth;
+    p.cluster.chiu_radius = radius;
+    p.cluster.method = if chiu {
+        ClusterMethod::Chiu
+    } else {
+        ClusterMethod::Growing
+    };
+    let mut engine = Engine::new(p.clone()).expect("valid params");
+    for (i, (prof, head, heading, bin)) in pings.iter().enumerate() {
+        let s = engine
+            .push(&PingIn {
                 time_s: i as f64 * 0.1,
                 head_angle_deg: *head,
                 heading_deg: *heading,
@@ -116,20 +177,58 @@ proptest! {
                 intensities: prof,
                 step_deg: steps,
                 position_ne: None,
-            }).expect("finite");
-            prop_assert!(s.walls.len() <= s.clusters.len());
-            let mut ids: Vec<u64> = s.walls.iter().map(|w| w.id).collect();
-            ids.sort_unstable();
-            ids.dedup();
-            prop_assert_eq!(ids.len(), s.walls.len(), "wall ids are unique");
-            for w in &s.walls {
-                prop_assert!(w.line.rho_m >= 0.0 && (0.0..360.0).contains(&w.line.alpha_deg));
-                prop_assert!(w.id > 0 && !w.segments.is_empty());
-                prop_assert_eq!(w.segments.iter().map(|g| g.points).sum::<usize>(), w.points);
-            }
-            prop_assert!(s.points.windows(2).all(|p| p[0].bearing_deg <= p[1].bearing_deg));
+            })
+            .expect("finite");
+        prop_assert!(s.walls.len() <= s.clusters.len());
+        let mut ids: Vec<u64> = s.walls.iter().map(|w| w.id).collect();
+        ids.sort_unstable();
+        ids.dedup();
+        prop_assert_eq!(ids.len(), s.walls.len(), "wall ids are unique");
+        for w in &s.walls {
+            prop_assert!(w.line.rho_m >= 0.0 && (0.0..360.0).contains(&w.line.alpha_deg));
+            prop_assert!(w.id > 0 && !w.segments.is_empty());
+            prop_assert_eq!(w.segments.iter().map(|g| g.points).sum::<usize>(), w.points);
         }
-        p.filter.threshold = p.filter.threshold.wrapping_add(1);
-        engine.set_params(p).expect("valid");
+        prop_assert!(
+            s.points
+                .windows(2)
+                .all(|p| p[0].bearing_deg <= p[1].bearing_deg)
+        );
     }
+    p.filter.threshold = p.filter.threshold.wrapping_add(1);
+    engine.set_params(p).expect("valid");
+    Ok(())
+}
+
+#[test]
+fn the_saved_engine_case_replays_as_a_unit_test() {
+    // tests/proptest-regressions/proptest_engine.txt: three empty profiles with a 10 s slot, a
+    // 2-point window and the smallest radius.
+    let case = Case {
+        pings: vec![
+            (vec![], -48.87260093282919, 321.648134715361, 0.0001),
+            (vec![], 0.0, 0.0, 0.0001),
+            (vec![], 469.12316830624525, -193.42175601395166, 0.0001),
+        ],
+        threshold: 0,
+        initial_max: 0,
+        margin: 0,
+        run_length: 1,
+        window: 2,
+        min_frac: 0.0,
+        slot: Some(10.16351254499793),
+        radius: 0.001,
+        growth: 1.0,
+        chiu: false,
+        xy: false,
+        pick: 0,
+        age: None,
+        steps: None,
+        wdeg: 0.0,
+        gap: 1.0,
+        ringing: false,
+        merge: false,
+        margin_m: 0.0,
+    };
+    pings_and_params_hold(&case).unwrap_or_else(|e| panic!("{e}"));
 }
