@@ -85,7 +85,7 @@ fn a_moving_dive_replays_with_its_walls_where_they_are() {
     for _ in 200..s.len().min(590) {
         s.command(Command::Step(1));
         let i = s.index().expect("a ping");
-        if i % 37 == 0 {
+        if i.is_multiple_of(37) {
             errs.extend(wrong(&s, &scene, i));
             judged += 1;
         }

@@ -458,7 +458,7 @@ impl Engine {
             if let Some(d) = scan_buffer::link(bp, p.time_s, bq, q.time_s, step_of(&p, &q)) {
                 cov.add(bp, d);
                 added += 1;
-                if added % 16 == 0 && cov.complete() {
+                if added.is_multiple_of(16) && cov.complete() {
                     return j - 1;
                 }
             }

@@ -106,7 +106,7 @@ pub fn centre_stride(fit: &FitParams, step_deg: f64) -> u64 {
 #[inline]
 pub fn is_centre(p: &SeqPoint, stride: u64) -> bool {
     // Stride 1 (every ping a centre) is the usual case; skip the division there.
-    stride == 1 || p.ping % stride == 0
+    stride == 1 || p.ping.is_multiple_of(stride)
 }
 
 /// How far (deg) a window can reach from its centre: a change of the point set within this of
