@@ -178,6 +178,59 @@ mod tests {
     }
 
     #[test]
+    fn eq_2_predicts_along_each_beam_for_a_wall_facing_north_east() {
+        // A wall with its normal at 60° (north and east terms both count), 3 m away. Beams at
+        // 30°, 60° and 90° meet it at 3 / cos(θ − 60°); the beam at 45° reads 0.3 m short.
+        let line = Line {
+            rho_m: 3.0,
+            alpha_deg: 60.0,
+        };
+        let on = |b: f64| 3.0 / (b - 60.0_f64).to_radians().cos();
+        let b = [30.0, 45.0, 60.0, 90.0];
+        let r = [on(30.0), on(45.0) - 0.3, on(60.0), on(90.0)];
+        let a = assess(
+            &line,
+            &pts(&r, &b),
+            &[],
+            &[0, 1, 2, 3],
+            &OutlierParams::default(),
+        );
+        match a.rejected {
+            Some(RejectReason::PointError { entry, error_m }) => {
+                assert_eq!(entry, 1);
+                assert!((error_m - 0.3).abs() < 1e-9, "{error_m}");
+            }
+            other => panic!("expected the 45° point, got {other:?}"),
+        }
+        assert!((a.mse_m2 - 0.09 / 4.0).abs() < 1e-9, "{}", a.mse_m2);
+        // The same wall seen from a vehicle moved to (1.0 N, 0.5 E): it is
+        // 3 − (1.0 cos 60° + 0.5 sin 60°) away along the normal, and each beam from there meets it
+        // at that over cos(θ − 60°).
+        let from = [1.0, 0.5];
+        let d = 3.0 - (0.5 + 0.5 * 60.0_f64.to_radians().sin());
+        let taken: Vec<PolarPoint> = [20.0, 60.0, 100.0]
+            .iter()
+            .map(|&b: &f64| {
+                let range = d / (b - 60.0).to_radians().cos();
+                let (n, e) = (
+                    from[0] + range * b.to_radians().cos(),
+                    from[1] + range * b.to_radians().sin(),
+                );
+                PolarPoint::from_range_bearing(n.hypot(e), e.atan2(n).to_degrees())
+            })
+            .collect();
+        let a = assess(
+            &line,
+            &taken,
+            &[from; 3],
+            &[0, 1, 2],
+            &OutlierParams::default(),
+        );
+        assert_eq!(a.rejected, None);
+        assert!(a.max_error_m < 1e-9, "{}", a.max_error_m);
+    }
+
+    #[test]
     fn one_far_point_is_named() {
         let line = Line {
             rho_m: 2.0,

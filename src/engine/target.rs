@@ -92,6 +92,32 @@ mod tests {
     }
 
     #[test]
+    fn both_edges_of_the_sector_are_inside() {
+        // The front-right quadrant is [0°, 90°] relative to the vehicle, both edges included:
+        // a wall dead ahead (α_r = 0) and one abeam (α_r = 90) are candidates, 1° beyond not.
+        let p = TargetParams::default();
+        assert!(
+            select(&[wall(1.0, 30.0)], 30.0, &p, None).is_some(),
+            "0° is inside"
+        );
+        assert!(
+            select(&[wall(1.0, 120.0)], 30.0, &p, None).is_some(),
+            "90° is inside"
+        );
+        assert!(
+            select(&[wall(1.0, 29.0)], 30.0, &p, None).is_none(),
+            "−1° is outside"
+        );
+        let wrapped = TargetParams {
+            sector_min_deg: 170.0,
+            sector_max_deg: -170.0,
+            switch_margin_m: 0.0,
+        };
+        assert!(select(&[wall(1.0, 170.0)], 0.0, &wrapped, None).is_some());
+        assert!(select(&[wall(1.0, 190.0)], 0.0, &wrapped, None).is_some());
+    }
+
+    #[test]
     fn sector_edges_and_wrap() {
         let walls = [wall(1.0, 90.0)];
         assert!(

@@ -413,6 +413,18 @@ mod tests {
     }
 
     #[test]
+    fn beams_coarser_than_the_step_are_judged_by_their_own_advance() {
+        // The head advances 7.2° a ping (a fast sweep) while the step is 1.8°: neighbours 4
+        // steps apart, one beam's own advance — no gap, and windows still gather points.
+        let seq = scan(3.0, 45.0, 0.0, 90.0, 7.2);
+        assert!(!is_gap(&seq[3], &seq[4], 1.8, 3.5));
+        assert!(is_gap(&seq[3], &seq[5], 1.8, 3.5) == (14.4 > 3.5 * 7.2));
+        let out = fits(&seq, &FitParams::default(), 1.8);
+        let mid = &out[out.len() / 2];
+        assert!(mid.len() >= 3, "{mid:?}");
+    }
+
+    #[test]
     fn uneven_spacing_from_a_turn_is_no_gap_but_a_missing_stretch_is() {
         // Pings 2.25° apart (a vehicle turning with the head): no gap against a 1.8° step.
         let seq = scan(3.0, 45.0, 18.0, 72.0, 2.25);
