@@ -116,6 +116,43 @@ proptest! {
         prop_assert_eq!(got_p.into_iter().map(|f| f.bytes).collect::<Vec<_>>(), want_p);
     }
 
+    /// Every valid frame comes through, in order, and nothing else, when each is preceded by
+    /// a cut one (a valid frame missing its tail: a false start) and garbage that may hold
+    /// frame starts ('@', "BR").
+    #[test]
+    fn every_frame_that_validates_is_returned_in_order_after_cut_frames(
+        garbage in prop::collection::vec(prop::collection::vec(any::<u8>(), 0..40), 1..8),
+        keep in prop::collection::vec(0.0f64..1.0, 1..8),
+        cuts in prop::collection::vec(0usize..500, 0..30),
+        seeds in prop::collection::vec(1u8..255, 1..8),
+    ) {
+        let mut t_stream = Vec::new();
+        let mut p_stream = Vec::new();
+        let mut want_t = Vec::new();
+        let mut want_p = Vec::new();
+        for (i, s) in seeds.iter().enumerate() {
+            let t = HeadData::from_ping(&ping_of(*s, 50 + *s as usize), 1500.0).encode();
+            let p = DeviceData::from_ping(&ping_of(*s, 40 + *s as usize), 1500.0).encode();
+            let g = &garbage[i % garbage.len()];
+            let k = keep[i % keep.len()];
+            // The frame before this one, cut somewhere before its last byte.
+            let cut_t = &t[..((t.len() - 1) as f64 * k) as usize];
+            let cut_p = &p[..((p.len() - 1) as f64 * k) as usize];
+            for (stream, cut, frame) in [(&mut t_stream, cut_t, &t), (&mut p_stream, cut_p, &p)] {
+                stream.extend_from_slice(g);
+                stream.extend_from_slice(cut);
+                stream.extend_from_slice(frame);
+            }
+            want_t.push(t);
+            want_p.push(p);
+        }
+        let (got_t, _) = tritech_frames(&chunked(&t_stream, &cuts));
+        let got_t: Vec<Vec<u8>> = got_t.into_iter().map(|p| p.bytes).collect();
+        prop_assert_eq!(&got_t, &want_t, "Tritech: the valid packets, in order, nothing spliced");
+        let got_p: Vec<Vec<u8>> = ping_frames(&chunked(&p_stream, &cuts)).into_iter().map(|f| f.bytes).collect();
+        prop_assert_eq!(got_p, want_p, "Ping: the valid frames, in order, nothing spliced");
+    }
+
     #[test]
     fn readers_survive_arbitrary_files(
         bytes in prop::collection::vec(any::<u8>(), 0..3000),
