@@ -194,3 +194,31 @@ fn two_hundred_whole_parameter_sets_each_extract_a_600_ping_scan_within_two_seco
     );
     assert!(over.is_empty(), "{}", over.join("\n"));
 }
+
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "600 simulated dives: scripts/test runs it with --release"
+)]
+fn the_noisy_sweep_over_twenty_seeds_per_configuration() {
+    use common::sweep::{self, Bounds, KINDS, Sweep};
+    let mut sw = Sweep::default();
+    for kind in KINDS {
+        for (i, rate) in sweep::NOISY_RATES.into_iter().enumerate() {
+            for step in sweep::NOISY_STEPS {
+                for k in 0..20u64 {
+                    sweep::noisy_run(&mut sw, kind, rate, step, 7000 + 100 * i as u64 + k);
+                }
+            }
+        }
+    }
+    sw.finish(
+        "noisy, 20 seeds per configuration",
+        Bounds {
+            rho_bias_m: 0.005,
+            rho_rms_m: 0.015,
+            alpha_bias_deg: 0.2,
+            alpha_rms_deg: 0.45,
+        },
+    );
+}

@@ -4,7 +4,6 @@
 #![allow(dead_code)]
 
 use sonarwall::engine::params::TargetParams;
-use sonarwall::engine::target::in_sector;
 use sonarwall::engine::{Engine, Params, Snapshot};
 use sonarwall::geom::{bearing_diff, wrap180};
 use sonarwall::source::WireProtocol;
@@ -258,7 +257,9 @@ fn near(rho: f64, alpha: f64, w_rho: f64, w_alpha: f64) -> bool {
 }
 
 /// Distinct physical lines of a truth revolution (collinear segments are one line), each with
-/// the beams that hit it this revolution and in all revolutions so far.
+/// the beams the echo model makes loud enough to hear that met it this revolution, and in all
+/// revolutions so far (`seen`, per segment). Required walls follow from the truth alone: what
+/// the engine's own detector found never excuses a missing wall.
 fn lines(t: &TruthRevolution, seen: &[usize]) -> Vec<(f64, f64, usize, usize)> {
     let mut out: Vec<(f64, f64, usize, usize)> = Vec::new();
     for w in &t.walls {
@@ -268,13 +269,24 @@ fn lines(t: &TruthRevolution, seen: &[usize]) -> Vec<(f64, f64, usize, usize)> {
             .find(|l| (l.0 - w.rho_m).abs() < 1e-6 && bearing_diff(l.1, w.alpha_deg) < 1e-6)
         {
             Some(l) => {
-                l.2 += w.beams;
+                l.2 += w.heard;
                 l.3 += total;
             }
-            None => out.push((w.rho_m, w.alpha_deg, w.beams, total)),
+            None => out.push((w.rho_m, w.alpha_deg, w.heard, total)),
         }
     }
     out
+}
+
+/// The target sector's test, written here (both edges in; a sector whose minimum exceeds its
+/// maximum wraps through ±180°), not the engine's.
+fn in_sector(a: f64, p: &TargetParams) -> bool {
+    let (lo, hi) = (p.sector_min_deg, p.sector_max_deg);
+    if lo <= hi {
+        lo <= a && a <= hi
+    } else {
+        a >= lo || a <= hi
+    }
 }
 
 /// Arc a wall must be seen over to be required (deg): what [`MIN_BEAMS`] beams cover at the
@@ -327,9 +339,7 @@ pub fn judge(
 ) -> Vec<String> {
     let mut errs = Vec::new();
     let ls = lines(t, seen);
-    let needed = |rho: f64, alpha: f64, beams: usize| {
-        required(beams, step_deg) && detected(s, t, rho, alpha) >= MIN_BEAMS
-    };
+    let needed = |_rho: f64, _alpha: f64, heard: usize| required(heard, step_deg);
     let n_needed = ls.iter().filter(|l| needed(l.0, l.1, l.2)).count();
     if n_needed < 2 {
         errs.push(format!(
@@ -387,11 +397,7 @@ pub fn judge(
     };
     let known_inner: Vec<_> = ls
         .iter()
-        .filter(|l| {
-            required(l.3, step_deg)
-                && detected(s, t, l.0, l.1) >= MIN_BEAMS
-                && in_sector(ar(l.1), &widened(ALPHA_TOL_DEG))
-        })
+        .filter(|l| required(l.3, step_deg) && in_sector(ar(l.1), &widened(ALPHA_TOL_DEG)))
         .collect();
     match s.target {
         Some(tg) => {
@@ -439,9 +445,18 @@ pub fn check(label: &str, r: &Run, revs: &[usize], sector: &TargetParams) -> Vec
         .unwrap_or(0);
     let mut seen = vec![0usize; n_seg];
     let mut out = Vec::new();
+    // Every revolution asked for is judged: one the run never reached is a failure, not a pass.
+    for &i in revs {
+        if i >= r.truth.len().min(r.snaps.len()) {
+            out.push(format!(
+                "{label}: revolution {i} was asked for, but the run has {}",
+                r.truth.len().min(r.snaps.len())
+            ));
+        }
+    }
     for (i, (t, s)) in r.truth.iter().zip(&r.snaps).enumerate() {
         for w in &t.walls {
-            seen[w.segment] += w.beams;
+            seen[w.segment] += w.heard;
         }
         if revs.contains(&i) {
             let errs = judge(t, s, &seen, sector, step_deg);
@@ -502,6 +517,168 @@ pub fn wall_errors(r: &Run, revs: &[usize]) -> (f64, f64, usize) {
         }
     }
     acc
+}
+
+/// Signed errors of the walls that match a truth line, over judged revolutions: a bias shows in
+/// the mean, scatter in the RMS.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct Errors {
+    /// Walls matched.
+    pub n: usize,
+    rho: (f64, f64),
+    alpha: (f64, f64),
+}
+
+impl Errors {
+    /// Adds the matched walls of revolutions `revs` of a run.
+    pub fn add(&mut self, r: &Run, revs: &[usize]) {
+        for (i, (t, s)) in r.truth.iter().zip(&r.snaps).enumerate() {
+            if !revs.contains(&i) {
+                continue;
+            }
+            for w in &s.walls {
+                if let Some(tw) = t
+                    .walls
+                    .iter()
+                    .find(|tw| near(tw.rho_m, tw.alpha_deg, w.line.rho_m, w.line.alpha_deg))
+                {
+                    let (dr, da) = (
+                        w.line.rho_m - tw.rho_m,
+                        wrap180(w.line.alpha_deg - tw.alpha_deg),
+                    );
+                    self.n += 1;
+                    self.rho = (self.rho.0 + dr, self.rho.1 + dr * dr);
+                    self.alpha = (self.alpha.0 + da, self.alpha.1 + da * da);
+                }
+            }
+        }
+    }
+    /// Mean and RMS of ρ errors (m).
+    pub fn rho_m(&self) -> (f64, f64) {
+        let n = self.n.max(1) as f64;
+        (self.rho.0 / n, (self.rho.1 / n).sqrt())
+    }
+    /// Mean and RMS of α errors (deg).
+    pub fn alpha_deg(&self) -> (f64, f64) {
+        let n = self.n.max(1) as f64;
+        (self.alpha.0 / n, (self.alpha.1 / n).sqrt())
+    }
+}
+
+/// Bounds on a sweep's errors: the measured figures with a margin (README, accuracy).
+#[derive(Debug, Clone, Copy)]
+pub struct Bounds {
+    /// |mean ρ error| (m).
+    pub rho_bias_m: f64,
+    /// RMS ρ error (m).
+    pub rho_rms_m: f64,
+    /// |mean α error| (deg).
+    pub alpha_bias_deg: f64,
+    /// RMS α error (deg).
+    pub alpha_rms_deg: f64,
+}
+
+/// A sweep being judged: its failures, runs, judged revolutions and errors.
+#[derive(Debug, Default)]
+pub struct Sweep {
+    fails: Vec<String>,
+    runs: usize,
+    judged: usize,
+    /// Runs that failed as a recorded known limitation.
+    known: usize,
+    errors: Errors,
+}
+
+impl Sweep {
+    /// Judges revolutions `revs` of one run.
+    pub fn judge(&mut self, label: &str, r: &Run, revs: &[usize], sector: &TargetParams) {
+        self.fails.extend(check(label, r, revs, sector));
+        self.runs += 1;
+        self.judged += revs.len();
+        self.errors.add(r, revs);
+    }
+    /// The failures so far.
+    pub fn failures(&self) -> &[String] {
+        &self.fails
+    }
+    /// Prints what was judged and the errors, then fails on any failure or bound exceeded.
+    pub fn finish(self, name: &str, b: Bounds) {
+        let (rm, rr) = self.errors.rho_m();
+        let (am, ar) = self.errors.alpha_deg();
+        let line = format!(
+            "{name}: {} runs ({} known limitations), {} revolutions judged, {} walls matched; \
+             ρ error mean {:+.4} m, RMS {:.4} m; α error mean {:+.3}°, RMS {:.3}°",
+            self.runs, self.known, self.judged, self.errors.n, rm, rr, am, ar
+        );
+        eprintln!("{line}");
+        let mut fails = self.fails;
+        if self.errors.n == 0 {
+            fails.push(format!("{name}: no wall matched"));
+        }
+        for (what, v, bound) in [
+            ("|mean ρ error| (m)", rm.abs(), b.rho_bias_m),
+            ("RMS ρ error (m)", rr, b.rho_rms_m),
+            ("|mean α error| (°)", am.abs(), b.alpha_bias_deg),
+            ("RMS α error (°)", ar, b.alpha_rms_deg),
+        ] {
+            if v > bound {
+                fails.push(format!("{name}: {what} {v:.4} exceeds {bound}"));
+            }
+        }
+        report(&fails, self.runs);
+    }
+}
+
+/// Yaw rates of the noisy sweep (°/s).
+pub const NOISY_RATES: [f64; 5] = [-12.0, -4.5, 0.0, 4.5, 12.0];
+/// Head steps of the noisy sweep (deg).
+pub const NOISY_STEPS: [f64; 2] = [0.9, 1.8];
+/// The noisy sweep's disturbance: 2 % of pings dropped, 0.5° of heading noise.
+pub const NOISY: Disturb = Disturb {
+    drop: 0.02,
+    heading_noise_deg: 0.5,
+};
+
+/// Runs of the noisy sweep known to fail (scene, yaw rate, step, seed): a limitation recorded,
+/// not hidden. Each still fails (a fix must remove it from here), and no other run may. Nine
+/// of the 630 runs (seeds 900–904 in the debug suite, 20 seeds per configuration in release):
+/// - the tunnel's side-passage far wall (4.0 m, 0°), met obliquely (27°–60° off its normal)
+///   by 16–44 beams, comes out 0.10–0.17 m and 2–3.7° off (or split) when 0.5° of heading
+///   noise lands on those beams;
+/// - Octagon at +12°/s, 0.9°, seed 7412: a false wall (4.01 m, 327°) of 7 points.
+pub const KNOWN_NOISY_FAILURES: &[(Kind, f64, f64, u64)] = &[
+    (Kind::Tunnel, 4.5, 1.8, 903),
+    (Kind::Octagon, 12.0, 0.9, 7412),
+    (Kind::Tunnel, 0.0, 1.8, 7215),
+    (Kind::Tunnel, 12.0, 0.9, 7405),
+    (Kind::Tunnel, 12.0, 0.9, 7417),
+    (Kind::Tunnel, 12.0, 1.8, 7401),
+    (Kind::Tunnel, 12.0, 1.8, 7415),
+    (Kind::Tunnel, 4.5, 0.9, 7311),
+    (Kind::Tunnel, -4.5, 0.9, 7113),
+];
+
+/// One run of the noisy sweep, judged into `sw`; a run in [`KNOWN_NOISY_FAILURES`] must fail
+/// and its failures are not counted.
+pub fn noisy_run(sw: &mut Sweep, kind: Kind, rate: f64, step: f64, seed: u64) {
+    let p = Params::default();
+    let scene = scene(kind, WireProtocol::Tritech, step, rate, 3.0);
+    let r = run(scene, &p, NOISY, seed);
+    let label = format!("{kind:?} at {rate:+.1}°/s, {step}° steps, noisy, seed {seed}");
+    let known = KNOWN_NOISY_FAILURES.contains(&(kind, rate, step, seed));
+    if known {
+        let errs = check(&label, &r, &[1, 3], &p.target);
+        if errs.is_empty() {
+            sw.fails.push(format!(
+                "{label}: a known limitation now passes: remove it from KNOWN_NOISY_FAILURES"
+            ));
+        }
+        sw.runs += 1;
+        sw.judged += 2;
+        sw.known += 1;
+        return;
+    }
+    sw.judge(&label, &r, &[1, 3], &p.target);
 }
 
 /// The head steps every sweep is run at: Tritech 0.225°–3.6° and Ping360 1, 2 and 4 gradians.

@@ -4,7 +4,7 @@
 
 use crate::common;
 
-use common::sweep::{self, Disturb, KINDS, Kind};
+use common::sweep::{self, Bounds, Disturb, KINDS, Kind, Sweep};
 use sonarwall::engine::Params;
 use sonarwall::source::WireProtocol;
 
@@ -12,21 +12,19 @@ use sonarwall::source::WireProtocol;
 /// revolution of the turn and after three.
 fn yaw_sweep(kind: Kind) {
     let p = Params::default();
-    let mut fails = Vec::new();
-    let mut runs = 0;
+    let mut sw = Sweep::default();
     for k in -40..=40 {
         let rate = k as f64 * 0.5;
         let scene = sweep::scene(kind, WireProtocol::Tritech, 1.8, rate, 3.0);
         let r = sweep::run(scene, &p, Disturb::default(), (1000 + k) as u64);
-        fails.extend(sweep::check(
+        sw.judge(
             &format!("{kind:?} at {rate:+.1}°/s"),
             &r,
             &[1, 3],
             &p.target,
-        ));
-        runs += 1;
+        );
     }
-    sweep::report(&fails, runs);
+    sw.finish(&format!("{kind:?}, every yaw rate"), YAW_BOUNDS);
 }
 
 #[test]
@@ -50,48 +48,78 @@ fn tunnel_at_every_yaw_rate() {
 fn every_head_step_with_the_same_defaults() {
     let p = Params::default();
     let cases = sweep::HEAD_STEPS;
-    let mut fails = Vec::new();
-    let mut runs = 0;
+    let mut sw = Sweep::default();
     for kind in KINDS {
         for (i, &(proto, step)) in cases.iter().enumerate() {
             let scene = sweep::scene(kind, proto, step, 1.0, 1.0);
             let r = sweep::run(scene, &p, Disturb::default(), 7 + i as u64);
-            fails.extend(sweep::check(
+            sw.judge(
                 &format!("{kind:?}, {proto:?} {step}°"),
                 &r,
                 &[0, 1],
                 &p.target,
-            ));
-            runs += 1;
+            );
         }
     }
-    sweep::report(&fails, runs);
+    sw.finish("every head step", STEP_BOUNDS);
 }
 
-/// 2 % of pings dropped and 0.5° of heading noise, while turning either way or holding still.
+/// 2 % of pings dropped and 0.5° of heading noise, while turning either way or holding still,
+/// over seeds 900–904 (one per yaw rate); the release checks run the same sweep over 20 seeds
+/// each. Known limitations fail as recorded in `sweep::KNOWN_NOISY_FAILURES`, and only those.
 #[test]
 fn dropped_pings_and_heading_noise() {
-    let p = Params::default();
-    let d = Disturb {
-        drop: 0.02,
-        heading_noise_deg: 0.5,
-    };
-    let mut fails = Vec::new();
-    let mut runs = 0;
+    let mut sw = Sweep::default();
     for kind in KINDS {
-        for (i, rate) in [-12.0, -4.5, 0.0, 4.5, 12.0].into_iter().enumerate() {
-            for step in [0.9, 1.8] {
-                let scene = sweep::scene(kind, WireProtocol::Tritech, step, rate, 3.0);
-                let r = sweep::run(scene, &p, d, 900 + i as u64);
-                fails.extend(sweep::check(
-                    &format!("{kind:?} at {rate:+.1}°/s, {step}° steps, noisy"),
-                    &r,
-                    &[1, 3],
-                    &p.target,
-                ));
-                runs += 1;
+        for (i, rate) in sweep::NOISY_RATES.into_iter().enumerate() {
+            for step in sweep::NOISY_STEPS {
+                sweep::noisy_run(&mut sw, kind, rate, step, 900 + i as u64);
             }
         }
     }
-    sweep::report(&fails, runs);
+    sw.finish("noisy: 2 % dropped, 0.5° heading noise", NOISY_BOUNDS);
+}
+
+/// Error bounds of the clean yaw sweeps: measured (room, octagon, tunnel) ρ bias −0.5, −1.9,
+/// +2.9 mm and RMS 1.6, 2.8, 11.7 mm; α bias within 0.06° and RMS 0.07°, 0.20°, 0.24°. A few
+/// centimetres of bias, or twice the scatter, fails.
+const YAW_BOUNDS: Bounds = Bounds {
+    rho_bias_m: 0.008,
+    rho_rms_m: 0.02,
+    alpha_bias_deg: 0.2,
+    alpha_rms_deg: 0.4,
+};
+
+/// Error bounds of the head-step sweep: measured ρ bias −0.2 mm, RMS 6.3 mm; α bias +0.025°,
+/// RMS 0.19°.
+const STEP_BOUNDS: Bounds = Bounds {
+    rho_bias_m: 0.005,
+    rho_rms_m: 0.012,
+    alpha_bias_deg: 0.15,
+    alpha_rms_deg: 0.35,
+};
+
+/// Error bounds of the noisy sweep: measured ρ bias −0.7 mm, RMS 8.7 mm; α bias −0.05°, RMS
+/// 0.27°.
+pub const NOISY_BOUNDS: Bounds = Bounds {
+    rho_bias_m: 0.005,
+    rho_rms_m: 0.015,
+    alpha_bias_deg: 0.2,
+    alpha_rms_deg: 0.45,
+};
+
+/// Evidence that the judge decides which walls are required from the truth alone: with the
+/// range cut to 3 m, Algorithm 1 finds no point on the room's far walls, and the judge must
+/// report them missing (a judge that asked the engine's own detector would excuse them).
+#[test]
+fn the_judge_requires_walls_the_detector_never_saw() {
+    let mut p = Params::default();
+    p.filter.max_range_m = Some(3.0);
+    let scene = sweep::scene(Kind::Room, WireProtocol::Tritech, 1.8, 0.0, 1.0);
+    let r = sweep::run(scene, &p, Disturb::default(), 11);
+    let errs = sweep::check("range cut to 3 m", &r, &[0, 1], &p.target);
+    let missing = errs.iter().filter(|e| e.contains("missing wall")).count();
+    eprintln!("{} missing of {} errors", missing, errs.len());
+    assert!(missing >= 2, "{errs:#?}");
+    assert!(!errs.iter().any(|e| e.contains("too weak")), "{errs:#?}");
 }

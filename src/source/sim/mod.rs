@@ -69,7 +69,7 @@ pub struct Simulator {
     angle_unit: f64,
     pending: Option<Ping>,
     /// Segment hit by the centre ray of the last ping, for ground truth.
-    last_hit: Option<usize>,
+    last_hit: Option<(f64, f64, usize)>,
     /// Fixes given so far, and the navigation's own noise (apart from the echoes', so a scene
     /// gives the same pings with and without navigation).
     nav_fixes: u64,
@@ -130,7 +130,23 @@ impl Simulator {
 
     /// Segment the centre ray of the latest ping hit.
     pub fn last_hit(&self) -> Option<usize> {
+        self.last_hit.map(|h| h.2)
+    }
+
+    /// The latest ping's centre ray where it first met a wall: (range m, incidence deg,
+    /// segment).
+    pub fn last_ray(&self) -> Option<(f64, f64, usize)> {
         self.last_hit
+    }
+
+    /// How far the profiles reach (m): bin length × bins.
+    pub fn profile_range_m(&self) -> f64 {
+        self.bin_length_m * self.scene.sonar.bins as f64
+    }
+
+    /// The scene's sonar gain (what the echo model scales echoes by).
+    pub fn gain(&self) -> f64 {
+        self.scene.sonar.gain
     }
 
     fn next_ping(&mut self) -> (Heading, Ping) {
@@ -140,8 +156,7 @@ impl Simulator {
         let bearing = wrap360(pose.heading_deg + head);
         self.last_hit = self
             .scene
-            .ray(&self.segments, pose.north, pose.east, bearing)
-            .map(|h| h.2);
+            .ray(&self.segments, pose.north, pose.east, bearing);
         let mut scene_q = self.scene.clone();
         scene_q.sonar.range_m = self.bin_length_m * scene_q.sonar.bins as f64;
         let intensities = self.model.profile(

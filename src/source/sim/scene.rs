@@ -370,8 +370,21 @@ impl Scene {
                 let len = dn.hypot(de).max(1e-12);
                 let (nn, ne) = (-de / len, dn / len);
                 let rho = (s.a[0] - p.north) * nn + (s.a[1] - p.east) * ne;
+                // The normal pointing away from the vehicle, written here rather than taken
+                // from the engine's line type, so that truth and extraction share no code.
+                let (rho, alpha_deg) = if rho < 0.0 {
+                    (-rho, (-ne).atan2(-nn).to_degrees())
+                } else {
+                    (rho, ne.atan2(nn).to_degrees())
+                };
                 TruthWall {
-                    line: Line::from_signed(rho, ne.atan2(nn)),
+                    line: Line {
+                        rho_m: rho,
+                        alpha_deg: match alpha_deg.rem_euclid(360.0) {
+                            a if a >= 360.0 => 0.0,
+                            a => a,
+                        },
+                    },
                     ends_ne: [
                         [s.a[0] - p.north, s.a[1] - p.east],
                         [s.b[0] - p.north, s.b[1] - p.east],

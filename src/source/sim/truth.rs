@@ -1,15 +1,16 @@
 //! Ground truth of a simulation: at the end of every revolution or sweep, each wall segment's
-//! (ρ, α) from the vehicle, how many beams of that revolution hit it, and the target the
-//! extractor should report.
+//! (ρ, α) from the vehicle, how many beams of that revolution hit it (and how many of those
+//! the echo model makes loud enough to hear), and the target the extractor should report.
+//!
+//! Written with its own few lines of geometry — the end of a revolution, the sector test —
+//! and none of the engine's or the source layer's, so that a bug there cannot cancel out in a
+//! test that judges the engine against this truth.
 
 use serde::Serialize;
 
 use super::{EchoModel, Scene, Simulator};
 use crate::engine::params::TargetParams;
-use crate::engine::target::in_sector;
-use crate::geom::wrap180;
 use crate::source::Event;
-use crate::source::scan_tracker::ScanTracker;
 
 /// Walls hit by fewer beams than this are not expected to be extracted.
 pub const MIN_BEAMS: usize = 12;
@@ -27,6 +28,89 @@ pub struct TruthWallLine {
     pub segment: usize,
     /// Beams (centre rays) of this revolution that hit it.
     pub beams: usize,
+    /// Of those, beams that met it within the profile's range (beyond the ringing) with an
+    /// expected echo (the echo model's mean, without speckle) of at least [`HEARD_PEAK`]: what
+    /// a detector can be required to find.
+    #[serde(skip)]
+    pub heard: usize,
+}
+
+/// Expected echo peak a beam must reach to count as heard: twice the paper's threshold of 50,
+/// so that the model's ray-to-ray spread (×0.6 at worst) and speckle still leave a run of bins
+/// above it.
+pub const HEARD_PEAK: f64 = 100.0;
+
+/// The echo model's mean peak for a centre ray meeting a wall `range_m` away at `incidence_deg`
+/// (every ray of the beam on the same wall, the random factor at its mean of 1).
+pub fn expected_peak(model: &EchoModel, gain: f64, range_m: f64, incidence_deg: f64) -> f64 {
+    let rays = model.rays.max(1);
+    let weights: f64 = (0..rays)
+        .map(|k| {
+            let f = if rays == 1 {
+                0.0
+            } else {
+                k as f64 / (rays - 1) as f64 - 0.5
+            };
+            (-0.5 * (f / 0.3).powi(2)).exp()
+        })
+        .sum();
+    let cos = incidence_deg.to_radians().cos().max(0.0);
+    model.echo_peak * gain * weights / rays as f64
+        * 2.2
+        * cos.powf(0.7)
+        * (1.0 - model.attenuation_per_m).powf(range_m)
+}
+
+/// Signed angle in (−180, 180].
+fn signed_deg(a: f64) -> f64 {
+    let a = a.rem_euclid(360.0);
+    if a > 180.0 { a - 360.0 } else { a }
+}
+
+/// Whether an angle relative to the vehicle lies in the target sector (both edges in; a sector
+/// whose minimum exceeds its maximum wraps through ±180°).
+fn in_target_sector(a: f64, p: &TargetParams) -> bool {
+    let (lo, hi) = (p.sector_min_deg, p.sector_max_deg);
+    if lo <= hi {
+        lo <= a && a <= hi
+    } else {
+        a >= lo || a <= hi
+    }
+}
+
+/// The end of each revolution (the head has turned 360° since the last one ended) or sweep
+/// (the head reversed after covering more than one and a half steps), from head angles alone.
+#[derive(Default)]
+struct Revolutions {
+    last: Option<f64>,
+    direction: f64,
+    turned: f64,
+}
+
+impl Revolutions {
+    /// True when this head angle ends a revolution or sweep.
+    fn ends(&mut self, head_deg: f64) -> bool {
+        let Some(last) = self.last.replace(head_deg) else {
+            return false;
+        };
+        let d = signed_deg(head_deg - last);
+        if d == 0.0 {
+            return false;
+        }
+        let reversed =
+            self.direction != 0.0 && d.signum() != self.direction && self.turned > 1.5 * d.abs();
+        self.direction = d.signum();
+        if reversed {
+            self.turned = d.abs();
+            return true;
+        }
+        self.turned += d.abs();
+        if self.turned >= 360.0 - 1e-9 {
+            self.turned -= 360.0;
+            return true;
+        }
+        false
+    }
 }
 
 /// The expected controller target.
@@ -62,10 +146,11 @@ pub fn simulate_with_truth(
     seed: u64,
     sector: &TargetParams,
 ) -> (Vec<Event>, Vec<TruthRevolution>) {
-    let mut sim = Simulator::new(scene, model, seed);
+    let mut sim = Simulator::new(scene, model.clone(), seed);
     let n_segments = sim.segments.len();
     let mut counts = vec![0usize; n_segments];
-    let mut tracker = ScanTracker::new();
+    let mut heard = vec![0usize; n_segments];
+    let mut tracker = Revolutions::default();
     let (mut events, mut truth) = (Vec::new(), Vec::new());
     let mut heading = 0.0;
     let mut ping = 0u64;
@@ -75,20 +160,27 @@ pub fn simulate_with_truth(
             Event::Skipped(_) | Event::Vehicle(_) | Event::Nav(_) => {}
             Event::Heading(h) => heading = h.degrees,
             Event::Ping(p) => {
-                if let Some(s) = sim.last_hit() {
+                if let Some((range, incidence, s)) = sim.last_ray() {
                     counts[s] += 1;
+                    // Heard: inside the profile, clear of the ringing, and loud enough.
+                    let inside = range >= 2.0 * model.ringing_range_m
+                        && range + 4.0 * model.echo_width_m <= sim.profile_range_m();
+                    if inside && expected_peak(&model, sim.gain(), range, incidence) >= HEARD_PEAK {
+                        heard[s] += 1;
+                    }
                 }
                 last_time = p.time_s;
-                if tracker.update(p.head_angle_deg) {
+                if tracker.ends(p.head_angle_deg) {
                     truth.push(revolution(
                         sim.scene(),
-                        &counts,
+                        (&counts, &heard),
                         last_time,
                         ping,
                         heading,
                         sector,
                     ));
                     counts.iter_mut().for_each(|c| *c = 0);
+                    heard.iter_mut().for_each(|c| *c = 0);
                 }
                 ping += 1;
             }
@@ -98,7 +190,7 @@ pub fn simulate_with_truth(
     if counts.iter().any(|&c| c > 0) {
         truth.push(revolution(
             sim.scene(),
-            &counts,
+            (&counts, &heard),
             last_time,
             ping.saturating_sub(1),
             heading,
@@ -110,7 +202,7 @@ pub fn simulate_with_truth(
 
 fn revolution(
     scene: &Scene,
-    counts: &[usize],
+    (counts, heard): (&[usize], &[usize]),
     t: f64,
     ping: u64,
     heading: f64,
@@ -125,16 +217,19 @@ fn revolution(
             ends_ne: w.ends_ne,
             segment: w.segment,
             beams: counts.get(w.segment).copied().unwrap_or(0),
+            heard: heard.get(w.segment).copied().unwrap_or(0),
         })
         .collect();
     let target = walls
         .iter()
-        .filter(|w| w.beams >= MIN_BEAMS && in_sector(wrap180(w.alpha_deg - heading), sector))
+        .filter(|w| {
+            w.beams >= MIN_BEAMS && in_target_sector(signed_deg(w.alpha_deg - heading), sector)
+        })
         .min_by(|a, b| a.rho_m.total_cmp(&b.rho_m))
         .map(|w| TruthTarget {
             rho_m: w.rho_m,
             alpha_deg: w.alpha_deg,
-            alpha_robot_deg: wrap180(w.alpha_deg - heading),
+            alpha_robot_deg: signed_deg(w.alpha_deg - heading),
         });
     TruthRevolution {
         time_s: t,
