@@ -16,6 +16,11 @@ use sonarwall::source::WireProtocol;
 
 /// Judged runs of the evidence sweep that go wrong with `p`.
 fn wrong(p: &Params) -> usize {
+    failures(p).len()
+}
+
+/// The failures of each run of the evidence sweep that goes wrong with `p`, labelled.
+fn failures(p: &Params) -> Vec<String> {
     let steps = [
         (WireProtocol::Tritech, 0.225),
         (WireProtocol::Tritech, 0.45),
@@ -24,7 +29,7 @@ fn wrong(p: &Params) -> usize {
         (WireProtocol::Ping360, 0.9),
         (WireProtocol::Ping360, 3.6),
     ];
-    let mut bad = 0;
+    let mut bad = Vec::new();
     for kind in KINDS {
         for (i, &(proto, step)) in steps.iter().enumerate() {
             let r = sweep::run(
@@ -33,7 +38,15 @@ fn wrong(p: &Params) -> usize {
                 Disturb::default(),
                 11 + i as u64,
             );
-            bad += usize::from(!sweep::check("", &r, &[0, 1], &p.target).is_empty());
+            let errs = sweep::check(
+                &format!("{kind:?} {proto:?} {step}°"),
+                &r,
+                &[0, 1],
+                &p.target,
+            );
+            if !errs.is_empty() {
+                bad.push(errs.join("\n"));
+            }
         }
         for (i, rate) in [-20.0, -10.0, -4.0, 4.0, 8.0, 10.0, 16.0, 20.0]
             .into_iter()
@@ -41,7 +54,10 @@ fn wrong(p: &Params) -> usize {
         {
             let scene = sweep::scene(kind, WireProtocol::Tritech, 1.8, rate, 3.0);
             let r = sweep::run(scene, p, Disturb::default(), 2000 + i as u64);
-            bad += usize::from(!sweep::check("", &r, &[1, 3], &p.target).is_empty());
+            let errs = sweep::check(&format!("{kind:?} at {rate}°/s"), &r, &[1, 3], &p.target);
+            if !errs.is_empty() {
+                bad.push(errs.join("\n"));
+            }
         }
     }
     bad
@@ -74,18 +90,29 @@ fn merging_removes_duplicate_walls_and_angular_windows_most_of_them_at_the_sourc
 fn chius_cut_off_loses_the_short_side_passage_wall() {
     let mut p = Params::default();
     p.cluster.chiu_reject = 0.15;
-    let n = wrong(&p);
-    eprintln!("chiu_reject 0.15: {n} of {RUNS} runs wrong");
-    assert!(n > 0);
+    let f = failures(&p);
+    eprintln!("chiu_reject 0.15: {} of {RUNS} runs wrong", f.len());
+    // What the README says it does: a tunnel wall goes missing (the side passage's short one).
+    assert!(
+        f.iter()
+            .any(|e| e.starts_with("Tunnel") && e.contains("missing wall")),
+        "{f:#?}"
+    );
 }
 
 #[test]
 fn without_trimming_corner_points_bias_the_walls() {
     let mut p = Params::default();
     p.refit.trim_m = None;
-    let n = wrong(&p);
-    eprintln!("refit.trim_m off: {n} of {RUNS} runs wrong");
-    assert!(n > 0);
+    let f = failures(&p);
+    eprintln!("refit.trim_m off: {} of {RUNS} runs wrong", f.len());
+    // Corner points pull a wall off its line: it is reported off (missing at its true place,
+    // or false where it was pulled).
+    assert!(
+        f.iter()
+            .any(|e| e.contains("missing wall") || e.contains("false wall")),
+        "{f:#?}"
+    );
 }
 
 #[test]

@@ -94,6 +94,10 @@ fn check_lines(name: &str, truth: Vec<TruthRevolution>, lines: &[serde_json::Val
     let mut errors = Vec::new();
     for t in &sum.truth {
         let Some(l) = lines.iter().find(|l| l["ping"].as_u64() == Some(t.ping)) else {
+            errors.push(format!(
+                "{name}: no extraction at the end of the revolution at ping {}",
+                t.ping
+            ));
             continue;
         };
         let walls = l["walls"].as_array().expect("walls");
@@ -122,8 +126,17 @@ fn check_lines(name: &str, truth: Vec<TruthRevolution>, lines: &[serde_json::Val
         }
         checked += 1;
     }
+    eprintln!(
+        "{name}: {checked} of {} revolutions judged",
+        sum.truth.len()
+    );
     assert!(checked >= 2, "{name}: only {checked} revolutions checked");
     assert!(errors.is_empty(), "{}", errors.join("\n"));
+    assert_eq!(
+        checked,
+        sum.truth.len(),
+        "{name}: every revolution is judged"
+    );
 }
 
 /// No false and no duplicate wall: every extracted wall is a wall of the scene (within

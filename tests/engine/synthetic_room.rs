@@ -3,7 +3,7 @@
 
 use sonarwall::engine::params::{ClusterMethod, FitMethod, WallPick};
 use sonarwall::engine::{Engine, Params, PingIn, Snapshot};
-use sonarwall::geom::{bearing_diff, wrap180};
+use sonarwall::geom::bearing_diff;
 
 /// True walls in the global frame as (ρ, α): north 4 m, east 5 m, south 3 m, west 2.5 m.
 const WALLS: [(f64, f64); 4] = [(4.0, 0.0), (5.0, 90.0), (3.0, 180.0), (2.5, 270.0)];
@@ -103,7 +103,7 @@ fn describe(s: &Snapshot) -> String {
 }
 
 fn check(params: Params, label: &str) {
-    let (s, heading) = run(params);
+    let (s, _heading) = run(params);
     for &(rho, alpha) in &WALLS {
         let found = s.walls.iter().any(|w| {
             (w.line.rho_m - rho).abs() <= 0.10 && bearing_diff(w.line.alpha_deg, alpha) <= 2.0
@@ -134,7 +134,13 @@ fn check(params: Params, label: &str) {
         (t.rho_m - 3.0).abs() <= 0.10 && bearing_diff(t.alpha_deg, 180.0) <= 2.0,
         "{label}: {t:?}"
     );
-    assert!((t.alpha_robot_deg - wrap180(t.alpha_deg - heading)).abs() < 1e-9);
+    // By hand: the south wall's normal (180°) seen from a heading of 149.6° is 30.4° to the
+    // right of the bow.
+    assert!(
+        (t.alpha_robot_deg - 30.4).abs() <= 2.0,
+        "{label}: α_r {:.2}°, the south wall is at +30.4°",
+        t.alpha_robot_deg
+    );
 }
 
 #[test]
