@@ -60,7 +60,9 @@ fn disc(all: &[Shape], range_m: f64) -> (Pos2, f64, Vec<Pos2>) {
 
 /// Screen angle (deg, clockwise from up) of `p` seen from `c`.
 fn screen_angle(c: Pos2, p: Pos2) -> f64 {
-    f64::from(p.x - c.x).atan2(f64::from(c.y - p.y)).to_degrees()
+    f64::from(p.x - c.x)
+        .atan2(f64::from(c.y - p.y))
+        .to_degrees()
 }
 
 /// Screen point → (north, east) of the sonar (m), with `top_deg` the bearing drawn straight up.
@@ -152,12 +154,11 @@ fn vehicle_tip(h: &mut Harness<'static, ConsoleApp>) -> (Pos2, Pos2) {
     let tip = all
         .iter()
         .filter_map(|s| match s {
-            Shape::Path(p) if p.closed && p.points.iter().all(|q| (*q - c).length() < 40.0) => {
-                p.points
-                    .iter()
-                    .copied()
-                    .max_by(|a, b| (*a - c).length().total_cmp(&(*b - c).length()))
-            }
+            Shape::Path(p) if p.closed && p.points.iter().all(|q| (*q - c).length() < 40.0) => p
+                .points
+                .iter()
+                .copied()
+                .max_by(|a, b| (*a - c).length().total_cmp(&(*b - c).length())),
             _ => None,
         })
         .next()
