@@ -316,8 +316,18 @@ fn the_shipped_truth_files_are_their_scenes_truth() {
             );
         }
     }
-    // The demo is the cistern scene.
+    // The demo is assets/demo.toml.
+    let sc = load_scene(assets.join("demo.toml").to_str().expect("path")).expect("demo scene");
+    let first = Simulator::new(sc.clone(), EchoModel::default(), 1)
+        .find_map(|e| match e {
+            Event::Ping(p) => Some(p.time_s),
+            _ => None,
+        })
+        .expect("a ping");
     let demo = Truth::load(&assets.join("demo.mcap.truth.json")).expect("demo truth");
-    let cistern = Truth::load(&assets.join("scenes/cistern.truth.json")).expect("cistern");
-    assert_eq!(demo, cistern);
+    assert_eq!(demo.walls, Truth::of_scene(&sc, first).walls);
+    assert!(
+        demo.track.len() > 100,
+        "the demo's truth has the vehicle's track"
+    );
 }

@@ -302,7 +302,7 @@ fn walls_keep_their_ids_and_colours_when_a_slider_moves_a_little() {
     };
     let before = ids(&h);
     let colours = drawn_wall_colours(&h);
-    assert!(before.len() >= 4, "{before:?}");
+    assert!(before.len() >= 3, "{before:?}");
     h.get_by_role_and_label(Role::Slider, "threshold")
         .set_value_accesskit(54.0);
     h.run_steps(2);

@@ -97,11 +97,15 @@ fn every_text_and_every_tooltip_is_drawn_in_glyphs_the_fonts_have() {
     all.dedup();
     let missing: Vec<String> = all
         .iter()
-        .filter(|t| !h.ctx.fonts_mut(|f| f.has_glyphs(&font, t)))
+        // A line break is layout, not a glyph.
+        .filter(|t| {
+            !h.ctx
+                .fonts_mut(|f| f.has_glyphs(&font, &t.replace('\n', "")))
+        })
         .map(|t| {
             let bad: String = t
                 .chars()
-                .filter(|&c| !h.ctx.fonts_mut(|f| f.has_glyph(&font, c)))
+                .filter(|&c| c != '\n' && !h.ctx.fonts_mut(|f| f.has_glyph(&font, c)))
                 .collect();
             format!("{t:?} lacks {bad:?}")
         })

@@ -112,9 +112,19 @@ fn a_click_on_a_wall_point_shows_its_window_its_verdict_its_cluster_and_its_wall
 #[test]
 fn a_point_of_a_rejected_window_names_the_stage_and_the_numbers() {
     let mut h = demo();
-    let snap = h.state().session.as_ref().expect("demo").snapshot().clone();
-    let candidates = isolated_points(&h, |_, fit| snap.fits[fit].rejected.is_some());
-    let (ping, at, fit) = *candidates.first().expect("a rejected window in the demo");
+    // The first revolution of the demo with a rejected window.
+    let mut found = None;
+    for _ in 0..8 {
+        let snap = h.state().session.as_ref().expect("demo").snapshot().clone();
+        let candidates = isolated_points(&h, |_, fit| snap.fits[fit].rejected.is_some());
+        if let Some(&c) = candidates.first() {
+            found = Some((c, snap));
+            break;
+        }
+        h.state_mut().command(Command::StepRevolution(1));
+        h.run_steps(4);
+    }
+    let ((ping, at, fit), snap) = found.expect("a rejected window in the demo");
     h.hover_at(at);
     h.run_steps(1);
     for pressed in [true, false] {

@@ -51,6 +51,10 @@ fn no_control_moves_while_an_alarm_messages_and_a_refusal_come_and_go() {
     let mut h = common::console(StartSource::Demo, 1366.0, 768.0);
     h.state_mut().command(Command::Pause);
     h.state_mut().command(Command::Home);
+    // The demo swims 0.1 m east of the tunnel's axis mid-dive: within 1.45 m of its east wall.
+    let mut p = sonarwall::engine::Params::default();
+    p.alarms.near_m = 1.45;
+    h.state_mut().command(Command::Params(Box::new(p)));
     h.run_steps(10);
     let alarm_at = play_to_an_alarm(&mut h);
     h.run_steps(3);
@@ -79,8 +83,8 @@ fn no_control_moves_while_an_alarm_messages_and_a_refusal_come_and_go() {
     assert!(h.query_by_label_contains("preset \"pool\" saved").is_some());
     assert!(h.query_by_label_contains("permission denied").is_some());
     let with_messages = control_rects(&h);
-    // Ten seconds on (the alarm is older than its 5 s): the banner is gone.
-    h.state_mut().command(Command::Seek(alarm_at + 400));
+    // 5.5 s on (the alarm is older than its 5 s): the banner is gone, the walls the same.
+    h.state_mut().command(Command::Seek(alarm_at + 110));
     h.run_steps(3);
     assert!(h.query_by_label_contains("ALARM").is_none());
     let without = control_rects(&h);
@@ -89,7 +93,7 @@ fn no_control_moves_while_an_alarm_messages_and_a_refusal_come_and_go() {
         let moved: Vec<String> = without
             .iter()
             .zip(other.iter())
-            // By role and place: the wall table's rows hold other walls ten seconds on.
+            // By role and place: the wall table's rows may hold other walls 5.5 s on.
             .filter(|(a, b)| {
                 a.0.split(' ').next() != b.0.split(' ').next()
                     || (a.1.min - b.1.min).length() > 0.5

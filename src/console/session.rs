@@ -27,11 +27,12 @@ pub use mode::Mode;
 use mode::State;
 pub use navigation::TRAIL_POINTS;
 
-/// The bundled demo dive (a simulated pass through the multi-chamber cistern).
+/// The bundled demo dive: a vehicle swimming along a tunnel past a side passage, simulated from
+/// `assets/demo.toml`, with navigation recorded (the moving sweep, the trail and the map show on
+/// first launch).
 pub const DEMO_MCAP: &[u8] = include_bytes!("../../assets/demo.mcap");
 
-/// The demo's truth: the cistern scene's walls and the sonar's track (README "Pool
-/// calibration").
+/// The demo's truth: its scene's walls and the sonar's track (README "Pool calibration").
 pub const DEMO_TRUTH: &str = include_str!("../../assets/demo.mcap.truth.json");
 
 /// What the operator asks for.

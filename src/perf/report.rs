@@ -33,7 +33,7 @@ pub fn bench(reps: usize, rss: bool, latency: Option<usize>) -> Result<(), Strin
     }
     let (p50, worst) = super::demo_seek_times(200)?;
     println!(
-        "seek to any ping of the demo (1801 pings): median {:.2} ms, worst {:.2} ms (target < 50 ms)",
+        "seek to any ping of the demo (1601 pings): median {:.2} ms, worst {:.2} ms (target < 50 ms)",
         p50.as_secs_f64() * 1e3,
         worst.as_secs_f64() * 1e3
     );

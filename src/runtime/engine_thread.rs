@@ -87,10 +87,24 @@ pub struct EngineHandle {
     thread: Option<JoinHandle<Result<(), String>>>,
 }
 
+/// How long a dropped handle waits for its thread to drain the events it had taken and finish
+/// the recording (a closed console, a changed source) before leaving it to finish alone.
+const DROP_WAIT: std::time::Duration = std::time::Duration::from_secs(3);
+
 impl Drop for EngineHandle {
     fn drop(&mut self) {
-        // A dropped handle (a closed console) stops the thread; `stop` also waits for it.
+        // A dropped handle (a closed console) stops the thread and waits, a bounded time, for
+        // it to finish: the process may exit right after, and the recording must be whole.
         let _ = self.commands.send(EngineCommand::Stop);
+        if let Some(t) = self.thread.take() {
+            let deadline = std::time::Instant::now() + DROP_WAIT;
+            while !t.is_finished() && std::time::Instant::now() < deadline {
+                std::thread::sleep(std::time::Duration::from_millis(5));
+            }
+            if t.is_finished() {
+                let _ = t.join();
+            }
+        }
     }
 }
 

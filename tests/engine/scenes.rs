@@ -198,16 +198,22 @@ fn default_clustering_and_refit_beat_the_paper_preset_on_many_walls() {
     );
 }
 
-/// `assets/demo.mcap` is the cistern scene simulated with seed 1 (`sonarwall simulate --scene
-/// cistern --out assets/demo.mcap`); extracting it gives one wall per physical line and the
-/// right target at every revolution.
+/// `assets/demo.mcap` is `assets/demo.toml` (a moving vehicle along a tunnel, with navigation)
+/// simulated with seed 1 (`sonarwall simulate --scene assets/demo.toml --out assets/demo.mcap`);
+/// extracting it gives one wall per physical line and the right target at every revolution.
 #[test]
 fn the_demo_recording_gives_one_wall_per_line() {
     let demo = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/demo.mcap");
     let dir = common::temp_dir("demo-truth");
     let again = dir.join("demo.mcap");
     let sum = simulate_to_file(
-        load_scene("cistern").expect("scene"),
+        load_scene(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("assets/demo.toml")
+                .to_str()
+                .expect("path"),
+        )
+        .expect("scene"),
         None,
         1,
         SimOutput::Mcap,
@@ -220,7 +226,7 @@ fn the_demo_recording_gives_one_wall_per_line() {
     let _ = std::fs::remove_dir_all(&dir);
     assert!(
         same,
-        "assets/demo.mcap is not the cistern scene with seed 1: regenerate it"
+        "assets/demo.mcap is not assets/demo.toml with seed 1: regenerate it"
     );
     let mut rec = file::open(&demo, None, &ReadOptions::default()).expect("opens");
     let mut out = Vec::new();

@@ -272,7 +272,7 @@ fn export_image_draws_the_sweep_with_its_walls_and_target() {
     let (code, _, err) = run(&["export", demo, "--image", &out, "--at", "900"]);
     assert_eq!(code, 0, "{err}");
     // On screen and in messages pings count from 1; --at takes the 0-based index.
-    assert!(err.contains("ping 901 of 1801 (index 900)"), "{err}");
+    assert!(err.contains("ping 901 of 1601 (index 900)"), "{err}");
     let decoder = png::Decoder::new(std::io::BufReader::new(
         std::fs::File::open(&png_path).expect("written"),
     ));
@@ -306,7 +306,7 @@ fn export_image_draws_the_sweep_with_its_walls_and_target() {
     // A ping past the end is refused, naming the range.
     let (code, _, err) = run(&["export", demo, "--image", &out, "--at", "5000"]);
     assert_eq!(code, 2);
-    assert!(err.contains("pings 0 to 1800"), "{err}");
+    assert!(err.contains("pings 0 to 1600"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -23,7 +23,8 @@ fn pings(bytes: Vec<u8>) -> (usize, u64) {
 #[test]
 fn one_deleted_byte_loses_at_most_the_pings_around_it() {
     let (whole, skipped) = pings(DEMO.to_vec());
-    assert_eq!((whole, skipped), (1801, 0));
+    assert_eq!(skipped, 0);
+    assert!(whole > 1000, "the demo has {whole} pings");
     let mut worst = 0;
     let mut total_lost = 0;
     let offsets: Vec<usize> = (0..85)
@@ -47,6 +48,7 @@ fn one_deleted_byte_loses_at_most_the_pings_around_it() {
 
 #[test]
 fn a_changed_length_byte_loses_at_most_the_pings_around_it() {
+    let (whole, _) = pings(DEMO.to_vec());
     // Every record header of the first 200 kB, its length's low byte changed.
     let mut at = 8usize;
     let mut tried = 0;
@@ -56,7 +58,7 @@ fn a_changed_length_byte_loses_at_most_the_pings_around_it() {
             let mut d = DEMO.to_vec();
             d[at + 1] ^= 0x5A;
             let (n, _) = pings(d);
-            assert!(1801 - n <= 3, "record at {at}: {n} of 1801 pings");
+            assert!(whole - n <= 3, "record at {at}: {n} of {whole} pings");
             tried += 1;
         }
         at += 9 + len;

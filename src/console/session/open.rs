@@ -124,11 +124,11 @@ impl Session {
     pub fn demo(params: Params) -> Result<Self, String> {
         let input = file::Input::bytes("demo.mcap", DEMO_MCAP);
         let mut s = Self::open_input(&input, params)?;
-        s.info.name = "demo dive (Malta cistern, simulated)".into();
+        s.info.name = "demo dive (a tunnel with a side passage, simulated, with navigation)".into();
         s.own_truth = Some(Truth::from_json("the demo's truth", DEMO_TRUTH).map(|t| {
             (
                 t,
-                TruthOrigin::Shipped("the demo's (the cistern scene)".into()),
+                TruthOrigin::Shipped("the demo's (its scene, assets/demo.toml)".into()),
             )
         }));
         Ok(s)
