@@ -266,3 +266,95 @@ fn a_recording_opened_with_a_navigation_log_shows_what_its_recorded_nav_shows() 
     assert!(Session::open_with_nav(&bare, Some(&dir.join("none.csv")), Params::default()).is_err());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_demo_s_map_lies_on_its_tunnel_and_its_trail_on_its_track() {
+    // The bundled demo moves (assets/demo.toml): its map, built in the background, must lie on
+    // the tunnel's walls in the navigation frame, and its track follow the scene's.
+    let scene = sonarwall::source::sim::wire::load_scene(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("assets/demo.toml")
+            .to_str()
+            .expect("path"),
+    )
+    .expect("the demo's scene");
+    let o = scene
+        .nav
+        .as_ref()
+        .expect("the demo has navigation")
+        .origin_ne;
+    let mut h = common::console(sonarwall::ui::StartSource::Demo, 1366.0, 768.0);
+    h.state_mut().command(Command::Pause);
+    let t = std::time::Instant::now();
+    while !h
+        .state()
+        .session
+        .as_ref()
+        .and_then(|s| s.tunnel_map())
+        .is_some_and(|(_, p)| p >= 1.0)
+    {
+        h.run_steps(1);
+        assert!(t.elapsed().as_secs() < 90, "the demo's map is built");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let session = h.state().session.as_ref().expect("session");
+    let (map, _) = session.tunnel_map().expect("a map");
+    assert!(map.navigated);
+    assert!(map.segments.len() >= 6, "{} segments", map.segments.len());
+    let walls: Vec<[[f64; 2]; 2]> = scene
+        .walls
+        .iter()
+        .flat_map(|w| {
+            w.points
+                .windows(2)
+                .map(|p| {
+                    [
+                        [p[0][0] + o[0], p[0][1] + o[1]],
+                        [p[1][0] + o[0], p[1][1] + o[1]],
+                    ]
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let worst = map
+        .segments
+        .iter()
+        .flat_map(|s| s.ends_ne)
+        .map(|q| {
+            walls
+                .iter()
+                .map(|&g| common::sweep::to_segment(q, g))
+                .fold(f64::INFINITY, f64::min)
+        })
+        .fold(0.0, f64::max);
+    assert!(
+        worst <= 0.10,
+        "a map segment ends {worst:.3} m from every wall"
+    );
+    // The trail (one point per map update): each within 5 cm of the scene's track, going north.
+    assert!(map.track.len() >= 5, "{} track points", map.track.len());
+    let track = |n: f64| {
+        // The scene's track is straight between waypoints; east as a function of north.
+        let w = &scene.trajectory;
+        let k = w
+            .windows(2)
+            .find(|p| n <= p[1].ne[0] + 1e-9)
+            .unwrap_or(&w[w.len() - 2..]);
+        let f = ((n - k[0].ne[0]) / (k[1].ne[0] - k[0].ne[0])).clamp(0.0, 1.0);
+        k[0].ne[1] + f * (k[1].ne[1] - k[0].ne[1])
+    };
+    for p in &map.track {
+        let (n, e) = (p[0] - o[0], p[1] - o[1]);
+        assert!(
+            (e - track(n)).abs() < 0.05,
+            "fix ({n:.2}, {e:.2}) off the track"
+        );
+    }
+    assert!(map.track.windows(2).all(|w| w[1][0] >= w[0][0] - 0.05));
+    eprintln!(
+        "demo map: {} segments, worst end {:.3} m from a wall, {} track points",
+        map.segments.len(),
+        worst,
+        map.track.len()
+    );
+}
