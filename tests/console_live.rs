@@ -66,8 +66,10 @@ fn connect_never_records_and_a_taken_name_keeps_the_earlier_dive() {
     tick_until(&mut s, "the recording", 30.0, |s| {
         recording_file(s).is_some()
     });
+    // The timeline trails the engine thread by a few events: ones it shows after the recording
+    // began may have passed the engine before it did, so wait with a margin.
     let n0 = s.len();
-    tick_until(&mut s, "pings recorded", 60.0, |s| s.len() >= n0 + 150);
+    tick_until(&mut s, "pings recorded", 60.0, |s| s.len() >= n0 + 170);
     s.command(Command::Record(None));
     tick_until(&mut s, "the recording to stop", 30.0, |s| {
         recording_file(s).is_none()
@@ -92,7 +94,7 @@ fn connect_never_records_and_a_taken_name_keeps_the_earlier_dive() {
         "the operator is told the name was taken"
     );
     let n1 = s.len();
-    tick_until(&mut s, "pings recorded", 60.0, |s| s.len() >= n1 + 100);
+    tick_until(&mut s, "pings recorded", 60.0, |s| s.len() >= n1 + 120);
     drop(s); // Disconnect by closing: the recording is finished, not lost
 
     // Another source connected afterwards records nothing and touches neither dive.
