@@ -61,6 +61,25 @@ fn pool_head() -> (TTYPort, Arc<AtomicBool>, std::thread::JoinHandle<()>) {
 
 type Client = WebSocket<MaybeTlsStream<TcpStream>>;
 
+/// Reads a `live --serve` child's stderr until it says where it serves: the URL, and the rest
+/// of its stderr (kept open so the child never blocks on it).
+fn serving_url(child: &mut std::process::Child) -> (String, BufReader<std::process::ChildStderr>) {
+    let mut err = BufReader::new(child.stderr.take().expect("stderr"));
+    loop {
+        let mut line = String::new();
+        assert!(
+            err.read_line(&mut line).expect("stderr") > 0,
+            "live ended before serving"
+        );
+        if let Some(u) = line
+            .trim()
+            .strip_prefix("sonarwall: serving the Foxglove WebSocket protocol on ")
+        {
+            return (u.to_string(), err);
+        }
+    }
+}
+
 /// Connects with the SDK subprotocol, falling back to the older name; returns the client and the
 /// subprotocol the server chose.
 fn connect(url: &str) -> (Client, String) {
@@ -152,20 +171,7 @@ fn two_viewers_watch_a_live_dive_and_a_third_that_drops_disturbs_nothing() {
         .stderr(Stdio::piped())
         .spawn()
         .expect("live");
-    let mut err = BufReader::new(child.stderr.take().expect("stderr"));
-    let url = loop {
-        let mut line = String::new();
-        assert!(
-            err.read_line(&mut line).expect("stderr") > 0,
-            "live ended before serving"
-        );
-        if let Some(u) = line
-            .trim()
-            .strip_prefix("sonarwall: serving the Foxglove WebSocket protocol on ")
-        {
-            break u.to_string();
-        }
-    };
+    let (url, _err) = serving_url(&mut child);
     assert!(url.starts_with("ws://127.0.0.1:"), "{url}");
     let want = ["/walls", "/sonar/sweep", "/tf", "/target", "/extraction"];
     let mut clients: Vec<Client> = Vec::new();
@@ -758,20 +764,7 @@ fn viewers_that_never_read_keep_the_server_bounded_and_the_controller_at_its_rat
         .stderr(Stdio::piped())
         .spawn()
         .expect("live");
-    let mut err = BufReader::new(child.stderr.take().expect("stderr"));
-    let url = loop {
-        let mut line = String::new();
-        assert!(
-            err.read_line(&mut line).expect("stderr") > 0,
-            "live ended before serving"
-        );
-        if let Some(u) = line
-            .trim()
-            .strip_prefix("sonarwall: serving the Foxglove WebSocket protocol on ")
-        {
-            break u.to_string();
-        }
-    };
+    let (url, mut err) = serving_url(&mut child);
     // Keep draining stderr so the child never blocks on it.
     let drain = std::thread::spawn(move || {
         let mut rest = String::new();

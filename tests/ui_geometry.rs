@@ -78,8 +78,8 @@ fn angle_diff(a: f64, b: f64) -> f64 {
     d.min(360.0 - d)
 }
 
-/// Checks the drawn walls against the snapshot's, with the bearing `top_deg` at the top.
-fn check_walls(h: &mut Harness<'static, ConsoleApp>, top_deg: f64, label: &str) {
+/// The last frame's shapes and its disc (centre, px per metre, tick ends), at the range shown.
+fn drawn_disc(h: &mut Harness<'static, ConsoleApp>) -> (Vec<Shape>, Pos2, f64, Vec<Pos2>) {
     let range_m = h
         .state_mut()
         .session
@@ -87,9 +87,15 @@ fn check_walls(h: &mut Harness<'static, ConsoleApp>, top_deg: f64, label: &str) 
         .expect("demo")
         .image_mut()
         .range_m;
-    let snap = h.state().session.as_ref().expect("demo").snapshot().clone();
     let all = shapes(h);
     let (c, k, ends) = disc(&all, range_m);
+    (all, c, k, ends)
+}
+
+/// Checks the drawn walls against the snapshot's, with the bearing `top_deg` at the top.
+fn check_walls(h: &mut Harness<'static, ConsoleApp>, top_deg: f64, label: &str) {
+    let snap = h.state().session.as_ref().expect("demo").snapshot().clone();
+    let (all, c, k, ends) = drawn_disc(h);
     // One tick is the bearing 0 (north): at screen angle −top_deg.
     assert!(
         ends.iter()
@@ -142,15 +148,7 @@ fn check_walls(h: &mut Harness<'static, ConsoleApp>, top_deg: f64, label: &str) 
 
 /// The vehicle glyph's tip (the vertex of the small polygon at the centre farthest from it).
 fn vehicle_tip(h: &mut Harness<'static, ConsoleApp>) -> (Pos2, Pos2) {
-    let range_m = h
-        .state_mut()
-        .session
-        .as_mut()
-        .expect("demo")
-        .image_mut()
-        .range_m;
-    let all = shapes(h);
-    let (c, _, _) = disc(&all, range_m);
+    let (all, c, _, _) = drawn_disc(h);
     let tip = all
         .iter()
         .filter_map(|s| match s {

@@ -496,27 +496,34 @@ pub fn describe(s: &Snapshot) -> String {
     format!("{}; target {target}", walls.join(" "))
 }
 
+/// The signed errors (Δρ m, Δα deg) of every wall that matches a truth line (within the
+/// tolerances), over revolutions `revs` of a run.
+fn matched_errors<'a>(r: &'a Run, revs: &'a [usize]) -> impl Iterator<Item = (f64, f64)> + 'a {
+    r.truth
+        .iter()
+        .zip(&r.snaps)
+        .enumerate()
+        .filter(move |(i, _)| revs.contains(i))
+        .flat_map(|(_, (t, s))| {
+            s.walls.iter().filter_map(move |w| {
+                let tw = t
+                    .walls
+                    .iter()
+                    .find(|tw| near(tw.rho_m, tw.alpha_deg, w.line.rho_m, w.line.alpha_deg))?;
+                Some((
+                    w.line.rho_m - tw.rho_m,
+                    wrap180(w.line.alpha_deg - tw.alpha_deg),
+                ))
+            })
+        })
+}
+
 /// Errors of the walls that match a truth line (within the tolerances), over the judged
 /// revolutions: (Σ Δρ², Σ Δα², count).
 pub fn wall_errors(r: &Run, revs: &[usize]) -> (f64, f64, usize) {
-    let mut acc = (0.0, 0.0, 0usize);
-    for (i, (t, s)) in r.truth.iter().zip(&r.snaps).enumerate() {
-        if !revs.contains(&i) {
-            continue;
-        }
-        for w in &s.walls {
-            if let Some(tw) = t
-                .walls
-                .iter()
-                .find(|tw| near(tw.rho_m, tw.alpha_deg, w.line.rho_m, w.line.alpha_deg))
-            {
-                acc.0 += (w.line.rho_m - tw.rho_m).powi(2);
-                acc.1 += bearing_diff(w.line.alpha_deg, tw.alpha_deg).powi(2);
-                acc.2 += 1;
-            }
-        }
-    }
-    acc
+    matched_errors(r, revs).fold((0.0, 0.0, 0), |acc, (dr, da)| {
+        (acc.0 + dr * dr, acc.1 + da * da, acc.2 + 1)
+    })
 }
 
 /// Signed errors of the walls that match a truth line, over judged revolutions: a bias shows in
@@ -532,25 +539,10 @@ pub struct Errors {
 impl Errors {
     /// Adds the matched walls of revolutions `revs` of a run.
     pub fn add(&mut self, r: &Run, revs: &[usize]) {
-        for (i, (t, s)) in r.truth.iter().zip(&r.snaps).enumerate() {
-            if !revs.contains(&i) {
-                continue;
-            }
-            for w in &s.walls {
-                if let Some(tw) = t
-                    .walls
-                    .iter()
-                    .find(|tw| near(tw.rho_m, tw.alpha_deg, w.line.rho_m, w.line.alpha_deg))
-                {
-                    let (dr, da) = (
-                        w.line.rho_m - tw.rho_m,
-                        wrap180(w.line.alpha_deg - tw.alpha_deg),
-                    );
-                    self.n += 1;
-                    self.rho = (self.rho.0 + dr, self.rho.1 + dr * dr);
-                    self.alpha = (self.alpha.0 + da, self.alpha.1 + da * da);
-                }
-            }
+        for (dr, da) in matched_errors(r, revs) {
+            self.n += 1;
+            self.rho = (self.rho.0 + dr, self.rho.1 + dr * dr);
+            self.alpha = (self.alpha.0 + da, self.alpha.1 + da * da);
         }
     }
     /// Mean and RMS of ρ errors (m).

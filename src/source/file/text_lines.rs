@@ -27,8 +27,6 @@ pub struct TextLines {
     /// Keep a line that is not UTF-8, its bad bytes as U+FFFD, for a reader that can salvage
     /// the rest of it ([`TextLines::lossy`]).
     lossy: bool,
-    /// Lines kept with bad bytes replaced (lossy only).
-    pub damaged_lines: u64,
 }
 
 impl TextLines {
@@ -43,12 +41,11 @@ impl TextLines {
             skipped_lines: 0,
             skipped_bytes: 0,
             lossy: false,
-            damaged_lines: 0,
         }
     }
 
-    /// Lines that are not UTF-8 are kept with their bad bytes as U+FFFD (and counted in
-    /// `damaged_lines`) rather than skipped: for logs whose fields can be read one by one.
+    /// Lines that are not UTF-8 are kept with their bad bytes as U+FFFD rather than skipped, for
+    /// logs whose fields can be read one by one (the reader counts the damage it finds).
     pub fn lossy(mut self) -> Self {
         self.lossy = true;
         self
@@ -78,7 +75,6 @@ impl TextLines {
                     return Ok(Some((self.line_no, start)));
                 }
                 Err(e) if self.lossy => {
-                    self.damaged_lines += 1;
                     self.line = String::from_utf8_lossy(e.as_bytes()).into_owned();
                     return Ok(Some((self.line_no, start)));
                 }
