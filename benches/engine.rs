@@ -119,6 +119,7 @@ fn stages(c: &mut Criterion) {
                         &p.refit,
                         &rule,
                         ci,
+                        Some(&cl.center_line),
                         &mut rs,
                     ));
                 }

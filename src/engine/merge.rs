@@ -146,7 +146,16 @@ pub fn merge_walls(
         union.sort_unstable();
         union.dedup();
         let cluster = walls[i].cluster.min(walls[j].cluster);
-        match refit::refit_points(seq, union, method, refit_params, rule, cluster, scratch) {
+        match refit::refit_points(
+            seq,
+            union,
+            method,
+            refit_params,
+            rule,
+            cluster,
+            None,
+            scratch,
+        ) {
             Some(m) => {
                 walls[i] = m;
                 walls.remove(j);
@@ -181,6 +190,7 @@ mod tests {
             &RefitParams::default(),
             &RULE,
             cluster,
+            None,
             &mut RefitScratch::default(),
         )
         .expect("wall")
@@ -234,6 +244,7 @@ mod tests {
             &plain,
             &RULE,
             2,
+            None,
             &mut RefitScratch::default(),
         )
         .expect("bevel");

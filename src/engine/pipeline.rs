@@ -162,8 +162,9 @@ pub struct Engine {
     touched: Vec<usize>,
     /// Sequence positions to drop, scratch of [`Engine::collect_points`].
     drop_at: Vec<usize>,
-    /// Refits of the previous refresh by the exact points they used, so a cluster over the very
-    /// same points is not refitted again (exact: the refit depends on nothing else).
+    /// Refits of the previous refresh by the exact points they used and the centre line that
+    /// seeds their trimming, so a cluster over the very same points with the same centre is not
+    /// refitted again (exact: the refit depends on nothing else).
     refit_cache: Vec<CachedRefit>,
 }
 
@@ -195,8 +196,9 @@ impl EntryHit {
 /// One cluster refit kept for the next refresh.
 #[derive(Debug, Clone)]
 struct CachedRefit {
-    /// Generations of the cluster's windows, in fit order: the same windows unrefitted hold the
-    /// same points, so their union refits to the same wall.
+    /// Generations of the cluster's windows, in fit order, then its centre's: the same windows
+    /// unrefitted hold the same points, so their union refits to the same wall from the same
+    /// seed.
     key: Vec<u64>,
     /// The wall, its `members` as buffer entries instead of positions.
     wall: Option<super::refit::Wall>,
@@ -719,6 +721,8 @@ impl Engine {
             }
             self.key.clear();
             self.key.extend(c.members.iter().map(|&m| self.fit_gens[m]));
+            // The centre seeds the trimming, so it is part of what the refit depends on.
+            self.key.push(self.fit_gens[c.center]);
             let seq = &self.seq;
             let (wall, key) = match previous.iter().position(|e| e.key == self.key) {
                 Some(i) => {
@@ -749,6 +753,7 @@ impl Engine {
                         &p.refit,
                         &rule,
                         ci,
+                        Some(&c.center_line),
                         &mut self.refit_scratch,
                     );
                     (wall, Some(self.key.clone()))

@@ -117,7 +117,21 @@ pub fn union_of_windows<'a>(
     }
 }
 
-/// Refits the points at `positions` (ascending) of `seq`; `None` when too few remain.
+/// Points of `points` within `trim` of `line`.
+fn inliers(points: &[PolarPoint], line: &Line, trim: f64) -> usize {
+    let (ca, sa) = line.normal();
+    points
+        .iter()
+        .filter(|q| (q.north * ca + q.east * sa - line.rho_m).abs() <= trim)
+        .count()
+}
+
+/// Refits the points at `positions` (ascending) of `seq`; `None` when too few remain. `seed`
+/// is the cluster's centre line (a window's fit in the same frame), when there is one: the
+/// trimming starts from it instead of from the fit over every point when it holds more of
+/// them, since windows that straddled corners can pull the fit over the union far enough
+/// aside that trimming against it drops the wall's own points and keeps the corner's.
+#[allow(clippy::too_many_arguments)]
 pub fn refit_points(
     seq: &[SeqPoint],
     positions: &[usize],
@@ -125,6 +139,7 @@ pub fn refit_points(
     p: &RefitParams,
     rule: &SegmentRule,
     cluster: usize,
+    seed: Option<&Line>,
     s: &mut RefitScratch,
 ) -> Option<Wall> {
     if positions.len() < p.min_points {
@@ -136,6 +151,11 @@ pub fn refit_points(
     s.points.extend(s.positions.iter().map(|&k| seq[k].point));
     let mut line = line_fit::fit(method, &s.points)?;
     if let Some(trim) = p.trim_m {
+        if let Some(seed) = seed
+            && inliers(&s.points, seed, trim) > inliers(&s.points, &line, trim)
+        {
+            line = *seed;
+        }
         // Trim and refit until no point is dropped (at most a few rounds): a window that
         // straddled a corner brings the next wall's first points, and one round of trimming
         // against a line they pulled aside may keep some of them.
@@ -377,7 +397,7 @@ mod tests {
         let mut s = RefitScratch::default();
         let mut pos = Vec::new();
         union_of_windows(ws.iter().map(|(c, w)| (*c, w)), seq.len(), &mut s, &mut pos);
-        refit_points(seq, &pos, m, p, &RULE, 0, &mut s)
+        refit_points(seq, &pos, m, p, &RULE, 0, None, &mut s)
     }
 
     #[test]
@@ -430,6 +450,43 @@ mod tests {
         let trimmed = refit(&seq, &ws, &p, FitMethod::Polar).expect("wall");
         assert_eq!(trimmed.points, 10);
         assert!(trimmed.rms_m < 1e-9 && plain.rms_m > 0.05);
+    }
+
+    #[test]
+    fn trimming_starts_from_the_centre_line_when_corner_points_pull_the_fit_aside() {
+        // A face (ρ 3.3 m, α 202.5°) seen from 180° to 225°, and the first points of the next
+        // face round the corner at 180° (ρ 3.3 m, α 157.5°), as windows straddling the corner
+        // bring them.
+        let corner = 9;
+        let mut seq = seq_on_line(3.3, 157.5, 100 - corner..100);
+        seq.extend(seq_on_line(3.3, 202.5, 100..=125));
+        let all: Vec<usize> = (0..seq.len()).collect();
+        let p = RefitParams::default();
+        let centre = Line {
+            rho_m: 3.31,
+            alpha_deg: 202.9,
+        };
+        let mut s = RefitScratch::default();
+        let m = FitMethod::Polar;
+        let seeded = refit_points(&seq, &all, m, &p, &RULE, 0, Some(&centre), &mut s).expect("w");
+        let plain = refit_points(&seq, &all, m, &p, &RULE, 0, None, &mut s).expect("wall");
+        assert!(
+            (seeded.line.alpha_deg - 202.5).abs() < 1e-6,
+            "{:?}",
+            seeded.line
+        );
+        assert_eq!(
+            seeded.points, 26,
+            "every point of the face, none of the next"
+        );
+        // Trimming from the fit over every point keeps the corner and half the face: what the
+        // seed is for.
+        assert!(
+            (plain.line.alpha_deg - 202.5).abs() > 5.0,
+            "{:?}",
+            plain.line
+        );
+        assert_eq!(plain.points, 13);
     }
 
     #[test]

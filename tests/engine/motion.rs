@@ -224,19 +224,12 @@ fn travel(kind: Kind) -> (f64, f64, f64) {
     }
 }
 
-/// Runs of the moving yaw sweep known to fail, by label prefix: at +15 °/s across the cistern
-/// one face seen by 21 beams comes out 2.2° off (13 of its points used) in the first revolution
-/// of the turn; the same run standing still passes. Listed so that the sweep stays whole: a
-/// listed run must still fail, and is then not counted against the rest.
-const KNOWN_MOVING_YAW_FAILURES: [&str; 1] = ["Octagon at +15.0°/s moving 3 m"];
-
 /// The yaw sweep while moving: −20 to +20 °/s in steps of 2.5 °/s at 1.8° steps, the vehicle
 /// travelling 3–6 m over the run, judged after the first revolution of the turn and after three.
 #[test]
 fn turning_at_any_rate_while_moving() {
     let p = Params::default();
     let mut fails = Vec::new();
-    let mut known_seen = Vec::new();
     let mut runs = 0;
     for kind in common::sweep::KINDS {
         let (dist, dir, end) = travel(kind);
@@ -252,22 +245,11 @@ fn turning_at_any_rate_while_moving() {
             let scene = sweep::with_motion(scene, dist, dir, end);
             let r = sweep::run(scene, &p, Disturb::default(), (6000 + k) as u64);
             let label = format!("{kind:?} at {rate:+.1}°/s moving {dist} m");
-            let errs = sweep::check(&label, &r, &[1, 3], &p.target);
-            if KNOWN_MOVING_YAW_FAILURES.contains(&label.as_str()) {
-                known_seen.push((label, !errs.is_empty()));
-            } else {
-                fails.extend(errs);
-            }
+            fails.extend(sweep::check(&label, &r, &[1, 3], &p.target));
             runs += 1;
         }
     }
     sweep::report(&fails, runs);
-    for (label, failed) in known_seen {
-        assert!(
-            failed,
-            "{label} passes now: take it off KNOWN_MOVING_YAW_FAILURES"
-        );
-    }
 }
 
 /// The head-step sweep while moving: Tritech 0.225°–3.6° and Ping360 1–4 gradians, the vehicle
