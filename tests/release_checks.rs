@@ -1,5 +1,6 @@
 //! Checks that time a run, or read a recording thousands of times: they run in an optimised
-//! build (`scripts/test` runs `cargo test --release --test release_checks`); a debug build
+//! build (`scripts/test` runs `cargo test --profile checks --test release_checks`, the crate
+//! optimised as in release; `--release` runs them too); a debug build
 //! lists them as ignored, with that reason, so nothing here passes unseen.
 //!
 //! - Single-byte damage (a byte deleted, inserted, or flipped) at every 997th offset of the
@@ -127,7 +128,7 @@ fn recordings() -> Vec<(String, Vec<u8>)> {
 #[test]
 #[cfg_attr(
     debug_assertions,
-    ignore = "reads recordings thousands of times: scripts/test runs it with --release"
+    ignore = "reads recordings thousands of times: scripts/test runs it with --profile checks"
 )]
 fn one_damaged_byte_at_every_997th_offset_loses_at_most_the_damaged_record() {
     let mut report = Vec::new();
@@ -167,7 +168,7 @@ fn extraction_time_600(p: &sonarwall::engine::Params) -> Duration {
 #[test]
 #[cfg_attr(
     debug_assertions,
-    ignore = "a time budget for the optimised build: scripts/test runs it with --release"
+    ignore = "a time budget for the optimised build: scripts/test runs it with --profile checks"
 )]
 fn two_hundred_whole_parameter_sets_each_extract_a_600_ping_scan_within_two_seconds() {
     let budget = Duration::from_secs(2);
@@ -198,7 +199,7 @@ fn two_hundred_whole_parameter_sets_each_extract_a_600_ping_scan_within_two_seco
 #[test]
 #[cfg_attr(
     debug_assertions,
-    ignore = "600 simulated dives: scripts/test runs it with --release"
+    ignore = "600 simulated dives: scripts/test runs it with --profile checks"
 )]
 fn the_noisy_sweep_over_twenty_seeds_per_configuration() {
     use common::sweep::{self, Bounds, KINDS, Sweep};

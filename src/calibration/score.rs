@@ -3,7 +3,7 @@
 //! Matching rules (README "Pool calibration"):
 //! - A truth wall is **expected** in a revolution when at least `min_beams` of its beams (the
 //!   pings of that revolution, from where the sonar was, out to the ping's range) meet it before
-//!   any other truth wall. Truth walls on one line (within the tolerances, as seen from the
+//!   any other truth wall, from the side of it the sonar is on at the revolution's end. Truth walls on one line (within the tolerances, as seen from the
 //!   sonar: the two sides of a doorway) are one wall, as the engine makes them one.
 //! - A wall found **matches** a truth wall when its ρ and α (as seen from the sonar at the
 //!   revolution's end) are within `rho_m` and `alpha_deg` of the truth's; pairs are taken best
@@ -319,7 +319,17 @@ fn ray_hit(o: [f64; 2], d: [f64; 2], a: [f64; 2], b: [f64; 2]) -> Option<f64> {
     (t > 0.0 && (0.0..=1.0).contains(&u)).then_some(t)
 }
 
-/// Beams that meet each truth wall first.
+/// Which side of the segment's line `p` lies on: positive on the left of a → b, negative on
+/// the right, zero on the line.
+fn side_of(seg: &TruthSegment, p: [f64; 2]) -> f64 {
+    let (dn, de) = (seg.b_ne[0] - seg.a_ne[0], seg.b_ne[1] - seg.a_ne[1]);
+    dn * (p[1] - seg.a_ne[1]) - de * (p[0] - seg.a_ne[0])
+}
+
+/// Beams that meet each truth wall first, from the side of it the sonar is on at `sonar` (the
+/// revolution's end): a moving sonar that has crossed a wall's line since a beam met it (a side
+/// passage's wall seen through the opening, then passed) sees that face from behind, and no wall
+/// is there to report.
 fn beams_per_wall(truth: &Truth, beams: &[Beam], sonar: [f64; 2]) -> Vec<usize> {
     let mut counts = vec![0; truth.walls.len()];
     for b in beams {
@@ -333,7 +343,9 @@ fn beams_per_wall(truth: &Truth, beams: &[Beam], sonar: [f64; 2]) -> Vec<usize> 
             .filter_map(|(k, w)| ray_hit(o, d, w.a_ne, w.b_ne).map(|r| (k, r)))
             .filter(|(_, r)| *r <= b.range_m)
             .min_by(|x, y| x.1.total_cmp(&y.1));
-        if let Some((k, _)) = first {
+        if let Some((k, _)) = first
+            && side_of(&truth.walls[k], o) * side_of(&truth.walls[k], sonar) > 0.0
+        {
             counts[k] += 1;
         }
     }
@@ -473,6 +485,34 @@ mod tests {
             ray_hit([0.0, 0.0], [1.0, 0.0], [4.0, 1.0], [4.0, 2.0]),
             None
         );
+    }
+
+    #[test]
+    fn beams_count_from_the_side_the_sonar_ends_on() {
+        // A wall across north at 4 m; twenty beams meet it from the south while the sonar
+        // drives north along east 0.
+        let seg = TruthSegment {
+            name: String::new(),
+            a_ne: [4.0, 1.0],
+            b_ne: [4.0, 3.0],
+        };
+        let truth = Truth {
+            format: String::new(),
+            version: 1,
+            walls: vec![seg],
+            sonar_ne: [0.0; 2],
+            track: Vec::new(),
+        };
+        let beams: Vec<Beam> = (0..20)
+            .map(|k| Beam {
+                bearing_deg: 45.0,
+                from_ne: Some([1.0 + 0.1 * k as f64, 0.0]),
+                range_m: 10.0,
+            })
+            .collect();
+        // Still south of it at the end: every beam counts; past its line: none does.
+        assert_eq!(beams_per_wall(&truth, &beams, [3.9, 0.0]), vec![20]);
+        assert_eq!(beams_per_wall(&truth, &beams, [4.2, 0.0]), vec![0]);
     }
 
     #[test]

@@ -139,6 +139,39 @@ pub struct TruthRevolution {
     pub target: Option<TruthTarget>,
 }
 
+/// One beam's wall: the segment it met first, from where, and whether it was heard.
+#[derive(Debug, Clone, Copy)]
+struct BeamHit {
+    segment: usize,
+    from_ne: [f64; 2],
+    heard: bool,
+}
+
+/// Which side of the segment's line `p` lies on (positive left of a → b, zero on it).
+fn side_of(seg: &super::scene::Segment, p: [f64; 2]) -> f64 {
+    (seg.b[0] - seg.a[0]) * (p[1] - seg.a[1]) - (seg.b[1] - seg.a[1]) * (p[0] - seg.a[0])
+}
+
+/// Beams and heard beams per segment of one revolution's hits, counting only the beams that met
+/// a wall from the side of it the vehicle is on at `end_ne`: a vehicle that has since crossed a
+/// wall's line (past a side passage whose wall it saw through the opening) sees that face from
+/// behind, and no wall is there to require.
+fn count_hits(
+    hits: &[BeamHit],
+    segments: &[super::scene::Segment],
+    end_ne: [f64; 2],
+) -> (Vec<usize>, Vec<usize>) {
+    let (mut counts, mut heard) = (vec![0; segments.len()], vec![0; segments.len()]);
+    for h in hits {
+        let seg = &segments[h.segment];
+        if side_of(seg, h.from_ne) * side_of(seg, end_ne) > 0.0 {
+            counts[h.segment] += 1;
+            heard[h.segment] += usize::from(h.heard);
+        }
+    }
+    (counts, heard)
+}
+
 /// Runs a scene, returning its events and the truth of every revolution (and of the end).
 pub fn simulate_with_truth(
     scene: Scene,
@@ -147,30 +180,36 @@ pub fn simulate_with_truth(
     sector: &TargetParams,
 ) -> (Vec<Event>, Vec<TruthRevolution>) {
     let mut sim = Simulator::new(scene, model.clone(), seed);
-    let n_segments = sim.segments.len();
-    let mut counts = vec![0usize; n_segments];
-    let mut heard = vec![0usize; n_segments];
+    let segments = sim.scene().segments();
+    let mut hits: Vec<BeamHit> = Vec::new();
     let mut tracker = Revolutions::default();
     let (mut events, mut truth) = (Vec::new(), Vec::new());
     let mut heading = 0.0;
     let mut ping = 0u64;
     let mut last_time = 0.0;
+    let at = |sim: &Simulator, t: f64| {
+        let pose = sim.scene().pose(t);
+        [pose.north, pose.east]
+    };
     while let Some(ev) = sim.next() {
         match &ev {
             Event::Skipped(_) | Event::Vehicle(_) | Event::Nav(_) => {}
             Event::Heading(h) => heading = h.degrees,
             Event::Ping(p) => {
                 if let Some((range, incidence, s)) = sim.last_ray() {
-                    counts[s] += 1;
                     // Heard: inside the profile, clear of the ringing, and loud enough.
                     let inside = range >= 2.0 * model.ringing_range_m
                         && range + 4.0 * model.echo_width_m <= sim.profile_range_m();
-                    if inside && expected_peak(&model, sim.gain(), range, incidence) >= HEARD_PEAK {
-                        heard[s] += 1;
-                    }
+                    hits.push(BeamHit {
+                        segment: s,
+                        from_ne: at(&sim, p.time_s),
+                        heard: inside
+                            && expected_peak(&model, sim.gain(), range, incidence) >= HEARD_PEAK,
+                    });
                 }
                 last_time = p.time_s;
                 if tracker.ends(p.head_angle_deg) {
+                    let (counts, heard) = count_hits(&hits, &segments, at(&sim, last_time));
                     truth.push(revolution(
                         sim.scene(),
                         (&counts, &heard),
@@ -179,15 +218,15 @@ pub fn simulate_with_truth(
                         heading,
                         sector,
                     ));
-                    counts.iter_mut().for_each(|c| *c = 0);
-                    heard.iter_mut().for_each(|c| *c = 0);
+                    hits.clear();
                 }
                 ping += 1;
             }
         }
         events.push(ev);
     }
-    if counts.iter().any(|&c| c > 0) {
+    if !hits.is_empty() {
+        let (counts, heard) = count_hits(&hits, &segments, at(&sim, last_time));
         truth.push(revolution(
             sim.scene(),
             (&counts, &heard),
@@ -237,5 +276,33 @@ fn revolution(
         heading_deg: heading,
         walls,
         target,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::source::sim::scene::Segment;
+
+    #[test]
+    fn beams_count_only_from_the_side_the_vehicle_ends_on() {
+        // A wall across north at 4 m (east 1–3); beams met it from the south, heard or not.
+        let seg = Segment {
+            a: [4.0, 1.0],
+            b: [4.0, 3.0],
+            roughness_m: 0.0,
+            smooth: false,
+            wall: Some(0),
+        };
+        let hits: Vec<BeamHit> = (0..20)
+            .map(|k| BeamHit {
+                segment: 0,
+                from_ne: [1.0 + 0.1 * k as f64, 0.0],
+                heard: k % 2 == 0,
+            })
+            .collect();
+        assert_eq!(count_hits(&hits, &[seg], [3.9, 0.0]), (vec![20], vec![10]));
+        // The vehicle has crossed the wall's line: its face is behind it.
+        assert_eq!(count_hits(&hits, &[seg], [4.2, 0.0]), (vec![0], vec![0]));
     }
 }
