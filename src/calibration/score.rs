@@ -3,8 +3,9 @@
 //! Matching rules (README "Pool calibration"):
 //! - A truth wall is **expected** in a revolution when at least `min_beams` of its beams (the
 //!   pings of that revolution, from where the sonar was, out to the ping's range) meet it before
-//!   any other truth wall, from the side of it the sonar is on at the revolution's end. Truth walls on one line (within the tolerances, as seen from the
-//!   sonar: the two sides of a doorway) are one wall, as the engine makes them one.
+//!   any other truth wall, from the side of it the sonar is on at the revolution's end. Truth
+//!   walls on one line (within the tolerances, as seen from the sonar: the two sides of a
+//!   doorway) are one wall, as the engine makes them one.
 //! - A wall found **matches** a truth wall when its ρ and α (as seen from the sonar at the
 //!   revolution's end) are within `rho_m` and `alpha_deg` of the truth's; pairs are taken best
 //!   first (smallest normalised error), each wall used once.

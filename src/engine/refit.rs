@@ -117,12 +117,19 @@ pub fn union_of_windows<'a>(
     }
 }
 
+/// True when `q` lies within `trim` of the line with normal `(cos α, sin α)` and distance `rho`:
+/// the trimming's one test.
+#[inline]
+fn within(q: &PolarPoint, (ca, sa): (f64, f64), rho: f64, trim: f64) -> bool {
+    (q.north * ca + q.east * sa - rho).abs() <= trim
+}
+
 /// Points of `points` within `trim` of `line`.
 fn inliers(points: &[PolarPoint], line: &Line, trim: f64) -> usize {
-    let (ca, sa) = line.normal();
+    let n = line.normal();
     points
         .iter()
-        .filter(|q| (q.north * ca + q.east * sa - line.rho_m).abs() <= trim)
+        .filter(|q| within(q, n, line.rho_m, trim))
         .count()
 }
 
@@ -162,10 +169,10 @@ pub fn refit_points(
         for _ in 0..TRIM_ROUNDS {
             let before = s.positions.len();
             let mut keep = 0;
-            let (ca, sa) = line.normal();
+            let n = line.normal();
             for i in 0..s.positions.len() {
                 let pt = s.points[i];
-                if (pt.north * ca + pt.east * sa - line.rho_m).abs() <= trim {
+                if within(&pt, n, line.rho_m, trim) {
                     s.points[keep] = pt;
                     s.positions[keep] = s.positions[i];
                     keep += 1;

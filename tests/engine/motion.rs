@@ -356,17 +356,15 @@ fn driven_past_the_side_opening_at_every_speed() {
             "past the opening at {speed} m/s, {}",
             if weaving { "weaving" } else { "straight" }
         );
-        for rev in 0..whole {
-            let errs = sweep::check(&label, &r, &[rev], &p.target);
-            if KNOWN_OPENING_FAILURES.contains(&(label.as_str(), rev)) {
-                known_seen += 1;
-                if errs.is_empty() {
-                    fails.push(format!(
-                        "{label}, revolution {rev} passes now: take it off KNOWN_OPENING_FAILURES"
-                    ));
-                }
-            } else {
-                fails.extend(errs);
+        let known = |rev: &usize| KNOWN_OPENING_FAILURES.contains(&(label.as_str(), *rev));
+        let (listed, judged): (Vec<usize>, Vec<usize>) = (0..whole).partition(known);
+        fails.extend(sweep::check(&label, &r, &judged, &p.target));
+        for rev in listed {
+            known_seen += 1;
+            if sweep::check(&label, &r, &[rev], &p.target).is_empty() {
+                fails.push(format!(
+                    "{label}, revolution {rev} passes now: take it off KNOWN_OPENING_FAILURES"
+                ));
             }
         }
         runs += 1;
