@@ -8,6 +8,8 @@
 //!   damaged record's pings are lost, and no ping appears that was not there.
 //! - 200 whole parameter sets drawn at once from the table's ranges each extract a 600-ping
 //!   scan within 2 s.
+//! - Whole parameter sets drawn from every key's full accepted range extract the real
+//!   recordings and the demo after every ping without a panic.
 
 mod common;
 
@@ -222,4 +224,101 @@ fn the_noisy_sweep_over_twenty_seeds_per_configuration() {
             alpha_rms_deg: 0.45,
         },
     );
+}
+
+/// The events of every real recording (and the demo), for extracting them many times over.
+fn real_events() -> Vec<(String, Vec<Event>)> {
+    let mut inputs = vec![(
+        "demo.mcap".to_string(),
+        Input::bytes("demo.mcap", sonarwall::console::session::DEMO_MCAP.to_vec()),
+    )];
+    if let Some(data) = common::shared_data() {
+        for name in common::SHARED_RECORDINGS {
+            let bytes = std::fs::read(data.join(name))
+                .unwrap_or_else(|e| panic!("{}: {e}", data.join(name).display()));
+            inputs.push((name.to_string(), Input::bytes(name, bytes)));
+        }
+    }
+    inputs
+        .into_iter()
+        .map(|(name, input)| {
+            let mut rec = open_input(&input, None, &ReadOptions::default())
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+            let events: Vec<Event> = rec.as_mut().filter_map(Result::ok).collect();
+            (name, events)
+        })
+        .collect()
+}
+
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "extracts every real recording per ping under 304 parameter sets: scripts/test runs it with --profile checks"
+)]
+fn no_parameter_set_the_table_accepts_crashes_the_engine_on_real_recordings() {
+    use sonarwall::report::extract::{Every, Extractor};
+    let recordings = real_events();
+    let mut crashes = Vec::new();
+    let (mut sets, mut pings, mut walls) = (0usize, 0u64, 0u64);
+    // The slider grid that once crashed on the V4LOG, then sets over the full ranges.
+    let mut grid = Vec::new();
+    for min_range_m in [0.0, 0.3, 2.0] {
+        for window_points in [2, 9, 25, 41] {
+            for max_window_deg in [1.0, 30.0, 90.0] {
+                for min_potential in [0.0, 0.5, 5.0, 20.0] {
+                    let mut p = sonarwall::engine::Params::default();
+                    p.filter.min_range_m = min_range_m;
+                    p.fit.window_points = window_points;
+                    p.fit.min_points = p.fit.min_points.min(window_points);
+                    p.fit.max_window_deg = max_window_deg;
+                    p.fit.window_deg = p.fit.window_deg.min(max_window_deg);
+                    p.cluster.min_potential = min_potential;
+                    grid.push(p);
+                }
+            }
+        }
+    }
+    let full = (0..160u64).map(|seed| {
+        common::param_draw::params_full_range(seed.wrapping_mul(0xD1B5_4A32_D192_ED03) ^ 7)
+    });
+    for (seed, p) in grid.into_iter().chain(full).enumerate() {
+        assert!(p.validate().is_ok(), "set {seed}: a set the table refuses");
+        sets += 1;
+        for (name, events) in &recordings {
+            let run = std::panic::catch_unwind(|| {
+                let mut x = Extractor::new(p.clone(), Every::Ping).expect("valid");
+                let mut walls = 0u64;
+                for ev in events {
+                    let _ = x.push(ev);
+                    walls += x.engine().snapshot().walls.len() as u64;
+                    if let Some(f) = x.take_faults().first() {
+                        panic!("{f}");
+                    }
+                }
+                (x.summary().pings, walls)
+            });
+            match run {
+                Ok((n, w)) => {
+                    pings += n;
+                    walls += w;
+                }
+                Err(e) => {
+                    let why = e
+                        .downcast_ref::<String>()
+                        .cloned()
+                        .or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string()))
+                        .unwrap_or_default();
+                    crashes.push(format!("set {seed} on {name}: {why}\n{}", p.to_toml()));
+                }
+            }
+        }
+    }
+    eprintln!(
+        "{sets} parameter sets × {} recordings: {pings} pings extracted, {walls} walls, {} crashes",
+        recordings.len(),
+        crashes.len()
+    );
+    // The sets must exercise the later stages, not only refuse every echo.
+    assert!(2 * walls > pings, "{walls} walls over {pings} pings");
+    assert!(crashes.is_empty(), "{}", crashes.join("\n"));
 }

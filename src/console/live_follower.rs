@@ -85,6 +85,19 @@ impl LiveFollower {
         })
     }
 
+    /// The engine thread's extraction faults since the last call (a sonar on this machine).
+    pub fn take_faults(&self) -> Vec<crate::engine::guard::EngineFault> {
+        match &self.feed {
+            Feed::Pipeline(p) => p
+                .engine
+                .faults
+                .lock()
+                .map(|mut f| std::mem::take(&mut *f))
+                .unwrap_or_default(),
+            Feed::Remote { .. } => Vec::new(),
+        }
+    }
+
     /// True for a remote sonarwall (a pure viewer).
     pub fn is_remote(&self) -> bool {
         matches!(self.feed, Feed::Remote { .. })

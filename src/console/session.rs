@@ -241,6 +241,24 @@ impl Session {
         self.is_playing() && self.follower().is_some_and(|l| l.latest().is_some())
     }
 
+    /// Extraction faults since the last call, of the console's engine and of a live engine
+    /// thread (one line each, the same fault once): which parameters failed on which ping and
+    /// what runs now. The parameters shown are the engine's ([`Session::params`]) afterwards.
+    pub fn take_faults(&mut self) -> Vec<String> {
+        let mut lines: Vec<String> = (self.playback.engine.take_faults().iter())
+            .map(ToString::to_string)
+            .collect();
+        if let Some(l) = self.follower() {
+            for f in l.take_faults() {
+                let line = format!("live: {f}");
+                if !lines.iter().any(|x| line.ends_with(x.as_str())) {
+                    lines.push(line);
+                }
+            }
+        }
+        lines
+    }
+
     /// Why the last command failed (a port taken, an export refused), once.
     pub fn take_error(&mut self) -> Option<String> {
         self.error.take()

@@ -12,6 +12,7 @@ pub mod cluster_groups;
 pub mod cluster_space;
 pub mod clustering;
 pub mod ground_frame;
+pub mod guard;
 pub mod line_fit;
 pub mod line_groups;
 pub mod max_tree;

@@ -22,6 +22,7 @@ use super::window_fit::{FitScratch, SeqPoint, WindowFit};
 use crate::geom::{global_bearing, wrap180};
 
 mod fits;
+mod guarded;
 mod points;
 
 /// One ping as the engine needs it; sources convert their device messages into this.
@@ -166,6 +167,8 @@ pub struct Engine {
     /// seeds their trimming, so a cluster over the very same points with the same centre is not
     /// refitted again (exact: the refit depends on nothing else).
     refit_cache: Vec<CachedRefit>,
+    /// The set to go back to when a stage fails, and the faults not yet taken.
+    guard: super::guard::Guard,
 }
 
 /// A buffer entry's wall: Algorithm 1's hit, its point about the anchor, and the ping's global
@@ -260,6 +263,7 @@ impl Engine {
             touched: Vec::new(),
             drop_at: Vec::new(),
             refit_cache: Vec::new(),
+            guard: Default::default(),
         })
     }
 
@@ -380,6 +384,17 @@ impl Engine {
         if !ping.is_valid() {
             return Err(PingRejected::NotFinite);
         }
+        self.guarded(|e| e.insert_stages(ping, hit, profile));
+        Ok(())
+    }
+
+    /// Stages 1–2 for a valid ping: the buffer, Algorithm 1 (unless `hit` gives its result).
+    fn insert_stages(
+        &mut self,
+        ping: &PingIn,
+        hit: Option<Option<WallHit>>,
+        profile: Option<&mut Vec<u8>>,
+    ) {
         if let Some(s) = ping.step_deg.and_then(valid_step) {
             self.reported_step = Some(s);
         }
@@ -432,7 +447,6 @@ impl Engine {
         self.snapshot.heading_deg = ping.heading_deg;
         self.snapshot.head_angle_deg = ping.head_angle_deg;
         self.snapshot.bearing_deg = look.bearing_deg;
-        Ok(())
     }
 
     /// Where a replay must start so that replaying pings `start..=last` leaves the buffer as
@@ -487,6 +501,16 @@ impl Engine {
     /// the buffered pings at their new bearings, oldest first. Wall ids carry over.
     pub fn set_params(&mut self, params: Params) -> Result<&Snapshot, ParamsError> {
         params.validate()?;
+        if params != self.params {
+            self.guard.previous = Some(self.params.clone());
+        }
+        self.guard.off = false;
+        self.guarded(|e| e.apply_params(params));
+        Ok(&self.snapshot)
+    }
+
+    /// [`Engine::set_params`] on a valid set.
+    fn apply_params(&mut self, params: Params) {
         let refilter = params.filter != self.params.filter;
         let regeometry = params.buffer != self.params.buffer;
         self.params = params;
@@ -499,7 +523,7 @@ impl Engine {
         self.all_dirty = true;
         self.refit_cache.clear();
         self.pending_filter += t0.elapsed();
-        Ok(self.refresh())
+        self.refresh_stages();
     }
 
     /// Re-runs every stage from the buffered raw profiles: what a filter change costs.
@@ -669,8 +693,9 @@ impl Engine {
         snap.origin_ne = origin;
     }
 
-    /// Stages 3–7 over the current wall points.
-    pub fn refresh(&mut self) -> &Snapshot {
+    /// Stages 3–7 over the current wall points (unguarded: [`Engine::refresh`] catches a
+    /// failure).
+    fn refresh_stages(&mut self) -> &Snapshot {
         let t0 = Instant::now();
         let filter = std::mem::take(&mut self.pending_filter);
         self.follow_vehicle();
@@ -724,6 +749,19 @@ impl Engine {
             // The centre seeds the trimming, so it is part of what the refit depends on.
             self.key.push(self.fit_gens[c.center]);
             let seq = &self.seq;
+            let fits = &snap.fits;
+            let mut refit_fresh = || {
+                fresh_refit(
+                    seq,
+                    c.members.iter().map(|&m| (self.fit_pos[m], &fits[m])),
+                    n,
+                    (ci, &c.center_line),
+                    p,
+                    &rule,
+                    &mut self.refit_scratch,
+                    &mut self.union,
+                )
+            };
             let (wall, key) = match previous.iter().position(|e| e.key == self.key) {
                 Some(i) => {
                     let cached = previous.swap_remove(i);
@@ -734,30 +772,17 @@ impl Engine {
                         w.cluster = ci;
                         w
                     });
+                    // The cache's invariant: the same windows (the key) refit to the same wall.
+                    #[cfg(debug_assertions)]
+                    if wall != refit_fresh() {
+                        guarded::invariant_broken(format!(
+                            "refit cache: cluster {ci} differs from its refit"
+                        ));
+                    }
                     self.refit_cache.push(cached);
                     (wall, None)
                 }
-                None => {
-                    let fits = &snap.fits;
-                    let fit_pos = &self.fit_pos;
-                    refit::union_of_windows(
-                        c.members.iter().map(|&m| (fit_pos[m], &fits[m])),
-                        n,
-                        &mut self.refit_scratch,
-                        &mut self.union,
-                    );
-                    let wall = refit::refit_points(
-                        seq,
-                        &self.union,
-                        p.fit.method,
-                        &p.refit,
-                        &rule,
-                        ci,
-                        Some(&c.center_line),
-                        &mut self.refit_scratch,
-                    );
-                    (wall, Some(self.key.clone()))
-                }
+                None => (refit_fresh(), Some(self.key.clone())),
             };
             if let Some(key) = key {
                 let as_entries = wall.clone().map(|mut w| {
@@ -808,4 +833,31 @@ impl Engine {
         };
         &self.snapshot
     }
+}
+
+/// The refit of one cluster from scratch: the union of its windows' points (`members`: each
+/// window's sequence position and fit), refitted with the centre line `(cluster, centre)` as
+/// the trimming's seed.
+#[allow(clippy::too_many_arguments)]
+fn fresh_refit<'a>(
+    seq: &[SeqPoint],
+    members: impl Iterator<Item = (usize, &'a WindowFit)>,
+    n: usize,
+    (cluster, centre): (usize, &Line),
+    p: &Params,
+    rule: &SegmentRule,
+    scratch: &mut RefitScratch,
+    union: &mut Vec<usize>,
+) -> Option<super::refit::Wall> {
+    refit::union_of_windows(members, n, scratch, union);
+    refit::refit_points(
+        seq,
+        union,
+        p.fit.method,
+        &p.refit,
+        rule,
+        cluster,
+        Some(centre),
+        scratch,
+    )
 }

@@ -126,8 +126,12 @@ pub fn potentials(u: &[f64], v: &[f64], radius: f64, s: &mut PotentialScratch, o
     let umin = u[..n].iter().copied().fold(f64::INFINITY, f64::min);
     let umax = u[..n].iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let span = (umax - umin).max(0.0);
+    // A radius so small that the cell rounds to 0 over a span so small that its share rounds
+    // to 0 too (ρ normalised by 1e308, a radius of 1e-300) would make the cell count infinite:
+    // the count is taken in floating point and capped before it becomes an integer.
     let cell_u = cell.max(span / (MAX_CELLS_PER_AXIS - 1) as f64);
-    let nu = ((span / cell_u).floor() as usize + 1).min(MAX_CELLS_PER_AXIS);
+    let cells = (span / cell_u).floor().min((MAX_CELLS_PER_AXIS - 1) as f64);
+    let nu = if cells >= 0.0 { cells as usize + 1 } else { 1 };
     let nv = ((1.0 / cell).floor() as usize).clamp(1, MAX_CELLS_PER_AXIS);
     let cu = |x: f64| (((x - umin) / cell_u) as usize).min(nu - 1);
     let cv = |y: f64| ((y * nv as f64) as usize).min(nv - 1);
@@ -621,6 +625,18 @@ fn kernel_row_avx2(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_vanishing_radius_over_a_vanishing_span_makes_a_grid_of_one_cell_not_a_crash() {
+        // ρ normalised by 1e308: lines a few millimetres apart differ by a subnormal amount.
+        let u = [0.0, 5e-323, 1e-323, 0.0];
+        let v = [0.1, 0.1, 0.2, 0.9];
+        let mut out = Vec::new();
+        for radius in [1e-300, 1e-200, f64::MIN_POSITIVE] {
+            potentials(&u, &v, radius, &mut PotentialScratch::default(), &mut out);
+            assert_eq!(out.len(), 4, "radius {radius}");
+        }
+    }
 
     fn dist2(u: &[f64], v: &[f64], i: usize, j: usize) -> f64 {
         let du = u[i] - u[j];

@@ -251,15 +251,19 @@ pub fn ring_back(c: usize, back: usize, n: usize) -> usize {
 /// The clockwise arc of bearings (from, to) that the window centred on `c` with extent `(l, r)`
 /// looked at to find its extent: its points and the next candidate on each side. A change of
 /// the point set outside this arc leaves the window as it is; `None` when the window spans (or
-/// nearly spans) the whole sequence, which any change may affect.
+/// nearly spans) the whole sequence, which any change may affect. The arc holds the centre's
+/// bearing: when the points it looked at go round the whole circle, its ends can share a
+/// bearing (two pings at one bearing) and the arc from one to the other is empty, so that
+/// case is `None` too.
 pub fn examined_arc(seq: &[SeqPoint], c: usize, (l, r): (usize, usize)) -> Option<(f64, f64)> {
     let n = seq.len();
-    if n == 0 || l + r + 3 > n {
+    if n == 0 || c >= n || l + r + 3 > n {
         return None;
     }
     let before = ring_back(c, l + 1, n);
     let after = wrap_index(c + r + 1, n);
-    Some((seq[before].bearing_deg, seq[after].bearing_deg))
+    let (from, to) = (seq[before].bearing_deg, seq[after].bearing_deg);
+    (wrap360(seq[c].bearing_deg - from) <= wrap360(to - from)).then_some((from, to))
 }
 
 /// As [`fit_window_at`], for a window whose extent [`window_extent`] already gave.
@@ -338,6 +342,40 @@ mod tests {
             .collect();
         v.sort_by(|a, b| a.bearing_deg.total_cmp(&b.bearing_deg));
         v
+    }
+
+    #[test]
+    fn an_examined_arc_round_the_whole_ring_between_two_pings_at_one_bearing_is_open() {
+        // The V4LOG's sector: 27 points 3.6° apart from 316.8° to 46.8°, the first bearing
+        // twice (a ping at the sector's edge, then the turn). A window of 25 points at 3.6°
+        // looks at every position but one gap: its arc's ends are the two pings at 316.8°,
+        // so the arc from one to the other is empty, and no change would refit it.
+        let mut seq = scan(1.0, 0.0, 316.8, 46.8, 3.6);
+        let mut twin = seq
+            .iter()
+            .find(|q| (q.bearing_deg - 316.8).abs() < 1e-9)
+            .cloned();
+        if let Some(t) = twin.as_mut() {
+            t.entry = 99;
+            seq.push(*t);
+        }
+        seq.sort_by(|a, b| (a.bearing_deg.total_cmp(&b.bearing_deg)).then(a.entry.cmp(&b.entry)));
+        assert_eq!(seq.len(), 27);
+        let c = seq
+            .iter()
+            .position(|q| (q.bearing_deg - 3.6).abs() < 1e-9)
+            .expect("centre");
+        assert_eq!(
+            examined_arc(&seq, c, (12, 12)),
+            None,
+            "the arc holds the whole ring"
+        );
+        // A window that looks at less than the ring keeps its arc, which holds its centre.
+        let (from, to) = examined_arc(&seq, c, (3, 3)).expect("an arc");
+        assert!(
+            (from - 349.2).abs() < 1e-9 && (to - 18.0).abs() < 1e-9,
+            "{from} {to}"
+        );
     }
 
     fn fits(seq: &[SeqPoint], p: &FitParams, step: f64) -> Vec<WindowFit> {

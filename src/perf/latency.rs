@@ -106,6 +106,7 @@ pub fn measure_latency(
             forward: None,
             serve: with_viewer.then(|| "ws://127.0.0.1:0".to_string()),
             serve_control: false,
+            fail_at_ping: None,
         },
         line_tx,
     )?;

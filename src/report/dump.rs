@@ -45,6 +45,8 @@ pub enum ReportError {
     Params(crate::engine::params::ParamsError),
     /// Writing the output failed.
     Output(io::Error),
+    /// A stage of the extraction failed on this input with these parameters.
+    Engine(Box<crate::engine::guard::EngineFault>),
 }
 
 impl From<InputError> for ReportError {
@@ -65,6 +67,13 @@ impl std::fmt::Display for ReportError {
             Self::Input(e) => write!(f, "{e}"),
             Self::Params(e) => write!(f, "parameters: {e}"),
             Self::Output(e) => write!(f, "output: {e}"),
+            Self::Engine(e) => write!(
+                f,
+                "extraction failed at ping {} ({}) with these parameters:\n{}",
+                e.ping,
+                e.message.lines().next().unwrap_or("panic"),
+                e.failed.to_toml()
+            ),
         }
     }
 }

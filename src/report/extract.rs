@@ -94,6 +94,17 @@ impl Extractor {
         }
     }
 
+    /// The engine's faults since the last call (a stage that failed, the parameters it failed
+    /// with and the set restored; see [`crate::engine::guard`]).
+    pub fn take_faults(&mut self) -> Vec<crate::engine::guard::EngineFault> {
+        self.engine.take_faults()
+    }
+
+    /// Fault injection ([`Engine::fail_at_ping`]), for tests of the defence end to end.
+    pub fn fail_at_ping(&mut self, ping: Option<u64>) {
+        self.engine.fail_at_ping(ping);
+    }
+
     /// What has been seen so far.
     pub fn summary(&self) -> ExtractSummary {
         self.summary
@@ -239,7 +250,11 @@ where
     let mut x = Extractor::new(params, every)
         .map_err(|e| io::Error::new(io::ErrorKind::InvalidInput, e))?;
     for ev in events {
-        if let Some(line) = x.push(ev.borrow()) {
+        let line = x.push(ev.borrow());
+        if let Some(fault) = x.take_faults().into_iter().next() {
+            return Err(io::Error::other(fault.to_string()));
+        }
+        if let Some(line) = line {
             writeln!(out, "{}", line.to_json())?;
         }
     }
@@ -277,7 +292,11 @@ pub fn extract_recording(
             };
             for (ev, detected) in &mut batch {
                 let Ok(ev) = ev else { continue };
-                if let Some(line) = x.push_detected_owned(ev, detected.as_ref()) {
+                let line = x.push_detected_owned(ev, detected.as_ref());
+                if let Some(fault) = x.take_faults().into_iter().next() {
+                    return Err(ReportError::Engine(Box::new(fault)));
+                }
+                if let Some(line) = line {
                     writeln!(out, "{}", line.to_json()).map_err(ReportError::Output)?;
                 }
             }

@@ -11,6 +11,7 @@ use super::controller_status::ControllerStatus;
 use super::recording::{LiveRecording, RecordingStatus};
 use super::serve::Served;
 use crate::engine::alarms::Alarm;
+use crate::engine::guard::EngineFault;
 use crate::engine::{Params, Snapshot};
 use crate::report::extract::{Every, Extractor};
 use crate::report::json::ExtractLine;
@@ -53,6 +54,9 @@ pub struct LiveOptions {
     pub serve: Option<String>,
     /// Let WebSocket clients change the parameters (`--serve-control`).
     pub serve_control: bool,
+    /// Fault injection: the extraction once this many pings are in fails as a failing stage
+    /// would, once (tests of the defence end to end).
+    pub fail_at_ping: Option<u64>,
 }
 
 /// An event the engine thread took in, passed on: a ping comes with the heading and position
@@ -83,6 +87,9 @@ pub struct EngineHandle {
     /// Alarms raised since a console last took them (only with `forward`: the console shows
     /// the engine thread's alarms, the ones the controller was sent, rather than its own).
     pub alarms: Arc<Mutex<Vec<Alarm>>>,
+    /// Extraction faults since a console last took them (a stage that failed, the parameters
+    /// it failed with and the set now in force); the thread went on with that set.
+    pub faults: Arc<Mutex<Vec<EngineFault>>>,
 
     thread: Option<JoinHandle<Result<(), String>>>,
 }
@@ -133,6 +140,7 @@ pub fn spawn_engine(
     x.extrapolate_heading(true);
     // The controller and the console want a snapshot after every ping.
     x.extract_every_ping(true);
+    x.fail_at_ping(opts.fail_at_ping);
     let controller = opts
         .controller
         .as_deref()
@@ -164,7 +172,9 @@ pub fn spawn_engine(
 
     let latest = Arc::new(Mutex::new(None));
     let raised = Arc::new(Mutex::new(Vec::new()));
+    let faults = Arc::new(Mutex::new(Vec::new()));
     let mut w = Worker {
+        faults: faults.clone(),
         raised: opts.forward.as_ref().map(|_| raised.clone()),
         x,
         recorder,
@@ -193,6 +203,7 @@ pub fn spawn_engine(
                                 s.params(t, &p);
                             }
                             w.x.set_params(*p);
+                            w.report_faults();
                         }
                         Ok(EngineCommand::StartRecording(path)) => {
                             // A refused start is in the status for the console to show.
@@ -230,6 +241,7 @@ pub fn spawn_engine(
         recording: recording_status,
         controller: controller_status,
         alarms: raised,
+        faults,
         thread: Some(thread),
     })
 }
@@ -247,6 +259,8 @@ struct Worker {
     alarms: crate::engine::alarms::AlarmWatch,
     /// Alarms for the console to take (with a console attached).
     raised: Option<Arc<Mutex<Vec<Alarm>>>>,
+    /// Extraction faults for the console to take.
+    faults: Arc<Mutex<Vec<EngineFault>>>,
 }
 
 /// Alarms kept for a console that does not take them (a frozen UI): the oldest go first.
@@ -284,10 +298,40 @@ impl Worker {
         }
     }
 
+    /// Tells of the extraction's faults: on stderr, in the recording (a marker, and the set now
+    /// in force as a parameter change), to WebSocket viewers and to the console; the thread
+    /// goes on with the restored set.
+    fn report_faults(&mut self) {
+        let faults = self.x.take_faults();
+        if faults.is_empty() {
+            return;
+        }
+        for f in &faults {
+            eprintln!("sonarwall: {f}");
+            self.recorder.marker(&super::recording::Marker {
+                time_s: f.time_s,
+                kind: crate::source::record::MarkerKind::Alarm,
+                text: f.to_string(),
+            });
+        }
+        let now = self.x.engine().params().clone();
+        let t = self.x.engine().snapshot().time_s;
+        self.recorder.params(t, &now);
+        if let Some(s) = &self.served {
+            s.params(t, &now);
+        }
+        if let Ok(mut v) = self.faults.lock() {
+            v.extend(faults);
+            let over = v.len().saturating_sub(crate::engine::guard::MAX_FAULTS);
+            v.drain(..over);
+        }
+    }
+
     fn handle(&mut self, ev: Event) -> Result<(), String> {
         self.recorder.event(&ev);
         let is_ping = matches!(ev, Event::Ping(_));
         let line = self.x.push(&ev);
+        self.report_faults();
         if let (Event::Ping(p), true, Some(b)) = (&ev, self.recorder.active(), self.x.last_beam()) {
             self.recorder.ping(p, b);
         }

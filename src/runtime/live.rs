@@ -90,6 +90,7 @@ pub fn start(config: LiveConfig) -> Result<LivePipeline, String> {
             forward,
             serve: config.serve,
             serve_control: config.serve_control,
+            fail_at_ping: None,
         },
         line_tx,
     )?;

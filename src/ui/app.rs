@@ -275,6 +275,15 @@ impl ConsoleApp {
             if let Some(p) = s.take_params_from_source() {
                 self.settings.params = p;
             }
+            // A parameter set that made a stage fail was replaced: the panel (and the saved
+            // settings) show the set in force, and the operator is told which failed.
+            let faults = s.take_faults();
+            if !faults.is_empty() {
+                self.settings.params = s.params().clone();
+                for f in faults {
+                    self.toasts.error(f);
+                }
+            }
             if s.index() != self.last_index {
                 self.last_index = s.index();
                 self.last_ping_wall = Some(now);

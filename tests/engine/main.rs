@@ -9,6 +9,7 @@ mod defaults_evidence;
 mod engine_determinism;
 mod girona_scene;
 mod motion;
+mod param_crashes;
 mod params_budget;
 mod proptest_engine;
 mod scan_geometry;

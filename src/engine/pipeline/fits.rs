@@ -26,6 +26,38 @@ impl Engine {
         }
         self.changed.clear();
         self.all_dirty = false;
+        #[cfg(debug_assertions)]
+        self.check_one_window(step);
+    }
+
+    /// The window cache's invariant, checked in debug builds on one window per refresh (in
+    /// turn, so that a run checks them all without costing a full refit each time): every
+    /// centre's cached fit equals the window fitted afresh.
+    #[cfg(debug_assertions)]
+    fn check_one_window(&self, step: f64) {
+        let n = self.seq.len();
+        if n == 0 {
+            return;
+        }
+        let c = (self.snapshot.pings as usize) % n;
+        let sp = &self.seq[c];
+        if !window_fit::is_centre(sp, window_fit::centre_stride(&self.params.fit, step)) {
+            return;
+        }
+        let fresh = window_fit::fit_window_at(
+            &self.seq,
+            c,
+            &self.params.fit,
+            &self.params.outlier,
+            step,
+            &mut window_fit::FitScratch::default(),
+        );
+        if self.fit_cache[sp.entry] != fresh {
+            super::guarded::invariant_broken(format!(
+                "window cache: the window at {c} (entry {}) differs from its fit afresh",
+                sp.entry
+            ));
+        }
     }
 
     /// Refits every window a change can have reached (all of them when `all`), noting which.
