@@ -21,6 +21,9 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+/// Largest truth file read (bytes): a pool's walls and a day of track at 10 Hz.
+const MAX_TRUTH_BYTES: usize = 64 << 20;
+
 /// The `format` field every truth file carries.
 pub const FORMAT: &str = "sonarwall-truth";
 
@@ -186,7 +189,7 @@ impl Truth {
 
     /// Reads a truth file.
     pub fn load(path: &Path) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let text = crate::source::user_files::read_text(path, MAX_TRUTH_BYTES)?;
         Self::from_json(&path.display().to_string(), &text)
     }
 
@@ -199,7 +202,7 @@ impl Truth {
             return Err(format!("{e}: not written over"));
         }
         let text = serde_json::to_string_pretty(self).map_err(|e| e.to_string())?;
-        std::fs::write(path, text + "\n").map_err(|e| format!("{}: {e}", path.display()))
+        crate::source::user_files::replace(path, (text + "\n").as_bytes())
     }
 
     /// Where the sonar was at `t_s` (since the first ping) by the track, else `sonar_ne`.

@@ -230,6 +230,11 @@ pub fn tune_command(a: TuneArgs<'_>, input: &InputArgs) -> Result<(), Failure> {
     let truth = load_truth(a.file, a.truth)?;
     let start = load_params(a.params)?;
     let events = load_events(a.file, input)?;
+    // The holdout is read before the search, so a bad one fails in a second, not after it.
+    let holdout = match a.holdout {
+        Some((file, truth)) => Some((file, load_truth(file, truth)?, load_events(file, input)?)),
+        None => None,
+    };
     let mut last_report = std::time::Instant::now();
     let r = tune(&events, &truth, &a.tol, &start, &a.spec, |p| {
         if last_report.elapsed().as_secs_f64() > 2.0 {
@@ -244,8 +249,8 @@ pub fn tune_command(a: TuneArgs<'_>, input: &InputArgs) -> Result<(), Failure> {
         true
     })
     .map_err(Failure::Usage)?;
-    std::fs::write(a.out, r.best.to_toml())
-        .map_err(|e| Failure::Input(format!("{}: {e}", a.out.display())))?;
+    sonarwall::source::user_files::create_new(a.out, r.best.to_toml().as_bytes())
+        .map_err(Failure::Input)?;
     println!("start: {}", r.start_score.summary().line());
     println!("best:  {}", r.best_score.summary().line());
     for (k, old, new) in &r.changed {
@@ -261,9 +266,7 @@ pub fn tune_command(a: TuneArgs<'_>, input: &InputArgs) -> Result<(), Failure> {
         },
         a.out.display()
     );
-    if let Some((file, truth)) = a.holdout {
-        let ht = load_truth(file, truth)?;
-        let hev = load_events(file, input)?;
+    if let Some((file, ht, hev)) = holdout {
         let with = |p: &Params| score_events(&hev, p, &ht, &a.tol).map_err(Failure::Usage);
         println!("holdout {}:", file.display());
         println!("  start: {}", with(&start)?.summary().line());
@@ -289,6 +292,5 @@ pub fn write_scene_truth(
         );
     }
     let text = serde_json::to_string_pretty(&v).map_err(|e| Failure::Input(e.to_string()))?;
-    std::fs::write(path, text + "\n")
-        .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))
+    sonarwall::source::user_files::replace(path, (text + "\n").as_bytes()).map_err(Failure::Input)
 }

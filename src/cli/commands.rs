@@ -84,8 +84,9 @@ pub fn load_params(path: Option<&Path>) -> Result<Params, Failure> {
     let Some(path) = path else {
         return Ok(Params::default());
     };
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
+    let text =
+        sonarwall::source::user_files::read_text(path, sonarwall::engine::params::MAX_TOML_BYTES)
+            .map_err(Failure::Input)?;
     Params::from_toml(&text).map_err(|e| Failure::Input(format!("{}: {e}", path.display())))
 }
 

@@ -7,6 +7,9 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+/// Largest bookmark file read (bytes): ten thousand bookmarks with long notes.
+const MAX_BOOKMARK_BYTES: usize = 16 << 20;
+
 /// One bookmark.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Bookmark {
@@ -63,8 +66,14 @@ impl Bookmarks {
             recording: name,
             ..Self::default()
         };
-        match std::fs::read_to_string(&path) {
-            Ok(text) => match serde_json::from_str::<BookmarkFile>(&text) {
+        let read = if path.exists() {
+            crate::source::user_files::read_text(&path, MAX_BOOKMARK_BYTES).map(Some)
+        } else {
+            Ok(None)
+        };
+        match read {
+            Ok(None) => {}
+            Ok(Some(text)) => match serde_json::from_str::<BookmarkFile>(&text) {
                 Ok(f) => b.items = f.bookmarks,
                 Err(e) => {
                     b.error = Some(format!(
@@ -75,9 +84,8 @@ impl Bookmarks {
                     b.path = None;
                 }
             },
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
             Err(e) => {
-                b.error = Some(format!("{}: {e}", path.display()));
+                b.error = Some(e);
                 b.path = None;
             }
         }
@@ -125,8 +133,8 @@ impl Bookmarks {
         };
         let result = serde_json::to_string_pretty(&file)
             .map_err(|e| e.to_string())
-            .and_then(|t| std::fs::write(path, t + "\n").map_err(|e| e.to_string()));
-        self.error = result.err().map(|e| format!("{}: {e}", path.display()));
+            .and_then(|t| crate::source::user_files::replace(path, (t + "\n").as_bytes()));
+        self.error = result.err();
     }
 }
 
@@ -173,6 +181,34 @@ mod tests {
             std::fs::read_to_string(file_for(&rec)).expect("read"),
             "{ not json"
         );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_save_that_fails_part_way_keeps_every_bookmark_saved_before_and_says_so() {
+        let dir = std::env::temp_dir().join(format!("sonarwall-bm-full-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("dir");
+        let rec = dir.join("dive.mcap");
+        let mut b = Bookmarks::beside(&rec);
+        for k in 0..55 {
+            b.add(10 * k, k as f64, &format!("bookmark {k}"));
+        }
+        assert_eq!(b.error, None);
+        let saved = std::fs::read(file_for(&rec)).expect("saved");
+        // The next write cannot finish (its partial file's place is taken, as a full disk
+        // stops a write): the file on disk is the last whole one, and the console is told.
+        std::fs::create_dir(crate::source::user_files::temporary(&file_for(&rec))).expect("block");
+        b.add(999, 99.0, "the 56th");
+        assert!(
+            b.error
+                .as_deref()
+                .is_some_and(|e| e.contains("the old file is kept")),
+            "{:?}",
+            b.error
+        );
+        assert_eq!(std::fs::read(file_for(&rec)).expect("read"), saved);
+        assert_eq!(Bookmarks::beside(&rec).items().len(), 55);
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

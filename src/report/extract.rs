@@ -105,6 +105,11 @@ impl Extractor {
         self.engine.fail_at_ping(ping);
     }
 
+    /// The navigation fixes the pairing refused so far, by reason.
+    pub fn nav_refusals(&self) -> crate::source::nav_track::NavRefusals {
+        self.feeder.nav_track().refused
+    }
+
     /// What has been seen so far.
     pub fn summary(&self) -> ExtractSummary {
         self.summary

@@ -175,6 +175,7 @@ pub fn spawn_engine(
     let faults = Arc::new(Mutex::new(Vec::new()));
     let mut w = Worker {
         faults: faults.clone(),
+        told_nav: Default::default(),
         raised: opts.forward.as_ref().map(|_| raised.clone()),
         x,
         recorder,
@@ -261,6 +262,11 @@ struct Worker {
     raised: Option<Arc<Mutex<Vec<Alarm>>>>,
     /// Extraction faults for the console to take.
     faults: Arc<Mutex<Vec<EngineFault>>>,
+    /// The navigation refusals last told on stderr, and when.
+    told_nav: (
+        crate::source::nav_track::NavRefusals,
+        Option<std::time::Instant>,
+    ),
 }
 
 /// Alarms kept for a console that does not take them (a frozen UI): the oldest go first.
@@ -327,11 +333,31 @@ impl Worker {
         }
     }
 
+    /// Tells on stderr of fixes the pairing refused (at most once a second; a re-anchoring at
+    /// once): the position is doubted, and the operator must know why.
+    fn report_nav(&mut self) {
+        let now = self.x.nav_refusals();
+        let (told, at) = self.told_nav;
+        if now == told
+            || (now.reanchored == told.reanchored
+                && at.is_some_and(|t| t.elapsed() < std::time::Duration::from_secs(1)))
+        {
+            return;
+        }
+        if let Some(line) = now.describe() {
+            eprintln!("sonarwall: nav: {line}");
+        }
+        self.told_nav = (now, Some(std::time::Instant::now()));
+    }
+
     fn handle(&mut self, ev: Event) -> Result<(), String> {
         self.recorder.event(&ev);
         let is_ping = matches!(ev, Event::Ping(_));
         let line = self.x.push(&ev);
         self.report_faults();
+        if matches!(ev, Event::Nav(_)) {
+            self.report_nav();
+        }
         if let (Event::Ping(p), true, Some(b)) = (&ev, self.recorder.active(), self.x.last_beam()) {
             self.recorder.ping(p, b);
         }

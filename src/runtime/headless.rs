@@ -111,13 +111,15 @@ pub fn run(
     let _ = writeln!(
         log,
         "pings {}, bytes {}, skipped {}, checksum errors {}, bad messages {}, connections {}, \
-         events dropped {dropped}",
+         events dropped {dropped}, unanswered {}, unasked {}",
         st.pings,
         st.bytes,
         st.decode.bytes_skipped,
         st.decode.checksum_errors,
         st.decode.bad_messages,
-        st.connections
+        st.connections,
+        st.unanswered,
+        st.unasked
     );
     Ok(st)
 }

@@ -117,6 +117,43 @@ pub struct Nav {
     pub velocity_ned: Option<[f64; 3]>,
 }
 
+/// Largest coordinate a fix may have (m): 10 000 km holds any local frame and any projected one
+/// (UTM northings reach 10 000 km); beyond it a fix is garbage, not a place.
+pub const MAX_NAV_COORD_M: f64 = 1.0e7;
+/// Fastest velocity a source may report (m/s): ten times a small ROV's top speed; beyond it a
+/// report is garbage.
+pub const MAX_NAV_REPORTED_SPEED_M_S: f64 = 20.0;
+/// Deepest depth a fix may have (m): the deepest ocean is 11 km.
+pub const MAX_NAV_DEPTH_M: f64 = 12_000.0;
+
+impl Nav {
+    /// Why no vehicle can have this fix (a value that is not finite, a coordinate, depth or
+    /// velocity no vehicle reaches), or `None` when it is plausible. Every navigation reader
+    /// refuses such fixes before they reach the pairing, and counts them.
+    pub fn implausible(&self) -> Option<&'static str> {
+        let finite = |x: f64| x.is_finite();
+        if !(finite(self.time_s) && finite(self.north_m) && finite(self.east_m)) {
+            return Some("not finite");
+        }
+        if self.north_m.abs() > MAX_NAV_COORD_M || self.east_m.abs() > MAX_NAV_COORD_M {
+            return Some("position out of range");
+        }
+        if self
+            .depth_m
+            .is_some_and(|d| !d.is_finite() || d.abs() > MAX_NAV_DEPTH_M)
+        {
+            return Some("depth out of range");
+        }
+        if let Some(v) = self.velocity_ned
+            && !(v.iter().all(|x| x.is_finite())
+                && v[0].hypot(v[1]).hypot(v[2]) <= MAX_NAV_REPORTED_SPEED_M_S)
+        {
+            return Some("velocity out of range");
+        }
+        None
+    }
+}
+
 /// Bytes a decoder skipped (garbage, cut frames), kept so a recording holds everything received.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SkippedBytes {

@@ -3,6 +3,7 @@
 pub mod event;
 pub mod feeder;
 pub mod sim;
+pub mod user_files;
 pub mod wire;
 
 pub use event::{

@@ -37,6 +37,54 @@ pub enum NavState {
     Stale,
 }
 
+/// Fixes that agree with each other, refused against the track, that make the track start
+/// again from them: one absurd fix (a first fix 5 km off, one 1e9 s in the future) is outvoted
+/// by the consistent fixes that follow it instead of holding the position for the rest of the
+/// dive.
+pub const CONFIRM_FIXES: usize = 3;
+
+/// Why fixes were refused, counted by reason.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct NavRefusals {
+    /// No vehicle has this fix ([`Nav::implausible`]).
+    pub implausible: u64,
+    /// Older than the newest fix.
+    pub back_in_time: u64,
+    /// Farther from the newest fix than the fastest vehicle gets in the time between them.
+    pub jump: u64,
+    /// Times the track started again from a run of fixes that agreed with each other
+    /// ([`CONFIRM_FIXES`]), dropping the fixes they outvoted.
+    pub reanchored: u64,
+}
+
+impl NavRefusals {
+    /// Fixes refused, whatever the reason.
+    pub fn total(&self) -> u64 {
+        self.implausible + self.back_in_time + self.jump
+    }
+
+    /// `1 refused (jump), re-anchored once`, or `None` when nothing was refused.
+    pub fn describe(&self) -> Option<String> {
+        if self.total() == 0 && self.reanchored == 0 {
+            return None;
+        }
+        let reasons: Vec<String> = [
+            (self.jump, "jump"),
+            (self.back_in_time, "back in time"),
+            (self.implausible, "implausible"),
+        ]
+        .iter()
+        .filter(|(n, _)| *n > 0)
+        .map(|(n, why)| format!("{n} {why}"))
+        .collect();
+        let mut s = format!("{} refused ({})", self.total(), reasons.join(", "));
+        if self.reanchored > 0 {
+            s.push_str(&format!(", re-anchored {}×", self.reanchored));
+        }
+        Some(s)
+    }
+}
+
 /// The newest fixes, and the fixes refused.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct NavTrack {
@@ -44,20 +92,55 @@ pub struct NavTrack {
     recent: VecDeque<Nav>,
     /// The fitted track: (time, position) at its mean time and its velocity.
     track: Option<(f64, [f64; 2], [f64; 2])>,
-    /// Fixes refused: not finite, older than the newest, or implying an impossible speed.
-    pub refused: u64,
+    /// Fixes refused against the track since the last one taken, that agree with each other
+    /// (each in time order and within reach of the one before), oldest first: when
+    /// [`CONFIRM_FIXES`] of them agree, the track starts again from them.
+    doubted: Vec<Nav>,
+    /// Fixes refused, by reason.
+    pub refused: NavRefusals,
+}
+
+/// True when `b` can follow `a`: not earlier, and no farther than the fastest vehicle gets in
+/// the time between them (with 0.5 m of allowance for noise and a fix after a pause).
+fn follows(a: &Nav, b: &Nav) -> bool {
+    let d = (b.north_m - a.north_m).hypot(b.east_m - a.east_m);
+    b.time_s >= a.time_s && d <= 0.5 + MAX_SPEED_M_S * (b.time_s - a.time_s)
 }
 
 impl NavTrack {
-    /// Takes a fix. One that is not finite, goes back in time or jumps faster than
-    /// [`MAX_SPEED_M_S`] from the newest is refused and counted.
+    /// Takes a fix. One no vehicle can have is refused; one that goes back in time or jumps
+    /// faster than [`MAX_SPEED_M_S`] from the newest is refused and doubted: when
+    /// [`CONFIRM_FIXES`] doubted fixes in a row agree with each other, they outvote the track,
+    /// which starts again from them. Every refusal is counted by reason.
     pub fn update(&mut self, n: Nav) {
-        let finite = n.time_s.is_finite() && n.north_m.is_finite() && n.east_m.is_finite();
-        let ordered = self.last().is_none_or(|l| n.time_s >= l.time_s);
-        if !finite || !ordered || self.jumps(&n) {
-            self.refused += 1;
+        if n.implausible().is_some() {
+            self.refused.implausible += 1;
             return;
         }
+        match self.recent.back() {
+            Some(l) if n.time_s < l.time_s => self.refused.back_in_time += 1,
+            Some(l) if !follows(l, &n) => self.refused.jump += 1,
+            _ => {
+                self.doubted.clear();
+                self.take(n);
+                return;
+            }
+        }
+        if self.doubted.last().is_some_and(|d| !follows(d, &n)) {
+            self.doubted.clear();
+        }
+        self.doubted.push(n);
+        if self.doubted.len() >= CONFIRM_FIXES {
+            self.refused.reanchored += 1;
+            self.recent.clear();
+            for d in std::mem::take(&mut self.doubted) {
+                self.take(d);
+            }
+        }
+    }
+
+    /// Appends a fix the track accepts and fits the track again.
+    fn take(&mut self, n: Nav) {
         self.recent.push_back(n);
         while self.recent.len() > MAX_FIXES
             || self
@@ -89,15 +172,6 @@ impl NavTrack {
         }
         let v = [stn / stt, ste / stt];
         (stt > 0.0 && v[0].hypot(v[1]) <= MAX_SPEED_M_S).then_some((t, [n, e], v))
-    }
-
-    /// True when `n` lies farther from the newest fix than the fastest vehicle gets in the time
-    /// between them (with 0.5 m of allowance for noise and a fix after a pause).
-    fn jumps(&self, n: &Nav) -> bool {
-        self.recent.back().is_some_and(|l| {
-            let d = (n.north_m - l.north_m).hypot(n.east_m - l.east_m);
-            d > 0.5 + MAX_SPEED_M_S * (n.time_s - l.time_s)
-        })
     }
 
     /// The newest fix.
@@ -206,11 +280,80 @@ mod tests {
         assert_eq!(t.velocity_ne(), None);
         assert_eq!(t.at(0.5), Some([0.01, 0.0]));
         t.update(fix(0.1, 100.0, 0.0));
-        assert_eq!(t.refused, 1, "a 100 m jump in 0.1 s is refused");
+        assert_eq!(t.refused.jump, 1, "a 100 m jump in 0.1 s is refused");
         t.update(fix(0.0001, 0.0, 0.0));
-        assert_eq!(t.refused, 2, "a fix back in time is refused");
+        assert_eq!(t.refused.back_in_time, 1, "a fix back in time is refused");
         t.update(fix(0.2, f64::NAN, 0.0));
-        assert_eq!(t.refused, 3);
+        assert_eq!((t.refused.implausible, t.refused.total()), (1, 3));
         assert_eq!(t.last().map(|l| l.north_m), Some(0.01));
+    }
+
+    /// A track at 0.2 m/s north from (0, 0), fixes every 0.2 s from `from_s`.
+    fn along(t: &mut NavTrack, from_s: f64, fixes: usize) {
+        for k in 0..fixes {
+            let s = from_s + k as f64 * 0.2;
+            t.update(fix(s, 0.2 * s, 0.0));
+        }
+    }
+
+    #[test]
+    fn a_first_fix_far_off_is_outvoted_by_the_fixes_that_follow() {
+        let mut t = NavTrack::default();
+        t.update(fix(0.0, 5000.0, 0.0));
+        along(&mut t, 0.2, 10);
+        assert_eq!(t.refused.jump, CONFIRM_FIXES as u64);
+        assert_eq!(t.refused.reanchored, 1);
+        let p = t.at(2.0).expect("a position");
+        assert!((p[0] - 0.4).abs() < 1e-9 && p[1].abs() < 1e-9, "{p:?}");
+        assert_eq!(
+            t.refused.describe().as_deref(),
+            Some("3 refused (3 jump), re-anchored 1×")
+        );
+    }
+
+    #[test]
+    fn one_fix_in_the_far_future_does_not_refuse_the_rest_of_the_dive() {
+        let mut t = NavTrack::default();
+        along(&mut t, 0.0, 5);
+        t.update(fix(1e9, 0.0, 0.0));
+        along(&mut t, 1.0, 20);
+        assert_eq!(t.refused.back_in_time, CONFIRM_FIXES as u64);
+        assert_eq!(t.last().map(|l| l.time_s), Some(1.0 + 19.0 * 0.2));
+        let p = t.at(4.8).expect("a position");
+        assert!((p[0] - 0.96).abs() < 1e-9, "{p:?}");
+    }
+
+    #[test]
+    fn one_outlier_in_a_track_is_refused_and_the_track_goes_on() {
+        let mut t = NavTrack::default();
+        along(&mut t, 0.0, 5);
+        t.update(fix(1.0, 5000.0, 0.0));
+        along(&mut t, 1.2, 5);
+        assert_eq!((t.refused.jump, t.refused.reanchored), (1, 0));
+        // Outliers that do not agree with each other never re-anchor the track.
+        for k in 0..10 {
+            let s = 2.2 + 0.2 * k as f64;
+            t.update(fix(s, if k % 2 == 0 { 900.0 } else { -900.0 }, 0.0));
+        }
+        assert_eq!((t.refused.jump, t.refused.reanchored), (11, 0));
+        assert!((t.last().expect("fix").north_m - 0.2 * 2.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn absurd_magnitudes_are_refused_before_they_can_outvote_anything() {
+        let mut t = NavTrack::default();
+        t.update(fix(0.0, 1e300, 0.0));
+        let mut fast = fix(0.0, 0.0, 0.0);
+        fast.velocity_ned = Some([1e308, 0.0, 0.0]);
+        t.update(fast);
+        t.update(fix(0.0, 3e38, 0.0));
+        t.update(fix(f64::INFINITY, 0.0, 0.0));
+        assert_eq!((t.refused.implausible, t.last()), (4, None));
+        along(&mut t, 0.0, 3);
+        assert_eq!(t.refused.total(), 4);
+        assert_eq!(
+            t.refused.describe().as_deref(),
+            Some("4 refused (4 implausible)")
+        );
     }
 }

@@ -85,6 +85,11 @@ impl Timeline {
         }
     }
 
+    /// The navigation fixes the pairing refused so far, by reason.
+    pub fn nav_refusals(&self) -> crate::source::nav_track::NavRefusals {
+        self.feeder.nav_track().refused
+    }
+
     /// The first ping that still has its profile (0 unless a live timeline let older ones go).
     pub fn profiles_from(&self) -> usize {
         self.thinned

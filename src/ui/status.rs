@@ -163,6 +163,21 @@ fn items(s: &Session, frames: FrameStats, age_s: Option<f64>) -> Vec<Item> {
     )));
     let d = s.info.stats.decode;
     let dropped = live.as_ref().map_or(0, |l| l.1);
+    if let Some((st, _)) = live
+        .as_ref()
+        .filter(|(st, _)| st.unanswered + st.unasked > 0)
+    {
+        out.push(
+            Item::new(format!(
+                "unanswered {} · unasked {}",
+                st.unanswered, st.unasked
+            ))
+            .warn()
+            .hover(
+                "Ping360 transmissions whose profile never came (lost datagrams, asked again) ·                  profiles that came unasked (duplicated datagrams, kept as pings)",
+            ),
+        );
+    }
     out.push(
         Item::new(format!(
             "skipped {} B · crc {} · bad {} · dropped {dropped}",

@@ -127,9 +127,11 @@ pub fn show(
         .labelled_by(l.id);
         if ui.button("Load").clicked() {
             file.message = Some(
-                match std::fs::read_to_string(&file.path)
-                    .map_err(|e| e.to_string())
-                    .and_then(|t| Params::from_toml(&t).map_err(|e| e.to_string()))
+                match crate::source::user_files::read_text(
+                    std::path::Path::new(&file.path),
+                    crate::engine::params::MAX_TOML_BYTES,
+                )
+                .and_then(|t| Params::from_toml(&t).map_err(|e| e.to_string()))
                 {
                     Ok(np) => {
                         *p = np;
@@ -142,10 +144,11 @@ pub fn show(
             );
         }
         if ui.button("Save").clicked() {
-            file.message = Some(match std::fs::write(&file.path, p.to_toml()) {
-                Ok(()) => Ok(format!("saved {}", file.path)),
-                Err(e) => Err(format!("{}: {e}", file.path)),
-            });
+            let path = std::path::Path::new(&file.path);
+            file.message = Some(
+                crate::source::user_files::replace(path, p.to_toml().as_bytes())
+                    .map(|()| format!("saved {}", file.path)),
+            );
         }
     });
     if let Some(name) = presets_row(ui, p, file, presets) {

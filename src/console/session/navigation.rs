@@ -22,14 +22,20 @@ impl Session {
     /// warning when that ping's position is older than the fixes allow). `None` without
     /// navigation.
     pub fn nav_status(&self) -> Option<(String, bool)> {
+        let tl = &self.playback.timeline;
+        // Fixes the pairing doubted: the position may be wrong, and the operator is told why.
+        let refused = tl
+            .nav_refusals()
+            .describe()
+            .map(|r| format!(" · nav: {r}"))
+            .unwrap_or_default();
         if let Some(d) = self.follower().and_then(super::LiveFollower::dvl_status) {
             let now = crate::source::live::now_s();
             let stale = d
                 .last_nav_s
                 .is_none_or(|t| now - t > crate::source::nav_track::STALE_AFTER_S);
-            return Some((d.describe(now), stale));
+            return Some((format!("{}{refused}", d.describe(now)), stale));
         }
-        let tl = &self.playback.timeline;
         if tl.navs.is_empty() {
             return None;
         }
@@ -51,7 +57,7 @@ impl Session {
             None => " · no fix before this ping".into(),
         };
         Some((
-            format!("navigation: {} fixes{at}{age}", tl.navs.len()),
+            format!("navigation: {} fixes{at}{age}{refused}", tl.navs.len()),
             stale,
         ))
     }

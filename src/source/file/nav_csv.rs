@@ -1,9 +1,12 @@
 //! Navigation logs beside a recorded dive: CSV with a header naming at least `time`, `north_m`
 //! and `east_m` (any order, other columns ignored), optionally `depth_m`. `time` is seconds since
 //! the Unix epoch (UTC), the clock of Girona logs and MCAP log times; north and east are metres
-//! in any ground-fixed frame (only differences are used). Rows that do not parse, or that go
-//! back in time, are counted and skipped like other damaged input; a file without the required
-//! columns is refused with its name and line. [`WithNav`] merges the fixes into a recording's
+//! in any ground-fixed frame (only differences are used). Rows that do not parse, or that no
+//! vehicle could have ([`Nav::implausible`]), are counted and skipped like other damaged input.
+//! Rows out of time order are outvoted, not trusted in the order they come: the log keeps the
+//! longest run of rows in time order (the earliest rows among equals) and counts the others,
+//! so one row in the far future loses that row, not every row after it. A file without the
+//! required columns is refused with its name and line. [`WithNav`] merges the fixes into a recording's
 //! events in time order, so every command that reads a recording can take a navigation log.
 
 use std::io::{BufRead, Read};
@@ -22,8 +25,43 @@ pub struct NavLog {
     pub fixes: Vec<Nav>,
     /// Rows that did not parse (too few fields, not numbers, not finite).
     pub unparsable: u64,
-    /// Rows older than the row before them.
+    /// Rows outside the longest run of rows in time order (see the module's doc).
     pub out_of_order: u64,
+    /// Rows no vehicle could have ([`Nav::implausible`]).
+    pub implausible: u64,
+}
+
+/// Which of `times` to keep: the longest non-decreasing subsequence, and of several such the
+/// one with the earliest rows (a row that breaks the order is dropped, not the rows after it).
+fn in_time_order(times: &[f64]) -> Vec<bool> {
+    let n = times.len();
+    // longest[i]: the longest non-decreasing run starting at row i; first[l]: the latest
+    // (largest) first time of a run of length l + 1 among the rows after the current one.
+    let mut longest = vec![0usize; n];
+    let mut first: Vec<f64> = Vec::new();
+    for i in (0..n).rev() {
+        let t = times[i];
+        // `first` does not increase with the length: the runs that can follow t are those
+        // whose first time is at least t.
+        let l = first.partition_point(|&f| f >= t);
+        longest[i] = l + 1;
+        if l == first.len() {
+            first.push(t);
+        } else if first[l] < t {
+            first[l] = t;
+        }
+    }
+    let mut keep = vec![false; n];
+    let mut need = longest.iter().copied().max().unwrap_or(0);
+    let mut last = f64::NEG_INFINITY;
+    for i in 0..n {
+        if need > 0 && longest[i] == need && times[i] >= last {
+            keep[i] = true;
+            last = times[i];
+            need -= 1;
+        }
+    }
+    keep
 }
 
 /// Column positions of the required and optional fields.
@@ -114,12 +152,19 @@ impl NavLog {
             let fields: Vec<&str> = text.split(',').collect();
             match row(&fields, c) {
                 None => log.unparsable += 1,
-                Some(n) if log.fixes.last().is_some_and(|l| n.time_s < l.time_s) => {
-                    log.out_of_order += 1
-                }
+                Some(n) if n.implausible().is_some() => log.implausible += 1,
                 Some(n) => log.fixes.push(n),
             }
         }
+        let times: Vec<f64> = log.fixes.iter().map(|f| f.time_s).collect();
+        let keep = in_time_order(&times);
+        let before = log.fixes.len();
+        let mut k = 0;
+        log.fixes.retain(|_| {
+            k += 1;
+            keep[k - 1]
+        });
+        log.out_of_order = (before - log.fixes.len()) as u64;
         if cols.is_none() {
             return Err(InputError::file(
                 path,
@@ -141,12 +186,16 @@ impl NavLog {
             (Some(a), Some(b)) => format!(", {:.1} s", b.time_s - a.time_s),
             _ => String::new(),
         };
-        format!(
+        let mut s = format!(
             "navigation: {} fixes{span}, {} rows unparsable, {} out of order",
             self.fixes.len(),
             self.unparsable,
             self.out_of_order
-        )
+        );
+        if self.implausible > 0 {
+            s.push_str(&format!(", {} implausible", self.implausible));
+        }
+        s
     }
 }
 
@@ -239,6 +288,47 @@ mod tests {
         assert_eq!(log.fixes[1].depth_m, None);
         assert_eq!((log.fixes[2].north_m, log.fixes[2].east_m), (1.6, 2.6));
         assert_eq!((log.unparsable, log.out_of_order), (3, 1));
+    }
+
+    #[test]
+    fn one_row_in_the_far_future_loses_that_row_not_the_rows_after_it() {
+        let mut text = String::from("time,north_m,east_m\n");
+        for k in 0..300 {
+            let t = 100.0 + 0.2 * k as f64;
+            text.push_str(&format!("{t},{},0\n", 0.04 * k as f64));
+            if k == 40 {
+                text.push_str(&format!("{},0,0\n", t + 1e9));
+            }
+        }
+        text.push_str("500,1e300,0\n");
+        let log = read(&text).expect("log");
+        assert_eq!(log.fixes.len(), 300);
+        assert_eq!((log.out_of_order, log.implausible), (1, 1));
+        assert!(
+            log.summary().ends_with("1 out of order, 1 implausible"),
+            "{}",
+            log.summary()
+        );
+        // Out of order in the middle: the row that breaks the order goes, whichever it is.
+        let t = |text: &str| -> Vec<f64> {
+            read(text)
+                .expect("log")
+                .fixes
+                .iter()
+                .map(|f| f.time_s)
+                .collect()
+        };
+        assert_eq!(
+            t("time,north_m,east_m\n1,0,0\n2,0,0\n9,0,0\n3,0,0\n4,0,0\n"),
+            [1.0, 2.0, 3.0, 4.0]
+        );
+        assert_eq!(
+            t("time,north_m,east_m\n1,0,0\n5,0,0\n2,0,0\n6,0,0\n"),
+            [1.0, 5.0, 6.0]
+        );
+        assert_eq!(t("time,north_m,east_m\n9,0,0\n1,0,0\n2,0,0\n"), [1.0, 2.0]);
+        assert_eq!(in_time_order(&[]), Vec::<bool>::new());
+        assert_eq!(in_time_order(&[3.0, 3.0, 1.0]), [true, true, false]);
     }
 
     #[test]

@@ -6,7 +6,10 @@
 //! `time_of_validity` in Unix microseconds) is turned by the vehicle's heading and integrated,
 //! but only while no dead-reckoning report has come for [`PREFER_POSITION_S`] (older firmware,
 //! dead reckoning switched off). Invalid velocities (no bottom lock) are skipped; lines that are
-//! not JSON are counted. The connection is made again when it drops.
+//! not JSON are counted; reports no vehicle can make (a position or a velocity out of range,
+//! [`Nav::implausible`]) are counted and refused. The connection is made again when it drops,
+//! after a wait that doubles (to [`RECONNECT_CAP_S`]) while the DVL delivers nothing, so an
+//! endpoint that accepts and hangs up costs a few attempts a second at most.
 
 use std::io::{BufRead, BufReader, Read};
 use std::net::{TcpStream, ToSocketAddrs};
@@ -28,6 +31,11 @@ const MAX_LINE: usize = 64 * 1024;
 /// Longest gap between velocity reports that is integrated (s); after a longer one the
 /// integration restarts from where it stood.
 const MAX_VELOCITY_GAP_S: f64 = 2.0;
+
+/// The first wait before connecting again (s).
+const RECONNECT_FIRST_S: f64 = 0.25;
+/// The longest wait before connecting again (s).
+pub const RECONNECT_CAP_S: f64 = 8.0;
 
 /// Parses `dvl:tcp://HOST:PORT` (the port defaults to 16171) into `HOST:PORT`.
 pub fn parse_spec(spec: &str) -> Result<String, String> {
@@ -64,6 +72,12 @@ pub struct DvlStatus {
     pub invalid: u64,
     /// Lines that were not reports.
     pub bad: u64,
+    /// Reports refused: no vehicle can make them ([`Nav::implausible`]).
+    pub refused: u64,
+    /// Connection attempts since the DVL last delivered a report (0 while it does).
+    pub attempts: u32,
+    /// Connections made.
+    pub connections: u64,
     /// Receive time of the last fix sent on (Unix s).
     pub last_nav_s: Option<f64>,
     /// The last connection failure.
@@ -91,6 +105,12 @@ impl DvlStatus {
         }
         if self.bad > 0 {
             s.push_str(&format!(" · {} bad lines", self.bad));
+        }
+        if self.refused > 0 {
+            s.push_str(&format!(" · {} refused (implausible)", self.refused));
+        }
+        if self.attempts > 1 {
+            s.push_str(&format!(" · reconnecting (attempt {})", self.attempts));
         }
         if let Some(e) = &self.last_error {
             s.push_str(&format!(" · {e}"));
@@ -140,15 +160,20 @@ impl DvlDecoder {
             self.status.bad += 1;
             return None;
         };
-        self.last_position_s = Some(now_s);
-        self.status.positions += 1;
-        Some(Nav {
+        let n = Nav {
             time_s: now_s,
             north_m: x,
             east_m: y,
             depth_m: num(v, "z"),
             velocity_ned: None,
-        })
+        };
+        if n.implausible().is_some() {
+            self.status.refused += 1;
+            return None;
+        }
+        self.last_position_s = Some(now_s);
+        self.status.positions += 1;
+        Some(n)
     }
 
     fn velocity(
@@ -164,6 +189,11 @@ impl DvlDecoder {
         };
         if !valid {
             self.status.invalid += 1;
+            return None;
+        }
+        let vz = num(v, "vz").unwrap_or(0.0);
+        if vx.hypot(vy).hypot(vz) > crate::source::event::MAX_NAV_REPORTED_SPEED_M_S {
+            self.status.refused += 1;
             return None;
         }
         if self
@@ -191,7 +221,7 @@ impl DvlDecoder {
             north_m: self.integrated[0],
             east_m: self.integrated[1],
             depth_m: None,
-            velocity_ned: Some([vel[0], vel[1], num(v, "vz").unwrap_or(0.0)]),
+            velocity_ned: Some([vel[0], vel[1], vz]),
         })
     }
 }
@@ -261,7 +291,21 @@ fn run(
     status: &Mutex<DvlStatus>,
 ) {
     let mut decoder = DvlDecoder::default();
+    let mut backoff = super::backoff::Backoff::new(RECONNECT_FIRST_S, RECONNECT_CAP_S);
+    let mut first = true;
     while !stop.load(Ordering::Relaxed) {
+        if !first {
+            let wait = backoff.failed();
+            set(status, |s| s.attempts = backoff.attempt);
+            let t = Instant::now();
+            while !stop.load(Ordering::Relaxed) && t.elapsed() < wait {
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            if stop.load(Ordering::Relaxed) {
+                break;
+            }
+        }
+        first = false;
         let conn = match TcpStream::connect_timeout(&target, Duration::from_secs(2)) {
             Ok(c) => c,
             Err(e) => {
@@ -269,18 +313,16 @@ fn run(
                     s.connected = false;
                     s.last_error = Some(e.to_string());
                 });
-                let t = Instant::now();
-                while !stop.load(Ordering::Relaxed) && t.elapsed() < Duration::from_secs(1) {
-                    std::thread::sleep(Duration::from_millis(50));
-                }
                 continue;
             }
         };
         let _ = conn.set_read_timeout(Some(Duration::from_millis(100)));
         set(status, |s| {
             s.connected = true;
+            s.connections += 1;
             s.last_error = None;
         });
+        let reports_before = decoder.status.positions + decoder.status.velocities;
         let mut reader = BufReader::new(conn);
         let mut buf = Vec::new();
         while !stop.load(Ordering::Relaxed) {
@@ -310,12 +352,18 @@ fn run(
                 tx.send(Event::Nav(n));
                 decoder.status.last_nav_s = Some(now);
             }
+            if decoder.status.positions + decoder.status.velocities > reports_before {
+                backoff.delivered();
+            }
             let seen = decoder.status.clone();
             set(status, |s| {
                 let (source, connected) = (s.source.clone(), s.connected);
+                let (attempts, connections) = (backoff.attempt, s.connections);
                 *s = DvlStatus {
                     source,
                     connected,
+                    attempts,
+                    connections,
                     ..seen
                 };
             });
@@ -400,5 +448,59 @@ mod tests {
         assert!(DvlDecoder::default().line(VELOCITY, 1.0, None).is_none());
         assert!(d.line("not json", 1.0, None).is_none());
         assert_eq!(d.status.bad, 1);
+    }
+
+    #[test]
+    fn reports_no_vehicle_makes_are_refused_and_counted() {
+        let mut d = DvlDecoder::default();
+        let far = r#"{"x": 1e300, "y": 0.0, "z": 1.0, "type": "position_local"}"#;
+        assert!(d.line(far, 10.0, None).is_none());
+        assert!(
+            d.line(&velocity_at(1_000_000, 1e308, true), 10.1, Some(0.0))
+                .is_none()
+        );
+        assert_eq!(
+            (d.status.refused, d.status.positions, d.status.velocities),
+            (2, 0, 0)
+        );
+        // Nothing was integrated: the next velocities start from where the vehicle stood.
+        d.line(&velocity_at(2_000_000, 0.5, true), 10.2, Some(0.0));
+        let n = d
+            .line(&velocity_at(2_200_000, 0.5, true), 10.4, Some(0.0))
+            .expect("a fix");
+        assert!((n.north_m - 0.1).abs() < 1e-9, "{}", n.north_m);
+        assert!(d.status.describe(10.5).contains("2 refused (implausible)"));
+    }
+
+    #[test]
+    fn an_endpoint_that_accepts_and_hangs_up_is_tried_again_after_a_growing_wait() {
+        let listener = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
+        listener.set_nonblocking(true).expect("nonblocking");
+        let addr = listener.local_addr().expect("addr").to_string();
+        let (tx, _rx) = crate::source::live::event_channel(16);
+        let dvl = spawn_dvl(&addr, tx, None).expect("spawn");
+        let (mut accepted, t) = (0u32, Instant::now());
+        while t.elapsed() < Duration::from_millis(2500) {
+            match listener.accept() {
+                Ok((c, _)) => {
+                    accepted += 1;
+                    drop(c);
+                }
+                Err(_) => std::thread::sleep(Duration::from_millis(5)),
+            }
+        }
+        let st = dvl.status();
+        drop(dvl);
+        // Waits of 0.25, 0.5, 1 and 2 s: at most five connections in 2.5 s (thousands a
+        // second without a wait).
+        assert!(
+            (2..=5).contains(&accepted),
+            "{accepted} connections in 2.5 s"
+        );
+        assert!(st.attempts >= 2, "{st:?}");
+        assert!(
+            st.describe(now_s()).contains("reconnecting (attempt"),
+            "{st:?}"
+        );
     }
 }

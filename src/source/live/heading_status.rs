@@ -35,6 +35,10 @@ pub struct HeadingStatus {
     pub talker: Option<String>,
     /// Sentences from other talkers, not used.
     pub other_talkers: u64,
+    /// MAVLink messages from components other than the autopilot followed, not used.
+    pub ignored: u64,
+    /// Position estimates refused: no vehicle has them ([`crate::source::Nav::implausible`]).
+    pub refused_navs: u64,
 }
 
 /// The state of a heading input at one moment.
@@ -89,6 +93,18 @@ impl HeadingStatus {
             s.push_str(&format!(" · {d:.1}°"));
         }
         s.push_str(&self.describe_nav(now_s));
+        if self.ignored > 0 {
+            s.push_str(&format!(
+                " · {} from other components ignored",
+                self.ignored
+            ));
+        }
+        if self.refused_navs > 0 {
+            s.push_str(&format!(
+                " · {} positions refused (implausible)",
+                self.refused_navs
+            ));
+        }
         if self.bad > 0 {
             s.push_str(&format!(" · {} bad", self.bad));
         }

@@ -104,6 +104,17 @@ impl Link {
     }
 }
 
+impl Link {
+    /// How long a read waits for data (the reader shortens it while a reply waits to go).
+    pub fn set_read_timeout(&mut self, d: Duration) -> io::Result<()> {
+        match self {
+            Link::Serial(p) => p.set_timeout(d).map_err(io::Error::other),
+            Link::Udp(s) => s.set_read_timeout(Some(d)),
+            Link::Tcp(s) => s.set_read_timeout(Some(d)),
+        }
+    }
+}
+
 /// True for the errors a read timeout gives (they differ by platform and link).
 pub fn is_timeout(e: &io::Error) -> bool {
     matches!(

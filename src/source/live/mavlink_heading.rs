@@ -8,9 +8,11 @@
 //! `udpout:HOST:PORT` sends a HEARTBEAT to a router endpoint every second (BlueOS's "Ping360
 //! Heading" endpoint on 14660 streams to whoever sent last) and reads what comes back;
 //! `udpin:HOST:PORT` listens there for a router that sends to us. The first system that sends
-//! a HEARTBEAT as an autopilot (or, failing that, the first ATTITUDE) is followed; datagrams
-//! from other senders are ignored once it is known. Frames are decoded by the `mavlink` crate,
-//! so a bad frame (CRC, length) is skipped, never trusted.
+//! a HEARTBEAT as an autopilot is followed, and only it: messages from any other component
+//! (a GCS, a camera, a component that sends ATTITUDE without ever saying what it is) are counted
+//! and ignored, before and after the autopilot is known. Frames are decoded by the `mavlink`
+//! crate, so a bad frame (CRC, length) is skipped, never trusted; a position no vehicle has
+//! ([`crate::source::Nav::implausible`]) is counted and refused.
 
 use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
 use std::sync::Arc;
@@ -116,6 +118,10 @@ pub struct HeadingFollower {
     last_local_position: Option<Instant>,
     /// Frames that failed to decode.
     pub bad: u64,
+    /// Messages from components that are not the autopilot followed, ignored.
+    pub ignored: u64,
+    /// Position estimates refused ([`crate::source::Nav::implausible`]).
+    pub refused: u64,
 }
 
 impl HeadingFollower {
@@ -142,7 +148,8 @@ impl HeadingFollower {
                 }
                 _ => {}
             }
-            if self.autopilot.is_some_and(|a| a != from) {
+            if self.autopilot != Some(from) {
+                self.ignored += 1;
                 continue;
             }
             match msg {
@@ -150,7 +157,6 @@ impl HeadingFollower {
                 MavMessage::ATTITUDE(a)
                     if a.yaw.is_finite() && f64::from(a.yaw).abs() <= MAX_YAW_RAD =>
                 {
-                    self.autopilot.get_or_insert(from);
                     self.last_attitude = Some(Instant::now());
                     out.push(Reading::Heading(crate::geom::wrap360(
                         f64::from(a.yaw).to_degrees(),
@@ -172,26 +178,32 @@ impl HeadingFollower {
                             .is_none_or(|t| t.elapsed() > ATTITUDE_FRESH) =>
                 {
                     // Its velocity is in the child frame (the body's, usually): not used.
-                    out.push(Reading::Position(crate::source::Nav {
-                        time_s: 0.0,
-                        north_m: f64::from(o.x),
-                        east_m: f64::from(o.y),
-                        depth_m: Some(f64::from(o.z)),
-                        velocity_ned: None,
-                    }));
+                    self.position(
+                        crate::source::Nav {
+                            time_s: 0.0,
+                            north_m: f64::from(o.x),
+                            east_m: f64::from(o.y),
+                            depth_m: Some(f64::from(o.z)),
+                            velocity_ned: None,
+                        },
+                        &mut out,
+                    );
                 }
                 MavMessage::LOCAL_POSITION_NED(p)
                     if [p.x, p.y, p.z].iter().all(|x| x.is_finite()) =>
                 {
                     self.last_local_position = Some(Instant::now());
                     let v = [p.vx, p.vy, p.vz].map(f64::from);
-                    out.push(Reading::Position(crate::source::Nav {
-                        time_s: 0.0,
-                        north_m: f64::from(p.x),
-                        east_m: f64::from(p.y),
-                        depth_m: Some(f64::from(p.z)),
-                        velocity_ned: v.iter().all(|x| x.is_finite()).then_some(v),
-                    }));
+                    self.position(
+                        crate::source::Nav {
+                            time_s: 0.0,
+                            north_m: f64::from(p.x),
+                            east_m: f64::from(p.y),
+                            depth_m: Some(f64::from(p.z)),
+                            velocity_ned: v.iter().all(|x| x.is_finite()).then_some(v),
+                        },
+                        &mut out,
+                    );
                 }
                 MavMessage::VFR_HUD(v) => {
                     if v.alt.is_finite() {
@@ -210,6 +222,15 @@ impl HeadingFollower {
             }
         }
         out
+    }
+
+    /// A position estimate, unless no vehicle can have it (counted).
+    fn position(&mut self, n: crate::source::Nav, out: &mut Vec<Reading>) {
+        if n.implausible().is_some() {
+            self.refused += 1;
+        } else {
+            out.push(Reading::Position(n));
+        }
     }
 }
 
@@ -263,6 +284,8 @@ pub fn spawn(
             update(&status, |s| {
                 s.autopilot = follower.autopilot;
                 s.bad = follower.bad;
+                s.ignored = follower.ignored;
+                s.refused_navs = follower.refused;
             });
             for r in readings {
                 match r {
@@ -353,6 +376,7 @@ mod tests {
         );
         assert!(headings(f.datagram(&hud)).is_empty(), "ATTITUDE is fresh");
         let mut fresh = HeadingFollower::default();
+        fresh.datagram(&autopilot_heartbeat(1));
         assert_eq!(headings(fresh.datagram(&hud)), vec![45.0]);
     }
 
@@ -372,6 +396,7 @@ mod tests {
             )
         };
         let mut fresh = HeadingFollower::default();
+        fresh.datagram(&autopilot_heartbeat(1));
         assert!(
             headings(fresh.datagram(&hud(32767))).is_empty(),
             "heading 32767"
@@ -515,6 +540,21 @@ mod tests {
             positions(f.datagram(&odometry(MavFrame::MAV_FRAME_LOCAL_NED, 8.0))).is_empty(),
             "LOCAL_POSITION_NED is preferred while it comes"
         );
+        // Magnitudes no vehicle has are refused and counted, from either message.
+        let absurd = frame(
+            1,
+            &MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
+                x: 3e38,
+                ..Default::default()
+            }),
+        );
+        assert!(positions(f.datagram(&absurd)).is_empty());
+        let mut fresh = HeadingFollower::default();
+        fresh.datagram(&autopilot_heartbeat(1));
+        assert!(
+            positions(fresh.datagram(&odometry(MavFrame::MAV_FRAME_LOCAL_NED, 1e38))).is_empty()
+        );
+        assert_eq!((f.refused, fresh.refused), (1, 1));
     }
 
     #[test]
@@ -527,6 +567,44 @@ mod tests {
         bad[n - 1] ^= 0xFF; // CRC
         assert!(f.datagram(&bad).is_empty());
         assert_eq!(headings(f.datagram(&attitude(1, 0.5))).len(), 1);
+    }
+
+    #[test]
+    fn a_component_without_an_autopilot_heartbeat_never_becomes_the_heading_source() {
+        // A GCS-like component (255/190) sends ATTITUDE before the autopilot's first
+        // HEARTBEAT: it is counted and ignored, and the autopilot is followed once it says so.
+        let mut f = HeadingFollower::default();
+        let hijack = {
+            let mut out = Vec::new();
+            let h = MavHeader {
+                system_id: 255,
+                component_id: 190,
+                sequence: 0,
+            };
+            let msg = MavMessage::ATTITUDE(ATTITUDE_DATA {
+                yaw: 2.8,
+                ..Default::default()
+            });
+            mavlink::write_v2_msg(&mut out, h, &msg).expect("encode");
+            out
+        };
+        for _ in 0..5 {
+            assert!(headings(f.datagram(&hijack)).is_empty());
+        }
+        assert_eq!((f.autopilot, f.ignored), (None, 5));
+        assert!(
+            headings(f.datagram(&attitude(1, 0.5))).is_empty(),
+            "no heartbeat yet"
+        );
+        f.datagram(&autopilot_heartbeat(1));
+        assert_eq!(f.autopilot, Some((1, 1)));
+        let h = headings(f.datagram(&attitude(1, 0.5)));
+        assert!(
+            h.len() == 1 && (h[0] - 0.5f64.to_degrees()).abs() < 1e-4,
+            "{h:?}"
+        );
+        assert!(headings(f.datagram(&hijack)).is_empty());
+        assert_eq!(f.ignored, 7);
     }
 
     #[test]

@@ -2,6 +2,7 @@
 //! bounded event channel that never blocks a reader (the oldest events are dropped and counted
 //! when the consumer falls behind).
 
+pub mod backoff;
 pub mod channel;
 pub mod discovery;
 pub mod dvl;

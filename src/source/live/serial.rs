@@ -75,6 +75,12 @@ pub struct SourceStatus {
     /// What the head said it is (Tritech mtVersionData; Ping device_information and
     /// protocol_version), once it answered.
     pub device: Option<String>,
+    /// Ping360 transducer commands whose profile never came (asked again after a quiet
+    /// second): replies lost on the way, a dropped datagram among them.
+    pub unanswered: u64,
+    /// Ping360 profiles that came unasked (a bridge that duplicates datagrams): kept as pings,
+    /// asking for nothing.
+    pub unasked: u64,
 }
 
 /// How to run a serial source.
@@ -209,15 +215,26 @@ impl Driver {
             Driver::Ping360 { control, .. } => control.on_quiet(),
         }
     }
-    /// Waits, before a Ping360 is asked for its next transmission, until its rate ceiling
-    /// allows it (a Tritech head paces itself: it answers mtSendData when it has pinged).
-    fn pace_transmission(&mut self) {
+    /// When a reply may go out: a Ping360's next transmission waits for its rate ceiling (a
+    /// Tritech head paces itself: it answers mtSendData when it has pinged). The reader goes on
+    /// reading meanwhile, so the socket is drained while the transmission waits.
+    fn transmit_at(&self, now: Instant) -> Instant {
+        match self {
+            Driver::Ping360 { control, .. } => now + control.wait_before_transmit(now),
+            Driver::Tritech { .. } => now,
+        }
+    }
+    /// A reply went out at `now`.
+    fn transmitted(&mut self, now: Instant) {
         if let Driver::Ping360 { control, .. } = self {
-            let wait = control.wait_before_transmit(Instant::now());
-            if !wait.is_zero() {
-                std::thread::sleep(wait);
-            }
-            control.transmitted(Instant::now());
+            control.transmitted(now);
+        }
+    }
+    /// Ping360 commands unanswered and profiles unasked (0 for a Tritech head).
+    fn replies(&self) -> (u64, u64) {
+        match self {
+            Driver::Ping360 { control, .. } => (control.unanswered, control.unasked),
+            Driver::Tritech { .. } => (0, 0),
         }
     }
     /// A harmless message that keeps a UDP bridge's client entry alive: a request for the
@@ -338,6 +355,8 @@ pub fn spawn_serial(cfg: SerialConfig, tx: EventSender) -> SerialHandle {
         last_error: None,
         connections: 0,
         device: None,
+        unanswered: 0,
+        unasked: 0,
     }));
     let (s2, st2) = (stop.clone(), status.clone());
     let (configure, changes) = crossbeam_channel::unbounded();
@@ -351,6 +370,10 @@ pub fn spawn_serial(cfg: SerialConfig, tx: EventSender) -> SerialHandle {
         configure,
         thread,
     }
+}
+
+fn status_of(status: &Mutex<SourceStatus>) -> SourceStatus {
+    status.lock().map(|s| s.clone()).unwrap_or_default()
 }
 
 fn set(status: &Mutex<SourceStatus>, f: impl FnOnce(&mut SourceStatus)) {
@@ -367,7 +390,9 @@ fn run(
     status: Arc<Mutex<SourceStatus>>,
     changes: crossbeam_channel::Receiver<ScanConfig>,
 ) {
-    let mut attempt = 0u32;
+    // Waits double while the link gives no ping (a port that fails to open, a server that
+    // accepts and hangs up), back to the shortest once it streams.
+    let mut backoff = super::backoff::Backoff::new(0.25, 4.0);
     let mut earlier = DecodeStats::default();
     let mut buf = vec![0u8; 4096];
     while !stop.load(Ordering::Relaxed) {
@@ -375,11 +400,10 @@ fn run(
         let mut port = match Link::open(&cfg.port, cfg.baud) {
             Ok(p) => p,
             Err(e) => {
-                attempt += 1;
-                let wait = (0.25 * 2f64.powi(attempt.min(5) as i32 - 1)).min(4.0);
+                let wait = backoff.failed().as_secs_f64();
                 set(&status, |s| {
                     s.state = SourceState::Reconnecting {
-                        attempt,
+                        attempt: backoff.attempt,
                         wait_s: wait,
                     };
                     s.last_error = Some(format!("{}: {e}", cfg.port));
@@ -388,7 +412,7 @@ fn run(
                 continue;
             }
         };
-        attempt = 0;
+        let pings_before = status_of(&status).pings;
         let udp = Transport::parse(&cfg.port).is_udp();
         // Open again: an error from the attempts before is history, not what a silent head
         // now says ("stalled" must not repeat an old "No such file or directory").
@@ -401,11 +425,32 @@ fn run(
         let mut last_frame = Instant::now();
         let mut last_poke = Instant::now();
         let mut last_keepalive = Instant::now();
+        // A reply waiting for the rate ceiling, and when it may go.
+        let mut pending: Option<(Vec<u8>, Instant)> = None;
+        let replies_before = (status_of(&status).unanswered, status_of(&status).unasked);
         loop {
             if stop.load(Ordering::Relaxed) {
                 set(&status, |s| s.state = SourceState::Stopped);
                 return;
             }
+            if let Some((bytes, at)) = &pending {
+                let now = Instant::now();
+                if now >= *at {
+                    driver.transmitted(now);
+                    let sent = port.write_all(bytes);
+                    pending = None;
+                    if sent.is_err() {
+                        break;
+                    }
+                }
+            }
+            // While a reply waits, a read waits no longer than until it is due.
+            let _ = port.set_read_timeout(match &pending {
+                Some((_, at)) => at
+                    .saturating_duration_since(Instant::now())
+                    .clamp(Duration::from_millis(1), super::link::READ_TIMEOUT),
+                None => super::link::READ_TIMEOUT,
+            });
             if let Some(c) = changes.try_iter().last() {
                 cfg.configure = Some(c);
                 let bytes = driver.reconfigure(c);
@@ -418,16 +463,27 @@ fn run(
                 Ok(n) => {
                     let (reply, pings, frames, device) = driver.feed(&buf[..n], &tx);
                     if !reply.is_empty() {
-                        driver.pace_transmission();
-                        if port.write_all(&reply).is_err() {
-                            break;
+                        let now = Instant::now();
+                        let at = driver.transmit_at(now);
+                        if at <= now && pending.is_none() {
+                            driver.transmitted(now);
+                            if port.write_all(&reply).is_err() {
+                                break;
+                            }
+                        } else {
+                            // The newest command replaces one still waiting: a Ping360 is
+                            // asked for one transmission at a time.
+                            pending = Some((reply, at));
                         }
                     }
                     if frames {
                         last_frame = Instant::now();
                     }
                     let d = driver.stats();
+                    let (unanswered, unasked) = driver.replies();
                     set(&status, |s| {
+                        s.unanswered = replies_before.0 + unanswered;
+                        s.unasked = replies_before.1 + unasked;
                         s.bytes += n as u64;
                         s.pings += pings;
                         if device.is_some() {
@@ -474,14 +530,17 @@ fn run(
             }
         }
         earlier.add(&driver.stats());
-        attempt += 1;
+        if status_of(&status).pings > pings_before {
+            backoff.delivered();
+        }
+        let wait = backoff.failed().as_secs_f64();
         set(&status, |s| {
             s.state = SourceState::Reconnecting {
-                attempt,
-                wait_s: 0.25,
+                attempt: backoff.attempt,
+                wait_s: wait,
             }
         });
-        sleep_unless_stopped(&stop, 0.25);
+        sleep_unless_stopped(&stop, wait);
     }
     set(&status, |s| s.state = SourceState::Stopped);
 }
@@ -545,4 +604,50 @@ pub fn ports() -> Vec<PortInfo> {
 /// The serial ports as `sonarwall ports` prints them, one per line.
 pub fn list_ports() -> Vec<String> {
     ports().iter().map(PortInfo::to_string).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_tcp_server_that_accepts_and_hangs_up_is_tried_again_after_a_growing_wait() {
+        let listener = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
+        listener.set_nonblocking(true).expect("nonblocking");
+        let port = format!("tcp://{}", listener.local_addr().expect("addr"));
+        let (tx, _rx) = crate::source::live::event_channel(16);
+        let h = spawn_serial(
+            SerialConfig {
+                port,
+                baud: 115_200,
+                protocol: WireProtocol::Tritech,
+                configure: None,
+                options: Default::default(),
+            },
+            tx,
+        );
+        let (mut accepted, t) = (0u32, Instant::now());
+        while t.elapsed() < Duration::from_millis(2500) {
+            match listener.accept() {
+                Ok((c, _)) => {
+                    accepted += 1;
+                    drop(c);
+                }
+                Err(_) => std::thread::sleep(Duration::from_millis(5)),
+            }
+        }
+        let st = h.status();
+        h.stop();
+        // Waits of 0.25, 0.5, 1 and 2 s: at most five connections in 2.5 s (ten at a fixed
+        // quarter second, thousands with no wait).
+        assert!(
+            (2..=5).contains(&accepted),
+            "{accepted} connections in 2.5 s"
+        );
+        assert!(
+            matches!(st.state, SourceState::Reconnecting { attempt, .. } if attempt >= 2),
+            "{:?}",
+            st.state
+        );
+    }
 }

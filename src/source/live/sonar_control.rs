@@ -145,6 +145,14 @@ pub struct Ping360Control {
     dir: i32,
     /// When the last 2601 transducer command went out.
     last_transmit: Option<std::time::Instant>,
+    /// A transducer command is out and its profile has not come.
+    awaiting: bool,
+    /// Transducer commands whose profile never came (asked again after a quiet second): the
+    /// replies lost on the way, a dropped datagram or a head that missed the command.
+    pub unanswered: u64,
+    /// Profiles that came when none was asked for (a bridge that duplicates datagrams): kept
+    /// as pings, but they ask for nothing more, so requests never multiply.
+    pub unasked: u64,
 }
 
 impl Ping360Control {
@@ -159,6 +167,9 @@ impl Ping360Control {
             angle: start,
             dir: 1,
             last_transmit: None,
+            awaiting: false,
+            unanswered: 0,
+            unasked: 0,
         }
     }
 
@@ -264,6 +275,7 @@ impl Ping360Control {
         out.extend(if self.config.auto_transmit {
             self.auto_transmit()
         } else {
+            self.awaiting = true;
             self.transducer()
         });
         out
@@ -272,6 +284,14 @@ impl Ping360Control {
     /// After a profile: move to the next angle and transmit (auto-transmit needs nothing).
     pub fn on_frame(&mut self, f: &ping::Frame) -> Vec<u8> {
         if f.id != ping::id::DEVICE_DATA || self.config.auto_transmit {
+            return Vec::new();
+        }
+        // Only the profile at the angle asked answers the command out; any other (a copy of
+        // the last one, a stray) is counted and asks for nothing.
+        let asked = self.angle.rem_euclid(400) as u16;
+        let answers = matches!(ping::DeviceData::decode(f), Ok(Some(d)) if d.angle == asked);
+        if !self.awaiting || !answers {
+            self.unasked += 1;
             return Vec::new();
         }
         let s = self.step();
@@ -289,11 +309,14 @@ impl Ping360Control {
         self.transducer()
     }
 
-    /// Quiet too long: transmit again at the same angle (or restart the automatic sweep).
+    /// Quiet too long: transmit again at the same angle (or restart the automatic sweep); a
+    /// command still awaiting its profile counts as unanswered.
     pub fn on_quiet(&mut self) -> Vec<u8> {
         if self.config.auto_transmit {
             self.auto_transmit()
         } else {
+            self.unanswered += u64::from(self.awaiting);
+            self.awaiting = true;
             self.transducer()
         }
     }
@@ -418,10 +441,21 @@ mod tests {
         };
         let mut c = Ping360Control::new(cfg);
         let _ = c.on_connect();
+        let angles: Vec<i32> = (0..8)
+            .map(|_| {
+                let _ = c.on_frame(&profile_at(c.angle));
+                c.angle
+            })
+            .collect();
+        assert_eq!(angles, vec![-5, 0, 5, 10, 5, 0, -5, -10]);
+    }
+
+    /// A device_data frame at `grad` gradians, as the head answers a transducer command.
+    fn profile_at(grad: i32) -> ping::Frame {
         let dd = crate::protocol::ping::DeviceData::from_ping(
             &crate::source::Ping {
                 time_s: 0.0,
-                head_angle_deg: 0.0,
+                head_angle_deg: f64::from(grad.rem_euclid(400)) * 0.9,
                 bin_length_m: 0.01,
                 intensities: vec![1; 10],
                 device: Default::default(),
@@ -431,13 +465,30 @@ mod tests {
         .encode();
         let mut f = ping::Framer::new();
         f.push(&dd);
-        let frame = f.next_frame().expect("frame");
-        let angles: Vec<i32> = (0..8)
-            .map(|_| {
-                let _ = c.on_frame(&frame);
-                c.angle
-            })
-            .collect();
-        assert_eq!(angles, vec![-5, 0, 5, 10, 5, 0, -5, -10]);
+        f.next_frame().expect("frame")
+    }
+
+    #[test]
+    fn a_profile_sent_twice_asks_once_and_a_lost_one_is_counted() {
+        let mut c = Ping360Control::new(ScanConfig::default());
+        let _ = c.on_connect();
+        let first = c.angle;
+        // Each command answered twice (a bridge that duplicates datagrams): one request per
+        // command, never two, so requests cannot multiply while the reader drains the socket.
+        let mut requests = 0;
+        for _ in 0..10 {
+            let answer = profile_at(c.angle);
+            requests += usize::from(!c.on_frame(&answer).is_empty());
+            requests += usize::from(!c.on_frame(&answer).is_empty());
+        }
+        assert_eq!((requests, c.unasked), (10, 10));
+        assert_eq!(c.angle, first + 10 * c.step());
+        // A reply that never comes: the command is asked again and counted as unanswered.
+        let _ = c.on_quiet();
+        let _ = c.on_quiet();
+        assert_eq!(c.unanswered, 2);
+        let _ = c.on_frame(&profile_at(c.angle));
+        let _ = c.on_quiet();
+        assert_eq!(c.unanswered, 3, "the new command had no answer either");
     }
 }

@@ -28,8 +28,8 @@ impl ConsoleApp {
                 }
             }
             AbAction::LoadB(path) => {
-                let loaded = std::fs::read_to_string(&path)
-                    .map_err(|e| e.to_string())
+                let max = crate::engine::params::MAX_TOML_BYTES;
+                let loaded = crate::source::user_files::read_text(std::path::Path::new(&path), max)
                     .and_then(|t| crate::engine::Params::from_toml(&t).map_err(|e| e.to_string()));
                 match loaded {
                     Ok(p) => {
