@@ -468,3 +468,70 @@ fn record_and_stop_from_the_recording_row_say_where_the_dive_was_kept() {
     drop(h);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_failing_stage_on_the_engine_thread_loses_no_ping_and_the_controller_resumes() {
+    use sonarwall::runtime::{LiveOptions, spawn_engine};
+    use sonarwall::source::Event;
+    let rx = UdpSocket::bind("127.0.0.1:0").expect("bind");
+    let dir = common::temp_dir("engine-fault");
+    let record = dir.join("dive.mcap");
+    let pings = pool_pings();
+    let mut start = Params::default();
+    start.filter.threshold = 45;
+    let (tx, events) = sonarwall::source::live::event_channel(100_000);
+    let (line_tx, _lines) = crossbeam_channel::unbounded();
+    let engine = spawn_engine(
+        events,
+        start.clone(),
+        LiveOptions {
+            controller: Some(format!("udp://{}", rx.local_addr().expect("addr"))),
+            record: Some(record.clone()),
+            fail_at_ping: Some(120),
+            ..Default::default()
+        },
+        line_tx,
+    )
+    .expect("engine");
+    let faults = engine.faults.clone();
+    assert!(pings.len() > 200, "{} pings", pings.len());
+    for p in &pings {
+        tx.send(Event::Ping(p.clone()));
+    }
+    drop(tx);
+    engine.stop().expect("the thread ends cleanly");
+    let sent = datagrams(&rx, Duration::from_millis(300));
+    let faults = std::mem::take(&mut *faults.lock().expect("faults"));
+    assert_eq!(faults.len(), 1, "{faults:?}");
+    let f = &faults[0];
+    assert_eq!(
+        (f.ping, f.restored.as_deref()),
+        (120, Some(&Params::default()))
+    );
+    // The controller heard every ping, and targets again after the fault.
+    assert_eq!(sent.len(), pings.len(), "one datagram a ping");
+    let after = sent
+        .iter()
+        .filter(|d| d["time_s"].as_f64().is_some_and(|t| t > f.time_s))
+        .filter(|d| d["valid"] == serde_json::Value::Bool(true))
+        .count();
+    assert!(after > 60, "{after} targets after the fault");
+    // The recording holds every ping, the fault as a marker and the restored set.
+    let (recorded, _, _) = common::read_all(&record);
+    assert_eq!(recorded.len(), pings.len());
+    let mut rec = sonarwall::source::file::open(&record, None, &Default::default()).expect("open");
+    for ev in &mut *rec {
+        ev.expect("a whole recording");
+    }
+    assert!(
+        rec.markers()
+            .iter()
+            .any(|m| m.text.starts_with("extraction failed at ping 120")),
+        "{:?}",
+        rec.markers()
+    );
+    let sets: Vec<&Params> = rec.recorded_params().iter().map(|(_, p)| p).collect();
+    assert_eq!(sets.first(), Some(&&start));
+    assert_eq!(sets.last(), Some(&&Params::default()));
+    let _ = std::fs::remove_dir_all(&dir);
+}

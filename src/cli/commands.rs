@@ -114,7 +114,13 @@ pub fn extract(
             let result = report::extract::extract_recording(rec.as_mut(), params, every, &mut out);
             out.flush().map_err(output)?;
             let s = result.map_err(|e| Failure::Input(e.to_string()))?;
-            eprintln!("{}; lines {}", dump::summary(&rec.stats()), s.lines);
+            let nav = s.nav.describe().map(|n| format!("; nav: {n}"));
+            eprintln!(
+                "{}; lines {}{}",
+                dump::summary(&rec.stats()),
+                s.lines,
+                nav.unwrap_or_default()
+            );
         }
     }
     out.flush().map_err(output)

@@ -33,6 +33,8 @@ pub struct ExtractSummary {
     pub headings: u64,
     /// Lines written.
     pub lines: u64,
+    /// Navigation fixes the pairing refused, by reason.
+    pub nav: crate::source::nav_track::NavRefusals,
 }
 
 /// Feeds the engine through the [`Feeder`] and writes a line when one is due.
@@ -112,7 +114,10 @@ impl Extractor {
 
     /// What has been seen so far.
     pub fn summary(&self) -> ExtractSummary {
-        self.summary
+        ExtractSummary {
+            nav: self.nav_refusals(),
+            ..self.summary
+        }
     }
 
     /// Takes one event; returns a line when one is due.

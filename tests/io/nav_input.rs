@@ -281,3 +281,90 @@ fn a_live_recording_takes_a_dvl_not_a_log() {
     assert!(!out.exists(), "nothing recorded");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_first_fix_kilometres_off_and_one_in_the_far_future_cost_a_revolution_not_the_dive() {
+    let dir = common::temp_dir("nav-wedge");
+    let scene = dir.join("moving.toml");
+    std::fs::write(&scene, SCENE).expect("scene");
+    let with = dir.join("with-nav.mcap");
+    let bare_scene = dir.join("bare.toml");
+    std::fs::write(&bare_scene, SCENE.split("[nav]").next().expect("scene")).expect("scene");
+    let bare = dir.join("bare.mcap");
+    for (s, out) in [(&scene, &with), (&bare_scene, &bare)] {
+        let (code, _, err) = run(&[
+            "simulate",
+            "--scene",
+            s.to_str().expect("utf-8"),
+            "--out",
+            out.to_str().expect("utf-8"),
+        ]);
+        assert_eq!(code, 0, "{err}");
+    }
+    let mut rec = sonarwall::source::file::open(&with, None, &Default::default()).expect("open");
+    let fixes: Vec<_> = rec
+        .by_ref()
+        .filter_map(|e| match e {
+            Ok(sonarwall::source::Event::Nav(n)) => Some(n),
+            _ => None,
+        })
+        .collect();
+    let csv = |bad: bool| {
+        let mut csv = String::from("time,north_m,east_m\n");
+        if bad {
+            // A first row 5 km off, a moment before the real track starts.
+            let f = fixes[0];
+            csv.push_str(&format!(
+                "{},{},{}\n",
+                f.time_s - 0.1,
+                f.north_m + 5000.0,
+                f.east_m
+            ));
+        }
+        for (k, f) in fixes.iter().enumerate() {
+            csv.push_str(&format!("{},{},{}\n", f.time_s, f.north_m, f.east_m));
+            if bad && k == 60 {
+                csv.push_str(&format!("{},{},{}\n", f.time_s + 1e9, f.north_m, f.east_m));
+            }
+        }
+        csv
+    };
+    let extract = |name: &str, text: String| {
+        let log = dir.join(name);
+        std::fs::write(&log, text).expect("log");
+        let (code, out, err) = run(&[
+            "extract",
+            bare.to_str().expect("utf-8"),
+            "--nav",
+            log.to_str().expect("utf-8"),
+        ]);
+        assert_eq!(code, 0, "{err}");
+        (lines(&out), err)
+    };
+    let (clean, _) = extract("clean.csv", csv(false));
+    let (damaged, err) = extract("damaged.csv", csv(true));
+    assert!(
+        err.contains("1 out of order"),
+        "the future row is outvoted: {err}"
+    );
+    assert!(
+        err.contains("nav: 3 refused (3 jump), re-anchored 1×"),
+        "the far first fix is outvoted by the next three: {err}"
+    );
+    assert!(clean.len() >= 3, "{} lines", clean.len());
+    assert_eq!(clean.len(), damaged.len());
+    // The first revolution still holds pings placed from the far fix; from the second on,
+    // every line is the clean log's.
+    assert_eq!(clean[1..], damaged[1..]);
+    let last = damaged
+        .last()
+        .and_then(|l| l.position_ne)
+        .expect("a position");
+    let truth = fixes.last().expect("a fix");
+    assert!(
+        (last[0] - truth.north_m).abs() < 0.5 && (last[1] - truth.east_m).abs() < 0.5,
+        "{last:?} against the track's {:?}",
+        (truth.north_m, truth.east_m)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
