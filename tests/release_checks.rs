@@ -3,9 +3,10 @@
 //! optimised as in release; `--release` runs them too); a debug build
 //! lists them as ignored, with that reason, so nothing here passes unseen.
 //!
-//! - Single-byte damage (a byte deleted, inserted, or flipped) at every 997th offset of the
-//!   demo MCAP, a `record --from` MCAP and every recording in `../shared/data`: at most the
-//!   damaged record's pings are lost, and no ping appears that was not there.
+//! - Single-byte damage (a byte deleted, inserted, or flipped) at every offset of the first
+//!   2 kB and every 997th after of the demo MCAP, a `record --from` MCAP and every recording
+//!   in `../shared/data`: at most the damaged record's pings are lost, and no ping appears
+//!   that was not there.
 //! - 200 whole parameter sets drawn at once from the table's ranges each extract a 600-ping
 //!   scan within 2 s.
 //! - Whole parameter sets drawn from every key's full accepted range extract the real
@@ -20,6 +21,8 @@ use sonarwall::source::file::{Input, ReadOptions, open_input};
 
 /// Every this many bytes a damage is made.
 const STRIDE: usize = 997;
+/// Every offset of a file's first this many bytes is damaged.
+const HEAD_BYTES: usize = 2048;
 
 /// The pings of `bytes` (read as the format `name` is detected as) and where each starts.
 fn pings_of(name: &str, bytes: Vec<u8>) -> (usize, Vec<u64>) {
@@ -52,9 +55,15 @@ fn damaged(bytes: &[u8], at: usize, kind: usize) -> Vec<u8> {
 fn excess_losses(name: &str, bytes: &[u8], allowed: usize) -> (Vec<(usize, usize, i64)>, usize) {
     let (whole, _) = pings_of(name, bytes.to_vec());
     assert!(whole > 0, "{name}: no pings undamaged");
-    let cases: Vec<(usize, usize)> = (1..)
-        .map(|k| k * STRIDE)
-        .take_while(|&at| at < bytes.len())
+    // Every offset of the first 2 kB (headers, the first records, what detection reads),
+    // then every 997th.
+    let cases: Vec<(usize, usize)> = (0..HEAD_BYTES.min(bytes.len()))
+        .chain(
+            (1..)
+                .map(|k| k * STRIDE)
+                .skip_while(|&at| at < HEAD_BYTES)
+                .take_while(|&at| at < bytes.len()),
+        )
         .flat_map(|at| (0..3).map(move |kind| (at, kind)))
         .collect();
     let threads = std::thread::available_parallelism().map_or(2, |n| n.get());
@@ -143,7 +152,7 @@ fn one_damaged_byte_at_every_997th_offset_loses_at_most_the_damaged_record() {
             bad.len(),
             t.elapsed().as_secs_f64()
         ));
-        for (at, kind, lost) in bad.into_iter().take(5) {
+        for (at, kind, lost) in bad.into_iter().take(8) {
             let what = ["deleted", "inserted before", "flipped"][kind];
             failures.push(format!("{name}: byte {at} {what}: {lost} pings lost"));
         }

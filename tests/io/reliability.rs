@@ -417,3 +417,143 @@ fn a_text_log_with_a_bad_byte_near_its_start_is_still_recognised() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The pings of `bytes` written to `name` in `dir`, read as `format` (detected when `None`);
+/// 0 when the file is refused.
+fn pings_in(dir: &Path, name: &str, bytes: &[u8], format: Option<file::Format>) -> usize {
+    let p = dir.join(name);
+    std::fs::write(&p, bytes).expect("write");
+    let Ok(mut rec) = file::open(&p, format, &ReadOptions::default()) else {
+        return 0;
+    };
+    rec.as_mut()
+        .filter(|e| matches!(e, Ok(sonarwall::source::Event::Ping(_))))
+        .count()
+}
+
+/// 128 bytes that are not text and hold no frame.
+fn garbage(n: usize) -> Vec<u8> {
+    let mut s = 0x9E37_79B9u32;
+    (0..n)
+        .map(|_| {
+            s ^= s << 13;
+            s ^= s >> 17;
+            s ^= s << 5;
+            (s >> 24) as u8 | 0x80
+        })
+        .collect()
+}
+
+#[test]
+fn damage_at_a_girona_log_s_start_loses_that_line_only() {
+    let dir = common::temp_dir("rel-girona-start");
+    let is = sonarwall::perf::girona_log(&dir, 400).expect("log");
+    let (want, _) = stats_of(&is);
+    let text = std::fs::read_to_string(&is).expect("read");
+    // A bad token on the first data line ("19 1D1 18").
+    let first = text
+        .lines()
+        .position(|l| !l.trim().is_empty() && !l.starts_with('%'))
+        .expect("a data line");
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let mut tokens: Vec<String> = lines[first].split(' ').map(str::to_string).collect();
+    let k = tokens.len() / 2;
+    tokens[k] = "1D1".into();
+    lines[first] = tokens.join(" ");
+    let damaged = lines.join("\n") + "\n";
+    std::fs::write(&is, &damaged).expect("write");
+    let (got, st) = stats_of(&is);
+    assert_eq!((got, st.decode.bad_messages), (want - 1, 1));
+    // 128 bytes of garbage in the first 2 kB: still a Girona log, the line it hit lost.
+    let mut bytes = damaged.into_bytes();
+    let at = bytes.len().min(1500);
+    bytes.splice(at..at, garbage(128));
+    std::fs::write(&is, &bytes).expect("write");
+    let (got, _) = stats_of(&is);
+    assert!(got + 2 >= want, "{got} of {want}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn damage_at_a_real_log_s_start_loses_at_most_its_record() {
+    let Some(data) = common::shared_data() else {
+        return;
+    };
+    let dir = common::temp_dir("rel-start");
+    let read = |n: &str| std::fs::read(data.join(n)).unwrap_or_else(|e| panic!("{n}: {e}"));
+    // The V4LOG's magic gone: detected by its records, and read with --input-format too; a
+    // scan-line count flipped (byte 44) and an index offset flipped (byte 57) lose nothing.
+    let v4 = read("tritech_seanet_90deg_target_moving_in.V4LOG");
+    let mut b = v4.clone();
+    b[..16].fill(b'X');
+    assert_eq!(pings_in(&dir, "a.V4LOG", &b, None), 468);
+    assert_eq!(
+        pings_in(&dir, "a.V4LOG", &b, Some(file::Format::V4log)),
+        468
+    );
+    for at in [44, 57] {
+        let mut b = v4.clone();
+        b[at] ^= 0xFF;
+        assert_eq!(pings_in(&dir, "b.V4LOG", &b, None), 468, "byte {at}");
+    }
+    // The Ping Viewer log: a header byte lost (82–120), the magic damaged, a message length
+    // damaged so that it swallows the next 50 records.
+    let pv = read("ping360_tank_A_reconstructed_pingviewer.bin");
+    for at in [82, 100, 120] {
+        let mut b = pv.clone();
+        b.remove(at);
+        assert_eq!(pings_in(&dir, "a.bin", &b, None), 99, "byte {at} deleted");
+    }
+    let mut b = pv.clone();
+    b[10] ^= 0xFF;
+    assert_eq!(pings_in(&dir, "b.bin", &b, None), 99, "a damaged magic");
+    let p = dir.join("b.bin");
+    let rec = file::open(&p, None, &ReadOptions::default()).expect("open");
+    assert_eq!(
+        rec.format(),
+        file::Format::PingViewer,
+        "not read as a raw stream"
+    );
+    let mut b = pv.clone();
+    b[232] ^= 0xFF;
+    assert!(
+        pings_in(&dir, "c.bin", &b, None) >= 98,
+        "a length that swallows records"
+    );
+    // The hub log: its first line's time damaged; 128 bytes of garbage in its first 2 kB.
+    let hub = read("tritech_udphub_2017-11-02.csv");
+    let mut b = hub.clone();
+    b[5] = b'#';
+    assert!(pings_in(&dir, "a.csv", &b, None) >= 764);
+    let mut b = hub.clone();
+    b.splice(100..100, garbage(128));
+    assert!(pings_in(&dir, "b.csv", &b, None) >= 764);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn damage_in_the_middle_of_a_v4log_loses_only_the_records_it_covers() {
+    let Some(data) = common::shared_data() else {
+        return;
+    };
+    let dir = common::temp_dir("rel-mid");
+    let v4 = std::fs::read(data.join("tritech_seanet_90deg_target_moving_in.V4LOG")).expect("read");
+    let mid = v4.len() / 2;
+    // 1 440 bytes overwritten with zeros: two records of about 820 bytes, or three.
+    let mut b = v4.clone();
+    b[mid..mid + 1440].fill(0);
+    assert!(pings_in(&dir, "z.V4LOG", &b, None) >= 465);
+    // 1 440 zeros inserted, 4 kB of garbage inserted: every record is still there.
+    let mut b = v4.clone();
+    b.splice(mid..mid, vec![0u8; 1440]);
+    assert!(pings_in(&dir, "i.V4LOG", &b, None) >= 467);
+    let mut b = v4.clone();
+    b.splice(mid..mid, garbage(4096));
+    assert!(pings_in(&dir, "g.V4LOG", &b, None) >= 467);
+    // A 20 kB block written twice: every record is read, the repeated ones too.
+    let mut b = v4.clone();
+    let block = v4[mid - 20_000..mid].to_vec();
+    b.splice(mid..mid, block);
+    assert!(pings_in(&dir, "d.V4LOG", &b, None) >= 468);
+    let _ = std::fs::remove_dir_all(&dir);
+}

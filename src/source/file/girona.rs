@@ -116,6 +116,8 @@ pub struct GironaReader {
     offsets: Vec<u64>,
     started: bool,
     bins: BinParser,
+    /// The first line that did not parse, for the error when none does.
+    first_bad_line: Option<u64>,
 }
 
 impl GironaReader {
@@ -146,6 +148,7 @@ impl GironaReader {
             offsets: Vec::new(),
             started: false,
             bins: BinParser::default(),
+            first_bad_line: None,
         })
     }
 
@@ -157,6 +160,15 @@ impl GironaReader {
     fn read_ping(&mut self) -> Result<Option<Ping>, InputError> {
         loop {
             let Some((n, off)) = self.is.next_data()? else {
+                // Only a log without one good line is refused; a damaged line, the first
+                // included, is skipped and counted.
+                if let (0, Some(first)) = (self.stats.pings, self.first_bad_line) {
+                    return Err(InputError::at_line(
+                        self.is.l.path(),
+                        first,
+                        "expected \"unix_time sensor_time_ms head_angle_rad bin_0 … bin_N-1\"",
+                    ));
+                }
                 return Ok(None);
             };
             let text = self.is.text();
@@ -185,14 +197,10 @@ impl GironaReader {
                         },
                     }));
                 }
-                _ if self.stats.pings == 0 && self.stats.decode.bad_messages == 0 => {
-                    return Err(InputError::at_line(
-                        self.is.l.path(),
-                        n,
-                        "expected \"unix_time sensor_time_ms head_angle_rad bin_0 … bin_N-1\"",
-                    ));
+                _ => {
+                    self.first_bad_line.get_or_insert(n);
+                    self.stats.decode.bad_messages += 1;
                 }
-                _ => self.stats.decode.bad_messages += 1,
             }
         }
     }

@@ -19,6 +19,9 @@ const MAX_FIELD: u32 = 1 << 20;
 const MAX_STAMP_BYTES: u32 = 64;
 /// A Ping message: "BR", u16 payload length, u16 id, two address bytes, payload, u16 checksum.
 const PING_OVERHEAD: u32 = 10;
+/// Longest header string taken (bytes): a build hash, a date, a tag, an OS name and version
+/// are a few dozen characters; a longer length is a damaged header.
+const MAX_HEADER_STRING: usize = 512;
 
 /// Header fields worth showing.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
@@ -44,6 +47,10 @@ pub struct PingViewerReader {
     records: u64,
     /// Bytes read from the input, re-reads while resynchronising included.
     bytes_read: u64,
+    /// Where the search for the first record starts when the record after the header is not
+    /// good: the end of the magic (or the file's start when the magic is damaged), since a
+    /// damaged header field can move the header's end past records.
+    first_search: u64,
     done: bool,
 }
 
@@ -120,6 +127,32 @@ pub fn format_timestamp(t: f64) -> String {
     )
 }
 
+/// The header after the magic: version, five strings (each short: longer is damage), the
+/// sensor family and type.
+fn read_header(c: &mut Cursor<'_>) -> Result<Header, String> {
+    let version = c.u32()? as i32;
+    let mut s = Vec::new();
+    for _ in 0..5 {
+        let at = *c.pos;
+        let n = c.u32()?;
+        if n != 0xFFFF_FFFF && n as usize > MAX_HEADER_STRING {
+            return Err(format!("byte {at}: a header string of {n} bytes"));
+        }
+        // Read again as a string: the length was only looked at.
+        *c.pos -= 4;
+        *c.read -= 4;
+        c.r.seek_relative(-4).map_err(|e| e.to_string())?;
+        s.push(c.string()?);
+    }
+    let family = c.u32()? as i32;
+    let kind = c.u32()? as i32;
+    Ok(Header {
+        version,
+        build: (s[0].clone(), s[1].clone()),
+        sensor: (family, kind),
+    })
+}
+
 impl PingViewerReader {
     /// Opens a log and reads its header.
     pub fn open(path: &Path, opts: &ReadOptions) -> Result<Self, InputError> {
@@ -134,48 +167,43 @@ impl PingViewerReader {
         let mut file = BufReader::new(f);
         let mut pos = 0u64;
         let mut bytes_read = 0u64;
-        let header = {
-            let mut c = Cursor {
-                r: &mut file,
-                pos: &mut pos,
-                len,
-                read: &mut bytes_read,
-            };
-            let err = |c: &Cursor, e: String| InputError::at_byte(path, *c.pos, e);
-            let magic = c.string().map_err(|e| err(&c, e))?;
-            if magic != MAGIC {
-                return Err(InputError::at_byte(
-                    path,
-                    0,
-                    format!(
-                        "expected \"{MAGIC}\", found \"{}\"",
-                        crate::source::input::quote(&magic)
-                    ),
-                ));
-            }
-            let version = c.u32().map_err(|e| err(&c, e))? as i32;
-            let mut s = Vec::new();
-            for _ in 0..5 {
-                s.push(c.string().map_err(|e| err(&c, e))?);
-            }
-            let family = c.u32().map_err(|e| err(&c, e))? as i32;
-            let kind = c.u32().map_err(|e| err(&c, e))? as i32;
-            Header {
-                version,
-                build: (s[0].clone(), s[1].clone()),
-                sensor: (family, kind),
-            }
+        let mut c = Cursor {
+            r: &mut file,
+            pos: &mut pos,
+            len,
+            read: &mut bytes_read,
         };
+        // A damaged header loses nothing: the records are searched for from the end of the
+        // magic, or from the start when the magic itself is damaged.
+        let magic_ok = matches!(c.string(), Ok(m) if m == MAGIC);
+        let magic_end = if magic_ok { *c.pos } else { 0 };
+        let header = if magic_ok {
+            read_header(&mut c).ok()
+        } else {
+            None
+        };
+        let header_damaged = header.is_none();
+        let header = header.unwrap_or_default();
+        if header_damaged {
+            file.seek_relative(magic_end as i64 - pos as i64)
+                .map_err(|e| InputError::at_byte(path, 0, e.to_string()))?;
+            pos = magic_end;
+        }
         Ok(Self {
             path: path.to_path_buf(),
             file,
             pos,
             len,
             header,
-            conv: PingPings::new(opts),
+            conv: {
+                let mut conv = PingPings::new(opts);
+                conv.stats.decode.bad_messages += u64::from(header_damaged);
+                conv
+            },
             skipped: 0,
             records: 0,
             bytes_read,
+            first_search: magic_end,
             done: false,
         })
     }
@@ -246,9 +274,18 @@ impl PingViewerReader {
 
     /// A record worth taking: a time stamp and one whole, checksummed Ping message.
     fn good(stamp: &str, msg: &[u8]) -> bool {
+        // Exactly one message, filling the record: a damaged length that makes the record
+        // swallow the records after it holds a first good message too, and must not pass.
+        let fills = msg.len() >= PING_OVERHEAD as usize
+            && msg.starts_with(b"BR")
+            && usize::from(u16::from_le_bytes([msg[2], msg[3]])) + PING_OVERHEAD as usize
+                == msg.len();
         let mut f = Framer::new();
         f.push(msg);
-        parse_timestamp(stamp).is_some() && f.finish().is_some() && f.stats().checksum_errors == 0
+        fills
+            && parse_timestamp(stamp).is_some()
+            && f.finish().is_some()
+            && f.stats().checksum_errors == 0
     }
 
     /// After a damaged record at `from`: the next position where a good record starts (a
@@ -256,7 +293,12 @@ impl PingViewerReader {
     /// Linear in the bytes searched: each position costs at most a few dozen bytes unless its
     /// record is whole up to the message's checksum.
     fn resync(&mut self, from: u64) -> Option<(u64, String, Vec<u8>)> {
-        let mut at = from + 1;
+        self.resync_from(from + 1, from)
+    }
+
+    /// [`Self::resync`] searching from `at` on, the bytes from `from` to the record found
+    /// counted as skipped.
+    fn resync_from(&mut self, mut at: u64, from: u64) -> Option<(u64, String, Vec<u8>)> {
         while at + 8 <= self.len {
             if let Some((stamp, msg)) = self.plausible_record_at(at)
                 && Self::good(&stamp, &msg)
@@ -303,7 +345,15 @@ impl Iterator for PingViewerReader {
                     // for the next good one, losing only this one. The header was valid, so
                     // this holds for the first record too; only a log with no good record at
                     // all is refused.
-                    match self.resync(start) {
+                    // The first record is searched for from the end of the magic: a damaged
+                    // header field may have moved the header's end past good records.
+                    let found = if self.records == 0 {
+                        let from = self.first_search.min(start);
+                        self.resync_from(from, from)
+                    } else {
+                        self.resync(start)
+                    };
+                    match found {
                         Some(r) => {
                             self.conv.stats.decode.bad_messages += 1;
                             r

@@ -58,6 +58,8 @@ pub struct UdpHubReader {
     /// Characters of damaged lines dropped (tokens that are not hex bytes, a bad time).
     bytes_dropped: u64,
     last_time: f64,
+    /// Lines with a time, a port and bytes.
+    good_lines: u64,
     done: bool,
 }
 
@@ -89,26 +91,30 @@ impl UdpHubReader {
             bad_lines: 0,
             bytes_dropped: 0,
             last_time: 0.0,
+            good_lines: 0,
             done: false,
         })
     }
 
     fn take_line(&mut self) -> Result<bool, InputError> {
         let Some((n, _)) = self.lines.next_line()? else {
-            return Ok(false);
-        };
-        self.line_no = n;
-        let Some(((t, port, bytes), damage)) = self.parse_line() else {
-            if self.line_no == 1 {
+            // A log whose lines are all damaged is no hub log; one damaged line (the first
+            // included) is skipped and counted like any other.
+            if self.good_lines == 0 {
                 return Err(InputError::at_line(
                     &self.path,
                     1,
                     "expected \"YYYY.MM.DD hh.mm.ss.mmm;ip;port;hex bytes\"",
                 ));
             }
+            return Ok(false);
+        };
+        self.line_no = n;
+        let Some(((t, port, bytes), damage)) = self.parse_line() else {
             self.bad_lines += 1;
             return Ok(true);
         };
+        self.good_lines += 1;
         let (port, damage) = match self.damaged_port(&port) {
             Some(known) => (known, damage + 1),
             None => (port, damage),
@@ -188,7 +194,7 @@ impl UdpHubReader {
         let mut damage = 0u64;
         let t = match parse_time(fields[0]) {
             Some(t) => t,
-            None if self.line_no > 1 && self.last_time > 0.0 => {
+            None if self.last_time > 0.0 => {
                 damage += fields[0].len() as u64;
                 self.last_time
             }

@@ -64,7 +64,19 @@ pub struct V4LogReader {
     /// Where the last good record started: a search for the next one starts just after it.
     last_start: Option<u64>,
     bad_records: u64,
+    /// The header began with the magic (else a file without any plausible record is refused
+    /// as not a V4LOG).
+    magic_ok: bool,
     done: bool,
+}
+
+/// A record time (Delphi days) within a day of the last good record's (`last`), or in this
+/// century when there is none.
+fn plausible_day(last: Option<f64>, days: f64) -> bool {
+    match last {
+        Some(t) => (days - t).abs() <= 1.0,
+        None => (36_526.0..73_051.0).contains(&days), // 2000–2099
+    }
 }
 
 fn u32_at(b: &[u8], i: usize) -> u32 {
@@ -91,13 +103,9 @@ impl V4LogReader {
                 "expected an 80-byte SeaNetV4 log header, found a shorter file",
             )
         })?;
-        if !h.starts_with(MAGIC) {
-            return Err(InputError::at_byte(
-                path,
-                0,
-                "expected \"SeaNetV4 Log File\"",
-            ));
-        }
+        // A damaged magic is a damaged header: the records are searched for (a file with no
+        // plausible record at all is then refused, naming the magic it lacks).
+        let magic_ok = h.starts_with(MAGIC);
         let header = Header {
             version: u32_at(&h, 32),
             data_offset: u32_at(&h, 40),
@@ -108,7 +116,7 @@ impl V4LogReader {
         // A damaged data offset loses nothing: the records are searched for from the end of the
         // header (the first read there fails and the forward search takes over).
         let claimed = u64::from(header.data_offset);
-        let header_damaged = claimed < HEADER_LEN || claimed > len;
+        let header_damaged = !magic_ok || claimed < HEADER_LEN || claimed > len;
         let data = if header_damaged { HEADER_LEN } else { claimed };
         // The index, when it is where the header says and holds nScanLines offsets in the file.
         let idx_off = u64::from(header.index_offset);
@@ -128,11 +136,9 @@ impl V4LogReader {
         } else {
             None
         };
-        let end = if idx_off >= data && idx_off <= len {
-            idx_off
-        } else {
-            len
-        };
+        // The data end where a sane index starts; without one, at the end of the file (the
+        // index, if any, is then searched through and skipped like damage).
+        let end = if index.is_some() { idx_off } else { len };
         file.seek(SeekFrom::Start(data))
             .map_err(|e| InputError::at_byte(path, data, e.to_string()))?;
         Ok(Self {
@@ -148,12 +154,24 @@ impl V4LogReader {
             last_time: None,
             last_start: None,
             bad_records: u64::from(header_damaged),
+            magic_ok,
             done: false,
         })
     }
 
     /// Reads the record at `pos`: (time, packet) or why not.
     fn record_at(&mut self, pos: u64) -> Result<(f64, Packet, u64), String> {
+        self.record_at_if(pos, |_| true)
+    }
+
+    /// [`Self::record_at`], giving up before reading the body when its time fails `time_ok`
+    /// (Delphi days): a search through damage reads ten bytes a position, not the 64 kB a
+    /// foreign length field may claim.
+    fn record_at_if(
+        &mut self,
+        pos: u64,
+        time_ok: impl Fn(f64) -> bool,
+    ) -> Result<(f64, Packet, u64), String> {
         if pos + 12 > self.end {
             return Err(
                 "expected a record (u16 length, f64 time, packet), found the end of the data"
@@ -173,6 +191,9 @@ impl V4LogReader {
             ));
         }
         let time = f64::from_le_bytes(head[2..10].try_into().unwrap_or([0; 8]));
+        if !time_ok(time) {
+            return Err("an implausible record time".into());
+        }
         let mut body = vec![0u8; (rec_len - 10) as usize];
         self.file.read_exact(&mut body).map_err(|e| e.to_string())?;
         self.cursor += rec_len - 10;
@@ -191,19 +212,22 @@ impl V4LogReader {
     /// True when a record read at a searched position is believable: a Delphi time near the
     /// last good record's (or in this century when there is none) and a SeaNet message type.
     fn plausible(&self, time_days: f64, p: &Packet) -> bool {
-        let near = match self.last_time {
-            Some(t) => (time_days - t).abs() <= 1.0,
-            None => (36_526.0..73_051.0).contains(&time_days), // 2000–2099
-        };
-        near && p.bytes.len() > 13 && p.bytes[10] <= 0x60
+        self.plausible_time(time_days) && p.bytes.len() > 13 && p.bytes[10] <= 0x60
+    }
+
+    /// A record time near the last good record's (see [`plausible_day`]).
+    fn plausible_time(&self, time_days: f64) -> bool {
+        plausible_day(self.last_time, time_days)
     }
 
     /// After a damaged record at `from`: the next position at or after it where a plausible
     /// record starts, the bytes in between counted as skipped; `None` when there is none.
     fn resync(&mut self, from: u64) -> Option<(f64, Packet, u64, u64)> {
         let mut pos = from;
+        let last = self.last_time;
+        let time_ok = move |d: f64| plausible_day(last, d);
         while pos + 12 <= self.end {
-            if let Ok((t, p, len)) = self.record_at(pos)
+            if let Ok((t, p, len)) = self.record_at_if(pos, time_ok)
                 && self.plausible(unix_to_delphi(t), &p)
             {
                 self.skipped += pos.saturating_sub(from.max(self.pos));
@@ -223,9 +247,11 @@ impl Iterator for V4LogReader {
             let pos = match &self.index {
                 Some(ix) => match ix.get(self.next_record) {
                     Some(&o) => u64::from(o),
+                    // The index is spent: records past it (a scan-line count that says too
+                    // few) are read on in sequence to the end of the data.
                     None => {
-                        self.done = true;
-                        break;
+                        self.index = None;
+                        continue;
                     }
                 },
                 None => self.pos,
@@ -236,7 +262,17 @@ impl Iterator for V4LogReader {
             }
             self.next_record += 1;
             let read = match self.record_at(pos) {
-                Ok((t, p, len)) if self.index.is_some() => Ok((t, p, len, pos)),
+                // An indexed record need not be of this century (a simulated log), but it
+                // follows the last one in time: an offset that inserted bytes have shifted
+                // lands inside another record.
+                Ok((t, p, len))
+                    if self.index.is_some()
+                        && self
+                            .last_time
+                            .is_none_or(|l| (unix_to_delphi(t) - l).abs() <= 1.0) =>
+                {
+                    Ok((t, p, len, pos))
+                }
                 Ok((t, p, len)) if self.plausible(unix_to_delphi(t), &p) => Ok((t, p, len, pos)),
                 Ok(_) => Err("an implausible record".to_string()),
                 Err(what) => Err(what),
@@ -257,7 +293,13 @@ impl Iterator for V4LogReader {
                         None => {
                             self.done = true;
                             if self.last_time.is_none() {
-                                return Some(Err(InputError::at_byte(&self.path, pos, what)));
+                                let what = if self.magic_ok {
+                                    what
+                                } else {
+                                    "expected \"SeaNetV4 Log File\" or SeaNet log records".into()
+                                };
+                                let at = if self.magic_ok { pos } else { 0 };
+                                return Some(Err(InputError::at_byte(&self.path, at, what)));
                             }
                             break;
                         }
