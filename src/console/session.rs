@@ -153,6 +153,8 @@ pub struct RecordingInfo {
     pub error: Option<String>,
     /// The name asked for, when it was taken and the recording went to a suffixed one.
     pub renamed_from: Option<std::path::PathBuf>,
+    /// Garbage bytes from the link counted but not kept (past the recording's bound).
+    pub skipped_not_kept: u64,
 }
 
 /// What the console asks of a live head, and whether it has asked yet (a Tritech head started

@@ -24,6 +24,9 @@ pub struct RecordingStatus {
     /// The name asked for was taken: what it was (the recording went to a suffixed name
     /// instead, `active`'s).
     pub renamed_from: Option<PathBuf>,
+    /// Skipped bytes (garbage on the link) counted but not kept: past the recording's bound
+    /// ([`crate::source::record::writer::MAX_SKIPPED_KEPT`]).
+    pub skipped_not_kept: u64,
 }
 
 /// The recording, owned by the engine thread.
@@ -136,6 +139,10 @@ impl LiveRecording {
             self.write(|r, _| r.params(t, &p));
         }
         self.write(|r, _| r.event(ev));
+        if let (Event::Skipped(_), Some((r, _))) = (ev, self.rec.as_ref()) {
+            let n = r.skipped_not_kept;
+            self.set(|s| s.skipped_not_kept = n);
+        }
     }
 
     /// True while a file is being written.

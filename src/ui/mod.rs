@@ -54,6 +54,34 @@ pub fn save_png(path: &std::path::Path, img: &egui::ColorImage) -> Result<(), St
     w.write_image_data(&data).map_err(|e| e.to_string())
 }
 
+/// Largest settings file the console reads (bytes): the remembered paths, presets and
+/// parameters are a few kilobytes.
+const MAX_SETTINGS_BYTES: usize = 16 << 20;
+
+/// The saved settings file checked before eframe reads it (eframe reads it whole, with no
+/// bound): one longer than [`MAX_SETTINGS_BYTES`] by the bytes actually read, or not text
+/// (a link to `/dev/zero`, a device, a binary), is moved aside, and the console starts on the
+/// defaults and says so (the returned message).
+fn guard_settings_file() -> Option<String> {
+    let path = eframe::storage_dir("sonarwall")?.join("app.ron");
+    if std::fs::symlink_metadata(&path).is_err() {
+        return None;
+    }
+    let why = crate::source::user_files::read_text(&path, MAX_SETTINGS_BYTES).err()?;
+    let aside = path.with_extension(format!(
+        "ron.refused-{}",
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_secs())
+    ));
+    let moved = std::fs::rename(&path, &aside)
+        .map(|()| format!("kept as {}", aside.display()))
+        .unwrap_or_else(|e| format!("could not be moved aside: {e}"));
+    let msg = format!("saved settings not read: {why}; starting on the defaults ({moved})");
+    eprintln!("sonarwall: {msg}");
+    Some(msg)
+}
+
 /// Opens the console window; `params` (a `--params` file) replace the saved parameters.
 pub fn run(
     start: StartSource,
@@ -61,6 +89,7 @@ pub fn run(
     serve: Option<ServeRequest>,
     params: Option<crate::engine::Params>,
 ) -> Result<(), String> {
+    let refused_settings = guard_settings_file();
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_inner_size(auto.window.map_or([1366.0, 768.0], |(w, h)| [w, h]))
@@ -86,6 +115,9 @@ pub fn run(
                 settings.params = p;
             }
             let mut app = ConsoleApp::new(settings, start, auto);
+            if let Some(why) = refused_settings {
+                app.toasts.error(why);
+            }
             app.serve(serve);
             Ok(Box::new(app))
         }),

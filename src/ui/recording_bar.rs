@@ -112,6 +112,19 @@ impl RecordingBar {
                     .color(Color32::from_rgb(230, 180, 60)),
                 );
             }
+            if info.skipped_not_kept > 0 {
+                ui.label(
+                    RichText::new(format!(
+                        "garbage past 64 MB not kept: {} B counted",
+                        info.skipped_not_kept
+                    ))
+                    .color(Color32::from_rgb(230, 180, 60)),
+                )
+                .on_hover_text(
+                    "the link sends bytes that are no frames (a wrong baud rate?): the recording \
+                     keeps the first 64 MB of them and counts the rest",
+                );
+            }
             if let Some(e) = &info.error {
                 ui.label(
                     RichText::new(super::display_bar::elide(e, 80))

@@ -138,6 +138,7 @@ impl Session {
             }),
             error: st.error,
             renamed_from: st.renamed_from,
+            skipped_not_kept: st.skipped_not_kept,
         })
     }
 

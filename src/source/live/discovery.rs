@@ -9,6 +9,8 @@ use crate::protocol::ping360_discovery::{DATA_PORT, DISCOVERY_PORT, DiscoveryRep
 
 /// Where discovery goes when no address is given: the limited broadcast address.
 pub const DEFAULT_DISCOVERY: &str = "255.255.255.255:30303";
+/// Most sonars listed: more than any boat carries.
+pub const MAX_FOUND: usize = 64;
 /// How long replies are awaited.
 pub const DISCOVERY_WAIT: Duration = Duration::from_millis(1500);
 
@@ -103,9 +105,13 @@ pub fn discover(addr: &str, wait: Duration) -> Result<Vec<FoundPing360>, String>
             }
             std::net::IpAddr::V6(ip) => !(ip.is_unspecified() || ip.is_multicast()),
         };
+        // One entry per sender (its address is what a source connects to): a host that
+        // answers again and again, or with another body each time, is listed once, with its
+        // first reply.
         if sender_ok
             && let Some(reply) = DiscoveryReply::decode(&buf[..n])
-            && !found.iter().any(|f| f.reply == reply && f.from == from)
+            && !found.iter().any(|f| f.from.ip() == from.ip())
+            && found.len() < MAX_FOUND
         {
             found.push(FoundPing360 { reply, from });
         }
@@ -146,6 +152,32 @@ mod tests {
         assert_eq!(found[0].source(), "udp://127.0.0.1:12345");
         assert_eq!(found[0].from, addr);
         assert_eq!(found[0].claimed(), None);
+    }
+
+    #[test]
+    fn a_host_spamming_replies_each_with_another_body_is_listed_once() {
+        let fake = UdpSocket::bind("127.0.0.1:0").expect("fake");
+        let addr = fake.local_addr().expect("addr");
+        let t = std::thread::spawn(move || {
+            let mut buf = [0u8; 64];
+            let _ = fake.set_read_timeout(Some(Duration::from_secs(5)));
+            let Ok((_, from)) = fake.recv_from(&mut buf) else {
+                return;
+            };
+            for k in 0..2000u32 {
+                let reply = DiscoveryReply {
+                    device: format!("SONAR PING360 #{k}"),
+                    organization: "Blue Robotics".into(),
+                    mac: format!("54-10-EC-79-{:02X}-{:02X}", k >> 8, k & 0xFF),
+                    ip: Ipv4Addr::new(127, 0, 0, 1),
+                };
+                let _ = fake.send_to(&reply.encode(), from);
+            }
+        });
+        let found = discover(&addr.to_string(), Duration::from_millis(800)).expect("discover");
+        let _ = t.join();
+        assert_eq!(found.len(), 1, "{} entries", found.len());
+        assert_eq!(found[0].reply.device, "SONAR PING360 #0");
     }
 
     #[test]

@@ -611,6 +611,86 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_ping360_bridge_that_sends_each_profile_twice_is_drained_and_never_asked_twice() {
+        use crate::protocol::ping::{DeviceData, Framer as PingFramer, Transducer};
+        use crate::source::wire::Ping360Ping;
+        let head = std::net::UdpSocket::bind("127.0.0.1:0").expect("bind");
+        head.set_read_timeout(Some(Duration::from_millis(20)))
+            .expect("timeout");
+        let port = format!("udp://{}", head.local_addr().expect("addr"));
+        let stop = Arc::new(AtomicBool::new(false));
+        let fake = {
+            let stop = stop.clone();
+            std::thread::spawn(move || {
+                let (mut commands, mut sent) = (0u64, 0u64);
+                let mut buf = [0u8; 2048];
+                while !stop.load(Ordering::Relaxed) {
+                    let Ok((n, from)) = head.recv_from(&mut buf) else {
+                        continue;
+                    };
+                    let mut f = PingFramer::new();
+                    f.push(&buf[..n]);
+                    while let Some(fr) = f.next_frame() {
+                        let Some(t) = Transducer::decode(&fr) else {
+                            continue;
+                        };
+                        commands += 1;
+                        let p = crate::source::Ping {
+                            time_s: 0.0,
+                            head_angle_deg: f64::from(t.angle) * 0.9,
+                            bin_length_m: 0.01,
+                            intensities: vec![7; 600],
+                            device: Default::default(),
+                        };
+                        let d = DeviceData::from_ping(&p, 1500.0).encode();
+                        for _ in 0..2 {
+                            let _ = head.send_to(&d, from);
+                            sent += 1;
+                        }
+                    }
+                }
+                (commands, sent)
+            })
+        };
+        let (tx, rx) = crate::source::live::event_channel(100_000);
+        let h = spawn_serial(
+            SerialConfig {
+                port,
+                baud: 115_200,
+                protocol: WireProtocol::Ping360,
+                configure: Some(ScanConfig::default()),
+                options: Default::default(),
+            },
+            tx,
+        );
+        std::thread::sleep(Duration::from_millis(2500));
+        let st = h.status();
+        h.stop();
+        stop.store(true, Ordering::Relaxed);
+        let (commands, sent) = fake.join().expect("fake head");
+        let pings = rx
+            .try_iter()
+            .filter(|e| matches!(e, crate::source::Event::Ping(_)))
+            .count();
+        // One command per answered command, at the rate ceiling (50 a second): a copy asks
+        // for nothing, so requests never multiply and the socket never overflows.
+        assert!(
+            (60..=140).contains(&commands),
+            "{commands} commands in 2.5 s"
+        );
+        assert!(
+            st.unasked + 2 >= commands && st.unasked <= commands,
+            "{} unasked of {commands}",
+            st.unasked
+        );
+        assert!(
+            pings as u64 + 4 >= sent,
+            "{pings} pings of {sent} datagrams"
+        );
+        assert_eq!(st.pings as usize, pings);
+    }
+
+    #[test]
     fn a_tcp_server_that_accepts_and_hangs_up_is_tried_again_after_a_growing_wait() {
         let listener = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
         listener.set_nonblocking(true).expect("nonblocking");

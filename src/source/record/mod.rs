@@ -15,7 +15,7 @@
 //! nanoseconds of the sources' clock.
 
 pub mod naming;
-mod writer;
+pub mod writer;
 
 use crate::source::Event;
 pub use crate::source::event::{from_ns, to_ns};

@@ -26,9 +26,18 @@ pub struct Recorder<W: Write + Seek> {
     params: u16,
     marker: Option<u16>,
     seq: u32,
+    /// Skipped bytes written so far.
+    skipped_kept: u64,
+    /// Skipped bytes not written: past [`MAX_SKIPPED_KEPT`], garbage is counted, not kept.
+    pub skipped_not_kept: u64,
     /// Flush the underlying file after every message (live sessions).
     pub flush_each: bool,
 }
+
+/// Most skipped bytes a recording keeps (bytes): enough to study what a damaged link sent,
+/// bounded so that a head streaming garbage (a wrong baud rate: 60 MB a minute) cannot fill
+/// the disk; the rest is counted ([`Recorder::skipped_not_kept`]).
+pub const MAX_SKIPPED_KEPT: u64 = 64 << 20;
 
 /// The writer's error as an I/O error, keeping the operating system's own (a full disk stays
 /// `StorageFull`, not "I/O error from writing, or reading a compression stream").
@@ -76,6 +85,8 @@ impl<W: Write + Seek> Recorder<W> {
             params,
             marker: None,
             seq: 0,
+            skipped_kept: 0,
+            skipped_not_kept: 0,
             flush_each: false,
         })
     }
@@ -121,6 +132,12 @@ impl<W: Write + Seek> Recorder<W> {
 
     /// Bytes a decoder skipped.
     pub fn skipped(&mut self, t_s: f64, bytes: &[u8]) -> std::io::Result<()> {
+        let n = bytes.len() as u64;
+        if self.skipped_kept + n > MAX_SKIPPED_KEPT {
+            self.skipped_not_kept += n;
+            return Ok(());
+        }
+        self.skipped_kept += n;
         let id = match self.skipped {
             Some(id) => id,
             None => {
@@ -276,6 +293,25 @@ impl<W: Write + Seek> Recorder<W> {
 #[cfg(all(test, target_os = "linux"))]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_link_streaming_garbage_fills_a_recording_up_to_its_bound_and_counts_the_rest() {
+        let mut out = std::io::Cursor::new(Vec::new());
+        let mut r = Recorder::new(&mut out).expect("recorder");
+        let chunk = vec![0x5Au8; 1 << 20];
+        for k in 0..80 {
+            r.skipped(f64::from(k), &chunk).expect("write");
+        }
+        r.heading(81.0, 10.0)
+            .expect("a heading after the garbage is kept");
+        assert_eq!(r.skipped_not_kept, 16 << 20);
+        r.finish().expect("finish");
+        let len = out.get_ref().len() as u64;
+        assert!(
+            (MAX_SKIPPED_KEPT..MAX_SKIPPED_KEPT + (1 << 20)).contains(&len),
+            "{len} bytes written for 80 MB of garbage"
+        );
+    }
 
     #[test]
     fn a_full_disk_is_reported_as_the_operating_system_says_it() {
