@@ -331,3 +331,29 @@ fn the_shipped_truth_files_are_their_scenes_truth() {
         "the demo's truth has the vehicle's track"
     );
 }
+
+#[test]
+fn tune_reads_its_holdout_before_searching_and_leaves_no_file_when_it_fails() {
+    let dir = common::temp_dir("tune-holdout");
+    let rec = simulated(&dir, "pool", Some(30.0));
+    let out = dir.join("best.toml");
+    let missing = dir.join("missing.mcap");
+    let (code, stdout, err) = common::sonarwall(&[
+        "tune",
+        &rec.display().to_string(),
+        "--evals",
+        "400",
+        "--holdout",
+        &missing.display().to_string(),
+        "--out",
+        &out.display().to_string(),
+    ]);
+    assert_ne!(code, 0, "{stdout}{err}");
+    assert!(err.contains("missing.mcap"), "the holdout is named: {err}");
+    assert!(
+        !stdout.contains("evaluations") && !err.contains("evaluations"),
+        "no search ran: {stdout}{err}"
+    );
+    assert!(!out.exists(), "no --out file left to block the name");
+    let _ = std::fs::remove_dir_all(&dir);
+}

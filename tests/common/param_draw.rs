@@ -52,15 +52,20 @@ fn draw(kind: &Kind, r: &mut impl FnMut() -> f64) -> Value {
     }
 }
 
-/// Parameters drawn key by key from `seed`; a draw the rules between keys refuse is skipped.
-pub fn params(seed: u64) -> Params {
+/// Uniform numbers in [0, 1) from `seed` (xorshift).
+fn uniform(seed: u64) -> impl FnMut() -> f64 {
     let mut s = seed | 1;
-    let mut r = move || {
+    move || {
         s ^= s << 13;
         s ^= s >> 7;
         s ^= s << 17;
         (s >> 11) as f64 / (1u64 << 53) as f64
-    };
+    }
+}
+
+/// Parameters drawn key by key from `seed`; a draw the rules between keys refuse is skipped.
+pub fn params(seed: u64) -> Params {
+    let mut r = uniform(seed);
     let mut p = Params::default();
     for m in PARAMS {
         if let Ok(next) = set(&p, m.key, draw(&m.kind, &mut r)) {
@@ -134,10 +139,8 @@ fn draw_full(kind: &Kind, r: &mut impl FnMut() -> f64) -> Value {
                 Value::from(ui.0 + (ui.1 - ui.0) * r())
             }
         }
-        Kind::Bool => Value::from(pick < 0.5),
-        Kind::Choice(names) => {
-            Value::from(names[((names.len() as f64 * pick) as usize).min(names.len() - 1)])
-        }
+        // On or off, one of the names: their whole range is what the slider offers.
+        Kind::Bool | Kind::Choice(_) => draw(kind, r),
     }
 }
 
@@ -145,13 +148,7 @@ fn draw_full(kind: &Kind, r: &mut impl FnMut() -> f64) -> Value {
 /// ([`draw_full`]); a draw the rules between keys refuse is skipped. Every set is one the
 /// parameter table accepts.
 pub fn params_full_range(seed: u64) -> Params {
-    let mut s = seed | 1;
-    let mut r = move || {
-        s ^= s << 13;
-        s ^= s >> 7;
-        s ^= s << 17;
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut r = uniform(seed);
     let mut p = Params::default();
     for m in PARAMS {
         // About a third of the keys at a time, so most sets still find walls for the later

@@ -48,42 +48,46 @@ fn lines(out: &str) -> Vec<ExtractLine> {
         .collect()
 }
 
-#[test]
-fn a_navigation_log_places_the_pings_as_the_recorded_channel_does() {
-    let dir = common::temp_dir("nav-input");
+/// The scene simulated into `dir` with its `/nav` channel and without it (the table taken
+/// out), and the fixes the first recorded.
+fn dive_with_and_without_nav(
+    dir: &std::path::Path,
+) -> (
+    std::path::PathBuf,
+    std::path::PathBuf,
+    Vec<sonarwall::source::Nav>,
+) {
     let scene = dir.join("moving.toml");
     std::fs::write(&scene, SCENE).expect("scene");
-    let with = dir.join("with-nav.mcap");
-    let (code, _, err) = run(&[
-        "simulate",
-        "--scene",
-        scene.to_str().expect("utf-8"),
-        "--out",
-        with.to_str().expect("utf-8"),
-    ]);
-    assert_eq!(code, 0, "{err}");
-    // The same dive without its /nav channel: the scene with the table taken out.
     let bare_scene = dir.join("bare.toml");
-    let bare_text = SCENE.split("[nav]").next().expect("scene");
-    std::fs::write(&bare_scene, bare_text).expect("scene");
-    let bare = dir.join("bare.mcap");
-    let (code, _, err) = run(&[
-        "simulate",
-        "--scene",
-        bare_scene.to_str().expect("utf-8"),
-        "--out",
-        bare.to_str().expect("utf-8"),
-    ]);
-    assert_eq!(code, 0, "{err}");
-    // The fixes of /nav as a CSV log, damaged on purpose.
+    std::fs::write(&bare_scene, SCENE.split("[nav]").next().expect("scene")).expect("scene");
+    let (with, bare) = (dir.join("with-nav.mcap"), dir.join("bare.mcap"));
+    for (s, out) in [(&scene, &with), (&bare_scene, &bare)] {
+        let (code, _, err) = run(&[
+            "simulate",
+            "--scene",
+            s.to_str().expect("utf-8"),
+            "--out",
+            out.to_str().expect("utf-8"),
+        ]);
+        assert_eq!(code, 0, "{err}");
+    }
     let mut rec = sonarwall::source::file::open(&with, None, &Default::default()).expect("open");
-    let fixes: Vec<_> = rec
+    let fixes = rec
         .by_ref()
         .filter_map(|e| match e {
             Ok(sonarwall::source::Event::Nav(n)) => Some(n),
             _ => None,
         })
         .collect();
+    (with, bare, fixes)
+}
+
+#[test]
+fn a_navigation_log_places_the_pings_as_the_recorded_channel_does() {
+    let dir = common::temp_dir("nav-input");
+    let (with, bare, fixes) = dive_with_and_without_nav(&dir);
+    // The fixes of /nav as a CSV log, damaged on purpose.
     assert!(fixes.len() > 100, "{} fixes recorded", fixes.len());
     let mut csv = String::from("depth_m,east_m,time,north_m\n");
     for (k, f) in fixes.iter().enumerate() {
@@ -285,30 +289,7 @@ fn a_live_recording_takes_a_dvl_not_a_log() {
 #[test]
 fn a_first_fix_kilometres_off_and_one_in_the_far_future_cost_a_revolution_not_the_dive() {
     let dir = common::temp_dir("nav-wedge");
-    let scene = dir.join("moving.toml");
-    std::fs::write(&scene, SCENE).expect("scene");
-    let with = dir.join("with-nav.mcap");
-    let bare_scene = dir.join("bare.toml");
-    std::fs::write(&bare_scene, SCENE.split("[nav]").next().expect("scene")).expect("scene");
-    let bare = dir.join("bare.mcap");
-    for (s, out) in [(&scene, &with), (&bare_scene, &bare)] {
-        let (code, _, err) = run(&[
-            "simulate",
-            "--scene",
-            s.to_str().expect("utf-8"),
-            "--out",
-            out.to_str().expect("utf-8"),
-        ]);
-        assert_eq!(code, 0, "{err}");
-    }
-    let mut rec = sonarwall::source::file::open(&with, None, &Default::default()).expect("open");
-    let fixes: Vec<_> = rec
-        .by_ref()
-        .filter_map(|e| match e {
-            Ok(sonarwall::source::Event::Nav(n)) => Some(n),
-            _ => None,
-        })
-        .collect();
+    let (_, bare, fixes) = dive_with_and_without_nav(&dir);
     let csv = |bad: bool| {
         let mut csv = String::from("time,north_m,east_m\n");
         if bad {

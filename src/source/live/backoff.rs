@@ -39,6 +39,24 @@ impl Backoff {
     }
 }
 
+/// Test support: accepts every connection to `listener` and closes it at once, for `for_`;
+/// the number accepted (an endpoint that accepts and hangs up).
+#[cfg(test)]
+pub(crate) fn hang_up_on_every_connection(listener: &std::net::TcpListener, for_: Duration) -> u32 {
+    listener.set_nonblocking(true).expect("nonblocking");
+    let (mut accepted, t) = (0u32, std::time::Instant::now());
+    while t.elapsed() < for_ {
+        match listener.accept() {
+            Ok((c, _)) => {
+                accepted += 1;
+                drop(c);
+            }
+            Err(_) => std::thread::sleep(Duration::from_millis(5)),
+        }
+    }
+    accepted
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

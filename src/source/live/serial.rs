@@ -693,7 +693,6 @@ mod tests {
     #[test]
     fn a_tcp_server_that_accepts_and_hangs_up_is_tried_again_after_a_growing_wait() {
         let listener = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
-        listener.set_nonblocking(true).expect("nonblocking");
         let port = format!("tcp://{}", listener.local_addr().expect("addr"));
         let (tx, _rx) = crate::source::live::event_channel(16);
         let h = spawn_serial(
@@ -706,16 +705,10 @@ mod tests {
             },
             tx,
         );
-        let (mut accepted, t) = (0u32, Instant::now());
-        while t.elapsed() < Duration::from_millis(2500) {
-            match listener.accept() {
-                Ok((c, _)) => {
-                    accepted += 1;
-                    drop(c);
-                }
-                Err(_) => std::thread::sleep(Duration::from_millis(5)),
-            }
-        }
+        let accepted = crate::source::live::backoff::hang_up_on_every_connection(
+            &listener,
+            Duration::from_millis(2500),
+        );
         let st = h.status();
         h.stop();
         // Waits of 0.25, 0.5, 1 and 2 s: at most five connections in 2.5 s (ten at a fixed
