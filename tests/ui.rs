@@ -489,3 +489,43 @@ fn an_alarm_fires_when_a_wall_comes_within_the_threshold_and_its_marker_seeks() 
     h.run_steps(2);
     assert_eq!(h.state().session.as_ref().expect("s").index(), Some(at));
 }
+
+#[test]
+fn a_stage_that_fails_is_told_and_the_panel_shows_the_set_restored() {
+    let mut h = harness();
+    let mut changed = h.state().settings.params.clone();
+    changed.filter.threshold = 45;
+    h.state_mut().settings.params = changed.clone();
+    h.state_mut()
+        .command(Command::Params(Box::new(changed.clone())));
+    h.run_steps(3);
+    let at = h
+        .state()
+        .session
+        .as_ref()
+        .map_or(0, |s| s.snapshot().pings + 3);
+    if let Some(s) = h.state_mut().session.as_mut() {
+        s.fail_at_ping(at);
+    }
+    h.state_mut().command(Command::Play);
+    h.run_steps(30);
+    let default = sonarwall::engine::Params::default();
+    assert_eq!(
+        h.state().settings.params,
+        default,
+        "the panel shows the set in force"
+    );
+    assert_eq!(
+        h.state().session.as_ref().map(|s| s.params().clone()),
+        Some(default)
+    );
+    assert!(
+        h.query_by_label_contains("extraction failed at ping")
+            .is_some(),
+        "the operator is told"
+    );
+    assert!(
+        h.query_by_label_contains("filter.threshold: 45 -> 50")
+            .is_some()
+    );
+}

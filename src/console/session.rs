@@ -261,6 +261,12 @@ impl Session {
         lines
     }
 
+    /// Fault injection for tests of the defence end to end: the console engine's first
+    /// extraction once `ping` pings are in fails as a failing stage would, once.
+    pub fn fail_at_ping(&mut self, ping: u64) {
+        self.playback.engine.fail_at_ping(Some(ping));
+    }
+
     /// Why the last command failed (a port taken, an export refused), once.
     pub fn take_error(&mut self) -> Option<String> {
         self.error.take()

@@ -335,3 +335,53 @@ fn no_terminal_escape_from_a_parameter_file_reaches_the_terminal() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn an_endless_saved_settings_file_is_moved_aside_before_the_console_reads_it() {
+    let dir = common::temp_dir("settings-zero");
+    let store = dir.join("sonarwall");
+    std::fs::create_dir_all(&store).expect("dir");
+    let ron = store.join("app.ron");
+    std::os::unix::fs::symlink("/dev/zero", &ron).expect("a link to /dev/zero");
+    // No display: the window cannot open, but the settings are checked before it tries.
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_sonarwall"))
+        .arg("view")
+        .env("XDG_DATA_HOME", &dir)
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("runs");
+    let t = std::time::Instant::now();
+    while child.try_wait().ok().flatten().is_none() {
+        if t.elapsed().as_secs() > 30 {
+            let _ = child.kill();
+            panic!("the console did not return within 30 s (read /dev/zero?)");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let mut err = String::new();
+    if let Some(mut e) = child.stderr.take() {
+        use std::io::Read;
+        let _ = e.read_to_string(&mut err);
+    }
+    assert!(
+        err.contains("saved settings not read") && err.contains("longer than"),
+        "{err}"
+    );
+    assert!(
+        std::fs::symlink_metadata(&ron).is_err(),
+        "moved aside: {err}"
+    );
+    let aside = std::fs::read_dir(&store)
+        .expect("dir")
+        .filter_map(Result::ok)
+        .any(|e| {
+            e.file_name()
+                .to_string_lossy()
+                .starts_with("app.ron.refused-")
+        });
+    assert!(aside, "kept beside it");
+    let _ = std::fs::remove_dir_all(&dir);
+}
