@@ -253,7 +253,7 @@ fn the_console_feeds_the_controller_what_headless_sends_and_pauses_it() {
 }
 
 #[test]
-fn an_unplugged_head_reads_no_data_within_two_seconds_and_its_rate_falls_to_zero() {
+fn an_unplugged_head_reads_no_data_once_stale_and_its_rate_falls_to_zero() {
     use egui_kittest::kittest::Queryable;
     let head = TcpHead::start(pool_pings(), Duration::from_millis(3));
     let start = LiveStart::new(tritech_at(head.addr), HeadingInput::None);
@@ -280,12 +280,33 @@ fn an_unplugged_head_reads_no_data_within_two_seconds_and_its_rate_falls_to_zero
 
     head.unplug();
     let unplugged = Instant::now();
-    while h.query_by_label_contains("NO DATA").is_none() {
+    // Judged by the data's age as the console keeps it, not by this test's clock (two loaded
+    // cores can hold a frame for seconds): a frame drawn once the data is older than the
+    // threshold says NO DATA, and none says it before.
+    let threshold = sonarwall::console::session::STALE_AFTER_S;
+    let age = |h: &egui_kittest::Harness<'_, sonarwall::ui::ConsoleApp>| {
+        h.state().session.as_ref().and_then(|s| s.data_age_s())
+    };
+    loop {
         assert!(
-            unplugged.elapsed() < Duration::from_secs(2),
-            "no NO DATA 2 s after the head went quiet"
+            unplugged.elapsed() < Duration::from_secs(60),
+            "no NO DATA a minute after the head went quiet"
         );
+        let before = age(&h);
         h.run_steps(1);
+        let shown = h.query_by_label_contains("NO DATA").is_some();
+        let after = age(&h);
+        assert!(
+            !shown || after.is_some_and(|a| a > threshold),
+            "NO DATA at an age of {after:?} s, under {threshold} s"
+        );
+        assert!(
+            shown || before.is_none_or(|a| a <= threshold),
+            "no NO DATA in a frame drawn at an age over {before:?} s"
+        );
+        if shown {
+            break;
+        }
         std::thread::sleep(Duration::from_millis(20));
     }
     // The target readout and the status bar say how old the data is.
@@ -298,12 +319,20 @@ fn an_unplugged_head_reads_no_data_within_two_seconds_and_its_rate_falls_to_zero
         !s.snapshot().walls.is_empty(),
         "the last walls stay, marked"
     );
-    // The rate decays to nothing once the window holds no ping.
-    while h.state().session.as_ref().expect("s").rates().0 > 0.0 {
+    // The rate decays to nothing once the window holds no ping: judged by the data's age.
+    loop {
+        let before = age(&h);
+        let rate = h.state().session.as_ref().expect("s").rates().0;
         assert!(
-            unplugged.elapsed() < Duration::from_secs(6),
-            "the rate still reads {}",
-            h.state().session.as_ref().expect("s").rates().0
+            rate == 0.0 || before.is_none_or(|a| a <= sonarwall::console::session::RATE_WINDOW_S),
+            "the rate reads {rate} with the newest ping {before:?} s old"
+        );
+        if rate == 0.0 {
+            break;
+        }
+        assert!(
+            unplugged.elapsed() < Duration::from_secs(60),
+            "the rate still reads {rate} a minute after the head went quiet"
         );
         h.run_steps(1);
         std::thread::sleep(Duration::from_millis(20));

@@ -82,6 +82,41 @@ fn read(format: Format, bytes: Vec<u8>) -> (usize, u64, u64) {
     (n, rec.stats().decode.bytes_skipped, len)
 }
 
+/// One structured damage (`kind` at `place` in the records of recording `which`) and what
+/// the reader kept; `Err` says what broke the bounds.
+fn damage_case(which: usize, kind: usize, place: f64) -> Result<(), String> {
+    let (format, clean) = recordings().swap_remove(which);
+    // Damage inside the records (a broken file header is a different failure: the file is
+    // refused with a message naming it).
+    let first = first_record(format, &clean);
+    let at = first + ((clean.len() - first - 16) as f64 * place) as usize;
+    let mut b = clean.clone();
+    let values: [[u8; 4]; 4] = [[0; 4], [1, 0, 0, 0], [0xFF, 0xFF, 0, 0], [0xFF; 4]];
+    match kind {
+        0..=3 => b[at..at + 4].copy_from_slice(&values[kind]),
+        4 => {
+            b.remove(at);
+        }
+        5 => b.insert(at, 0x00),
+        _ => b[at] = 0xFF,
+    }
+    let (n, skipped, len) = read(format, b);
+    if n > PINGS {
+        return Err(format!("{format:?}: {n} pings from {PINGS}"));
+    }
+    if skipped > len {
+        return Err(format!("{format:?}: {skipped} bytes skipped of {len}"));
+    }
+    let resyncs = matches!(
+        format,
+        Format::Tritech | Format::Ping | Format::V4log | Format::PingViewer
+    );
+    if resyncs && (kind == 4 || kind == 5) && n + 2 < PINGS {
+        return Err(format!("{format:?} {kind}: {n} of {PINGS} pings"));
+    }
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 160, .. ProptestConfig::default() })]
 
@@ -91,26 +126,17 @@ proptest! {
         kind in 0usize..7,
         place in 0.0f64..1.0,
     ) {
-        let (format, clean) = recordings().swap_remove(which);
-        // Damage inside the records (a broken file header is a different failure: the file is
-        // refused with a message naming it).
-        let first = first_record(format, &clean);
-        let at = first + ((clean.len() - first - 16) as f64 * place) as usize;
-        let mut b = clean.clone();
-        let values: [[u8; 4]; 4] = [[0; 4], [1, 0, 0, 0], [0xFF, 0xFF, 0, 0], [0xFF; 4]];
-        match kind {
-            0..=3 => b[at..at + 4].copy_from_slice(&values[kind]),
-            4 => { b.remove(at); }
-            5 => b.insert(at, 0x00),
-            _ => b[at] = 0xFF,
-        }
-        let (n, skipped, len) = read(format, b);
-        prop_assert!(n <= PINGS, "{format:?}: {n} pings from {PINGS}");
-        prop_assert!(skipped <= len, "{format:?}: {skipped} bytes skipped of {len}");
-        let resyncs = matches!(format, Format::Tritech | Format::Ping | Format::V4log | Format::PingViewer);
-        if resyncs && (kind == 4 || kind == 5) {
-            prop_assert!(n + 2 >= PINGS, "{format:?} {kind}: {n} of {PINGS} pings");
-        }
+        let r = damage_case(which, kind, place);
+        prop_assert!(r.is_ok(), "{}", r.err().unwrap_or_default());
+    }
+}
+
+/// The cases `tests/proptest-regressions/structured_damage.txt` saved, as plain tests: the
+/// first record's first byte deleted in the V4LOG (which 2) and in the Ping Viewer log (3).
+#[test]
+fn the_saved_structured_damage_cases_hold() {
+    for which in [2, 3] {
+        assert_eq!(damage_case(which, 4, 0.0), Ok(()), "which = {which}");
     }
 }
 
