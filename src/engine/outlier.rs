@@ -150,6 +150,106 @@ pub fn assess(
 mod tests {
     use super::*;
 
+    /// Points on the beam at bearing 0 (north) at these ranges, seen from the origin: against
+    /// the line ρ = 1, α = 0 each point's eq. 2 error is exactly its range − 1 (cos = 1).
+    fn on_the_normal(ranges: &[f64]) -> Vec<PolarPoint> {
+        ranges
+            .iter()
+            .map(|&r| PolarPoint {
+                range_m: r,
+                bearing_rad: 0.0,
+                north: r,
+                east: 0.0,
+            })
+            .collect()
+    }
+
+    fn judge(ranges: &[f64], p: &OutlierParams) -> Option<RejectReason> {
+        let line = Line {
+            rho_m: 1.0,
+            alpha_deg: 0.0,
+        };
+        let pts = on_the_normal(ranges);
+        let from = vec![[0.0; 2]; pts.len()];
+        let entries: Vec<usize> = (0..pts.len()).collect();
+        assess(&line, &pts, &from, &entries, p).rejected
+    }
+
+    #[test]
+    fn each_gate_of_eq_2_holds_its_bound_itself() {
+        let open = OutlierParams {
+            max_point_error_m: 10.0,
+            max_mse_m2: 10.0,
+            max_error_share: None,
+            max_incidence_deg: 89.0,
+        };
+        // One point 0.5 m off: a point error of exactly the bound passes, a hair under fails.
+        let far = [1.0, 1.0, 1.5];
+        let at = |e: f64| OutlierParams {
+            max_point_error_m: e,
+            ..open
+        };
+        assert_eq!(judge(&far, &at(0.5)), None);
+        assert!(matches!(
+            judge(&far, &at(0.499_999)),
+            Some(RejectReason::PointError { entry: 2, .. })
+        ));
+        // Two points 0.5 m off: a mean squared error of exactly 0.25 m² passes.
+        let spread = [1.5, 1.5];
+        let mse = |m: f64| OutlierParams {
+            max_mse_m2: m,
+            ..open
+        };
+        assert_eq!(judge(&spread, &mse(0.25)), None);
+        assert!(matches!(
+            judge(&spread, &mse(0.249_999)),
+            Some(RejectReason::MeanSquaredError { .. })
+        ));
+        // Errors 0.5, 0.5, 0, 0: MSE 0.125, the worst point's share exactly 0.5. The share rule
+        // applies only above a quarter of max MSE (0.125 is not above 0.5 / 4), and a share
+        // of exactly the limit passes.
+        let two = [1.5, 1.5, 1.0, 1.0];
+        let share = |m: f64, limit: f64| OutlierParams {
+            max_mse_m2: m,
+            max_error_share: Some(limit),
+            ..open
+        };
+        assert_eq!(judge(&two, &share(0.5, 0.3)), None, "MSE not above max / 4");
+        assert_eq!(
+            judge(&two, &share(0.499_9, 0.5)),
+            None,
+            "a share of the limit"
+        );
+        assert!(matches!(
+            judge(&two, &share(0.499_9, 0.499_9)),
+            Some(RejectReason::ErrorShare { .. })
+        ));
+        // A beam exactly at the incidence limit is grazing (the limit itself is refused).
+        let min_cos = 60f64.to_radians().cos();
+        let graze = OutlierParams {
+            max_incidence_deg: 60.0,
+            ..open
+        };
+        let line = Line {
+            rho_m: min_cos,
+            alpha_deg: 0.0,
+        };
+        let at_limit = [PolarPoint {
+            range_m: 1.0,
+            bearing_rad: 60f64.to_radians(),
+            north: min_cos,
+            east: (1.0 - min_cos * min_cos).sqrt(),
+        }];
+        let r = assess(&line, &at_limit, &[[0.0; 2]], &[0], &graze).rejected;
+        assert!(matches!(r, Some(RejectReason::Grazing { .. })), "{r:?}");
+        let inside = [PolarPoint {
+            north: min_cos + 1e-9,
+            ..at_limit[0]
+        }];
+        let r = assess(&line, &inside, &[[0.0; 2]], &[0], &graze).rejected;
+        assert!(!matches!(r, Some(RejectReason::Grazing { .. })), "{r:?}");
+    }
+
     fn pts(ranges: &[f64], bearings: &[f64]) -> Vec<PolarPoint> {
         ranges
             .iter()

@@ -371,6 +371,25 @@ mod tests {
     use super::*;
     use crate::engine::outlier::RejectReason;
 
+    #[test]
+    fn a_point_exactly_the_trim_away_is_kept() {
+        let q = |north: f64| PolarPoint {
+            range_m: north,
+            bearing_rad: 0.0,
+            north,
+            east: 0.0,
+        };
+        // Line ρ = 1, α = 0: a point at 1.25 m north lies exactly 0.25 m off.
+        assert!(within(&q(1.25), (1.0, 0.0), 1.0, 0.25));
+        assert!(within(&q(0.75), (1.0, 0.0), 1.0, 0.25));
+        assert!(!within(&q(1.25), (1.0, 0.0), 1.0, 0.249_999));
+        let line = Line {
+            rho_m: 1.0,
+            alpha_deg: 0.0,
+        };
+        assert_eq!(inliers(&[q(1.0), q(1.25), q(1.5)], &line, 0.25), 2);
+    }
+
     fn window(left: usize, right: usize) -> WindowFit {
         WindowFit {
             center: 0,

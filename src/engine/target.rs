@@ -77,6 +77,28 @@ mod tests {
     }
 
     #[test]
+    fn the_hysteresis_keeps_a_target_exactly_at_the_margin_and_none_without_one() {
+        // Walls at 1.0 m (α 30°) and 1.25 m (α 60°), both in the front-right quadrant.
+        let (near, kept) = (Wall::on_line(1.0, 30.0, 7), Wall::on_line(1.25, 60.0, 8));
+        let walls = [near, kept];
+        let p = |m: f64| TargetParams {
+            switch_margin_m: m,
+            ..TargetParams::default()
+        };
+        let id = |m: f64| select(&walls, 0.0, &p(m), Some(8)).map(|t| t.id);
+        assert_eq!(id(0.25), Some(8), "0.25 m farther than the nearest: kept");
+        assert_eq!(
+            id(0.249_999),
+            Some(7),
+            "a hair more than the margin: the nearest"
+        );
+        // No margin is the paper's rule: of two walls at the same range the first found,
+        // whichever was the target before.
+        let tie = [Wall::on_line(1.0, 30.0, 7), Wall::on_line(1.0, 60.0, 8)];
+        assert_eq!(select(&tie, 0.0, &p(0.0), Some(8)).map(|t| t.id), Some(7));
+    }
+
+    #[test]
     fn nearest_wall_in_front_right() {
         let walls = [
             wall(1.0, 200.0),

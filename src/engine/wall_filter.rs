@@ -210,6 +210,32 @@ mod tests {
     }
 
     #[test]
+    fn a_bin_at_the_threshold_does_not_count_and_one_above_does() {
+        // Algorithm 1 counts a bin only when v > threshold. A bright bin just after the run
+        // keeps every 32-bin chunk before it from being skipped whole (a chunk whose brightest
+        // bin is at the threshold is), so the run itself is judged bin by bin.
+        let mut p = params();
+        p.min_range_m = 0.0;
+        let profile = |run: u8| {
+            let mut v = vec![10u8; 64];
+            v[10..13].fill(run);
+            v[20] = 200;
+            v
+        };
+        assert_eq!(
+            detect(&profile(p.threshold), 0.05, &p),
+            None,
+            "at the threshold"
+        );
+        let hit = detect(&profile(p.threshold + 1), 0.05, &p).map(|h| h.bin);
+        assert_eq!(
+            hit,
+            Some(12),
+            "one above: the third bin of the run (the paper's pick)"
+        );
+    }
+
+    #[test]
     fn ringing_past_the_near_gate_is_skipped() {
         // 0.05 m bins, gate at 0.3 m = bin 6: ringing still decays through bins 6–10.
         let mut v = vec![20u8; 60];
