@@ -198,7 +198,80 @@ pub struct Disturb {
     pub drop: f64,
     /// Standard deviation of heading noise (deg).
     pub heading_noise_deg: f64,
+    /// A navigation bug put in on purpose (the position check must see it).
+    pub nav_fault: NavFault,
 }
+
+/// A navigation bug put into the fixes on their way to the feeder.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub enum NavFault {
+    /// The fixes as recorded.
+    #[default]
+    None,
+    /// Each fix carries the position of the one before it: a lag of one fix.
+    LagOneFix,
+    /// North runs the wrong way (mirrored about the first fix).
+    FlipNorth,
+    /// East runs the wrong way.
+    FlipEast,
+    /// The track 1 % too long (about the frame's origin).
+    Scale1Pct,
+}
+
+/// Where the navigation puts the vehicle at `t_s` when it is right: the scene's waypoints
+/// interpolated linearly (the test's own reading of the scene), in the navigation's frame
+/// (its origin plus its scale error times the position), without its noise.
+pub fn nav_truth(scene: &Scene, t_s: f64) -> Option<[f64; 2]> {
+    let nav = scene.nav?;
+    let tr = &scene.trajectory;
+    let (first, last) = (tr.first()?, tr.last()?);
+    let ne = if t_s <= first.t_s {
+        first.ne
+    } else if t_s >= last.t_s {
+        last.ne
+    } else {
+        let i = tr.iter().position(|w| w.t_s > t_s)?;
+        let (a, b) = (&tr[i - 1], &tr[i]);
+        let f = (t_s - a.t_s) / (b.t_s - a.t_s);
+        [
+            a.ne[0] + (b.ne[0] - a.ne[0]) * f,
+            a.ne[1] + (b.ne[1] - a.ne[1]) * f,
+        ]
+    };
+    let k = 1.0 + nav.scale_error;
+    Some([nav.origin_ne[0] + k * ne[0], nav.origin_ne[1] + k * ne[1]])
+}
+
+/// Puts `fault` into the fixes (see [`NavFault`]).
+fn faulted(
+    fixes: impl Iterator<Item = sonarwall::source::Nav>,
+    fault: NavFault,
+) -> Vec<sonarwall::source::Nav> {
+    let fixes: Vec<_> = fixes.collect();
+    let Some(first) = fixes.first().copied() else {
+        return fixes;
+    };
+    (0..fixes.len())
+        .map(|i| {
+            let mut n = fixes[i];
+            match fault {
+                NavFault::None => {}
+                NavFault::LagOneFix => {
+                    let before = fixes[i.saturating_sub(1)];
+                    (n.north_m, n.east_m) = (before.north_m, before.east_m);
+                }
+                NavFault::FlipNorth => n.north_m = 2.0 * first.north_m - n.north_m,
+                NavFault::FlipEast => n.east_m = 2.0 * first.east_m - n.east_m,
+                NavFault::Scale1Pct => (n.north_m, n.east_m) = (1.01 * n.north_m, 1.01 * n.east_m),
+            }
+            n
+        })
+        .collect()
+}
+
+/// Largest distance allowed between the engine's position and the navigation's truth (m):
+/// 1 cm of noise per fix, averaged over a second's track.
+pub const POSITION_TOL_M: f64 = 0.03;
 
 /// One run: the truth at every revolution and the snapshot extracted at each.
 pub struct Run {
@@ -208,13 +281,25 @@ pub struct Run {
     pub snaps: Vec<Snapshot>,
     /// The head's step (deg).
     pub step_deg: f64,
+    /// Where the navigation puts the vehicle at each revolution's last ping when it is right
+    /// ([`nav_truth`]); `None` without navigation.
+    pub positions: Vec<Option<[f64; 2]>>,
 }
 
 /// Simulates a scene and extracts once per revolution (per-scan batch extraction).
 pub fn run(scene: Scene, params: &Params, d: Disturb, seed: u64) -> Run {
     let sector = params.target.clone();
     let step_deg = scene.sonar.step_deg;
+    let nav_scene = scene.clone();
     let (events, truth) = simulate_with_truth(scene, EchoModel::default(), seed, &sector);
+    let mut fixes = faulted(
+        events.iter().filter_map(|e| match e {
+            Event::Nav(n) => Some(*n),
+            _ => None,
+        }),
+        d.nav_fault,
+    )
+    .into_iter();
     let mut engine = Engine::new(params.clone()).expect("valid params");
     let mut rng = Rng::new(seed ^ 0xD15);
     // The crate's one path from events to the engine: headings held, positions along the
@@ -229,7 +314,7 @@ pub fn run(scene: Scene, params: &Params, d: Disturb, seed: u64) -> Run {
                 time_s: h.time_s,
                 degrees: h.degrees + d.heading_noise_deg * rng.gauss(),
             }),
-            Event::Nav(n) => feeder.nav(*n),
+            Event::Nav(_) => feeder.nav(fixes.next().expect("one fix each")),
             Event::Ping(p) => {
                 let dropped = rng.uniform() < d.drop;
                 let fed = feeder.ping(p);
@@ -245,10 +330,15 @@ pub fn run(scene: Scene, params: &Params, d: Disturb, seed: u64) -> Run {
             Event::Skipped(_) | Event::Vehicle(_) => {}
         }
     }
+    let positions = truth
+        .iter()
+        .map(|t| nav_truth(&nav_scene, t.time_s))
+        .collect();
     Run {
         truth,
         snaps,
         step_deg,
+        positions,
     }
 }
 
@@ -459,7 +549,10 @@ pub fn check(label: &str, r: &Run, revs: &[usize], sector: &TargetParams) -> Vec
             seen[w.segment] += w.heard;
         }
         if revs.contains(&i) {
-            let errs = judge(t, s, &seen, sector, step_deg);
+            let mut errs = judge(t, s, &seen, sector, step_deg);
+            if let Some(e) = position_error(r.positions.get(i).copied().flatten(), s) {
+                errs.push(e);
+            }
             for e in &errs {
                 out.push(format!("{label}, revolution {i} (ping {}): {e}", t.ping));
             }
@@ -469,6 +562,22 @@ pub fn check(label: &str, r: &Run, revs: &[usize], sector: &TargetParams) -> Vec
         }
     }
     out
+}
+
+/// Why the engine's position at a judged revolution is not the navigation's truth (`None`
+/// when it is within [`POSITION_TOL_M`], or when there is no navigation).
+fn position_error(truth: Option<[f64; 2]>, s: &Snapshot) -> Option<String> {
+    let t = truth?;
+    let Some(p) = s.position_ne else {
+        return Some("no position, with navigation".into());
+    };
+    let d = (p[0] - t[0]).hypot(p[1] - t[1]);
+    (d > POSITION_TOL_M).then(|| {
+        format!(
+            "position {d:.3} m off the navigation's truth (engine {:.3} N {:.3} E, truth {:.3} N {:.3} E)",
+            p[0], p[1], t[0], t[1]
+        )
+    })
 }
 
 /// The walls and target of a snapshot, for failure messages.
@@ -629,6 +738,7 @@ pub const NOISY_STEPS: [f64; 2] = [0.9, 1.8];
 pub const NOISY: Disturb = Disturb {
     drop: 0.02,
     heading_noise_deg: 0.5,
+    nav_fault: NavFault::None,
 };
 
 /// Runs of the noisy sweep known to fail (scene, yaw rate, step, seed): a limitation recorded,

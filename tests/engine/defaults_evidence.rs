@@ -124,6 +124,7 @@ fn weighting_the_refit_lowers_the_error_under_heading_noise() {
                 let d = Disturb {
                     drop: 0.02,
                     heading_noise_deg: 0.5,
+                    ..Disturb::default()
                 };
                 let r = sweep::run(
                     sweep::scene(kind, WireProtocol::Tritech, 1.8, rate, 3.0),

@@ -6,7 +6,7 @@
 
 use crate::common;
 
-use common::sweep::{self, Disturb, Kind};
+use common::sweep::{self, Disturb, Kind, NavFault};
 use sonarwall::engine::Params;
 
 /// One moving run per case, judged after each of its three revolutions.
@@ -87,6 +87,44 @@ fn into_a_junction_and_while_turning() {
 
 /// The judge can fail: the same moves with the navigation withheld go wrong (the heading-only
 /// engine of the paper), so the sweeps above pass because of the ground frame.
+#[test]
+fn a_navigation_bug_fails_the_position_check() {
+    // Along the tunnel at 0.3 m/s (6 cm between fixes, 9 m from the frame's centre), and
+    // across the pool eastwards at 0.2 m/s for a bug in east.
+    let north = tunnel_cases().swap_remove(4);
+    let east = (
+        "pool sideways at 0.2 m/s".to_string(),
+        sweep::moving(Kind::Room, [0.3, -2.6], [0.0, 0.2], 0.0, 0.0, 3.0),
+    );
+    let p = Params::default();
+    let position_failures = |(label, scene): &(String, sonarwall::source::sim::Scene), fault| {
+        let d = Disturb {
+            nav_fault: fault,
+            ..Disturb::default()
+        };
+        let r = sweep::run(scene.clone(), &p, d, 4300);
+        sweep::check(label, &r, &[0, 1, 2], &p.target)
+            .into_iter()
+            .filter(|e| e.contains("off the navigation's truth"))
+            .count()
+    };
+    for case in [&north, &east] {
+        assert_eq!(position_failures(case, NavFault::None), 0, "{}", case.0);
+    }
+    for (case, fault) in [
+        (&north, NavFault::LagOneFix),
+        (&north, NavFault::FlipNorth),
+        (&north, NavFault::Scale1Pct),
+        (&east, NavFault::FlipEast),
+    ] {
+        assert!(
+            position_failures(case, fault) >= 2,
+            "{}: {fault:?} passes the position check",
+            case.0
+        );
+    }
+}
+
 #[test]
 fn without_navigation_the_moving_sweeps_fail() {
     let mut cases = tunnel_cases();
