@@ -2,24 +2,82 @@
 //! across a pool towards an end wall and sideways at 0.05–0.2 m/s, into a junction, moving while
 //! turning. The navigation is rough (5 Hz, 0.5 % scale error, 1 cm noise, a far origin). Every
 //! wall within 0.10 m and 2° of the truth as seen from the vehicle's final position, no false
-//! or duplicate wall, the right target, after each of three revolutions.
+//! or duplicate wall, the right target, the engine's position within 3 cm of the navigation's
+//! truth, after each of three revolutions; each sweep's signed errors within its bias and RMS
+//! bounds.
 
 use crate::common;
 
-use common::sweep::{self, Disturb, Kind, NavFault};
+use common::sweep::{self, Bounds, Disturb, Kind, NavFault, Sweep};
 use sonarwall::engine::Params;
 
-/// One moving run per case, judged after each of its three revolutions.
-fn judge_all(cases: &[(String, sonarwall::source::sim::Scene)], seed: u64) -> (Vec<String>, usize) {
+/// One moving run per case, judged after each of its three revolutions: every wall, then the
+/// signed errors of all matched walls against `bounds`.
+fn judge_all(
+    name: &str,
+    cases: &[(String, sonarwall::source::sim::Scene)],
+    seed: u64,
+    bounds: Bounds,
+) {
+    judged(cases, seed).finish(name, bounds);
+}
+
+/// The moving runs of `cases`, each judged after its three revolutions.
+fn judged(cases: &[(String, sonarwall::source::sim::Scene)], seed: u64) -> Sweep {
     let p = Params::default();
-    let mut fails = Vec::new();
+    let mut sw = Sweep::default();
     for (k, (label, scene)) in cases.iter().enumerate() {
         let r = sweep::run(scene.clone(), &p, Disturb::default(), seed + k as u64);
         assert!(r.truth.len() >= 3, "{label}: {} revolutions", r.truth.len());
-        fails.extend(sweep::check(label, &r, &[0, 1, 2], &p.target));
+        sw.judge(label, &r, &[0, 1, 2], &p.target);
     }
-    (fails, cases.len())
+    sw
 }
+
+/// Error bounds of the tunnel sweep: measured ρ bias +4.9 mm, RMS 21 mm; α bias +0.019°,
+/// RMS 0.49°.
+const TUNNEL_BOUNDS: Bounds = Bounds {
+    rho_bias_m: 0.008,
+    rho_rms_m: 0.03,
+    alpha_bias_deg: 0.1,
+    alpha_rms_deg: 0.7,
+};
+
+/// Error bounds of the pool sweep: measured ρ bias −0.2 mm, RMS 9.2 mm; α bias +0.009°,
+/// RMS 0.18°.
+const POOL_BOUNDS: Bounds = Bounds {
+    rho_bias_m: 0.004,
+    rho_rms_m: 0.014,
+    alpha_bias_deg: 0.08,
+    alpha_rms_deg: 0.3,
+};
+
+/// Error bounds of the junction and turning sweep: measured ρ bias −1.6 mm, RMS 10.4 mm;
+/// α bias +0.007°, RMS 0.25°.
+const JUNCTION_BOUNDS: Bounds = Bounds {
+    rho_bias_m: 0.005,
+    rho_rms_m: 0.016,
+    alpha_bias_deg: 0.08,
+    alpha_rms_deg: 0.4,
+};
+
+/// Error bounds of the moving yaw sweep: measured ρ bias −1.0 mm, RMS 10.5 mm; α bias
+/// −0.013°, RMS 0.32°.
+const MOVING_YAW_BOUNDS: Bounds = Bounds {
+    rho_bias_m: 0.004,
+    rho_rms_m: 0.016,
+    alpha_bias_deg: 0.08,
+    alpha_rms_deg: 0.45,
+};
+
+/// Error bounds of the moving head-step sweep: measured ρ bias +0.2 mm, RMS 14.6 mm; α bias
+/// +0.038°, RMS 0.36°.
+const MOVING_STEP_BOUNDS: Bounds = Bounds {
+    rho_bias_m: 0.004,
+    rho_rms_m: 0.022,
+    alpha_bias_deg: 0.1,
+    alpha_rms_deg: 0.5,
+};
 
 /// The tunnel runs north–south (walls 2 m either side, ends at ±9 m, a side opening on the
 /// east at 2–7 m north): three revolutions at each speed, forwards and backwards, heading
@@ -40,8 +98,12 @@ fn tunnel_cases() -> Vec<(String, sonarwall::source::sim::Scene)> {
 
 #[test]
 fn along_a_tunnel_forwards_and_backwards_at_every_speed() {
-    let (fails, runs) = judge_all(&tunnel_cases(), 4100);
-    sweep::report(&fails, runs);
+    judge_all(
+        "moving along the tunnel",
+        &tunnel_cases(),
+        4100,
+        TUNNEL_BOUNDS,
+    );
 }
 
 #[test]
@@ -57,8 +119,7 @@ fn across_a_pool_towards_an_end_wall_and_sideways() {
         let back = sweep::moving(Kind::Room, [0.3, 2.6], [0.0, -v], 90.0, 0.0, 3.0);
         cases.push((format!("pool backing from the east wall at {v} m/s"), back));
     }
-    let (fails, runs) = judge_all(&cases, 4200);
-    sweep::report(&fails, runs);
+    judge_all("moving across the pool", &cases, 4200, POOL_BOUNDS);
 }
 
 #[test]
@@ -81,12 +142,16 @@ fn into_a_junction_and_while_turning() {
             sweep::moving(Kind::Octagon, [-2.2, -0.2], [0.15, 0.0], 0.0, -3.0, 3.0),
         ),
     ];
-    let (fails, runs) = judge_all(&cases, 4300);
-    sweep::report(&fails, runs);
+    judge_all(
+        "moving into a junction and turning",
+        &cases,
+        4300,
+        JUNCTION_BOUNDS,
+    );
 }
 
-/// The judge can fail: the same moves with the navigation withheld go wrong (the heading-only
-/// engine of the paper), so the sweeps above pass because of the ground frame.
+/// The position check can fail: navigation bugs put in on purpose (the walls alone cannot show
+/// a lag or a scale error at constant speed: walls and vehicle move together).
 #[test]
 fn a_navigation_bug_fails_the_position_check() {
     // Along the tunnel at 0.3 m/s (6 cm between fixes, 9 m from the frame's centre), and
@@ -125,6 +190,8 @@ fn a_navigation_bug_fails_the_position_check() {
     }
 }
 
+/// The judge can fail: the same moves with the navigation withheld go wrong (the heading-only
+/// engine of the paper), so the sweeps above pass because of the ground frame.
 #[test]
 fn without_navigation_the_moving_sweeps_fail() {
     let mut cases = tunnel_cases();
@@ -132,7 +199,8 @@ fn without_navigation_the_moving_sweeps_fail() {
     for (_, s) in &mut cases {
         s.nav = None;
     }
-    let (fails, runs) = judge_all(&cases, 4100);
+    let sw = judged(&cases, 4100);
+    let (fails, runs) = (sw.failures(), cases.len());
     let failed_runs = cases
         .iter()
         .filter(|(l, _)| fails.iter().any(|f| f.starts_with(l.as_str())))
@@ -267,8 +335,7 @@ fn travel(kind: Kind) -> (f64, f64, f64) {
 #[test]
 fn turning_at_any_rate_while_moving() {
     let p = Params::default();
-    let mut fails = Vec::new();
-    let mut runs = 0;
+    let mut sw = Sweep::default();
     for kind in common::sweep::KINDS {
         let (dist, dir, end) = travel(kind);
         for k in -8..=8 {
@@ -283,11 +350,10 @@ fn turning_at_any_rate_while_moving() {
             let scene = sweep::with_motion(scene, dist, dir, end);
             let r = sweep::run(scene, &p, Disturb::default(), (6000 + k) as u64);
             let label = format!("{kind:?} at {rate:+.1}°/s moving {dist} m");
-            fails.extend(sweep::check(&label, &r, &[1, 3], &p.target));
-            runs += 1;
+            sw.judge(&label, &r, &[1, 3], &p.target);
         }
     }
-    sweep::report(&fails, runs);
+    sw.finish("the moving yaw sweep", MOVING_YAW_BOUNDS);
 }
 
 /// The head-step sweep while moving: Tritech 0.225°–3.6° and Ping360 1–4 gradians, the vehicle
@@ -296,24 +362,22 @@ fn turning_at_any_rate_while_moving() {
 fn every_head_step_while_moving() {
     let p = Params::default();
     let cases = sweep::HEAD_STEPS;
-    let mut fails = Vec::new();
-    let mut runs = 0;
+    let mut sw = Sweep::default();
     for kind in common::sweep::KINDS {
         let (dist, dir, end) = travel(kind);
         for (i, &(proto, step)) in cases.iter().enumerate() {
             let scene =
                 sweep::with_motion(sweep::scene(kind, proto, step, 1.0, 1.0), dist, dir, end);
             let r = sweep::run(scene, &p, Disturb::default(), 6100 + i as u64);
-            fails.extend(sweep::check(
+            sw.judge(
                 &format!("{kind:?}, {proto:?} {step}° moving {dist} m"),
                 &r,
                 &[0, 1],
                 &p.target,
-            ));
-            runs += 1;
+            );
         }
     }
-    sweep::report(&fails, runs);
+    sw.finish("the moving head-step sweep", MOVING_STEP_BOUNDS);
 }
 
 /// The demo's tunnel (`assets/demo.toml`: 3 m wide, a side passage east at 7–10 m north) with
