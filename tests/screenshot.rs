@@ -1,7 +1,8 @@
 //! Checks the screenshots `scripts/screenshot` takes of the real console under Xvfb (at
 //! 1366×768, 1024×700 and 1920×1080): each the size asked for, not blank, the dark sweep
 //! background in the middle, and walls drawn in cluster colours on it. Skips (and says so) when
-//! SONARWALL_SCREENSHOT (the paths, separated by ':') is not set, as in a plain `cargo test`.
+//! SONARWALL_SCREENSHOT (the paths, separated by ':') is not set, as in a plain `cargo test`;
+//! with `CI` set that is a failure (scripts/test defers it to scripts/screenshot, which sets it).
 
 fn load(path: &str) -> (usize, usize, Vec<[u8; 4]>) {
     let f = std::fs::File::open(path).unwrap_or_else(|e| panic!("{path}: {e}"));
@@ -30,9 +31,23 @@ fn load(path: &str) -> (usize, usize, Vec<[u8; 4]>) {
 #[test]
 fn the_console_screenshots_show_the_sweep() {
     let Ok(paths) = std::env::var("SONARWALL_SCREENSHOT") else {
+        // scripts/test runs this again through scripts/screenshot, with the pictures.
+        if std::env::var_os("SONARWALL_SCREENSHOT_LATER").is_some() {
+            eprintln!("deferred: scripts/screenshot runs this with the pictures it takes");
+            return;
+        }
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI is set and SONARWALL_SCREENSHOT is not: the screenshots must be checked \
+             (scripts/screenshot takes them and runs this test)"
+        );
         eprintln!("SKIPPED: SONARWALL_SCREENSHOT not set (scripts/screenshot sets it)");
         return;
     };
+    assert!(
+        paths.split(':').any(|p| !p.is_empty()),
+        "SONARWALL_SCREENSHOT names no picture"
+    );
     for path in paths.split(':').filter(|p| !p.is_empty()) {
         check(path);
     }
