@@ -748,36 +748,55 @@ pub const NOISY: Disturb = Disturb {
 ///   by 16–44 beams, comes out 0.10–0.17 m and 2–3.7° off (or split) when 0.5° of heading
 ///   noise lands on those beams;
 /// - Octagon at +12°/s, 0.9°, seed 7412: a false wall (4.01 m, 327°) of 7 points.
-pub const KNOWN_NOISY_FAILURES: &[(Kind, f64, f64, u64)] = &[
-    (Kind::Tunnel, 4.5, 1.8, 903),
-    (Kind::Octagon, 12.0, 0.9, 7412),
-    (Kind::Tunnel, 0.0, 1.8, 7215),
-    (Kind::Tunnel, 12.0, 0.9, 7405),
-    (Kind::Tunnel, 12.0, 0.9, 7417),
-    (Kind::Tunnel, 12.0, 1.8, 7401),
-    (Kind::Tunnel, 12.0, 1.8, 7415),
-    (Kind::Tunnel, 4.5, 0.9, 7311),
-    (Kind::Tunnel, -4.5, 0.9, 7113),
+pub const KNOWN_NOISY_FAILURES: &[(Kind, f64, f64, u64, &[Expected])] = &[
+    (Kind::Tunnel, 4.5, 1.8, 903, FAR_WALL),
+    (
+        Kind::Octagon,
+        12.0,
+        0.9,
+        7412,
+        &[("false wall", 4.01, 327.3)],
+    ),
+    (Kind::Tunnel, 0.0, 1.8, 7215, FAR_WALL),
+    (Kind::Tunnel, 12.0, 0.9, 7405, FAR_WALL),
+    (Kind::Tunnel, 12.0, 0.9, 7417, FAR_WALL),
+    (Kind::Tunnel, 12.0, 1.8, 7401, FAR_WALL),
+    (Kind::Tunnel, 12.0, 1.8, 7415, &[("missing wall", 4.0, 0.0)]),
+    (
+        Kind::Tunnel,
+        4.5,
+        0.9,
+        7311,
+        &[("missing wall", 4.0, 0.0), ("false wall", 3.9, 358.4)],
+    ),
+    (Kind::Tunnel, -4.5, 0.9, 7113, FAR_WALL),
 ];
 
-/// One run of the noisy sweep, judged into `sw`; a run in [`KNOWN_NOISY_FAILURES`] must fail
-/// and its failures are not counted.
+/// The tunnel's side-passage far wall (ρ 4 m, α 0°) pulled off by the heading noise: missing
+/// where it is, and a false wall 0.1–0.17 m and 2–3.7° beside it.
+const FAR_WALL: &[Expected] = &[("missing wall", 4.0, 0.0), ("false wall", 4.1, 2.5)];
+
+/// One run of the noisy sweep, judged into `sw`. A run in [`KNOWN_NOISY_FAILURES`] must fail as
+/// recorded there and in no other way; its walls that do match count in the errors all the same.
 pub fn noisy_run(sw: &mut Sweep, kind: Kind, rate: f64, step: f64, seed: u64) {
     let p = Params::default();
     let scene = scene(kind, WireProtocol::Tritech, step, rate, 3.0);
     let r = run(scene, &p, NOISY, seed);
     let label = format!("{kind:?} at {rate:+.1}°/s, {step}° steps, noisy, seed {seed}");
-    let known = KNOWN_NOISY_FAILURES.contains(&(kind, rate, step, seed));
-    if known {
+    let known = KNOWN_NOISY_FAILURES
+        .iter()
+        .find(|&&(k, r, s, n, _)| (k, r, s, n) == (kind, rate, step, seed));
+    if let Some(&(.., expected)) = known {
         let errs = check(&label, &r, &[1, 3], &p.target);
-        if errs.is_empty() {
-            sw.fails.push(format!(
-                "{label}: a known limitation now passes: remove it from KNOWN_NOISY_FAILURES"
-            ));
-        }
+        sw.fails.extend(
+            unexpected(&errs, expected)
+                .into_iter()
+                .map(|e| format!("{label} (on KNOWN_NOISY_FAILURES): {e}")),
+        );
         sw.runs += 1;
         sw.judged += 2;
         sw.known += 1;
+        sw.errors.add(&r, &[1, 3]);
         return;
     }
     sw.judge(&label, &r, &[1, 3], &p.target);
@@ -794,6 +813,55 @@ pub const HEAD_STEPS: [(WireProtocol, f64); 8] = [
     (WireProtocol::Ping360, 1.8),
     (WireProtocol::Ping360, 3.6),
 ];
+
+/// A recorded failure of a known limitation: its kind ("missing wall", "false wall", …) and the
+/// wall it names (ρ m, α deg).
+pub type Expected = (&'static str, f64, f64);
+
+/// The kind and wall of one failure line of [`check`] ("…: false wall (1.53 m, 171.3°, …").
+fn failure_of(line: &str) -> Option<(&str, f64, f64)> {
+    let (_, rest) = line.rsplit_once("): ")?;
+    let (kind, wall) = rest.split_once(" (")?;
+    let mut parts = wall.split(", ");
+    let rho = parts.next()?.strip_suffix(" m")?.parse().ok()?;
+    let alpha = parts
+        .next()?
+        .trim_end_matches(')')
+        .strip_suffix('°')?
+        .parse()
+        .ok()?;
+    Some((kind, rho, alpha))
+}
+
+/// What is wrong with a known limitation's failures `errs` against the recorded `expected`:
+/// a failure not recorded (another kind, another wall: a new regression inside a listed case),
+/// a recorded one that no longer happens, or none at all (it passes now: take it off the list).
+/// Walls match within the sweep's tolerances.
+pub fn unexpected(errs: &[String], expected: &[Expected]) -> Vec<String> {
+    let got: Vec<&String> = errs.iter().filter(|e| !e.starts_with("    ")).collect();
+    if got.is_empty() {
+        return vec!["passes now: take it off the list".into()];
+    }
+    let same =
+        |(k, r, a): (&str, f64, f64), (ek, er, ea): &Expected| k == *ek && near(r, a, *er, *ea);
+    let mut out: Vec<String> = got
+        .iter()
+        .filter(|e| failure_of(e).is_none_or(|f| !expected.iter().any(|x| same(f, x))))
+        .map(|e| format!("not the recorded failure: {e}"))
+        .collect();
+    for x in expected {
+        if !got
+            .iter()
+            .any(|e| failure_of(e).is_some_and(|f| same(f, x)))
+        {
+            out.push(format!(
+                "the recorded {} ({} m, {}°) no longer happens",
+                x.0, x.1, x.2
+            ));
+        }
+    }
+    out
+}
 
 /// Fails with the first 25 failures of a sweep of `runs` runs, when there are any.
 pub fn report(fails: &[String], runs: usize) {

@@ -417,10 +417,22 @@ fn past_the_opening(speed: f64, weaving: bool) -> sonarwall::source::sim::Scene 
 /// west wall at 12 m; at 0.3 m/s the east wall 2.0° off (14 points) as the vehicle leaves the
 /// opening. Listed so that the sweep stays whole: a listed revolution must still fail, and no
 /// other may.
-const KNOWN_OPENING_FAILURES: [(&str, usize); 3] = [
-    ("past the opening at 0.08 m/s, weaving", 10),
-    ("past the opening at 0.1 m/s, straight", 9),
-    ("past the opening at 0.3 m/s, straight", 3),
+const KNOWN_OPENING_FAILURES: [(&str, usize, &[sweep::Expected]); 3] = [
+    (
+        "past the opening at 0.08 m/s, weaving",
+        10,
+        &[("false wall", 1.53, 171.3)],
+    ),
+    (
+        "past the opening at 0.1 m/s, straight",
+        9,
+        &[("false wall", 2.66, 340.2)],
+    ),
+    (
+        "past the opening at 0.3 m/s, straight",
+        3,
+        &[("missing wall", 1.67, 90.0), ("false wall", 1.67, 88.0)],
+    ),
 ];
 
 /// Past the side opening, with the demo's navigation (5 Hz, 1 cm noise): every wall in every
@@ -458,16 +470,23 @@ fn driven_past_the_side_opening_at_every_speed() {
             "past the opening at {speed} m/s, {}",
             if weaving { "weaving" } else { "straight" }
         );
-        let known = |rev: &usize| KNOWN_OPENING_FAILURES.contains(&(label.as_str(), *rev));
-        let (listed, judged): (Vec<usize>, Vec<usize>) = (0..whole).partition(known);
+        let listed = |rev: usize| {
+            KNOWN_OPENING_FAILURES
+                .iter()
+                .find(|(l, k, _)| *l == label && *k == rev)
+                .map(|(_, _, e)| *e)
+        };
+        let judged: Vec<usize> = (0..whole).filter(|&k| listed(k).is_none()).collect();
         fails.extend(sweep::check(&label, &r, &judged, &p.target));
-        for rev in listed {
+        for rev in (0..whole).filter(|&k| listed(k).is_some()) {
             known_seen += 1;
-            if sweep::check(&label, &r, &[rev], &p.target).is_empty() {
-                fails.push(format!(
-                    "{label}, revolution {rev} passes now: take it off KNOWN_OPENING_FAILURES"
-                ));
-            }
+            let errs = sweep::check(&label, &r, &[rev], &p.target);
+            // Each listed revolution fails as recorded, and in no other way.
+            fails.extend(
+                sweep::unexpected(&errs, listed(rev).unwrap_or(&[]))
+                    .into_iter()
+                    .map(|e| format!("{label}, revolution {rev} (on KNOWN_OPENING_FAILURES): {e}")),
+            );
         }
         runs += 1;
     }
