@@ -281,6 +281,8 @@ pub struct Run {
     pub snaps: Vec<Snapshot>,
     /// The head's step (deg).
     pub step_deg: f64,
+    /// Half the beam's width (deg).
+    pub half_beam_deg: f64,
     /// Where the navigation puts the vehicle at each revolution's last ping when it is right
     /// ([`nav_truth`]); `None` without navigation.
     pub positions: Vec<Option<[f64; 2]>>,
@@ -290,6 +292,7 @@ pub struct Run {
 pub fn run(scene: Scene, params: &Params, d: Disturb, seed: u64) -> Run {
     let sector = params.target.clone();
     let step_deg = scene.sonar.step_deg;
+    let half_beam_deg = scene.sonar.beam_width_deg / 2.0;
     let nav_scene = scene.clone();
     let (events, truth) = simulate_with_truth(scene, EchoModel::default(), seed, &sector);
     let mut fixes = faulted(
@@ -338,6 +341,7 @@ pub fn run(scene: Scene, params: &Params, d: Disturb, seed: u64) -> Run {
         truth,
         snaps,
         step_deg,
+        half_beam_deg,
         positions,
     }
 }
@@ -425,7 +429,7 @@ pub fn judge(
     s: &Snapshot,
     seen: &[usize],
     sector: &TargetParams,
-    step_deg: f64,
+    (step_deg, half_beam_deg): (f64, f64),
 ) -> Vec<String> {
     let mut errs = Vec::new();
     let ls = lines(t, seen);
@@ -463,6 +467,11 @@ pub fn judge(
             ));
         }
     }
+    errs.extend(
+        s.walls
+            .iter()
+            .filter_map(|w| off_its_wall(t, w, half_beam_deg)),
+    );
     for l in &ls {
         let n = s
             .walls
@@ -523,6 +532,53 @@ pub fn judge(
     errs
 }
 
+/// How far a wall's segment may stray from the truth's segments of its line (m), plus what
+/// the beam's half-width spans at its range: its ends are its first and last points, placed
+/// on the beam's centre while the echo came from its edge (3° beams: 0.24 m more at 9 m).
+pub const END_TOL_M: f64 = 0.15;
+
+/// Why a wall that matches a truth line is not where that line's segments are: a piece of one
+/// of its segments (sampled every 5 cm) farther than [`END_TOL_M`] from every truth segment of
+/// the line — an end past the wall's end, or a segment bridging an opening. `None` when every
+/// piece lies on the wall, or when the wall matches no truth line (a false wall, judged above).
+/// `half_beam_deg` is half the beam's width.
+pub fn off_its_wall(
+    t: &TruthRevolution,
+    w: &sonarwall::engine::refit::Wall,
+    half_beam_deg: f64,
+) -> Option<String> {
+    let spread = half_beam_deg.to_radians().tan();
+    let segs: Vec<[[f64; 2]; 2]> = t
+        .walls
+        .iter()
+        .filter(|tw| near(tw.rho_m, tw.alpha_deg, w.line.rho_m, w.line.alpha_deg))
+        .map(|tw| tw.ends_ne)
+        .collect();
+    if segs.is_empty() {
+        return None;
+    }
+    for seg in &w.segments {
+        let (a, b) = (seg.start_ne, seg.end_ne);
+        let n = (((b[0] - a[0]).hypot(b[1] - a[1]) / 0.05).ceil() as usize).clamp(1, 10_000);
+        for k in 0..=n {
+            let f = k as f64 / n as f64;
+            let q = [a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f];
+            let d = segs
+                .iter()
+                .map(|sg| to_segment(q, *sg))
+                .fold(f64::INFINITY, f64::min);
+            if d > END_TOL_M + q[0].hypot(q[1]) * spread {
+                return Some(format!(
+                    "wall ({:.2} m, {:.1}°): its segment from ({:.2}, {:.2}) to ({:.2}, {:.2}) \
+                     runs {d:.2} m off the wall at ({:.2}, {:.2})",
+                    w.line.rho_m, w.line.alpha_deg, a[0], a[1], b[0], b[1], q[0], q[1]
+                ));
+            }
+        }
+    }
+    None
+}
+
 /// Judges revolutions `revs` (indices into the run's truth) of a run; returns the failures
 /// prefixed with `label`.
 pub fn check(label: &str, r: &Run, revs: &[usize], sector: &TargetParams) -> Vec<String> {
@@ -549,7 +605,7 @@ pub fn check(label: &str, r: &Run, revs: &[usize], sector: &TargetParams) -> Vec
             seen[w.segment] += w.heard;
         }
         if revs.contains(&i) {
-            let mut errs = judge(t, s, &seen, sector, step_deg);
+            let mut errs = judge(t, s, &seen, sector, (step_deg, r.half_beam_deg));
             if let Some(e) = position_error(r.positions.get(i).copied().flatten(), s) {
                 errs.push(e);
             }

@@ -123,3 +123,51 @@ fn the_judge_requires_walls_the_detector_never_saw() {
     assert!(missing >= 2, "{errs:#?}");
     assert!(!errs.iter().any(|e| e.contains("too weak")), "{errs:#?}");
 }
+
+/// The judge looks at where a wall runs, not only at its line: the tunnel's east wall as seen
+/// (south of the side opening) passes; the same wall as one segment bridging the 5 m opening
+/// to the wall's piece beyond it fails (its (ρ, α) are the same, so a judge of lines alone
+/// would pass it).
+#[test]
+fn a_wall_bridging_an_opening_fails_the_judge() {
+    let p = Params::default();
+    let scene = sweep::scene(Kind::Tunnel, WireProtocol::Tritech, 1.8, 0.0, 3.0);
+    let r = sweep::run(scene, &p, Disturb::default(), 5);
+    let (t, s) = (&r.truth[2], &r.snaps[2]);
+    let east = s
+        .walls
+        .iter()
+        .find(|w| (w.line.alpha_deg - 90.0).abs() < 5.0)
+        .unwrap_or_else(|| panic!("the east wall: {}", sweep::describe(s)));
+    assert_eq!(sweep::off_its_wall(t, east, r.half_beam_deg), None);
+    // The east wall's pieces in the truth (either side of the opening); the north one's far end.
+    let far = t
+        .walls
+        .iter()
+        .filter(|tw| (tw.rho_m - east.line.rho_m).abs() < 0.1 && (tw.alpha_deg - 90.0).abs() < 2.0)
+        .flat_map(|tw| tw.ends_ne)
+        .fold(
+            [f64::NEG_INFINITY, 0.0],
+            |a, e| if e[0] > a[0] { e } else { a },
+        );
+    assert!(far[0] > 8.0, "the wall beyond the opening ends at {far:?}");
+    let mut bridged = east.clone();
+    bridged.segments.truncate(1);
+    bridged.segments[0].end_ne = far;
+    let e = sweep::off_its_wall(t, &bridged, r.half_beam_deg).expect("the bridge is seen");
+    assert!(e.contains("off the wall"), "{e}");
+    let mut judged = s.clone();
+    for w in &mut judged.walls {
+        if w.id == east.id {
+            *w = bridged.clone();
+        }
+    }
+    let errs = sweep::judge(
+        t,
+        &judged,
+        &[1000; 64],
+        &p.target,
+        (1.8, r.half_beam_deg),
+    );
+    assert!(errs.iter().any(|e| e.contains("off the wall")), "{errs:?}");
+}
