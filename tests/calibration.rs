@@ -357,3 +357,64 @@ fn tune_reads_its_holdout_before_searching_and_leaves_no_file_when_it_fails() {
     assert!(!out.exists(), "no --out file left to block the name");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn score_places_the_sonar_by_the_truth_s_track_so_a_wrong_navigation_fails() {
+    use sonarwall::source::sim::wire::load_scene;
+    use sonarwall::source::sim::{EchoModel, NavSpec, Simulator};
+    // The pool with the vehicle crossing it, 2 m east over 40 s, and a 5 Hz navigation.
+    let mut scene = load_scene("pool").expect("scene");
+    scene.duration_s = 40.0;
+    for w in &mut scene.trajectory {
+        w.ne = [0.0, -1.0 + 2.0 * (w.t_s / 40.0).min(1.0)];
+    }
+    scene.nav = Some(NavSpec {
+        rate_hz: 5.0,
+        noise_m: 0.005,
+        scale_error: 0.0,
+        origin_ne: [100.0, -40.0],
+    });
+    let events: Vec<Event> = Simulator::new(scene.clone(), EchoModel::default(), 11).collect();
+    let first_ping = events
+        .iter()
+        .find_map(|e| match e {
+            Event::Ping(p) => Some(p.time_s),
+            _ => None,
+        })
+        .expect("pings");
+    let truth = Truth::of_scene(&scene, first_ping);
+    let (p, tol) = (Params::default(), Tolerances::default());
+    let right = score_events(&events, &p, &truth, &tol).expect("score");
+    assert!(right.all_pass(), "{}", right.summary().line());
+    // The same dive with the navigation's east running the wrong way (mirrored about its
+    // first fix): the walls come out wrong, and the truth, placed by its own track (not where
+    // the navigation says), says so.
+    let e0 = events
+        .iter()
+        .find_map(|e| match e {
+            Event::Nav(n) => Some(n.east_m),
+            _ => None,
+        })
+        .expect("fixes");
+    let wrong: Vec<Event> = events
+        .iter()
+        .map(|e| match e {
+            Event::Nav(n) => Event::Nav(sonarwall::source::Nav {
+                east_m: 2.0 * e0 - n.east_m,
+                ..*n
+            }),
+            other => other.clone(),
+        })
+        .collect();
+    let s = score_events(&wrong, &p, &truth, &tol).expect("score");
+    assert!(
+        right.revolutions.len() >= 3,
+        "{} revolutions",
+        right.revolutions.len()
+    );
+    assert!(
+        !s.all_pass(),
+        "a wrong navigation passes: {}",
+        s.summary().line()
+    );
+}

@@ -217,6 +217,10 @@ pub struct Scorer {
     beams: Vec<Beam>,
     last_revolution_beams: usize,
     score: Score,
+    /// Time of the first ping (s): the truth's track counts from it.
+    t0: Option<f64>,
+    /// Added to heading + head angle to make a compass bearing (deg).
+    mount_offset_deg: f64,
 }
 
 impl Scorer {
@@ -230,22 +234,37 @@ impl Scorer {
             beams: Vec::new(),
             last_revolution_beams: 0,
             score: Score::default(),
+            t0: None,
+            mount_offset_deg: params.buffer.mount_offset_deg,
         })
+    }
+
+    /// Where the sonar was at `t_s` (since the first ping), in the truth's frame: the truth's
+    /// own track when it has one (so a navigation bug cannot move the truth with the walls),
+    /// else the navigation's position `nav`, else the truth's fixed `sonar_ne`.
+    fn sonar(&self, t_s: f64, nav: Option<[f64; 2]>) -> [f64; 2] {
+        if self.truth.track.is_empty() {
+            nav.unwrap_or(self.truth.sonar_ne)
+        } else {
+            self.truth.sonar_at(t_s)
+        }
     }
 
     /// Takes one event.
     pub fn push(&mut self, ev: &Event) {
         let line = self.extractor.push(ev);
         if let Event::Ping(p) = ev
-            && let Some(b) = self.extractor.last_beam()
+            && let Some(pair) = self.extractor.last_paired()
         {
-            let nav = self
-                .extractor
-                .last_paired()
-                .and_then(|pair| pair.position_ne);
+            let t = p.time_s - *self.t0.get_or_insert(p.time_s);
+            // The beam's compass bearing with this module's own geometry: heading plus head
+            // angle plus the mount offset, clockwise from north.
+            let bearing_deg =
+                (pair.heading_deg + p.head_angle_deg + self.mount_offset_deg).rem_euclid(360.0);
+            let from = self.sonar(t, pair.position_ne);
             self.beams.push(Beam {
-                bearing_deg: b.bearing_deg,
-                from_ne: nav,
+                bearing_deg,
+                from_ne: Some(from),
                 range_m: p.bin_length_m * p.intensities.len() as f64,
             });
         }
@@ -273,9 +292,7 @@ impl Scorer {
     fn revolution(&mut self, line: &ExtractLine) {
         let beams = std::mem::take(&mut self.beams);
         self.last_revolution_beams = beams.len();
-        let sonar = line
-            .position_ne
-            .unwrap_or_else(|| self.truth.sonar_at(line.time_s));
+        let sonar = self.sonar(line.time_s, line.position_ne);
         let r = score_revolution(&self.truth, &self.tol, &self.sector, line, sonar, &beams);
         self.score.revolutions.push(r);
     }

@@ -12,10 +12,12 @@
 //! ```
 //!
 //! `walls`: segments, ends in metres north and east in the truth's frame. Where the sonar was in
-//! that frame, by precedence: the recording's navigation (the truth is then in the navigation
-//! frame), else `track` (`[t_s, north, east]` rows, `t_s` seconds since the recording's first
-//! ping, interpolated), else the fixed `sonar_ne` (default the origin). Bearings are compass
-//! bearings of the recording's heading (head angles when it has none).
+//! that frame, by precedence: `track` (`[t_s, north, east]` rows, `t_s` seconds since the
+//! recording's first ping, interpolated: the truth's own, so that a navigation error cannot
+//! move the truth with the walls), else the recording's navigation (the truth is then in the
+//! navigation frame), else the fixed `sonar_ne` (default the origin). Bearings are compass
+//! bearings of the recording's heading (head angles when it has none) plus the head angle and
+//! the mount offset.
 
 use std::path::{Path, PathBuf};
 

@@ -162,12 +162,6 @@ fn a_wall_bridging_an_opening_fails_the_judge() {
             *w = bridged.clone();
         }
     }
-    let errs = sweep::judge(
-        t,
-        &judged,
-        &[1000; 64],
-        &p.target,
-        (1.8, r.half_beam_deg),
-    );
+    let errs = sweep::judge(t, &judged, &[1000; 64], &p.target, (1.8, r.half_beam_deg));
     assert!(errs.iter().any(|e| e.contains("off the wall")), "{errs:?}");
 }
