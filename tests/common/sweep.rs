@@ -797,8 +797,9 @@ pub const NOISY: Disturb = Disturb {
     nav_fault: NavFault::None,
 };
 
-/// Runs of the noisy sweep known to fail (scene, yaw rate, step, seed): a limitation recorded,
-/// not hidden. Each still fails (a fix must remove it from here), and no other run may. Nine
+/// Runs of the noisy sweep known to fail (scene, yaw rate, step, seed, and the failures it
+/// makes): a limitation recorded, not hidden. Each still fails as recorded and in no other way
+/// (a fix must remove it from here), and no other run may. Nine
 /// of the 630 runs (seeds 900–904 in the debug suite, 20 seeds per configuration in release):
 /// - the tunnel's side-passage far wall (4.0 m, 0°), met obliquely (27°–60° off its normal)
 ///   by 16–44 beams, comes out 0.10–0.17 m and 2–3.7° off (or split) when 0.5° of heading

@@ -271,6 +271,12 @@ impl Reader {
                                 if resubscribed < foxglove_ws::MAX_RESUBSCRIBE =>
                             {
                                 resubscribed += 1;
+                                // The server registers a channel a moment after advertising
+                                // it (later still on a loaded machine): ask again after a
+                                // growing pause, not at once (16 asks in 2.7 s at most).
+                                std::thread::sleep(std::time::Duration::from_millis(
+                                    20 * u64::from(resubscribed),
+                                ));
                                 subs.remove(&old);
                                 subs.insert(next_sub, (ch, topic));
                                 let again = foxglove_ws::subscribe(&[(next_sub, ch)]);
