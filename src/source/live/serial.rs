@@ -421,113 +421,17 @@ fn run(
             s.last_error = None;
         });
         let mut driver = Driver::new(&cfg);
-        let _ = port.write_all(&driver.on_connect());
-        let mut last_frame = Instant::now();
-        let mut last_poke = Instant::now();
-        let mut last_keepalive = Instant::now();
-        // A reply waiting for the rate ceiling, and when it may go.
-        let mut pending: Option<(Vec<u8>, Instant)> = None;
-        let replies_before = (status_of(&status).unanswered, status_of(&status).unasked);
-        loop {
-            if stop.load(Ordering::Relaxed) {
-                set(&status, |s| s.state = SourceState::Stopped);
-                return;
-            }
-            if let Some((bytes, at)) = &pending {
-                let now = Instant::now();
-                if now >= *at {
-                    driver.transmitted(now);
-                    let sent = port.write_all(bytes);
-                    pending = None;
-                    if sent.is_err() {
-                        break;
-                    }
-                }
-            }
-            // While a reply waits, a read waits no longer than until it is due.
-            let _ = port.set_read_timeout(match &pending {
-                Some((_, at)) => at
-                    .saturating_duration_since(Instant::now())
-                    .clamp(Duration::from_millis(1), super::link::READ_TIMEOUT),
-                None => super::link::READ_TIMEOUT,
-            });
-            if let Some(c) = changes.try_iter().last() {
-                cfg.configure = Some(c);
-                let bytes = driver.reconfigure(c);
-                if !bytes.is_empty() && port.write_all(&bytes).is_err() {
-                    break;
-                }
-            }
-            match port.read(&mut buf) {
-                Ok(0) => {}
-                Ok(n) => {
-                    let (reply, pings, frames, device) = driver.feed(&buf[..n], &tx);
-                    if !reply.is_empty() {
-                        let now = Instant::now();
-                        let at = driver.transmit_at(now);
-                        if at <= now && pending.is_none() {
-                            driver.transmitted(now);
-                            if port.write_all(&reply).is_err() {
-                                break;
-                            }
-                        } else {
-                            // The newest command replaces one still waiting: a Ping360 is
-                            // asked for one transmission at a time.
-                            pending = Some((reply, at));
-                        }
-                    }
-                    if frames {
-                        last_frame = Instant::now();
-                    }
-                    let d = driver.stats();
-                    let (unanswered, unasked) = driver.replies();
-                    set(&status, |s| {
-                        s.unanswered = replies_before.0 + unanswered;
-                        s.unasked = replies_before.1 + unasked;
-                        s.bytes += n as u64;
-                        s.pings += pings;
-                        if device.is_some() {
-                            s.device = device;
-                        }
-                        let mut total = earlier;
-                        total.add(&d);
-                        s.decode = total;
-                        if pings > 0 {
-                            s.state = SourceState::Streaming;
-                            s.last_error = None;
-                            s.last_ping_s = Some(now_s());
-                        }
-                    });
-                }
-                Err(e) if is_timeout(&e) => {}
-                Err(e) => {
-                    set(&status, |s| {
-                        s.last_error = Some(format!("{}: {e}", cfg.port))
-                    });
-                    break;
-                }
-            }
-            // A UDP bridge forgets a client that has been silent for 10 s (only BlueOS's does
-            // not): a head that streams by itself still hears from us every few seconds.
-            if udp && last_keepalive.elapsed() > UDP_KEEPALIVE {
-                last_keepalive = Instant::now();
-                if port.write_all(&driver.keepalive()).is_err() {
-                    break;
-                }
-            }
-            // A quiet head is asked again; after 2 s it is reported stalled.
-            let quiet = last_frame.elapsed();
-            if quiet > Duration::from_millis(1000)
-                && last_poke.elapsed() > Duration::from_millis(1000)
-            {
-                last_poke = Instant::now();
-                if port.write_all(&driver.on_quiet()).is_err() {
-                    break;
-                }
-                if quiet > Duration::from_secs(2) {
-                    set(&status, |s| s.state = SourceState::Stalled);
-                }
-            }
+        let link = OpenLink {
+            port: &mut port,
+            udp,
+            stop: &stop,
+            status: &status,
+            changes: &changes,
+            tx: &tx,
+        };
+        if talk(link, &mut cfg, &mut driver, earlier, &mut buf) {
+            set(&status, |s| s.state = SourceState::Stopped);
+            return;
         }
         earlier.add(&driver.stats());
         if status_of(&status).pings > pings_before {
@@ -543,6 +447,146 @@ fn run(
         sleep_unless_stopped(&stop, wait);
     }
     set(&status, |s| s.state = SourceState::Stopped);
+}
+
+/// What one connection's talk needs from the reader: the open link and its kind, the stop
+/// flag, the shared status, the operator's scan changes and where events go.
+struct OpenLink<'a> {
+    port: &'a mut Link,
+    udp: bool,
+    stop: &'a AtomicBool,
+    status: &'a Mutex<SourceStatus>,
+    changes: &'a crossbeam_channel::Receiver<ScanConfig>,
+    tx: &'a EventSender,
+}
+
+/// Keeps one open connection talking until it fails (false: reconnect) or the reader is
+/// stopped (true): reads and decodes, sends the driver's replies (a Ping360's transmission
+/// waits for its rate ceiling while the reader goes on draining the link), keep-alives and
+/// pokes to a quiet head, and keeps the status. `earlier` holds the decoder counts of the
+/// connections before this one.
+fn talk(
+    link: OpenLink<'_>,
+    cfg: &mut SerialConfig,
+    driver: &mut Driver,
+    earlier: DecodeStats,
+    buf: &mut [u8],
+) -> bool {
+    let OpenLink {
+        port,
+        udp,
+        stop,
+        status,
+        changes,
+        tx,
+    } = link;
+    let _ = port.write_all(&driver.on_connect());
+    let mut last_frame = Instant::now();
+    let mut last_poke = Instant::now();
+    let mut last_keepalive = Instant::now();
+    // A reply waiting for the rate ceiling, and when it may go.
+    let mut pending: Option<(Vec<u8>, Instant)> = None;
+    let replies_before = (status_of(status).unanswered, status_of(status).unasked);
+    loop {
+        if stop.load(Ordering::Relaxed) {
+            return true;
+        }
+        if let Some((bytes, at)) = &pending {
+            let now = Instant::now();
+            if now >= *at {
+                driver.transmitted(now);
+                let sent = port.write_all(bytes);
+                pending = None;
+                if sent.is_err() {
+                    break;
+                }
+            }
+        }
+        // While a reply waits, a read waits no longer than until it is due.
+        let _ = port.set_read_timeout(match &pending {
+            Some((_, at)) => at
+                .saturating_duration_since(Instant::now())
+                .clamp(Duration::from_millis(1), super::link::READ_TIMEOUT),
+            None => super::link::READ_TIMEOUT,
+        });
+        if let Some(c) = changes.try_iter().last() {
+            cfg.configure = Some(c);
+            let bytes = driver.reconfigure(c);
+            if !bytes.is_empty() && port.write_all(&bytes).is_err() {
+                break;
+            }
+        }
+        match port.read(buf) {
+            Ok(0) => {}
+            Ok(n) => {
+                let (reply, pings, frames, device) = driver.feed(&buf[..n], tx);
+                if !reply.is_empty() {
+                    let now = Instant::now();
+                    let at = driver.transmit_at(now);
+                    if at <= now && pending.is_none() {
+                        driver.transmitted(now);
+                        if port.write_all(&reply).is_err() {
+                            break;
+                        }
+                    } else {
+                        // The newest command replaces one still waiting: a Ping360 is
+                        // asked for one transmission at a time.
+                        pending = Some((reply, at));
+                    }
+                }
+                if frames {
+                    last_frame = Instant::now();
+                }
+                let d = driver.stats();
+                let (unanswered, unasked) = driver.replies();
+                set(status, |s| {
+                    s.unanswered = replies_before.0 + unanswered;
+                    s.unasked = replies_before.1 + unasked;
+                    s.bytes += n as u64;
+                    s.pings += pings;
+                    if device.is_some() {
+                        s.device = device;
+                    }
+                    let mut total = earlier;
+                    total.add(&d);
+                    s.decode = total;
+                    if pings > 0 {
+                        s.state = SourceState::Streaming;
+                        s.last_error = None;
+                        s.last_ping_s = Some(now_s());
+                    }
+                });
+            }
+            Err(e) if is_timeout(&e) => {}
+            Err(e) => {
+                set(status, |s| {
+                    s.last_error = Some(format!("{}: {e}", cfg.port))
+                });
+                break;
+            }
+        }
+        // A UDP bridge forgets a client that has been silent for 10 s (only BlueOS's does
+        // not): a head that streams by itself still hears from us every few seconds.
+        if udp && last_keepalive.elapsed() > UDP_KEEPALIVE {
+            last_keepalive = Instant::now();
+            if port.write_all(&driver.keepalive()).is_err() {
+                break;
+            }
+        }
+        // A quiet head is asked again; after 2 s it is reported stalled.
+        let quiet = last_frame.elapsed();
+        if quiet > Duration::from_millis(1000) && last_poke.elapsed() > Duration::from_millis(1000)
+        {
+            last_poke = Instant::now();
+            if port.write_all(&driver.on_quiet()).is_err() {
+                break;
+            }
+            if quiet > Duration::from_secs(2) {
+                set(status, |s| s.state = SourceState::Stalled);
+            }
+        }
+    }
+    false
 }
 
 /// Longest a UDP link goes without a datagram from us.
