@@ -291,45 +291,142 @@ fn tune_from_a_bad_set_reaches_one_that_passes_everything_and_score_confirms_it(
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-#[test]
-fn the_shipped_truth_files_are_their_scenes_truth() {
-    use sonarwall::source::sim::wire::load_scene;
-    use sonarwall::source::sim::{EchoModel, Simulator};
-    let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
-    for scene in ["pool", "cistern", "tunnel", "well"] {
-        let sc = load_scene(scene).expect("scene");
-        let first = Simulator::new(sc.clone(), EchoModel::default(), 1)
-            .find_map(|e| match e {
-                Event::Ping(p) => Some(p.time_s),
-                _ => None,
-            })
-            .expect("a ping");
-        let want = Truth::of_scene(&sc, first);
-        let file = assets.join(format!("scenes/{scene}.truth.json"));
-        let got = Truth::load(&file).expect("shipped truth");
-        assert_eq!(got.walls, want.walls, "{scene}");
-        assert_eq!(got.track.len(), want.track.len(), "{scene}");
-        for (a, b) in got.track.iter().zip(&want.track) {
-            assert!(
-                a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-9),
-                "{scene}: {a:?} {b:?}"
-            );
+/// A scene file's walls as segments and its trajectory, read from its TOML by the test itself
+/// (not by the simulator's parser): the truth a shipped truth file must equal.
+struct SceneText {
+    /// Every wall segment (rocks are not walls), shifted by the navigation's origin.
+    walls: Vec<[[f64; 2]; 2]>,
+    /// (t, north, east) way-points, unshifted.
+    trajectory: Vec<[f64; 3]>,
+    /// The navigation frame's origin (north, east); zero without `[nav]`.
+    origin: [f64; 2],
+    duration_s: f64,
+    ping_rate_hz: f64,
+}
+
+fn scene_text(path: &Path) -> SceneText {
+    let text = std::fs::read_to_string(path).expect("scene file");
+    let doc: toml::Table = text.parse().expect("scene TOML");
+    let num = |v: &toml::Value| {
+        v.as_float()
+            .or_else(|| v.as_integer().map(|i| i as f64))
+            .expect("a number")
+    };
+    let pair = |v: &toml::Value| {
+        let a = v.as_array().expect("a pair");
+        [num(&a[0]), num(&a[1])]
+    };
+    let origin = doc
+        .get("nav")
+        .and_then(|n| n.get("origin_ne"))
+        .map_or([0.0; 2], pair);
+    let mut walls = Vec::new();
+    for w in doc["walls"].as_array().expect("walls") {
+        let pts: Vec<[f64; 2]> = w["points"]
+            .as_array()
+            .expect("points")
+            .iter()
+            .map(pair)
+            .collect();
+        let mut add = |a: [f64; 2], b: [f64; 2]| {
+            walls.push([
+                [a[0] + origin[0], a[1] + origin[1]],
+                [b[0] + origin[0], b[1] + origin[1]],
+            ])
+        };
+        for k in 1..pts.len() {
+            add(pts[k - 1], pts[k]);
+        }
+        if w.get("closed").and_then(toml::Value::as_bool) == Some(true) {
+            add(pts[pts.len() - 1], pts[0]);
         }
     }
-    // The demo is assets/demo.toml.
-    let sc = load_scene(assets.join("demo.toml").to_str().expect("path")).expect("demo scene");
-    let first = Simulator::new(sc.clone(), EchoModel::default(), 1)
-        .find_map(|e| match e {
-            Event::Ping(p) => Some(p.time_s),
-            _ => None,
+    let trajectory = doc["trajectory"]
+        .as_array()
+        .expect("trajectory")
+        .iter()
+        .map(|w| {
+            let ne = pair(&w["ne"]);
+            [num(&w["t_s"]), ne[0], ne[1]]
         })
-        .expect("a ping");
-    let demo = Truth::load(&assets.join("demo.mcap.truth.json")).expect("demo truth");
-    assert_eq!(demo.walls, Truth::of_scene(&sc, first).walls);
+        .collect();
+    SceneText {
+        walls,
+        trajectory,
+        origin,
+        duration_s: num(&doc["duration_s"]),
+        ping_rate_hz: num(&doc["sonar"]["ping_rate_hz"]),
+    }
+}
+
+impl SceneText {
+    /// The vehicle's (north, east) at `t`: straight between way-points, held beyond the ends.
+    fn at(&self, t: f64) -> [f64; 2] {
+        let tr = &self.trajectory;
+        let last = tr[tr.len() - 1];
+        if t <= tr[0][0] {
+            return [tr[0][1], tr[0][2]];
+        }
+        for w in tr.windows(2) {
+            if t <= w[1][0] {
+                let f = (t - w[0][0]) / (w[1][0] - w[0][0]);
+                return [
+                    w[0][1] + f * (w[1][1] - w[0][1]),
+                    w[0][2] + f * (w[1][2] - w[0][2]),
+                ];
+            }
+        }
+        [last[1], last[2]]
+    }
+}
+
+/// A shipped truth file equals its scene file read independently: the same wall segments in
+/// the scene's order, and a track every 0.25 s over the whole run (times from the first ping,
+/// which comes within one ping period of the start) on the straight way-point path.
+fn assert_truth_is_scene(truth: &Truth, scene: &SceneText, what: &str) {
+    let got: Vec<[[f64; 2]; 2]> = truth.walls.iter().map(|w| [w.a_ne, w.b_ne]).collect();
+    assert_eq!(got.len(), scene.walls.len(), "{what}: wall count");
+    for (g, w) in got.iter().zip(&scene.walls) {
+        let d = (0..2)
+            .flat_map(|e| (0..2).map(move |c| (g[e][c] - w[e][c]).abs()))
+            .fold(0.0, f64::max);
+        assert!(d < 1e-9, "{what}: segment {g:?}, the scene says {w:?}");
+    }
+    let tr = &truth.track;
+    assert!(tr.len() >= 2, "{what}: a track");
+    let first_ping = -tr[0][0];
     assert!(
-        demo.track.len() > 100,
-        "the demo's truth has the vehicle's track"
+        (0.0..=1.0 / scene.ping_rate_hz + 1e-9).contains(&first_ping),
+        "{what}: the track starts {first_ping} s before the first ping"
     );
+    let steps = (scene.duration_s / 0.25).ceil() as usize;
+    assert_eq!(tr.len(), steps + 1, "{what}: a fix every 0.25 s");
+    for (k, f) in tr.iter().enumerate() {
+        let t = (k as f64 * 0.25).min(scene.duration_s);
+        assert!((f[0] + first_ping - t).abs() < 1e-9, "{what}: fix {k} at {}", f[0]);
+        let p = scene.at(t);
+        let want = [p[0] + scene.origin[0], p[1] + scene.origin[1]];
+        assert!(
+            (f[1] - want[0]).abs() < 1e-9 && (f[2] - want[1]).abs() < 1e-9,
+            "{what}: fix {k} at {t} s is {:?}, the scene's path {want:?}",
+            &f[1..]
+        );
+    }
+}
+
+#[test]
+fn the_shipped_truth_files_are_their_scenes_truth() {
+    let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+    for scene in ["pool", "cistern", "tunnel", "well"] {
+        let text = scene_text(&assets.join(format!("scenes/{scene}.toml")));
+        let file = assets.join(format!("scenes/{scene}.truth.json"));
+        let got = Truth::load(&file).expect("shipped truth");
+        assert_truth_is_scene(&got, &text, scene);
+    }
+    let text = scene_text(&assets.join("demo.toml"));
+    assert!(text.origin != [0.0; 2], "the demo's navigation has an origin");
+    let demo = Truth::load(&assets.join("demo.mcap.truth.json")).expect("demo truth");
+    assert_truth_is_scene(&demo, &text, "demo");
 }
 
 #[test]
