@@ -403,7 +403,11 @@ fn assert_truth_is_scene(truth: &Truth, scene: &SceneText, what: &str) {
     assert_eq!(tr.len(), steps + 1, "{what}: a fix every 0.25 s");
     for (k, f) in tr.iter().enumerate() {
         let t = (k as f64 * 0.25).min(scene.duration_s);
-        assert!((f[0] + first_ping - t).abs() < 1e-9, "{what}: fix {k} at {}", f[0]);
+        assert!(
+            (f[0] + first_ping - t).abs() < 1e-9,
+            "{what}: fix {k} at {}",
+            f[0]
+        );
         let p = scene.at(t);
         let want = [p[0] + scene.origin[0], p[1] + scene.origin[1]];
         assert!(
@@ -424,7 +428,10 @@ fn the_shipped_truth_files_are_their_scenes_truth() {
         assert_truth_is_scene(&got, &text, scene);
     }
     let text = scene_text(&assets.join("demo.toml"));
-    assert!(text.origin != [0.0; 2], "the demo's navigation has an origin");
+    assert!(
+        text.origin != [0.0; 2],
+        "the demo's navigation has an origin"
+    );
     let demo = Truth::load(&assets.join("demo.mcap.truth.json")).expect("demo truth");
     assert_truth_is_scene(&demo, &text, "demo");
 }
