@@ -516,6 +516,72 @@ mod tests {
     }
 
     #[test]
+    fn a_seed_that_keeps_no_more_points_than_the_fit_is_not_taken() {
+        // Eleven points exactly on ρ 2 m, α 180°; a seed 5 cm out keeps them all within the
+        // 8 cm trim, as the fit over all of them does: a tie. The fit is kept, and nothing is
+        // trimmed, so the wall is the points' own line. Taking the seed on a tie would leave
+        // the wall on the seed (nothing trimmed means no refit; without the weighted final fit,
+        // as in the paper).
+        let seq = seq_on_line(2.0, 180.0, 95..=105);
+        let all: Vec<usize> = (0..seq.len()).collect();
+        let p = RefitParams {
+            bearing_sigma_deg: None,
+            ..RefitParams::default()
+        };
+        assert_eq!(p.trim_m, Some(0.08));
+        let seed = Line {
+            rho_m: 2.05,
+            alpha_deg: 180.0,
+        };
+        let mut s = RefitScratch::default();
+        let w = refit_points(
+            &seq,
+            &all,
+            FitMethod::Polar,
+            &p,
+            &RULE,
+            0,
+            Some(&seed),
+            &mut s,
+        )
+        .expect("wall");
+        assert_eq!(w.points, 11);
+        assert!((w.line.rho_m - 2.0).abs() < 1e-9, "{:?}", w.line);
+    }
+
+    #[test]
+    fn exactly_the_fewest_points_make_a_wall_before_and_after_trimming() {
+        let p = RefitParams {
+            min_points: 8,
+            trim_m: Some(0.2),
+            min_span_deg: 0.0,
+            min_length_m: 0.0,
+            ..RefitParams::default()
+        };
+        let m = FitMethod::Polar;
+        let mut s = RefitScratch::default();
+        // Eight points on the wall: a wall; seven: none.
+        let seq = seq_on_line(2.0, 180.0, 96..=103);
+        let all: Vec<usize> = (0..seq.len()).collect();
+        assert!(refit_points(&seq, &all, m, &p, &RULE, 0, None, &mut s).is_some());
+        assert!(refit_points(&seq, &all[..7], m, &p, &RULE, 0, None, &mut s).is_none());
+        // Nine points over 43°, one a rock 0.6 m short: trimming keeps the eight on the wall,
+        // a wall; with a second rock seven are left: none.
+        let rock = |seq: &mut Vec<SeqPoint>, i: usize| {
+            let b = seq[i].bearing_deg;
+            seq[i].point = PolarPoint::from_range_bearing(1.4 / (b - 180.0).to_radians().cos(), b)
+        };
+        let mut nine = seq_on_line(2.0, 180.0, (88..=112).step_by(3));
+        rock(&mut nine, 4);
+        let all: Vec<usize> = (0..9).collect();
+        let w = refit_points(&nine, &all, m, &p, &RULE, 0, None, &mut s).expect("eight kept");
+        assert_eq!(w.points, 8);
+        assert!((w.line.rho_m - 2.0).abs() < 1e-9, "{:?}", w.line);
+        rock(&mut nine, 6);
+        assert!(refit_points(&nine, &all, m, &p, &RULE, 0, None, &mut s).is_none());
+    }
+
+    #[test]
     fn too_few_points_is_none() {
         let seq = seq_on_line(2.0, 0.0, 0..2);
         let ws = [(0, window(0, 1))];
