@@ -113,17 +113,93 @@ fn stepping_the_timeline_changes_the_ping_index() {
     );
 }
 
+/// Every shape painted in the last frame, nested lists flattened.
+fn painted(h: &Harness<'static, ConsoleApp>) -> Vec<egui::Shape> {
+    fn flatten(s: &egui::Shape, out: &mut Vec<egui::Shape>) {
+        match s {
+            egui::Shape::Vec(v) => v.iter().for_each(|x| flatten(x, out)),
+            other => out.push(other.clone()),
+        }
+    }
+    let mut out = Vec::new();
+    for c in &h.output().shapes {
+        flatten(&c.shape, &mut out);
+    }
+    out
+}
+
+/// What the sweep painted, by kind: (window fits: 1-px segments, wall segments: 3-px segments
+/// not white (the target is), wall points: 1.4-px discs).
+fn painted_layers(h: &Harness<'static, ConsoleApp>) -> (usize, usize, usize) {
+    let (mut fits, mut walls, mut points) = (0, 0, 0);
+    for s in painted(h) {
+        match s {
+            egui::Shape::LineSegment { stroke, .. } if stroke.width == 1.0 => fits += 1,
+            egui::Shape::LineSegment { stroke, .. }
+                if stroke.width == 3.0 && stroke.color != egui::Color32::WHITE =>
+            {
+                walls += 1
+            }
+            egui::Shape::Circle(c) if c.radius == 1.4 => points += 1,
+            _ => {}
+        }
+    }
+    (fits, walls, points)
+}
+
 #[test]
-fn overlays_toggle() {
+fn each_overlay_switch_draws_and_removes_its_shapes() {
     let mut h = harness();
-    assert!(!h.state().settings.overlays.fits);
+    // A ping with rejected fits on the sweep.
+    for _ in 0..2000 {
+        let s = h.state().session.as_ref().expect("session");
+        if s.snapshot().fits.iter().any(|f| f.rejected.is_some()) {
+            break;
+        }
+        h.state_mut().command(Command::Step(1));
+    }
+    h.run_steps(1);
+    let s = h.state().session.as_ref().expect("session");
+    let snap = s.snapshot();
+    let accepted = snap.fits.iter().filter(|f| f.rejected.is_none()).count();
+    let rejected = snap.fits.len() - accepted;
+    let segments: usize = snap.walls.iter().map(|w| w.segments.len()).sum();
+    let points = snap.points.len();
+    assert!(
+        accepted > 20 && rejected > 0 && segments >= 2 && points > 50,
+        "{accepted} {rejected} {segments} {points}"
+    );
+    let (f0, w0, p0) = painted_layers(&h);
+    assert_eq!(w0, segments, "one 3-px stroke per wall segment");
+    assert!(p0 >= points, "{p0} discs for {points} wall points");
+
     h.get_by_label("window fits").click();
     h.run_steps(1);
-    assert!(h.state().settings.overlays.fits);
-    assert!(h.state().settings.overlays.walls);
+    let (f1, w1, p1) = painted_layers(&h);
+    assert_eq!(f1 - f0, accepted, "the accepted window fits appear");
+    assert_eq!((w1, p1), (w0, p0), "nothing else changes");
+
+    h.get_by_label("rejected fits").click();
+    h.run_steps(1);
+    assert_eq!(
+        painted_layers(&h).0 - f0,
+        accepted + rejected,
+        "and the rejected ones"
+    );
+
     h.get_by_label("walls").click();
     h.run_steps(1);
-    assert!(!h.state().settings.overlays.walls);
+    let (_, w2, p2) = painted_layers(&h);
+    assert_eq!(w2, 0, "no wall drawn with walls off");
+    assert_eq!(p2, p0);
+
+    h.get_by_label("wall points").click();
+    h.run_steps(1);
+    assert_eq!(
+        painted_layers(&h).2,
+        p0 - points,
+        "the wall points go with points off"
+    );
 }
 
 #[test]
@@ -230,21 +306,26 @@ fn nothing_is_clipped_at_1024_by_700() {
         );
     }
     // The status bar keeps to one line: what does not fit is folded into "…", not cut off.
-    for part in ["last ping", "pings/s", "engine ", "…"] {
-        let found = if part == "…" {
-            h.query_by_label(part)
-        } else {
-            h.query_by_label_contains(part)
-        };
-        let Some(node) = found else {
-            continue; // folded (or nothing to fold)
-        };
-        let r = node.rect();
-        assert!(
-            r.max.x <= w && r.max.y <= hgt,
-            "status '{part}' at {r:?} is outside the {w}×{hgt} window"
-        );
+    // Every part is either shown inside the window or folded, and then "…" is shown.
+    let fold = h.query_by_label("…").map(|n| n.rect());
+    if let Some(r) = fold {
+        assert!(r.max.x <= w && r.max.y <= hgt, "'…' at {r:?} is outside");
     }
+    let mut shown = 0;
+    for part in ["last ping", "pings/s", "engine "] {
+        match h.query_by_label_contains(part) {
+            Some(node) => {
+                let r = node.rect();
+                assert!(
+                    r.max.x <= w && r.max.y <= hgt,
+                    "status '{part}' at {r:?} is outside the {w}×{hgt} window"
+                );
+                shown += 1;
+            }
+            None => assert!(fold.is_some(), "status '{part}' neither shown nor folded"),
+        }
+    }
+    assert!(shown >= 1, "the status bar shows something at {w}×{hgt}");
 }
 
 #[test]
