@@ -208,7 +208,8 @@ struct Beam {
     range_m: f64,
 }
 
-/// Scores a stream of events against a truth as they come (per-scan batch extraction).
+/// Scores a stream of events against a truth as they come, extracting as `extract` does (the
+/// wall ids in a score are the ones `extract` prints).
 pub struct Scorer {
     extractor: Extractor,
     truth: Truth,
@@ -226,8 +227,9 @@ pub struct Scorer {
 impl Scorer {
     /// A scorer of walls extracted with `params` against `truth`.
     pub fn new(params: &Params, truth: Truth, tol: Tolerances) -> Result<Self, String> {
+        let extractor = Extractor::new(params.clone(), Every::Scan).map_err(|e| e.to_string())?;
         Ok(Self {
-            extractor: Extractor::new(params.clone(), Every::Scan).map_err(|e| e.to_string())?,
+            extractor,
             sector: params.target.clone(),
             truth,
             tol,
@@ -305,7 +307,28 @@ pub fn score_events<'a>(
     truth: &Truth,
     tol: &Tolerances,
 ) -> Result<Score, String> {
+    score_with(Scorer::new(params, truth.clone(), *tol)?, events)
+}
+
+/// As [`score_events`] with the pipeline run only at each revolution's end (several times
+/// faster): the same walls, but ids (and the target's hysteresis) of those extractions alone.
+/// For the tuner's search, which compares pass counts; the set it writes is scored again with
+/// [`score_events`].
+pub fn score_events_in_search<'a>(
+    events: impl IntoIterator<Item = &'a Event>,
+    params: &Params,
+    truth: &Truth,
+    tol: &Tolerances,
+) -> Result<Score, String> {
     let mut s = Scorer::new(params, truth.clone(), *tol)?;
+    s.extractor.extract_only_at_lines();
+    score_with(s, events)
+}
+
+fn score_with<'a>(
+    mut s: Scorer,
+    events: impl IntoIterator<Item = &'a Event>,
+) -> Result<Score, String> {
     for ev in events {
         s.push(ev);
     }

@@ -6,7 +6,7 @@
 
 use serde_json::Value;
 
-use super::score::{Score, Summary, Tolerances, score_events};
+use super::score::{Score, Summary, Tolerances, score_events, score_events_in_search};
 use super::truth::Truth;
 use crate::engine::Params;
 use crate::engine::param_table::{Kind, PARAMS, ParamMeta, get_from, set, values};
@@ -179,7 +179,7 @@ impl<F: FnMut(&Progress) -> bool> Search<'_, F> {
             self.budget_hit = true;
             return false;
         }
-        let Ok(score) = score_events(self.events, &p, self.truth, self.tol) else {
+        let Ok(score) = score_events_in_search(self.events, &p, self.truth, self.tol) else {
             return true;
         };
         self.evals += 1;
@@ -213,14 +213,17 @@ pub fn tune(
         .iter()
         .filter_map(|k| PARAMS.iter().find(|m| m.key == *k))
         .collect();
+    // The search compares scores of one kind (extracting at revolution ends only); the start and
+    // the best are reported as `score` scores them.
     let start_score = score_events(events, start, truth, tol)?;
+    let searched = score_events_in_search(events, start, truth, tol)?;
     let mut search = Search {
         events,
         truth,
         tol,
         spec,
         began: std::time::Instant::now(),
-        best: (start.clone(), start_score.clone(), start_score.summary()),
+        best: (start.clone(), searched.clone(), searched.summary()),
         evals: 1,
         budget_hit: false,
         stopped: false,
@@ -273,7 +276,8 @@ pub fn tune(
     }
     let (evals, budget_hit) = (search.evals, search.budget_hit);
     let best = search.best;
-    let (best_params, best_score, _) = best;
+    let (best_params, _, _) = best;
+    let best_score = score_events(events, &best_params, truth, tol)?;
     let changed = crate::engine::param_table::diff(start, &best_params);
     Ok(TuneResult {
         best: best_params,

@@ -1,6 +1,6 @@
 //! The whole-recording target history: on opening a recording (and after every parameter
-//! change) a background thread runs the engine over every ping with per-scan batch extraction
-//! (pings go into the buffer and the rest of the pipeline runs only where a sample is due), so
+//! change) a background thread runs the engine over every ping, extracting after each as
+//! `extract` does (so its wall ids are the ones `extract` and `export` give), and samples it, so
 //! the strip chart shows ρ*, α*, the target's id and the wall count over the whole dive, not just
 //! what has been played; at each revolution's end it also adds the walls to the tunnel's map
 //! (`report::tunnel_map`). A newer pass replaces (and cancels) an older one; frames never wait
@@ -198,7 +198,7 @@ impl Drop for HistoryPass {
     }
 }
 
-/// The pass itself: every ping into the buffer, the pipeline run at each sample point.
+/// The pass itself: every ping into the engine and extracted, a sample sent at each sample point.
 fn run(
     input: &PassInput,
     mut engine: Engine,
@@ -224,10 +224,12 @@ fn run(
             heading_deg: h,
             position_ne: input.position_at.get(i).copied().flatten(),
         };
-        let _ = engine.insert(&paired.ping_in(p));
+        if engine.insert(&paired.ping_in(p)).is_ok() {
+            engine.refresh();
+        }
         if next.peek() == Some(&i) {
             next.next();
-            let s = engine.refresh();
+            let s = engine.snapshot();
             let sample = HistorySample {
                 ping: i,
                 time_s: p.time_s - t0,

@@ -130,13 +130,13 @@ fn bench_extract() -> Result<(), String> {
     let is = super::girona_log(&dir, 24_000).map_err(fail)?;
     let (pings, rate) = super::extract_pings_per_s(&is)?;
     println!(
-        "extract --every scan, Girona text log: {pings} pings, {rate:.0} pings/s (target ≥ 150 000)"
+        "extract --every scan, Girona text log: {pings} pings, {rate:.0} pings/s (target ≥ 40 000)"
     );
     let raw = dir.join("bench.tritech");
     std::fs::write(&raw, super::tritech_capture(50 << 20)).map_err(fail)?;
     let (pings, rate) = super::extract_pings_per_s(&raw)?;
     println!(
-        "extract --every scan, raw Tritech log: {pings} pings, {rate:.0} pings/s (target ≥ 500 000)"
+        "extract --every scan, raw Tritech log: {pings} pings, {rate:.0} pings/s (target ≥ 40 000)"
     );
     let _ = std::fs::remove_dir_all(&dir);
     Ok(())

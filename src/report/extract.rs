@@ -46,14 +46,14 @@ pub struct Extractor {
     every: Every,
     summary: ExtractSummary,
     dirty: bool,
-    /// Extract after every ping even when lines are due only per scan (live outputs).
-    per_ping: bool,
+    /// The pipeline runs after every ping (the default), or only when a line is due.
+    at_lines_only: bool,
+    /// The engine's snapshot reflects every ping taken in.
+    fresh: bool,
     /// Global bearing of the last ping taken in (deg).
     last_bearing: Option<f64>,
     /// What the last ping taken in was paired with.
     last_paired: Option<crate::source::feeder::Paired>,
-    /// The engine's snapshot reflects every ping taken in.
-    fresh: bool,
 }
 
 impl Extractor {
@@ -66,17 +66,19 @@ impl Extractor {
             every,
             summary: ExtractSummary::default(),
             dirty: false,
-            per_ping: every == Every::Ping,
+            at_lines_only: false,
             fresh: true,
             last_bearing: None,
             last_paired: None,
         })
     }
 
-    /// Extract after every ping (for live outputs that want every snapshot) rather than once
-    /// per scan when lines are due per scan; the lines are the same either way.
-    pub fn extract_every_ping(&mut self, on: bool) {
-        self.per_ping = on || self.every == Every::Ping;
+    /// Runs the pipeline only when a line is due, not after every ping: the walls' geometry is
+    /// the same (it depends only on the buffered pings), but their ids and the target's
+    /// hysteresis follow the extractions that ran, so they are not the ids `extract` prints.
+    /// For scoring and tuning, which judge geometry against a truth and print no ids.
+    pub fn extract_only_at_lines(&mut self) {
+        self.at_lines_only = true;
     }
 
     /// The engine, for callers that want the full snapshot.
@@ -172,9 +174,10 @@ impl Extractor {
     /// A ping, taken into the engine as `intake` says.
     fn push_ping(&mut self, p: &crate::source::Ping, intake: Intake) -> Option<ExtractLine> {
         let t0 = *self.t0.get_or_insert(p.time_s);
-        // Per-scan batch extraction: pings go into the buffer (Algorithm 1 included) and the
-        // rest of the pipeline runs once, when a line is due. Geometry then equals extracting
-        // after every ping (Engine docs).
+        // The pipeline runs after every ping, whenever lines are due: the walls' ids and the
+        // target's hysteresis follow the sequence of extractions, so one cadence everywhere
+        // (extract per scan or per ping, export, the console, live) gives one numbering.
+        // Scoring runs it only when a line is due (`extract_only_at_lines`).
         let fed = self.feeder.ping(p);
         let ping = fed.ping_in(p);
         self.last_bearing = Some(ping.bearing_deg(self.engine.params().buffer.mount_offset_deg));
@@ -184,10 +187,10 @@ impl Extractor {
             Intake::Detected(d) => self.engine.insert_detected(&ping, d),
             Intake::Moved(d, v) => self.engine.insert_detected_owned(&ping, v, d),
         };
-        if self.per_ping && r.is_ok() {
+        if r.is_ok() && !self.at_lines_only {
             self.engine.refresh();
         }
-        self.fresh = self.per_ping;
+        self.fresh = !self.at_lines_only;
         if r.is_err() {
             self.summary.rejected_pings += 1;
             return None;

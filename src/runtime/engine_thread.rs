@@ -138,8 +138,6 @@ pub fn spawn_engine(
 ) -> Result<EngineHandle, String> {
     let mut x = Extractor::new(params, opts.every).map_err(|e| e.to_string())?;
     x.extrapolate_heading(true);
-    // The controller and the console want a snapshot after every ping.
-    x.extract_every_ping(true);
     x.fail_at_ping(opts.fail_at_ping);
     let controller = opts
         .controller
