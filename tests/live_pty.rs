@@ -488,24 +488,7 @@ fn ping360_over(auto_transmit: bool, udp: bool, mavlink: Option<bool>) {
     use sonarwall::source::live::ScanConfig;
     use sonarwall::source::live::heading::{HeadingInput, spawn_heading};
     let heading_deg = if mavlink.is_some() { 40.0 } else { 0.0 };
-    let mut scene = load_scene("pool").expect("scene");
-    for w in &mut scene.trajectory {
-        w.heading_deg = heading_deg;
-        w.ne = [0.0, 0.0];
-    }
-    scene.sonar.protocol = WireProtocol::Ping360;
-    scene.sonar.step_deg = 1.8;
-    scene.duration_s = 10.0;
-    let truth = scene.truth(0.0);
-    let profiles: Vec<Ping> = Simulator::new(scene, EchoModel::default(), 5)
-        .filter_map(|e| {
-            if let Event::Ping(p) = e {
-                Some(p)
-            } else {
-                None
-            }
-        })
-        .collect();
+    let (profiles, truth) = ping360_pool(heading_deg);
     let stop = Arc::new(AtomicBool::new(false));
     // The sonar on a pty, or on a UDP port of loopback (as BlueOS bridges a Ping360).
     let (port, head, slave) = if udp {
@@ -619,38 +602,77 @@ fn ping360_over(auto_transmit: bool, udp: bool, mavlink: Option<bool>) {
     assert_walls(&last.walls, &truth, "ping360 over a pty or UDP");
     if mavlink.is_some() {
         let t = last.target.as_ref().expect("a target");
-        let want = truth
-            .iter()
-            .filter(|w| {
-                let rel = sonarwall::geom::wrap180(w.line.alpha_deg - heading_deg);
-                (0.0..=90.0).contains(&rel)
-            })
-            .min_by(|a, b| a.line.rho_m.total_cmp(&b.line.rho_m))
-            .expect("a wall front-right");
-        assert!(
-            (t.rho_m - want.line.rho_m).abs() <= 0.10
-                && bearing_diff(t.alpha_deg, want.line.alpha_deg) <= 2.0,
-            "target {t:?} vs {want:?}"
-        );
-        // The recording holds the vehicle's attitude and depth, read back as events.
-        let mut rec =
-            sonarwall::source::file::open(&recording, None, &Default::default()).expect("open");
-        let vehicles: Vec<_> = rec
-            .by_ref()
-            .filter_map(|e| match e {
-                Ok(Event::Vehicle(v)) => Some(v),
-                _ => None,
-            })
-            .collect();
-        assert!(vehicles.len() >= 2, "{} /vehicle messages", vehicles.len());
-        let v = vehicles[vehicles.len() - 1];
-        assert!(
-            (v.roll_deg - 3.0).abs() < 1e-3 && (v.pitch_deg + 1.5).abs() < 1e-3,
-            "{v:?}"
-        );
-        assert_eq!(v.depth_m.map(|d| (d * 100.0).round()), Some(250.0), "{v:?}");
+        assert_front_right_target(t, &truth, heading_deg);
+        assert_recorded_attitude(&recording);
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Ten seconds of the pool from a Ping360 on a vehicle holding still at `heading_deg`: the
+/// profiles and the pool's walls.
+fn ping360_pool(heading_deg: f64) -> (Vec<Ping>, Vec<sonarwall::source::sim::TruthWall>) {
+    use sonarwall::source::WireProtocol;
+    let mut scene = load_scene("pool").expect("scene");
+    for w in &mut scene.trajectory {
+        w.heading_deg = heading_deg;
+        w.ne = [0.0, 0.0];
+    }
+    scene.sonar.protocol = WireProtocol::Ping360;
+    scene.sonar.step_deg = 1.8;
+    scene.duration_s = 10.0;
+    let truth = scene.truth(0.0);
+    let profiles = Simulator::new(scene, EchoModel::default(), 5)
+        .filter_map(|e| {
+            if let Event::Ping(p) = e {
+                Some(p)
+            } else {
+                None
+            }
+        })
+        .collect();
+    (profiles, truth)
+}
+
+/// The target is the nearest truth wall whose normal lies front-right of `heading_deg`.
+fn assert_front_right_target(
+    t: &sonarwall::report::json::TargetLine,
+    truth: &[sonarwall::source::sim::TruthWall],
+    heading_deg: f64,
+) {
+    let want = truth
+        .iter()
+        .filter(|w| {
+            let rel = sonarwall::geom::wrap180(w.line.alpha_deg - heading_deg);
+            (0.0..=90.0).contains(&rel)
+        })
+        .min_by(|a, b| a.line.rho_m.total_cmp(&b.line.rho_m))
+        .expect("a wall front-right");
+    assert!(
+        (t.rho_m - want.line.rho_m).abs() <= 0.10
+            && bearing_diff(t.alpha_deg, want.line.alpha_deg) <= 2.0,
+        "target {t:?} vs {want:?}"
+    );
+}
+
+/// The recording holds the vehicle's attitude and depth (the fake autopilot's), read back as
+/// events.
+fn assert_recorded_attitude(recording: &std::path::Path) {
+    let mut rec =
+        sonarwall::source::file::open(recording, None, &Default::default()).expect("open");
+    let vehicles: Vec<_> = rec
+        .by_ref()
+        .filter_map(|e| match e {
+            Ok(Event::Vehicle(v)) => Some(v),
+            _ => None,
+        })
+        .collect();
+    assert!(vehicles.len() >= 2, "{} /vehicle messages", vehicles.len());
+    let v = vehicles[vehicles.len() - 1];
+    assert!(
+        (v.roll_deg - 3.0).abs() < 1e-3 && (v.pitch_deg + 1.5).abs() < 1e-3,
+        "{v:?}"
+    );
+    assert_eq!(v.depth_m.map(|d| (d * 100.0).round()), Some(250.0), "{v:?}");
 }
 
 #[test]

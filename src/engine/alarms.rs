@@ -202,6 +202,26 @@ mod tests {
     }
 
     #[test]
+    fn the_distance_to_a_slanting_segment_and_to_a_point() {
+        // From (1, -2) to (4, 2): the foot of the perpendicular is a fifth of the way along,
+        // at (1.6, -1.2), 2 m from the sonar (3-4-5 triangles).
+        assert!((segment_distance([1.0, -2.0], [4.0, 2.0]) - 2.0).abs() < 1e-12);
+        // A segment of no length is its point.
+        assert!((segment_distance([3.0, 4.0], [3.0, 4.0]) - 5.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_wall_exactly_at_the_alarm_distance_is_not_too_close() {
+        let p = AlarmParams::default();
+        let at = p.near_m;
+        let mut w = AlarmWatch::new();
+        let edge = wall(4, [at, -1.0], [at, 1.0]);
+        assert!(w.update(&snap(vec![edge], None), &p).is_empty());
+        let inside = wall(4, [at - 1e-9, -1.0], [at - 1e-9, 1.0]);
+        assert_eq!(w.update(&snap(vec![inside], None), &p).len(), 1);
+    }
+
+    #[test]
     fn alarms_are_raised_once_when_they_start() {
         let p = AlarmParams::default();
         let mut w = AlarmWatch::new();

@@ -5,9 +5,9 @@
 //! extracting once per scan gives what extracting after every ping gives at that ping; wall ids
 //! depend on which extractions ran (they are matched from one extraction to the next).
 
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
-use super::clustering::{self, ClusterScratch};
+use super::clustering;
 use super::ground_frame::{self, GroundFrame};
 use super::line_fit::{Line, PolarPoint};
 use super::merge;
@@ -16,14 +16,16 @@ use super::refit::{self, RefitScratch, SegmentRule};
 use super::scan_buffer::{self, Coverage, Look, ScanBuffer};
 use super::snapshot::{Snapshot, StageTimings};
 use super::target;
-use super::track::WallTracker;
 use super::wall_filter::{self, WallHit};
-use super::window_fit::{FitScratch, SeqPoint, WindowFit};
+use super::window_fit::{SeqPoint, WindowFit};
 use crate::geom::{global_bearing, wrap180};
 
 mod fits;
 mod guarded;
+mod owners;
 mod points;
+
+use owners::{FitCache, IdTracking, PointStore, RefitCache, Scratch, StepEstimate};
 
 /// One ping as the engine needs it; sources convert their device messages into this.
 #[derive(Debug, Clone, Copy)]
@@ -85,88 +87,20 @@ fn step_from_heads(prev: f64, next: f64) -> Option<f64> {
     (d > 1e-6 && d <= 10.0).then_some(d)
 }
 
-/// The wall-extraction pipeline with its scan buffer.
+/// The wall-extraction pipeline with its scan buffer, made of owners (`owners.rs`), each with
+/// its invariant: the step estimate, the wall points, the window fits, the refits, the wall ids
+/// and the stages' scratch, beside the parameters, the buffer, the snapshot and the guard.
 #[derive(Debug, Clone)]
 pub struct Engine {
     params: Params,
     buffer: ScanBuffer,
-    /// The step the last ping reported.
-    reported_step: Option<f64>,
-    /// The step the last two head angles suggest.
-    estimated_step: Option<f64>,
-    last_head: Option<f64>,
-    /// The step the cached fits were computed with.
-    fitted_step: f64,
-    /// Algorithm 1's result and the wall point, per buffer entry.
-    hits: Vec<Option<EntryHit>>,
-    /// The vehicle's latest position and the anchor every point in `hits` is placed about.
-    frame: GroundFrame,
-    /// The vehicle's position when walls were last given ids: the tracker's lines are as seen
-    /// from there.
-    tracked_at: [f64; 2],
-    /// Bearings where a wall point appeared or vanished since the last refresh.
-    changed: Vec<f64>,
-    all_dirty: bool,
-    /// Window fit per centre entry, valid except near `changed`.
-    fit_cache: Vec<Option<WindowFit>>,
-    /// Per centre entry, the bearings its window looked at (`window_fit::examined_arc`), as
-    /// the arc's start and clockwise length; a change outside them leaves the cached fit
-    /// valid. `None`: any change may affect it.
-    fit_arc: Vec<Option<(f64, f64)>>,
-    /// Per centre entry, a number new each time its window is fitted: a window with the same
-    /// number holds the same points as when it was fitted (a change in its examined arc refits
-    /// it), so clusters of the same windows refit the same points.
-    fit_gen: Vec<u64>,
-    next_gen: u64,
-    /// Generation of each snapshot fit.
-    fit_gens: Vec<u64>,
-    /// Buffer entry of each snapshot fit's centre.
-    fit_entries: Vec<usize>,
-    key: Vec<u64>,
-    seq: Vec<SeqPoint>,
-    /// Sequence position of each snapshot fit's centre.
-    fit_pos: Vec<usize>,
-    /// Per buffer entry, where its fit stood in the snapshot's list when the list was last
-    /// built (valid while `fit_entries` there names the entry).
-    fit_k: Vec<usize>,
-    /// Entries refitted by the latest refresh.
-    refitted: Vec<usize>,
-    /// An upper bound of every window's examined arc (deg), exact after each pass over all
-    /// windows: a window can see a changed bearing only if its centre lies this close to it.
-    max_arc_deg: f64,
-    /// No window has an open arc (`None`: it looked at nearly the whole sequence).
-    arcs_closed: bool,
-    /// True when the latest collection of points left every point where it was (a ping
-    /// replaced entries in place), so the fit list keeps its order; `moved` names the entries.
-    in_place: bool,
-    moved: Vec<usize>,
-    /// The fits rewritten in place by the latest refresh, with whether each was accepted
-    /// before; valid when `fits_patched` (else the fit list was built afresh).
-    fit_patches: Vec<(usize, bool)>,
-    fits_patched: bool,
-    removed: Vec<(usize, f64)>,
-    tracker: WallTracker,
-    /// Filter time spent since the last refresh.
-    pending_filter: Duration,
+    step: StepEstimate,
+    points: PointStore,
+    fits: FitCache,
+    refits: RefitCache,
+    ids: IdTracking,
+    scratch: Scratch,
     snapshot: Snapshot,
-    fit_scratch: FitScratch,
-    cluster_scratch: ClusterScratch,
-    refit_scratch: RefitScratch,
-    accepted: Vec<usize>,
-    lines: Vec<Line>,
-    labels: Vec<Option<usize>>,
-    union: Vec<usize>,
-    /// Sequence position of each buffer entry in the latest refresh (`usize::MAX`: no point).
-    pos_of: Vec<usize>,
-    /// Entries inserted, removed or given another wall point since the last refresh: the
-    /// points of all others are as that refresh collected them.
-    touched: Vec<usize>,
-    /// Sequence positions to drop, scratch of [`Engine::collect_points`].
-    drop_at: Vec<usize>,
-    /// Refits of the previous refresh by the exact points they used and the centre line that
-    /// seeds their trimming, so a cluster over the very same points with the same centre is not
-    /// refitted again (exact: the refit depends on nothing else).
-    refit_cache: Vec<CachedRefit>,
     /// The set to go back to when a stage fails, and the faults not yet taken.
     guard: super::guard::Guard,
 }
@@ -222,47 +156,13 @@ impl Engine {
         Ok(Self {
             params,
             buffer: ScanBuffer::new(),
-            reported_step: None,
-            estimated_step: None,
-            last_head: None,
-            fitted_step: step,
-            hits: Vec::new(),
-            frame: GroundFrame::default(),
-            tracked_at: [0.0; 2],
-            changed: Vec::new(),
-            all_dirty: true,
-            fit_cache: Vec::new(),
-            fit_arc: Vec::new(),
-            fit_gen: Vec::new(),
-            next_gen: 0,
-            fit_gens: Vec::new(),
-            fit_entries: Vec::new(),
-            key: Vec::new(),
-            seq: Vec::new(),
-            fit_pos: Vec::new(),
-            fit_k: Vec::new(),
-            refitted: Vec::new(),
-            max_arc_deg: 360.0,
-            arcs_closed: false,
-            in_place: false,
-            moved: Vec::new(),
-            fit_patches: Vec::new(),
-            fits_patched: false,
-            removed: Vec::new(),
-            tracker: WallTracker::new(),
-            pending_filter: Duration::ZERO,
+            step: StepEstimate::default(),
+            points: PointStore::default(),
+            fits: FitCache::new(step),
+            refits: RefitCache::default(),
+            ids: IdTracking::default(),
+            scratch: Scratch::default(),
             snapshot,
-            fit_scratch: FitScratch::default(),
-            cluster_scratch: ClusterScratch::default(),
-            refit_scratch: RefitScratch::default(),
-            accepted: Vec::new(),
-            lines: Vec::new(),
-            labels: Vec::new(),
-            union: Vec::new(),
-            pos_of: Vec::new(),
-            touched: Vec::new(),
-            drop_at: Vec::new(),
-            refit_cache: Vec::new(),
             guard: Default::default(),
         })
     }
@@ -299,7 +199,7 @@ impl Engine {
     /// The wall points of the latest refresh in bearing order, as windows saw them (with the
     /// beam's advance per ping), for checking the incremental fits against a full refit.
     pub fn point_sequence(&self) -> &[SeqPoint] {
-        &self.seq
+        &self.points.seq
     }
 
     /// The nominal step between pings in force (deg): the parameter, else what the sonar
@@ -307,8 +207,8 @@ impl Engine {
     pub fn step_deg(&self) -> f64 {
         let b = &self.params.buffer;
         b.step_deg
-            .or(self.reported_step)
-            .or(self.estimated_step)
+            .or(self.step.reported)
+            .or(self.step.estimated)
             .unwrap_or(b.fallback_step_deg)
     }
 
@@ -317,22 +217,26 @@ impl Engine {
         ping.bearing_deg(self.params.buffer.mount_offset_deg)
     }
 
+    /// Every window is refitted and every cluster refitted at the next refresh (the points
+    /// moved about a new anchor, the parameters changed, a reset): the one way the fit and refit
+    /// caches are invalidated.
+    fn invalidate_fits(&mut self) {
+        self.fits.invalidate();
+        self.refits.clear();
+    }
+
     /// Forgets every ping and every wall id, as after a seek or a new source.
     pub fn reset(&mut self) {
         self.buffer.clear();
-        self.reported_step = None;
-        self.estimated_step = None;
-        self.last_head = None;
-        self.hits.clear();
-        self.frame = GroundFrame::default();
-        self.tracked_at = [0.0; 2];
-        self.fit_cache.clear();
-        self.fit_arc.clear();
-        self.changed.clear();
-        self.touched.clear();
-        self.all_dirty = true;
-        self.refit_cache.clear();
-        self.tracker.reset();
+        self.step.clear();
+        self.points.hits.clear();
+        self.points.frame = GroundFrame::default();
+        self.ids.reset();
+        self.fits.cache.clear();
+        self.fits.arc.clear();
+        self.points.changed.clear();
+        self.points.touched.clear();
+        self.invalidate_fits();
         self.snapshot = Snapshot::default();
         self.snapshot.step_deg = self.step_deg();
     }
@@ -396,18 +300,18 @@ impl Engine {
         profile: Option<&mut Vec<u8>>,
     ) {
         if let Some(s) = ping.step_deg.and_then(valid_step) {
-            self.reported_step = Some(s);
+            self.step.reported = Some(s);
         }
-        if let Some(prev) = self.last_head
+        if let Some(prev) = self.step.last_head
             && let Some(s) = step_from_heads(prev, ping.head_angle_deg)
         {
-            self.estimated_step = Some(s);
+            self.step.estimated = Some(s);
         }
-        self.last_head = Some(ping.head_angle_deg);
+        self.step.last_head = Some(ping.head_angle_deg);
         let step = self.step_deg();
-        let position_ne = self.frame.position_of(ping.position_ne);
-        if ping.position_ne.is_some() || self.frame.position.is_some() {
-            self.frame.position = Some(position_ne);
+        let position_ne = self.points.frame.position_of(ping.position_ne);
+        if ping.position_ne.is_some() || self.points.frame.position.is_some() {
+            self.points.frame.position = Some(position_ne);
         }
         let look = Look {
             time_s: ping.time_s,
@@ -418,7 +322,7 @@ impl Engine {
             bin_length_m: ping.bin_length_m,
             ping: self.snapshot.pings,
         };
-        let mut removed = std::mem::take(&mut self.removed);
+        let mut removed = std::mem::take(&mut self.points.removed);
         removed.clear();
         let id = match profile {
             Some(v) => self.buffer.insert_swap(&look, v, step, &mut removed),
@@ -432,14 +336,14 @@ impl Engine {
         for &(r, _) in &removed {
             self.forget(r);
         }
-        self.removed = removed;
+        self.points.removed = removed;
         self.size_entry_state();
         match hit {
             Some(hit) => self.set_hit(id, hit),
             None => {
                 let t0 = Instant::now();
                 self.refilter(id);
-                self.pending_filter += t0.elapsed();
+                self.points.filter_time += t0.elapsed();
             }
         }
         self.snapshot.pings += 1;
@@ -520,9 +424,8 @@ impl Engine {
         } else if refilter {
             self.refilter_all();
         }
-        self.all_dirty = true;
-        self.refit_cache.clear();
-        self.pending_filter += t0.elapsed();
+        self.invalidate_fits();
+        self.points.filter_time += t0.elapsed();
         self.refresh_stages();
     }
 
@@ -530,36 +433,35 @@ impl Engine {
     pub fn reprocess(&mut self) -> &Snapshot {
         let t0 = Instant::now();
         self.refilter_all();
-        self.all_dirty = true;
-        self.refit_cache.clear();
-        self.pending_filter += t0.elapsed();
+        self.invalidate_fits();
+        self.points.filter_time += t0.elapsed();
         self.refresh()
     }
 
     /// Per-entry state sized to the buffer's ids.
     fn size_entry_state(&mut self) {
         let n = self.buffer.capacity();
-        if self.hits.len() < n {
-            self.hits.resize(n, None);
-            self.fit_cache.resize(n, None);
-            self.fit_arc.resize(n, None);
-            self.fit_gen.resize(n, 0);
+        if self.points.hits.len() < n {
+            self.points.hits.resize(n, None);
+            self.fits.cache.resize(n, None);
+            self.fits.arc.resize(n, None);
+            self.fits.generation.resize(n, 0);
         }
     }
 
     /// An entry left the buffer.
     fn forget(&mut self, id: usize) {
-        if let Some(Some(h)) = self.hits.get(id) {
-            self.changed.push(h.bearing_deg);
-            self.touched.push(id);
+        if let Some(Some(h)) = self.points.hits.get(id) {
+            self.points.changed.push(h.bearing_deg);
+            self.points.touched.push(id);
         }
-        if let Some(h) = self.hits.get_mut(id) {
+        if let Some(h) = self.points.hits.get_mut(id) {
             *h = None;
         }
-        if let Some(f) = self.fit_cache.get_mut(id) {
+        if let Some(f) = self.fits.cache.get_mut(id) {
             *f = None;
         }
-        if let Some(a) = self.fit_arc.get_mut(id) {
+        if let Some(a) = self.fits.arc.get_mut(id) {
             *a = None;
         }
     }
@@ -569,10 +471,10 @@ impl Engine {
         let old = std::mem::take(&mut self.buffer);
         let offset = self.params.buffer.mount_offset_deg;
         let pings = self.snapshot.pings;
-        self.hits.clear();
-        self.fit_cache.clear();
-        self.fit_arc.clear();
-        self.changed.clear();
+        self.points.hits.clear();
+        self.fits.cache.clear();
+        self.fits.arc.clear();
+        self.points.changed.clear();
         let step = self.step_deg();
         let mut removed = Vec::new();
         for p in old.in_time_order() {
@@ -616,19 +518,19 @@ impl Engine {
     /// Entry k's wall bin (or none), placed at the bearing the buffer keeps for it; records
     /// where the wall point changed.
     fn set_hit(&mut self, k: usize, hit: Option<WallHit>) {
-        let anchor = self.frame.anchor;
+        let anchor = self.points.frame.anchor;
         let new = hit
             .zip(self.buffer.get(k))
             .map(|(h, s)| EntryHit::placed(h, s, anchor));
-        let Some(slot) = self.hits.get_mut(k) else {
+        let Some(slot) = self.points.hits.get_mut(k) else {
             return;
         };
         if *slot != new {
             if let Some(h) = slot.as_ref().or(new.as_ref()) {
-                self.changed.push(h.bearing_deg);
+                self.points.changed.push(h.bearing_deg);
             }
             *slot = new;
-            self.touched.push(k);
+            self.points.touched.push(k);
         }
     }
 
@@ -636,24 +538,23 @@ impl Engine {
     /// wall point is placed afresh about it (a full re-extraction, as after a filter change)
     /// and the tracker's walls are kept as the vehicle sees them.
     fn follow_vehicle(&mut self) {
-        let Some(position) = self.frame.position else {
+        let Some(position) = self.points.frame.position else {
             return;
         };
         let anchor = GroundFrame::anchor_for(position);
-        if anchor == self.frame.anchor {
+        if anchor == self.points.frame.anchor {
             return;
         }
-        self.frame.anchor = anchor;
-        for k in 0..self.hits.len() {
+        self.points.frame.anchor = anchor;
+        for k in 0..self.points.hits.len() {
             let Some(s) = self.buffer.get(k) else {
                 continue;
             };
-            if let Some(Some(h)) = self.hits.get_mut(k) {
+            if let Some(Some(h)) = self.points.hits.get_mut(k) {
                 *h = EntryHit::placed(h.hit, s, anchor);
             }
         }
-        self.all_dirty = true;
-        self.refit_cache.clear();
+        self.invalidate_fits();
     }
 
     /// The walls, refitted about the anchor, as the vehicle sees them now, each with its age;
@@ -674,22 +575,19 @@ impl Engine {
                 0.0
             };
         }
-        let origin = self.frame.origin_from_vehicle();
+        let origin = self.points.frame.origin_from_vehicle();
         if origin != [0.0; 2] {
             for w in &mut snap.walls {
-                ground_frame::shift_wall(w, origin, &self.seq);
+                ground_frame::shift_wall(w, origin, &self.points.seq);
             }
         }
-        let position = self.frame.position.unwrap_or([0.0; 2]);
-        let moved = [
-            self.tracked_at[0] - position[0],
-            self.tracked_at[1] - position[1],
-        ];
+        let position = self.points.frame.position.unwrap_or([0.0; 2]);
+        let moved = [self.ids.at[0] - position[0], self.ids.at[1] - position[1]];
         if moved != [0.0; 2] {
-            self.tracker.shift(moved);
+            self.ids.tracker.shift(moved);
         }
-        self.tracked_at = position;
-        snap.position_ne = self.frame.position;
+        self.ids.at = position;
+        snap.position_ne = self.points.frame.position;
         snap.origin_ne = origin;
     }
 
@@ -697,13 +595,13 @@ impl Engine {
     /// failure).
     fn refresh_stages(&mut self) -> &Snapshot {
         let t0 = Instant::now();
-        let filter = std::mem::take(&mut self.pending_filter);
+        let filter = std::mem::take(&mut self.points.filter_time);
         self.follow_vehicle();
         self.collect_points();
 
         let t1 = Instant::now();
         self.update_fits();
-        self.snapshot.step_deg = self.fitted_step;
+        self.snapshot.step_deg = self.fits.step;
 
         let t2 = Instant::now();
         if !self.patch_lines() {
@@ -712,62 +610,64 @@ impl Engine {
         let p = &self.params;
         let snap = &mut self.snapshot;
         clustering::cluster(
-            &self.lines,
+            &self.fits.lines,
             &p.cluster,
-            &mut self.cluster_scratch,
+            &mut self.scratch.cluster,
             &mut snap.clusters,
-            &mut self.labels,
+            &mut self.scratch.labels,
         );
         // Re-index clusters from accepted lines to fits.
         snap.fit_cluster.clear();
         snap.fit_cluster.resize(snap.fits.len(), None);
-        for (line_idx, label) in self.labels.iter().enumerate() {
-            snap.fit_cluster[self.accepted[line_idx]] = *label;
+        for (line_idx, label) in self.scratch.labels.iter().enumerate() {
+            snap.fit_cluster[self.fits.accepted[line_idx]] = *label;
         }
         for c in &mut snap.clusters {
-            c.center = self.accepted[c.center];
+            c.center = self.fits.accepted[c.center];
             for m in &mut c.members {
-                *m = self.accepted[*m];
+                *m = self.fits.accepted[*m];
             }
         }
 
         let t3 = Instant::now();
         snap.walls.clear();
         let rule = SegmentRule {
-            step_deg: self.fitted_step,
+            step_deg: self.fits.step,
             gap_factor: p.fit.gap_factor,
             min_gap_deg: p.fit.window_deg / 2.0,
         };
-        let n = self.seq.len();
-        let mut previous = std::mem::take(&mut self.refit_cache);
+        let n = self.points.seq.len();
+        let mut previous = std::mem::take(&mut self.refits.entries);
         for (ci, c) in snap.clusters.iter().enumerate() {
             if c.members.len() < p.cluster.min_members {
                 continue;
             }
-            self.key.clear();
-            self.key.extend(c.members.iter().map(|&m| self.fit_gens[m]));
+            self.refits.key.clear();
+            self.refits
+                .key
+                .extend(c.members.iter().map(|&m| self.fits.gens[m]));
             // The centre seeds the trimming, so it is part of what the refit depends on.
-            self.key.push(self.fit_gens[c.center]);
-            let seq = &self.seq;
+            self.refits.key.push(self.fits.gens[c.center]);
+            let seq = &self.points.seq;
             let fits = &snap.fits;
             let mut refit_fresh = || {
                 fresh_refit(
                     seq,
-                    c.members.iter().map(|&m| (self.fit_pos[m], &fits[m])),
+                    c.members.iter().map(|&m| (self.fits.pos[m], &fits[m])),
                     n,
                     (ci, &c.center_line),
                     p,
                     &rule,
-                    &mut self.refit_scratch,
-                    &mut self.union,
+                    &mut self.scratch.refit,
+                    &mut self.scratch.union,
                 )
             };
-            let (wall, key) = match previous.iter().position(|e| e.key == self.key) {
+            let (wall, key) = match previous.iter().position(|e| e.key == self.refits.key) {
                 Some(i) => {
                     let cached = previous.swap_remove(i);
                     let wall = cached.wall.clone().map(|mut w| {
                         for m in &mut w.members {
-                            *m = self.pos_of[*m];
+                            *m = self.points.pos_of[*m];
                         }
                         w.cluster = ci;
                         w
@@ -779,10 +679,10 @@ impl Engine {
                             "refit cache: cluster {ci} differs from its refit"
                         ));
                     }
-                    self.refit_cache.push(cached);
+                    self.refits.entries.push(cached);
                     (wall, None)
                 }
-                None => (refit_fresh(), Some(self.key.clone())),
+                None => (refit_fresh(), Some(self.refits.key.clone())),
             };
             if let Some(key) = key {
                 let as_entries = wall.clone().map(|mut w| {
@@ -791,7 +691,7 @@ impl Engine {
                     }
                     w
                 });
-                self.refit_cache.push(CachedRefit {
+                self.refits.entries.push(CachedRefit {
                     key,
                     wall: as_entries,
                 });
@@ -802,22 +702,29 @@ impl Engine {
         }
         merge::merge_walls(
             &mut snap.walls,
-            &self.seq,
+            &self.points.seq,
             p.fit.method,
             &p.refit,
             &rule,
             &p.merge,
-            &mut self.refit_scratch,
-            &mut self.union,
+            &mut self.scratch.refit,
+            &mut self.scratch.union,
         );
         let min_span = p.refit.min_span_deg;
         let min_length = p.refit.min_length_m;
         snap.walls
             .retain(|w| refit::span_deg(w) >= min_span && refit::length_m(w) >= min_length);
-        merge::drop_explained(&mut snap.walls, &self.seq, &p.merge, p.fit.window_deg / 2.0);
+        merge::drop_explained(
+            &mut snap.walls,
+            &self.points.seq,
+            &p.merge,
+            p.fit.window_deg / 2.0,
+        );
         self.present_walls();
         let (p, snap) = (&self.params, &mut self.snapshot);
-        self.tracker.assign(&mut snap.walls, snap.time_s, &p.track);
+        self.ids
+            .tracker
+            .assign(&mut snap.walls, snap.time_s, &p.track);
 
         let t4 = Instant::now();
         let previous = snap.target.map(|t| t.id);

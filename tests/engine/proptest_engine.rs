@@ -85,8 +85,10 @@ proptest! {
         ringing in any::<bool>(),
         merge in any::<bool>(),
         margin_m in 0.0f64..1.0,
+        moving in any::<bool>(),
+        edit_at in 0usize..60,
     ) {
-        let case = Case { pings, threshold, initial_max, margin, run_length, window, min_frac, slot, radius, growth, chiu, xy, pick, age, steps, wdeg, gap, ringing, merge, margin_m };
+        let case = Case { pings, threshold, initial_max, margin, run_length, window, min_frac, slot, radius, growth, chiu, xy, pick, age, steps, wdeg, gap, ringing, merge, margin_m, moving, edit_at };
         pings_and_params_hold(&case)?;
     }
 }
@@ -115,6 +117,10 @@ struct Case {
     ringing: bool,
     merge: bool,
     margin_m: f64,
+    /// The vehicle moves 5 cm a ping (its points re-placed about a new anchor every metre).
+    moving: bool,
+    /// Before this ping the parameters change (the threshold and the window's width).
+    edit_at: usize,
 }
 
 /// The property: extraction never panics, walls are no more than clusters, ids are unique,
@@ -141,6 +147,8 @@ fn pings_and_params_hold(case: &Case) -> Result<(), TestCaseError> {
         ringing,
         merge,
         margin_m,
+        moving,
+        edit_at,
     } = case.clone();
     let mut p = Params::default();
     p.filter.threshold = threshold;
@@ -167,7 +175,16 @@ fn pings_and_params_hold(case: &Case) -> Result<(), TestCaseError> {
         ClusterMethod::Growing
     };
     let mut engine = Engine::new(p.clone()).expect("valid params");
+    // Every refresh checks the window cache on one window and every refit-cache hit against a
+    // recompute (debug builds): random pings, a parameter edit and a moving vehicle exercise
+    // each cache's invalidation.
     for (i, (prof, head, heading, bin)) in pings.iter().enumerate() {
+        if i == edit_at {
+            let mut q = engine.params().clone();
+            q.filter.threshold = q.filter.threshold.wrapping_add(7);
+            q.fit.window_deg = (q.fit.window_deg + 2.0).min(q.fit.max_window_deg);
+            engine.set_params(q).expect("valid");
+        }
         let s = engine
             .push(&PingIn {
                 time_s: i as f64 * 0.1,
@@ -176,7 +193,7 @@ fn pings_and_params_hold(case: &Case) -> Result<(), TestCaseError> {
                 bin_length_m: *bin,
                 intensities: prof,
                 step_deg: steps,
-                position_ne: None,
+                position_ne: moving.then(|| [i as f64 * 0.04, i as f64 * -0.03]),
             })
             .expect("finite");
         prop_assert!(s.walls.len() <= s.clusters.len());
@@ -197,6 +214,7 @@ fn pings_and_params_hold(case: &Case) -> Result<(), TestCaseError> {
     }
     p.filter.threshold = p.filter.threshold.wrapping_add(1);
     engine.set_params(p).expect("valid");
+
     Ok(())
 }
 
@@ -229,6 +247,8 @@ fn the_saved_engine_case_replays_as_a_unit_test() {
         ringing: false,
         merge: false,
         margin_m: 0.0,
+        moving: false,
+        edit_at: 60,
     };
     pings_and_params_hold(&case).unwrap_or_else(|e| panic!("{e}"));
 }

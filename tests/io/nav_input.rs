@@ -335,8 +335,19 @@ fn a_first_fix_kilometres_off_and_one_in_the_far_future_cost_a_revolution_not_th
     assert!(clean.len() >= 3, "{} lines", clean.len());
     assert_eq!(clean.len(), damaged.len());
     // The first revolution still holds pings placed from the far fix; from the second on,
-    // every line is the clean log's.
-    assert_eq!(clean[1..], damaged[1..]);
+    // every line is the clean log's but for the ids (walls the far fix made in the first
+    // revolution took numbers: ids carry the whole dive's history).
+    let without_ids = |ls: &[ExtractLine]| {
+        let mut ls = ls.to_vec();
+        for l in &mut ls {
+            l.walls.iter_mut().for_each(|w| w.id = 0);
+            if let Some(t) = l.target.as_mut() {
+                t.id = 0;
+            }
+        }
+        ls
+    };
+    assert_eq!(without_ids(&clean[1..]), without_ids(&damaged[1..]));
     let last = damaged
         .last()
         .and_then(|l| l.position_ne)

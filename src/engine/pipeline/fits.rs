@@ -13,19 +13,19 @@ impl Engine {
     /// that arc cannot alter what it found, so this equals a full refit.
     pub(super) fn update_fits(&mut self) {
         let step = self.step_deg();
-        if step != self.fitted_step {
-            self.all_dirty = true;
-            self.fitted_step = step;
+        if step != self.fits.step {
+            self.fits.invalidate();
+            self.fits.step = step;
         }
         let reach = window_fit::reach_deg(&self.params.fit) + 1e-6;
-        let all = self.all_dirty || 2.0 * reach * self.changed.len() as f64 >= 360.0;
+        let all = self.fits.all_dirty || 2.0 * reach * self.points.changed.len() as f64 >= 360.0;
         self.refit_dirty(all, step);
-        self.fits_patched = !all && self.in_place && self.patch_fit_list();
-        if !self.fits_patched {
+        self.fits.patched = !all && self.points.in_place && self.patch_fit_list();
+        if !self.fits.patched {
             self.list_fits();
         }
-        self.changed.clear();
-        self.all_dirty = false;
+        self.points.changed.clear();
+        self.fits.all_dirty = false;
         #[cfg(debug_assertions)]
         self.check_one_window(step);
     }
@@ -35,24 +35,24 @@ impl Engine {
     /// centre's cached fit equals the window fitted afresh.
     #[cfg(debug_assertions)]
     fn check_one_window(&self, step: f64) {
-        let n = self.seq.len();
+        let n = self.points.seq.len();
         if n == 0 {
             return;
         }
         let c = (self.snapshot.pings as usize) % n;
-        let sp = &self.seq[c];
+        let sp = &self.points.seq[c];
         if !window_fit::is_centre(sp, window_fit::centre_stride(&self.params.fit, step)) {
             return;
         }
         let fresh = window_fit::fit_window_at(
-            &self.seq,
+            &self.points.seq,
             c,
             &self.params.fit,
             &self.params.outlier,
             step,
             &mut window_fit::FitScratch::default(),
         );
-        if self.fit_cache[sp.entry] != fresh {
+        if self.fits.cache[sp.entry] != fresh {
             super::guarded::invariant_broken(format!(
                 "window cache: the window at {c} (entry {}) differs from its fit afresh",
                 sp.entry
@@ -66,16 +66,16 @@ impl Engine {
     /// the bound exact again.
     fn refit_dirty(&mut self, all: bool, step: f64) {
         let stride = window_fit::centre_stride(&self.params.fit, step);
-        self.refitted.clear();
-        let n = self.seq.len();
-        if !all && self.arcs_closed && self.max_arc_deg < 180.0 {
-            let first_new = self.next_gen;
+        self.fits.refitted.clear();
+        let n = self.points.seq.len();
+        if !all && self.fits.arcs_closed && self.fits.max_arc_deg < 180.0 {
+            let first_new = self.fits.next_generation;
             // A hair wider than the bound, for the rounding of the bearings' differences.
-            let s = self.max_arc_deg + 1e-6;
-            for i in 0..self.changed.len() {
-                let x = self.changed[i];
-                let from = |b: f64| self.seq.partition_point(|q| q.bearing_deg < b);
-                let to = |b: f64| self.seq.partition_point(|q| q.bearing_deg <= b);
+            let s = self.fits.max_arc_deg + 1e-6;
+            for i in 0..self.points.changed.len() {
+                let x = self.points.changed[i];
+                let from = |b: f64| self.points.seq.partition_point(|q| q.bearing_deg < b);
+                let to = |b: f64| self.points.seq.partition_point(|q| q.bearing_deg <= b);
                 let ranges = if x - s < 0.0 {
                     [from(x - s + 360.0)..n, 0..to(x + s)]
                 } else if x + s >= 360.0 {
@@ -84,10 +84,10 @@ impl Engine {
                     [from(x - s)..to(x + s), 0..0]
                 };
                 for c in ranges.into_iter().flatten() {
-                    let sp = &self.seq[c];
+                    let sp = &self.points.seq[c];
                     // A window refitted for an earlier changed bearing is up to date.
                     if window_fit::is_centre(sp, stride)
-                        && self.fit_gen[sp.entry] <= first_new
+                        && self.fits.generation[sp.entry] <= first_new
                         && self.is_dirty(sp.entry)
                     {
                         self.refit_window(c, step);
@@ -98,34 +98,38 @@ impl Engine {
         }
         let (mut max_arc, mut closed) = (0.0f64, true);
         for c in 0..n {
-            let sp = &self.seq[c];
+            let sp = &self.points.seq[c];
             let entry = sp.entry;
             if !window_fit::is_centre(sp, stride) {
                 // Never a window here; an entry that was a centre under other settings is
                 // cleared by the full refit those settings caused.
                 if all {
-                    self.fit_cache[entry] = None;
-                    self.fit_arc[entry] = None;
+                    self.fits.cache[entry] = None;
+                    self.fits.arc[entry] = None;
                 }
                 continue;
             }
             if all || self.is_dirty(entry) {
                 self.refit_window(c, step);
             }
-            match self.fit_arc[entry] {
+            match self.fits.arc[entry] {
                 Some((_, span)) => max_arc = max_arc.max(span),
                 None => closed = false,
             }
         }
-        self.max_arc_deg = max_arc;
-        self.arcs_closed = closed;
+        self.fits.max_arc_deg = max_arc;
+        self.fits.arcs_closed = closed;
     }
 
     /// Whether a changed bearing lies in the arc the entry's window examined.
     fn is_dirty(&self, entry: usize) -> bool {
-        match self.fit_arc[entry] {
+        match self.fits.arc[entry] {
             None => true,
-            Some((from, span)) => self.changed.iter().any(|&x| wrap360(x - from) <= span),
+            Some((from, span)) => self
+                .points
+                .changed
+                .iter()
+                .any(|&x| wrap360(x - from) <= span),
         }
     }
 
@@ -133,32 +137,32 @@ impl Engine {
     /// widens the arc bound to its arc.
     fn refit_window(&mut self, c: usize, step: f64) {
         let p = &self.params;
-        let entry = self.seq[c].entry;
-        let extent = window_fit::window_extent(&self.seq, c, &p.fit, step);
-        let arc = window_fit::examined_arc(&self.seq, c, extent)
+        let entry = self.points.seq[c].entry;
+        let extent = window_fit::window_extent(&self.points.seq, c, &p.fit, step);
+        let arc = window_fit::examined_arc(&self.points.seq, c, extent)
             .map(|(from, to)| (from, wrap360(to - from) + 1e-9));
         match arc {
-            Some((_, span)) => self.max_arc_deg = self.max_arc_deg.max(span),
-            None => self.arcs_closed = false,
+            Some((_, span)) => self.fits.max_arc_deg = self.fits.max_arc_deg.max(span),
+            None => self.fits.arcs_closed = false,
         }
-        self.fit_arc[entry] = arc;
-        self.next_gen += 1;
-        self.fit_gen[entry] = self.next_gen;
-        self.fit_cache[entry] = window_fit::fit_window_with_extent(
-            &self.seq,
+        self.fits.arc[entry] = arc;
+        self.fits.next_generation += 1;
+        self.fits.generation[entry] = self.fits.next_generation;
+        self.fits.cache[entry] = window_fit::fit_window_with_extent(
+            &self.points.seq,
             c,
             extent,
             &p.fit,
             &p.outlier,
-            &mut self.fit_scratch,
+            &mut self.scratch.fit,
         );
-        self.refitted.push(entry);
+        self.fits.refitted.push(entry);
     }
 
     /// Where an entry's fit stands in the snapshot's list, if it is listed.
     fn listed_at(&self, entry: usize) -> Option<usize> {
-        let k = *self.fit_k.get(entry)?;
-        (self.fit_entries.get(k) == Some(&entry)).then_some(k)
+        let k = *self.fits.k.get(entry)?;
+        (self.fits.entries.get(k) == Some(&entry)).then_some(k)
     }
 
     /// Rewrites the refitted windows' fits where they stand in the snapshot's list, when the
@@ -166,19 +170,20 @@ impl Engine {
     /// refitted entry has a fit exactly when it was listed. `false`, with nothing changed,
     /// otherwise.
     fn patch_fit_list(&mut self) -> bool {
-        let consistent = |e: &usize| self.listed_at(*e).is_some() == self.fit_cache[*e].is_some();
-        if !self.moved.iter().all(consistent) || !self.refitted.iter().all(consistent) {
+        let consistent = |e: &usize| self.listed_at(*e).is_some() == self.fits.cache[*e].is_some();
+        if !self.points.moved.iter().all(consistent) || !self.fits.refitted.iter().all(consistent) {
             return false;
         }
-        self.fit_patches.clear();
-        for &e in &self.refitted {
-            let (Some(k), Some(f)) = (self.listed_at(e), &self.fit_cache[e]) else {
+        self.fits.patches.clear();
+        for &e in &self.fits.refitted {
+            let (Some(k), Some(f)) = (self.listed_at(e), &self.fits.cache[e]) else {
                 continue;
             };
-            self.fit_patches
+            self.fits
+                .patches
                 .push((k, self.snapshot.fits[k].rejected.is_none()));
             self.snapshot.fits[k] = *f;
-            self.fit_gens[k] = self.fit_gen[e];
+            self.fits.gens[k] = self.fits.generation[e];
         }
         true
     }
@@ -187,53 +192,53 @@ impl Engine {
     /// entry or its fit (its generation) differs from the previous list: a ping usually
     /// replaces one entry by one that takes its id, so nearly every fit stays where it was.
     fn list_fits(&mut self) {
-        let cap = self.fit_cache.len();
-        if self.fit_k.len() < cap {
-            self.fit_k.resize(cap, usize::MAX);
+        let cap = self.fits.cache.len();
+        if self.fits.k.len() < cap {
+            self.fits.k.resize(cap, usize::MAX);
         }
         let kept = (self.snapshot.fits.len())
-            .min(self.fit_entries.len())
-            .min(self.fit_gens.len());
+            .min(self.fits.entries.len())
+            .min(self.fits.gens.len());
         let mut k = 0;
-        self.fit_pos.clear();
-        for c in 0..self.seq.len() {
-            let entry = self.seq[c].entry;
-            let Some(f) = &self.fit_cache[entry] else {
+        self.fits.pos.clear();
+        for c in 0..self.points.seq.len() {
+            let entry = self.points.seq[c].entry;
+            let Some(f) = &self.fits.cache[entry] else {
                 continue;
             };
-            let generation = self.fit_gen[entry];
+            let generation = self.fits.generation[entry];
             let snap = &mut self.snapshot;
             if k < kept {
-                if self.fit_entries[k] != entry || self.fit_gens[k] != generation {
+                if self.fits.entries[k] != entry || self.fits.gens[k] != generation {
                     snap.fits[k] = *f;
-                    self.fit_entries[k] = entry;
-                    self.fit_gens[k] = generation;
+                    self.fits.entries[k] = entry;
+                    self.fits.gens[k] = generation;
                 }
             } else {
                 snap.fits.truncate(k);
-                self.fit_entries.truncate(k);
-                self.fit_gens.truncate(k);
+                self.fits.entries.truncate(k);
+                self.fits.gens.truncate(k);
                 snap.fits.push(*f);
-                self.fit_entries.push(entry);
-                self.fit_gens.push(generation);
+                self.fits.entries.push(entry);
+                self.fits.gens.push(generation);
             }
-            self.fit_k[entry] = k;
-            self.fit_pos.push(c);
+            self.fits.k[entry] = k;
+            self.fits.pos.push(c);
             k += 1;
         }
         self.snapshot.fits.truncate(k);
-        self.fit_entries.truncate(k);
-        self.fit_gens.truncate(k);
+        self.fits.entries.truncate(k);
+        self.fits.gens.truncate(k);
     }
 
     /// The accepted fits and their lines, afresh.
     pub(super) fn list_lines(&mut self) {
-        self.accepted.clear();
-        self.lines.clear();
+        self.fits.accepted.clear();
+        self.fits.lines.clear();
         for (i, f) in self.snapshot.fits.iter().enumerate() {
             if f.rejected.is_none() {
-                self.accepted.push(i);
-                self.lines.push(f.line);
+                self.fits.accepted.push(i);
+                self.fits.lines.push(f.line);
             }
         }
     }
@@ -242,18 +247,18 @@ impl Engine {
     /// accepted list stays as it was); `false` otherwise, and the caller lists them afresh.
     pub(super) fn patch_lines(&mut self) -> bool {
         let fits = &self.snapshot.fits;
-        if !self.fits_patched
-            || self.lines.len() != self.accepted.len()
-            || !(self.fit_patches.iter()).all(|&(k, was)| fits[k].rejected.is_none() == was)
+        if !self.fits.patched
+            || self.fits.lines.len() != self.fits.accepted.len()
+            || !(self.fits.patches.iter()).all(|&(k, was)| fits[k].rejected.is_none() == was)
         {
             return false;
         }
-        for &(k, accepted) in &self.fit_patches {
+        for &(k, accepted) in &self.fits.patches {
             if accepted {
-                let Ok(j) = self.accepted.binary_search(&k) else {
+                let Ok(j) = self.fits.accepted.binary_search(&k) else {
                     return false;
                 };
-                self.lines[j] = fits[k].line;
+                self.fits.lines[j] = fits[k].line;
             }
         }
         true

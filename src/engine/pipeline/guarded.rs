@@ -110,14 +110,11 @@ impl Engine {
     /// Forgets every result and cache (a failed stage may have left them half made); the
     /// buffered pings stay.
     fn clear_extraction(&mut self) {
-        self.all_dirty = true;
-        self.refit_cache.clear();
-        self.fit_cache.iter_mut().for_each(|f| *f = None);
-        self.fit_arc.iter_mut().for_each(|a| *a = None);
-        self.changed.clear();
-        self.touched.clear();
-        self.pos_of.clear();
-        self.tracker.reset();
+        self.invalidate_fits();
+        self.fits.clear();
+        self.points.clear_collected();
+        self.ids.reset();
+        self.scratch.labels.clear();
         let s = &mut self.snapshot;
         s.walls.clear();
         s.fits.clear();
@@ -125,12 +122,5 @@ impl Engine {
         s.fit_cluster.clear();
         s.points.clear();
         s.target = None;
-        self.seq.clear();
-        self.fit_entries.clear();
-        self.fit_gens.clear();
-        self.fit_pos.clear();
-        self.accepted.clear();
-        self.lines.clear();
-        self.labels.clear();
     }
 }

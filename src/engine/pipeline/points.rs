@@ -11,22 +11,22 @@ impl Engine {
     /// parameter change or when many changed. Either way the same sequence.
     pub(super) fn collect_points(&mut self) {
         let cap = self.buffer.capacity();
-        self.in_place = false;
-        let incremental = !self.all_dirty
-            && self.pos_of.len() == cap
-            && self.touched.len() <= self.seq.len() / 8 + 4;
+        self.points.in_place = false;
+        let incremental = !self.fits.all_dirty
+            && self.points.pos_of.len() == cap
+            && self.points.touched.len() <= self.points.seq.len() / 8 + 4;
         if incremental {
             self.update_points();
         } else {
             self.rebuild_points();
         }
-        self.touched.clear();
+        self.points.touched.clear();
         self.snapshot.buffered = self.buffer.len();
     }
 
     /// The sequence point and wall point of a buffer entry, if it has a wall point.
     fn point_of(&self, id: usize) -> Option<(SeqPoint, WallPoint)> {
-        let (Some(Some(e)), Some(s)) = (self.hits.get(id), self.buffer.get(id)) else {
+        let (Some(Some(e)), Some(s)) = (self.points.hits.get(id), self.buffer.get(id)) else {
             return None;
         };
         let (h, pt) = (&e.hit, &e.point);
@@ -55,14 +55,16 @@ impl Engine {
     /// Every point afresh, in the buffer's bearing order.
     fn rebuild_points(&mut self) {
         self.snapshot.points.clear();
-        self.seq.clear();
-        self.pos_of.clear();
-        self.pos_of.resize(self.buffer.capacity(), usize::MAX);
+        self.points.seq.clear();
+        self.points.pos_of.clear();
+        self.points
+            .pos_of
+            .resize(self.buffer.capacity(), usize::MAX);
         for i in 0..self.buffer.ordered().len() {
             let id = self.buffer.ordered()[i];
             if let Some((sp, wp)) = self.point_of(id) {
-                self.pos_of[id] = self.seq.len();
-                self.seq.push(sp);
+                self.points.pos_of[id] = self.points.seq.len();
+                self.points.seq.push(sp);
                 self.snapshot.points.push(wp);
             }
         }
@@ -71,27 +73,29 @@ impl Engine {
     /// The touched entries out of the sequence, then back in at their place by (bearing, entry),
     /// the buffer's own order.
     fn update_points(&mut self) {
-        self.drop_at.clear();
-        let mut touched = std::mem::take(&mut self.touched);
+        self.points.drop_at.clear();
+        let mut touched = std::mem::take(&mut self.points.touched);
         touched.sort_unstable();
         touched.dedup();
-        if touched.iter().all(|&id| self.pos_of[id] != usize::MAX)
+        if touched
+            .iter()
+            .all(|&id| self.points.pos_of[id] != usize::MAX)
             && let Some(in_place) = self.move_points(&touched)
         {
-            self.in_place = in_place;
-            self.moved.clear();
-            self.moved.extend_from_slice(&touched);
-            self.touched = touched;
+            self.points.in_place = in_place;
+            self.points.moved.clear();
+            self.points.moved.extend_from_slice(&touched);
+            self.points.touched = touched;
             return;
         }
         for &id in &touched {
-            if self.pos_of[id] != usize::MAX {
-                self.drop_at.push(self.pos_of[id]);
+            if self.points.pos_of[id] != usize::MAX {
+                self.points.drop_at.push(self.points.pos_of[id]);
             }
         }
-        self.drop_at.sort_unstable();
-        for &at in self.drop_at.iter().rev() {
-            self.seq.remove(at);
+        self.points.drop_at.sort_unstable();
+        for &at in self.points.drop_at.iter().rev() {
+            self.points.seq.remove(at);
             self.snapshot.points.remove(at);
         }
         for &id in &touched {
@@ -99,20 +103,22 @@ impl Engine {
                 continue;
             };
             let at = self.place_of(&sp);
-            self.seq.insert(at, sp);
+            self.points.seq.insert(at, sp);
             self.snapshot.points.insert(at, wp);
         }
-        self.touched = touched;
-        self.pos_of.fill(usize::MAX);
-        for (i, sp) in self.seq.iter().enumerate() {
-            self.pos_of[sp.entry] = i;
+        self.points.touched = touched;
+        self.points.pos_of.fill(usize::MAX);
+        for (i, sp) in self.points.seq.iter().enumerate() {
+            self.points.pos_of[sp.entry] = i;
         }
     }
 
     /// Where `sp` goes in the sequence: its place by (bearing, entry), the buffer's own order.
     fn place_of(&self, sp: &SeqPoint) -> usize {
         let key = (sp.bearing_deg, sp.entry);
-        self.seq.partition_point(|q| (q.bearing_deg, q.entry) < key)
+        self.points
+            .seq
+            .partition_point(|q| (q.bearing_deg, q.entry) < key)
     }
 
     /// The common case of [`Self::update_points`]: every touched entry was in the sequence and
@@ -129,7 +135,7 @@ impl Engine {
             let Some((sp, wp)) = self.point_of(id) else {
                 continue;
             };
-            let old = self.pos_of[id];
+            let old = self.points.pos_of[id];
             // The old point still stands at `old`, in order, so the search holds; without it
             // the place is one less when it came before.
             let p = self.place_of(&sp);
@@ -137,16 +143,16 @@ impl Engine {
             let (lo, hi) = (old.min(at), old.max(at));
             in_place &= at == old;
             if at < old {
-                self.seq[lo..=hi].rotate_right(1);
+                self.points.seq[lo..=hi].rotate_right(1);
                 self.snapshot.points[lo..=hi].rotate_right(1);
             } else if at > old {
-                self.seq[lo..=hi].rotate_left(1);
+                self.points.seq[lo..=hi].rotate_left(1);
                 self.snapshot.points[lo..=hi].rotate_left(1);
             }
-            self.seq[at] = sp;
+            self.points.seq[at] = sp;
             self.snapshot.points[at] = wp;
             for i in lo..=hi {
-                self.pos_of[self.seq[i].entry] = i;
+                self.points.pos_of[self.points.seq[i].entry] = i;
             }
         }
         Some(in_place)
