@@ -25,6 +25,12 @@ pub fn global_bearing(heading_deg: f64, head_angle_deg: f64, mount_offset_deg: f
     wrap360(heading_deg + head_angle_deg + mount_offset_deg)
 }
 
+/// The compass bearing of a point (north, east) from the origin (deg, [0, 360)): the one place
+/// a point's bearing is computed.
+pub fn bearing_of(ne: [f64; 2]) -> f64 {
+    wrap360(ne[1].atan2(ne[0]).to_degrees())
+}
+
 /// Wraps degrees into (−180, 180]: the range of robot-relative angles such as α_r.
 pub fn wrap180(deg: f64) -> f64 {
     let w = wrap360(deg);

@@ -132,7 +132,8 @@ impl HeadArgs {
     }
     /// Baud rate.
     pub fn baud(&self) -> u32 {
-        self.baud.unwrap_or(115_200)
+        self.baud
+            .unwrap_or(sonarwall::source::live::serial::DEFAULT_BAUD)
     }
     /// The heading input as typed.
     pub fn heading(&self) -> &str {

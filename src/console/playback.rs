@@ -502,6 +502,8 @@ impl Playback {
     pub fn relabel_shown(&mut self) {
         if let Some(i) = self.index {
             self.relabel(i);
+            let ap = self.engine.params().alarms.clone();
+            self.watch.renumbered(self.engine.snapshot(), &ap);
         }
     }
 

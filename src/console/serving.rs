@@ -23,6 +23,8 @@ pub struct Serving {
     served: Served,
     control: Option<Receiver<Params>>,
     published: Option<usize>,
+    /// The parameters of a new source, published with its first ping (in its clock).
+    params_due: Option<Params>,
     /// The address asked for (`ws://HOST:PORT`).
     pub spec: String,
 }
@@ -39,6 +41,7 @@ impl Serving {
             served,
             control: control.then_some(rx),
             published: None,
+            params_due: None,
             spec: spec.to_string(),
         })
     }
@@ -73,11 +76,24 @@ impl Serving {
             return;
         }
         let tl = &playback.timeline;
+        if let (Some(p), Some(ping)) = (self.params_due.take(), tl.pings.get(from)) {
+            self.served.params(ping.time_s, &p);
+        }
         let mount = playback.engine.params().buffer.mount_offset_deg;
         for k in from..=i {
             let (Some(p), Some(&h)) = (tl.pings.get(k), tl.heading_at.get(k)) else {
                 continue;
             };
+            // The navigation fixes since the previous ping sent, as recorded: a viewer places
+            // the pings where the vehicle was, as this console does.
+            let after = k
+                .checked_sub(1)
+                .and_then(|j| tl.pings.get(j))
+                .map_or(f64::NEG_INFINITY, |q| q.time_s);
+            let first = tl.navs.partition_point(|n| n.time_s <= after);
+            for n in tl.navs[first..].iter().take_while(|n| n.time_s <= p.time_s) {
+                self.served.event(&Event::Nav(*n), None);
+            }
             self.served.event(
                 &Event::Heading(Heading {
                     time_s: p.time_s,
@@ -98,8 +114,8 @@ impl Serving {
     /// shown, with its parameters; the port and the clients stay.
     pub fn new_source(&mut self, params: &Params) {
         self.published = None;
-        let t = crate::source::live::now_s();
-        self.served.params(t, params);
+        self.served.new_source();
+        self.params_due = Some(params.clone());
     }
 
     /// The operator changed the parameters.

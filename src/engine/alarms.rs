@@ -93,6 +93,22 @@ impl AlarmWatch {
         Self::default()
     }
 
+    /// The walls of `s` were renumbered (the console took the canonical run's ids): what the
+    /// watch remembers takes the new numbers, so a renumbering raises nothing by itself.
+    pub fn renumbered(&mut self, s: &Snapshot, p: &AlarmParams) {
+        if let Some(t) = s.target {
+            self.target = Some(t.id);
+        }
+        if p.near_m > 0.0 {
+            self.close = s
+                .walls
+                .iter()
+                .filter(|w| wall_distance(w) < p.near_m)
+                .map(|w| w.id)
+                .collect();
+        }
+    }
+
     /// The alarms the newest snapshot raises.
     pub fn update(&mut self, s: &Snapshot, p: &AlarmParams) -> Vec<Alarm> {
         let mut out = Vec::new();
@@ -219,6 +235,17 @@ mod tests {
         assert!(w.update(&snap(vec![edge], None), &p).is_empty());
         let inside = wall(4, [at - 1e-9, -1.0], [at - 1e-9, 1.0]);
         assert_eq!(w.update(&snap(vec![inside], None), &p).len(), 1);
+    }
+
+    #[test]
+    fn a_renumbering_raises_nothing() {
+        let p = AlarmParams::default();
+        let mut w = AlarmWatch::new();
+        let near = |id| wall(id, [0.4, -1.0], [0.4, 1.0]);
+        assert_eq!(w.update(&snap(vec![near(2)], Some(2)), &p).len(), 1);
+        // The same wall, the same target, under the canonical run's number.
+        w.renumbered(&snap(vec![near(1)], Some(1)), &p);
+        assert!(w.update(&snap(vec![near(1)], Some(1)), &p).is_empty());
     }
 
     #[test]

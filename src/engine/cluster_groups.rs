@@ -15,7 +15,9 @@
 //! every line at once; when the cluster count limit would cut the sequence short, or the lines
 //! form too many separate runs to group cheaply, the caller clusters everything at once.
 
-use super::cluster_space::{Cluster, Normalised, circular_d2, diff, same};
+use super::cluster_space::{
+    Cluster, Normalised, chiu_accepts, chiu_stops, circular_d2, diff, same,
+};
 use super::line_fit::Line;
 use super::line_groups::{LineGrouper, MAX_RUNS};
 use super::max_tree::MaxTree;
@@ -109,14 +111,13 @@ fn still_holds(g: &Group, first: f64, p: &ClusterParams) -> bool {
     if g.first.is_none() {
         return false;
     }
-    let ra = p.chiu_radius;
-    let stops = |pc: f64| pc <= 0.0 || pc < p.chiu_reject * first || pc < p.min_potential;
+    let stops = |pc: f64| chiu_stops(pc, first, p);
     for c in &g.candidates {
         let pc = c.potential;
         if stops(pc) {
             return false;
         }
-        let accept = pc > p.chiu_accept * first || c.dmin / ra + pc / first >= 1.0;
+        let accept = chiu_accepts(pc, first, || c.dmin, p);
         if accept != c.accepted {
             return false;
         }
@@ -426,7 +427,7 @@ impl GroupScratch {
                 break Stop::At(0.0);
             };
             let pc = self.pot[c];
-            if pc <= 0.0 || pc < p.chiu_reject * first || pc < p.min_potential {
+            if chiu_stops(pc, first, p) {
                 break Stop::At(pc);
             }
             let dmin = g
@@ -435,7 +436,7 @@ impl GroupScratch {
                 .filter(|k| k.accepted)
                 .map(|k| circular_d2(&self.u, &self.v, c, k.local as usize).sqrt())
                 .fold(f64::INFINITY, f64::min);
-            let accepted = pc > p.chiu_accept * first || dmin / ra + pc / first >= 1.0;
+            let accepted = chiu_accepts(pc, first, || dmin, p);
             g.candidates.push(Candidate {
                 local: c as u32,
                 potential: pc,
@@ -484,10 +485,7 @@ impl GroupScratch {
             let mut best = f64::INFINITY;
             for (k, c) in g.candidates.iter().filter(|c| c.accepted).enumerate() {
                 let ci = c.local as usize;
-                let du = u[i] - u[ci];
-                let dv = (v[i] - v[ci]).abs();
-                let dv = dv.min(1.0 - dv);
-                let dd = du * du + dv * dv;
+                let dd = circular_d2(u, v, i, ci);
                 let take = (dd <= rb2) & (dd < best);
                 // Selected without a branch: which lines join is unpredictable.
                 let mask = u32::from(take).wrapping_neg();

@@ -68,16 +68,57 @@ pub fn diff(prev: &[Line], cur: &[Line], matched: &mut Vec<u32>, removed: &mut V
     removed.extend(j..m);
 }
 
-/// Squared distance of lines i and j in the normalised square (u = scaled ρ, v = α/360°), α
-/// circular: the one measure of the distance test and membership, at once or group by group.
+/// A coordinate of the normalised square: `f64` for the clustering's decisions, `f32` for the
+/// potentials' kernel.
+pub trait Coord:
+    Copy + std::ops::Sub<Output = Self> + std::ops::Mul<Output = Self> + std::ops::Add<Output = Self>
+{
+    /// One turn of the circular coordinate.
+    const ONE: Self;
+    /// |x|.
+    fn abs(self) -> Self;
+    /// The smaller of the two.
+    fn min(self, other: Self) -> Self;
+}
+
+impl Coord for f64 {
+    const ONE: Self = 1.0;
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f64::abs(self)
+    }
+    #[inline(always)]
+    fn min(self, other: Self) -> Self {
+        f64::min(self, other)
+    }
+}
+
+impl Coord for f32 {
+    const ONE: Self = 1.0;
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f32::abs(self)
+    }
+    #[inline(always)]
+    fn min(self, other: Self) -> Self {
+        f32::min(self, other)
+    }
+}
+
+/// Squared distance in the normalised square (u = scaled ρ, v = α/360°) of two lines `du`
+/// and `dv` apart, α circular: the one measure of the potentials, the distance test and
+/// membership, at once or group by group.
+#[inline(always)]
+pub fn circular_d2_of<T: Coord>(du: T, dv: T) -> T {
+    let dv = dv.abs();
+    let dv = dv.min(T::ONE - dv);
+    du * du + dv * dv
+}
+
+/// [`circular_d2_of`] lines i and j.
 #[inline]
 pub fn circular_d2(u: &[f64], v: &[f64], i: usize, j: usize) -> f64 {
-    let du = u[i] - u[j];
-    let mut dv = (v[i] - v[j]).abs();
-    if dv > 0.5 {
-        dv = 1.0 - dv;
-    }
-    du * du + dv * dv
+    circular_d2_of(u[i] - u[j], v[i] - v[j])
 }
 
 /// What the grouped clustering reads: the lines and their normalised coordinates.
@@ -92,4 +133,22 @@ pub struct Normalised<'a> {
     pub lo: f64,
     /// Scale of ρ.
     pub span: f64,
+}
+
+/// Chiu's stop rule: a candidate of potential `pc` (the first centre's `first`) ends the search
+/// when it is not positive, below `chiu_reject` of the first or below `min_potential`.
+pub(crate) fn chiu_stops(pc: f64, first: f64, p: &super::params::ClusterParams) -> bool {
+    pc <= 0.0 || pc < p.chiu_reject * first || pc < p.min_potential
+}
+
+/// Chiu's acceptance of a candidate that does not stop the search: above `chiu_accept` of the
+/// first potential, or far enough from the accepted centres (`dmin`: the distance to the
+/// nearest, asked for only when needed): d_min/rₐ + P/P₁ ≥ 1.
+pub(crate) fn chiu_accepts(
+    pc: f64,
+    first: f64,
+    dmin: impl FnOnce() -> f64,
+    p: &super::params::ClusterParams,
+) -> bool {
+    pc > p.chiu_accept * first || dmin() / p.chiu_radius + pc / first >= 1.0
 }

@@ -6,7 +6,9 @@
 
 use super::cluster_groups::GroupScratch;
 pub use super::cluster_space::Cluster;
-use super::cluster_space::{Normalised, circular_d2, diff};
+use super::cluster_space::{
+    Normalised, chiu_accepts, chiu_stops, circular_d2, circular_d2_of, diff,
+};
 use super::line_fit::Line;
 use super::max_tree::MaxTree;
 use super::params::{ClusterMethod, ClusterParams};
@@ -337,16 +339,16 @@ fn chiu(
             break;
         };
         let pc = s.potential[c];
-        if pc <= 0.0 || pc < p.chiu_reject * first || pc < p.min_potential {
+        if chiu_stops(pc, first, p) {
             break;
         }
-        let accept = pc > p.chiu_accept * first || {
-            let dmin = centers
+        let dmin = || {
+            centers
                 .iter()
                 .map(|&(j, _, _)| dist2(s, c, j).sqrt())
-                .fold(f64::INFINITY, f64::min);
-            dmin / ra + pc / first >= 1.0
+                .fold(f64::INFINITY, f64::min)
         };
+        let accept = chiu_accepts(pc, first, dmin, p);
         if accept {
             let reach = subtract(s, c, pc, rb);
             if let Some((lo, hi)) = reach {
@@ -377,10 +379,7 @@ fn chiu(
         let (uc, vc) = (s.u[c], s.v[c]);
         let k = k as u32;
         for i in lo..=hi {
-            let du = s.u[i] - uc;
-            let dv = (s.v[i] - vc).abs();
-            let dv = dv.min(1.0 - dv);
-            let d2 = du * du + dv * dv;
+            let d2 = circular_d2_of(s.u[i] - uc, s.v[i] - vc);
             let take = (d2 <= rb2) & (d2 < s.best_d2[i]);
             // Selected without a branch: which lines join is unpredictable.
             let mask = u32::from(take).wrapping_neg();

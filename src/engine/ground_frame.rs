@@ -16,7 +16,7 @@
 use super::line_fit::{Line, PolarPoint};
 use super::refit::Wall;
 use super::window_fit::SeqPoint;
-use crate::geom::wrap360;
+use crate::geom::bearing_of;
 
 /// Spacing of the anchor grid (m): at most 0.71 m between the anchor and the vehicle, and a
 /// fresh placement of every point once per metre travelled.
@@ -64,7 +64,7 @@ pub fn place(range_m: f64, bearing_deg: f64, d: [f64; 2]) -> PolarPoint {
     let (north, east) = (d[0] + range_m * c, d[1] + range_m * s);
     PolarPoint {
         range_m: north.hypot(east),
-        bearing_rad: wrap360(east.atan2(north).to_degrees()).to_radians(),
+        bearing_rad: bearing_of([north, east]).to_radians(),
         north,
         east,
     }
@@ -75,11 +75,6 @@ pub fn place(range_m: f64, bearing_deg: f64, d: [f64; 2]) -> PolarPoint {
 pub fn shift_line(l: &Line, origin_ne: [f64; 2]) -> Line {
     let a = l.alpha_deg.to_radians();
     Line::from_signed(l.rho_m + a.cos() * origin_ne[0] + a.sin() * origin_ne[1], a)
-}
-
-/// Compass bearing of a point (deg, [0, 360)).
-fn bearing_of(ne: [f64; 2]) -> f64 {
-    wrap360(ne[1].atan2(ne[0]).to_degrees())
 }
 
 /// A wall refitted about the anchor as the vehicle sees it: its line, its ends and pieces, and

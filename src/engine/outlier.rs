@@ -331,6 +331,52 @@ mod tests {
     }
 
     #[test]
+    fn the_error_is_measured_along_the_beam_from_where_the_vehicle_was() {
+        // The wall north = 2 (ρ 2, α 0); a point 10 cm beyond it at (2.1 N, 1.0 E), measured
+        // from a vehicle at (0, 1.0): its beam runs due north and meets the wall at 2.0, so
+        // the error is 0.10 m (from the origin it would be 0.111 m, along a slanting beam).
+        let line = Line {
+            rho_m: 2.0,
+            alpha_deg: 0.0,
+        };
+        let at =
+            |n: f64, e: f64| PolarPoint::from_range_bearing(n.hypot(e), e.atan2(n).to_degrees());
+        let pts = [at(2.0, 0.8), at(2.1, 1.0), at(2.0, 1.2)];
+        let from = [[0.0, 1.0]; 3];
+        let a = assess(&line, &pts, &from, &[0, 1, 2], &OutlierParams::default());
+        assert!((a.max_error_m - 0.1).abs() < 1e-9, "{}", a.max_error_m);
+        // From the origin, the same points: the slanting beam's 0.111 m.
+        let a = assess(&line, &pts, &[], &[0, 1, 2], &OutlierParams::default());
+        let slant = 2.1f64.hypot(1.0) * (1.0 - 2.0 / 2.1);
+        assert!((a.max_error_m - slant).abs() < 1e-9, "{}", a.max_error_m);
+    }
+
+    #[test]
+    fn a_point_at_the_sonar_cannot_be_predicted() {
+        let line = Line {
+            rho_m: 2.0,
+            alpha_deg: 0.0,
+        };
+        let p = OutlierParams::default();
+        let on =
+            |e: f64| PolarPoint::from_range_bearing(2.0f64.hypot(e), e.atan2(2.0).to_degrees());
+        // At the frame's origin, the vehicle never moved.
+        let pts = [on(-0.2), PolarPoint::from_range_bearing(0.0, 0.0), on(0.2)];
+        let a = assess(&line, &pts, &[], &[0, 1, 2], &p);
+        assert!(
+            matches!(a.rejected, Some(RejectReason::Grazing { entry: 1, .. })),
+            "{a:?}"
+        );
+        // At the vehicle, which moved to (0.5, 0).
+        let moved = [on(-0.2), PolarPoint::from_range_bearing(0.5, 0.0), on(0.2)];
+        let a = assess(&line, &moved, &[[0.5, 0.0]; 3], &[0, 1, 2], &p);
+        assert!(
+            matches!(a.rejected, Some(RejectReason::Grazing { entry: 1, .. })),
+            "{a:?}"
+        );
+    }
+
+    #[test]
     fn one_far_point_is_named() {
         let line = Line {
             rho_m: 2.0,

@@ -46,10 +46,7 @@ const POLY: [f32; 7] = [
 /// exp(−k‖a − b‖²) on the unit square with the second coordinate circular, 0 beyond the cut-off.
 #[inline(always)]
 pub fn kernel(ua: f32, va: f32, ub: f32, vb: f32, k: f32, cutoff2: f32) -> f32 {
-    let du = ua - ub;
-    let dv = (va - vb).abs();
-    let dv = dv.min(1.0 - dv);
-    let d2 = du * du + dv * dv;
+    let d2 = super::cluster_space::circular_d2_of(ua - ub, va - vb);
     let e = exp_neg(-k * d2);
     if d2 < cutoff2 { e } else { 0.0 }
 }

@@ -104,7 +104,7 @@ impl Snapshot {
             return (p.range_m, p.bearing_deg);
         }
         let [n, e] = self.point_ne(p);
-        (n.hypot(e), crate::geom::wrap360(e.atan2(n).to_degrees()))
+        (n.hypot(e), crate::geom::bearing_of([n, e]))
     }
 
     /// The ends of a window fit's line as the vehicle sees it now (north, east; m): its first

@@ -120,7 +120,7 @@ pub fn measure_latency(
     let serial = spawn_serial(
         SerialConfig {
             port,
-            baud: 115_200,
+            baud: crate::source::live::serial::DEFAULT_BAUD,
             protocol,
             configure,
             options: Default::default(),

@@ -71,35 +71,63 @@ pub struct Controller {
     pub sent: u64,
 }
 
-/// Checks the form of a controller address without opening anything (the command line and the
-/// console's field refuse a typo before a dive starts).
-pub fn check_spec(spec: &str) -> Result<(), String> {
-    let addr = spec
-        .strip_prefix("udp://")
-        .or_else(|| spec.strip_prefix("mavlink:udpout:"))
-        .ok_or_else(|| format!("{spec}: expected udp://HOST:PORT or mavlink:udpout:HOST:PORT"))?;
-    match addr.rsplit_once(':') {
-        Some((host, port)) if !host.is_empty() && port.parse::<u16>().is_ok_and(|p| p > 0) => {
-            Ok(())
+/// Where the controller's messages go, parsed once: `udp://HOST:PORT` (JSON datagrams) or
+/// `mavlink:udpout:HOST:PORT` (OBSTACLE_DISTANCE).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ControllerAddr {
+    /// JSON datagrams to `HOST:PORT`.
+    Json(String),
+    /// MAVLink OBSTACLE_DISTANCE to `HOST:PORT`.
+    Mavlink(String),
+}
+
+impl ControllerAddr {
+    /// Reads an address: the scheme, then a host and a port (1–65535), without resolving or
+    /// opening anything (the command line and the console's field refuse a typo before a dive
+    /// starts).
+    pub fn parse(spec: &str) -> Result<Self, String> {
+        let (addr, kind): (&str, fn(String) -> Self) =
+            if let Some(a) = crate::source::live::link::udp_peer(spec) {
+                (a, Self::Json)
+            } else if let Some(a) = spec.strip_prefix("mavlink:udpout:") {
+                (a, Self::Mavlink)
+            } else {
+                return Err(format!(
+                    "{spec}: expected udp://HOST:PORT or mavlink:udpout:HOST:PORT"
+                ));
+            };
+        match addr.rsplit_once(':') {
+            Some((host, port)) if !host.is_empty() && port.parse::<u16>().is_ok_and(|p| p > 0) => {
+                Ok(kind(addr.to_string()))
+            }
+            _ => Err(format!("{spec}: expected HOST:PORT after the scheme")),
         }
-        _ => Err(format!("{spec}: expected HOST:PORT after the scheme")),
     }
+
+    /// The `HOST:PORT` part.
+    pub fn host_port(&self) -> &str {
+        match self {
+            Self::Json(a) | Self::Mavlink(a) => a,
+        }
+    }
+}
+
+/// Checks the form of a controller address without opening anything ([`ControllerAddr::parse`]).
+pub fn check_spec(spec: &str) -> Result<(), String> {
+    ControllerAddr::parse(spec).map(|_| ())
 }
 
 impl Controller {
     /// Parses `udp://HOST:PORT` (JSON) or `mavlink:udpout:HOST:PORT` (OBSTACLE_DISTANCE) and
     /// opens a socket on the interface that routes there.
     pub fn open(spec: &str) -> Result<Self, String> {
-        let (addr, output) = if let Some(a) = spec.strip_prefix("udp://") {
-            (a, Output::Json)
-        } else if let Some(a) = spec.strip_prefix("mavlink:udpout:") {
-            (a, Output::Obstacles(0))
-        } else {
-            return Err(format!(
-                "{spec}: expected udp://HOST:PORT or mavlink:udpout:HOST:PORT"
-            ));
+        let parsed = ControllerAddr::parse(spec)?;
+        let output = match parsed {
+            ControllerAddr::Json(_) => Output::Json,
+            ControllerAddr::Mavlink(_) => Output::Obstacles(0),
         };
-        let to = addr
+        let to = parsed
+            .host_port()
             .to_socket_addrs()
             .map_err(|e| format!("{spec}: {e}"))?
             .next()

@@ -54,6 +54,8 @@ enum Publish {
     Update(Arc<Snapshot>),
     /// New parameters.
     Params(f64, Box<Params>),
+    /// Another source follows (the console opened one): its clock starts afresh.
+    NewSource,
 }
 
 /// How often a live dive's walls join the served map (s of the dive).
@@ -66,7 +68,7 @@ const PUBLISH_QUEUE: usize = 1024;
 /// Messages queued for each viewer (about 5 s of a fast head's pings, so a viewer on a link
 /// that stalls for a moment loses nothing); a viewer that reads slower than the dive loses its
 /// oldest (the SDK's policy), so one that never reads holds at most this many: three stuck
-/// viewers add about 5 MB, and `tests/foxglove_ws.rs` pins 64 MB.
+/// viewers add about 5 MB, and `tests/live/foxglove_ws.rs` pins 64 MB.
 pub const MESSAGE_BACKLOG: usize = 1024;
 
 /// How often the parameters are sent again for viewers that joined since (s of dive time).
@@ -276,6 +278,12 @@ impl Served {
         }
     }
 
+    /// Another source follows on the same server (the console opened one): the extraction's
+    /// clock starts again from its first ping.
+    pub fn new_source(&self) {
+        self.queue(Publish::NewSource);
+    }
+
     /// The parameters changed (from the console, a file or a client).
     pub fn params(&self, time_s: f64, p: &Params) {
         if let Ok(mut cur) = self.params.lock() {
@@ -326,6 +334,11 @@ impl Channels {
                     self.params.log_with_meta(&j, at(t));
                     self.last_params = Some((t, j));
                 }
+            }
+            Publish::NewSource => {
+                // Times count from the new source's first ping; the map starts again.
+                self.t0 = None;
+                self.last_map_s = None;
             }
         }
     }

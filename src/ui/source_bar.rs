@@ -55,7 +55,7 @@ impl SourceBar {
             ports: None,
             port: String::new(),
             protocol: WireProtocol::Tritech,
-            baud: 115_200,
+            baud: crate::source::live::serial::DEFAULT_BAUD,
             disconnect: false,
             heading: "none".into(),
             discover_addr: DEFAULT_DISCOVERY.into(),
@@ -305,7 +305,8 @@ impl SourceBar {
             egui::ComboBox::from_id_salt("baud")
                 .selected_text(self.baud.to_string())
                 .show_ui(ui, |ui| {
-                    for b in [9600u32, 38_400, 57_600, 115_200, 230_400, 460_800] {
+                    let default = crate::source::live::serial::DEFAULT_BAUD;
+                    for b in [9600u32, 38_400, 57_600, default, 230_400, 460_800] {
                         ui.selectable_value(&mut self.baud, b, b.to_string());
                     }
                 })

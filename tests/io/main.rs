@@ -1,9 +1,10 @@
-//! Input and output tests in one binary: the command line, decoders under fuzzing, format round
+//! Input and output tests in one binary: the command line, pool calibration (score, tune), decoders under fuzzing, format round
 //! trips, MCAP recording and replay, and the real recordings in ../shared/data.
 
 #[path = "../common/mod.rs"]
 mod common;
 
+mod calibration;
 mod cli;
 mod decoder_fuzz;
 mod format_round_trip;

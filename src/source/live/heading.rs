@@ -42,7 +42,7 @@ impl HeadingInput {
                 .map(Self::Fixed)
                 .ok_or_else(|| format!("{s}: expected fixed:DEGREES"));
         }
-        if let Some(a) = s.strip_prefix("udp://") {
+        if let Some(a) = super::link::udp_peer(s) {
             return Ok(Self::Udp(a.to_string()));
         }
         if let Some(rest) = s.strip_prefix("serial:") {

@@ -25,10 +25,16 @@ pub enum Transport {
     Tcp(String),
 }
 
+/// The `HOST:PORT` of a `udp://HOST:PORT` address: the one reading of the scheme, shared by the
+/// sonar link, the heading input and the controller.
+pub fn udp_peer(spec: &str) -> Option<&str> {
+    spec.strip_prefix("udp://")
+}
+
 impl Transport {
     /// Reads `udp://…`, `tcp://…` or a serial path.
     pub fn parse(spec: &str) -> Self {
-        if let Some(a) = spec.strip_prefix("udp://") {
+        if let Some(a) = udp_peer(spec) {
             Self::Udp(a.to_string())
         } else if let Some(a) = spec.strip_prefix("tcp://") {
             Self::Tcp(a.to_string())

@@ -38,6 +38,7 @@ const TOPICS: &[&str] = &[
     crate::source::record::PING,
     crate::source::record::HEADING,
     crate::source::record::VEHICLE,
+    crate::source::record::NAV,
     PARAMS,
     EXTRACTION,
 ];

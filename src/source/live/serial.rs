@@ -83,6 +83,10 @@ pub struct SourceStatus {
     pub unasked: u64,
 }
 
+/// The baud rate both heads use out of the box (Micron and Ping360 at their defaults), the
+/// command line's and the console's default.
+pub const DEFAULT_BAUD: u32 = 115_200;
+
 /// How to run a serial source.
 #[derive(Debug, Clone)]
 pub struct SerialConfig {
@@ -700,7 +704,7 @@ mod tests {
         let h = spawn_serial(
             SerialConfig {
                 port,
-                baud: 115_200,
+                baud: DEFAULT_BAUD,
                 protocol: WireProtocol::Ping360,
                 configure: Some(ScanConfig::default()),
                 options: Default::default(),
@@ -742,7 +746,7 @@ mod tests {
         let h = spawn_serial(
             SerialConfig {
                 port,
-                baud: 115_200,
+                baud: DEFAULT_BAUD,
                 protocol: WireProtocol::Tritech,
                 configure: None,
                 options: Default::default(),

@@ -5,7 +5,6 @@
 use egui::{Rect, Response, Ui};
 
 use super::{SweepState, Xf};
-use crate::geom::wrap360;
 
 /// Applies this frame's pointer input to the view state.
 pub(super) fn interact(
@@ -68,6 +67,6 @@ pub(super) fn interact(
     {
         let w = xf.to_world(p);
         st.before_click = st.selected_bearing;
-        st.selected_bearing = Some(wrap360(w[1].atan2(w[0]).to_degrees()));
+        st.selected_bearing = Some(crate::geom::bearing_of(w));
     }
 }

@@ -9,7 +9,7 @@ use super::super::settings::Settings;
 use super::{STALE_COLOUR, SweepState, VEHICLE_PX, Xf, nice_step, range_label};
 use crate::engine::Snapshot;
 use crate::engine::params::TargetParams;
-use crate::geom::{wrap180, wrap360};
+use crate::geom::wrap180;
 
 /// The image: a quad with the texture's corners at ±range about its centre, which lies
 /// `offset` (north, east; m) from the vehicle (zero without navigation), rotated with the view.
@@ -357,7 +357,7 @@ pub(super) fn vehicle(
         let (pa, pb) = (xf.to_screen(a[0], a[1]), xf.to_screen(b[0], b[1]));
         painter.line_segment([pa, pb], Stroke::new(2.0, Color32::from_rgb(120, 255, 160)));
         let d = (b[0] - a[0]).hypot(b[1] - a[1]);
-        let brg = wrap360((b[1] - a[1]).atan2(b[0] - a[0]).to_degrees());
+        let brg = crate::geom::bearing_of([b[0] - a[0], b[1] - a[1]]);
         painter.text(
             pb + vec2(8.0, 0.0),
             Align2::LEFT_CENTER,
@@ -397,7 +397,7 @@ pub(super) fn readout(
     if let Some(p) = resp.hover_pos() {
         let w = xf.to_world(p);
         let r = w[0].hypot(w[1]);
-        let b = wrap360(w[1].atan2(w[0]).to_degrees());
+        let b = crate::geom::bearing_of(w);
         info += &format!(
             "   pointer {r:.2} m at {b:.1}° ({:+.1}° rel.)",
             wrap180(b - heading)

@@ -4,8 +4,7 @@
 //! --headless` must report the walls and the target as seen from where the vehicle is; when the
 //! position stops, the state says so and the walls go on in the last fix's frame.
 
-#[path = "common/mod.rs"]
-mod common;
+use crate::common;
 
 use std::io::BufRead;
 use std::net::UdpSocket;

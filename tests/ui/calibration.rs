@@ -9,7 +9,7 @@ use sonarwall::calibration::{RectPool, Score};
 use sonarwall::console::Command;
 use sonarwall::ui::{ConsoleApp, StartSource};
 
-mod common;
+use crate::common;
 
 /// Runs frames until A's score is in; the score.
 fn until_scored(h: &mut Harness<'static, ConsoleApp>) -> Score {

@@ -14,7 +14,7 @@ use sonarwall::console::{Command, LiveStart, Session};
 use sonarwall::engine::Params;
 use sonarwall::source::live::heading::HeadingInput;
 
-mod common;
+use crate::common;
 use common::tcp_head::{TcpHead, pool_pings, tritech_at};
 
 /// Ticks the session until `done` holds; fails after `secs`.

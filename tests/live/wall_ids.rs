@@ -8,7 +8,7 @@ use sonarwall::console::wall_ids::UNIDENTIFIED;
 use sonarwall::console::{Command, Session};
 use sonarwall::engine::Params;
 
-mod common;
+use crate::common;
 
 /// The walls shown: (id, ρ in mm), by ρ.
 fn walls(s: &Session) -> Vec<(u64, i64)> {

@@ -6,7 +6,7 @@ use egui_kittest::kittest::{NodeT, Queryable};
 use sonarwall::console::Command;
 use sonarwall::ui::{ConsoleApp, StartSource};
 
-mod common;
+use crate::common;
 
 /// Every test builds the app the same way: the bundled demo, default settings, 1366×768.
 fn harness() -> Harness<'static, ConsoleApp> {

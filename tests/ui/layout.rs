@@ -6,7 +6,7 @@ use egui_kittest::kittest::{NodeT, Queryable};
 use sonarwall::console::Command;
 use sonarwall::ui::{ConsoleApp, StartSource};
 
-mod common;
+use crate::common;
 
 /// Every control on screen (buttons, sliders, check boxes, text fields, combo boxes) with its
 /// label and rectangle, in tree order.

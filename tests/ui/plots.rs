@@ -8,7 +8,7 @@ use sonarwall::console::Command;
 use sonarwall::ui::inspector::{plot_bounds, strip_spans};
 use sonarwall::ui::{ConsoleApp, StartSource};
 
-mod common;
+use crate::common;
 
 /// Turns the mouse wheel by `lines` over `at`.
 fn wheel(h: &mut Harness<'static, ConsoleApp>, at: egui::Pos2, lines: f32) {

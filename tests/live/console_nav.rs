@@ -2,8 +2,7 @@
 //! are as seen from the vehicle at each ping, after a straight play and after seeks; the status
 //! bar says what navigation there is; the trail on the sweep is the vehicle's track.
 
-#[path = "common/mod.rs"]
-mod common;
+use crate::common;
 
 use sonarwall::console::{Command, Session};
 use sonarwall::engine::Params;

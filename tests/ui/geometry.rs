@@ -10,7 +10,7 @@ use egui_kittest::Harness;
 use sonarwall::console::Command;
 use sonarwall::ui::{ConsoleApp, StartSource};
 
-mod common;
+use crate::common;
 
 /// Every shape painted in the last frame, nested lists flattened.
 fn shapes(h: &Harness<'static, ConsoleApp>) -> Vec<Shape> {

@@ -10,7 +10,7 @@ use sonarwall::engine::Params;
 use sonarwall::report::extract::{Every, Extractor};
 use sonarwall::source::Event;
 
-mod common;
+use crate::common;
 
 /// Simulates `scene` to `dir/NAME.mcap` with its truth beside it; the recording's path.
 fn simulated(dir: &Path, scene: &str, seconds: Option<f64>) -> std::path::PathBuf {

@@ -8,7 +8,7 @@ use sonarwall::console::Command;
 use sonarwall::engine::outlier::RejectReason;
 use sonarwall::ui::{ConsoleApp, StartSource};
 
-mod common;
+use crate::common;
 
 /// Pings of the wall points of the snapshot shown that satisfy `want` (given the point, its
 /// window's fit index) and that no other point lies within 1 px of on screen (the nearest is picked).
@@ -37,11 +37,24 @@ fn isolated_points(
         .collect()
 }
 
+/// The demo two revolutions in, paused, once the whole-recording pass has numbered its walls
+/// (the ids the inspector names are the recording's from then on).
 fn demo() -> Harness<'static, ConsoleApp> {
     let mut h = common::console(StartSource::Demo, 1366.0, 1000.0);
     h.state_mut().command(Command::Pause);
     h.state_mut().command(Command::StepRevolution(1));
     h.state_mut().command(Command::StepRevolution(1));
+    let t = std::time::Instant::now();
+    while h
+        .state()
+        .session
+        .as_ref()
+        .is_some_and(|s| s.history_pass_time().is_none())
+    {
+        assert!(t.elapsed().as_secs() < 120, "the whole-recording pass");
+        h.run_steps(1);
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
     h.run_steps(8);
     h
 }

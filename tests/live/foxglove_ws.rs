@@ -25,7 +25,7 @@ use tungstenite::client::IntoClientRequest;
 use tungstenite::stream::MaybeTlsStream;
 use tungstenite::{Message, WebSocket};
 
-mod common;
+use crate::common;
 
 /// The pool, one revolution per 200 pings, from a vehicle holding still.
 fn pool_pings() -> Vec<Ping> {
@@ -834,4 +834,83 @@ fn viewers_that_never_read_keep_the_server_bounded_and_the_controller_at_its_rat
         "memory still grew by {} MB in the last 12 s",
         late_growth >> 20
     );
+}
+
+#[test]
+fn a_remote_viewer_keeps_its_clock_and_the_vehicle_s_track_across_a_change_of_source() {
+    use common::tcp_head::{TcpHead, pool_pings, tritech_at};
+    use sonarwall::console::{Command as C, LiveStart, Session};
+    use sonarwall::source::live::heading::HeadingInput;
+    use sonarwall::ui::{ServeRequest, StartSource};
+    // A console on a live head (times since 1970) serving; a viewer of its extraction lines
+    // and a second console watching it.
+    let head = TcpHead::start(pool_pings(), Duration::from_millis(3));
+    let live = StartSource::Live(Box::new(LiveStart::new(
+        tritech_at(head.addr),
+        HeadingInput::None,
+    )));
+    let mut h = common::console(live, 1366.0, 768.0);
+    h.state_mut().serve(Some(ServeRequest {
+        spec: "ws://127.0.0.1:0".into(),
+        control: false,
+    }));
+    h.run_steps(1);
+    let (url, _) = h
+        .state()
+        .session
+        .as_ref()
+        .and_then(|s| s.serving())
+        .expect("serving");
+    let mut lines = ExtractionViewer::connect(&url);
+    let mut viewer = Session::remote(&url, sonarwall::engine::Params::default()).expect("viewer");
+    let t = Instant::now();
+    while viewer.len() < 100 {
+        assert!(t.elapsed().as_secs() < 60, "the viewer got no live pings");
+        h.run_steps(1);
+        viewer.tick(0.02);
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let _ = lines.poll();
+    // The console opens the demo (a moving dive with navigation, times from 0 s).
+    h.state_mut().open(StartSource::Demo);
+    h.state_mut().command(C::Speed(10.0));
+    h.state_mut().command(C::Play);
+    let before = viewer.len();
+    let (mut times, mut tracked) = (Vec::new(), false);
+    let t = Instant::now();
+    while times.len() < 20 || !tracked {
+        assert!(
+            t.elapsed().as_secs() < 90,
+            "after the change: {} lines ({:?}…), the viewer's track {tracked}",
+            times.len(),
+            times.first()
+        );
+        h.run_steps(1);
+        viewer.tick(0.02);
+        times.extend(
+            lines
+                .poll()
+                .iter()
+                .filter(|l| l["position_ne"].is_array())
+                .filter_map(|l| l["time_s"].as_f64()),
+        );
+        tracked = viewer.len() > before + 100 && viewer.trail(5.0).len() >= 2;
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    // The demo's lines count from its first ping, as `extract` prints them: 0–80 s.
+    assert!(
+        times.iter().all(|t| (0.0..=81.0).contains(t)),
+        "times after the change {:?}",
+        &times[..times.len().min(5)]
+    );
+    // The viewer places the demo's pings where the vehicle was: its navigation came through,
+    // and the track of the last 5 s runs north (the demo swims north at 8 cm/s).
+    let trail = viewer.trail(5.0);
+    let first = trail.first().expect("a track");
+    assert!(
+        (-0.8..-0.1).contains(&first[0]) && first[1].abs() < 0.2,
+        "the viewer's vehicle 5 s ago, from where it is now: {first:?}"
+    );
+    drop(viewer);
+    drop(h);
 }

@@ -6,7 +6,7 @@ use egui_kittest::kittest::Queryable;
 use sonarwall::console::Command;
 use sonarwall::ui::{ConsoleApp, StartSource};
 
-mod common;
+use crate::common;
 
 /// Runs frames until the whole-recording pass has finished (at most ~20 s).
 fn until_history_done(h: &mut Harness<'static, ConsoleApp>) {

@@ -22,7 +22,7 @@ use sonarwall::source::sim::{EchoModel, Simulator};
 use sonarwall::source::wire::{Ping360Ping, TritechPing};
 use sonarwall::source::{Event, Ping, WireProtocol};
 
-mod common;
+use crate::common;
 
 fn pool_pings() -> (Vec<Ping>, Vec<sonarwall::source::sim::TruthWall>) {
     let mut scene = load_scene("pool").expect("scene");

@@ -8,7 +8,7 @@ use sonarwall::console::Command;
 use sonarwall::ui::shortcuts::SHORTCUTS;
 use sonarwall::ui::{ConsoleApp, StartSource};
 
-mod common;
+use crate::common;
 
 fn demo() -> Harness<'static, ConsoleApp> {
     let mut h = common::console(StartSource::Demo, 1366.0, 900.0);
