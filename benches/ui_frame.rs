@@ -148,6 +148,7 @@ fn main() {
         .command(Command::Params(Box::new(bad.clone())));
     let started = std::time::Instant::now();
     h.state_mut()
+        .work
         .calibration
         .start_tune(&bad, sonarwall::calibration::TuneSpec::default())
         .expect("the demo has its truth");
@@ -157,12 +158,12 @@ fn main() {
         h.step();
         frames += 1;
         slowest = slowest.max(h.state().last_frame_ms());
-        match h.state().calibration.tune_state() {
+        match h.state().work.calibration.tune_state() {
             Some(sonarwall::console::calibrating::TuneState::Running(_)) => {}
             _ => break,
         }
     }
-    let outcome = match h.state().calibration.tune_state() {
+    let outcome = match h.state().work.calibration.tune_state() {
         Some(sonarwall::console::calibrating::TuneState::Done(r)) => r.best_score.summary().line(),
         other => format!("{other:?}"),
     };

@@ -19,6 +19,7 @@ pub mod serving;
 pub mod session;
 pub mod sweep_image;
 pub mod wall_ids;
+pub mod workbench;
 
 pub use session::{Command, LiveStart, Mode, Session, SourceInfo};
 pub use sweep_image::SweepImage;

@@ -20,9 +20,11 @@ use super::source_bar::SourceBar;
 use super::start::{AutoRun, ServeRequest, StartSource};
 use super::sweep::SweepState;
 use super::{recording_bar, status, sweep, target_readout, timeline, tuning};
+use crate::console::workbench::Workbench;
 use crate::console::{Command, Session};
 
-/// The console application.
+/// The console application: what it shows (the session and its panels' state), the operator's
+/// set-up across sources ([`Workbench`], console state) and the window's own bookkeeping.
 pub struct ConsoleApp {
     /// Saved settings.
     pub settings: Settings,
@@ -34,48 +36,51 @@ pub struct ConsoleApp {
     pub sweep: SweepState,
     /// The source row (public so tests can read what discovery found).
     pub source_bar: SourceBar,
-    params_file: tuning::ParamsFile,
-    screenshots: Screenshots,
+    /// The Export menu (public so tests can fill its fields).
+    pub export_menu: super::export_menu::ExportMenu,
+    /// The shortcut list is open (F1, ?).
+    pub show_shortcuts: bool,
+    /// What the engine did with the wall point picked, for this frame (the sweep highlights it,
+    /// the inspector tells it).
+    pub story: Option<crate::console::explain::PointStory>,
+    /// The pool calibration section's fields.
+    pub calibration_panel: super::calibration_panel::CalibrationPanel,
+    /// The parameters' history, B's set, the calibration and the serving request.
+    pub work: Workbench,
+    clock: FrameClock,
+    rows: Rows,
+}
+
+/// The window's own bookkeeping: frame times, the frame counter, the automated run and the
+/// screenshots it takes.
+struct FrameClock {
     frames: FrameHistory,
     last_frame: Option<Instant>,
     last_ping_wall: Option<Instant>,
     last_index: Option<usize>,
-    auto: AutoRun,
     frame_count: u32,
-    serve_menu: ServeMenu,
-    /// The Export menu (public so tests can fill its fields).
-    pub export_menu: super::export_menu::ExportMenu,
-    /// Undo, redo and the change log of the parameters.
-    pub history: crate::console::param_history::ParamHistory,
-    /// Serve every source opened (kept across opens, like the menu's fields).
-    serve: Option<ServeRequest>,
-    /// The note the next bookmark gets.
-    bookmark_note: String,
-    /// The second parameter set while comparing (A/B).
-    b_params: Option<crate::engine::Params>,
-    /// Zoom and pan of the Map window.
-    map_view: super::map_view::MapView,
-    /// Change-log entries from before the open source was opened (not marked on its timeline).
-    marks_from: usize,
+    auto: AutoRun,
+    screenshots: Screenshots,
+}
+
+/// What the rows and windows hold while the operator types or looks (fields, open tabs, the
+/// map's zoom).
+#[derive(Default)]
+struct Rows {
+    params_file: tuning::ParamsFile,
     /// B's parameter file row and messages (A/B comparison).
     b_params_file: tuning::ParamsFile,
+    serve_menu: ServeMenu,
     /// The recording row of a live source: the folder and the name being typed.
     recording_bar: recording_bar::RecordingBar,
     /// The controller output row of a live source: the address being typed.
     controller_panel: super::controller_panel::ControllerPanel,
     /// The tab the compact layout's one side panel shows.
     side_tab: panels::SideTab,
-    /// Sources opened so far: each starts with fresh plot views.
-    opened: u64,
-    /// The shortcut list is open (F1, ?).
-    pub show_shortcuts: bool,
-    /// What the engine did with the wall point picked, for this frame (the sweep highlights it,
-    /// the inspector tells it).
-    pub story: Option<crate::console::explain::PointStory>,
-    /// Pool calibration: the truth, the scores, the Tune search.
-    pub calibration: crate::console::calibrating::Calibration,
-    /// The pool calibration section's fields.
-    pub calibration_panel: super::calibration_panel::CalibrationPanel,
+    /// Zoom and pan of the Map window.
+    map_view: super::map_view::MapView,
+    /// The note the next bookmark gets.
+    bookmark_note: String,
 }
 
 /// How long (s of dive time) an alarm stays in the banner.
@@ -90,52 +95,46 @@ impl ConsoleApp {
             session: None,
             toasts: Default::default(),
             sweep: SweepState::default(),
-            params_file: tuning::ParamsFile {
-                path: "params.toml".into(),
-                ..Default::default()
-            },
-            screenshots: Screenshots::default(),
-            frames: FrameHistory::default(),
-            last_frame: None,
-            last_ping_wall: None,
-            last_index: None,
-            auto,
-            frame_count: 0,
-            serve_menu: ServeMenu::default(),
             export_menu: Default::default(),
-            history: Default::default(),
-            serve: None,
-            bookmark_note: String::new(),
-            b_params: None,
-            marks_from: 0,
-            map_view: Default::default(),
-            b_params_file: tuning::ParamsFile {
-                path: "b.toml".into(),
-                ..Default::default()
-            },
-            recording_bar: Default::default(),
-            controller_panel: Default::default(),
-            side_tab: Default::default(),
-            opened: 0,
             show_shortcuts: false,
             story: None,
-            calibration: Default::default(),
             calibration_panel: Default::default(),
+            work: Workbench::default(),
+            clock: FrameClock {
+                frames: FrameHistory::default(),
+                last_frame: None,
+                last_ping_wall: None,
+                last_index: None,
+                frame_count: 0,
+                auto,
+                screenshots: Screenshots::default(),
+            },
+            rows: Rows {
+                params_file: tuning::ParamsFile {
+                    path: "params.toml".into(),
+                    ..Default::default()
+                },
+                b_params_file: tuning::ParamsFile {
+                    path: "b.toml".into(),
+                    ..Default::default()
+                },
+                ..Default::default()
+            },
         };
-        if let Some(n) = &app.auto.nav {
+        if let Some(n) = &app.clock.auto.nav {
             app.source_bar.nav = n.display().to_string();
         }
-        if app.auto.show_map {
+        if app.clock.auto.show_map {
             app.settings.show_map = true;
         }
-        app.calibration_panel.open_at_start = app.auto.show_calibration;
-        if app.auto.all_overlays {
+        app.calibration_panel.open_at_start = app.clock.auto.show_calibration;
+        if app.clock.auto.all_overlays {
             let o = &mut app.settings.overlays;
             (o.points, o.fits, o.rejected, o.walls, o.target, o.grid) =
                 (true, true, true, true, true, true);
         }
         app.open(start);
-        if let (Some(s), Some(speed)) = (app.session.as_mut(), app.auto.play_speed) {
+        if let (Some(s), Some(speed)) = (app.session.as_mut(), app.clock.auto.play_speed) {
             s.command(Command::Speed(speed));
             s.command(Command::Play);
         }
@@ -144,7 +143,7 @@ impl ConsoleApp {
 
     /// Where the last screenshot went (status message).
     pub fn shot_message(&self) -> Option<&str> {
-        self.screenshots.message.as_deref()
+        self.clock.screenshots.message.as_deref()
     }
 
     /// The last error shown (opening a source, serving, a parameter file), kept after its
@@ -168,7 +167,7 @@ impl ConsoleApp {
         match r {
             Ok(mut s) => {
                 s.command(Command::Speed(self.settings.speed));
-                if let Some(b) = &self.b_params {
+                if let Some(b) = &self.work.b_params {
                     s.command(Command::CompareWith(Some(Box::new(b.clone()))));
                 }
                 match start {
@@ -181,15 +180,15 @@ impl ConsoleApp {
                     StartSource::Live(..) | StartSource::Remote(_) => {}
                 }
                 self.toasts.forget_error();
-                self.opened += 1;
+                self.work.opened += 1;
                 // A refusal was about the last source's session.
-                self.params_file.refused = None;
-                self.b_params_file.refused = None;
+                self.rows.params_file.refused = None;
+                self.rows.b_params_file.refused = None;
                 // The server goes on with the new source: the same port, the same clients
                 // (the old source is closed first, so nothing else holds its port).
                 let server = self.session.as_mut().and_then(Session::take_serving);
                 self.session = None;
-                match (server, &self.serve) {
+                match (server, &self.work.serve) {
                     (Some(sv), _) => s.adopt_serving(sv),
                     (None, Some(r)) => {
                         s.command(Command::Serve(Some((r.spec.clone(), r.control))));
@@ -199,10 +198,10 @@ impl ConsoleApp {
                     }
                     (None, None) => {}
                 }
-                self.calibration = self.calibration_for(&s);
+                self.work.calibration = self.calibration_for(&s);
                 self.session = Some(s);
                 // The change log goes on; only the changes made on this source mark its timeline.
-                self.marks_from = self.history.log.len();
+                self.work.marks_from = self.work.history.log.len();
                 // A new source starts with a fresh view: no measurement from the last one.
                 self.sweep = SweepState::default();
                 self.sweep.selected_bearing = Some(45.0);
@@ -221,15 +220,15 @@ impl ConsoleApp {
     /// stops.
     pub fn serve(&mut self, req: Option<ServeRequest>) {
         if let Some(r) = &req {
-            self.serve_menu.spec = r.spec.clone();
-            self.serve_menu.control = r.control;
+            self.rows.serve_menu.spec = r.spec.clone();
+            self.rows.serve_menu.control = r.control;
         }
-        self.serve = req.clone();
+        self.work.serve = req.clone();
         if let Some(s) = self.session.as_mut() {
             s.command(Command::Serve(req.map(|r| (r.spec, r.control))));
             if let Some(e) = s.take_error() {
                 self.toasts.error(e);
-                self.serve = None;
+                self.work.serve = None;
             }
         }
     }
@@ -243,13 +242,13 @@ impl ConsoleApp {
 
     /// The build time of the last frame (ms).
     pub fn last_frame_ms(&self) -> f32 {
-        self.frames.stats().last_ms
+        self.clock.frames.stats().last_ms
     }
 
     /// The 95th-percentile frame build time over recent frames during playback (ms), and how
     /// many frames that covers.
     pub fn playing_frame_p95_ms(&self) -> (f32, usize) {
-        self.frames.playing_p95_ms()
+        self.clock.frames.playing_p95_ms()
     }
 
     /// Builds one frame (eframe calls this through [`eframe::App::ui`]), with playback advanced
@@ -257,10 +256,11 @@ impl ConsoleApp {
     pub fn show(&mut self, ui: &mut Ui) {
         let now = Instant::now();
         let dt = self
+            .clock
             .last_frame
             .map(|t| (now - t).as_secs_f64())
             .unwrap_or(0.0);
-        self.last_frame = Some(now);
+        self.clock.last_frame = Some(now);
         self.show_with_dt(ui, dt);
     }
 
@@ -284,28 +284,29 @@ impl ConsoleApp {
                     self.toasts.error(f);
                 }
             }
-            if s.index() != self.last_index {
-                self.last_index = s.index();
-                self.last_ping_wall = Some(now);
+            if s.index() != self.clock.last_index {
+                self.clock.last_index = s.index();
+                self.clock.last_ping_wall = Some(now);
             }
             if s.is_playing() {
                 ui.ctx().request_repaint();
             }
         }
         self.send_change_marks();
-        self.calibration
-            .keep_scored(&self.settings.params, self.b_params.as_ref());
-        self.calibration.poll();
+        self.work
+            .calibration
+            .keep_scored(&self.settings.params, self.work.b_params.as_ref());
+        self.work.calibration.poll();
         Panel::top("top").show(ui, |ui| self.top_bar(ui));
         if let Some(s) = self.session.as_ref() {
             Panel::top("target").show(ui, |ui| target_readout::show(ui, s));
         }
-        let frames = self.frames.stats();
+        let frames = self.clock.frames.stats();
         let age = self
             .session
             .as_ref()
             .filter(|s| s.is_playing())
-            .and(self.last_ping_wall)
+            .and(self.clock.last_ping_wall)
             .map(|t| t.elapsed().as_secs_f64());
         Panel::bottom("status").show(ui, |ui| {
             status::show(ui, self.session.as_ref(), frames, age)
@@ -315,7 +316,7 @@ impl ConsoleApp {
             let mut speed = s.speed;
             let cmds = Panel::bottom("timeline")
                 .show(ui, |ui| {
-                    timeline::show(ui, s, &mut speed, &mut self.bookmark_note, &verdicts)
+                    timeline::show(ui, s, &mut speed, &mut self.rows.bookmark_note, &verdicts)
                 })
                 .inner;
             self.settings.speed = speed;
@@ -351,23 +352,23 @@ impl ConsoleApp {
         // Over the sweep, on their own layers: a message or an alarm moves no control.
         self.alarm_banner(ui.ctx(), central);
         self.toasts.show(ui.ctx(), central);
-        if self.frame_count == 0
-            && let Some((w, h)) = self.auto.window
+        if self.clock.frame_count == 0
+            && let Some((w, h)) = self.clock.auto.window
         {
             // The size asked for wins over a size restored from an earlier session.
             ui.ctx()
                 .send_viewport_cmd(egui::ViewportCommand::InnerSize(egui::vec2(w, h)));
         }
-        self.frame_count += 1;
-        if self.auto.screenshot.is_some() {
-            if self.frame_count == self.auto.frames.max(3) {
-                self.screenshots.request(ui.ctx());
+        self.clock.frame_count += 1;
+        if self.clock.auto.screenshot.is_some() {
+            if self.clock.frame_count == self.clock.auto.frames.max(3) {
+                self.clock.screenshots.request(ui.ctx());
             }
             ui.ctx().request_repaint();
         }
         let ms = start.elapsed().as_secs_f32() * 1000.0;
         let playing = self.session.as_ref().is_some_and(|s| s.is_playing());
-        self.frames.push(ms, playing);
+        self.clock.frames.push(ms, playing);
     }
 
     /// The explanation of the wall point picked in the snapshot shown (none once the point has
@@ -383,8 +384,8 @@ impl ConsoleApp {
     /// refused, a map written), shown as messages.
     fn drain_messages(&mut self) {
         for m in [
-            self.params_file.message.take(),
-            self.b_params_file.message.take(),
+            self.rows.params_file.message.take(),
+            self.rows.b_params_file.message.take(),
         ]
         .into_iter()
         .flatten()
@@ -394,15 +395,20 @@ impl ConsoleApp {
     }
 
     fn save_screenshot(&mut self) {
-        let (p95, n) = self.frames.playing_p95_ms();
+        let (p95, n) = self.clock.frames.playing_p95_ms();
         let note = format!("frame build p95 {p95:.2} ms over {n} frames of playback");
-        let auto = self.auto.screenshot.clone();
-        let saved =
-            self.screenshots
-                .save_arrived(auto.as_deref(), &self.settings.screenshot_dir, &note);
+        let auto = self.clock.auto.screenshot.clone();
+        let saved = self.clock.screenshots.save_arrived(
+            auto.as_deref(),
+            &self.settings.screenshot_dir,
+            &note,
+        );
         if let Some(m) = saved {
             if auto.is_some() {
-                println!("{}", self.screenshots.message.as_deref().unwrap_or(""));
+                println!(
+                    "{}",
+                    self.clock.screenshots.message.as_deref().unwrap_or("")
+                );
                 std::process::exit(0);
             }
             self.toasts.outcome(m);

@@ -27,8 +27,14 @@ impl Default for MapView {
     }
 }
 
-/// Draws the map (or what is known of it) into the window's space.
-pub fn show(ui: &mut Ui, map: Option<(&TunnelMap, f64)>, view: &mut MapView) {
+/// Draws the map (or what is known of it) into the window's space, with the vehicle where it
+/// was at the ping shown (`vehicle_ne`, the map's frame; else at the track's end).
+pub fn show(
+    ui: &mut Ui,
+    map: Option<(&TunnelMap, f64)>,
+    vehicle_ne: Option<[f64; 2]>,
+    view: &mut MapView,
+) {
     let Some((map, progress)) = map else {
         ui.label("no map yet: open a recording or a live head");
         return;
@@ -118,8 +124,8 @@ pub fn show(ui: &mut Ui, map: Option<(&TunnelMap, f64)>, view: &mut MapView) {
             Stroke::new(1.5, Color32::from_rgb(120, 220, 255)),
         ));
     }
-    if let Some(&last) = map.track.last() {
-        painter.circle_filled(at(last), 4.0, Color32::from_rgb(255, 216, 51));
+    if let Some(v) = vehicle_ne.or(map.track.last().copied()) {
+        painter.circle_filled(at(v), 4.0, Color32::from_rgb(255, 216, 51));
     }
     scale_bar(&painter, rect, px);
 }

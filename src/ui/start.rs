@@ -19,13 +19,7 @@ pub enum StartSource {
 }
 
 /// Publish the console over the Foxglove WebSocket protocol (`--serve`, `--serve-control`).
-#[derive(Debug, Clone, PartialEq)]
-pub struct ServeRequest {
-    /// `ws://HOST:PORT`.
-    pub spec: String,
-    /// Clients may change the parameters.
-    pub control: bool,
-}
+pub use crate::console::workbench::ServeRequest;
 
 /// Options for automated runs (CI screenshots).
 #[derive(Debug, Clone, Default)]

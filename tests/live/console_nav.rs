@@ -153,6 +153,32 @@ fn the_map_window_draws_the_dive_s_map_where_the_tunnel_is() {
     h.get_by_label("map").click();
     h.run_steps(3);
     let _ = h.get_by_label_contains("wall segments");
+    // The vehicle's dot follows the ping shown: at the first ping it is south of (below) where
+    // it is at the last, the vehicle going north.
+    let dot = |h: &egui_kittest::Harness<'static, sonarwall::ui::ConsoleApp>| {
+        let yellow = egui::Color32::from_rgb(255, 216, 51);
+        let dots: Vec<egui::Pos2> = h
+            .output()
+            .shapes
+            .iter()
+            .filter_map(|c| match &c.shape {
+                egui::Shape::Circle(k) if k.radius == 4.0 && k.fill == yellow => Some(k.center),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(dots.len(), 1, "one vehicle on the map");
+        dots[0]
+    };
+    h.state_mut().command(Command::End);
+    h.run_steps(2);
+    let end = dot(&h);
+    h.state_mut().command(Command::Home);
+    h.run_steps(2);
+    let home = dot(&h);
+    assert!(
+        home.y > end.y + 20.0 && (home.x - end.x).abs() < 5.0,
+        "at the first ping {home:?}, at the last {end:?}"
+    );
     let session = h.state().session.as_ref().expect("session");
     let (map, _) = session.tunnel_map().expect("a map");
     assert!(map.navigated);

@@ -15,7 +15,7 @@ use crate::common;
 fn until_scored(h: &mut Harness<'static, ConsoleApp>) -> Score {
     for _ in 0..3000 {
         h.run_steps(1);
-        if let Some(r) = h.state().calibration.score_a() {
+        if let Some(r) = h.state().work.calibration.score_a() {
             return r.clone().expect("scored");
         }
         std::thread::sleep(std::time::Duration::from_millis(5));
@@ -38,7 +38,7 @@ fn a_pool_entered_is_scored_as_score_does_and_its_truth_comes_back_with_the_reco
     let mut h = common::console(StartSource::File(rec.clone()), 1366.0, 1000.0);
     h.run_steps(3);
     assert!(
-        h.state().calibration.truth().is_none(),
+        h.state().work.calibration.truth().is_none(),
         "no truth beside it yet"
     );
     h.get_by_label("Pool calibration (score, tune)").click();
@@ -76,7 +76,7 @@ fn a_pool_entered_is_scored_as_score_does_and_its_truth_comes_back_with_the_reco
     let again = until_scored(&mut h);
     assert_eq!(again, score);
     assert!(matches!(
-        h.state().calibration.truth(),
+        h.state().work.calibration.truth(),
         Some((_, sonarwall::console::calibrating::TruthOrigin::File(_)))
     ));
     let _ = std::fs::remove_dir_all(&dir);
@@ -127,7 +127,7 @@ fn failing_revolutions_are_marked_on_the_timeline_and_tune_offers_its_best_as_b(
         h.run_steps(1);
         frames += 1;
         std::thread::sleep(std::time::Duration::from_millis(10));
-        match h.state().calibration.tune_state() {
+        match h.state().work.calibration.tune_state() {
             Some(sonarwall::console::calibrating::TuneState::Done(r)) => break r.clone(),
             Some(sonarwall::console::calibrating::TuneState::Failed(e)) => panic!("{e}"),
             _ => assert!(frames < 20_000, "the search did not end"),

@@ -127,7 +127,7 @@ fn one_preset_choice_is_one_entry_in_the_change_log() {
         h.state().settings.params,
         sonarwall::engine::Params::paper()
     );
-    let log = &h.state().history.log;
+    let log = &h.state().work.history.log;
     assert_eq!(log.len(), 1, "{log:?}");
     let n = log[0].keys.len();
     assert!(n > 1, "the paper preset changes {n} parameters");
@@ -141,7 +141,7 @@ fn one_preset_choice_is_one_entry_in_the_change_log() {
     // Undo is an entry that says so.
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
     h.run_steps(3);
-    assert_eq!(h.state().history.log.len(), 2);
+    assert_eq!(h.state().work.history.log.len(), 2);
     assert!(h.query_all_by_label_contains("undo: ").next().is_some());
 }
 

@@ -353,7 +353,7 @@ fn parameter_changes_mark_only_the_timeline_of_the_source_they_were_made_on() {
     h.state_mut().open(StartSource::Simulator("pool".into()));
     h.run_steps(3);
     assert!(h.query_by_label_contains("changed at ").is_none());
-    assert_eq!(h.state().history.log.len(), 1);
+    assert_eq!(h.state().work.history.log.len(), 1);
 }
 
 #[test]

@@ -485,7 +485,7 @@ fn undo_after_three_changes_restores_the_first_values_and_re_extracts() {
         s.snapshot().walls.is_empty(),
         "nothing passes a threshold of 250"
     );
-    assert_eq!(h.state().history.depth(), (3, 0));
+    assert_eq!(h.state().work.history.depth(), (3, 0));
     assert!(h.query_by_label_contains("change log (3)").is_some());
     // Ctrl+Z three times: the first values, and the walls extracted with them again.
     for _ in 0..3 {

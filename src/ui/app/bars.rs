@@ -71,7 +71,7 @@ impl ConsoleApp {
             self.open(start);
         }
         if let Some(info) = self.session.as_ref().and_then(Session::recording)
-            && let Some(c) = self.recording_bar.ui(ui, &info, &mut self.settings)
+            && let Some(c) = self.rows.recording_bar.ui(ui, &info, &mut self.settings)
         {
             // Stopping says what was kept, and where.
             if let (crate::console::Command::Record(None), Some((path, secs, bytes))) =
@@ -99,7 +99,7 @@ impl ConsoleApp {
             .session
             .as_ref()
             .is_some_and(|s| s.live_status().is_none());
-        let menu = &mut self.serve_menu;
+        let menu = &mut self.rows.serve_menu;
         let export_menu = &mut self.export_menu;
         let shortcuts = &mut self.show_shortcuts;
         let mut action = None;
@@ -145,7 +145,7 @@ impl ConsoleApp {
             _ => {}
         }
         if shot {
-            self.screenshots.request(ui.ctx());
+            self.clock.screenshots.request(ui.ctx());
         }
         match action {
             Some(ServeAction::Start(spec, control)) => {

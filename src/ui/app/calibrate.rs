@@ -47,7 +47,7 @@ impl ConsoleApp {
             pool = self.calibration_panel.pool.truth();
             &pool
         } else {
-            match self.calibration.truth() {
+            match self.work.calibration.truth() {
                 Some((t, _)) => t,
                 None => return (Vec::new(), false),
             }
@@ -71,7 +71,7 @@ impl ConsoleApp {
 
     /// A's scored revolutions, for the timeline.
     pub(super) fn verdicts(&self) -> Vec<Verdict> {
-        let Some(Ok(score)) = self.calibration.score_a() else {
+        let Some(Ok(score)) = self.work.calibration.score_a() else {
             return Vec::new();
         };
         let mut first = 0;
@@ -108,7 +108,8 @@ impl ConsoleApp {
     pub(super) fn calibration_action(&mut self, a: CalibrationAction) {
         match a {
             CalibrationAction::UsePool(p) => {
-                self.calibration
+                self.work
+                    .calibration
                     .set_truth(Some((p.truth(), TruthOrigin::Pool(p))));
                 self.calibration_panel.preview = false;
                 self.toasts
@@ -119,7 +120,9 @@ impl ConsoleApp {
                 match Truth::load(&p) {
                     Ok(t) => {
                         let n = t.walls.len();
-                        self.calibration.set_truth(Some((t, TruthOrigin::File(p))));
+                        self.work
+                            .calibration
+                            .set_truth(Some((t, TruthOrigin::File(p))));
                         self.toasts
                             .info(format!("truth loaded: {n} walls from {path}"));
                     }
@@ -127,7 +130,7 @@ impl ConsoleApp {
                 }
             }
             CalibrationAction::SaveTruth(path) => {
-                if let Some((t, _)) = self.calibration.truth() {
+                if let Some((t, _)) = self.work.calibration.truth() {
                     let p = std::path::absolute(&path).unwrap_or_else(|_| path.clone().into());
                     match t.save(&p) {
                         Ok(()) => self.toasts.info(format!("truth saved: {}", p.display())),
@@ -137,11 +140,11 @@ impl ConsoleApp {
             }
             CalibrationAction::Tune(spec) => {
                 let start = self.settings.params.clone();
-                if let Err(e) = self.calibration.start_tune(&start, spec) {
+                if let Err(e) = self.work.calibration.start_tune(&start, spec) {
                     self.toasts.error(e);
                 }
             }
-            CalibrationAction::StopTune => self.calibration.stop_tune(),
+            CalibrationAction::StopTune => self.work.calibration.stop_tune(),
             CalibrationAction::BestAsB(p) => {
                 self.ab_action(super::super::ab_panel::AbAction::SetB(p));
                 self.toasts

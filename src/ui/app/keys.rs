@@ -40,7 +40,9 @@ impl ConsoleApp {
                 cmds.push(Command::End);
             }
             if i.key_pressed(Key::B) && !i.modifiers.command {
-                cmds.push(Command::Bookmark(std::mem::take(&mut self.bookmark_note)));
+                cmds.push(Command::Bookmark(std::mem::take(
+                    &mut self.rows.bookmark_note,
+                )));
             }
             if i.key_pressed(Key::OpenBracket) {
                 cmds.push(Command::Marker(false));

@@ -49,15 +49,15 @@ impl ConsoleApp {
             .default_size(340.0)
             .show(ui, |ui| {
                 ui.horizontal(|ui| {
-                    ui.selectable_value(&mut self.side_tab, SideTab::Tuning, "Tuning")
+                    ui.selectable_value(&mut self.rows.side_tab, SideTab::Tuning, "Tuning")
                         .on_hover_text(
                             "the parameters (the window is narrow: one panel at a time)",
                         );
-                    ui.selectable_value(&mut self.side_tab, SideTab::Inspector, "Inspector")
+                    ui.selectable_value(&mut self.rows.side_tab, SideTab::Inspector, "Inspector")
                         .on_hover_text("walls, A-scan, window fits and the target over time");
                 });
                 ui.separator();
-                match self.side_tab {
+                match self.rows.side_tab {
                     SideTab::Tuning => self.tuning_contents(ui),
                     SideTab::Inspector => self.inspector_contents(ui),
                 }
@@ -68,18 +68,19 @@ impl ConsoleApp {
     fn tuning_contents(&mut self, ui: &mut Ui) {
         {
             let mut p = self.settings.params.clone();
-            let file = &mut self.params_file;
-            let b_file = &mut self.b_params_file;
+            let file = &mut self.rows.params_file;
+            let b_file = &mut self.rows.b_params_file;
             let presets = &mut self.settings.presets;
-            let history = &self.history;
-            let b = self.b_params.clone();
+            let history = &self.work.history;
+            let b = self.work.b_params.clone();
             // Following a remote sonarwall, what is shown is its engine's work, with its
             // parameters: nothing here would change it.
             let remote = self.session.as_ref().and_then(|s| match s.mode() {
                 crate::console::Mode::Remote { following } => Some(following),
                 _ => None,
             });
-            let (calibration, calibration_panel) = (&self.calibration, &mut self.calibration_panel);
+            let (calibration, calibration_panel) =
+                (&self.work.calibration, &mut self.calibration_panel);
             let shown = self.session.as_ref().and_then(|s| s.index());
             let (changed, step, ab, cal) = egui::ScrollArea::vertical()
                 .id_salt("tuning scroll")
@@ -135,11 +136,15 @@ impl ConsoleApp {
         }
         let mut open = true;
         let map = self.session.as_ref().and_then(|s| s.tunnel_map());
-        let view = &mut self.map_view;
+        // Where the vehicle was at the ping shown (the engine's position there).
+        let vehicle = self.session.as_ref().and_then(|s| s.snapshot().position_ne);
+        let view = &mut self.rows.map_view;
         egui::Window::new("Tunnel map")
             .open(&mut open)
             .default_size([520.0, 520.0])
-            .show(ctx, |ui| super::super::map_view::show(ui, map, view));
+            .show(ctx, |ui| {
+                super::super::map_view::show(ui, map, vehicle, view)
+            });
         self.settings.show_map = open;
     }
 
@@ -157,7 +162,7 @@ impl ConsoleApp {
                         c
                     });
                     let controller = s.controller().and_then(|st| {
-                        let c = self.controller_panel.show(ui, &st);
+                        let c = self.rows.controller_panel.show(ui, &st);
                         ui.separator();
                         c
                     });
@@ -174,7 +179,7 @@ impl ConsoleApp {
                     {
                         self.sweep.selected_point = None;
                     }
-                    let seek = inspector::show(ui, s, sel, self.opened, self.story.as_ref());
+                    let seek = inspector::show(ui, s, sel, self.work.opened, self.story.as_ref());
                     (change, seek, controller)
                 })
                 .inner;

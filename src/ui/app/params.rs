@@ -19,11 +19,11 @@ impl ConsoleApp {
         use ab_panel::AbAction;
         let a_params = self.settings.params.clone();
         match a {
-            AbAction::Start | AbAction::CopyAToB => self.b_params = Some(a_params),
-            AbAction::Stop => self.b_params = None,
-            AbAction::SetB(p) => self.b_params = Some(*p),
+            AbAction::Start | AbAction::CopyAToB => self.work.b_params = Some(a_params),
+            AbAction::Stop => self.work.b_params = None,
+            AbAction::SetB(p) => self.work.b_params = Some(*p),
             AbAction::Swap => {
-                if let Some(b) = self.b_params.replace(a_params) {
+                if let Some(b) = self.work.b_params.replace(a_params) {
                     self.change_params(b, How::Loaded("B (swapped)".into()), false);
                 }
             }
@@ -33,14 +33,14 @@ impl ConsoleApp {
                     .and_then(|t| crate::engine::Params::from_toml(&t).map_err(|e| e.to_string()));
                 match loaded {
                     Ok(p) => {
-                        self.b_params = Some(p);
-                        self.params_file.message = Some(Ok(format!("B loaded from {path}")));
+                        self.work.b_params = Some(p);
+                        self.rows.params_file.message = Some(Ok(format!("B loaded from {path}")));
                     }
-                    Err(e) => self.params_file.message = Some(Err(format!("{path}: {e}"))),
+                    Err(e) => self.rows.params_file.message = Some(Err(format!("{path}: {e}"))),
                 }
             }
         }
-        let b = self.b_params.clone().map(Box::new);
+        let b = self.work.b_params.clone().map(Box::new);
         self.command(Command::CompareWith(b));
     }
 
@@ -50,7 +50,12 @@ impl ConsoleApp {
         let Some(s) = self.session.as_mut() else {
             return;
         };
-        let log = self.history.log.get(self.marks_from..).unwrap_or_default();
+        let log = self
+            .work
+            .history
+            .log
+            .get(self.work.marks_from..)
+            .unwrap_or_default();
         if s.change_marks().len() == log.len() {
             return;
         }
@@ -62,7 +67,8 @@ impl ConsoleApp {
     /// control): kept for undo and the change log, then applied.
     pub(super) fn change_params(&mut self, p: crate::engine::Params, how: How, held: bool) {
         let t = self.shown_time();
-        self.history
+        self.work
+            .history
             .changed(&self.settings.params, &p, t, how, held);
         self.apply_params(p);
     }
@@ -75,7 +81,7 @@ impl ConsoleApp {
     /// Undoes the last parameter change (Ctrl+Z).
     pub fn undo_params(&mut self) {
         let t = self.shown_time();
-        if let Some(p) = self.history.undo(&self.settings.params, t) {
+        if let Some(p) = self.work.history.undo(&self.settings.params, t) {
             self.apply_params(p);
         }
     }
@@ -83,7 +89,7 @@ impl ConsoleApp {
     /// Redoes the last undone change (Ctrl+Shift+Z, Ctrl+Y).
     pub fn redo_params(&mut self) {
         let t = self.shown_time();
-        if let Some(p) = self.history.redo(&self.settings.params, t) {
+        if let Some(p) = self.work.history.redo(&self.settings.params, t) {
             self.apply_params(p);
         }
     }
