@@ -352,6 +352,74 @@ mod tests {
     }
 
     #[test]
+    fn a_vehicle_beyond_the_wall_s_line_sees_it_from_the_other_side() {
+        // The wall north = 2 (ρ 2, α 0) seen from (3 N, 0 E), north of it: along the normal
+        // it is 1 m away on the far side; points on it are predicted exactly.
+        let line = Line {
+            rho_m: 2.0,
+            alpha_deg: 0.0,
+        };
+        let at =
+            |e: f64| PolarPoint::from_range_bearing(2.0f64.hypot(e), e.atan2(2.0).to_degrees());
+        let pts = [at(-0.3), at(0.0), at(0.3)];
+        let a = assess(
+            &line,
+            &pts,
+            &[[3.0, 0.0]; 3],
+            &[0, 1, 2],
+            &OutlierParams::default(),
+        );
+        assert_eq!(a.rejected, None, "{a:?}");
+        assert!(a.max_error_m < 1e-9, "{}", a.max_error_m);
+    }
+
+    #[test]
+    fn a_grazing_beam_is_named_with_its_incidence_and_ties_name_the_first_point() {
+        // The wall north = 2 met 85° from its normal (beyond the 80° limit).
+        let line = Line {
+            rho_m: 2.0,
+            alpha_deg: 0.0,
+        };
+        let r = 2.0 / 85f64.to_radians().cos();
+        let a = assess(
+            &line,
+            &[PolarPoint::from_range_bearing(r, 85.0)],
+            &[],
+            &[4],
+            &OutlierParams::default(),
+        );
+        match a.rejected {
+            Some(RejectReason::Grazing {
+                entry,
+                incidence_deg,
+            }) => {
+                assert_eq!(entry, 4);
+                assert!((incidence_deg - 85.0).abs() < 1e-6, "{incidence_deg}");
+            }
+            other => panic!("expected a grazing beam, got {other:?}"),
+        }
+        // Two points 0.2 m short along their beams (past the 0.15 m limit): the first is named.
+        let short = |b: f64| {
+            let r = 2.0 / b.to_radians().cos() - 0.2;
+            PolarPoint::from_range_bearing(r, b)
+        };
+        let a = assess(
+            &line,
+            &[short(-10.0), short(0.0), short(10.0)],
+            &[],
+            &[7, 8, 9],
+            &OutlierParams::default(),
+        );
+        match a.rejected {
+            Some(RejectReason::PointError { entry, error_m }) => {
+                assert_eq!(entry, 7, "the first of equal errors");
+                assert!((error_m - 0.2).abs() < 1e-9, "{error_m}");
+            }
+            other => panic!("expected a point error, got {other:?}"),
+        }
+    }
+
+    #[test]
     fn a_point_at_the_sonar_cannot_be_predicted() {
         let line = Line {
             rho_m: 2.0,
