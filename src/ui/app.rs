@@ -158,7 +158,8 @@ impl ConsoleApp {
         let r = match &start {
             StartSource::Demo => Session::demo(params),
             StartSource::File(p) => {
-                Session::open_with_nav(p, self.source_bar.nav_path().as_deref(), params)
+                let nav = self.source_bar.nav_for(p);
+                Session::open_with_nav(p, nav.as_deref(), params)
             }
             StartSource::Simulator(s) => Session::simulated(s, params),
             StartSource::Live(l) => Session::live(l, params),

@@ -24,6 +24,9 @@ pub struct SourceBar {
     pub path: String,
     /// A navigation log to open it with (CSV; empty: none, or the recording's own `/nav`).
     pub nav: String,
+    /// The recording the navigation log was opened with: it belongs to that one, and is not
+    /// applied to another (`None`: typed since, for the next file opened).
+    nav_file: Option<PathBuf>,
     scene: String,
     ports: Option<(Instant, Vec<PortInfo>)>,
     /// The port or address as typed.
@@ -51,6 +54,7 @@ impl SourceBar {
         Self {
             path: last_path.to_string(),
             nav: String::new(),
+            nav_file: None,
             scene: "cistern".into(),
             ports: None,
             port: String::new(),
@@ -105,10 +109,25 @@ impl SourceBar {
         self.discovering = Some(rx);
     }
 
-    /// The navigation log typed, if any.
-    pub fn nav_path(&self) -> Option<PathBuf> {
+    /// The navigation log to open `file` with: the one typed, when it was typed for this file
+    /// or since the last file was opened. A log given for another recording is never carried
+    /// over to this one: the field is cleared (its times would pair the wrong fixes).
+    pub fn nav_for(&mut self, file: &Path) -> Option<PathBuf> {
         let t = self.nav.trim();
-        (!t.is_empty()).then(|| PathBuf::from(t))
+        if t.is_empty() {
+            return None;
+        }
+        match &self.nav_file {
+            Some(f) if f != file => {
+                self.nav.clear();
+                self.nav_file = None;
+                None
+            }
+            _ => {
+                self.nav_file = Some(file.to_path_buf());
+                Some(PathBuf::from(t))
+            }
+        }
     }
 
     /// True once after the operator pressed Disconnect.
@@ -138,12 +157,17 @@ impl SourceBar {
                 let l = ui.label("nav").on_hover_text(
                     "a navigation log (time,north_m,east_m CSV) to open the file with",
                 );
-                ui.add(
-                    egui::TextEdit::singleline(&mut self.nav)
-                        .desired_width(90.0)
-                        .hint_text("nav.csv"),
-                )
-                .labelled_by(l.id);
+                let typed = ui
+                    .add(
+                        egui::TextEdit::singleline(&mut self.nav)
+                            .desired_width(90.0)
+                            .hint_text("nav.csv"),
+                    )
+                    .labelled_by(l.id)
+                    .changed();
+                if typed {
+                    self.nav_file = None;
+                }
             });
             if ui.button("Open").clicked() || enter {
                 open = Some(StartSource::File(PathBuf::from(self.path.trim())));

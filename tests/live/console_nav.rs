@@ -383,3 +383,50 @@ fn the_demo_s_map_lies_on_its_tunnel_and_its_trail_on_its_track() {
         map.track.len()
     );
 }
+
+#[test]
+fn a_navigation_log_given_for_one_recording_is_not_applied_to_the_next() {
+    let dir = common::temp_dir("console-nav-sticks");
+    let bare = |name: &str| {
+        let path = dir.join(name);
+        common::simulate_mcap(
+            Scene {
+                nav: None,
+                ..scene()
+            },
+            3,
+            &path,
+        );
+        path
+    };
+    let (first, second) = (bare("first.mcap"), bare("second.mcap"));
+    let log = dir.join("nav.csv");
+    std::fs::write(&log, "time,north_m,east_m\n0,0,0\n1,0.1,0\n2,0.2,0\n").expect("log");
+    let mut h = common::console(sonarwall::ui::StartSource::Demo, 1366.0, 768.0);
+    let has_nav = |h: &egui_kittest::Harness<'static, sonarwall::ui::ConsoleApp>| {
+        h.state()
+            .session
+            .as_ref()
+            .is_some_and(|s| s.nav_status().is_some())
+    };
+    // Typed for the first file: it opens with it, and again when the same file is reopened.
+    h.state_mut().source_bar.nav = log.display().to_string();
+    h.state_mut()
+        .open(sonarwall::ui::StartSource::File(first.clone()));
+    h.run_steps(2);
+    assert!(has_nav(&h), "the first file opens with its log");
+    h.state_mut()
+        .open(sonarwall::ui::StartSource::File(first.clone()));
+    h.run_steps(2);
+    assert!(has_nav(&h), "and again when reopened");
+    // Another file: the log is not carried over, and the field says so by being empty.
+    h.state_mut()
+        .open(sonarwall::ui::StartSource::File(second.clone()));
+    h.run_steps(2);
+    assert!(
+        !has_nav(&h),
+        "the second file opens without the first's log"
+    );
+    assert!(h.state().source_bar.nav.is_empty());
+    let _ = std::fs::remove_dir_all(&dir);
+}
