@@ -531,9 +531,9 @@ impl Playback {
     }
 
     /// Pings per second and revolution time (s) of the recording around the cursor.
-    pub fn rates(&self) -> (f64, f64) {
+    pub fn rates(&self) -> (f64, Option<f64>) {
         let Some(i) = self.index else {
-            return (0.0, 0.0);
+            return (0.0, None);
         };
         let j = i.saturating_sub(50);
         let dt = self.time_of(i) - self.time_of(j);
@@ -543,8 +543,8 @@ impl Playback {
             self.timeline.revolutions.get(r),
             self.timeline.revolutions.get(r.wrapping_sub(1)),
         ) {
-            (Some(&a), Some(&b)) if r > 0 => self.time_of(a) - self.time_of(b),
-            _ => 0.0,
+            (Some(&a), Some(&b)) if r > 0 => Some(self.time_of(a) - self.time_of(b)),
+            _ => None,
         };
         (pps, rev)
     }

@@ -378,7 +378,8 @@ impl Session {
 
     /// Pings per second and revolution time (s): of the recording around the current ping,
     /// or for a live source what arrived in the last two seconds (0 once the head is quiet).
-    pub fn rates(&self) -> (f64, f64) {
+    /// The revolution time is `None` until a revolution has been completed.
+    pub fn rates(&self) -> (f64, Option<f64>) {
         let (pps, rev) = self.playback.rates();
         if self.follower().is_some() {
             return (self.live_rate(), rev);

@@ -158,9 +158,11 @@ fn items(s: &Session, frames: FrameStats, age_s: Option<f64>) -> Vec<Item> {
         out.push(if stale { it.warn() } else { it });
     }
     let (pps, rev) = s.rates();
-    out.push(Item::new(format!(
-        "{pps:.1} pings/s · revolution {rev:.1} s"
-    )));
+    out.push(Item::new(match rev {
+        Some(rev) => format!("{pps:.1} pings/s · revolution {rev:.1} s"),
+        // Not "0.0 s": no revolution has been completed to time.
+        None => format!("{pps:.1} pings/s · first revolution"),
+    }));
     let d = s.info.stats.decode;
     let dropped = live.as_ref().map_or(0, |l| l.1);
     if let Some((st, _)) = live

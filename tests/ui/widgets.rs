@@ -610,3 +610,23 @@ fn a_stage_that_fails_is_told_and_the_panel_shows_the_set_restored() {
             .is_some()
     );
 }
+
+#[test]
+fn the_status_bar_times_a_revolution_only_once_one_is_complete() {
+    let mut h = common::console(StartSource::Demo, 1366.0, 768.0);
+    h.state_mut().command(Command::Pause);
+    h.state_mut().command(Command::Home);
+    h.run_steps(3);
+    assert!(
+        h.query_by_label_contains("first revolution").is_some(),
+        "during the first revolution"
+    );
+    assert!(h.query_by_label_contains("revolution 0.0 s").is_none());
+    // The demo's head turns once every 10 s (200 pings of 1.8° at 20 a second).
+    h.state_mut().command(Command::StepRevolution(2));
+    h.run_steps(3);
+    assert!(
+        h.query_by_label_contains("revolution 10.0 s").is_some(),
+        "after two revolutions"
+    );
+}
