@@ -212,6 +212,11 @@ impl ConsoleApp {
                     self.settings.remember(&shown);
                     self.source_bar.path = self.settings.last_path.clone();
                 }
+                // The row shows the link that is open (given on the command line or typed), so
+                // that Connect opens that one again.
+                if let StartSource::Live(l) = &start {
+                    self.source_bar.shows_link(l);
+                }
             }
             Err(e) => self.toasts.error(e),
         }

@@ -130,6 +130,15 @@ impl SourceBar {
         }
     }
 
+    /// Fills the row with the live link that was opened: its port, protocol, baud and heading
+    /// input (a console started with `live --sonar …` shows that link, not a default).
+    pub fn shows_link(&mut self, l: &crate::console::LiveStart) {
+        self.port = l.serial.port.clone();
+        self.protocol = l.serial.protocol;
+        self.baud = l.serial.baud;
+        self.heading = l.heading.to_string();
+    }
+
     /// True once after the operator pressed Disconnect.
     pub fn disconnect_requested(&mut self) -> bool {
         std::mem::take(&mut self.disconnect)

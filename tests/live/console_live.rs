@@ -564,3 +564,18 @@ fn a_failing_stage_on_the_engine_thread_loses_no_ping_and_the_controller_resumes
     assert_eq!(sets.last(), Some(&&Params::default()));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_console_started_on_a_live_link_shows_that_link_in_its_source_row() {
+    let head = TcpHead::start(pool_pings(), Duration::from_millis(3));
+    let start = LiveStart::new(tritech_at(head.addr), HeadingInput::Fixed(30.0));
+    let h = common::console(
+        sonarwall::ui::StartSource::Live(Box::new(start)),
+        1366.0,
+        768.0,
+    );
+    // Connect would open what is open now, not a default port.
+    let bar = &h.state().source_bar;
+    assert_eq!(bar.port, format!("tcp://{}", head.addr));
+    assert_eq!(bar.heading, "fixed:30");
+}
