@@ -104,12 +104,20 @@ fn untaken(protocol: WireProtocol, asked: &ScanConfig, d: &DeviceMeta) -> Vec<Un
             reported: range_text(r),
         });
     }
+    // A Ping360 takes gain 0–2: a larger value asked is its high gain, and is taken as 2.
+    // Its three settings are judged exactly; a Micron's 0–255 within one.
+    let gain = asked.device_gain(protocol);
+    let slack = if protocol == WireProtocol::Ping360 {
+        0.5
+    } else {
+        1.0
+    };
     if let Some(g) = d.gain
-        && (g - f64::from(asked.gain)).abs() > 1.0
+        && (g - f64::from(gain)).abs() > slack
     {
         out.push(Untaken {
             setting: "gain",
-            asked: asked.gain.to_string(),
+            asked: gain.to_string(),
             reported: format!("{g:.0}"),
         });
     }
@@ -197,5 +205,29 @@ mod tests {
         assert_eq!(range_setting_text(10.169), "10 m");
         assert_eq!(range_setting_text(50.689), "50 m");
         assert_eq!(range_setting_text(12.34), "12.3 m");
+    }
+
+    #[test]
+    fn a_ping360_s_gain_is_judged_in_its_own_three_settings() {
+        // Asked 60 (a Micron's kind of value): the head takes it as its high gain, 2.
+        let asked = ScanConfig {
+            range_m: 12.0,
+            gain: 60,
+            step_deg: 1.8,
+            ..ScanConfig::default()
+        };
+        let high = head(12.0, 2.0, 1.8);
+        let s = head_state(WireProtocol::Ping360, &asked, true, Some(&high), 40);
+        assert!(s.untaken.is_empty(), "{:?}", s.untaken);
+        // Asked normal (1), reporting low (0): not taken.
+        let normal = ScanConfig { gain: 1, ..asked };
+        let low = head(12.0, 0.0, 1.8);
+        let s = head_state(WireProtocol::Ping360, &normal, true, Some(&low), 40);
+        let names: Vec<&str> = s.untaken.iter().map(|u| u.setting).collect();
+        assert_eq!(names, ["gain"]);
+        assert_eq!(
+            (s.untaken[0].asked.as_str(), s.untaken[0].reported.as_str()),
+            ("1", "0")
+        );
     }
 }

@@ -33,6 +33,18 @@ pub struct ScanConfig {
     pub max_pings_per_s: f64,
 }
 
+impl ScanConfig {
+    /// The gain as `protocol`'s head takes it: a Micron's 0–255 as asked, a Ping360's gain
+    /// setting 0 (low), 1 (normal) or 2 (high), larger values meaning high. What is sent, and
+    /// what a head's report is judged against.
+    pub fn device_gain(&self, protocol: crate::source::WireProtocol) -> u8 {
+        match protocol {
+            crate::source::WireProtocol::Ping360 => self.gain.min(2),
+            _ => self.gain,
+        }
+    }
+}
+
 impl Default for ScanConfig {
     fn default() -> Self {
         Self {
@@ -236,7 +248,7 @@ impl Ping360Control {
             .unwrap_or((0, 399));
         AutoTransmit {
             mode: 1,
-            gain_setting: c.gain.min(2),
+            gain_setting: c.device_gain(crate::source::WireProtocol::Ping360),
             transmit_duration: 20,
             sample_period: period,
             transmit_frequency: self.frequency(),
@@ -256,7 +268,7 @@ impl Ping360Control {
         let (samples, period) = self.sampling();
         Transducer {
             mode: 1,
-            gain_setting: c.gain.min(2),
+            gain_setting: c.device_gain(crate::source::WireProtocol::Ping360),
             angle: self.angle.rem_euclid(400) as u16,
             transmit_duration: 20,
             sample_period: period,
