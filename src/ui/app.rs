@@ -155,6 +155,19 @@ impl ConsoleApp {
     /// Opens a source, replacing the current one.
     pub fn open(&mut self, start: StartSource) {
         let params = self.settings.params.clone();
+        // A live link is closed before another is opened: the new one may need the same port
+        // or local address (Connect again after changing a setting). Its recording is closed
+        // whole, and its server goes on with the new link.
+        let mut server = None;
+        if matches!(start, StartSource::Live(_))
+            && let Some(old) = self.session.as_mut().filter(|s| s.is_live())
+        {
+            server = old.take_serving();
+            let name = old.info.name.clone();
+            self.session = None;
+            self.toasts
+                .info(format!("disconnected from {name} to connect again"));
+        }
         let r = match &start {
             StartSource::Demo => Session::demo(params),
             StartSource::File(p) => {
@@ -187,7 +200,8 @@ impl ConsoleApp {
                 self.rows.b_params_file.refused = None;
                 // The server goes on with the new source: the same port, the same clients
                 // (the old source is closed first, so nothing else holds its port).
-                let server = self.session.as_mut().and_then(Session::take_serving);
+                let server =
+                    server.or_else(|| self.session.as_mut().and_then(Session::take_serving));
                 self.session = None;
                 match (server, &self.work.serve) {
                     (Some(sv), _) => s.adopt_serving(sv),

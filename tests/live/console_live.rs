@@ -579,3 +579,33 @@ fn a_console_started_on_a_live_link_shows_that_link_in_its_source_row() {
     assert_eq!(bar.port, format!("tcp://{}", head.addr));
     assert_eq!(bar.heading, "fixed:30");
 }
+
+#[test]
+fn connecting_again_to_the_same_link_closes_the_old_one_first() {
+    let head = TcpHead::start(pool_pings(), Duration::from_millis(3));
+    // A heading input on a local UDP port: the second connection needs the same port.
+    let port = std::net::UdpSocket::bind("127.0.0.1:0")
+        .and_then(|s| s.local_addr())
+        .expect("a free port");
+    let start = || {
+        sonarwall::ui::StartSource::Live(Box::new(LiveStart::new(
+            tritech_at(head.addr),
+            HeadingInput::Udp(port.to_string()),
+        )))
+    };
+    let mut h = common::console(start(), 1366.0, 768.0);
+    assert!(h.state().error().is_none(), "{:?}", h.state().error());
+    h.state_mut().open(start());
+    assert!(
+        h.state().error().is_none(),
+        "the second connection: {:?}",
+        h.state().error()
+    );
+    let t = Instant::now();
+    while h.state().session.as_ref().is_none_or(|s| s.len() < 50) {
+        assert!(t.elapsed().as_secs() < 60, "no pings on the new link");
+        h.run_steps(1);
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert!(h.state().session.as_ref().is_some_and(|s| s.is_live()));
+}
