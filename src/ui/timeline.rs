@@ -86,8 +86,24 @@ fn transport(ui: &mut Ui, session: &Session, out: &mut Vec<Command>) {
         Mode::Replay { playing: false } => "Play",
         Mode::Live { following: false } | Mode::Remote { following: false } => "Follow live",
     };
+    // As wide as its widest label, so that the buttons after it never move under the pointer.
+    let widest = ["Pause", "Play", "Follow live"]
+        .iter()
+        .map(|t| {
+            ui.fonts_mut(|f| {
+                f.layout_no_wrap(
+                    (*t).to_string(),
+                    egui::TextStyle::Button.resolve(ui.style()),
+                    egui::Color32::WHITE,
+                )
+                .size()
+                .x
+            })
+        })
+        .fold(0.0f32, f32::max);
+    let width = widest + 2.0 * ui.spacing().button_padding.x;
     if ui
-        .button(play)
+        .add(egui::Button::new(play).min_size(egui::vec2(width, 0.0)))
         .on_hover_text(tip("play or pause", "play / pause (live: follow / hold)"))
         .clicked()
     {
@@ -125,11 +141,21 @@ fn speed_and_marks(
     out: &mut Vec<Command>,
 ) {
     let l = ui.label("speed");
-    if ui
-        .add(Slider::new(speed, 0.1..=50.0).logarithmic(true).suffix("×"))
-        .labelled_by(l.id)
-        .changed()
-    {
+    // The value's field keeps one width from 0.10× to 50.00×: what follows never moves.
+    let changed = ui
+        .scope(|ui| {
+            ui.spacing_mut().interact_size.x = 56.0;
+            ui.add(
+                Slider::new(speed, 0.1..=50.0)
+                    .logarithmic(true)
+                    .fixed_decimals(2)
+                    .suffix("×"),
+            )
+            .labelled_by(l.id)
+            .changed()
+        })
+        .inner;
+    if changed {
         out.push(Command::Speed(*speed));
     }
     ui.separator();

@@ -186,3 +186,25 @@ fn a_seven_digit_ping_count_keeps_the_scrub_bar_and_its_readout_whole() {
         }
     }
 }
+
+#[test]
+fn play_pause_and_the_speed_leave_the_timeline_s_controls_where_they_are() {
+    let mut h = common::console(StartSource::Demo, 1366.0, 768.0);
+    h.state_mut().command(Command::Pause);
+    h.state_mut().command(Command::Speed(1.0));
+    h.run_steps(4);
+    let at = |h: &Harness<'static, ConsoleApp>, label: &str| h.get_by_label(label).rect().min;
+    let (ping, mark, bookmark) = (at(&h, "Ping >"), at(&h, "< Mark"), at(&h, "Bookmark"));
+    // Playing: the button reads Pause; faster: the speed reads 35.00×.
+    h.state_mut().command(Command::Play);
+    h.state_mut().command(Command::Speed(35.0));
+    h.run_steps(4);
+    assert!(h.query_by_label("Pause").is_some());
+    for (label, before) in [("Ping >", ping), ("< Mark", mark), ("Bookmark", bookmark)] {
+        let now = at(&h, label);
+        assert!(
+            (now.x - before.x).abs() < 0.5 && (now.y - before.y).abs() < 0.5,
+            "{label} moved from {before:?} to {now:?}"
+        );
+    }
+}
