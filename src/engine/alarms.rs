@@ -132,8 +132,11 @@ impl AlarmWatch {
             }
             self.close = close;
         }
+        // While the first revolution builds, walls appear one after another and the target
+        // moves to each nearer one found: that is the scan forming, not the target switching.
+        let per_rev = (360.0 / s.step_deg.max(0.05)).round() as u64;
         match (self.target, s.target.map(|t| t.id)) {
-            (Some(a), Some(b)) if a != b => {
+            (Some(a), Some(b)) if a != b && s.pings >= per_rev => {
                 out.push(at(AlarmKind::TargetSwitched { from: a, to: b }))
             }
             _ => {}
@@ -197,6 +200,7 @@ mod tests {
     fn snap(walls: Vec<Wall>, target: Option<u64>) -> Snapshot {
         Snapshot {
             time_s: 1.0,
+            pings: 100,
             step_deg: 90.0, // four pings a revolution
             target: target.map(|id| Target {
                 rho_m: 1.0,
@@ -235,6 +239,25 @@ mod tests {
         assert!(w.update(&snap(vec![edge], None), &p).is_empty());
         let inside = wall(4, [at - 1e-9, -1.0], [at - 1e-9, 1.0]);
         assert_eq!(w.update(&snap(vec![inside], None), &p).len(), 1);
+    }
+
+    #[test]
+    fn the_target_moving_while_the_first_revolution_builds_is_no_switch() {
+        let p = AlarmParams::default();
+        let mut w = AlarmWatch::new();
+        let far = |id| wall(id, [3.0, -1.0], [3.0, 1.0]);
+        let first = |pings, target| Snapshot {
+            pings,
+            ..snap(vec![far(1), far(2)], Some(target))
+        };
+        // Four pings a revolution: at pings 1-3 the target may move; from ping 4 it switches.
+        assert!(w.update(&first(1, 1), &p).is_empty());
+        assert!(w.update(&first(3, 2), &p).is_empty());
+        let a = w.update(&first(4, 1), &p);
+        assert_eq!(
+            a.iter().map(|x| x.kind).collect::<Vec<_>>(),
+            [AlarmKind::TargetSwitched { from: 2, to: 1 }]
+        );
     }
 
     #[test]

@@ -609,3 +609,20 @@ fn connecting_again_to_the_same_link_closes_the_old_one_first() {
     }
     assert!(h.state().session.as_ref().is_some_and(|s| s.is_live()));
 }
+
+#[test]
+fn live_the_a_b_table_names_the_target_the_readout_shows() {
+    let head = TcpHead::start(pool_pings(), Duration::from_millis(3));
+    let mut s = connect(&head);
+    s.command(Command::CompareWith(Some(Box::new(Params::default()))));
+    tick_until(&mut s, "a live target", 60.0, |s| {
+        s.len() > 300 && s.snapshot().target.is_some()
+    });
+    let shown = s.snapshot().target.expect("a target");
+    let (_, d) = s.ab().expect("comparing");
+    let a = d.target_a.expect("the table's target A");
+    assert!(
+        (a.0 - shown.rho_m).abs() < 1e-9 && (a.1 - shown.alpha_robot_deg).abs() < 1e-9,
+        "A/B says {a:?}, the readout {shown:?}"
+    );
+}

@@ -630,3 +630,34 @@ fn the_status_bar_times_a_revolution_only_once_one_is_complete() {
         "after two revolutions"
     );
 }
+
+#[test]
+fn every_arrow_press_in_a_frame_is_one_step() {
+    let mut h = harness();
+    let index = |h: &Harness<'static, ConsoleApp>| {
+        h.state()
+            .session
+            .as_ref()
+            .and_then(|s| s.index())
+            .expect("index")
+    };
+    let i = index(&h);
+    // Key repeat faster than frames: the presses arrive in one frame (kittest's key_press
+    // would give each its own frame).
+    let presses = |h: &mut Harness<'static, ConsoleApp>, key: egui::Key, n: usize| {
+        for k in 0..n {
+            h.input_mut().events.push(egui::Event::Key {
+                key,
+                physical_key: None,
+                pressed: true,
+                repeat: k > 0,
+                modifiers: egui::Modifiers::NONE,
+            });
+        }
+        h.step();
+    };
+    presses(&mut h, egui::Key::ArrowRight, 5);
+    assert_eq!(index(&h), i + 5, "five presses, five pings");
+    presses(&mut h, egui::Key::ArrowLeft, 3);
+    assert_eq!(index(&h), i + 2);
+}

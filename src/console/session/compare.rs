@@ -39,10 +39,9 @@ impl Session {
     /// scan shown.
     pub fn ab(&self) -> Option<(&Params, AbDiff)> {
         let b = self.playback.b()?;
-        Some((
-            b.params(),
-            ab::compare(self.playback.snapshot(), b.snapshot()),
-        ))
+        // A is what is shown (live: the engine thread's newest), so the table and the main
+        // readout name one target.
+        Some((b.params(), ab::compare(self.snapshot(), b.snapshot())))
     }
 
     /// While comparing a recording, over the whole of it: (revolutions whose targets differ

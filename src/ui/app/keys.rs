@@ -19,18 +19,14 @@ impl ConsoleApp {
             if i.key_pressed(Key::Space) {
                 cmds.push(Command::TogglePlay);
             }
-            if i.key_pressed(Key::ArrowRight) {
+            // One step per press or repeat, however many came in this frame.
+            let steps =
+                i.num_presses(Key::ArrowRight) as i64 - i.num_presses(Key::ArrowLeft) as i64;
+            if steps != 0 {
                 cmds.push(if shift {
-                    Command::StepRevolution(1)
+                    Command::StepRevolution(steps)
                 } else {
-                    Command::Step(1)
-                });
-            }
-            if i.key_pressed(Key::ArrowLeft) {
-                cmds.push(if shift {
-                    Command::StepRevolution(-1)
-                } else {
-                    Command::Step(-1)
+                    Command::Step(steps)
                 });
             }
             if i.key_pressed(Key::Home) {
