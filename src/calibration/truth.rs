@@ -111,6 +111,14 @@ impl RectPool {
 }
 
 impl Truth {
+    /// How a wall of the truth is named to the operator: its name, else "wall N" (its index).
+    pub fn wall_name(&self, i: usize) -> String {
+        match self.walls.get(i).map(|w| w.name.as_str()) {
+            Some(n) if !n.is_empty() => n.to_string(),
+            _ => format!("wall {i}"),
+        }
+    }
+
     /// A truth of `walls` with a still sonar at the origin.
     pub fn new(walls: Vec<TruthSegment>) -> Self {
         Self {

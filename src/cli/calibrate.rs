@@ -53,14 +53,7 @@ pub fn tolerances(rho_m: f64, alpha_deg: f64, min_beams: usize) -> Result<Tolera
 /// One row of the table.
 fn row(k: usize, r: &RevolutionScore, truth: &Truth) -> String {
     let (dr, da) = r.worst();
-    let name = |i: usize| {
-        let n = &truth.walls[i].name;
-        if n.is_empty() {
-            format!("wall {i}")
-        } else {
-            n.clone()
-        }
-    };
+    let name = |i: usize| truth.wall_name(i);
     let missed: Vec<String> = r
         .expected
         .iter()

@@ -110,6 +110,22 @@ fn failing_revolutions_are_marked_on_the_timeline_and_tune_offers_its_best_as_b(
         score.revolutions.len(),
         "one mark per failing revolution"
     );
+    // Each names the truth walls it missed (at threshold 250 no echo passes: all of them).
+    let first = &score.revolutions[2];
+    let truth = h
+        .state()
+        .work
+        .calibration
+        .truth()
+        .map(|(t, _)| t.clone())
+        .expect("the demo's truth");
+    let names: Vec<String> = first
+        .expected
+        .iter()
+        .map(|m| truth.wall_name(m.truth))
+        .collect();
+    assert!(!names.is_empty());
+    let _ = h.get_by_label_contains(&format!("revolution 3 fails: missed {}", names.join(", ")));
     h.get_by_label_contains("revolution 3 fails").click();
     h.run_steps(2);
     let second_end = score.revolutions[1].ping as usize;

@@ -74,6 +74,7 @@ impl ConsoleApp {
         let Some(Ok(score)) = self.work.calibration.score_a() else {
             return Vec::new();
         };
+        let truth = self.work.calibration.truth().map(|(t, _)| t);
         let mut first = 0;
         score
             .revolutions
@@ -84,10 +85,23 @@ impl ConsoleApp {
                 let text = if r.pass {
                     format!("revolution {} passes", k + 1)
                 } else {
+                    // The truth walls missed by name, as `score` names them.
+                    let missed: Vec<String> = r
+                        .expected
+                        .iter()
+                        .filter(|m| m.found.is_none())
+                        .map(|m| {
+                            truth.map_or(format!("wall {}", m.truth), |t| t.wall_name(m.truth))
+                        })
+                        .collect();
+                    let missed = if missed.is_empty() {
+                        "nothing missed".to_string()
+                    } else {
+                        format!("missed {}", missed.join(", "))
+                    };
                     format!(
-                        "revolution {} fails: {} missed, {} false, target {} (click to go there)",
+                        "revolution {} fails: {missed}, {} false, target {} (click to go there)",
                         k + 1,
-                        r.missed(),
                         r.false_walls.len(),
                         if r.target_ok { "right" } else { "wrong" }
                     )
