@@ -132,8 +132,19 @@ fn value_at(m: &ParamMeta, f: f64) -> Value {
     if int {
         Value::from(x.round() as i64)
     } else {
-        Value::from(x)
+        // Three significant digits: a set an operator can read and type (0.0659, not
+        // 0.0659388990343358); finer than any difference a score can tell.
+        Value::from(three_digits(x).clamp(lo, hi))
     }
+}
+
+/// `x` to three significant digits.
+fn three_digits(x: f64) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let scale = 10f64.powi(2 - x.abs().log10().floor() as i32);
+    (x * scale).round() / scale
 }
 
 /// Where value `v` lies in the key's range (0–1).
@@ -294,6 +305,22 @@ mod tests {
     use super::*;
 
     #[test]
+    fn proposed_values_have_three_significant_digits() {
+        assert_eq!(three_digits(0.065_938_899_034_335_8), 0.0659);
+        assert_eq!(three_digits(1234.5), 1230.0);
+        assert_eq!(three_digits(-2.718_28), -2.72);
+        for m in PARAMS.iter().filter(|m| !range_of(m).3) {
+            for k in 0..=40 {
+                let v = value_at(m, f64::from(k) / 40.0).as_f64().expect("a number");
+                let digits = format!("{:e}", v);
+                let mantissa = digits.split('e').next().unwrap_or_default();
+                let significant = mantissa.chars().filter(char::is_ascii_digit).count();
+                assert!(significant <= 3, "{}: {v}", m.key);
+            }
+        }
+    }
+
+    #[test]
     fn keys_are_checked_against_the_table() {
         assert_eq!(
             parse_keys("filter.threshold, fit.window_deg").expect("keys"),
@@ -317,8 +344,14 @@ mod tests {
             .iter()
             .find(|m| m.key == "cluster.chiu_radius")
             .expect("key");
+        // Values are rounded to three significant digits: back to within half a per cent.
         let v = value_at(m, 0.5);
-        assert!((fraction_of(m, &v) - 0.5).abs() < 1e-9);
+        assert!((fraction_of(m, &v) - 0.5).abs() < 0.005, "{v}");
+        assert_eq!(
+            value_at(m, fraction_of(m, &v)),
+            v,
+            "a rounded value is its own"
+        );
         let t = PARAMS
             .iter()
             .find(|m| m.key == "filter.threshold")
