@@ -1,11 +1,12 @@
 //! The tunnel's map as a picture (`sonarwall export --map OUT.png`): north up, scaled to fit,
 //! the wall points grey, every wall segment in its id colour, the track cyan with the vehicle's
-//! last position marked, a 1 m grid when it fits and a scale bar.
+//! last position marked, a 1 m grid when it fits, a scale bar with its length and a north arrow.
 
 use egui::{Color32, ColorImage};
 
 use super::palette::wall_color;
-use super::sweep_png::{disc, line};
+use super::raster_text::RasterText;
+use super::sweep_png::{disc, line, north_arrow};
 use crate::report::tunnel_map::TunnelMap;
 
 /// Renders `map` on a `size` × `size` picture; `None` when the map is empty.
@@ -58,7 +59,9 @@ pub fn render(map: &TunnelMap, size: usize) -> Option<ColorImage> {
         let (x, y) = at(last);
         disc(&mut img, x, y, 4.0, Color32::from_rgb(255, 216, 51));
     }
-    // Scale bar: `step` metres at the bottom left.
+    // Scale bar: `step` metres at the bottom left, with its length above it; north at the top
+    // right.
+    let text = RasterText::new();
     let y = size as f64 - margin / 2.0;
     line(
         &mut img,
@@ -67,5 +70,48 @@ pub fn render(map: &TunnelMap, size: usize) -> Option<ColorImage> {
         3.0,
         Color32::WHITE,
     );
+    text.draw(
+        &mut img,
+        (margin + step * scale / 2.0, y - 6.0),
+        egui::Align2::CENTER_BOTTOM,
+        &format!("{step:.0} m"),
+        14.0,
+        Color32::WHITE,
+    );
+    north_arrow(&mut img, &text, (size as f64 - margin, margin + 16.0));
     Some(img)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::report::tunnel_map::MapSegment;
+
+    /// Bright pixels in the box `x0..x1` × `y0..y1`.
+    fn bright(img: &ColorImage, (x0, x1): (usize, usize), (y0, y1): (usize, usize)) -> usize {
+        let [w, _] = img.size;
+        (y0..y1)
+            .flat_map(|y| (x0..x1).map(move |x| (x, y)))
+            .filter(|&(x, y)| img.pixels[y * w + x].r() > 200 && img.pixels[y * w + x].b() > 200)
+            .count()
+    }
+
+    #[test]
+    fn the_map_picture_has_a_labelled_scale_bar_and_a_north_arrow() {
+        let map = TunnelMap {
+            segments: vec![MapSegment {
+                time_s: 0.0,
+                wall_id: 1,
+                ends_ne: [[0.0, -5.0], [10.0, -5.0]],
+            }],
+            points: Vec::new(),
+            track: vec![[0.0, 0.0], [10.0, 0.0]],
+            navigated: true,
+        };
+        let img = render(&map, 600).expect("a picture");
+        // 600 px, a 36 px margin: the arrow stands in the top right corner, the bar's length
+        // above the bar at the bottom left (nothing else there is white).
+        assert!(bright(&img, (540, 580), (20, 90)) > 40, "north arrow");
+        assert!(bright(&img, (36, 120), (560, 578)) > 20, "the bar's length");
+    }
 }

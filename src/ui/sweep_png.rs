@@ -170,7 +170,7 @@ fn ring(out: &mut ColorImage, c: (f64, f64), r: f64, colour: Color32) {
 }
 
 /// An arrow pointing up with an N under it, centred at `at`.
-fn north_arrow(out: &mut ColorImage, text: &RasterText, at: (f64, f64)) {
+pub(super) fn north_arrow(out: &mut ColorImage, text: &RasterText, at: (f64, f64)) {
     let white = Color32::WHITE;
     let (x, y) = at;
     line(out, (x, y + 14.0), (x, y - 16.0), 2.0, white);
