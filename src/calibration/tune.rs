@@ -308,7 +308,7 @@ mod tests {
     fn proposed_values_have_three_significant_digits() {
         assert_eq!(three_digits(0.065_938_899_034_335_8), 0.0659);
         assert_eq!(three_digits(1234.5), 1230.0);
-        assert_eq!(three_digits(-2.718_28), -2.72);
+        assert_eq!(three_digits(-2.345_67), -2.35);
         for m in PARAMS.iter().filter(|m| !range_of(m).3) {
             for k in 0..=40 {
                 let v = value_at(m, f64::from(k) / 40.0).as_f64().expect("a number");
