@@ -220,10 +220,14 @@ mod tests {
             None,
             "a share of the limit"
         );
-        assert!(matches!(
-            judge(&two, &share(0.499_9, 0.499_9)),
-            Some(RejectReason::ErrorShare { .. })
-        ));
+        // Refused above it, naming the first worst point and its share, 0.25 / 0.5.
+        match judge(&two, &share(0.499_9, 0.499_9)) {
+            Some(RejectReason::ErrorShare { entry, share }) => {
+                assert_eq!(entry, 0);
+                assert!((share - 0.5).abs() < 1e-9, "{share}");
+            }
+            other => panic!("expected the share rule, got {other:?}"),
+        }
         // A beam exactly at the incidence limit is grazing (the limit itself is refused).
         let min_cos = 60f64.to_radians().cos();
         let graze = OutlierParams {

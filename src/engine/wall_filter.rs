@@ -255,6 +255,17 @@ mod tests {
     }
 
     #[test]
+    fn ringing_to_the_last_bin_ends_there_and_is_smoothed_over_four_bins() {
+        // Bright to the end: the ringing ends at the profile's end, not past it.
+        assert_eq!(ringing_end(&[200; 10], 50), 10);
+        // Four bins of 200 then 20s: the means over the next four bins from bins 0-4 are 200,
+        // 155, 110, 65 and 20, the first at or under 50 at bin 4, where the ringing ends.
+        let mut v = [20u8; 12];
+        v[..4].fill(200);
+        assert_eq!(ringing_end(&v, 50), 4);
+    }
+
+    #[test]
     fn a_wall_rising_out_of_the_ringing_tail_is_kept() {
         let mut v = vec![20u8; 60];
         // Gate at bin 6; tail 120, 100, 80 then a wall echo 90, 160, 200, 150.
