@@ -1,6 +1,7 @@
-//! Fake sonar heads for the latency benchmark: a Tritech head on a pseudo-terminal and a
+//! Fakes for the latency benchmark and the tests: a Tritech head on a pseudo-terminal and a
 //! Ping360 on a UDP port of loopback (as BlueOS bridges one), each answering the reader's
-//! requests with the pings of a simulated scan and reporting when (Unix s) each answer left.
+//! requests with the pings of a simulated scan and reporting when (Unix s) each answer left;
+//! an ArduSub's datagrams.
 
 use std::io::{Read, Write};
 use std::net::{SocketAddr, UdpSocket};
@@ -125,4 +126,34 @@ fn answer(sock: &UdpSocket, peer: SocketAddr, pings: &[Ping], angle: u16) -> boo
     let mut d = DeviceData::from_ping(&p, 1500.0);
     d.angle = angle;
     sock.send_to(&d.encode(), peer).is_ok()
+}
+
+/// One datagram of a fake ArduSub (system 1, component 1): its HEARTBEAT (a submarine, the
+/// ArduPilot autopilot, active) followed by `messages`, MAVLink 2 with sequence `seq`. The
+/// tests' autopilots (a heading and attitude source, a position source) send these.
+pub fn ardusub_datagram(
+    seq: u8,
+    messages: &[mavlink::dialects::ardupilotmega::MavMessage],
+) -> Vec<u8> {
+    use mavlink::dialects::ardupilotmega::{
+        HEARTBEAT_DATA, MavAutopilot, MavMessage, MavModeFlag, MavState, MavType,
+    };
+    let h = mavlink::MavHeader {
+        system_id: 1,
+        component_id: 1,
+        sequence: seq,
+    };
+    let hb = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+        custom_mode: 0,
+        mavtype: MavType::MAV_TYPE_SUBMARINE,
+        autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+        base_mode: MavModeFlag::empty(),
+        system_status: MavState::MAV_STATE_ACTIVE,
+        mavlink_version: 3,
+    });
+    let mut out = Vec::new();
+    for m in std::iter::once(&hb).chain(messages) {
+        let _ = mavlink::write_v2_msg(&mut out, h, m);
+    }
+    out
 }

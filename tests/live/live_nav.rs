@@ -76,41 +76,21 @@ fn fake_ardusub(
     position: Arc<AtomicBool>,
     stop: Arc<AtomicBool>,
 ) -> std::thread::JoinHandle<()> {
-    use mavlink::dialects::ardupilotmega::{
-        ATTITUDE_DATA, HEARTBEAT_DATA, LOCAL_POSITION_NED_DATA, MavAutopilot, MavMessage,
-        MavModeFlag, MavState, MavType,
-    };
+    use mavlink::dialects::ardupilotmega::{ATTITUDE_DATA, LOCAL_POSITION_NED_DATA, MavMessage};
     let scene = scene();
     std::thread::spawn(move || {
         let sock = UdpSocket::bind("127.0.0.1:0").expect("autopilot socket");
         let t0 = Instant::now();
         let mut seq = 0u8;
         while !stop.load(Ordering::Relaxed) && t0.elapsed() < Duration::from_secs(60) {
-            let h = mavlink::MavHeader {
-                system_id: 1,
-                component_id: 1,
-                sequence: seq,
-            };
-            seq = seq.wrapping_add(1);
-            let mut out = Vec::new();
-            let hb = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-                custom_mode: 0,
-                mavtype: MavType::MAV_TYPE_SUBMARINE,
-                autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
-                base_mode: MavModeFlag::empty(),
-                system_status: MavState::MAV_STATE_ACTIVE,
-                mavlink_version: 3,
-            });
-            let att = MavMessage::ATTITUDE(ATTITUDE_DATA {
+            let mut messages = vec![MavMessage::ATTITUDE(ATTITUDE_DATA {
                 yaw: (HEADING as f32).to_radians(),
                 ..Default::default()
-            });
-            let _ = mavlink::write_v2_msg(&mut out, h, &hb);
-            let _ = mavlink::write_v2_msg(&mut out, h, &att);
+            })];
             if position.load(Ordering::Relaxed) {
                 let k = head_served().saturating_sub(1);
                 let p = scene.pose(k as f64 / RATE_HZ);
-                let pos = MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
+                messages.push(MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
                     time_boot_ms: t0.elapsed().as_millis() as u32,
                     x: (ORIGIN[0] + p.north) as f32,
                     y: (ORIGIN[1] + p.east) as f32,
@@ -118,9 +98,10 @@ fn fake_ardusub(
                     vx: SPEED as f32,
                     vy: 0.0,
                     vz: 0.0,
-                });
-                let _ = mavlink::write_v2_msg(&mut out, h, &pos);
+                }));
             }
+            let out = sonarwall::perf::fake_heads::ardusub_datagram(seq, &messages);
+            seq = seq.wrapping_add(1);
             let _ = sock.send_to(&out, to);
             std::thread::sleep(Duration::from_millis(20));
         }

@@ -1057,10 +1057,7 @@ fn fake_autopilot(
     yaw_deg: f32,
     stop: Arc<AtomicBool>,
 ) -> std::thread::JoinHandle<()> {
-    use mavlink::dialects::ardupilotmega::{
-        ATTITUDE_DATA, HEARTBEAT_DATA, MavAutopilot, MavMessage, MavModeFlag, MavState, MavType,
-        VFR_HUD_DATA,
-    };
+    use mavlink::dialects::ardupilotmega::{ATTITUDE_DATA, MavMessage, VFR_HUD_DATA};
     std::thread::spawn(move || {
         let _ = sock.set_read_timeout(Some(Duration::from_millis(20)));
         let mut client = to;
@@ -1075,21 +1072,6 @@ fn fake_autopilot(
                 }
             }
             let Some(c) = client else { continue };
-            let h = mavlink::MavHeader {
-                system_id: 1,
-                component_id: 1,
-                sequence: seq,
-            };
-            seq = seq.wrapping_add(1);
-            let mut out = Vec::new();
-            let hb = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-                custom_mode: 0,
-                mavtype: MavType::MAV_TYPE_SUBMARINE,
-                autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
-                base_mode: MavModeFlag::empty(),
-                system_status: MavState::MAV_STATE_ACTIVE,
-                mavlink_version: 3,
-            });
             let att = MavMessage::ATTITUDE(ATTITUDE_DATA {
                 yaw: yaw_deg.to_radians(),
                 roll: 3f32.to_radians(),
@@ -1102,9 +1084,8 @@ fn fake_autopilot(
                 alt: -2.5,
                 ..Default::default()
             });
-            let _ = mavlink::write_v2_msg(&mut out, h, &hb);
-            let _ = mavlink::write_v2_msg(&mut out, h, &att);
-            let _ = mavlink::write_v2_msg(&mut out, h, &hud);
+            let out = sonarwall::perf::fake_heads::ardusub_datagram(seq, &[att, hud]);
+            seq = seq.wrapping_add(1);
             let _ = sock.send_to(&out, c);
         }
     })

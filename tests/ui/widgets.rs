@@ -381,8 +381,14 @@ fn walls_keep_their_ids_and_colours_when_a_slider_moves_a_little() {
         v.sort_unstable();
         v
     };
+    // The colours drawn, in no particular order (the walls' order in the list may change).
+    let drawn = |h: &Harness<'static, ConsoleApp>| {
+        let mut c: Vec<[u8; 4]> = drawn_wall_colours(h).iter().map(|c| c.to_array()).collect();
+        c.sort_unstable();
+        c
+    };
     let before = ids(&h);
-    let colours = drawn_wall_colours(&h);
+    let colours = drawn(&h);
     assert!(before.len() >= 3, "{before:?}");
     h.get_by_role_and_label(Role::Slider, "threshold")
         .set_value_accesskit(54.0);
@@ -395,7 +401,7 @@ fn walls_keep_their_ids_and_colours_when_a_slider_moves_a_little() {
         Some(54)
     );
     assert_eq!(ids(&h), before, "the same walls keep their ids");
-    assert_eq!(drawn_wall_colours(&h), colours, "and their colours");
+    assert_eq!(drawn(&h), colours, "and their colours");
 }
 
 #[test]
