@@ -122,9 +122,24 @@ fn items(s: &Session, frames: FrameStats, age_s: Option<f64>) -> Vec<Item> {
                 )),
         );
     }
-    let alarms = s.alarms().len();
-    if alarms > 0 {
-        out.push(Item::new(format!("alarms {alarms}")).warn());
+    let alarms = s.alarms();
+    if !alarms.is_empty() {
+        // The list on hover, newest first, each at its dive time (the timeline marks them too).
+        const SHOWN: usize = 12;
+        let mut list: Vec<String> = alarms
+            .iter()
+            .rev()
+            .take(SHOWN)
+            .map(|(i, a)| format!("{:.1} s: {a}", s.time_of(*i)))
+            .collect();
+        if alarms.len() > SHOWN {
+            list.push(format!("… and {} earlier", alarms.len() - SHOWN));
+        }
+        out.push(
+            Item::new(format!("alarms {}", alarms.len()))
+                .warn()
+                .hover(list.join("\n")),
+        );
     }
     // Live: the age of the last ping received, paused or not; a recording: while playing.
     let age_s = match &live {
