@@ -223,3 +223,39 @@ fn items(s: &Session, frames: FrameStats, age_s: Option<f64>) -> Vec<Item> {
     );
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::console::Command;
+
+    #[test]
+    fn the_alarm_count_lists_the_alarms_on_hover() {
+        // The demo's vehicle passes walls 3-5 m away: a 5 m alarm distance is crossed.
+        let mut p = crate::engine::Params::default();
+        p.alarms.near_m = 5.0;
+        let mut s = Session::demo(p).expect("demo");
+        s.command(Command::Pause);
+        s.command(Command::Home);
+        for _ in 0..400 {
+            if !s.alarms().is_empty() {
+                break;
+            }
+            s.command(Command::Step(1));
+        }
+        let alarms = s.alarms();
+        let (i, first) = *alarms.first().expect("an alarm");
+        let frames = FrameStats {
+            last_ms: 1.0,
+            p95_ms: 1.0,
+        };
+        let item = items(&s, frames, None)
+            .into_iter()
+            .find(|it| it.text.starts_with("alarms "))
+            .expect("the alarm count");
+        assert_eq!(item.text, format!("alarms {}", alarms.len()));
+        let line = format!("{:.1} s: {first}", s.time_of(i));
+        let hover = item.hover.expect("a list on hover");
+        assert!(hover.lines().any(|l| l == line), "{hover:?} lacks {line:?}");
+    }
+}

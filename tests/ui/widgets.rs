@@ -560,16 +560,6 @@ fn an_alarm_fires_when_a_wall_comes_within_the_threshold_and_its_marker_seeks() 
         h.query_by_label_contains("alarms ").is_some(),
         "and the status bar counts"
     );
-    // Its list: hovering the count shows each alarm with its dive time.
-    h.get_by_label_contains(&format!("alarms {}", alarms.len()))
-        .hover();
-    h.run_steps(3);
-    let when = h.state().session.as_ref().expect("s").time_of(at);
-    assert!(
-        h.query_by_label_contains(&format!("{when:.1} s: {first}"))
-            .is_some(),
-        "the list names '{first}' at {when:.1} s"
-    );
     // Away from it, then back by clicking its marker on the timeline.
     h.state_mut().command(Command::End);
     h.run_steps(2);
