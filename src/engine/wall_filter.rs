@@ -266,6 +266,22 @@ mod tests {
     }
 
     #[test]
+    fn a_rise_of_exactly_the_limit_is_still_ringing() {
+        // Means over four bins: 60 from bin 0 (the lowest), 84 from bin 1 (a rise of exactly
+        // 24: still ringing), 50 from bin 2 (at the threshold): the ringing ends at bin 2.
+        let v = [64, 136, 20, 20, 160, 0, 0, 0];
+        assert_eq!(ringing_end(&v, 50), 2);
+    }
+
+    #[test]
+    fn no_bin_window_without_a_usable_bin_length() {
+        let p = FilterParams::default();
+        for b in [0.0, -0.05, f64::NAN, f64::INFINITY] {
+            assert_eq!(bin_window(500, b, &p), (0, 0), "bin length {b}");
+        }
+    }
+
+    #[test]
     fn a_wall_rising_out_of_the_ringing_tail_is_kept() {
         let mut v = vec![20u8; 60];
         // Gate at bin 6; tail 120, 100, 80 then a wall echo 90, 160, 200, 150.
