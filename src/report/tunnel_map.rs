@@ -13,6 +13,11 @@ use crate::engine::{Params, Snapshot};
 /// Most wall points kept per update (a sample: the segments carry the walls).
 const POINTS_PER_UPDATE: usize = 200;
 
+/// Most wall points a map keeps (about 8 MB): past it, every other point is let go, oldest and
+/// newest alike, so a dive of any length keeps a sample over its whole length. A day of live
+/// revolutions (10 s each, 200 points) would otherwise hold 1.7 million.
+pub const MAX_POINTS: usize = 500_000;
+
 /// One observation of a wall segment.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MapSegment {
@@ -56,6 +61,18 @@ impl TunnelMap {
         self.points
             .extend(s.points.iter().step_by(stride).map(|p| add(s.point_ne(p))));
         self.track.push(at);
+        self.thin_points();
+    }
+
+    /// Keeps the points within [`MAX_POINTS`] by letting every other one go.
+    fn thin_points(&mut self) {
+        if self.points.len() > MAX_POINTS {
+            let mut k = 0;
+            self.points.retain(|_| {
+                k += 1;
+                k % 2 == 1
+            });
+        }
     }
 
     /// Appends a later part of the map.
@@ -64,6 +81,7 @@ impl TunnelMap {
         self.points.extend(later.points);
         self.track.extend(later.track);
         self.navigated |= later.navigated;
+        self.thin_points();
     }
 
     /// North, east bounds of everything on the map (min, max), `None` when empty.
@@ -158,4 +176,37 @@ where
         map.add(x.engine().snapshot());
     }
     Ok(map)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_long_dive_keeps_at_most_max_points_spread_over_its_whole_length() {
+        let mut map = TunnelMap::default();
+        // Two and a half times the cap, in updates of 200 points along a line.
+        let updates = MAX_POINTS * 5 / 2 / 200;
+        for u in 0..updates {
+            map.extend(TunnelMap {
+                points: (0..200).map(|k| [u as f64, k as f64]).collect(),
+                track: vec![[u as f64, 0.0]],
+                ..TunnelMap::default()
+            });
+            assert!(
+                map.points.len() <= MAX_POINTS,
+                "{} points",
+                map.points.len()
+            );
+        }
+        assert!(
+            map.points.len() > MAX_POINTS / 2,
+            "{} points",
+            map.points.len()
+        );
+        // The first and the last updates are both still sampled.
+        assert!(map.points.iter().any(|p| p[0] == 0.0));
+        assert!(map.points.iter().any(|p| p[0] == (updates - 1) as f64));
+        assert_eq!(map.track.len(), updates, "the track keeps every update");
+    }
 }
