@@ -17,6 +17,7 @@ pub mod line_fit;
 pub mod line_groups;
 pub mod max_tree;
 pub mod merge;
+pub mod motion;
 pub mod outlier;
 pub mod param_table;
 pub mod params;

@@ -69,6 +69,7 @@ pub const SECTIONS: &[(&str, &str)] = &[
     ("track", "8 · Wall ids"),
     ("target", "9 · Target"),
     ("alarms", "10 · Alarms"),
+    ("motion", "11 · Motion from the sweep"),
 ];
 
 const INF: f64 = f64::INFINITY;
@@ -490,6 +491,48 @@ pub const PARAMS: &[ParamMeta] = &[
         "revs",
         int(1, 1000, (1, 10)),
         "alarm when no wall is in the target sector for this many revolutions",
+    ),
+    p(
+        "motion.from_sweep",
+        "motion from the sweep",
+        "",
+        Kind::Bool,
+        "without navigation, estimate the vehicle's velocity from how its echoes sit on the walls",
+    ),
+    p(
+        "motion.window_revs",
+        "look back",
+        "revs",
+        real(1.0, false, 10.0, false, (1.0, 4.0)),
+        "revolutions of echoes the velocity is solved over (two see every wall twice)",
+    ),
+    p(
+        "motion.max_speed_mps",
+        "top speed",
+        "m/s",
+        real(0.0, true, 20.0, false, (0.1, 5.0)),
+        "no velocity estimate exceeds this",
+    ),
+    p(
+        "motion.prior_sigma_mps",
+        "still prior σ",
+        "m/s",
+        real(0.0, true, 10.0, false, (0.01, 2.0)),
+        "how far the walls must pull the estimate away from standing still",
+    ),
+    p(
+        "motion.observable_sigma_mps",
+        "observable below σ",
+        "m/s",
+        real(0.0, true, 10.0, false, (0.005, 0.5)),
+        "an axis whose velocity σ is above this is unobservable and taken still",
+    ),
+    p(
+        "motion.gate_m",
+        "echo gate",
+        "m",
+        real(0.0, true, 5.0, false, (0.05, 1.0)),
+        "farthest an echo may lie from its wall and still count",
     ),
 ];
 

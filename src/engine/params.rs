@@ -371,6 +371,40 @@ impl Default for AlarmParams {
     }
 }
 
+/// Motion from the sweep ([`super::motion`]): without navigation, the vehicle's velocity is
+/// estimated from how its echoes sit on the walls. Pings that carry a position (a navigation
+/// source) are placed by it and the estimator stays out.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MotionParams {
+    /// Estimate the velocity from the sweep when pings carry no position; off: the vehicle
+    /// stands still, as the paper assumes.
+    pub from_sweep: bool,
+    /// Revolutions of echoes the estimate looks back over (two see every wall twice).
+    pub window_revs: f64,
+    /// The fastest the vehicle may go (m/s); no estimate exceeds it.
+    pub max_speed_mps: f64,
+    /// σ of the still prior (m/s): how far the walls must pull the estimate from zero.
+    pub prior_sigma_mps: f64,
+    /// An axis whose velocity σ is above this is reported unobservable (and taken still).
+    pub observable_sigma_mps: f64,
+    /// Farthest an echo may lie from its wall and still count (m).
+    pub gate_m: f64,
+}
+
+impl Default for MotionParams {
+    fn default() -> Self {
+        Self {
+            from_sweep: false,
+            window_revs: 2.0,
+            max_speed_mps: 2.0,
+            prior_sigma_mps: 0.3,
+            observable_sigma_mps: 0.05,
+            gate_m: 0.3,
+        }
+    }
+}
+
 /// The whole pipeline's configuration.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
@@ -395,6 +429,8 @@ pub struct Params {
     pub target: TargetParams,
     /// Alarms.
     pub alarms: AlarmParams,
+    /// Motion from the sweep.
+    pub motion: MotionParams,
 }
 
 /// Why a parameter set cannot be used.

@@ -22,10 +22,11 @@ use crate::geom::{global_bearing, wrap180};
 
 mod fits;
 mod guarded;
+mod motion_track;
 mod owners;
 mod points;
 
-use owners::{FitCache, IdTracking, PointStore, RefitCache, Scratch, StepEstimate};
+use owners::{FitCache, IdTracking, MotionTrack, PointStore, RefitCache, Scratch, StepEstimate};
 
 /// One ping as the engine needs it; sources convert their device messages into this.
 #[derive(Debug, Clone, Copy)]
@@ -88,8 +89,9 @@ fn step_from_heads(prev: f64, next: f64) -> Option<f64> {
 }
 
 /// The wall-extraction pipeline with its scan buffer, made of owners (`owners.rs`), each with
-/// its invariant: the step estimate, the wall points, the window fits, the refits, the wall ids
-/// and the stages' scratch, beside the parameters, the buffer, the snapshot and the guard.
+/// its invariant: the step estimate, the wall points, the window fits, the refits, the wall ids,
+/// the motion from the sweep and the stages' scratch, beside the parameters, the buffer, the
+/// snapshot and the guard.
 #[derive(Debug, Clone)]
 pub struct Engine {
     params: Params,
@@ -99,6 +101,7 @@ pub struct Engine {
     fits: FitCache,
     refits: RefitCache,
     ids: IdTracking,
+    motion: MotionTrack,
     scratch: Scratch,
     snapshot: Snapshot,
     /// The set to go back to when a stage fails, and the faults not yet taken.
@@ -161,6 +164,7 @@ impl Engine {
             fits: FitCache::new(step),
             refits: RefitCache::default(),
             ids: IdTracking::default(),
+            motion: MotionTrack::default(),
             scratch: Scratch::default(),
             snapshot,
             guard: Default::default(),
@@ -232,6 +236,7 @@ impl Engine {
         self.points.hits.clear();
         self.points.frame = GroundFrame::default();
         self.ids.reset();
+        self.motion.clear();
         self.fits.cache.clear();
         self.fits.arc.clear();
         self.points.changed.clear();
@@ -309,8 +314,9 @@ impl Engine {
         }
         self.step.last_head = Some(ping.head_angle_deg);
         let step = self.step_deg();
-        let position_ne = self.points.frame.position_of(ping.position_ne);
-        if ping.position_ne.is_some() || self.points.frame.position.is_some() {
+        let given = self.track_position(ping.time_s, ping.position_ne);
+        let position_ne = self.points.frame.position_of(given);
+        if given.is_some() || self.points.frame.position.is_some() {
             self.points.frame.position = Some(position_ne);
         }
         let look = Look {
@@ -346,11 +352,18 @@ impl Engine {
                 self.points.filter_time += t0.elapsed();
             }
         }
+        self.record_echo(id, ping.time_s);
         self.snapshot.pings += 1;
         self.snapshot.time_s = ping.time_s;
         self.snapshot.heading_deg = ping.heading_deg;
         self.snapshot.head_angle_deg = ping.head_angle_deg;
         self.snapshot.bearing_deg = look.bearing_deg;
+        // The motion is solved at fixed pings, whatever the extraction cadence, so extracting
+        // once per scan and after every ping agree.
+        if self.motion_solve_due() {
+            self.extract_stages();
+            self.update_motion();
+        }
     }
 
     /// Where a replay must start so that replaying pings `start..=last` leaves the buffer as
@@ -417,12 +430,18 @@ impl Engine {
     fn apply_params(&mut self, params: Params) {
         let refilter = params.filter != self.params.filter;
         let regeometry = params.buffer != self.params.buffer;
+        let still = !params.motion.from_sweep && self.params.motion.from_sweep;
         self.params = params;
         let t0 = Instant::now();
         if regeometry {
             self.rebuild();
         } else if refilter {
             self.refilter_all();
+        }
+        if still {
+            self.stop_sweep_motion();
+        } else if regeometry || refilter {
+            self.rebuild_echoes();
         }
         self.invalidate_fits();
         self.points.filter_time += t0.elapsed();
@@ -591,9 +610,17 @@ impl Engine {
         snap.origin_ne = origin;
     }
 
-    /// Stages 3–7 over the current wall points (unguarded: [`Engine::refresh`] catches a
-    /// failure).
+    /// Stages 3–7 over the current wall points, with the motion from the sweep as the last
+    /// solve left it (unguarded: [`Engine::refresh`] catches a failure).
     fn refresh_stages(&mut self) -> &Snapshot {
+        self.extract_stages();
+        self.snapshot.motion_source = self.motion.source;
+        self.snapshot.motion = self.motion.estimate;
+        &self.snapshot
+    }
+
+    /// Stages 3–7 over the current wall points.
+    fn extract_stages(&mut self) {
         let t0 = Instant::now();
         let filter = std::mem::take(&mut self.points.filter_time);
         self.follow_vehicle();
@@ -738,7 +765,6 @@ impl Engine {
             target: t5 - t4,
             total: filter + (t5 - t0),
         };
-        &self.snapshot
     }
 }
 

@@ -385,6 +385,23 @@ impl ScanBuffer {
         }
     }
 
+    /// Moves every buffered ping to where `track` puts the vehicle at its time: when the
+    /// motion estimated from the sweep changes, the whole window follows the new track.
+    pub fn retrack(&mut self, track: impl Fn(f64) -> [f64; 2]) {
+        for &id in &self.order {
+            let s = &mut self.store[id];
+            s.position_ne = track(s.time_s);
+        }
+    }
+
+    /// The time of the oldest buffered ping (s), `None` when empty.
+    pub fn oldest_time(&self) -> Option<f64> {
+        self.order
+            .iter()
+            .map(|&id| self.store[id].time_s)
+            .min_by(f64::total_cmp)
+    }
+
     /// Empties the buffer and forgets the previous ping.
     pub fn clear(&mut self) {
         self.store.clear();

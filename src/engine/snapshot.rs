@@ -89,6 +89,11 @@ pub struct Snapshot {
     pub origin_ne: [f64; 2],
     /// Time spent per stage.
     pub timings: StageTimings,
+    /// Where the vehicle's motion came from at this extraction.
+    pub motion_source: super::motion::MotionSource,
+    /// The motion estimated from the sweep (velocity, σ, observable axes), when that is the
+    /// source and the walls gave an estimate.
+    pub motion: Option<super::motion::MotionEstimate>,
 }
 
 impl Snapshot {

@@ -14,4 +14,5 @@ mod params_budget;
 mod proptest_engine;
 mod scan_geometry;
 mod scenes;
+mod sweep_motion;
 mod synthetic_room;

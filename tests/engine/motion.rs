@@ -82,7 +82,7 @@ const MOVING_STEP_BOUNDS: Bounds = Bounds {
 /// The tunnel runs north–south (walls 2 m either side, ends at ±9 m, a side opening on the
 /// east at 2–7 m north): three revolutions at each speed, forwards and backwards, heading
 /// north.
-fn tunnel_cases() -> Vec<(String, sonarwall::source::sim::Scene)> {
+pub(crate) fn tunnel_cases() -> Vec<(String, sonarwall::source::sim::Scene)> {
     let mut cases = Vec::new();
     for v in [0.1, 0.2, 0.3, 0.5] {
         for dir in [1.0, -1.0] {
@@ -106,9 +106,9 @@ fn along_a_tunnel_forwards_and_backwards_at_every_speed() {
     );
 }
 
-#[test]
-fn across_a_pool_towards_an_end_wall_and_sideways() {
-    // The room spans north −2.5…3.5 m, east −4…5 m.
+/// Across the pool (the room spans north −2.5…3.5 m, east −4…5 m) at 0.05–0.2 m/s: towards
+/// the east wall, sideways, and backing from it.
+pub(crate) fn pool_cases() -> Vec<(String, sonarwall::source::sim::Scene)> {
     let mut cases = Vec::new();
     for v in [0.05, 0.1, 0.2] {
         let start = [0.3, -2.6];
@@ -119,12 +119,17 @@ fn across_a_pool_towards_an_end_wall_and_sideways() {
         let back = sweep::moving(Kind::Room, [0.3, 2.6], [0.0, -v], 90.0, 0.0, 3.0);
         cases.push((format!("pool backing from the east wall at {v} m/s"), back));
     }
-    judge_all("moving across the pool", &cases, 4200, POOL_BOUNDS);
+    cases
 }
 
 #[test]
-fn into_a_junction_and_while_turning() {
-    let cases = vec![
+fn across_a_pool_towards_an_end_wall_and_sideways() {
+    judge_all("moving across the pool", &pool_cases(), 4200, POOL_BOUNDS);
+}
+
+/// Into the junction, and across the pool and the octagon while turning at ±3°/s.
+pub(crate) fn junction_cases() -> Vec<(String, sonarwall::source::sim::Scene)> {
+    vec![
         (
             "into the junction at 0.3 m/s".to_string(),
             sweep::moving(Kind::Tunnel, [-4.0, 0.0], [0.3, 0.0], 0.0, 0.0, 3.0),
@@ -141,10 +146,14 @@ fn into_a_junction_and_while_turning() {
             "octagon at 0.15 m/s turning −3°/s".to_string(),
             sweep::moving(Kind::Octagon, [-2.2, -0.2], [0.15, 0.0], 0.0, -3.0, 3.0),
         ),
-    ];
+    ]
+}
+
+#[test]
+fn into_a_junction_and_while_turning() {
     judge_all(
         "moving into a junction and turning",
-        &cases,
+        &junction_cases(),
         4300,
         JUNCTION_BOUNDS,
     );

@@ -10,6 +10,7 @@ use super::{CachedRefit, EntryHit};
 use crate::engine::clustering::ClusterScratch;
 use crate::engine::ground_frame::GroundFrame;
 use crate::engine::line_fit::Line;
+use crate::engine::motion::{EchoHistory, MotionEstimate, MotionMemory, MotionSource};
 use crate::engine::refit::RefitScratch;
 use crate::engine::track::WallTracker;
 use crate::engine::window_fit::{FitScratch, SeqPoint, WindowFit};
@@ -228,4 +229,43 @@ pub(super) struct Scratch {
     pub(super) labels: Vec<Option<usize>>,
     /// The union of a cluster's windows' points.
     pub(super) union: Vec<usize>,
+}
+
+/// The vehicle's motion when the sweep is its only source (`motion.from_sweep`, pings without
+/// positions). Invariant: every buffered ping's position is where the track put it: the
+/// constant-velocity track of `velocity` ending at the latest ping as of the last re-track,
+/// continued by dead reckoning at `velocity` since; `history` holds the wall echoes of the
+/// pings since the window's start, oldest first, as Algorithm 1 found them with the filter in
+/// force (rebuilt from the buffer when the filter changes).
+#[derive(Debug, Clone, Default)]
+pub(super) struct MotionTrack {
+    /// Wall echoes of the last window.
+    pub(super) history: EchoHistory,
+    /// The velocity the track follows (north, east; m/s).
+    pub(super) velocity: [f64; 2],
+    /// The latest solve, with `velocity` as its velocity.
+    pub(super) estimate: Option<MotionEstimate>,
+    /// What the still test remembers.
+    pub(super) memory: MotionMemory,
+    /// Time of the latest ping placed along the track (s).
+    pub(super) last_time: Option<f64>,
+    /// Time of the latest solve that found walls (s).
+    pub(super) solved_at: Option<f64>,
+    /// Pings since the last solve.
+    pub(super) since_solve: usize,
+    /// Where the positions come from.
+    pub(super) source: MotionSource,
+    /// Re-tracks since the engine started (for benchmarks and tests).
+    pub(super) retracks: u64,
+}
+
+impl MotionTrack {
+    /// Forgets the motion: still, no echoes (a reset or a gap in the pings).
+    pub(super) fn clear(&mut self) {
+        let retracks = self.retracks;
+        *self = Self {
+            retracks,
+            ..Self::default()
+        };
+    }
 }
