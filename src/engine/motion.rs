@@ -135,6 +135,8 @@ impl MotionEstimate {
 
 /// Gauss–Newton rounds per solve.
 const ROUNDS: usize = 5;
+/// Fewest echoes older than the buffer before the velocity is solved at all.
+const MIN_OLD_ECHOES: usize = 2 * MIN_WALL_ECHOES;
 /// Fewest echoes a wall needs to take part (its ρ and α take two).
 const MIN_WALL_ECHOES: usize = 6;
 /// Smallest residual scale (m): about a bin of a short range.
@@ -147,9 +149,12 @@ const END_MARGIN_M: f64 = 0.5;
 /// below which a moving one stops (χ² with 2 degrees of freedom: p ≈ 0.002 and 0.05).
 const START_MOVING_D2: f64 = 12.0;
 const STOP_MOVING_D2: f64 = 6.0;
-/// A solve moves the velocity far only when its truncated cost is below this share of the
-/// cost at the track's velocity: a converged estimate is not given up for a near tie.
+/// A solve moves the velocity far only when the revolutions agree better by this factor
+/// (its match score times this exceeds the score at the track's velocity, plus
+/// [`MIN_SCORE_GAIN`]): a converged estimate is not given up for a near tie.
 const SWITCH_SHARE: f64 = 0.9;
+/// The least gain in match score (echoes' worth) that moves the velocity far.
+const MIN_SCORE_GAIN: f64 = 3.0;
 /// The residuals of neighbouring echoes on a rough wall are not independent; the velocity's
 /// covariance is the least-squares one times this.
 const CORRELATION_INFLATION: f64 = 4.0;
@@ -223,38 +228,33 @@ struct Solve {
     echoes: usize,
     /// Walls that took part.
     walls: usize,
-    /// Σ min(residual², gate²) over every echo in the last round (an echo on no wall costs
-    /// gate²): the truncated least-squares cost that compares two solves.
-    cost: f64,
-    /// The same cost at the start, before any round moved the velocity.
-    start_cost: f64,
 }
 
 /// The velocity the echoes' walls imply, starting from `v0` (the track the walls were fitted
 /// along), with its information matrix. `None` when no wall has enough echoes.
-fn gauss_newton(echoes: &[Placed], walls: &[WallGuess], v0: [f64; 2], gate_m: f64) -> Option<Solve> {
+fn gauss_newton(
+    echoes: &[Placed],
+    walls: &[WallGuess],
+    v0: [f64; 2],
+    gate_m: f64,
+) -> Option<Solve> {
     let mut v = v0;
     let mut lines: Vec<(f64, f64)> = walls.iter().map(|w| (w.rho_m, w.alpha_rad)).collect();
     let mut sigma = gate_m / 3.0;
     let mut sums = vec![WallSums::default(); walls.len()];
     let mut info = [[0.0; 2]; 2];
     let (mut used_echoes, mut used_walls) = (0, 0);
-    let mut cost = 0.0;
-    let mut start_cost = None;
     for _ in 0..ROUNDS {
         sums.iter_mut().for_each(|s| *s = WallSums::default());
         let (mut sq, mut wsum) = (0.0, 0.0);
-        cost = 0.0;
         for e in echoes {
             let x = [v[0] * e.tau + e.r[0], v[1] * e.tau + e.r[1]];
             // The walls' ends are where the buffer's echoes reached; an older echo on the
             // track lies as far beyond them as the vehicle moved since.
             let reach = END_MARGIN_M + v[0].hypot(v[1]) * e.tau.abs();
             let Some((j, res, along)) = nearest_wall(x, walls, &lines, gate_m, reach) else {
-                cost += gate_m * gate_m;
                 continue;
             };
-            cost += res * res;
             let k = 2.0 * sigma;
             let w = if res.abs() <= k { 1.0 } else { k / res.abs() };
             let (c, s) = (lines[j].1.cos(), lines[j].1.sin());
@@ -274,7 +274,6 @@ fn gauss_newton(echoes: &[Placed], walls: &[WallGuess], v0: [f64; 2], gate_m: f6
             sq += w * res * res;
             wsum += w;
         }
-        start_cost.get_or_insert(cost);
         let mut s_mat = [[0.0; 2]; 2];
         let mut g = [0.0; 2];
         let mut eliminated: Vec<Option<[[f64; 2]; 2]>> = Vec::with_capacity(walls.len());
@@ -308,7 +307,10 @@ fn gauss_newton(echoes: &[Placed], walls: &[WallGuess], v0: [f64; 2], gate_m: f6
         info = scale(s_mat, 1.0 / (sigma * sigma * CORRELATION_INFLATION));
         // A small ridge keeps an unobservable axis from taking a step.
         let ridge = 1e-9 * (s_mat[0][0] + s_mat[1][1]).max(1e-12);
-        let reg = [[s_mat[0][0] + ridge, s_mat[0][1]], [s_mat[1][0], s_mat[1][1] + ridge]];
+        let reg = [
+            [s_mat[0][0] + ridge, s_mat[0][1]],
+            [s_mat[1][0], s_mat[1][1] + ridge],
+        ];
         let Some(reg_inv) = inverse(reg) else { break };
         let mut dv = apply(reg_inv, [-g[0], -g[1]]);
         let step = dv[0].hypot(dv[1]);
@@ -316,7 +318,10 @@ fn gauss_newton(echoes: &[Placed], walls: &[WallGuess], v0: [f64; 2], gate_m: f6
             break;
         }
         if step > MAX_ROUND_STEP_MPS {
-            dv = [dv[0] * MAX_ROUND_STEP_MPS / step, dv[1] * MAX_ROUND_STEP_MPS / step];
+            dv = [
+                dv[0] * MAX_ROUND_STEP_MPS / step,
+                dv[1] * MAX_ROUND_STEP_MPS / step,
+            ];
         }
         for ((ws, inv), line) in sums.iter().zip(&eliminated).zip(&mut lines) {
             let Some(hbb_inv) = inv else { continue };
@@ -336,8 +341,6 @@ fn gauss_newton(echoes: &[Placed], walls: &[WallGuess], v0: [f64; 2], gate_m: f6
         info,
         echoes: used_echoes,
         walls: used_walls,
-        cost,
-        start_cost: start_cost.unwrap_or(cost),
     })
 }
 
@@ -413,8 +416,7 @@ fn coarse_changes(
         for e in echoes.iter().filter(|e| e.tau < -span_s) {
             let x = [v[0] * e.tau + e.r[0], v[1] * e.tau + e.r[1]];
             let along = -s * x[0] + c * x[1];
-            if along < a.min(b) - COARSE_END_MARGIN_M || along > a.max(b) + COARSE_END_MARGIN_M
-            {
+            if along < a.min(b) - COARSE_END_MARGIN_M || along > a.max(b) + COARSE_END_MARGIN_M {
                 continue;
             }
             let lever = e.tau - w.mean_age_s;
@@ -430,7 +432,11 @@ fn coarse_changes(
         let mut modes: Vec<(usize, u32)> = Vec::new();
         for _ in 0..MODES_PER_WALL {
             let Some((k, n)) = (1..bins.saturating_sub(1))
-                .filter(|k| modes.iter().all(|m| m.0.abs_diff(*k) > MODE_SEPARATION_BINS))
+                .filter(|k| {
+                    modes
+                        .iter()
+                        .all(|m| m.0.abs_diff(*k) > MODE_SEPARATION_BINS)
+                })
                 .map(|k| (k, votes[k - 1] + votes[k] + votes[k + 1]))
                 .max_by_key(|&(k, n)| (n, std::cmp::Reverse(k.abs_diff(bins / 2))))
             else {
@@ -459,7 +465,10 @@ fn coarse_changes(
     }
     // Every wall's strongest mode together; an axis no wall faces takes no change.
     let ridge = 1e-3 * (info[0][0] + info[1][1]);
-    if let Some(inv) = inverse([[info[0][0] + ridge, info[0][1]], [info[1][0], info[1][1] + ridge]]) {
+    if let Some(inv) = inverse([
+        [info[0][0] + ridge, info[0][1]],
+        [info[1][0], info[1][1] + ridge],
+    ]) {
         out.insert(0, apply(inv, rhs));
     }
     out
@@ -489,26 +498,202 @@ const LOCK_SHARE: f64 = 0.7;
 const LOSE_LOCK_SHARE: f64 = 0.5;
 
 /// A velocity change up to this is a refinement, taken on the solve's word (m/s); a larger one
-/// must lower the truncated cost clearly ([`SWITCH_SHARE`]).
+/// must make the revolutions agree clearly better ([`SWITCH_SHARE`]).
 const SMALL_STEP_MPS: f64 = 0.02;
 
-/// Of the solve from the track's velocity `v0` (`here`) and the coarse search's, the one with
-/// the lower truncated cost among those allowed: a refinement of `v0`, or a move that lowers
-/// the cost at `v0` below [`SWITCH_SHARE`] of it. Parallel walls make far moves that fit a few
-/// echoes to the wrong wall as well as the right one; those are refused, and the answer is
-/// `v0` with the information of `here`.
-fn choose(here: Option<Solve>, coarse: &[Solve], v0: [f64; 2]) -> Option<Solve> {
-    let baseline = here.map(|h| h.start_cost);
-    let allowed = |c: &Solve| {
-        let step = (c.v[0] - v0[0]).hypot(c.v[1] - v0[1]);
-        step <= SMALL_STEP_MPS || baseline.is_none_or(|b| c.cost < SWITCH_SHARE * b)
-    };
-    let best = here
+/// How near a recent echo an old one must land to count as the same wall seen again (m).
+const MATCH_TOL_M: f64 = 0.25;
+/// The grid search's first pass: its tolerance (m), step (m/s) and reach from the track's
+/// velocity (m/s). A tolerance of a metre keeps the peak of a revolution's lever (10–20 s)
+/// wider than the step.
+const GRID_TOL_M: f64 = 1.0;
+const GRID_STEP_MPS: f64 = 0.05;
+const GRID_REACH_MPS: f64 = 1.0;
+/// The second pass: its step (m/s), over one first-pass step either side, at [`MATCH_TOL_M`].
+const FINE_STEP_MPS: f64 = 0.01;
+
+/// Widest bearing gap between two neighbouring recent pings that still draws a wall between
+/// their echoes (deg), and the longest such piece of wall, at least (m) and as a share of its
+/// range (a wall met at grazing incidence spreads neighbouring echoes far apart): beyond, the
+/// spot is unknown.
+const RAY_GAP_DEG: f64 = 6.0;
+const RAY_PIECE_M: f64 = 1.0;
+const RAY_PIECE_SHARE: f64 = 0.3;
+
+/// How well the echoes of the two revolutions agree under velocity `v`, each echo placed along
+/// `v`'s track: every echo older than `span_s` is held against the piece of wall the two
+/// recent pings either side of it drew (their echoes, joined): on it (+ 1 − d²/tol², d the
+/// distance from the piece's line, |d| < `tol_m`), in front of it, where those pings saw
+/// through (−1: the old echo is misplaced), or behind it (0: hidden, unknown); where no recent
+/// ping drew a wall it counts for nothing. A point-to-line scan match between the revolutions,
+/// free of the walls the last extraction fitted along the old track and of the bias of
+/// counting overlap. Returns each old echo's term in `terms`, NaN where it is unknown; two
+/// velocities are compared over the echoes both can test ([`agreement`]). `recent` is scratch.
+fn match_terms(
+    echoes: &[Placed],
+    v: [f64; 2],
+    span_s: f64,
+    tol_m: f64,
+    recent: &mut Vec<(f64, [f64; 2], [f64; 2])>,
+    terms: &mut Vec<f64>,
+) {
+    use crate::geom::bearing_of;
+    recent.clear();
+    recent.extend(echoes.iter().filter(|e| e.tau >= -span_s).map(|e| {
+        let p = [v[0] * e.tau, v[1] * e.tau];
+        (bearing_of(e.r), p, [p[0] + e.r[0], p[1] + e.r[1]])
+    }));
+    let n = recent.len();
+    terms.clear();
+    if n < 2 {
+        terms.extend(echoes.iter().filter(|e| e.tau < -span_s).map(|_| f64::NAN));
+        return;
+    }
+    recent.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+    let mid = recent
         .iter()
-        .chain(coarse)
-        .copied()
-        .filter(allowed)
-        .min_by(|a, b| a.cost.total_cmp(&b.cost));
+        .fold([0.0; 2], |s, r| [s[0] + r.1[0], s[1] + r.1[1]]);
+    let mid = [mid[0] / n as f64, mid[1] / n as f64];
+    let tol2 = tol_m * tol_m;
+    for e in echoes.iter().filter(|e| e.tau < -span_s) {
+        terms.push(f64::NAN);
+        let x = [v[0] * e.tau + e.r[0], v[1] * e.tau + e.r[1]];
+        // The pings either side of the echo's bearing from where the vehicle was at them:
+        // found from the window's mean position, then again from the first pair's.
+        let pair = |from: [f64; 2]| {
+            let b = bearing_of([x[0] - from[0], x[1] - from[1]]);
+            let k = recent.partition_point(|r| r.0 < b);
+            (&recent[(k + n - 1) % n], &recent[k % n])
+        };
+        let (a, _) = pair(mid);
+        let (a, c) = pair(a.1);
+        let gap = crate::geom::wrap360(c.0 - a.0);
+        let (h1, h2) = (a.2, c.2);
+        let piece = [h2[0] - h1[0], h2[1] - h1[1]];
+        let len = piece[0].hypot(piece[1]);
+        let range = (h1[0] - a.1[0]).hypot(h1[1] - a.1[1]);
+        if gap > RAY_GAP_DEG || len > RAY_PIECE_M.max(RAY_PIECE_SHARE * range) || len < 1e-9 {
+            continue;
+        }
+        // Signed distance from the piece's line, positive away from the pings.
+        let normal = [-piece[1] / len, piece[0] / len];
+        let side = |q: [f64; 2]| (q[0] - h1[0]) * normal[0] + (q[1] - h1[1]) * normal[1];
+        let sign = if side(a.1) > 0.0 { -1.0 } else { 1.0 };
+        let d = sign * side(x);
+        let term = if d * d < tol2 {
+            1.0 - d * d / tol2
+        } else if d < 0.0 {
+            -1.0
+        } else {
+            0.0
+        };
+        if let Some(t) = terms.last_mut() {
+            *t = term;
+        }
+    }
+}
+
+/// The match scores of two velocities over the old echoes both can test (their terms from
+/// [`match_terms`]): what each makes of the same evidence.
+fn agreement(a: &[f64], b: &[f64]) -> (f64, f64) {
+    a.iter()
+        .zip(b)
+        .filter(|(x, y)| !x.is_nan() && !y.is_nan())
+        .fold((0.0, 0.0), |(sa, sb), (x, y)| (sa + x, sb + y))
+}
+
+/// Scratch of the match between revolutions.
+#[derive(Default)]
+struct MatchScratch {
+    recent: Vec<(f64, [f64; 2], [f64; 2])>,
+}
+
+impl MatchScratch {
+    /// The terms of velocity `v` ([`match_terms`]).
+    fn terms(&mut self, echoes: &[Placed], v: [f64; 2], span_s: f64, tol_m: f64) -> Vec<f64> {
+        let mut out = Vec::new();
+        match_terms(echoes, v, span_s, tol_m, &mut self.recent, &mut out);
+        out
+    }
+}
+
+/// The velocity that makes the two revolutions agree best, searched on a grid about `v0`
+/// (coarse, then fine) within `max_mps`: how the estimator finds the motion from still, or
+/// after a knock, when the echoes of a revolution ago lie metres from where the track puts
+/// them. Ties go to the velocity nearer `v0` (along a straight tunnel every velocity along it
+/// agrees as well as any other).
+fn grid_search(echoes: &[Placed], v0: [f64; 2], span_s: f64, max_mps: f64) -> [f64; 2] {
+    let mut scratch = MatchScratch::default();
+    // The best so far: its terms, its distance from v0 and its velocity; each candidate is
+    // held against it over the echoes both can test.
+    let mut best: (Option<Vec<f64>>, f64, [f64; 2]) = (None, f64::INFINITY, v0);
+    let mut consider = |v: [f64; 2], tol: f64, best: &mut (Option<Vec<f64>>, f64, [f64; 2])| {
+        if v[0].hypot(v[1]) > max_mps {
+            return;
+        }
+        let terms = scratch.terms(echoes, v, span_s, tol);
+        let dist = (v[0] - v0[0]).hypot(v[1] - v0[1]);
+        let better = best.0.as_ref().is_none_or(|b| {
+            let (sc, sb) = agreement(&terms, b);
+            sc > sb + 1e-9 || (sc > sb - 1e-9 && dist < best.1)
+        });
+        if better {
+            *best = (Some(terms), dist, v);
+        }
+    };
+    let n = (GRID_REACH_MPS / GRID_STEP_MPS).round() as i32;
+    for i in -n..=n {
+        for j in -n..=n {
+            if i * i + j * j <= n * n {
+                let v = [
+                    v0[0] + i as f64 * GRID_STEP_MPS,
+                    v0[1] + j as f64 * GRID_STEP_MPS,
+                ];
+                consider(v, GRID_TOL_M, &mut best);
+            }
+        }
+    }
+    let centre = best.2;
+    let mut fine: (Option<Vec<f64>>, f64, [f64; 2]) = (None, f64::INFINITY, centre);
+    let m = (GRID_STEP_MPS / FINE_STEP_MPS).round() as i32;
+    for i in -m..=m {
+        for j in -m..=m {
+            let v = [
+                centre[0] + i as f64 * FINE_STEP_MPS,
+                centre[1] + j as f64 * FINE_STEP_MPS,
+            ];
+            consider(v, MATCH_TOL_M, &mut fine);
+        }
+    }
+    fine.2
+}
+
+/// Of the solve from the track's velocity `v0` (`here`) and the coarse search's, the one whose
+/// velocity makes the two revolutions agree best ([`match_score`]) among those allowed: a
+/// refinement of `v0`, or a move that raises the agreement at `v0` by a clear margin
+/// ([`SWITCH_SHARE`]). Parallel walls make far moves that fit a few echoes to the wrong wall
+/// as well as the right one; those are refused, and the answer is `v0` with the information
+/// of `here`.
+fn choose(
+    here: Option<Solve>,
+    coarse: &[Solve],
+    v0: [f64; 2],
+    echoes: &[Placed],
+    span_s: f64,
+) -> Option<Solve> {
+    let mut scratch = MatchScratch::default();
+    let baseline = scratch.terms(echoes, v0, span_s, MATCH_TOL_M);
+    // Each candidate's gain over v0 on the echoes both can test.
+    let gains = here.iter().chain(coarse).filter_map(|c| {
+        let (sc, s0) = agreement(&scratch.terms(echoes, c.v, span_s, MATCH_TOL_M), &baseline);
+        let step = (c.v[0] - v0[0]).hypot(c.v[1] - v0[1]);
+        (step <= SMALL_STEP_MPS || sc * SWITCH_SHARE > s0 + MIN_SCORE_GAIN).then_some((*c, sc - s0))
+    });
+    let gains: Vec<(Solve, f64)> = gains.collect();
+    let best = gains
+        .into_iter()
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(c, _)| c);
     best.or(here.map(|h| Solve { v: v0, ..h }))
 }
 
@@ -549,6 +734,11 @@ pub fn estimate(
         })
         .collect();
     // Gauss–Newton from the track's velocity and from the coarse search's ([`choose`]).
+    // Until the echoes reach a revolution back, every wall has been seen once: its own tilt
+    // absorbs any motion, and a solve would invent one.
+    if placed.iter().filter(|e| e.tau < -span_s).count() < MIN_OLD_ECHOES {
+        return None;
+    }
     // While locked on, the coarse search stays out: its far modes are what a locked estimate
     // must not be pulled to. The lock is lost when the echoes leave the walls (a knock).
     let here = gauss_newton(&placed, walls, v0, p.gate_m);
@@ -559,22 +749,28 @@ pub fn estimate(
     let coarse: Vec<Solve> = if memory.locked {
         Vec::new()
     } else {
+        let found = grid_search(&placed, v0, span_s, p.max_speed_mps);
+        let dv = [found[0] - v0[0], found[1] - v0[1]];
         coarse_changes(&placed, walls, v0, span_s, p.max_speed_mps)
             .into_iter()
+            .chain([dv])
             .filter_map(|dv| {
                 let start = [v0[0] + dv[0], v0[1] + dv[1]];
                 gauss_newton(&placed, &moved_walls(walls, dv), start, p.gate_m)
             })
             .collect()
     };
-    let best = choose(here, &coarse, v0)?;
+    let best = choose(here, &coarse, v0, &placed, span_s)?;
     let (v_meas, info, echoes, used) = (best.v, best.info, best.echoes, best.walls);
     if !(v_meas[0].is_finite() && v_meas[1].is_finite()) {
         return None;
     }
     // Blend with the still prior: P = (I + I₀)⁻¹, v = P I v_meas.
     let prior = 1.0 / (p.prior_sigma_mps * p.prior_sigma_mps);
-    let post_info = [[info[0][0] + prior, info[0][1]], [info[1][0], info[1][1] + prior]];
+    let post_info = [
+        [info[0][0] + prior, info[0][1]],
+        [info[1][0], info[1][1] + prior],
+    ];
     let cov = inverse(post_info)?;
     let mut v = apply(cov, apply(info, v_meas));
     let axes = axes_of(info, p.observable_sigma_mps);
@@ -645,7 +841,11 @@ fn axes_of(info: [[f64; 2]; 2], observable_sigma: f64) -> [Axis; 2] {
     let theta = 0.5 * (2.0 * b).atan2(a - d);
     let (s, c) = theta.sin_cos();
     let axis = |dir: [f64; 2], l: f64| {
-        let sigma = if l > 0.0 { 1.0 / l.sqrt() } else { f64::INFINITY };
+        let sigma = if l > 0.0 {
+            1.0 / l.sqrt()
+        } else {
+            f64::INFINITY
+        };
         Axis {
             dir_ne: dir,
             sigma_mps: sigma,
@@ -690,7 +890,6 @@ fn apply(a: [[f64; 2]; 2], x: [f64; 2]) -> [f64; 2] {
 fn scale(a: [[f64; 2]; 2], k: f64) -> [[f64; 2]; 2] {
     [[a[0][0] * k, a[0][1] * k], [a[1][0] * k, a[1][1] * k]]
 }
-
 
 #[cfg(test)]
 mod tests {
@@ -799,7 +998,10 @@ mod tests {
         let along_obs = e.axes[0];
         // The observable axis is across the tunnel (east), and the estimate there is still.
         assert!(along_obs.dir_ne[1].abs() > 0.99, "{e:?}");
-        assert!(e.velocity_ne[0].abs() < 1e-9 && e.velocity_ne[1].abs() < 0.01, "{e:?}");
+        assert!(
+            e.velocity_ne[0].abs() < 1e-9 && e.velocity_ne[1].abs() < 0.01,
+            "{e:?}"
+        );
     }
 
     #[test]
@@ -808,12 +1010,31 @@ mod tests {
         let h = echoes([0.0; 2], &walls, 20.0, 0.05);
         let mut mem = MotionMemory::default();
         let p = MotionParams::default();
-        let e = estimate(&h, 20.0, 10.0, &guesses(&walls, [0.0; 2]), [0.0; 2], &p, &mut mem)
-            .expect("an estimate");
+        let e = estimate(
+            &h,
+            20.0,
+            10.0,
+            &guesses(&walls, [0.0; 2]),
+            [0.0; 2],
+            &p,
+            &mut mem,
+        )
+        .expect("an estimate");
         assert_eq!(e.velocity_ne, [0.0; 2]);
         assert!(!e.moving);
         assert!(estimate(&h, 20.0, 10.0, &[], [0.0; 2], &p, &mut mem).is_none());
-        assert!(estimate(&EchoHistory::default(), 20.0, 10.0, &guesses(&walls, [0.0; 2]), [0.0; 2], &p, &mut mem).is_none());
+        assert!(
+            estimate(
+                &EchoHistory::default(),
+                20.0,
+                10.0,
+                &guesses(&walls, [0.0; 2]),
+                [0.0; 2],
+                &p,
+                &mut mem
+            )
+            .is_none()
+        );
     }
 
     #[test]
@@ -826,8 +1047,16 @@ mod tests {
             ..MotionParams::default()
         };
         let mut mem = MotionMemory::default();
-        let e = estimate(&h, 20.0, 10.0, &guesses(&walls, [0.0, 4.0]), [0.0; 2], &p, &mut mem)
-            .expect("an estimate");
+        let e = estimate(
+            &h,
+            20.0,
+            10.0,
+            &guesses(&walls, [0.0, 4.0]),
+            [0.0; 2],
+            &p,
+            &mut mem,
+        )
+        .expect("an estimate");
         assert!(e.speed_mps() <= 0.1 + 1e-12, "{e:?}");
     }
 }

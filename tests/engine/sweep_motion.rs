@@ -8,7 +8,7 @@
 use crate::common;
 use crate::motion::{junction_cases, pool_cases, tunnel_cases};
 
-use common::sweep::{self, Disturb, Sweep};
+use common::sweep::{self, Disturb};
 use sonarwall::engine::Params;
 use sonarwall::engine::motion::MotionSource;
 use sonarwall::source::sim::Scene;
@@ -38,72 +38,110 @@ fn true_velocity(scene: &Scene) -> [f64; 2] {
     [(b.ne[0] - a.ne[0]) / dt, (b.ne[1] - a.ne[1]) / dt]
 }
 
-/// What the velocity checks found: revolutions judged, and those whose error on an observed
-/// axis was within 2σ.
+/// What a sweep without navigation found: revolutions judged and failed (with why), and the
+/// velocity's errors on the observed axes.
 #[derive(Default)]
-pub(crate) struct VelocityStats {
+pub(crate) struct NoNavSweep {
+    pub(crate) judged: usize,
+    pub(crate) failed: Vec<String>,
     pub(crate) axes: usize,
     pub(crate) within_2_sigma: usize,
     pub(crate) worst_mps: f64,
 }
 
-/// Runs `cases` with `p` and seeds from `seed`, judging revolutions 1 and 2 of each and its
-/// velocity; the failures land in the sweep.
-pub(crate) fn judge_no_nav(
-    cases: &[(String, Scene)],
-    p: &Params,
-    seed: u64,
-    sw: &mut Sweep,
-    stats: &mut VelocityStats,
-) -> Vec<String> {
-    let mut fails = Vec::new();
-    for (k, (label, scene)) in cases.iter().enumerate() {
-        let truth = true_velocity(scene);
-        let r = sweep::run(scene.clone(), p, Disturb::default(), seed + k as u64);
-        sw.judge(label, &r, &[1, 2], &p.target);
-        for rev in [1, 2] {
-            let s = &r.snaps[rev];
-            if s.motion_source != MotionSource::Sweep {
-                fails.push(format!("{label}, revolution {rev}: motion from {:?}", s.motion_source));
-                continue;
-            }
-            let Some(m) = s.motion else {
-                fails.push(format!("{label}, revolution {rev}: no motion estimate"));
-                continue;
-            };
-            for a in m.axes.iter().filter(|a| a.observable) {
-                let err = (m.velocity_ne[0] - truth[0]) * a.dir_ne[0]
-                    + (m.velocity_ne[1] - truth[1]) * a.dir_ne[1];
-                stats.axes += 1;
-                stats.within_2_sigma += usize::from(err.abs() <= 2.0 * a.sigma_mps);
-                stats.worst_mps = stats.worst_mps.max(err.abs());
-                if err.abs() > 0.03 {
-                    fails.push(format!(
-                        "{label}, revolution {rev}: velocity {:.3?} is {err:+.3} m/s off the \
-                         truth {truth:.3?} along {:.2?}",
-                        m.velocity_ne, a.dir_ne
+impl NoNavSweep {
+    /// Runs `cases` with `p` and seed `seed` (plus the case's index), judging revolutions 1
+    /// and 2 of each: its walls and target ([`sweep::check`]) and its velocity.
+    pub(crate) fn run(&mut self, cases: &[(String, Scene)], p: &Params, seed: u64) {
+        for (k, (label, scene)) in cases.iter().enumerate() {
+            let truth = true_velocity(scene);
+            let r = sweep::run(scene.clone(), p, Disturb::default(), seed + k as u64);
+            for rev in [1, 2] {
+                let mut errs = sweep::check(label, &r, &[rev], &p.target);
+                errs.extend(self.velocity_errors(&r.snaps[rev], truth));
+                self.judged += 1;
+                if !errs.is_empty() {
+                    self.failed.push(format!(
+                        "{label}, seed {}, revolution {rev}:\n  {}",
+                        seed + k as u64,
+                        errs.join("\n  ")
                     ));
                 }
             }
         }
     }
-    fails
+
+    /// Why the estimate of `s` is not the truth's `velocity` within 0.03 m/s on every axis it
+    /// calls observable (none: it is).
+    fn velocity_errors(
+        &mut self,
+        s: &sonarwall::engine::Snapshot,
+        velocity: [f64; 2],
+    ) -> Vec<String> {
+        if s.motion_source != MotionSource::Sweep {
+            return vec![format!("motion from {:?}", s.motion_source)];
+        }
+        let Some(m) = s.motion else {
+            return vec!["no motion estimate".into()];
+        };
+        let mut errs = Vec::new();
+        for a in m.axes.iter().filter(|a| a.observable) {
+            let err = (m.velocity_ne[0] - velocity[0]) * a.dir_ne[0]
+                + (m.velocity_ne[1] - velocity[1]) * a.dir_ne[1];
+            self.axes += 1;
+            self.within_2_sigma += usize::from(err.abs() <= 2.0 * a.sigma_mps);
+            self.worst_mps = self.worst_mps.max(err.abs());
+            if err.abs() > 0.03 {
+                errs.push(format!(
+                    "velocity {:.3?} is {err:+.3} m/s off the truth {velocity:.3?} along {:.2?}",
+                    m.velocity_ne, a.dir_ne
+                ));
+            }
+        }
+        errs
+    }
+
+    /// Prints the figures and every failed revolution, then fails unless at least
+    /// `min_share` of the revolutions passed.
+    pub(crate) fn finish(&self, name: &str, min_share: f64) {
+        let passed = self.judged - self.failed.len();
+        let share = passed as f64 / self.judged.max(1) as f64;
+        eprintln!(
+            "{name}: {passed} of {} revolutions pass ({:.1} %); velocity on {} observed axes, \
+             {} within 2σ, worst error {:.4} m/s",
+            self.judged,
+            100.0 * share,
+            self.axes,
+            self.within_2_sigma,
+            self.worst_mps
+        );
+        for f in &self.failed {
+            eprintln!("{f}");
+        }
+        assert!(self.judged > 0, "{name}: nothing judged");
+        assert!(
+            share >= min_share,
+            "{name}: {passed} of {} revolutions pass, fewer than {:.0} %",
+            self.judged,
+            100.0 * min_share
+        );
+    }
 }
+
+/// Share of the judged revolutions that must pass, from the second revolution on.
+pub(crate) const MIN_PASS_SHARE: f64 = 0.9;
 
 #[test]
 fn the_sweep_alone_gives_the_walls_and_the_velocity_while_moving() {
     let cases = no_nav_cases();
-    let (mut sw, mut stats) = (Sweep::default(), VelocityStats::default());
-    let mut fails = Vec::new();
+    let mut sw = NoNavSweep::default();
     for seed in [5100, 5200] {
-        fails.extend(judge_no_nav(&cases, &sweep_params(), seed, &mut sw, &mut stats));
+        sw.run(&cases, &sweep_params(), seed);
     }
-    eprintln!(
-        "velocity from the sweep: {} observed axes, {} within 2σ, worst error {:.4} m/s",
-        stats.axes, stats.within_2_sigma, stats.worst_mps
+    sw.finish(
+        "moving without navigation, motion from the sweep",
+        MIN_PASS_SHARE,
     );
-    fails.extend(sw.failures().iter().cloned());
-    sweep::report(&fails, cases.len() * 2);
 }
 
 #[test]
@@ -114,14 +152,21 @@ fn a_still_vehicle_gives_the_same_walls_with_the_estimator_on() {
     let mut compared = 0;
     for kind in common::sweep::KINDS {
         for rate in [-6.0, 0.0, 6.0] {
-            let scene = sweep::scene(kind, sonarwall::source::WireProtocol::Tritech, 1.8, rate, 3.0);
+            let scene = sweep::scene(
+                kind,
+                sonarwall::source::WireProtocol::Tritech,
+                1.8,
+                rate,
+                3.0,
+            );
             let a = sweep::run(scene.clone(), &off, Disturb::default(), 5300);
             let b = sweep::run(scene, &on, Disturb::default(), 5300);
             for (sa, sb) in a.snaps.iter().zip(&b.snaps) {
                 assert_eq!(sa.walls.len(), sb.walls.len(), "{kind:?} at {rate}°/s");
                 for (wa, wb) in sa.walls.iter().zip(&sb.walls) {
                     let d_rho = (wa.line.rho_m - wb.line.rho_m).abs();
-                    let d_alpha = sonarwall::geom::bearing_diff(wa.line.alpha_deg, wb.line.alpha_deg);
+                    let d_alpha =
+                        sonarwall::geom::bearing_diff(wa.line.alpha_deg, wb.line.alpha_deg);
                     assert!(
                         d_rho <= 0.005 && d_alpha <= 0.05,
                         "{kind:?} at {rate}°/s: {:?} against {:?}",

@@ -2,7 +2,7 @@
 //! estimated velocity, the echoes the estimator keeps, and the re-track when the estimate moves
 //! ([`crate::engine::motion`] solves; this file keeps the buffer on its answer).
 
-use super::{EntryHit, Engine};
+use super::{Engine, EntryHit};
 use crate::engine::motion::{self, Echo, MotionSource, WallGuess};
 
 /// A gap between pings longer than this forgets the motion (s): the vehicle may have done
@@ -19,7 +19,11 @@ impl Engine {
     /// Where the vehicle was at `ping` when the sweep is the source of its motion: the track
     /// continued at the estimated velocity. `None` when the ping brings its own position (a
     /// navigation source: the estimator stays out) or the estimator is off.
-    pub(super) fn track_position(&mut self, time_s: f64, given: Option<[f64; 2]>) -> Option<[f64; 2]> {
+    pub(super) fn track_position(
+        &mut self,
+        time_s: f64,
+        given: Option<[f64; 2]>,
+    ) -> Option<[f64; 2]> {
         let m = &mut self.motion;
         if given.is_some() {
             m.source = MotionSource::Nav;
@@ -102,7 +106,9 @@ impl Engine {
             return false;
         };
         let p = self.params.motion.clone();
-        self.motion.history.trim(now - p.window_revs * span.max(0.0));
+        self.motion
+            .history
+            .trim(now - p.window_revs * span.max(0.0));
         let snap = &self.snapshot;
         let walls: Vec<WallGuess> = snap
             .walls
@@ -120,11 +126,7 @@ impl Engine {
             })
             .collect();
         let m = &mut self.motion;
-        let solved =
-            motion::estimate(&m.history, now, span, &walls, m.velocity, &p, &mut m.memory);
-        if std::env::var("DBG_MOTION").is_ok() {
-            eprintln!("t {now:.1} span {span:.1} v0 {:?} solved {:?} walls {}", m.velocity, solved.map(|e| (e.velocity_ne, e.sigma_ne(), e.observable_axes(), e.echoes, e.moving)), walls.len());
-        }
+        let solved = motion::estimate(&m.history, now, span, &walls, m.velocity, &p, &mut m.memory);
         let velocity = match solved {
             Some(e) => {
                 m.solved_at = Some(now);
