@@ -39,6 +39,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
             window: None,
             serve: None,
             serve_control: false,
+            motion: None,
         }),
         Some(Command::View(a)) => commands::view(a),
         Some(Command::Extract {
@@ -111,7 +112,9 @@ fn run(cli: Cli) -> Result<(), Failure> {
                 commands::export_map(&file, map, params.as_deref(), &input)?;
             }
             match &image {
-                Some(png) => commands::export_image(&file, png, at, params.as_deref()),
+                Some(png) => {
+                    commands::export_image(&file, png, at, params.as_deref(), input.motion)
+                }
                 None => Ok(()),
             }
         }

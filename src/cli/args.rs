@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use super::values;
+use sonarwall::engine::params::MotionChoice;
 use sonarwall::protocol::tritech::NibbleOrder;
 use sonarwall::report::Every;
 use sonarwall::source::WireProtocol;
@@ -59,6 +60,10 @@ pub struct InputArgs {
     /// seconds): wall points are kept where they are on the ground while the vehicle moves.
     #[arg(long, value_name = "NAV.csv")]
     pub nav: Option<PathBuf>,
+    /// Where the vehicle's motion comes from [default: the parameter file's motion.source,
+    /// else auto].
+    #[arg(long, value_parser = values::choice(values::MOTIONS))]
+    pub motion: Option<MotionChoice>,
 }
 
 /// How walls are matched to a pool's truth (README "Pool calibration").
@@ -193,6 +198,10 @@ pub struct LiveArgs {
     /// Parameter file (TOML).
     #[arg(long)]
     pub params: Option<PathBuf>,
+    /// Where the vehicle's motion comes from [default: the parameter file's motion.source,
+    /// else auto].
+    #[arg(long, value_parser = values::choice(values::MOTIONS))]
+    pub motion: Option<MotionChoice>,
 }
 
 /// Reads a ping rate ceiling: 0.5 to 500 a second.
@@ -258,6 +267,10 @@ pub struct ViewArgs {
     /// Let WebSocket clients change the engine parameters (Foxglove's Parameters panel).
     #[arg(long, requires = "serve")]
     pub serve_control: bool,
+    /// Where the vehicle's motion comes from [default: the parameter file's motion.source,
+    /// else auto].
+    #[arg(long, value_parser = values::choice(values::MOTIONS))]
+    pub motion: Option<MotionChoice>,
 }
 
 /// The subcommands.

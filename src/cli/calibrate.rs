@@ -120,7 +120,7 @@ pub fn score(
     input: &InputArgs,
 ) -> Result<(), Failure> {
     let truth = load_truth(file, truth)?;
-    let params = load_params(params)?;
+    let params = load_params(params, input.motion)?;
     let events = load_events(file, input)?;
     let score = score_events(&events, &params, &truth, &tol).map_err(Failure::Usage)?;
     print_score(&score, &truth);
@@ -221,7 +221,7 @@ pub fn tune_command(a: TuneArgs<'_>, input: &InputArgs) -> Result<(), Failure> {
         )));
     }
     let truth = load_truth(a.file, a.truth)?;
-    let start = load_params(a.params)?;
+    let start = load_params(a.params, input.motion)?;
     let events = load_events(a.file, input)?;
     // The holdout is read before the search, so a bad one fails in a second, not after it.
     let holdout = match a.holdout {

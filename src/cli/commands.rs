@@ -16,6 +16,7 @@ use sonarwall::source::wire::{HeadGeometry, PingOptions};
 
 use super::Failure;
 use super::args::{HeadArgs, InputArgs, LiveArgs, ViewArgs};
+use sonarwall::engine::params::MotionChoice;
 
 fn output(e: io::Error) -> Failure {
     Failure::Input(format!("output: {e}"))
@@ -79,15 +80,25 @@ pub(super) fn open_to_extract(
     with_nav(rec, input)
 }
 
-/// Parameters from a TOML file, or the defaults.
-pub fn load_params(path: Option<&Path>) -> Result<Params, Failure> {
-    let Some(path) = path else {
-        return Ok(Params::default());
-    };
-    let text =
-        sonarwall::source::user_files::read_text(path, sonarwall::engine::params::MAX_TOML_BYTES)
+/// Parameters from a TOML file, or the defaults, with `--motion` over the file's
+/// `motion.source` when given.
+pub fn load_params(path: Option<&Path>, motion: Option<MotionChoice>) -> Result<Params, Failure> {
+    let mut params = match path {
+        None => Params::default(),
+        Some(path) => {
+            let text = sonarwall::source::user_files::read_text(
+                path,
+                sonarwall::engine::params::MAX_TOML_BYTES,
+            )
             .map_err(Failure::Input)?;
-    Params::from_toml(&text).map_err(|e| Failure::Input(format!("{}: {e}", path.display())))
+            Params::from_toml(&text)
+                .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?
+        }
+    };
+    if let Some(m) = motion {
+        params.motion.source = m;
+    }
+    Ok(params)
 }
 
 /// `extract`.
@@ -97,7 +108,7 @@ pub fn extract(
     every: Every,
     input: &InputArgs,
 ) -> Result<(), Failure> {
-    let params = load_params(params)?;
+    let params = load_params(params, input.motion)?;
     let stdout = io::stdout();
     let mut out = BufWriter::new(stdout.lock());
     match file {
@@ -136,7 +147,7 @@ pub fn export(
 ) -> Result<(), Failure> {
     use sonarwall::report::export::{ExportFormat, export_recording};
     let format = ExportFormat::from_path(walls).map_err(Failure::Usage)?;
-    let params = load_params(params)?;
+    let params = load_params(params, input.motion)?;
     let mut rec = open_to_extract(file, input)?;
     let f = std::fs::File::create(walls)
         .map_err(|e| Failure::Input(format!("{}: {e}", walls.display())))?;
@@ -176,7 +187,7 @@ pub fn export_map(
             )));
         }
     };
-    let params = load_params(params)?;
+    let params = load_params(params, input.motion)?;
     let mut rec = open_to_extract(file, input)?;
     let map = sonarwall::report::tunnel_map::map_recording(rec.as_mut(), params)
         .map_err(|e| Failure::Input(e.to_string()))?;
@@ -213,9 +224,10 @@ pub fn export_image(
     png: &Path,
     at: Option<usize>,
     params: Option<&Path>,
+    motion: Option<MotionChoice>,
 ) -> Result<(), Failure> {
     use sonarwall::console::{Command, Session};
-    let params = load_params(params)?;
+    let params = load_params(params, motion)?;
     let mut s = Session::open(file, params).map_err(Failure::Input)?;
     if s.is_empty() {
         return Err(Failure::Input(format!(
@@ -291,7 +303,7 @@ pub fn simulate(
 ) -> Result<(), Failure> {
     use sonarwall::source::sim::output::{SimOutput, simulate_to_file};
     let mut results =
-        ResultsAnnotator::new(load_params(params)?, Every::Scan).map_err(Failure::Usage)?;
+        ResultsAnnotator::new(load_params(params, None)?, Every::Scan).map_err(Failure::Usage)?;
     if let Some(s) = seconds
         && !(s.is_finite() && s > 0.0 && s <= 86_400.0)
     {
@@ -324,8 +336,8 @@ pub fn record(
     params: Option<&Path>,
     input: &InputArgs,
 ) -> Result<(), Failure> {
-    let mut results =
-        ResultsAnnotator::new(load_params(params)?, Every::Scan).map_err(Failure::Usage)?;
+    let mut results = ResultsAnnotator::new(load_params(params, input.motion)?, Every::Scan)
+        .map_err(Failure::Usage)?;
     let mut rec = open(from, input)?;
     let stats = sonarwall::source::record::record_from(rec.as_mut(), out, &mut results)
         .map_err(|e| Failure::Input(e.to_string()))?;
@@ -354,6 +366,7 @@ pub fn view(a: ViewArgs) -> Result<(), Failure> {
         show_calibration: a.calibration,
         nav: a.nav,
         window: a.window,
+        motion: a.motion,
     };
     let serve = serve_request(a.serve.as_deref(), a.serve_control)?;
     sonarwall::ui::run(start, auto, serve, None).map_err(Failure::Input)
@@ -412,7 +425,7 @@ fn serial_config(h: &HeadArgs) -> Result<SerialConfig, Failure> {
 
 /// `live`: the console on the head, or with `--headless` JSON lines on stdout.
 pub fn live(a: LiveArgs) -> Result<(), Failure> {
-    let params = load_params(a.params.as_deref())?;
+    let params = load_params(a.params.as_deref(), a.motion)?;
     let heading = HeadingInput::parse(a.head.heading()).map_err(Failure::Usage)?;
     let dvl = a
         .nav
@@ -498,6 +511,7 @@ pub fn record_live(
         params: params.map(Path::to_path_buf),
         serve: None,
         serve_control: false,
+        motion: None,
     })
 }
 

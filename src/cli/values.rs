@@ -3,6 +3,7 @@
 //! that the layers below know nothing of clap.
 
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
+use sonarwall::engine::params::MotionChoice;
 use sonarwall::protocol::tritech::NibbleOrder;
 use sonarwall::report::Every;
 use sonarwall::source::WireProtocol;
@@ -74,6 +75,30 @@ pub const EVERY: &[Choice<Every>] = &[
         "After each revolution or sector sweep, and once at the end",
     ),
     ("ping", Every::Ping, "After every ping"),
+];
+
+/// `--motion`.
+pub const MOTIONS: &[Choice<MotionChoice>] = &[
+    (
+        "auto",
+        MotionChoice::Auto,
+        "The navigation when the input has one, else the sweep's own estimate",
+    ),
+    (
+        "sweep",
+        MotionChoice::Sweep,
+        "The velocity estimated from the sweep; navigation ignored",
+    ),
+    (
+        "nav",
+        MotionChoice::Nav,
+        "The navigation only; still without it",
+    ),
+    (
+        "none",
+        MotionChoice::None,
+        "The vehicle stands still, as the paper assumes",
+    ),
 ];
 
 /// A clap parser accepting exactly the names of `table` (listed, with their help, in `--help`)

@@ -493,11 +493,11 @@ pub const PARAMS: &[ParamMeta] = &[
         "alarm when no wall is in the target sector for this many revolutions",
     ),
     p(
-        "motion.from_sweep",
-        "motion from the sweep",
+        "motion.source",
+        "motion from",
         "",
-        Kind::Bool,
-        "without navigation, estimate the vehicle's velocity from how its echoes sit on the walls",
+        Kind::Choice(&["auto", "sweep", "nav", "none"]),
+        "auto: the navigation when there is one, else the sweep's own estimate; none: still",
     ),
     p(
         "motion.window_revs",

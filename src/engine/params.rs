@@ -371,15 +371,51 @@ impl Default for AlarmParams {
     }
 }
 
-/// Motion from the sweep ([`super::motion`]): without navigation, the vehicle's velocity is
-/// estimated from how its echoes sit on the walls. Pings that carry a position (a navigation
-/// source) are placed by it and the estimator stays out.
+/// Where the vehicle's motion comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum MotionChoice {
+    /// The navigation's positions when pings carry them, else the sweep's estimate.
+    #[default]
+    Auto,
+    /// The sweep's estimate; positions from a navigation source are ignored.
+    Sweep,
+    /// The navigation's positions only; without them the vehicle stands still.
+    Nav,
+    /// The vehicle stands still, as the paper assumes; positions are ignored.
+    None,
+}
+
+impl MotionChoice {
+    /// Its name, as in TOML and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            MotionChoice::Auto => "auto",
+            MotionChoice::Sweep => "sweep",
+            MotionChoice::Nav => "nav",
+            MotionChoice::None => "none",
+        }
+    }
+
+    /// The pings' own positions are used.
+    pub fn uses_nav(self) -> bool {
+        matches!(self, MotionChoice::Auto | MotionChoice::Nav)
+    }
+
+    /// The sweep may be the source (when pings carry no position, for `auto`).
+    pub fn uses_sweep(self) -> bool {
+        matches!(self, MotionChoice::Auto | MotionChoice::Sweep)
+    }
+}
+
+/// The vehicle's motion ([`super::motion`]): positions from navigation, or the velocity
+/// estimated from how the echoes of two revolutions sit on the walls, or none.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MotionParams {
-    /// Estimate the velocity from the sweep when pings carry no position; off: the vehicle
-    /// stands still, as the paper assumes.
-    pub from_sweep: bool,
+    /// Where the motion comes from: auto (navigation when pings carry positions, else the
+    /// sweep), sweep, nav or none.
+    pub source: MotionChoice,
     /// Revolutions of echoes the estimate looks back over (two see every wall twice).
     pub window_revs: f64,
     /// The fastest the vehicle may go (m/s); no estimate exceeds it.
@@ -395,7 +431,7 @@ pub struct MotionParams {
 impl Default for MotionParams {
     fn default() -> Self {
         Self {
-            from_sweep: false,
+            source: MotionChoice::Auto,
             window_revs: 2.0,
             max_speed_mps: 2.0,
             prior_sigma_mps: 0.3,
@@ -452,7 +488,8 @@ pub const MAX_TOML_BYTES: usize = 1 << 20;
 impl Params {
     /// The paper's values taken literally: every number the paper states, and this crate's
     /// defaults where the paper states none (window size and outlier limits). Windows are the
-    /// paper's "consecutive readings": a count, no angular width; no ringing rule, no merging.
+    /// paper's "consecutive readings": a count, no angular width; no ringing rule, no merging, no
+    /// motion (the vehicle stands still, as the paper assumes).
     pub fn paper() -> Self {
         let mut p = Self::default();
         p.filter.pick = WallPick::Paper;
@@ -461,6 +498,7 @@ impl Params {
         p.refit.trim_m = None;
         p.cluster.method = ClusterMethod::Growing;
         p.merge.enabled = false;
+        p.motion.source = MotionChoice::None;
         p.cluster.min_potential = 0.0;
         p.refit.min_span_deg = 0.0;
         p.refit.bearing_sigma_deg = None;

@@ -430,7 +430,7 @@ impl Engine {
     fn apply_params(&mut self, params: Params) {
         let refilter = params.filter != self.params.filter;
         let regeometry = params.buffer != self.params.buffer;
-        let still = !params.motion.from_sweep && self.params.motion.from_sweep;
+        let still = !params.motion.source.uses_sweep() && self.params.motion.source.uses_sweep();
         self.params = params;
         let t0 = Instant::now();
         if regeometry {

@@ -51,6 +51,57 @@ pub struct TargetLine {
     pub alpha_robot_deg: f64,
 }
 
+/// Where the vehicle's motion came from, and what the sweep made of it, as printed.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
+pub struct MotionLine {
+    /// "nav", "sweep" or "none".
+    pub source: crate::engine::motion::MotionSource,
+    /// The velocity estimated from the sweep (north, east; m/s, to 0.1 mm/s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity_ne: Option<[f64; 2]>,
+    /// Its σ, north and east (m/s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity_sigma_ne: Option<[f64; 2]>,
+    /// Axes the walls observe: "both", "one" or "none" (along an unobserved axis the vehicle is
+    /// taken to stand still, or to keep the velocity last observed for one revolution).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub observable: Option<String>,
+    /// The direction of the observed axis (north, east; unit) when only one is.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub observed_axis_ne: Option<[f64; 2]>,
+}
+
+impl MotionLine {
+    /// The printed form of a snapshot's motion.
+    pub fn from_snapshot(s: &Snapshot) -> Self {
+        let r4 = |x: f64| (x * 1e4).round() / 1e4;
+        let mut line = Self {
+            source: s.motion_source,
+            ..Self::default()
+        };
+        if let Some(m) = &s.motion {
+            line.velocity_ne = Some(m.velocity_ne.map(r4));
+            line.velocity_sigma_ne = Some(m.sigma_ne().map(|x| r4(x.min(1e3))));
+            line.observable = Some(
+                match m.observable_axes() {
+                    2 => "both",
+                    1 => "one",
+                    _ => "none",
+                }
+                .into(),
+            );
+            if m.observable_axes() == 1 {
+                line.observed_axis_ne = m
+                    .axes
+                    .iter()
+                    .find(|a| a.observable)
+                    .map(|a| a.dir_ne.map(r4));
+            }
+        }
+        line
+    }
+}
+
 /// One line of output.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct ExtractLine {
@@ -68,6 +119,9 @@ pub struct ExtractLine {
     /// known: walls and target are as seen from there.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub position_ne: Option<[f64; 2]>,
+    /// Where the motion came from and the sweep's estimate of it.
+    #[serde(default)]
+    pub motion: MotionLine,
 }
 
 impl ExtractLine {
@@ -107,6 +161,7 @@ impl ExtractLine {
                 alpha_robot_deg: t.alpha_robot_deg,
             }),
             position_ne: s.position_ne,
+            motion: MotionLine::from_snapshot(s),
         }
     }
 
@@ -132,13 +187,20 @@ pub const EXTRACTION_SCHEMA: &str = r#"{
   "$schema": "https://json-schema.org/draft/2020-12/schema",
   "title": "sonarwall extraction",
   "type": "object",
-  "required": ["time_s", "ping", "heading_deg", "walls", "target"],
+  "required": ["time_s", "ping", "heading_deg", "walls", "target", "motion"],
   "properties": {
     "time_s": {"type": "number", "description": "seconds since the first ping"},
     "ping": {"type": "integer"},
     "heading_deg": {"type": "number"},
     "position_ne": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2,
-      "description": "vehicle north, east in the navigation frame (m), present with navigation"},
+      "description": "vehicle north, east in the navigation frame (m), present with navigation or motion from the sweep"},
+    "motion": {"type": "object", "required": ["source"],
+      "properties": {"source": {"enum": ["nav", "sweep", "none"]},
+        "velocity_ne": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2,
+          "description": "velocity estimated from the sweep, north, east (m/s)"},
+        "velocity_sigma_ne": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2},
+        "observable": {"enum": ["both", "one", "none"]},
+        "observed_axis_ne": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2}}},
     "walls": {"type": "array", "items": {"type": "object",
       "required": ["id", "rho_m", "alpha_deg", "points", "rms_m", "start_deg", "end_deg", "segments", "age_s"],
       "properties": {"id": {"type": "integer", "description": "kept while the wall persists"},
@@ -205,6 +267,7 @@ mod schema_tests {
                 alpha_robot_deg: 80.0,
             }),
             position_ne: None,
+            motion: Default::default(),
         };
         let v: serde_json::Value = serde_json::from_str(&line.to_json()).expect("json");
         let mut top = keys(&v);

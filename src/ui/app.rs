@@ -121,6 +121,9 @@ impl ConsoleApp {
                 ..Default::default()
             },
         };
+        if let Some(m) = app.clock.auto.motion {
+            app.settings.params.motion.source = m;
+        }
         if let Some(n) = &app.clock.auto.nav {
             app.source_bar.nav = n.display().to_string();
         }

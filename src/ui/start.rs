@@ -40,4 +40,6 @@ pub struct AutoRun {
     pub show_calibration: bool,
     /// A navigation log to open the recording with.
     pub nav: Option<PathBuf>,
+    /// Where the vehicle's motion comes from (`view --motion`), over the saved parameters'.
+    pub motion: Option<crate::engine::params::MotionChoice>,
 }

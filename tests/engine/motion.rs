@@ -199,26 +199,29 @@ fn a_navigation_bug_fails_the_position_check() {
     }
 }
 
-/// The judge can fail: the same moves with the navigation withheld go wrong (the heading-only
-/// engine of the paper), so the sweeps above pass because of the ground frame.
+/// The judge can fail: the same moves with the navigation withheld and the motion from the
+/// sweep off (`--motion none`, the heading-only engine of the paper) go wrong from the second
+/// revolution on, so the sweeps above pass because of the ground frame and
+/// `sweep_motion.rs`'s because of the estimate.
 #[test]
-fn without_navigation_the_moving_sweeps_fail() {
+fn without_navigation_or_the_sweep_the_moving_sweeps_fail() {
     let mut cases = tunnel_cases();
     cases.retain(|(l, _)| l.contains("0.3") || l.contains("0.5"));
-    for (_, s) in &mut cases {
-        s.nav = None;
+    cases.extend(pool_cases().into_iter().filter(|(l, _)| l.contains("0.2")));
+    let mut p = Params::default();
+    p.motion.source = sonarwall::engine::params::MotionChoice::None;
+    let mut failed_runs = 0;
+    for (k, (label, scene)) in cases.iter().enumerate() {
+        let mut scene = scene.clone();
+        scene.nav = None;
+        let r = sweep::run(scene, &p, Disturb::default(), 4100 + k as u64);
+        let fails = sweep::check(label, &r, &[1, 2], &p.target);
+        failed_runs += usize::from(!fails.is_empty());
     }
-    let sw = judged(&cases, 4100);
-    let (fails, runs) = (sw.failures(), cases.len());
-    let failed_runs = cases
-        .iter()
-        .filter(|(l, _)| fails.iter().any(|f| f.starts_with(l.as_str())))
-        .count();
     assert_eq!(
         failed_runs,
-        runs,
-        "every run fails without navigation:\n{}",
-        fails.join("\n")
+        cases.len(),
+        "every run fails without any motion"
     );
 }
 

@@ -1,6 +1,6 @@
 //! Motion from the sweep alone: the moving sweeps of `motion.rs` (tunnel forwards and
 //! backwards at 0.1–0.5 m/s, pool towards, sideways and backing at 0.05–0.2 m/s, into a
-//! junction, turning at ±3°/s) with the navigation withheld and `motion.from_sweep` on. Every
+//! junction, turning at ±3°/s) with the navigation withheld and `motion.source` sweep. Every
 //! wall within 0.10 m and 2°, no false wall and the right target from the second revolution
 //! on, judged against the simulator's own geometry; the estimated velocity within 0.03 m/s of
 //! the scene's on every axis the walls observe.
@@ -27,7 +27,7 @@ pub(crate) fn no_nav_cases() -> Vec<(String, Scene)> {
 /// The default parameters with the motion estimated from the sweep.
 pub(crate) fn sweep_params() -> Params {
     let mut p = Params::default();
-    p.motion.from_sweep = true;
+    p.motion.source = sonarwall::engine::params::MotionChoice::Sweep;
     p
 }
 

@@ -4,6 +4,7 @@
 
 use super::{Engine, EntryHit};
 use crate::engine::motion::{self, Echo, MotionSource, WallGuess};
+use crate::engine::params::MotionChoice;
 
 /// A gap between pings longer than this forgets the motion (s): the vehicle may have done
 /// anything meanwhile, so it is taken still until the walls say otherwise.
@@ -24,12 +25,15 @@ impl Engine {
         time_s: f64,
         given: Option<[f64; 2]>,
     ) -> Option<[f64; 2]> {
+        let choice = self.params.motion.source;
         let m = &mut self.motion;
+        let given = given.filter(|_| choice.uses_nav());
         if given.is_some() {
             m.source = MotionSource::Nav;
             return given;
         }
-        if !self.params.motion.from_sweep || m.source == MotionSource::Nav {
+        let on_nav = choice == MotionChoice::Auto && m.source == MotionSource::Nav;
+        if !choice.uses_sweep() || on_nav {
             if m.source != MotionSource::Nav {
                 m.source = MotionSource::None;
             }
@@ -90,10 +94,12 @@ impl Engine {
     }
 
     /// True when the sweep is the source of motion and a solve is due: every
-    /// 1/[`SOLVES_PER_REVOLUTION`] of the buffered pings.
+    /// 1/[`SOLVES_PER_REVOLUTION`] of the buffered pings, while extraction is on.
     pub(super) fn motion_solve_due(&self) -> bool {
         let due = (self.buffer.len() / SOLVES_PER_REVOLUTION).max(1);
-        self.motion.source == MotionSource::Sweep && self.motion.since_solve >= due
+        self.motion.source == MotionSource::Sweep
+            && self.motion.since_solve >= due
+            && !self.guard.off
     }
 
     /// Solves for the velocity against the walls just extracted and re-tracks the buffer when

@@ -231,8 +231,8 @@ pub(super) struct Scratch {
     pub(super) union: Vec<usize>,
 }
 
-/// The vehicle's motion when the sweep is its only source (`motion.from_sweep`, pings without
-/// positions). Invariant: every buffered ping's position is where the track put it: the
+/// The vehicle's motion when the sweep is its only source (`motion.source` sweep, or auto with
+/// pings without positions). Invariant: every buffered ping's position is where the track put it: the
 /// constant-velocity track of `velocity` ending at the latest ping as of the last re-track,
 /// continued by dead reckoning at `velocity` since; `history` holds the wall echoes of the
 /// pings since the window's start, oldest first, as Algorithm 1 found them with the filter in
