@@ -61,7 +61,7 @@ pub struct InputArgs {
     #[arg(long, value_name = "NAV.csv")]
     pub nav: Option<PathBuf>,
     /// Where the vehicle's motion comes from [default: the parameter file's motion.source,
-    /// else auto].
+    /// else nav].
     #[arg(long, value_parser = values::choice(values::MOTIONS))]
     pub motion: Option<MotionChoice>,
 }
@@ -199,7 +199,7 @@ pub struct LiveArgs {
     #[arg(long)]
     pub params: Option<PathBuf>,
     /// Where the vehicle's motion comes from [default: the parameter file's motion.source,
-    /// else auto].
+    /// else nav].
     #[arg(long, value_parser = values::choice(values::MOTIONS))]
     pub motion: Option<MotionChoice>,
 }
@@ -268,7 +268,7 @@ pub struct ViewArgs {
     #[arg(long, requires = "serve")]
     pub serve_control: bool,
     /// Where the vehicle's motion comes from [default: the parameter file's motion.source,
-    /// else auto].
+    /// else nav].
     #[arg(long, value_parser = values::choice(values::MOTIONS))]
     pub motion: Option<MotionChoice>,
 }

@@ -12,6 +12,7 @@ pub mod head_state;
 pub mod history_pass;
 pub mod live_follower;
 pub mod markers;
+pub mod motion_status;
 pub mod param_history;
 pub mod playback;
 pub mod presets;

@@ -497,7 +497,7 @@ pub const PARAMS: &[ParamMeta] = &[
         "motion from",
         "",
         Kind::Choice(&["auto", "sweep", "nav", "none"]),
-        "auto: the navigation when there is one, else the sweep's own estimate; none: still",
+        "auto: the navigation when there is one, else the sweep's own estimate; nav: the navigation only; none: still",
     ),
     p(
         "motion.window_revs",

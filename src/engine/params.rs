@@ -376,11 +376,12 @@ impl Default for AlarmParams {
 #[serde(rename_all = "lowercase")]
 pub enum MotionChoice {
     /// The navigation's positions when pings carry them, else the sweep's estimate.
-    #[default]
     Auto,
     /// The sweep's estimate; positions from a navigation source are ignored.
     Sweep,
-    /// The navigation's positions only; without them the vehicle stands still.
+    /// The navigation's positions only; without them the vehicle stands still (the default
+    /// until a seek in the console rebuilds the sweep's estimate as continuous play has it).
+    #[default]
     Nav,
     /// The vehicle stands still, as the paper assumes; positions are ignored.
     None,
@@ -408,7 +409,7 @@ impl MotionChoice {
     }
 }
 
-/// The vehicle's motion ([`super::motion`]): positions from navigation, or the velocity
+/// The vehicle's motion (the engine's motion module): positions from navigation, or the velocity
 /// estimated from how the echoes of two revolutions sit on the walls, or none.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -431,7 +432,7 @@ pub struct MotionParams {
 impl Default for MotionParams {
     fn default() -> Self {
         Self {
-            source: MotionChoice::Auto,
+            source: MotionChoice::Nav,
             window_revs: 2.0,
             max_speed_mps: 2.0,
             prior_sigma_mps: 0.3,

@@ -80,12 +80,34 @@ pub fn moving_revolutions(
     out
 }
 
-/// Median and 95th percentile of one ping in → snapshot out with a full buffer, on the moving
-/// workload (`nav`) or the same scene standing still.
-pub fn measure_ping(slots: usize, bins: usize, nav: bool) -> (Duration, Duration) {
+/// How the benchmark's engine learns of the vehicle's motion.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BenchMotion {
+    /// It does not: positions withheld, `motion.source = none` (the paper's still vehicle).
+    Still,
+    /// From the navigation's positions.
+    Nav,
+    /// From the sweep: positions withheld, the velocity estimated.
+    Sweep,
+}
+
+/// Median, 95th percentile and mean of one ping in → snapshot out with a full buffer, on the
+/// moving workload with `motion` (the mean carries the occasional full re-extraction: an anchor
+/// move, a re-track).
+pub fn measure_ping(
+    slots: usize,
+    bins: usize,
+    motion: BenchMotion,
+) -> (Duration, Duration, Duration) {
     let all = moving_revolutions(slots, bins, 3);
-    let mut engine =
-        Engine::new(Params::default()).unwrap_or_else(|_| unreachable!("defaults are valid"));
+    let nav = motion == BenchMotion::Nav;
+    let mut params = Params::default();
+    params.motion.source = match motion {
+        BenchMotion::Still => crate::engine::params::MotionChoice::None,
+        BenchMotion::Nav => crate::engine::params::MotionChoice::Nav,
+        BenchMotion::Sweep => crate::engine::params::MotionChoice::Sweep,
+    };
+    let mut engine = Engine::new(params).unwrap_or_else(|_| unreachable!("defaults are valid"));
     fn input<'a>(
         p: &'a Ping,
         q: &crate::source::feeder::Paired,
@@ -107,9 +129,11 @@ pub fn measure_ping(slots: usize, bins: usize, nav: bool) -> (Duration, Duration
         let _ = engine.push(&input(p, q, nav));
         per_ping.push(t.elapsed());
     }
+    let mean = per_ping.iter().sum::<Duration>() / per_ping.len().max(1) as u32;
     (
         percentile(&mut per_ping, 0.5),
         percentile(&mut per_ping, 0.95),
+        mean,
     )
 }
 

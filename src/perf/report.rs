@@ -97,26 +97,40 @@ pub fn bench(reps: usize, rss: bool, latency: Option<usize>) -> Result<(), Strin
         t.as_secs_f64()
     );
     println!(
-        "\nvehicle moving at {} m/s with navigation (points in the ground frame) against the same pings without",
+        "\nvehicle moving at {} m/s: with navigation (points in the ground frame; target ≤ 1.5×) \
+         and with the velocity from the sweep (target ≤ 2×) against the same pings taken as still",
         super::MOVING_SPEED_M_S
     );
     println!(
-        "{:>6} {:>6} {:>16} {:>16} {:>16} {:>16} {:>7}",
-        "slots", "bins", "still p50 µs", "still p95 µs", "moving p50 µs", "moving p95 µs", "ratio"
+        "{:>6} {:>6} {:>22} {:>22} {:>22} {:>7} {:>7}",
+        "slots",
+        "bins",
+        "still p50/p95/mean µs",
+        "nav p50/p95/mean µs",
+        "sweep p50/p95/mean µs",
+        "nav ×",
+        "sweep ×"
     );
     for slots in [200, 1600] {
-        let (s50, s95) = super::measure_ping(slots, 500, false);
-        let (m50, m95) = super::measure_ping(slots, 500, true);
+        use super::BenchMotion;
         let us = |d: std::time::Duration| d.as_secs_f64() * 1e6;
+        let cell = |(a, b, c): (
+            std::time::Duration,
+            std::time::Duration,
+            std::time::Duration,
+        )| { format!("{:.1}/{:.1}/{:.1}", us(a), us(b), us(c)) };
+        let still = super::measure_ping(slots, 500, BenchMotion::Still);
+        let nav = super::measure_ping(slots, 500, BenchMotion::Nav);
+        let sweep = super::measure_ping(slots, 500, BenchMotion::Sweep);
         println!(
-            "{:>6} {:>6} {:>16.1} {:>16.1} {:>16.1} {:>16.1} {:>7.2}",
+            "{:>6} {:>6} {:>22} {:>22} {:>22} {:>7.2} {:>7.2}",
             slots,
             500,
-            us(s50),
-            us(s95),
-            us(m50),
-            us(m95),
-            us(m50) / us(s50).max(1e-9)
+            cell(still),
+            cell(nav),
+            cell(sweep),
+            us(nav.2) / us(still.2).max(1e-9),
+            us(sweep.2) / us(still.2).max(1e-9)
         );
     }
     Ok(())

@@ -172,6 +172,10 @@ fn items(s: &Session, frames: FrameStats, age_s: Option<f64>) -> Vec<Item> {
         let it = Item::new(line);
         out.push(if stale { it.warn() } else { it });
     }
+    if let Some((line, hover, warn)) = crate::console::motion_status::motion_status(s.snapshot()) {
+        let it = Item::new(line).hover(hover);
+        out.push(if warn { it.warn() } else { it });
+    }
     let (pps, rev) = s.rates();
     out.push(Item::new(match rev {
         Some(rev) => format!("{pps:.1} pings/s · revolution {rev:.1} s"),

@@ -16,6 +16,12 @@ const SOLVES_PER_REVOLUTION: usize = 32;
 /// A new velocity re-tracks the buffer when it moves the oldest ping by more than this (m).
 const RETRACK_M: f64 = 0.01;
 
+/// A ping's time as the track takes it: to the microsecond, so a recording and its copy (whose
+/// times differ in the last bits: 0.1 + 0.1 + 0.1 against 300 000 000 ns) give the same track.
+fn track_time(t: f64) -> f64 {
+    (t * 1e6).round() / 1e6
+}
+
 impl Engine {
     /// Where the vehicle was at `ping` when the sweep is the source of its motion: the track
     /// continued at the estimated velocity. `None` when the ping brings its own position (a
@@ -40,6 +46,7 @@ impl Engine {
             return None;
         }
         m.source = MotionSource::Sweep;
+        let time_s = track_time(time_s);
         let at = self.points.frame.position.unwrap_or([0.0; 2]);
         let dt = m.last_time.map_or(0.0, |t| time_s - t);
         if !(0.0..=MOTION_GAP_S).contains(&dt) {
@@ -59,7 +66,7 @@ impl Engine {
         }
         if let Some(Some(h)) = self.points.hits.get(id) {
             self.motion.history.push(Echo {
-                time_s,
+                time_s: track_time(time_s),
                 range_m: h.hit.range_m,
                 bearing_deg: h.bearing_deg,
             });
@@ -81,7 +88,7 @@ impl Engine {
                 let s = self.buffer.get(id)?;
                 let h = self.points.hits.get(id)?.as_ref()?;
                 Some(Echo {
-                    time_s: s.time_s,
+                    time_s: track_time(s.time_s),
                     range_m: h.hit.range_m,
                     bearing_deg: h.bearing_deg,
                 })
@@ -107,8 +114,8 @@ impl Engine {
     /// did.
     pub(super) fn update_motion(&mut self) -> bool {
         self.motion.since_solve = 0;
-        let now = self.snapshot.time_s;
-        let Some(span) = self.buffer.oldest_time().map(|t| now - t) else {
+        let now = track_time(self.snapshot.time_s);
+        let Some(span) = self.buffer.oldest_time().map(|t| now - track_time(t)) else {
             return false;
         };
         let p = self.params.motion.clone();
@@ -121,7 +128,9 @@ impl Engine {
             .iter()
             .map(|w| {
                 let times = w.members.iter().filter_map(|&i| snap.points.get(i));
-                let (sum, n) = times.fold((0.0, 0usize), |(s, n), q| (s + q.time_s - now, n + 1));
+                let (sum, n) = times.fold((0.0, 0usize), |(s, n), q| {
+                    (s + track_time(q.time_s) - now, n + 1)
+                });
                 WallGuess {
                     rho_m: w.line.rho_m,
                     alpha_rad: w.line.alpha_deg.to_radians(),
@@ -164,11 +173,13 @@ impl Engine {
     /// every wall point where that puts it.
     fn retrack(&mut self) {
         self.motion.retracks += 1;
-        let now = self.snapshot.time_s;
+        let now = track_time(self.snapshot.time_s);
         let at = self.points.frame.position.unwrap_or([0.0; 2]);
         let v = self.motion.velocity;
-        self.buffer
-            .retrack(|t| [at[0] + v[0] * (t - now), at[1] + v[1] * (t - now)]);
+        self.buffer.retrack(|t| {
+            let dt = track_time(t) - now;
+            [at[0] + v[0] * dt, at[1] + v[1] * dt]
+        });
         let anchor = self.points.frame.anchor;
         for k in 0..self.points.hits.len() {
             let Some(s) = self.buffer.get(k) else {
