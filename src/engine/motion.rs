@@ -509,6 +509,8 @@ const MATCH_TOL_M: f64 = 0.25;
 const GRID_TOL_M: f64 = 1.0;
 const GRID_STEP_MPS: f64 = 0.05;
 const GRID_REACH_MPS: f64 = 1.0;
+/// Echoes the coarse pass looks at, at most.
+const GRID_ECHOES: usize = 400;
 /// The second pass: its step (m/s), over one first-pass step either side, at [`MATCH_TOL_M`].
 const FINE_STEP_MPS: f64 = 0.01;
 
@@ -627,20 +629,25 @@ fn grid_search(echoes: &[Placed], v0: [f64; 2], span_s: f64, max_mps: f64) -> [f
     // The best so far: its terms, its distance from v0 and its velocity; each candidate is
     // held against it over the echoes both can test.
     let mut best: (Option<Vec<f64>>, f64, [f64; 2]) = (None, f64::INFINITY, v0);
-    let mut consider = |v: [f64; 2], tol: f64, best: &mut (Option<Vec<f64>>, f64, [f64; 2])| {
-        if v[0].hypot(v[1]) > max_mps {
-            return;
-        }
-        let terms = scratch.terms(echoes, v, span_s, tol);
-        let dist = (v[0] - v0[0]).hypot(v[1] - v0[1]);
-        let better = best.0.as_ref().is_none_or(|b| {
-            let (sc, sb) = agreement(&terms, b);
-            sc > sb + 1e-9 || (sc > sb - 1e-9 && dist < best.1)
-        });
-        if better {
-            *best = (Some(terms), dist, v);
-        }
-    };
+    let mut consider =
+        |echoes: &[Placed], v: [f64; 2], tol: f64, best: &mut (Option<Vec<f64>>, f64, [f64; 2])| {
+            if v[0].hypot(v[1]) > max_mps {
+                return;
+            }
+            let terms = scratch.terms(echoes, v, span_s, tol);
+            let dist = (v[0] - v0[0]).hypot(v[1] - v0[1]);
+            let better = best.0.as_ref().is_none_or(|b| {
+                let (sc, sb) = agreement(&terms, b);
+                sc > sb + 1e-9 || (sc > sb - 1e-9 && dist < best.1)
+            });
+            if better {
+                *best = (Some(terms), dist, v);
+            }
+        };
+    // The coarse pass on every k-th echo (at most [`GRID_ECHOES`]): its metre of tolerance
+    // needs no more, and it is what the search costs.
+    let k = echoes.len().div_ceil(GRID_ECHOES).max(1);
+    let few: Vec<Placed> = echoes.iter().step_by(k).copied().collect();
     let n = (GRID_REACH_MPS / GRID_STEP_MPS).round() as i32;
     for i in -n..=n {
         for j in -n..=n {
@@ -649,7 +656,7 @@ fn grid_search(echoes: &[Placed], v0: [f64; 2], span_s: f64, max_mps: f64) -> [f
                     v0[0] + i as f64 * GRID_STEP_MPS,
                     v0[1] + j as f64 * GRID_STEP_MPS,
                 ];
-                consider(v, GRID_TOL_M, &mut best);
+                consider(&few, v, GRID_TOL_M, &mut best);
             }
         }
     }
@@ -662,7 +669,7 @@ fn grid_search(echoes: &[Placed], v0: [f64; 2], span_s: f64, max_mps: f64) -> [f
                 centre[0] + i as f64 * FINE_STEP_MPS,
                 centre[1] + j as f64 * FINE_STEP_MPS,
             ];
-            consider(v, MATCH_TOL_M, &mut fine);
+            consider(echoes, v, MATCH_TOL_M, &mut fine);
         }
     }
     fine.2

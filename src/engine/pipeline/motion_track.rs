@@ -11,7 +11,7 @@ use crate::engine::params::MotionChoice;
 pub const MOTION_GAP_S: f64 = 5.0;
 
 /// Solves per revolution of buffered pings: the estimate moves at most this often.
-const SOLVES_PER_REVOLUTION: usize = 32;
+const SOLVES_PER_REVOLUTION: usize = 16;
 
 /// A new velocity re-tracks the buffer when it moves the oldest ping by more than this (m).
 const RETRACK_M: f64 = 0.01;
