@@ -12,12 +12,13 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("geom", &[]),
     ("protocol", &["geom"]),
     ("engine", &["geom"]),
+    ("control", &["geom", "engine"]),
     ("source", &["geom", "protocol", "engine"]),
     ("report", &["geom", "protocol", "engine", "source"]),
     ("calibration", &["geom", "engine", "source", "report"]),
     (
         "runtime",
-        &["geom", "protocol", "engine", "source", "report"],
+        &["geom", "protocol", "engine", "control", "source", "report"],
     ),
     (
         "console",
@@ -25,6 +26,7 @@ const ALLOWED: &[(&str, &[&str])] = &[
             "geom",
             "protocol",
             "engine",
+            "control",
             "source",
             "report",
             "runtime",
@@ -37,6 +39,7 @@ const ALLOWED: &[(&str, &[&str])] = &[
             "geom",
             "protocol",
             "engine",
+            "control",
             "source",
             "report",
             "runtime",
@@ -49,6 +52,7 @@ const ALLOWED: &[(&str, &[&str])] = &[
         &[
             "geom",
             "engine",
+            "control",
             "source",
             "report",
             "console",
@@ -59,7 +63,7 @@ const ALLOWED: &[(&str, &[&str])] = &[
 
 /// Top-level modules whose parts are checked for cycles among themselves.
 const SPLIT: &[&str] = &[
-    "protocol", "engine", "source", "report", "runtime", "console", "ui",
+    "protocol", "engine", "control", "source", "report", "runtime", "console", "ui",
 ];
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {

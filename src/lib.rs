@@ -3,6 +3,7 @@
 
 pub mod calibration;
 pub mod console;
+pub mod control;
 pub mod engine;
 pub mod geom;
 pub mod perf;

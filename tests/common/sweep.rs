@@ -121,6 +121,7 @@ pub fn scene(
         ],
         duration_s: duration,
         nav: None,
+        current_ne: [0.0; 2],
     }
 }
 

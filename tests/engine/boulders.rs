@@ -61,6 +61,7 @@ fn boulder_tunnel(start_ne: [f64; 2], velocity_ne: [f64; 2], revs: f64) -> Scene
         ],
         duration_s: duration,
         nav: Some(sweep::rough_nav()),
+        current_ne: [0.0; 2],
     }
 }
 

@@ -7,6 +7,7 @@ mod echo;
 pub mod output;
 mod scene;
 pub mod truth;
+pub mod vehicle;
 pub mod wire;
 
 pub use echo::EchoModel;
@@ -150,8 +151,15 @@ impl Simulator {
     }
 
     fn next_ping(&mut self) -> (Heading, Ping) {
+        let pose = self.scene.pose(self.time_s());
+        self.ping_from(pose)
+    }
+
+    /// The next ping taken from `pose` instead of the scene's trajectory, with the heading
+    /// reading that goes with it: a closed loop ([`crate::source::sim::vehicle`]) steers the
+    /// vehicle and the sonar pings from wherever it is.
+    pub fn ping_from(&mut self, pose: Pose) -> (Heading, Ping) {
         let t = self.time_s();
-        let pose = self.scene.pose(t);
         let head = wrap360((self.head_deg / self.angle_unit).round() * self.angle_unit);
         let bearing = wrap360(pose.heading_deg + head);
         self.last_hit = self

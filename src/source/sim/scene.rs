@@ -144,6 +144,9 @@ pub struct Scene {
     pub duration_s: f64,
     /// A navigation source, when the simulation should give one.
     pub nav: Option<NavSpec>,
+    /// The water current (north, east; m/s): it carries a vehicle that steers itself
+    /// (`sonarwall follow`); a scene's fixed trajectory is what the vehicle did, current and all.
+    pub current_ne: [f64; 2],
 }
 
 impl Default for Scene {
@@ -160,6 +163,7 @@ impl Default for Scene {
             }],
             duration_s: 30.0,
             nav: None,
+            current_ne: [0.0; 2],
         }
     }
 }
@@ -239,6 +243,13 @@ impl Scene {
                 && n.origin_ne.iter().all(|x| x.is_finite()))
         {
             return Err("nav: rate_hz in (0, 1000], noise_m ≥ 0, |scale_error| < 0.5".into());
+        }
+        if !self
+            .current_ne
+            .iter()
+            .all(|c| c.is_finite() && c.abs() <= 3.0)
+        {
+            return Err("current_ne: each component must be within ±3 m/s".into());
         }
         if self.walls.iter().any(|w| w.points.len() < 2) {
             return Err("walls: every wall needs at least two points".into());
