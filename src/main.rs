@@ -160,6 +160,31 @@ fn run(cli: Cli) -> Result<(), Failure> {
             print!("{}", p.to_toml());
             Ok(())
         }
+        Some(Command::Follow {
+            scene,
+            distance,
+            speed,
+            side,
+            seconds,
+            out,
+            json,
+            seed,
+            current,
+            params,
+            motion,
+        }) => cli::follow::follow(&cli::follow::FollowArgs {
+            scene,
+            distance,
+            speed,
+            side,
+            seconds,
+            out,
+            json,
+            seed,
+            current,
+            params,
+            motion,
+        }),
         Some(Command::Bench { reps, rss, latency }) => {
             sonarwall::perf::report::bench(reps, rss, latency).map_err(Failure::Input)
         }

@@ -213,6 +213,17 @@ fn parse_rate(s: &str) -> Result<f64, String> {
         .ok_or_else(|| format!("{s}: expected pings a second between 0.5 and 500"))
 }
 
+/// Reads `NORTH,EAST` (m/s), each within ±3.
+fn parse_current(s: &str) -> Result<[f64; 2], String> {
+    let bad = || format!("{s}: expected NORTH,EAST in m/s, each within ±3, e.g. 0,0.1");
+    let (n, e) = s.split_once(',').ok_or_else(bad)?;
+    let v = [n.trim().parse::<f64>(), e.trim().parse::<f64>()];
+    match v {
+        [Ok(n), Ok(e)] if n.abs() <= 3.0 && e.abs() <= 3.0 => Ok([n, e]),
+        _ => Err(bad()),
+    }
+}
+
 /// Reads `WIDTHxHEIGHT`.
 fn parse_window(s: &str) -> Result<(f32, f32), String> {
     let (w, h) = s
@@ -450,6 +461,48 @@ pub enum Command {
         /// Which preset.
         #[arg(value_enum, default_value = "default")]
         preset: Preset,
+    },
+    /// Wall following in a closed-loop simulation: the vehicle steers itself along a wall by
+    /// the extracted target; prints how well it held the distance, how near it came to a wall
+    /// and where it stopped.
+    Follow {
+        /// A follow scene (bends, corner, opening, narrowing, boulders, dead-end, pool), a
+        /// shipped scene or a scene TOML file (the start pose is its first trajectory point).
+        #[arg(long)]
+        scene: String,
+        /// Distance to hold from the wall (m).
+        #[arg(long, default_value_t = 1.0)]
+        distance: f64,
+        /// Speed along the wall (m/s).
+        #[arg(long, default_value_t = 0.3)]
+        speed: f64,
+        /// The wall to follow (a follow scene is mirrored for the left, so the turns are the
+        /// same).
+        #[arg(long, value_parser = values::choice(values::SIDES), default_value = "right")]
+        side: sonarwall::control::wall_follow::Side,
+        /// Length of the run (s); the scene's own when absent.
+        #[arg(long)]
+        seconds: Option<f64>,
+        /// Record the run (MCAP: the sonar, headings, fixes and /follow with the commands and
+        /// the true track); never over an existing file.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print the summary as one JSON object.
+        #[arg(long)]
+        json: bool,
+        /// Seed of the sonar and heading noise.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Water current, NORTH,EAST (m/s), in place of the scene's.
+        #[arg(long, value_parser = parse_current)]
+        current: Option<[f64; 2]>,
+        /// Engine parameters (TOML).
+        #[arg(long)]
+        params: Option<PathBuf>,
+        /// Where the engine's motion comes from: nav (the simulator's navigation; the
+        /// default), sweep (no navigation, the sweep's own estimate) or none.
+        #[arg(long, value_parser = values::choice(values::MOTIONS))]
+        motion: Option<MotionChoice>,
     },
     /// Time the engine on simulated scans of several sizes, and decoding; with --rss, measure
     /// the memory `extract` needs for a 100 MB recording.

@@ -4,6 +4,7 @@
 pub mod args;
 pub mod calibrate;
 pub mod commands;
+pub mod follow;
 pub mod values;
 
 /// Why a command failed, which decides the exit status.

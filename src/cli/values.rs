@@ -134,3 +134,17 @@ mod tests {
         }
     }
 }
+
+/// `--side` (wall following).
+pub const SIDES: &[Choice<sonarwall::control::wall_follow::Side>] = &[
+    (
+        "right",
+        sonarwall::control::wall_follow::Side::Right,
+        "The wall on the right (the paper's front-right quadrant)",
+    ),
+    (
+        "left",
+        sonarwall::control::wall_follow::Side::Left,
+        "The wall on the left",
+    ),
+];

@@ -13,23 +13,55 @@ pub fn clearance_m(
     direction_deg: f64,
     half_width_m: f64,
 ) -> Option<f64> {
+    nearest_along(walls, heading_deg, direction_deg, half_width_m).map(|(d, _)| d)
+}
+
+/// As [`clearance_m`], with the index of the wall met.
+pub fn nearest_along(
+    walls: &[Wall],
+    heading_deg: f64,
+    direction_deg: f64,
+    half_width_m: f64,
+) -> Option<(f64, usize)> {
     let (s, c) = (heading_deg + direction_deg).to_radians().sin_cos();
     // Forward and to the right along the corridor.
     let to_ray = |p: [f64; 2]| [c * p[0] + s * p[1], -s * p[0] + c * p[1]];
-    let mut best: Option<f64> = None;
-    for w in walls {
+    let mut best: Option<(f64, usize)> = None;
+    for (i, w) in walls.iter().enumerate() {
         let pieces: Vec<[[f64; 2]; 2]> = if w.segments.is_empty() {
             vec![[w.start_ne, w.end_ne]]
         } else {
             w.segments.iter().map(|g| [g.start_ne, g.end_ne]).collect()
         };
         for [a, b] in pieces {
-            if let Some(x) = corridor_hit(to_ray(a), to_ray(b), half_width_m) {
-                best = Some(best.map_or(x, |d| d.min(x)));
+            if let Some(x) = corridor_hit(to_ray(a), to_ray(b), half_width_m)
+                && best.is_none_or(|(d, _)| x < d)
+            {
+                best = Some((x, i));
             }
         }
     }
     best
+}
+
+/// The nearest lateral distance of `points` (north, east offsets) beside the vehicle on the
+/// side `side_sign` (+1 right), among those from `behind_m` behind to `ahead_m` ahead of it.
+pub fn nearest_beside(
+    points: &[[f64; 2]],
+    heading_deg: f64,
+    side_sign: f64,
+    behind_m: f64,
+    ahead_m: f64,
+) -> Option<f64> {
+    let (s, c) = heading_deg.to_radians().sin_cos();
+    points
+        .iter()
+        .filter_map(|p| {
+            let x = c * p[0] + s * p[1];
+            let y = side_sign * (-s * p[0] + c * p[1]);
+            (x >= -behind_m && x <= ahead_m && y > 0.0).then_some(y)
+        })
+        .min_by(f64::total_cmp)
 }
 
 /// The smallest forward distance of the part of segment `a`–`b` (in the corridor's frame:
@@ -91,6 +123,18 @@ mod tests {
         assert_eq!(clearance_m(&walls, 90.0, 0.0, 0.35), None);
         let d = clearance_m(&walls, 90.0, 0.0, 0.45).expect("inside");
         assert!((d - 2.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_nearest_point_beside_counts_only_its_side_and_the_stretch_alongside() {
+        // Heading east: right is south. Points 0.5 m south 1 m ahead, 0.3 m south 3 m ahead
+        // (beyond the stretch), 0.2 m north (the other side).
+        let pts = [[-0.5, 1.0], [-0.3, 3.0], [0.2, 0.5]];
+        let d = nearest_beside(&pts, 90.0, 1.0, 0.5, 1.5).expect("beside");
+        assert!((d - 0.5).abs() < 1e-9, "{d}");
+        let l = nearest_beside(&pts, 90.0, -1.0, 0.5, 1.5).expect("left");
+        assert!((l - 0.2).abs() < 1e-9, "{l}");
+        assert_eq!(nearest_beside(&pts, 90.0, 1.0, 0.5, 0.5), None);
     }
 
     #[test]

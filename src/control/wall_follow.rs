@@ -20,7 +20,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::clearance::clearance_m;
+use super::clearance::{clearance_m, nearest_along, nearest_beside};
 use crate::engine::refit::Wall;
 use crate::geom::wrap180;
 
@@ -85,6 +85,8 @@ pub struct FollowParams {
     pub target_timeout_s: f64,
     /// Half the width of the corridor the vehicle needs (m).
     pub half_width_m: f64,
+    /// Anything beside the vehicle nearer than this pushes it off (m).
+    pub keep_out_m: f64,
 }
 
 impl Default for FollowParams {
@@ -93,7 +95,7 @@ impl Default for FollowParams {
             side: Side::Right,
             distance_m: 1.0,
             speed_mps: 0.3,
-            stop_distance_m: 0.7,
+            stop_distance_m: 0.8,
             slow_distance_m: 2.0,
             distance_gain: 0.4,
             yaw_gain: 0.5,
@@ -103,6 +105,7 @@ impl Default for FollowParams {
             max_yaw_accel_dps2: 20.0,
             target_timeout_s: 1.0,
             half_width_m: 0.35,
+            keep_out_m: 0.6,
         }
     }
 }
@@ -122,6 +125,7 @@ impl FollowParams {
             ("max_yaw_accel_dps2", self.max_yaw_accel_dps2),
             ("target_timeout_s", self.target_timeout_s),
             ("half_width_m", self.half_width_m),
+            ("keep_out_m", self.keep_out_m),
         ];
         if let Some((k, v)) = positive.iter().find(|(_, v)| !(v.is_finite() && *v > 0.0)) {
             return Err(format!("follow: {k} must be a positive number, not {v}"));
@@ -162,6 +166,8 @@ pub struct FollowInput<'a> {
     pub target: Option<TargetSeen>,
     /// The extracted walls, as the vehicle sees them now.
     pub walls: &'a [Wall],
+    /// The wall points (north, east offsets from the sonar; m), walls and boulders alike.
+    pub points: &'a [[f64; 2]],
     /// The heading the walls were seen with (deg).
     pub heading_deg: f64,
     /// The heading reading is current (not stale).
@@ -280,13 +286,14 @@ impl WallFollower {
     /// The set-points the law asks for, before the rate limits.
     fn desired(&mut self, input: &FollowInput) -> (Command, FollowOutput) {
         let p = self.params;
-        let ahead = clearance_m(input.walls, input.heading_deg, 0.0, p.half_width_m);
+        let s = p.side.sign();
+        let ahead = nearest_along(input.walls, input.heading_deg, 0.0, p.half_width_m);
         let mut out = FollowOutput {
             command: Command::default(),
             stopped: None,
             distance_error_m: None,
             angle_error_deg: None,
-            clearance_ahead_m: ahead,
+            clearance_ahead_m: ahead.map(|a| a.0),
         };
         if !input.heading_fresh {
             out.stopped = Some(StopReason::HeadingStale);
@@ -301,29 +308,29 @@ impl WallFollower {
             out.stopped = Some(StopReason::TargetStale { age_s: age });
             return (Command::default(), out);
         }
-        let s = p.side.sign();
-        let e = t.rho_m - p.distance_m;
-        let eps = wrap180(t.alpha_robot_deg - s * 90.0);
+        let t = self.checked_target(input, t, ahead);
+        // In a tunnel narrower than twice the set distance, the middle.
+        let opposite = nearest_beside(input.points, input.heading_deg, -s, 0.3, 0.6);
+        let set = opposite.map_or(p.distance_m, |o| p.distance_m.min((t.rho_m + o) / 2.0));
+        let e = t.rho_m - set;
+        let (eps, hold_distance) = self.angle_error(input, t, ahead);
         out.distance_error_m = Some(e);
         out.angle_error_deg = Some(eps);
         // Along the wall: the direction the vehicle will run once parallel.
         let along = clearance_m(input.walls, input.heading_deg, -eps, p.half_width_m);
-        let clear = match (ahead, along) {
+        let clear = match (ahead.map(|a| a.0), along) {
             (Some(a), Some(b)) => Some(a.min(b)),
             (a, b) => a.or(b),
         };
         let resume_margin = 0.15;
-        if let Some(c) = clear {
-            let limit = p.stop_distance_m
+        self.held_for_wall = clear.is_some_and(|c| {
+            c < p.stop_distance_m
                 + if self.held_for_wall {
                     resume_margin
                 } else {
                     0.0
-                };
-            self.held_for_wall = c < limit;
-        } else {
-            self.held_for_wall = false;
-        }
+                }
+        });
         let room = clear.map_or(1.0, |c| {
             ((c - p.stop_distance_m) / (p.slow_distance_m - p.stop_distance_m)).clamp(0.0, 1.0)
         });
@@ -335,7 +342,30 @@ impl WallFollower {
             p.speed_mps * room * aligned
         };
         let u = input.velocity_body.map_or(self.last.surge_mps, |v| v[0]);
-        let sway = s * p.distance_gain * e + u * eps.to_radians().sin();
+        let mut sway = if hold_distance {
+            s * p.distance_gain * e + u * eps.to_radians().sin()
+        } else {
+            0.0
+        };
+        // Anything nearer than the keep-out beside the vehicle (a boulder proud of the wall)
+        // pushes it off, whatever the target says.
+        let near = nearest_beside(input.points, input.heading_deg, s, 0.3, 0.6);
+        if let Some(m) = near.filter(|m| *m < p.keep_out_m) {
+            let push = -s * 2.0 * p.distance_gain * (p.keep_out_m - m) - s * p.max_sway_mps * 0.5;
+            sway = if s > 0.0 {
+                sway.min(push)
+            } else {
+                sway.max(push)
+            };
+        }
+        if let Some(m) = opposite.filter(|m| *m < p.keep_out_m) {
+            let push = s * 2.0 * p.distance_gain * (p.keep_out_m - m) + s * p.max_sway_mps * 0.5;
+            sway = if s > 0.0 {
+                sway.max(push)
+            } else {
+                sway.min(push)
+            };
+        }
         let yaw = p.yaw_gain * eps;
         let want = Command {
             surge_mps: surge,
@@ -343,6 +373,74 @@ impl WallFollower {
             yaw_rate_dps: yaw.clamp(-p.max_yaw_rate_dps, p.max_yaw_rate_dps),
         };
         (want, out)
+    }
+
+    /// The engine's target, unless it asks for a turn of more than 45° while nothing blocks the
+    /// way ahead (a boulder's face, the far side of an opening): then the nearest wall beside
+    /// the vehicle within 45° of parallel, as the engine would have it, when there is one.
+    fn checked_target(
+        &self,
+        input: &FollowInput,
+        t: TargetSeen,
+        ahead: Option<(f64, usize)>,
+    ) -> TargetSeen {
+        let p = &self.params;
+        let s = p.side.sign();
+        let eps = |alpha_robot: f64| wrap180(alpha_robot - s * 90.0);
+        let blocked = ahead.is_some_and(|a| a.0 < p.slow_distance_m);
+        if eps(t.alpha_robot_deg).abs() <= 45.0 || blocked {
+            return t;
+        }
+        input
+            .walls
+            .iter()
+            .map(|w| (w.line.rho_m, wrap180(w.line.alpha_deg - input.heading_deg)))
+            .filter(|(rho, a)| *rho > 0.0 && eps(*a).abs() <= 45.0)
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map_or(t, |(rho_m, alpha_robot_deg)| TargetSeen {
+                rho_m,
+                alpha_robot_deg,
+                time_s: t.time_s,
+            })
+    }
+
+    /// The angle error ε to steer by: the target's, turned towards the wall blocking the way
+    /// as it nears (from the slow distance in to the set distance), so the vehicle starts a
+    /// corner or a bend before the target passes to the next wall; in a dead end (the way
+    /// ahead and the side to turn to both closed) the wall ahead is not turned to, nor is the
+    /// distance to it held (the second value is false).
+    fn angle_error(
+        &self,
+        input: &FollowInput,
+        t: TargetSeen,
+        ahead: Option<(f64, usize)>,
+    ) -> (f64, bool) {
+        let p = &self.params;
+        let s = p.side.sign();
+        let eps_t = wrap180(t.alpha_robot_deg - s * 90.0);
+        let Some((d_ahead, i)) = ahead.filter(|a| a.0 < p.slow_distance_m) else {
+            return (eps_t, true);
+        };
+        let open = clearance_m(input.walls, input.heading_deg, -s * 90.0, p.half_width_m);
+        if open.is_some_and(|c| c < p.distance_m + p.half_width_m) {
+            // A dead end: hold the heading along the tunnel.
+            return if eps_t.abs() > 45.0 {
+                (0.0, false)
+            } else {
+                (eps_t, true)
+            };
+        }
+        let Some(w) = input.walls.get(i) else {
+            return (eps_t, true);
+        };
+        let eps_b = wrap180(w.line.alpha_deg - input.heading_deg - s * 90.0);
+        let span = (p.slow_distance_m - p.distance_m).max(1e-6);
+        let k = ((p.slow_distance_m - d_ahead) / span).clamp(0.0, 1.0);
+        // The blocking wall only ever turns the vehicle further away from it.
+        if eps_b * s > 0.0 || eps_b.abs() < eps_t.abs() {
+            return (eps_t, true);
+        }
+        (eps_t + k * (eps_b - eps_t), true)
     }
 
     /// `want` with each set-point moved from the last by no more than its rate limit allows.
@@ -370,6 +468,7 @@ mod tests {
             time_s,
             target,
             walls: &[],
+            points: &[],
             heading_deg: 0.0,
             heading_fresh: true,
             velocity_body: None,

@@ -1,6 +1,7 @@
 //! Live pipeline glue: the engine on its own thread, taking events and parameter commands and
 //! publishing extraction lines, snapshots for a UI, controller datagrams and a recording.
 
+pub mod closed_loop;
 pub mod controller;
 pub mod controller_status;
 pub mod engine_thread;

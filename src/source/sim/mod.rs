@@ -4,6 +4,7 @@
 //! for what a decoder sees. It drives the demo, benchmarks and ground-truth tests.
 
 mod echo;
+pub mod follow_scenes;
 pub mod output;
 mod scene;
 pub mod truth;

@@ -1,0 +1,319 @@
+//! Wall following in the loop, simulated: the vehicle model ([`crate::source::sim::vehicle`])
+//! moves under the follower's commands, the simulated sonar pings from wherever the vehicle is,
+//! and every ping goes through the same feeder and engine as live ([`Extractor`]) before the
+//! follower ([`WallFollower`]) turns the new target into the next command. The run is judged
+//! against the scene's own geometry: the distance to the followed wall, the closest approach to
+//! any wall or rock, the distance travelled and the stops.
+
+use serde::Serialize;
+
+use crate::control::wall_follow::{
+    Command, FollowInput, FollowOutput, FollowParams, StopReason, TargetSeen, WallFollower,
+};
+use crate::engine::Params;
+use crate::geom::wrap180;
+use crate::report::{Every, Extractor};
+use crate::source::sim::vehicle::{SetPoint, VehicleModel, VehicleState};
+use crate::source::sim::{EchoModel, Rng, Scene, Segment, Simulator};
+use crate::source::{Event, Nav};
+
+/// Faults a test injects to show that the runs can fail.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Faults {
+    /// The follower sees each target this late (s).
+    pub target_delay_s: f64,
+    /// The follower sees α* with its sign flipped.
+    pub flip_alpha: bool,
+}
+
+/// What a closed-loop run needs.
+#[derive(Debug, Clone)]
+pub struct FollowRun {
+    /// The scene (walls, rocks, current, the start pose from its first trajectory point).
+    pub scene: Scene,
+    /// Seed of the sonar noise and the heading noise.
+    pub seed: u64,
+    /// Length of the run (s).
+    pub seconds: f64,
+    /// The follower's settings.
+    pub follow: FollowParams,
+    /// The engine's parameters (the target sector and hysteresis are set from the side).
+    pub params: Params,
+    /// Give the engine the simulator's navigation (5 Hz, 1 cm noise).
+    pub nav: bool,
+    /// Heading noise (deg, one σ) on the compass the engine reads.
+    pub heading_noise_deg: f64,
+    /// The vehicle.
+    pub model: VehicleModel,
+    /// Injected faults.
+    pub faults: Faults,
+}
+
+impl FollowRun {
+    /// A run of `scene` with the defaults: navigation on, 0.5° heading noise, seed 1.
+    pub fn new(scene: Scene, follow: FollowParams) -> Self {
+        Self {
+            seconds: scene.duration_s,
+            scene,
+            seed: 1,
+            follow,
+            params: Params::default(),
+            nav: true,
+            heading_noise_deg: 0.5,
+            model: VehicleModel::default(),
+            faults: Faults::default(),
+        }
+    }
+}
+
+/// A stop: when and why.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StopEvent {
+    /// Time since the start (s).
+    pub t_s: f64,
+    /// What stopped the vehicle.
+    pub why: String,
+}
+
+/// How a run went, judged from the scene's geometry.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FollowSummary {
+    /// RMS of the true distance to the followed wall less the set distance (m).
+    pub distance_error_rms_m: f64,
+    /// Largest such error (m).
+    pub distance_error_max_m: f64,
+    /// Nearest the vehicle came to any wall or rock (m).
+    pub closest_approach_m: f64,
+    /// Distance travelled over the ground (m).
+    pub travelled_m: f64,
+    /// The vehicle came within 0.25 m of a wall or rock.
+    pub collided: bool,
+    /// Each time the follower stopped the vehicle.
+    pub stops: Vec<StopEvent>,
+    /// Net turn over the run (deg, clockwise positive): 360 per lap.
+    pub turned_deg: f64,
+    /// The true distance ahead to a wall at the end (m), when one is in range.
+    pub final_distance_ahead_m: Option<f64>,
+    /// Length of the run (s).
+    pub seconds: f64,
+    /// Pings the engine took.
+    pub pings: u64,
+}
+
+/// One step of a run, for a recording or a picture.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct FollowStep {
+    /// Time since the start (s).
+    pub t_s: f64,
+    /// The true position (north, east; m).
+    pub true_ne: [f64; 2],
+    /// The true heading (deg).
+    pub true_heading_deg: f64,
+    /// The true distance to the followed wall less the set distance (m), when beside one.
+    pub true_distance_error_m: Option<f64>,
+    /// What the follower decided.
+    pub output: FollowOutput,
+}
+
+/// The true distance from `p` to the nearest wall point beside the vehicle on `side_sign`'s
+/// side (within 45° of abeam), and to any wall or rock at all.
+fn true_distances(
+    segs: &[Segment],
+    p: [f64; 2],
+    heading_deg: f64,
+    side_sign: f64,
+) -> (Option<f64>, f64) {
+    let mut beside: Option<f64> = None;
+    let mut any = f64::INFINITY;
+    for s in segs {
+        let (dn, de) = (s.b[0] - s.a[0], s.b[1] - s.a[1]);
+        let len2 = (dn * dn + de * de).max(1e-18);
+        let t = (((p[0] - s.a[0]) * dn + (p[1] - s.a[1]) * de) / len2).clamp(0.0, 1.0);
+        let q = [s.a[0] + t * dn - p[0], s.a[1] + t * de - p[1]];
+        let d = q[0].hypot(q[1]);
+        any = any.min(d);
+        if s.wall.is_some() {
+            let rel = wrap180(q[1].atan2(q[0]).to_degrees() - heading_deg);
+            if (rel - side_sign * 90.0).abs() <= 45.0 && beside.is_none_or(|b| d < b) {
+                beside = Some(d);
+            }
+        }
+    }
+    (beside, any)
+}
+
+/// Runs `run`; `on_step` sees every ping's events and step.
+pub fn run_follow(
+    run: &FollowRun,
+    mut on_step: impl FnMut(&[Event], &FollowStep) -> std::io::Result<()>,
+) -> Result<FollowSummary, String> {
+    let mut params = run.params.clone();
+    let (lo, hi) = run.follow.side.target_sector_deg();
+    params.target.sector_min_deg = lo;
+    params.target.sector_max_deg = hi;
+    params.target.switch_margin_m = params.target.switch_margin_m.max(0.2);
+    let mut ex = Extractor::new(params, Every::Scan).map_err(|e| e.to_string())?;
+    let mut follower = WallFollower::new(run.follow)?;
+    let scene = &run.scene;
+    let segs = scene.segments();
+    let mut sim = Simulator::new(scene.clone(), EchoModel::default(), run.seed);
+    let mut vehicle = VehicleState::at(scene.pose(0.0));
+    let mut noise = Rng::new(run.seed ^ 0x4845_4144);
+    let mut queue: std::collections::VecDeque<(f64, Option<TargetSeen>)> = Default::default();
+    let mut delivered: Option<Option<TargetSeen>> = None;
+    let mut command = Command::default();
+    let mut last_t = 0.0;
+    let mut next_nav = 0.0;
+    let nav_rng = &mut Rng::new(run.seed ^ 0x4E41_5600);
+    let side = run.follow.side.sign();
+    let (mut sum_sq, mut n_err, mut max_err) = (0.0, 0u64, 0.0_f64);
+    let (mut closest, mut travelled, mut turned) = (f64::INFINITY, 0.0, 0.0);
+    let mut stops = Vec::new();
+    let mut was_stopped: Option<StopReason> = None;
+    let mut started = false;
+    let mut pings = 0u64;
+    let mut events = Vec::with_capacity(3);
+    let mut points = Vec::new();
+    while sim.time_s() <= run.seconds {
+        let t = sim.time_s();
+        let before = vehicle;
+        let sp = SetPoint {
+            surge_mps: command.surge_mps,
+            sway_mps: command.sway_mps,
+            yaw_rate_dps: command.yaw_rate_dps,
+        };
+        vehicle.step(&run.model, sp, scene.current_ne, t - last_t);
+        last_t = t;
+        travelled += (vehicle.ne[0] - before.ne[0]).hypot(vehicle.ne[1] - before.ne[1]);
+        turned += wrap180(vehicle.heading_deg - before.heading_deg);
+        events.clear();
+        if run.nav && t >= next_nav {
+            next_nav += 0.2;
+            events.push(Event::Nav(Nav {
+                time_s: t,
+                north_m: vehicle.ne[0] + 0.01 * nav_rng.gauss(),
+                east_m: vehicle.ne[1] + 0.01 * nav_rng.gauss(),
+                depth_m: None,
+                velocity_ned: None,
+            }));
+        }
+        let (mut heading, ping) = sim.ping_from(vehicle.pose());
+        heading.degrees =
+            (heading.degrees + run.heading_noise_deg * noise.gauss()).rem_euclid(360.0);
+        events.push(Event::Heading(heading));
+        events.push(Event::Ping(ping));
+        for ev in &events {
+            ex.push(ev);
+        }
+        pings += 1;
+        let snap = ex.engine().snapshot();
+        let seen = snap.target.map(|tg| TargetSeen {
+            rho_m: tg.rho_m,
+            alpha_robot_deg: if run.faults.flip_alpha {
+                -tg.alpha_robot_deg
+            } else {
+                tg.alpha_robot_deg
+            },
+            time_s: t,
+        });
+        // What the engine said `target_delay_s` ago reaches the follower now, as if new.
+        queue.push_back((t, seen));
+        while queue
+            .front()
+            .is_some_and(|(at, _)| *at <= t - run.faults.target_delay_s + 1e-9)
+        {
+            if let Some((_, s)) = queue.pop_front() {
+                delivered = Some(s.map(|tg| TargetSeen { time_s: t, ..tg }));
+            }
+        }
+        let target = delivered.flatten();
+        points.clear();
+        points.extend(snap.points.iter().map(|p| snap.point_ne(p)));
+        let input = FollowInput {
+            time_s: t,
+            target,
+            walls: &snap.walls,
+            points: &points,
+            heading_deg: heading.degrees,
+            heading_fresh: true,
+            velocity_body: run
+                .nav
+                .then(|| vehicle.ground_velocity_body(scene.current_ne)),
+        };
+        let out = follower.step(&input);
+        command = out.command;
+        // Before the first revolution gives a target the vehicle waits: that is no stop.
+        started |= out.stopped.is_none();
+        let changed = match (out.stopped, was_stopped) {
+            (Some(s), Some(w)) => std::mem::discriminant(&s) != std::mem::discriminant(&w),
+            (s, _) => s.is_some(),
+        };
+        if let (true, true, Some(s)) = (started, changed, out.stopped) {
+            stops.push(StopEvent {
+                t_s: t,
+                why: s.to_string(),
+            });
+        }
+        was_stopped = out.stopped;
+        let (beside, any) = true_distances(&segs, vehicle.ne, vehicle.heading_deg, side);
+        closest = closest.min(any);
+        // The error is judged once the vehicle is under way, while it runs along a wall (not
+        // while it turns on the spot at a corner) and where there is a wall beside it to hold
+        // (not across an opening).
+        let err = beside
+            .filter(|b| *b <= run.follow.distance_m + 1.0)
+            .map(|b| b - run.follow.distance_m);
+        if let Some(e) = err
+            && started
+            && out.angle_error_deg.is_some_and(|a| a.abs() < 30.0)
+        {
+            sum_sq += e * e;
+            n_err += 1;
+            max_err = max_err.max(e.abs());
+        }
+        let step = FollowStep {
+            t_s: t,
+            true_ne: vehicle.ne,
+            true_heading_deg: vehicle.heading_deg,
+            true_distance_error_m: err,
+            output: out,
+        };
+        if std::env::var_os("SONARWALL_FOLLOW_TRACE").is_some() {
+            eprintln!(
+                "{t:.2} ne {:.2},{:.2} h {:.1} err {:?} cmd {:.2},{:.2},{:.1} st {:?} tgt {:?} ahead {:?}",
+                vehicle.ne[0],
+                vehicle.ne[1],
+                vehicle.heading_deg,
+                err,
+                out.command.surge_mps,
+                out.command.sway_mps,
+                out.command.yaw_rate_dps,
+                out.stopped,
+                target.map(|t| (t.rho_m, t.alpha_robot_deg)),
+                out.clearance_ahead_m
+            );
+        }
+        on_step(&events, &step).map_err(|e| format!("writing the run: {e}"))?;
+    }
+    let p = vehicle.pose();
+    let ahead = scene
+        .ray(&segs, p.north, p.east, p.heading_deg)
+        .map(|h| h.0)
+        .filter(|d| *d <= scene.sonar.range_m);
+    Ok(FollowSummary {
+        distance_error_rms_m: if n_err > 0 {
+            (sum_sq / n_err as f64).sqrt()
+        } else {
+            f64::NAN
+        },
+        distance_error_max_m: max_err,
+        closest_approach_m: closest,
+        travelled_m: travelled,
+        collided: closest < 0.25,
+        stops,
+        turned_deg: turned,
+        final_distance_ahead_m: ahead,
+        seconds: run.seconds,
+        pings,
+    })
+}
