@@ -45,7 +45,8 @@ pub fn nearest_along(
 }
 
 /// The nearest lateral distance of `points` (north, east offsets) beside the vehicle on the
-/// side `side_sign` (+1 right), among those from `behind_m` behind to `ahead_m` ahead of it.
+/// side `side_sign` (+1 right), among those from `behind_m` behind to `ahead_m` ahead of it;
+/// the second nearest when there are two or more, so one stray echo does not count.
 pub fn nearest_beside(
     points: &[[f64; 2]],
     heading_deg: f64,
@@ -54,14 +55,24 @@ pub fn nearest_beside(
     ahead_m: f64,
 ) -> Option<f64> {
     let (s, c) = heading_deg.to_radians().sin_cos();
-    points
-        .iter()
-        .filter_map(|p| {
-            let x = c * p[0] + s * p[1];
-            let y = side_sign * (-s * p[0] + c * p[1]);
-            (x >= -behind_m && x <= ahead_m && y > 0.0).then_some(y)
-        })
-        .min_by(f64::total_cmp)
+    let (mut first, mut second) = (f64::INFINITY, f64::INFINITY);
+    for p in points {
+        let x = c * p[0] + s * p[1];
+        let y = side_sign * (-s * p[0] + c * p[1]);
+        if x >= -behind_m && x <= ahead_m && y > 0.0 {
+            if y < first {
+                second = first;
+                first = y;
+            } else if y < second {
+                second = y;
+            }
+        }
+    }
+    match (first.is_finite(), second.is_finite()) {
+        (_, true) => Some(second),
+        (true, false) => Some(first),
+        _ => None,
+    }
 }
 
 /// The smallest forward distance of the part of segment `a`–`b` (in the corridor's frame:
@@ -127,11 +138,11 @@ mod tests {
 
     #[test]
     fn the_nearest_point_beside_counts_only_its_side_and_the_stretch_alongside() {
-        // Heading east: right is south. Points 0.5 m south 1 m ahead, 0.3 m south 3 m ahead
-        // (beyond the stretch), 0.2 m north (the other side).
-        let pts = [[-0.5, 1.0], [-0.3, 3.0], [0.2, 0.5]];
+        // Heading east: right is south. Points 0.5 and 0.6 m south 1 m ahead, 0.3 m south 3 m
+        // ahead (beyond the stretch), 0.2 m north (the other side).
+        let pts = [[-0.5, 1.0], [-0.6, 1.1], [-0.3, 3.0], [0.2, 0.5]];
         let d = nearest_beside(&pts, 90.0, 1.0, 0.5, 1.5).expect("beside");
-        assert!((d - 0.5).abs() < 1e-9, "{d}");
+        assert!((d - 0.6).abs() < 1e-9, "the second nearest: {d}");
         let l = nearest_beside(&pts, 90.0, -1.0, 0.5, 1.5).expect("left");
         assert!((l - 0.2).abs() < 1e-9, "{l}");
         assert_eq!(nearest_beside(&pts, 90.0, 1.0, 0.5, 0.5), None);

@@ -3,4 +3,5 @@
 //! ([`clearance`]). Pure and deterministic: no I/O, no threads, no clock of its own.
 
 pub mod clearance;
+pub mod local_wall;
 pub mod wall_follow;

@@ -21,6 +21,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::clearance::{clearance_m, nearest_along, nearest_beside};
+use super::local_wall::local_line;
 use crate::engine::refit::Wall;
 use crate::geom::wrap180;
 
@@ -87,6 +88,8 @@ pub struct FollowParams {
     pub half_width_m: f64,
     /// Anything beside the vehicle nearer than this pushes it off (m).
     pub keep_out_m: f64,
+    /// How far ahead the wall beside counts for the distance held (m).
+    pub look_ahead_m: f64,
 }
 
 impl Default for FollowParams {
@@ -106,6 +109,7 @@ impl Default for FollowParams {
             target_timeout_s: 1.0,
             half_width_m: 0.35,
             keep_out_m: 0.6,
+            look_ahead_m: 1.5,
         }
     }
 }
@@ -126,6 +130,7 @@ impl FollowParams {
             ("target_timeout_s", self.target_timeout_s),
             ("half_width_m", self.half_width_m),
             ("keep_out_m", self.keep_out_m),
+            ("look_ahead_m", self.look_ahead_m),
         ];
         if let Some((k, v)) = positive.iter().find(|(_, v)| !(v.is_finite() && *v > 0.0)) {
             return Err(format!("follow: {k} must be a positive number, not {v}"));
@@ -155,6 +160,29 @@ pub struct TargetSeen {
     pub alpha_robot_deg: f64,
     /// When the extraction that chose it ran (s).
     pub time_s: f64,
+    /// Its wall among the input's walls, when known.
+    pub wall: Option<usize>,
+}
+
+/// True when some piece of `w` runs beside the vehicle: from at least 0.3 m behind the foot of
+/// the perpendicular to no more than 1 m ahead of it.
+fn beside(w: &Wall, heading_deg: f64) -> bool {
+    let a = (w.line.alpha_deg - heading_deg).to_radians();
+    let (s, c) = heading_deg.to_radians().sin_cos();
+    // Along the wall, forward-ish: a quarter turn anticlockwise from its normal.
+    let along = |p: [f64; 2]| {
+        let b = [c * p[0] + s * p[1], -s * p[0] + c * p[1]];
+        b[0] * a.sin() - b[1] * a.cos()
+    };
+    let mut pieces: Vec<[[f64; 2]; 2]> =
+        w.segments.iter().map(|g| [g.start_ne, g.end_ne]).collect();
+    if pieces.is_empty() {
+        pieces.push([w.start_ne, w.end_ne]);
+    }
+    pieces.iter().any(|[p, q]| {
+        let (u, v) = (along(*p), along(*q));
+        u.min(v) <= 1.0 && u.max(v) >= -0.3
+    })
 }
 
 /// One step's inputs.
@@ -309,6 +337,24 @@ impl WallFollower {
             return (Command::default(), out);
         }
         let t = self.checked_target(input, t, ahead);
+        // The wall's line is fitted over a revolution: on a bend it is a chord. The points
+        // near it beside the vehicle give the wall here.
+        let t = local_line(
+            input.points,
+            input.heading_deg,
+            t.rho_m,
+            t.alpha_robot_deg,
+            0.4,
+            1.0,
+            p.look_ahead_m,
+            8,
+        )
+        .filter(|(_, a)| wrap180(a - t.alpha_robot_deg).abs() < 30.0)
+        .map_or(t, |(rho_m, alpha_robot_deg)| TargetSeen {
+            rho_m,
+            alpha_robot_deg,
+            ..t
+        });
         // In a tunnel narrower than twice the set distance, the middle.
         let opposite = nearest_beside(input.points, input.heading_deg, -s, 0.3, 0.6);
         let set = opposite.map_or(p.distance_m, |o| p.distance_m.min((t.rho_m + o) / 2.0));
@@ -376,8 +422,10 @@ impl WallFollower {
     }
 
     /// The engine's target, unless it asks for a turn of more than 45° while nothing blocks the
-    /// way ahead (a boulder's face, the far side of an opening): then the nearest wall beside
-    /// the vehicle within 45° of parallel, as the engine would have it, when there is one.
+    /// way ahead (a boulder's face, the far side of an opening) or its wall ends behind the
+    /// vehicle (the paper's rule takes the nearest line, and on a bend the line of the wall
+    /// behind crosses ahead): then the nearest wall beside the vehicle within 45° of
+    /// parallel, when there is one.
     fn checked_target(
         &self,
         input: &FollowInput,
@@ -388,19 +436,33 @@ impl WallFollower {
         let s = p.side.sign();
         let eps = |alpha_robot: f64| wrap180(alpha_robot - s * 90.0);
         let blocked = ahead.is_some_and(|a| a.0 < p.slow_distance_m);
-        if eps(t.alpha_robot_deg).abs() <= 45.0 || blocked {
+        let target_beside = t
+            .wall
+            .and_then(|i| input.walls.get(i))
+            .is_none_or(|w| beside(w, input.heading_deg));
+        if blocked || (eps(t.alpha_robot_deg).abs() <= 45.0 && target_beside) {
             return t;
         }
         input
             .walls
             .iter()
-            .map(|w| (w.line.rho_m, wrap180(w.line.alpha_deg - input.heading_deg)))
-            .filter(|(rho, a)| *rho > 0.0 && eps(*a).abs() <= 45.0)
-            .min_by(|a, b| a.0.total_cmp(&b.0))
-            .map_or(t, |(rho_m, alpha_robot_deg)| TargetSeen {
+            .enumerate()
+            .map(|(i, w)| {
+                (
+                    i,
+                    w.line.rho_m,
+                    wrap180(w.line.alpha_deg - input.heading_deg),
+                )
+            })
+            .filter(|&(i, rho, a)| {
+                rho > 0.0 && eps(a).abs() <= 45.0 && beside(&input.walls[i], input.heading_deg)
+            })
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map_or(t, |(i, rho_m, alpha_robot_deg)| TargetSeen {
                 rho_m,
                 alpha_robot_deg,
                 time_s: t.time_s,
+                wall: Some(i),
             })
     }
 
@@ -480,6 +542,7 @@ mod tests {
             rho_m,
             alpha_robot_deg,
             time_s,
+            wall: None,
         })
     }
 

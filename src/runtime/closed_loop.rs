@@ -215,6 +215,7 @@ pub fn run_follow(
                 tg.alpha_robot_deg
             },
             time_s: t,
+            wall: Some(tg.wall),
         });
         // What the engine said `target_delay_s` ago reaches the follower now, as if new.
         queue.push_back((t, seen));
@@ -278,21 +279,6 @@ pub fn run_follow(
             true_distance_error_m: err,
             output: out,
         };
-        if std::env::var_os("SONARWALL_FOLLOW_TRACE").is_some() {
-            eprintln!(
-                "{t:.2} ne {:.2},{:.2} h {:.1} err {:?} cmd {:.2},{:.2},{:.1} st {:?} tgt {:?} ahead {:?}",
-                vehicle.ne[0],
-                vehicle.ne[1],
-                vehicle.heading_deg,
-                err,
-                out.command.surge_mps,
-                out.command.sway_mps,
-                out.command.yaw_rate_dps,
-                out.stopped,
-                target.map(|t| (t.rho_m, t.alpha_robot_deg)),
-                out.clearance_ahead_m
-            );
-        }
         on_step(&events, &step).map_err(|e| format!("writing the run: {e}"))?;
     }
     let p = vehicle.pose();
