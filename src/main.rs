@@ -172,6 +172,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
             current,
             params,
             motion,
+            plot,
         }) => cli::follow::follow(&cli::follow::FollowArgs {
             scene,
             distance,
@@ -184,6 +185,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
             current,
             params,
             motion,
+            plot,
         }),
         Some(Command::Bench { reps, rss, latency }) => {
             sonarwall::perf::report::bench(reps, rss, latency).map_err(Failure::Input)

@@ -331,3 +331,80 @@ fn no_parameter_set_the_table_accepts_crashes_the_engine_on_real_recordings() {
     assert!(2 * walls > pings, "{walls} walls over {pings} pings");
     assert!(crashes.is_empty(), "{}", crashes.join("\n"));
 }
+
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "140 closed-loop runs: scripts/test runs it with --profile checks"
+)]
+fn wall_following_holds_over_twenty_seeds_per_scene_with_noise_and_a_cross_current() {
+    use common::follow::{judge, scene};
+    use sonarwall::control::wall_follow::Side;
+    use sonarwall::runtime::closed_loop::Faults;
+    let mut failed = Vec::new();
+    // Runs whose largest distance error passed 0.30 m: at most 2 of the 40 (docs/following.md
+    // names the case, an R = 10 m bend with the current across it).
+    let mut over_max = Vec::new();
+    let mut worst = (0.0_f64, 0.0_f64, f64::INFINITY);
+    for side in [Side::Right, Side::Left] {
+        // A current across the tunnel's first leg, and along the pool's long side.
+        let cross = if side == Side::Right { 0.1 } else { -0.1 };
+        for seed in 0..20u64 {
+            let j = judge(
+                scene("bends", side, [0.0, cross]),
+                side,
+                9000 + seed,
+                Faults::default(),
+                true,
+            );
+            worst = (
+                worst.0.max(j.rms_m),
+                worst.1.max(j.max_m),
+                worst.2.min(j.closest_m),
+            );
+            if !(j.rms_m <= 0.10 && j.closest_m >= 0.5 && j.travelled_m >= 95.0) {
+                failed.push(format!("bends {side:?} seed {seed}: {j:?}"));
+            }
+            if j.max_m > 0.30 {
+                over_max.push(format!("bends {side:?} seed {seed}: max {:.3} m", j.max_m));
+            }
+            let pool = judge(
+                scene("pool", side, [0.1, 0.0]),
+                side,
+                9100 + seed,
+                Faults::default(),
+                true,
+            );
+            let laps = pool.turned_deg.abs() / 360.0;
+            if !(laps >= 3.0 && pool.closest_m >= 0.5 && pool.rms_m <= 0.10) {
+                failed.push(format!(
+                    "pool {side:?} seed {seed}: {laps:.2} laps, {pool:?}"
+                ));
+            }
+        }
+        for seed in 0..15u64 {
+            let end = judge(
+                scene("dead-end", side, [0.0, cross]),
+                side,
+                9200 + seed,
+                Faults::default(),
+                true,
+            );
+            if !(end.ahead_at_end_m.is_some_and(|a| a >= 0.8) && end.closest_m >= 0.5) {
+                failed.push(format!("dead-end {side:?} seed {seed}: {end:?}"));
+            }
+        }
+    }
+    eprintln!(
+        "bends: worst RMS {:.3} m, worst max {:.3} m, closest approach {:.2} m",
+        worst.0, worst.1, worst.2
+    );
+    assert!(
+        failed.is_empty(),
+        "{} runs failed:\n{}",
+        failed.len(),
+        failed.join("\n")
+    );
+    eprintln!("over 0.30 m at worst: {over_max:?}");
+    assert!(over_max.len() <= 2, "{}", over_max.join("\n"));
+}

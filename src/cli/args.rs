@@ -503,6 +503,10 @@ pub enum Command {
         /// default), sweep (no navigation, the sweep's own estimate) or none.
         #[arg(long, value_parser = values::choice(values::MOTIONS))]
         motion: Option<MotionChoice>,
+        /// A picture of the run (PNG): the true track in the scene, and the distance error
+        /// along the distance travelled; never over an existing file.
+        #[arg(long)]
+        plot: Option<PathBuf>,
     },
     /// Time the engine on simulated scans of several sizes, and decoding; with --rss, measure
     /// the memory `extract` needs for a 100 MB recording.

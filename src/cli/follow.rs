@@ -6,11 +6,12 @@ use std::path::{Path, PathBuf};
 
 use sonarwall::control::wall_follow::{FollowParams, Side};
 use sonarwall::engine::params::MotionChoice;
-use sonarwall::runtime::closed_loop::{FollowRun, FollowSummary, run_follow};
+use sonarwall::runtime::closed_loop::{FollowRun, FollowStep, FollowSummary, run_follow};
 use sonarwall::source::record::Recorder;
 use sonarwall::source::sim::follow_scenes::{follow_scene, follow_scene_names};
 use sonarwall::source::sim::wire::{SCENES, encode, load_scene};
 use sonarwall::source::{Event, sim::Scene};
+use sonarwall::ui::follow_png::FollowPlot;
 
 use super::Failure;
 
@@ -40,6 +41,8 @@ pub struct FollowArgs {
     /// Where the engine's motion comes from: nav (the simulator's navigation, the default),
     /// sweep (no navigation: the sweep's own estimate) or none.
     pub motion: Option<MotionChoice>,
+    /// A picture of the run: the track in the scene and the distance error along it.
+    pub plot: Option<PathBuf>,
 }
 
 /// The scene for `name`: a follow scene (mirrored for the left wall, so the same turns are
@@ -89,10 +92,45 @@ pub fn follow(a: &FollowArgs) -> Result<(), Failure> {
         MotionChoice::Auto => MotionChoice::Nav,
         m => m,
     };
-    let summary = match &a.out {
-        Some(path) => record_run(&run, path)?,
-        None => run_follow(&run, |_, _| Ok(())).map_err(Failure::Input)?,
+    for p in [&a.out, &a.plot].into_iter().flatten() {
+        if p.exists() {
+            return Err(Failure::Usage(format!(
+                "{}: exists; give another name (nothing is overwritten)",
+                p.display()
+            )));
+        }
+    }
+    let mut plot = FollowPlot {
+        walls: run.scene.walls.iter().map(wall_polyline).collect(),
+        title: format!(
+            "sonarwall follow {}: {:?} wall at {:.2} m, {:.2} m/s, seed {}",
+            a.scene, a.side, a.distance, a.speed, a.seed
+        ),
+        ..FollowPlot::default()
     };
+    let mut travelled = 0.0;
+    let mut add = |step: &FollowStep| {
+        if let Some(q) = plot.track.last() {
+            travelled += (step.true_ne[0] - q[0]).hypot(step.true_ne[1] - q[1]);
+        }
+        plot.track.push(step.true_ne);
+        let along = step.output.angle_error_deg.is_some_and(|e| e.abs() < 30.0);
+        let err = step.true_distance_error_m.filter(|_| along);
+        plot.errors.push((travelled, err));
+    };
+    let summary = match &a.out {
+        Some(path) => record_run(&run, path, &mut add)?,
+        None => run_follow(&run, |_, step| {
+            add(step);
+            Ok(())
+        })
+        .map_err(Failure::Input)?,
+    };
+    if let Some(path) = &a.plot {
+        let img = sonarwall::ui::follow_png::render(&plot, 1200);
+        sonarwall::ui::save_png(path, &img)
+            .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
+    }
     if a.json {
         let text = serde_json::to_string(&summary).map_err(|e| Failure::Input(e.to_string()))?;
         println!("{text}");
@@ -104,13 +142,11 @@ pub fn follow(a: &FollowArgs) -> Result<(), Failure> {
 
 /// Runs and records: the sonar's frames, headings and fixes as any recording has them, and
 /// `/follow` with every step's commands, the follower's state and the true track.
-fn record_run(run: &FollowRun, path: &Path) -> Result<FollowSummary, Failure> {
-    if path.exists() {
-        return Err(Failure::Usage(format!(
-            "{}: exists; give another --out (nothing is overwritten)",
-            path.display()
-        )));
-    }
+fn record_run(
+    run: &FollowRun,
+    path: &Path,
+    add: &mut dyn FnMut(&FollowStep),
+) -> Result<FollowSummary, Failure> {
     let io = |e: std::io::Error| Failure::Input(format!("{}: {e}", path.display()));
     let mut rec = Recorder::create(path).map_err(io)?;
     let channel = rec
@@ -124,12 +160,24 @@ fn record_run(run: &FollowRun, path: &Path) -> Result<FollowSummary, Failure> {
                 other => rec.event(other)?,
             }
         }
+        add(step);
         let data = serde_json::to_vec(step).map_err(std::io::Error::other)?;
         rec.json(channel, step.t_s, &data)
     })
     .map_err(Failure::Input)?;
     rec.finish().map_err(io)?;
     Ok(summary)
+}
+
+/// A wall's corner points, closed back to the first when the wall is.
+fn wall_polyline(w: &sonarwall::source::sim::WallSpec) -> Vec<[f64; 2]> {
+    let mut v = w.points.clone();
+    if w.closed
+        && let Some(&first) = w.points.first()
+    {
+        v.push(first);
+    }
+    v
 }
 
 /// JSON Schema of a `/follow` message.

@@ -120,6 +120,20 @@ pub fn choice<T: Clone + Send + Sync + 'static>(
     })
 }
 
+/// `--side` (wall following).
+pub const SIDES: &[Choice<sonarwall::control::wall_follow::Side>] = &[
+    (
+        "right",
+        sonarwall::control::wall_follow::Side::Right,
+        "The wall on the right (the paper's front-right quadrant)",
+    ),
+    (
+        "left",
+        sonarwall::control::wall_follow::Side::Left,
+        "The wall on the left",
+    ),
+];
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -134,17 +148,3 @@ mod tests {
         }
     }
 }
-
-/// `--side` (wall following).
-pub const SIDES: &[Choice<sonarwall::control::wall_follow::Side>] = &[
-    (
-        "right",
-        sonarwall::control::wall_follow::Side::Right,
-        "The wall on the right (the paper's front-right quadrant)",
-    ),
-    (
-        "left",
-        sonarwall::control::wall_follow::Side::Left,
-        "The wall on the left",
-    ),
-];

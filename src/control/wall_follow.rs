@@ -332,11 +332,14 @@ impl WallFollower {
             return (Command::default(), out);
         };
         let age = input.time_s - t.time_s;
-        if !(age <= p.target_timeout_s) {
+        if age.is_nan() || age > p.target_timeout_s {
             out.stopped = Some(StopReason::TargetStale { age_s: age });
             return (Command::default(), out);
         }
-        let t = self.checked_target(input, t, ahead);
+        let Some(t) = self.checked_target(input, t, ahead) else {
+            out.stopped = Some(StopReason::NoTarget);
+            return (Command::default(), out);
+        };
         // The wall's line is fitted over a revolution: on a bend it is a chord. The points
         // near it beside the vehicle give the wall here.
         let t = local_line(
@@ -425,13 +428,14 @@ impl WallFollower {
     /// way ahead (a boulder's face, the far side of an opening) or its wall ends behind the
     /// vehicle (the paper's rule takes the nearest line, and on a bend the line of the wall
     /// behind crosses ahead): then the nearest wall beside the vehicle within 45° of
-    /// parallel, when there is one.
+    /// parallel, else the engine's if it is within 45° of parallel, else none (a far wall
+    /// across the way at the start, before the beam has seen the wall beside).
     fn checked_target(
         &self,
         input: &FollowInput,
         t: TargetSeen,
         ahead: Option<(f64, usize)>,
-    ) -> TargetSeen {
+    ) -> Option<TargetSeen> {
         let p = &self.params;
         let s = p.side.sign();
         let eps = |alpha_robot: f64| wrap180(alpha_robot - s * 90.0);
@@ -441,7 +445,7 @@ impl WallFollower {
             .and_then(|i| input.walls.get(i))
             .is_none_or(|w| beside(w, input.heading_deg));
         if blocked || (eps(t.alpha_robot_deg).abs() <= 45.0 && target_beside) {
-            return t;
+            return Some(t);
         }
         input
             .walls
@@ -458,12 +462,14 @@ impl WallFollower {
                 rho > 0.0 && eps(a).abs() <= 45.0 && beside(&input.walls[i], input.heading_deg)
             })
             .min_by(|a, b| a.1.total_cmp(&b.1))
-            .map_or(t, |(i, rho_m, alpha_robot_deg)| TargetSeen {
+            .map(|(i, rho_m, alpha_robot_deg)| TargetSeen {
                 rho_m,
                 alpha_robot_deg,
                 time_s: t.time_s,
                 wall: Some(i),
             })
+            // Else the engine's own, if it is near parallel though it does not run beside.
+            .or((eps(t.alpha_robot_deg).abs() <= 45.0).then_some(t))
     }
 
     /// The angle error ε to steer by: the target's, turned towards the wall blocking the way

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use sonarwall::source::file::{self, ReadOptions, ReadStats};
 use sonarwall::source::{Event, Heading, Ping};
 
+pub mod follow;
 pub mod param_draw;
 
 /// The recordings in `../shared/data` that sonarwall reads (its README lists them; the

@@ -7,6 +7,7 @@ mod common;
 mod boulders;
 mod defaults_evidence;
 mod engine_determinism;
+mod follow;
 mod girona_scene;
 mod motion;
 mod param_crashes;

@@ -419,3 +419,58 @@ fn every_relative_link_in_the_readme_and_the_docs_resolves() {
         "the README is a landing page"
     );
 }
+
+#[test]
+fn follow_prints_one_json_summary_records_the_run_and_overwrites_nothing() {
+    let dir = common::temp_dir("cli-follow");
+    let out = dir.join("run.mcap");
+    let (code, stdout, err) = run(&[
+        "follow",
+        "--scene",
+        "dead-end",
+        "--seconds",
+        "20",
+        "--json",
+        "--out",
+        out.to_str().expect("utf8"),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(stdout.trim()).expect("one JSON object");
+    for key in [
+        "distance_error_rms_m",
+        "distance_error_max_m",
+        "closest_approach_m",
+        "travelled_m",
+        "collided",
+        "stops",
+    ] {
+        assert!(v.get(key).is_some(), "{key} missing: {stdout}");
+    }
+    // 20 s at up to 0.3 m/s, waiting for the first revolution: a few metres, no collision.
+    let travelled = v["travelled_m"].as_f64().expect("number");
+    assert!((1.0..6.0).contains(&travelled), "{travelled}");
+    assert_eq!(v["collided"], serde_json::Value::Bool(false));
+    // The recording replays: its pings and the /follow channel are there.
+    let (code, _, summary) = run(&["dump", out.to_str().expect("utf8")]);
+    assert_eq!(code, 0, "{summary}");
+    assert!(summary.contains("pings 501"), "{summary}");
+    let bytes = std::fs::read(&out).expect("read");
+    assert!(bytes.windows(7).any(|w| w == b"/follow"));
+    // A second run onto the same file is refused and the file kept.
+    let (code, _, err) = run(&[
+        "follow",
+        "--scene",
+        "dead-end",
+        "--seconds",
+        "5",
+        "--out",
+        out.to_str().expect("utf8"),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("exists"), "{err}");
+    assert_eq!(std::fs::read(&out).expect("kept"), bytes);
+    // An unknown scene names the follow scenes.
+    let (code, _, err) = run(&["follow", "--scene", "no-such-scene"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("bends") && err.contains("dead-end"), "{err}");
+}
