@@ -4,6 +4,7 @@
 pub mod closed_loop;
 pub mod controller;
 pub mod controller_status;
+pub mod drive;
 pub mod engine_thread;
 pub mod headless;
 pub mod live;
