@@ -202,6 +202,26 @@ pub struct LiveArgs {
     /// else nav].
     #[arg(long, value_parser = values::choice(values::MOTIONS))]
     pub motion: Option<MotionChoice>,
+    /// Drive an ArduSub vehicle along the wall: mavlink:udpout:HOST:PORT (headless only; needs
+    /// --heading and moves the vehicle only with --engage).
+    #[arg(long, value_name = "mavlink:udpout:HOST:PORT", requires = "headless")]
+    pub drive: Option<String>,
+    /// How to command: velocity (SET_POSITION_TARGET_LOCAL_NED in GUIDED, needs the
+    /// autopilot's position estimate) or sticks (MANUAL_CONTROL in ALT_HOLD or STABILIZE).
+    #[arg(long, value_parser = values::choice(values::DRIVE_MODES), default_value = "velocity", requires = "drive")]
+    pub drive_mode: sonarwall::runtime::drive::DriveMode,
+    /// Engage the drive from the start (without it, only heartbeats go out).
+    #[arg(long, requires = "drive")]
+    pub engage: bool,
+    /// The wall to follow.
+    #[arg(long, value_parser = values::choice(values::SIDES), default_value = "right", requires = "drive")]
+    pub side: sonarwall::control::wall_follow::Side,
+    /// Distance to hold from the wall (m).
+    #[arg(long, default_value_t = 1.0, requires = "drive")]
+    pub distance: f64,
+    /// Speed along the wall (m/s).
+    #[arg(long, default_value_t = 0.2, requires = "drive")]
+    pub speed: f64,
 }
 
 /// Reads a ping rate ceiling: 0.5 to 500 a second.

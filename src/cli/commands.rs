@@ -455,12 +455,41 @@ pub fn live(a: LiveArgs) -> Result<(), Failure> {
         )
         .map_err(Failure::Input);
     }
+    let drive = match &a.drive {
+        None => None,
+        Some(spec) => {
+            if matches!(heading, HeadingInput::None) {
+                return Err(Failure::Usage(
+                    "--drive needs --heading: the follower steers by the compass".into(),
+                ));
+            }
+            let mut cfg = sonarwall::runtime::drive::DriveConfig {
+                mode: a.drive_mode,
+                ..Default::default()
+            };
+            cfg.follow.side = a.side;
+            cfg.follow.distance_m = a.distance;
+            cfg.follow.speed_mps = a.speed;
+            let link =
+                sonarwall::runtime::drive::DriveLink::open(spec, cfg).map_err(Failure::Usage)?;
+            if !a.engage {
+                eprintln!("sonarwall: drive to {spec} not engaged (--engage): heartbeats only");
+            }
+            Some(sonarwall::runtime::drive::DriveLoop::new(link, a.engage))
+        }
+    };
+    // The drive needs the target after every ping, not once a revolution.
+    let every = if drive.is_some() {
+        Every::Ping
+    } else {
+        a.every
+    };
     let pipeline = sonarwall::runtime::live::start(LiveConfig {
         serial,
         heading,
         dvl,
         params,
-        every: a.every,
+        every,
         controller: a.controller,
         record: a.record,
         forward: false,
@@ -478,6 +507,7 @@ pub fn live(a: LiveArgs) -> Result<(), Failure> {
     sonarwall::runtime::headless::run(
         pipeline,
         a.head.seconds,
+        drive,
         &mut stdout.lock(),
         &mut io::stderr(),
     )
@@ -512,6 +542,12 @@ pub fn record_live(
         serve: None,
         serve_control: false,
         motion: None,
+        drive: None,
+        drive_mode: Default::default(),
+        engage: false,
+        side: Default::default(),
+        distance: 1.0,
+        speed: 0.2,
     })
 }
 

@@ -134,6 +134,20 @@ pub const SIDES: &[Choice<sonarwall::control::wall_follow::Side>] = &[
     ),
 ];
 
+/// `--drive-mode`.
+pub const DRIVE_MODES: &[Choice<sonarwall::runtime::drive::DriveMode>] = &[
+    (
+        "velocity",
+        sonarwall::runtime::drive::DriveMode::Velocity,
+        "SET_POSITION_TARGET_LOCAL_NED velocities in GUIDED (needs a position estimate)",
+    ),
+    (
+        "sticks",
+        sonarwall::runtime::drive::DriveMode::Sticks,
+        "MANUAL_CONTROL sticks in ALT_HOLD or STABILIZE",
+    ),
+];
+
 #[cfg(test)]
 mod tests {
     use super::*;

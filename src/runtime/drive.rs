@@ -429,6 +429,88 @@ impl DriveLink {
     }
 }
 
+/// The drive in the headless loop: keeps the newest extraction (walls and target) with when it
+/// arrived, and ticks the link at 10 Hz whether or not a new one came, so a target that stops
+/// coming ages and stops the vehicle.
+pub struct DriveLoop {
+    link: DriveLink,
+    snapshot: Option<(crate::engine::Snapshot, f64)>,
+    last_tick_s: Option<f64>,
+    last_halt: Option<String>,
+}
+
+impl DriveLoop {
+    /// A loop on `link`, engaged when `engage`.
+    pub fn new(mut link: DriveLink, engage: bool) -> Self {
+        if engage {
+            link.driver.engage();
+        }
+        Self {
+            link,
+            snapshot: None,
+            last_tick_s: None,
+            last_halt: None,
+        }
+    }
+
+    /// Takes the newest extraction, received at `now_s`.
+    pub fn extraction(&mut self, line: &crate::report::json::ExtractLine, now_s: f64) {
+        self.snapshot = Some((line.to_snapshot(0.0), now_s));
+    }
+
+    /// Ticks when 0.1 s have passed; returns a sentence when what holds the vehicle changes
+    /// (or driving starts).
+    pub fn poll(&mut self, now_s: f64, heading_fresh: bool) -> Option<String> {
+        if self
+            .last_tick_s
+            .is_some_and(|t| now_s - t < 0.1 && now_s >= t)
+        {
+            return None;
+        }
+        self.last_tick_s = Some(now_s);
+        let empty = crate::engine::Snapshot::default();
+        let (snap, at) = self
+            .snapshot
+            .as_ref()
+            .map_or((&empty, f64::NEG_INFINITY), |(s, at)| (s, *at));
+        let input = FollowInput {
+            time_s: now_s,
+            target: snap
+                .target
+                .map(|t| crate::control::wall_follow::TargetSeen {
+                    rho_m: t.rho_m,
+                    alpha_robot_deg: t.alpha_robot_deg,
+                    time_s: at,
+                    wall: Some(t.wall),
+                }),
+            walls: &snap.walls,
+            points: &[],
+            heading_deg: snap.heading_deg,
+            heading_fresh,
+            velocity_body: None,
+        };
+        let tick = self.link.tick(now_s, &input);
+        let now = tick.halt.as_ref().map_or_else(
+            || "driving along the wall".to_string(),
+            |h| format!("drive held: {h}"),
+        );
+        // Said once per kind of hold, not again as an age counts up.
+        let kind: String = now
+            .chars()
+            .filter(|c| !c.is_ascii_digit() && *c != '.')
+            .collect();
+        (self.last_halt.as_deref() != Some(kind.as_str())).then(|| {
+            self.last_halt = Some(kind);
+            now
+        })
+    }
+
+    /// Commands sent so far, and datagrams that could not be sent.
+    pub fn counts(&self) -> (u64, u64) {
+        (self.link.driver.commands_sent, self.link.send_errors)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -12,6 +12,7 @@ use crate::source::live::SourceStatus;
 pub fn run(
     p: LivePipeline,
     seconds: Option<f64>,
+    mut drive: Option<super::drive::DriveLoop>,
     out: &mut impl Write,
     log: &mut impl Write,
 ) -> Result<SourceStatus, String> {
@@ -25,7 +26,23 @@ pub fn run(
     let mut last_recording_error = None;
     let dropped = || p.dropped.load(std::sync::atomic::Ordering::Relaxed);
     loop {
-        if let Ok(line) = p.lines.recv_timeout(Duration::from_millis(100))
+        let line = p.lines.recv_timeout(Duration::from_millis(50)).ok();
+        if let Some(d) = drive.as_mut() {
+            let now = crate::source::live::now_s();
+            if let Some(l) = &line {
+                d.extraction(l, now);
+            }
+            let heading_fresh = p.heading.as_ref().is_some_and(|h| {
+                matches!(
+                    h.status().state(now),
+                    crate::source::live::heading_status::HeadingState::Streaming
+                )
+            });
+            if let Some(said) = d.poll(now, heading_fresh) {
+                let _ = writeln!(log, "sonarwall: {said}");
+            }
+        }
+        if let Some(line) = line
             && writeln!(out, "{}", line.to_json())
                 .and_then(|_| out.flush())
                 .is_err()
@@ -100,6 +117,13 @@ pub fn run(
         lines,
         ..
     } = p;
+    if let Some(d) = &drive {
+        let (sent, failed) = d.counts();
+        let _ = writeln!(
+            log,
+            "sonarwall: drive sent {sent} commands ({failed} datagrams failed to send)"
+        );
+    }
     let st = serial.status();
     let dropped = dropped();
     serial.stop();

@@ -1208,7 +1208,7 @@ fn headless_live_reports_states_in_words_and_the_dropped_count() {
     })
     .expect("start");
     let (mut out, mut log) = (Vec::new(), Vec::new());
-    sonarwall::runtime::headless::run(pipeline, Some(0.5), &mut out, &mut log).expect("run");
+    sonarwall::runtime::headless::run(pipeline, Some(0.5), None, &mut out, &mut log).expect("run");
     let log = String::from_utf8(log).expect("text");
     assert!(log.contains("events dropped 0"), "{log}");
     assert!(

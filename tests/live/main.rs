@@ -7,6 +7,7 @@ mod common;
 
 mod console_live;
 mod console_nav;
+mod drive;
 mod foxglove_ws;
 mod live_nav;
 mod live_pty;
