@@ -96,6 +96,7 @@ pub fn bench(reps: usize, rss: bool, latency: Option<usize>) -> Result<(), Strin
         "\nmap pass of a one-hour dive (54 000 pings with navigation): {:.2} s, {segments} wall segments (target ≤ 2 s)",
         t.as_secs_f64()
     );
+    bench_follow()?;
     println!(
         "\nvehicle moving at {} m/s: with navigation (points in the ground frame; target ≤ 1.5×) \
          and with the velocity from the sweep (target ≤ 2×) against the same pings taken as still",
@@ -133,6 +134,34 @@ pub fn bench(reps: usize, rss: bool, latency: Option<usize>) -> Result<(), Strin
             us(sweep.2) / us(still.2).max(1e-9)
         );
     }
+    Ok(())
+}
+
+/// Ping to command in the closed loop: the engine and the follower after every ping of 60 s of
+/// the bending tunnel (25 pings/s, the vehicle moving), p50/p99/max against the 5 ms budget.
+fn bench_follow() -> Result<(), String> {
+    use crate::runtime::closed_loop::{FollowRun, run_follow};
+    let scene =
+        crate::source::sim::follow_scenes::follow_scene("bends", false).ok_or("no bends scene")?;
+    let mut run = FollowRun::new(scene, crate::control::wall_follow::FollowParams::default());
+    run.seconds = 60.0;
+    let mut us = Vec::new();
+    run_follow(&run, |_, step| {
+        us.push(step.ping_to_command_us);
+        Ok(())
+    })?;
+    us.sort_by(f64::total_cmp);
+    let at = |q: f64| us[((us.len() - 1) as f64 * q).round() as usize];
+    if us.is_empty() {
+        return Err("the follow run made no steps".into());
+    }
+    println!(
+        "\nwall following, ping to command (engine + follower, {} pings): p50 {:.0} µs, p99 {:.0} µs, max {:.0} µs (target p99 ≤ 5000)",
+        us.len(),
+        at(0.5),
+        at(0.99),
+        at(1.0)
+    );
     Ok(())
 }
 

@@ -47,6 +47,9 @@ pub struct FollowRun {
     pub model: VehicleModel,
     /// Injected faults.
     pub faults: Faults,
+    /// Send the commands as MAVLink to a fake ArduSub (GUIDED velocities or ALT_HOLD sticks)
+    /// that flies what it decodes, instead of handing them to the vehicle directly.
+    pub mavlink: Option<crate::runtime::drive::DriveMode>,
 }
 
 impl FollowRun {
@@ -62,6 +65,7 @@ impl FollowRun {
             heading_noise_deg: 0.5,
             model: VehicleModel::default(),
             faults: Faults::default(),
+            mavlink: None,
         }
     }
 }
@@ -113,6 +117,8 @@ pub struct FollowStep {
     pub true_distance_error_m: Option<f64>,
     /// What the follower decided.
     pub output: FollowOutput,
+    /// From the ping's events taken in to the command made: the engine and the follower (µs).
+    pub ping_to_command_us: f64,
 }
 
 /// The true distance from `p` to the nearest wall point beside the vehicle on `side_sign`'s
@@ -154,6 +160,20 @@ pub fn run_follow(
     params.target.switch_margin_m = params.target.switch_margin_m.max(0.2);
     let mut ex = Extractor::new(params, Every::Scan).map_err(|e| e.to_string())?;
     let mut follower = WallFollower::new(run.follow)?;
+    let mut driver = match run.mavlink {
+        None => None,
+        Some(mode) => {
+            let cfg = crate::runtime::drive::DriveConfig {
+                mode,
+                follow: run.follow,
+                ..Default::default()
+            };
+            let mut d = crate::runtime::drive::Driver::new(cfg)?;
+            d.engage();
+            Some((d, cfg))
+        }
+    };
+    let mut flown = Command::default();
     let scene = &run.scene;
     let segs = scene.segments();
     let mut sim = Simulator::new(scene.clone(), EchoModel::default(), run.seed);
@@ -202,6 +222,7 @@ pub fn run_follow(
             (heading.degrees + run.heading_noise_deg * noise.gauss()).rem_euclid(360.0);
         events.push(Event::Heading(heading));
         events.push(Event::Ping(ping));
+        let started_at = std::time::Instant::now();
         for ev in &events {
             ex.push(ev);
         }
@@ -241,8 +262,32 @@ pub fn run_follow(
                 .nav
                 .then(|| vehicle.ground_velocity_body(scene.current_ne)),
         };
-        let out = follower.step(&input);
+        let out = match driver.as_mut() {
+            None => follower.step(&input),
+            Some((d, cfg)) => {
+                d.received(t, &crate::runtime::drive::ardusub_heartbeat(cfg.mode));
+                let tick = d.tick(t, &input);
+                // The autopilot flies the last set-point it decoded.
+                if let Some(c) = tick
+                    .frames
+                    .iter()
+                    .find_map(|f| crate::runtime::drive::command_from_frame(f, cfg))
+                {
+                    flown = c;
+                }
+                let mut out = tick.output.unwrap_or(FollowOutput {
+                    command: Command::default(),
+                    stopped: Some(StopReason::NoTarget),
+                    distance_error_m: None,
+                    angle_error_deg: None,
+                    clearance_ahead_m: None,
+                });
+                out.command = flown;
+                out
+            }
+        };
         command = out.command;
+        let ping_to_command_us = started_at.elapsed().as_secs_f64() * 1e6;
         // Before the first revolution gives a target the vehicle waits: that is no stop.
         started |= out.stopped.is_none();
         let changed = match (out.stopped, was_stopped) {
@@ -278,6 +323,7 @@ pub fn run_follow(
             true_heading_deg: vehicle.heading_deg,
             true_distance_error_m: err,
             output: out,
+            ping_to_command_us,
         };
         on_step(&events, &step).map_err(|e| format!("writing the run: {e}"))?;
     }

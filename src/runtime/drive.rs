@@ -377,6 +377,55 @@ impl Driver {
     }
 }
 
+/// What ArduSub makes of one of our command frames, as the velocity set-point it flies
+/// (`None` for any other frame): a fake autopilot's side of the drive, for the closed-loop
+/// simulation and the tests. Sticks are read back with the config's full-stick scales, as a
+/// vehicle calibrated to them would move.
+pub fn command_from_frame(bytes: &[u8], cfg: &DriveConfig) -> Option<Command> {
+    let (_, msg) = MavlinkReader::new(bytes)
+        .read_any_message::<MavMessage>()
+        .ok()?;
+    match msg {
+        MavMessage::SET_POSITION_TARGET_LOCAL_NED(s) => Some(Command {
+            surge_mps: f64::from(s.vx),
+            sway_mps: f64::from(s.vy),
+            yaw_rate_dps: f64::from(s.yaw_rate).to_degrees(),
+        }),
+        MavMessage::MANUAL_CONTROL(m) => Some(Command {
+            surge_mps: f64::from(m.x) / 1000.0 * cfg.stick_full_mps,
+            sway_mps: f64::from(m.y) / 1000.0 * cfg.stick_full_mps,
+            yaw_rate_dps: f64::from(m.r) / 1000.0 * cfg.stick_full_dps,
+        }),
+        _ => None,
+    }
+}
+
+/// A HEARTBEAT as ArduSub sends it (system 1, component 1): `mode` and armed, for a fake
+/// autopilot.
+pub fn ardusub_heartbeat(mode: DriveMode) -> Vec<u8> {
+    use mavlink::dialects::ardupilotmega::{HEARTBEAT_DATA, MavAutopilot, MavState, MavType};
+    let msg = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+        custom_mode: match mode {
+            DriveMode::Velocity => GUIDED,
+            DriveMode::Sticks => ALT_HOLD,
+        },
+        mavtype: MavType::MAV_TYPE_SUBMARINE,
+        autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+        base_mode: MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED
+            | MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+        system_status: MavState::MAV_STATE_ACTIVE,
+        mavlink_version: 3,
+    });
+    let mut out = Vec::new();
+    let h = MavHeader {
+        system_id: 1,
+        component_id: 1,
+        sequence: 0,
+    };
+    let _ = mavlink::write_v2_msg(&mut out, h, &msg);
+    out
+}
+
 /// The drive on its socket: sends each tick's frames to the autopilot's address and reads what
 /// comes back on the same socket (udpout, as BlueOS's MAVLink router expects).
 pub struct DriveLink {

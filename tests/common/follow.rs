@@ -77,7 +77,6 @@ pub fn judge(scene: Scene, side: Side, seed: u64, faults: Faults, nav: bool) -> 
         side,
         ..FollowParams::default()
     };
-    let segs = pieces(&scene);
     let mut run = FollowRun::new(scene, follow);
     run.seed = seed;
     run.faults = faults;
@@ -85,12 +84,19 @@ pub fn judge(scene: Scene, side: Side, seed: u64, faults: Faults, nav: bool) -> 
     if !nav {
         run.params.motion.source = sonarwall::engine::params::MotionChoice::Sweep;
     }
+    judge_run(&run)
+}
+
+/// As [`judge`], for a run made by the caller (the commands through MAVLink, say).
+pub fn judge_run(run: &FollowRun) -> Judged {
+    let side = run.follow.side;
+    let segs = pieces(&run.scene);
     let sign = if side == Side::Left { -1.0 } else { 1.0 };
     let (mut sq, mut n, mut max) = (0.0, 0usize, 0.0_f64);
     let mut closest = f64::INFINITY;
     let mut last: Option<([f64; 2], f64)> = None;
     let (mut travelled, mut turned) = (0.0, 0.0);
-    let summary = run_follow(&run, |_, step| {
+    let summary = run_follow(run, |_, step| {
         let p = step.true_ne;
         let h = step.true_heading_deg;
         let mut beside = f64::INFINITY;

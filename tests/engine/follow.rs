@@ -77,3 +77,20 @@ fn a_target_a_revolution_late_or_with_alpha_flipped_fails_the_corner() {
         "alpha flipped and still turned: {flipped:?}"
     );
 }
+
+#[test]
+fn through_mavlink_to_a_fake_ardusub_the_corner_is_turned_as_directly() {
+    use sonarwall::control::wall_follow::FollowParams;
+    use sonarwall::runtime::closed_loop::FollowRun;
+    use sonarwall::runtime::drive::DriveMode;
+    for mode in [DriveMode::Velocity, DriveMode::Sticks] {
+        let mut run = FollowRun::new(
+            scene("corner", Side::Right, [0.0, 0.1]),
+            FollowParams::default(),
+        );
+        run.seed = 3;
+        run.mavlink = Some(mode);
+        let j = crate::common::follow::judge_run(&run);
+        assert!(turned_the_corner(&j), "{mode:?}: {j:?}");
+    }
+}
