@@ -379,10 +379,14 @@ pub struct TargetJson {
     pub age_s: Option<f64>,
     /// Walls extracted.
     pub walls: usize,
+    /// Where the vehicle's motion came from, and the sweep's velocity estimate with its σ and
+    /// observable axes when that is the source.
+    #[serde(default)]
+    pub motion: super::json::MotionLine,
 }
 
 /// JSON Schema of [`TargetJson`].
-pub const TARGET_SCHEMA: &str = r#"{"title":"sonarwall.Target","type":"object","properties":{"time_s":{"type":"number"},"valid":{"type":"boolean"},"id":{"type":["integer","null"]},"rho_m":{"type":["number","null"],"description":"rho* (m)"},"alpha_deg":{"type":["number","null"],"description":"alpha*, compass (deg)"},"alpha_robot_deg":{"type":["number","null"],"description":"alpha* from the vehicle's forward axis (deg)"},"age_s":{"type":["number","null"],"description":"time since the target wall's newest point (s)"},"walls":{"type":"integer"}},"required":["time_s","valid","walls"]}"#;
+pub const TARGET_SCHEMA: &str = r#"{"title":"sonarwall.Target","type":"object","properties":{"time_s":{"type":"number"},"valid":{"type":"boolean"},"id":{"type":["integer","null"]},"rho_m":{"type":["number","null"],"description":"rho* (m)"},"alpha_deg":{"type":["number","null"],"description":"alpha*, compass (deg)"},"alpha_robot_deg":{"type":["number","null"],"description":"alpha* from the vehicle's forward axis (deg)"},"age_s":{"type":["number","null"],"description":"time since the target wall's newest point (s)"},"walls":{"type":"integer"},"motion":{"type":"object","description":"the motion used: source nav|sweep|none, and from the sweep velocity_ne (m/s), velocity_sigma_ne (m/s), observable both|one|none, observed_axis_ne","properties":{"source":{"type":"string","enum":["nav","sweep","none"]},"velocity_ne":{"type":"array","items":{"type":"number"}},"velocity_sigma_ne":{"type":"array","items":{"type":"number"}},"observable":{"type":"string"},"observed_axis_ne":{"type":"array","items":{"type":"number"}}}}},"required":["time_s","valid","walls"]}"#;
 
 /// The target of a snapshot.
 pub fn target_json(s: &Snapshot) -> TargetJson {
@@ -395,6 +399,7 @@ pub fn target_json(s: &Snapshot) -> TargetJson {
         alpha_robot_deg: s.target.map(|t| t.alpha_robot_deg),
         age_s: s.target.and_then(|t| s.walls.get(t.wall)).map(|w| w.age_s),
         walls: s.walls.len(),
+        motion: super::json::MotionLine::from_snapshot(s),
     }
 }
 

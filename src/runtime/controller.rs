@@ -1,7 +1,8 @@
 //! Controller output: one UDP datagram per extraction update, only to the address the user gave.
-//! JSON: `{"time_s", "valid", "id", "rho_m", "alpha_deg", "alpha_robot_deg", "walls", "alarms"}`
-//! (null values when no wall lies in the target sector; `id` is the target wall's id, as in the
-//! `extract` line; `alarms` lists what this ping raised).
+//! JSON: `{"time_s", "valid", "id", "rho_m", "alpha_deg", "alpha_robot_deg", "age_s", "walls",
+//! "motion", "alarms"}` (null values when no wall lies in the target sector; `id` is the target
+//! wall's id, as in the `extract` line; `motion` the motion used and the sweep's velocity with
+//! its σ and observable axes; `alarms` lists what this ping raised).
 
 use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
 
@@ -9,27 +10,14 @@ use serde::Serialize;
 
 use crate::engine::Snapshot;
 use crate::engine::alarms::Alarm;
+use crate::report::foxglove::TargetJson;
 
-/// The datagram.
+/// The datagram: the target as `/target` carries it (one shape for both), and the alarms.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct ControllerMessage {
-    /// Receive time of the ping (Unix s, or the recording's clock).
-    pub time_s: f64,
-    /// True when a target exists.
-    pub valid: bool,
-    /// Id of the target wall (the `extract` line's `target.id`).
-    pub id: Option<u64>,
-    /// ρ* (m).
-    pub rho_m: Option<f64>,
-    /// α* (deg, compass).
-    pub alpha_deg: Option<f64>,
-    /// α* relative to the vehicle (deg).
-    pub alpha_robot_deg: Option<f64>,
-    /// Time since the target wall's newest point (s): a controller can discount a wall the
-    /// beam has not seen for a while.
-    pub age_s: Option<f64>,
-    /// Walls extracted.
-    pub walls: usize,
+    /// The target, the walls' count and the motion used ([`TargetJson`]).
+    #[serde(flatten)]
+    pub target: TargetJson,
     /// Alarms this ping raised (wall too close, target lost, target switched).
     pub alarms: Vec<Alarm>,
 }
@@ -38,14 +26,7 @@ impl ControllerMessage {
     /// The message for a snapshot and the alarms it raised.
     pub fn from_snapshot(s: &Snapshot, alarms: &[Alarm]) -> Self {
         Self {
-            time_s: s.time_s,
-            valid: s.target.is_some(),
-            id: s.target.map(|t| t.id),
-            rho_m: s.target.map(|t| t.rho_m),
-            alpha_deg: s.target.map(|t| t.alpha_deg),
-            alpha_robot_deg: s.target.map(|t| t.alpha_robot_deg),
-            age_s: s.target.and_then(|t| s.walls.get(t.wall)).map(|w| w.age_s),
-            walls: s.walls.len(),
+            target: crate::report::foxglove::target_json(s),
             alarms: alarms.to_vec(),
         }
     }
@@ -180,6 +161,48 @@ impl Controller {
 #[cfg(test)]
 mod route_tests {
     use super::*;
+
+    #[test]
+    fn the_datagram_says_the_motion_used_and_the_sweep_s_velocity_with_its_sigma() {
+        use crate::engine::motion::{Axis, MotionEstimate, MotionSource};
+        let s = Snapshot {
+            motion_source: MotionSource::Sweep,
+            motion: Some(MotionEstimate {
+                velocity_ne: [0.2, -0.05],
+                covariance: [[0.0001, 0.0], [0.0, 0.04]],
+                axes: [
+                    Axis {
+                        dir_ne: [1.0, 0.0],
+                        sigma_mps: 0.01,
+                        observable: true,
+                    },
+                    Axis {
+                        dir_ne: [0.0, 1.0],
+                        sigma_mps: 0.2,
+                        observable: false,
+                    },
+                ],
+                echoes: 300,
+                walls: 2,
+                moving: true,
+            }),
+            ..Snapshot::default()
+        };
+        let v = serde_json::to_value(ControllerMessage::from_snapshot(&s, &[])).expect("json");
+        assert_eq!(v["motion"]["source"], "sweep");
+        assert_eq!(v["motion"]["velocity_ne"], serde_json::json!([0.2, -0.05]));
+        assert_eq!(v["motion"]["observable"], "one");
+        let sigma = v["motion"]["velocity_sigma_ne"][0].as_f64().expect("sigma");
+        assert!((sigma - 0.01).abs() < 1e-9, "{v}");
+        // The target's fields stay at the top level, as before.
+        assert_eq!(v["valid"], false);
+        assert!(v.get("rho_m").is_some() && v.get("walls").is_some());
+        let still =
+            serde_json::to_value(ControllerMessage::from_snapshot(&Snapshot::default(), &[]))
+                .expect("json");
+        assert_eq!(still["motion"]["source"], "none");
+        assert!(still["motion"].get("velocity_ne").is_none());
+    }
 
     #[test]
     fn the_datagram_carries_the_alarms_raised() {
