@@ -342,8 +342,7 @@ fn wall_following_holds_over_twenty_seeds_per_scene_with_noise_and_a_cross_curre
     use sonarwall::control::wall_follow::Side;
     use sonarwall::runtime::closed_loop::Faults;
     let mut failed = Vec::new();
-    // Runs whose largest distance error passed 0.30 m: at most 2 of the 40 (docs/following.md
-    // names the case, an R = 10 m bend with the current across it).
+    // Runs whose largest distance error passed 0.30 m.
     let mut over_max = Vec::new();
     let mut worst = (0.0_f64, 0.0_f64, f64::INFINITY);
     for side in [Side::Right, Side::Left] {
@@ -406,5 +405,5 @@ fn wall_following_holds_over_twenty_seeds_per_scene_with_noise_and_a_cross_curre
         failed.join("\n")
     );
     eprintln!("over 0.30 m at worst: {over_max:?}");
-    assert!(over_max.len() <= 2, "{}", over_max.join("\n"));
+    assert!(over_max.is_empty(), "{}", over_max.join("\n"));
 }

@@ -106,7 +106,7 @@ impl Default for FollowParams {
             max_yaw_rate_dps: 15.0,
             max_accel_mps2: 0.2,
             max_yaw_accel_dps2: 20.0,
-            target_timeout_s: 1.0,
+            target_timeout_s: 0.9,
             half_width_m: 0.35,
             keep_out_m: 0.6,
             look_ahead_m: 1.5,
@@ -340,24 +340,7 @@ impl WallFollower {
             out.stopped = Some(StopReason::NoTarget);
             return (Command::default(), out);
         };
-        // The wall's line is fitted over a revolution: on a bend it is a chord. The points
-        // near it beside the vehicle give the wall here.
-        let t = local_line(
-            input.points,
-            input.heading_deg,
-            t.rho_m,
-            t.alpha_robot_deg,
-            0.4,
-            1.0,
-            p.look_ahead_m,
-            8,
-        )
-        .filter(|(_, a)| wrap180(a - t.alpha_robot_deg).abs() < 30.0)
-        .map_or(t, |(rho_m, alpha_robot_deg)| TargetSeen {
-            rho_m,
-            alpha_robot_deg,
-            ..t
-        });
+        let t = self.wall_here(input, t);
         // In a tunnel narrower than twice the set distance, the middle.
         let opposite = nearest_beside(input.points, input.heading_deg, -s, 0.3, 0.6);
         let set = opposite.map_or(p.distance_m, |o| p.distance_m.min((t.rho_m + o) / 2.0));
@@ -470,6 +453,55 @@ impl WallFollower {
             })
             // Else the engine's own, if it is near parallel though it does not run beside.
             .or((eps(t.alpha_robot_deg).abs() <= 45.0).then_some(t))
+    }
+
+    /// The wall where the vehicle is. A wall's line is fitted over a revolution: on a bend it
+    /// is a chord, and the line of a piece behind can cross ahead. The points near the target's
+    /// line beside the vehicle give the wall here; when the wall points right beside the
+    /// vehicle lie more than 0.25 m off that line, the line through them instead.
+    fn wall_here(&self, input: &FollowInput, t: TargetSeen) -> TargetSeen {
+        let p = &self.params;
+        let s = p.side.sign();
+        let fit = |rho: f64, alpha: f64, band: f64| {
+            local_line(
+                input.points,
+                input.heading_deg,
+                rho,
+                alpha,
+                band,
+                1.0,
+                p.look_ahead_m,
+                8,
+            )
+            .filter(|(_, a)| wrap180(a - alpha).abs() < 30.0)
+        };
+        let mut here =
+            fit(t.rho_m, t.alpha_robot_deg, 0.4).map_or(t, |(rho_m, alpha_robot_deg)| TargetSeen {
+                rho_m,
+                alpha_robot_deg,
+                ..t
+            });
+        let beside = nearest_beside(input.points, input.heading_deg, s, 0.3, 0.6);
+        // The line's distance sideways at the vehicle (along its beam abeam).
+        let abeam = (here.alpha_robot_deg - s * 90.0).to_radians().cos();
+        if let Some(y) = beside
+            && abeam > 0.5
+            && (here.rho_m / abeam - y).abs() > 0.25
+        {
+            here = fit(y, s * 90.0, 0.3).map_or(
+                TargetSeen {
+                    rho_m: y,
+                    alpha_robot_deg: s * 90.0,
+                    ..here
+                },
+                |(rho_m, alpha_robot_deg)| TargetSeen {
+                    rho_m,
+                    alpha_robot_deg,
+                    ..here
+                },
+            );
+        }
+        here
     }
 
     /// The angle error ε to steer by: the target's, turned towards the wall blocking the way

@@ -20,7 +20,7 @@ use crate::source::{Event, Nav};
 /// Faults a test injects to show that the runs can fail.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Faults {
-    /// The follower sees each target this late (s).
+    /// The follower sees each extraction (target, walls and points) this late (s).
     pub target_delay_s: f64,
     /// The follower sees α* with its sign flipped.
     pub flip_alpha: bool,
@@ -179,8 +179,16 @@ pub fn run_follow(
     let mut sim = Simulator::new(scene.clone(), EchoModel::default(), run.seed);
     let mut vehicle = VehicleState::at(scene.pose(0.0));
     let mut noise = Rng::new(run.seed ^ 0x4845_4144);
-    let mut queue: std::collections::VecDeque<(f64, Option<TargetSeen>)> = Default::default();
-    let mut delivered: Option<Option<TargetSeen>> = None;
+    // The extraction as the follower sees it: (time, target, walls, wall points), late by the
+    // injected delay.
+    type Seen = (
+        f64,
+        Option<TargetSeen>,
+        Vec<crate::engine::refit::Wall>,
+        Vec<[f64; 2]>,
+    );
+    let mut queue: std::collections::VecDeque<Seen> = Default::default();
+    let mut delivered: Option<Seen> = None;
     let mut command = Command::default();
     let mut last_t = 0.0;
     let mut next_nav = 0.0;
@@ -238,24 +246,36 @@ pub fn run_follow(
             time_s: t,
             wall: Some(tg.wall),
         });
-        // What the engine said `target_delay_s` ago reaches the follower now, as if new.
-        queue.push_back((t, seen));
-        while queue
-            .front()
-            .is_some_and(|(at, _)| *at <= t - run.faults.target_delay_s + 1e-9)
-        {
-            if let Some((_, s)) = queue.pop_front() {
-                delivered = Some(s.map(|tg| TargetSeen { time_s: t, ..tg }));
-            }
-        }
-        let target = delivered.flatten();
+        // What the engine said `target_delay_s` ago (target, walls and points) reaches the
+        // follower now, as if new.
         points.clear();
         points.extend(snap.points.iter().map(|p| snap.point_ne(p)));
+        if run.faults.target_delay_s > 0.0 {
+            queue.push_back((t, seen, snap.walls.clone(), points.clone()));
+            while queue
+                .front()
+                .is_some_and(|q| q.0 <= t - run.faults.target_delay_s + 1e-9)
+            {
+                delivered = queue.pop_front();
+            }
+        } else {
+            delivered = Some((t, seen, Vec::new(), Vec::new()));
+        }
+        let late = run.faults.target_delay_s > 0.0;
+        let target = delivered
+            .as_ref()
+            .and_then(|d| d.1)
+            .map(|tg| TargetSeen { time_s: t, ..tg });
+        let (walls, seen_points): (&[crate::engine::refit::Wall], &[[f64; 2]]) = match &delivered {
+            Some(d) if late => (&d.2, &d.3),
+            _ if late => (&[], &[]),
+            _ => (&snap.walls, &points),
+        };
         let input = FollowInput {
             time_s: t,
             target,
-            walls: &snap.walls,
-            points: &points,
+            walls,
+            points: seen_points,
             heading_deg: heading.degrees,
             heading_fresh: true,
             velocity_body: run

@@ -64,9 +64,10 @@ fn a_target_a_revolution_late_or_with_alpha_flipped_fails_the_corner() {
         target_delay_s: 8.0,
         ..Faults::default()
     });
+    eprintln!("late by a revolution: {late:?}");
     assert!(
-        !held(&late),
-        "late by a revolution and still held: {late:?}"
+        !turned_the_corner(&late),
+        "late by a revolution and still turned: {late:?}"
     );
     let flipped = base(Faults {
         flip_alpha: true,
