@@ -1,8 +1,8 @@
 //! The layering rule, checked on the source text: each top-level module may use only the layers
 //! listed for it in [`ALLOWED`] (the table in the README's "Layout"), and no two modules (the
-//! top-level ones and the parts of `protocol/`, `engine/`, `source/`, `report/`, `runtime/`,
-//! `console/` and `ui/`) import each other, directly or round a longer cycle; and nothing below
-//! the command line uses clap.
+//! top-level ones and the parts of `protocol/`, `engine/`, `control/`, `source/`, `report/`,
+//! `runtime/`, `console/`, `ui/` and `cli/`) import each other, directly or round a longer
+//! cycle; and nothing below the command line uses clap.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -63,7 +63,7 @@ const ALLOWED: &[(&str, &[&str])] = &[
 
 /// Top-level modules whose parts are checked for cycles among themselves.
 const SPLIT: &[&str] = &[
-    "protocol", "engine", "control", "source", "report", "runtime", "console", "ui",
+    "protocol", "engine", "control", "source", "report", "runtime", "console", "ui", "cli",
 ];
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {

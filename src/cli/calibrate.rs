@@ -11,7 +11,7 @@ use sonarwall::source::Event;
 
 use super::Failure;
 use super::args::InputArgs;
-use super::commands::{load_params, open_to_extract};
+use super::inputs::{load_params, open_to_extract};
 
 /// Every event of a recording, in memory (a pool session is small; `tune` passes over it many
 /// times).

@@ -85,7 +85,7 @@ pub fn follow(a: &FollowArgs) -> Result<(), Failure> {
     follow.validate().map_err(Failure::Usage)?;
     let mut run = FollowRun::new(scene, follow);
     run.seed = a.seed;
-    run.params = super::commands::load_params(a.params.as_deref(), None)?;
+    run.params = super::inputs::load_params(a.params.as_deref(), None)?;
     let motion = a.motion.unwrap_or(MotionChoice::Nav);
     run.nav = matches!(motion, MotionChoice::Nav | MotionChoice::Auto);
     run.params.motion.source = match motion {

@@ -5,6 +5,7 @@ pub mod args;
 pub mod calibrate;
 pub mod commands;
 pub mod follow;
+pub mod inputs;
 pub mod values;
 
 /// Why a command failed, which decides the exit status.
