@@ -780,7 +780,7 @@ pub fn estimate(
     ];
     let cov = inverse(post_info)?;
     let mut v = apply(cov, apply(info, v_meas));
-    let axes = axes_of(info, p.observable_sigma_mps);
+    let axes = axes_of(info, p.observable_sigma_mps, prior);
     if axes.iter().all(|a| a.observable) {
         memory.observed_s = Some(now_s);
         if share(&best) >= LOCK_SHARE {
@@ -839,25 +839,21 @@ pub fn estimate(
     })
 }
 
-/// The principal axes of an information matrix, the better-observed first.
-fn axes_of(info: [[f64; 2]; 2], observable_sigma: f64) -> [Axis; 2] {
+/// The principal axes of an information matrix, the better-observed first: observable when the
+/// walls alone give a σ within `observable_sigma`; the σ reported is the posterior's with the
+/// still prior's information `prior` (isotropic, so the axes are the same), finite even along
+/// an axis the walls do not see at all.
+fn axes_of(info: [[f64; 2]; 2], observable_sigma: f64, prior: f64) -> [Axis; 2] {
     let (a, b, d) = (info[0][0], info[0][1], info[1][1]);
     let mean = 0.5 * (a + d);
     let rad = (0.25 * (a - d) * (a - d) + b * b).sqrt();
     let (l1, l2) = (mean + rad, (mean - rad).max(0.0));
     let theta = 0.5 * (2.0 * b).atan2(a - d);
     let (s, c) = theta.sin_cos();
-    let axis = |dir: [f64; 2], l: f64| {
-        let sigma = if l > 0.0 {
-            1.0 / l.sqrt()
-        } else {
-            f64::INFINITY
-        };
-        Axis {
-            dir_ne: dir,
-            sigma_mps: sigma,
-            observable: sigma <= observable_sigma,
-        }
+    let axis = |dir: [f64; 2], l: f64| Axis {
+        dir_ne: dir,
+        sigma_mps: 1.0 / (l + prior).sqrt(),
+        observable: l > 0.0 && 1.0 / l.sqrt() <= observable_sigma,
     };
     [axis([c, s], l1), axis([-s, c], l2)]
 }

@@ -10,6 +10,7 @@ mod engine_determinism;
 mod follow;
 mod girona_scene;
 mod motion;
+mod motion_hard_cases;
 mod param_crashes;
 mod params_budget;
 mod proptest_engine;
