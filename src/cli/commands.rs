@@ -384,19 +384,27 @@ pub fn live(a: LiveArgs) -> Result<(), Failure> {
                     "--drive needs --heading: the follower steers by the compass".into(),
                 ));
             }
-            let mut cfg = sonarwall::runtime::drive::DriveConfig {
+            let mut config = sonarwall::runtime::drive::DriveConfig {
                 mode: a.drive_mode,
                 ..Default::default()
             };
-            cfg.follow.side = a.side;
-            cfg.follow.distance_m = a.distance;
-            cfg.follow.speed_mps = a.speed;
-            let link =
-                sonarwall::runtime::drive::DriveLink::open(spec, cfg).map_err(Failure::Usage)?;
+            config.follow.side = a.side;
+            config.follow.distance_m = a.distance;
+            config.follow.speed_mps = a.speed;
+            config.follow.validate().map_err(Failure::Usage)?;
+            if !spec.starts_with("mavlink:udpout:") {
+                return Err(Failure::Usage(format!(
+                    "--drive {spec}: expected mavlink:udpout:HOST:PORT"
+                )));
+            }
             if !a.engage {
                 eprintln!("sonarwall: drive to {spec} not engaged (--engage): heartbeats only");
             }
-            Some(sonarwall::runtime::drive::DriveLoop::new(link, a.engage))
+            Some(sonarwall::runtime::drive::DriveRequest {
+                spec: spec.clone(),
+                config,
+                engage: a.engage,
+            })
         }
     };
     // The drive needs the target after every ping, not once a revolution.
@@ -416,6 +424,7 @@ pub fn live(a: LiveArgs) -> Result<(), Failure> {
         forward: false,
         serve: a.serve.clone(),
         serve_control: a.serve_control,
+        drive,
     })
     .map_err(Failure::Input)?;
     if let (Some(spec), Some(port)) = (&a.serve, pipeline.engine.serve_port) {
@@ -428,7 +437,6 @@ pub fn live(a: LiveArgs) -> Result<(), Failure> {
     sonarwall::runtime::headless::run(
         pipeline,
         a.head.seconds,
-        drive,
         &mut stdout.lock(),
         &mut io::stderr(),
     )

@@ -107,6 +107,8 @@ pub fn measure_latency(
             serve: with_viewer.then(|| "ws://127.0.0.1:0".to_string()),
             serve_control: false,
             fail_at_ping: None,
+            drive: None,
+            heading_status: None,
         },
         line_tx,
     )?;

@@ -478,50 +478,95 @@ impl DriveLink {
     }
 }
 
-/// The drive in the headless loop: keeps the newest extraction (walls and target) with when it
-/// arrived, and ticks the link at 10 Hz whether or not a new one came, so a target that stops
-/// coming ages and stops the vehicle.
-pub struct DriveLoop {
-    link: DriveLink,
-    snapshot: Option<(crate::engine::Snapshot, f64)>,
-    last_tick_s: Option<f64>,
-    last_halt: Option<String>,
+/// What the live pipeline is asked to drive: where, how, and whether engaged from the start.
+#[derive(Debug, Clone)]
+pub struct DriveRequest {
+    /// `mavlink:udpout:HOST:PORT`.
+    pub spec: String,
+    /// Command mode and the follower's settings.
+    pub config: DriveConfig,
+    /// Engaged from the start (`--engage`).
+    pub engage: bool,
 }
 
-impl DriveLoop {
-    /// A loop on `link`, engaged when `engage`.
-    pub fn new(mut link: DriveLink, engage: bool) -> Self {
-        if engage {
+/// The operator's commands to the drive.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DriveCommand {
+    /// Engage: drive from the next tick, if every rule holds.
+    Engage,
+    /// Disengage: a zero command, then only heartbeats.
+    Disengage,
+    /// Abort: a zero command at once, then only heartbeats until engaged again.
+    Abort,
+}
+
+/// The drive's state, shared with whoever shows it (the headless loop, a console).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct DriveStatus {
+    /// The address driven.
+    pub spec: String,
+    /// The operator has engaged it.
+    pub engaged: bool,
+    /// Why the vehicle is not driven, when it is not ("driving along the wall" otherwise).
+    pub state: String,
+    /// The last command sent.
+    pub last_command: Option<Command>,
+    /// Commands sent (zeros included).
+    pub commands_sent: u64,
+    /// Datagrams that could not be sent.
+    pub send_errors: u64,
+    /// Ticks run.
+    pub ticks: u64,
+}
+
+/// The drive inside the engine thread: ticked at 10 Hz whether or not pings come, so a target
+/// that stops coming ages and stops the vehicle, with the newest snapshot's walls and points.
+pub struct DriveWorker {
+    link: DriveLink,
+    status: std::sync::Arc<std::sync::Mutex<DriveStatus>>,
+    /// The state last said, without its numbers (so an age counting up is said once).
+    said: Option<String>,
+}
+
+impl DriveWorker {
+    /// Opens the link of `req`; its status is in `status`.
+    pub fn open(
+        req: &DriveRequest,
+        status: std::sync::Arc<std::sync::Mutex<DriveStatus>>,
+    ) -> Result<Self, String> {
+        let mut link = DriveLink::open(&req.spec, req.config)?;
+        if req.engage {
             link.driver.engage();
         }
-        Self {
+        if let Ok(mut st) = status.lock() {
+            st.spec = req.spec.clone();
+            st.engaged = req.engage;
+        }
+        Ok(Self {
             link,
-            snapshot: None,
-            last_tick_s: None,
-            last_halt: None,
+            status,
+            said: None,
+        })
+    }
+
+    /// The operator's command.
+    pub fn command(&mut self, c: DriveCommand) {
+        match c {
+            DriveCommand::Engage => self.link.driver.engage(),
+            DriveCommand::Disengage => self.link.driver.disengage(),
+            DriveCommand::Abort => self.link.driver.abort(),
         }
     }
 
-    /// Takes the newest extraction, received at `now_s`.
-    pub fn extraction(&mut self, line: &crate::report::json::ExtractLine, now_s: f64) {
-        self.snapshot = Some((line.to_snapshot(0.0), now_s));
-    }
-
-    /// Ticks when 0.1 s have passed; returns a sentence when what holds the vehicle changes
-    /// (or driving starts).
-    pub fn poll(&mut self, now_s: f64, heading_fresh: bool) -> Option<String> {
-        if self
-            .last_tick_s
-            .is_some_and(|t| now_s - t < 0.1 && now_s >= t)
-        {
-            return None;
-        }
-        self.last_tick_s = Some(now_s);
-        let empty = crate::engine::Snapshot::default();
-        let (snap, at) = self
-            .snapshot
-            .as_ref()
-            .map_or((&empty, f64::NEG_INFINITY), |(s, at)| (s, *at));
+    /// One tick at `now_s` on `snap` (the newest extraction; its `time_s` the clock of
+    /// `now_s`); returns the state when it changed, to be said and recorded.
+    pub fn tick(
+        &mut self,
+        now_s: f64,
+        snap: &crate::engine::Snapshot,
+        heading_fresh: bool,
+    ) -> Option<String> {
+        let points: Vec<[f64; 2]> = snap.points.iter().map(|p| snap.point_ne(p)).collect();
         let input = FollowInput {
             time_s: now_s,
             target: snap
@@ -529,34 +574,38 @@ impl DriveLoop {
                 .map(|t| crate::control::wall_follow::TargetSeen {
                     rho_m: t.rho_m,
                     alpha_robot_deg: t.alpha_robot_deg,
-                    time_s: at,
+                    time_s: snap.time_s,
                     wall: Some(t.wall),
                 }),
             walls: &snap.walls,
-            points: &[],
+            points: &points,
             heading_deg: snap.heading_deg,
             heading_fresh,
             velocity_body: None,
         };
         let tick = self.link.tick(now_s, &input);
-        let now = tick.halt.as_ref().map_or_else(
+        let state = tick.halt.as_ref().map_or_else(
             || "driving along the wall".to_string(),
             |h| format!("drive held: {h}"),
         );
-        // Said once per kind of hold, not again as an age counts up.
-        let kind: String = now
+        if let Ok(mut st) = self.status.lock() {
+            st.engaged = self.link.driver.engaged();
+            st.state = state.clone();
+            if tick.sent.is_some() {
+                st.last_command = tick.sent;
+            }
+            st.commands_sent = self.link.driver.commands_sent;
+            st.send_errors = self.link.send_errors;
+            st.ticks += 1;
+        }
+        let kind: String = state
             .chars()
             .filter(|c| !c.is_ascii_digit() && *c != '.')
             .collect();
-        (self.last_halt.as_deref() != Some(kind.as_str())).then(|| {
-            self.last_halt = Some(kind);
-            now
+        (self.said.as_deref() != Some(kind.as_str())).then(|| {
+            self.said = Some(kind);
+            state
         })
-    }
-
-    /// Commands sent so far, and datagrams that could not be sent.
-    pub fn counts(&self) -> (u64, u64) {
-        (self.link.driver.commands_sent, self.link.send_errors)
     }
 }
 

@@ -34,6 +34,8 @@ pub enum EngineCommand {
     /// A marker to keep in the recording (a bookmark, an alarm, a source state change), at a
     /// dive time (s, the sources' clock).
     Marker(super::recording::Marker),
+    /// The operator's command to the wall-following drive.
+    Drive(super::drive::DriveCommand),
     /// Finish (flush the recording) and stop.
     Stop,
 }
@@ -57,6 +59,10 @@ pub struct LiveOptions {
     /// Fault injection: the extraction once this many pings are in fails as a failing stage
     /// would, once (tests of the defence end to end).
     pub fail_at_ping: Option<u64>,
+    /// Drive an ArduSub vehicle along the wall from the extraction (`--drive`).
+    pub drive: Option<super::drive::DriveRequest>,
+    /// The heading input's state, which the drive needs fresh.
+    pub heading_status: Option<crate::source::live::heading_status::SharedHeadingStatus>,
 }
 
 /// An event the engine thread took in, passed on: a ping comes with the heading and position
@@ -90,6 +96,8 @@ pub struct EngineHandle {
     /// Extraction faults since a console last took them (a stage that failed, the parameters
     /// it failed with and the set now in force); the thread went on with that set.
     pub faults: Arc<Mutex<Vec<EngineFault>>>,
+    /// The wall-following drive's state, when driving.
+    pub drive: Option<Arc<Mutex<super::drive::DriveStatus>>>,
 
     thread: Option<JoinHandle<Result<(), String>>>,
 }
@@ -168,6 +176,19 @@ pub fn spawn_engine(
         .transpose()?;
     let serve_port = served.as_ref().map(Served::port);
 
+    let drive_status = opts
+        .drive
+        .as_ref()
+        .map(|_| Arc::new(Mutex::new(super::drive::DriveStatus::default())));
+    let drive = match (&opts.drive, &drive_status) {
+        (Some(req), Some(st)) => Some(super::drive::DriveWorker::open(req, st.clone())?),
+        _ => None,
+    };
+    let ticker = if drive.is_some() {
+        crossbeam_channel::tick(std::time::Duration::from_millis(100))
+    } else {
+        crossbeam_channel::never()
+    };
     let latest = Arc::new(Mutex::new(None));
     let raised = Arc::new(Mutex::new(Vec::new()));
     let faults = Arc::new(Mutex::new(Vec::new()));
@@ -184,6 +205,8 @@ pub fn spawn_engine(
         forward: opts.forward,
         served,
         alarms: Default::default(),
+        drive,
+        heading_status: opts.heading_status.clone(),
     };
     let thread = std::thread::Builder::new()
         .name("engine".into())
@@ -194,6 +217,7 @@ pub fn spawn_engine(
                         Ok(ev) => w.handle(ev)?,
                         Err(_) => break,
                     },
+                    recv(ticker) -> _ => w.tick_drive(),
                     recv(cmd_rx) -> c => match c {
                         Ok(EngineCommand::Params(p)) => {
                             let t = w.x.engine().snapshot().time_s;
@@ -216,6 +240,13 @@ pub fn spawn_engine(
                             }
                         }
                         Ok(EngineCommand::Marker(m)) => w.recorder.marker(&m),
+                        Ok(EngineCommand::Drive(c)) => {
+                            if let Some(d) = w.drive.as_mut() {
+                                d.command(c);
+                            }
+                            // An abort goes out at once, not at the next tick.
+                            w.tick_drive();
+                        }
                         Ok(EngineCommand::Stop) | Err(_) => {
                             // Drain what is already queued, then stop.
                             while let Ok(ev) = events.try_recv() {
@@ -241,6 +272,7 @@ pub fn spawn_engine(
         controller: controller_status,
         alarms: raised,
         faults,
+        drive: drive_status,
         thread: Some(thread),
     })
 }
@@ -265,6 +297,9 @@ struct Worker {
         crate::source::nav_track::NavRefusals,
         Option<std::time::Instant>,
     ),
+    /// The wall-following drive, when driving.
+    drive: Option<super::drive::DriveWorker>,
+    heading_status: Option<crate::source::live::heading_status::SharedHeadingStatus>,
 }
 
 /// Alarms kept for a console that does not take them (a frozen UI): the oldest go first.
@@ -328,6 +363,31 @@ impl Worker {
             v.extend(faults);
             let over = v.len().saturating_sub(crate::engine::guard::MAX_FAULTS);
             v.drain(..over);
+        }
+    }
+
+    /// Ticks the drive on the newest snapshot; a change of its state is said on stderr and
+    /// kept in the recording.
+    fn tick_drive(&mut self) {
+        let Some(d) = self.drive.as_mut() else {
+            return;
+        };
+        let now = crate::source::live::now_s();
+        let heading_fresh = self.heading_status.as_ref().is_some_and(|h| {
+            h.lock().is_ok_and(|h| {
+                matches!(
+                    h.state(now),
+                    crate::source::live::heading_status::HeadingState::Streaming
+                )
+            })
+        });
+        if let Some(said) = d.tick(now, self.x.engine().snapshot(), heading_fresh) {
+            eprintln!("sonarwall: {said}");
+            self.recorder.marker(&super::recording::Marker {
+                time_s: now,
+                kind: crate::source::record::MarkerKind::Drive,
+                text: said,
+            });
         }
     }
 

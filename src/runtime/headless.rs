@@ -12,7 +12,6 @@ use crate::source::live::SourceStatus;
 pub fn run(
     p: LivePipeline,
     seconds: Option<f64>,
-    mut drive: Option<super::drive::DriveLoop>,
     out: &mut impl Write,
     log: &mut impl Write,
 ) -> Result<SourceStatus, String> {
@@ -26,23 +25,7 @@ pub fn run(
     let mut last_recording_error = None;
     let dropped = || p.dropped.load(std::sync::atomic::Ordering::Relaxed);
     loop {
-        let line = p.lines.recv_timeout(Duration::from_millis(50)).ok();
-        if let Some(d) = drive.as_mut() {
-            let now = crate::source::live::now_s();
-            if let Some(l) = &line {
-                d.extraction(l, now);
-            }
-            let heading_fresh = p.heading.as_ref().is_some_and(|h| {
-                matches!(
-                    h.status().state(now),
-                    crate::source::live::heading_status::HeadingState::Streaming
-                )
-            });
-            if let Some(said) = d.poll(now, heading_fresh) {
-                let _ = writeln!(log, "sonarwall: {said}");
-            }
-        }
-        if let Some(line) = line
+        if let Ok(line) = p.lines.recv_timeout(Duration::from_millis(100))
             && writeln!(out, "{}", line.to_json())
                 .and_then(|_| out.flush())
                 .is_err()
@@ -117,11 +100,15 @@ pub fn run(
         lines,
         ..
     } = p;
-    if let Some(d) = &drive {
-        let (sent, failed) = d.counts();
+    if let Some(d) = engine
+        .drive
+        .as_ref()
+        .and_then(|d| d.lock().ok().map(|d| d.clone()))
+    {
         let _ = writeln!(
             log,
-            "sonarwall: drive sent {sent} commands ({failed} datagrams failed to send)"
+            "sonarwall: drive sent {} commands ({} datagrams failed to send)",
+            d.commands_sent, d.send_errors
         );
     }
     let st = serial.status();

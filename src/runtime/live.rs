@@ -43,6 +43,8 @@ pub struct LiveConfig {
     pub serve: Option<String>,
     /// Let WebSocket clients change the parameters.
     pub serve_control: bool,
+    /// Drive an ArduSub vehicle along the wall (`--drive`).
+    pub drive: Option<super::drive::DriveRequest>,
 }
 
 /// A running live pipeline; dropping it stops the threads.
@@ -80,6 +82,7 @@ pub fn start(config: LiveConfig) -> Result<LivePipeline, String> {
     } else {
         lines
     };
+    let heading = spawn_heading(&config.heading, tx.clone())?;
     let engine = spawn_engine(
         rx,
         config.params,
@@ -91,10 +94,11 @@ pub fn start(config: LiveConfig) -> Result<LivePipeline, String> {
             serve: config.serve,
             serve_control: config.serve_control,
             fail_at_ping: None,
+            drive: config.drive,
+            heading_status: heading.as_ref().map(HeadingHandle::shared_status),
         },
         line_tx,
     )?;
-    let heading = spawn_heading(&config.heading, tx.clone())?;
     let dvl = match &config.dvl {
         Some(addr) => Some(crate::source::live::dvl::spawn_dvl(
             addr,

@@ -222,6 +222,8 @@ pub enum MarkerKind {
     Source,
     /// A parameter change.
     Params,
+    /// The wall-following drive changed state (engaged, held and why, aborted).
+    Drive,
 }
 
 /// A marker kept in a recording (`/sonarwall/marker`): made live, shown again on replay.

@@ -13,6 +13,7 @@ pub fn marker_colour(kind: MarkerKind) -> egui::Color32 {
         MarkerKind::Params => egui::Color32::from_rgb(110, 170, 255),
         MarkerKind::Bookmark => egui::Color32::from_rgb(255, 210, 80),
         MarkerKind::Source => egui::Color32::from_rgb(190, 190, 190),
+        MarkerKind::Drive => egui::Color32::from_rgb(120, 230, 140),
     }
 }
 
@@ -396,7 +397,7 @@ fn marker_shape(kind: MarkerKind, mark: egui::Rect, x: f32) -> Vec<egui::Pos2> {
             egui::pos2(x - 1.0, mark.top() + 4.0),
             egui::pos2(x - 1.0, mark.bottom()),
         ],
-        MarkerKind::Source => vec![
+        MarkerKind::Source | MarkerKind::Drive => vec![
             mark.left_top(),
             mark.right_top(),
             mark.right_bottom(),

@@ -118,7 +118,11 @@ fn autopilot_heading_side(
 /// Runs `live --headless --drive … --engage` for 7 s against an autopilot in `mode`; the head
 /// goes quiet after `quiet_after`. Returns what the autopilot got, when the head went quiet,
 /// and stderr.
-fn drive_run(mode: u32, quiet_after: Duration) -> (Vec<(Instant, MavMessage)>, Instant, String) {
+fn drive_run(
+    mode: u32,
+    quiet_after: Duration,
+    record: &std::path::Path,
+) -> (Vec<(Instant, MavMessage)>, Instant, String) {
     let pings: Vec<_> = Simulator::new(scene(), EchoModel::default(), 5)
         .filter_map(|e| match e {
             Event::Ping(p) => Some(p),
@@ -151,6 +155,8 @@ fn drive_run(mode: u32, quiet_after: Duration) -> (Vec<(Instant, MavMessage)>, I
         .arg(format!("mavlink:udpin:{listen}"))
         .arg("--drive")
         .arg(format!("mavlink:udpout:{drive_addr}"))
+        .arg("--record")
+        .arg(record)
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::piped())
         .spawn()
@@ -178,7 +184,9 @@ fn velocity(m: &MavMessage) -> Option<(f32, f32, f32)> {
 #[test]
 fn in_guided_the_vehicle_is_driven_towards_the_wall_and_stopped_within_a_second_of_the_last_target()
 {
-    let (got, quiet, stderr) = drive_run(4, Duration::from_millis(4500));
+    let dir = common::temp_dir("drive-guided");
+    let record = dir.join("dive.mcap");
+    let (got, quiet, stderr) = drive_run(4, Duration::from_millis(4500), &record);
     let set_points: Vec<(Instant, (f32, f32, f32))> = got
         .iter()
         .filter_map(|(t, m)| velocity(m).map(|v| (*t, v)))
@@ -231,13 +239,20 @@ fn in_guided_the_vehicle_is_driven_towards_the_wall_and_stopped_within_a_second_
         .find(|(_, m)| matches!(m, MavMessage::HEARTBEAT(_)));
     assert!(last_hb.is_some_and(|(t, _)| *t > zero.0 + Duration::from_millis(500)));
     assert!(stderr.contains("drive held: target"), "{stderr}");
-    // Said once, not once a tick as the age counts up.
+    // Said once, not once a tick as the age counts up, and kept in the recording.
     assert_eq!(stderr.matches("drive held: target").count(), 1, "{stderr}");
+    let bytes = std::fs::read(&record).expect("recording");
+    let text = String::from_utf8_lossy(&bytes);
+    assert!(
+        text.contains("driving along the wall") && text.contains("drive held: target"),
+        "the drive's states are not in the recording"
+    );
 }
 
 #[test]
 fn in_alt_hold_a_velocity_drive_sends_only_heartbeats_and_says_why() {
-    let (got, _, stderr) = drive_run(2, Duration::from_millis(4000));
+    let dir = common::temp_dir("drive-alt-hold");
+    let (got, _, stderr) = drive_run(2, Duration::from_millis(4000), &dir.join("dive.mcap"));
     assert!(
         got.iter().all(|(_, m)| velocity(m).is_none()),
         "a set-point went out"

@@ -254,6 +254,7 @@ fn serve_pool(control: bool) -> Served {
         forward: false,
         serve: Some("ws://127.0.0.1:0".into()),
         serve_control: control,
+        drive: None,
     })
     .expect("pipeline");
     let port = pipeline.engine.serve_port.expect("serving");

@@ -1205,10 +1205,11 @@ fn headless_live_reports_states_in_words_and_the_dropped_count() {
         serve_control: false,
         record: None,
         forward: false,
+        drive: None,
     })
     .expect("start");
     let (mut out, mut log) = (Vec::new(), Vec::new());
-    sonarwall::runtime::headless::run(pipeline, Some(0.5), None, &mut out, &mut log).expect("run");
+    sonarwall::runtime::headless::run(pipeline, Some(0.5), &mut out, &mut log).expect("run");
     let log = String::from_utf8(log).expect("text");
     assert!(log.contains("events dropped 0"), "{log}");
     assert!(

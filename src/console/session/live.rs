@@ -90,6 +90,7 @@ impl Session {
             forward: true,
             serve: None,
             serve_control: false,
+            drive: None,
         })?;
         let info = SourceInfo {
             name,
