@@ -202,9 +202,9 @@ pub struct LiveArgs {
     /// else nav].
     #[arg(long, value_parser = values::choice(values::MOTIONS))]
     pub motion: Option<MotionChoice>,
-    /// Drive an ArduSub vehicle along the wall: mavlink:udpout:HOST:PORT (headless only; needs
-    /// --heading and moves the vehicle only with --engage).
-    #[arg(long, value_name = "mavlink:udpout:HOST:PORT", requires = "headless")]
+    /// Drive an ArduSub vehicle along the wall: mavlink:udpout:HOST:PORT (needs --heading;
+    /// moves the vehicle only once engaged: --engage headless, the Follow panel in the console).
+    #[arg(long, value_name = "mavlink:udpout:HOST:PORT")]
     pub drive: Option<String>,
     /// How to command: velocity (SET_POSITION_TARGET_LOCAL_NED in GUIDED, needs the
     /// autopilot's position estimate) or sticks (MANUAL_CONTROL in ALT_HOLD or STABILIZE).

@@ -358,24 +358,6 @@ pub fn live(a: LiveArgs) -> Result<(), Failure> {
     if let Some(spec) = &a.controller {
         sonarwall::runtime::controller::check_spec(spec).map_err(Failure::Usage)?;
     }
-    if !a.headless {
-        // The console runs the pipeline `--headless` runs: the same parameters, the same
-        // controller output (shown and paused in its Controller panel), the same recording.
-        let start = sonarwall::ui::StartSource::Live(Box::new(sonarwall::console::LiveStart {
-            record: a.record,
-            controller: a.controller,
-            dvl,
-            ..sonarwall::console::LiveStart::new(serial, heading)
-        }));
-        let serve = serve_request(a.serve.as_deref(), a.serve_control)?;
-        return sonarwall::ui::run(
-            start,
-            sonarwall::ui::AutoRun::default(),
-            serve,
-            Some(params),
-        )
-        .map_err(Failure::Input);
-    }
     let drive = match &a.drive {
         None => None,
         Some(spec) => {
@@ -397,7 +379,7 @@ pub fn live(a: LiveArgs) -> Result<(), Failure> {
                     "--drive {spec}: expected mavlink:udpout:HOST:PORT"
                 )));
             }
-            if !a.engage {
+            if !a.engage && a.headless {
                 eprintln!("sonarwall: drive to {spec} not engaged (--engage): heartbeats only");
             }
             Some(sonarwall::runtime::drive::DriveRequest {
@@ -407,6 +389,25 @@ pub fn live(a: LiveArgs) -> Result<(), Failure> {
             })
         }
     };
+    if !a.headless {
+        // The console runs the pipeline `--headless` runs: the same parameters, the same
+        // controller output (shown and paused in its Controller panel), the same recording.
+        let start = sonarwall::ui::StartSource::Live(Box::new(sonarwall::console::LiveStart {
+            record: a.record,
+            controller: a.controller,
+            dvl,
+            drive,
+            ..sonarwall::console::LiveStart::new(serial, heading)
+        }));
+        let serve = serve_request(a.serve.as_deref(), a.serve_control)?;
+        return sonarwall::ui::run(
+            start,
+            sonarwall::ui::AutoRun::default(),
+            serve,
+            Some(params),
+        )
+        .map_err(Failure::Input);
+    }
     // The drive needs the target after every ping, not once a revolution.
     let every = if drive.is_some() {
         Every::Ping

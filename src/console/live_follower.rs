@@ -186,6 +186,18 @@ impl LiveFollower {
         }
     }
 
+    /// The engine thread's wall-following drive, when one runs.
+    pub fn drive(&self) -> Option<crate::runtime::drive::DriveStatus> {
+        match &self.feed {
+            Feed::Pipeline(p) => p
+                .engine
+                .drive
+                .as_ref()
+                .and_then(|d| d.lock().ok().map(|d| d.clone())),
+            Feed::Remote { .. } => None,
+        }
+    }
+
     /// Changes the live head's scan (a remote sonarwall's head is not this console's to set).
     pub fn configure(&self, c: crate::source::live::ScanConfig) {
         if let Feed::Pipeline(pl) = &self.feed {

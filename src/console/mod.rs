@@ -29,3 +29,4 @@ pub use sweep_image::SweepImage;
 /// (the engine thread owns the output).
 pub use crate::runtime::ControllerStatus;
 pub use crate::runtime::controller::check_spec as check_controller_spec;
+pub use crate::runtime::drive::{DriveCommand, DriveStatus};

@@ -74,6 +74,8 @@ pub enum Command {
     Controller(Option<String>),
     /// Pause (true) or resume the controller output; the extraction goes on.
     PauseController(bool),
+    /// Engage, disengage or abort the wall-following drive.
+    Drive(crate::runtime::drive::DriveCommand),
     /// Publish what is shown over the Foxglove WebSocket protocol at this address
     /// (`ws://HOST:PORT`), letting clients change the parameters when true; `None` stops.
     Serve(Option<(String, bool)>),

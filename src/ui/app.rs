@@ -75,6 +75,8 @@ struct Rows {
     recording_bar: recording_bar::RecordingBar,
     /// The controller output row of a live source: the address being typed.
     controller_panel: super::controller_panel::ControllerPanel,
+    /// The Follow panel of a live drive: an Engage waiting for its confirmation.
+    follow_panel: super::follow_panel::FollowPanel,
     /// The tab the compact layout's one side panel shows.
     side_tab: panels::SideTab,
     /// Zoom and pan of the Map window.

@@ -9,6 +9,7 @@ pub mod display_bar;
 pub mod explain_view;
 pub mod export_menu;
 pub mod file_picker;
+pub mod follow_panel;
 pub mod follow_png;
 pub mod frame_history;
 pub mod inspector;

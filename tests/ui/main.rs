@@ -8,6 +8,7 @@ mod common;
 mod calibration;
 mod controls;
 mod explain;
+mod follow_panel;
 mod geometry;
 mod layout;
 mod plots;

@@ -63,6 +63,7 @@ impl Session {
             Command::Record(path) => self.record(path),
             Command::Controller(spec) => self.live_command(EngineCommand::Controller(spec)),
             Command::PauseController(on) => self.live_command(EngineCommand::PauseController(on)),
+            Command::Drive(c) => self.live_command(EngineCommand::Drive(c)),
             Command::Unbookmark(i) => self.bookmarks.remove(i),
             Command::Serve(to) => {
                 let r = match &to {

@@ -35,6 +35,8 @@ pub struct LiveStart {
     pub controller: Option<String>,
     /// A Water Linked DVL for the vehicle's position (`HOST:PORT`, `live --nav`).
     pub dvl: Option<String>,
+    /// Drive an ArduSub vehicle along the wall (`live --drive`), from the Follow panel.
+    pub drive: Option<crate::runtime::drive::DriveRequest>,
 }
 
 impl LiveStart {
@@ -49,6 +51,7 @@ impl LiveStart {
             record: None,
             controller: None,
             dvl: None,
+            drive: None,
         }
     }
 }
@@ -90,7 +93,7 @@ impl Session {
             forward: true,
             serve: None,
             serve_control: false,
-            drive: None,
+            drive: start.drive.clone(),
         })?;
         let info = SourceInfo {
             name,
@@ -155,6 +158,11 @@ impl Session {
     /// last datagram.
     pub fn controller(&self) -> Option<ControllerStatus> {
         self.follower().and_then(LiveFollower::controller)
+    }
+
+    /// The wall-following drive of a live sonar on this machine, when one was asked for.
+    pub fn drive(&self) -> Option<crate::runtime::drive::DriveStatus> {
+        self.follower().and_then(LiveFollower::drive)
     }
 
     /// How long ago the newest live ping arrived (s); `None` for a recording or before the

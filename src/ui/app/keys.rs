@@ -9,6 +9,15 @@ use crate::console::Command;
 impl ConsoleApp {
     /// Turns the keys pressed this frame into commands (unless a text field has the keyboard).
     pub(super) fn keyboard(&mut self, ui: &Ui) {
+        // A live drive aborts on Space or Esc, whatever has the keyboard: nothing else those
+        // keys do matters more.
+        if self.session.as_ref().and_then(|s| s.drive()).is_some() {
+            let abort = ui.input(|i| i.key_pressed(Key::Space) || i.key_pressed(Key::Escape));
+            if abort {
+                self.command(Command::Drive(crate::console::DriveCommand::Abort));
+                return;
+            }
+        }
         if ui.ctx().egui_wants_keyboard_input() {
             return;
         }

@@ -166,6 +166,15 @@ impl ConsoleApp {
                         ui.separator();
                         c
                     });
+                    let follow = s.drive().and_then(|st| {
+                        let c = self
+                            .rows
+                            .follow_panel
+                            .show(ui, &st, std::time::Instant::now());
+                        ui.separator();
+                        c
+                    });
+                    let controller = follow.or(controller);
                     wall_table::show(
                         ui,
                         s.snapshot(),
