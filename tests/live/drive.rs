@@ -266,3 +266,117 @@ fn in_alt_hold_a_velocity_drive_sends_only_heartbeats_and_says_why() {
         "{stderr}"
     );
 }
+
+#[test]
+fn in_the_console_engage_needs_its_confirmation_and_space_sends_the_zero_at_once() {
+    use egui_kittest::kittest::Queryable;
+    use sonarwall::runtime::drive::{DriveConfig, DriveRequest};
+    use sonarwall::source::live::heading::HeadingInput;
+    let pings: Vec<_> = Simulator::new(scene(), EchoModel::default(), 6)
+        .filter_map(|e| match e {
+            Event::Ping(p) => Some(p),
+            _ => None,
+        })
+        .collect();
+    let head = TcpHead::start(pings, Duration::from_millis(9));
+    let stop = Arc::new(AtomicBool::new(false));
+    let got: Got = Arc::default();
+    let drive_sock = UdpSocket::bind("127.0.0.1:0").expect("drive socket");
+    let drive_addr = drive_sock.local_addr().expect("addr");
+    let drive = autopilot_drive_side(drive_sock, 4, got.clone(), stop.clone());
+    let probe = UdpSocket::bind("127.0.0.1:0").expect("probe");
+    let listen = probe.local_addr().expect("addr");
+    drop(probe);
+    let heading = autopilot_heading_side(listen, stop.clone());
+    let start = sonarwall::console::LiveStart {
+        drive: Some(DriveRequest {
+            spec: format!("mavlink:udpout:{drive_addr}"),
+            config: DriveConfig::default(),
+            engage: false,
+        }),
+        ..sonarwall::console::LiveStart::new(
+            common::tcp_head::tritech_at(head.addr),
+            HeadingInput::parse(&format!("mavlink:udpin:{listen}")).expect("heading"),
+        )
+    };
+    let mut h = common::console(
+        sonarwall::ui::StartSource::Live(Box::new(start)),
+        1366.0,
+        900.0,
+    );
+    let driven = |got: &Got| {
+        got.lock()
+            .expect("lock")
+            .iter()
+            .filter(|(_, m)| velocity(m).is_some_and(|v| v.0 > 0.0))
+            .count()
+    };
+    let t0 = Instant::now();
+    while h.query_by_label("Engage…").is_none()
+        || h.state()
+            .session
+            .as_ref()
+            .is_none_or(|s| s.snapshot().target.is_none())
+    {
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "no Follow panel with a target"
+        );
+        h.run_steps(1);
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert!(h.query_by_label_contains("NOT ENGAGED").is_some());
+    // One click engages nothing.
+    h.get_by_label("Engage…").click();
+    h.run_steps(3);
+    std::thread::sleep(Duration::from_millis(400));
+    assert_eq!(driven(&got), 0, "driven on one click");
+    h.get_by_label("Confirm: engage").click();
+    let t1 = Instant::now();
+    while driven(&got) < 3 {
+        assert!(
+            t1.elapsed() < Duration::from_secs(20),
+            "not driven after the confirmation"
+        );
+        h.run_steps(1);
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert!(h.query_by_label_contains("ENGAGED").is_some());
+    // Space: the zero goes out with the frame that took the key.
+    h.key_press(egui::Key::Space);
+    let pressed = Instant::now();
+    h.run_steps(1);
+    let t2 = Instant::now();
+    let zero = loop {
+        let z = got
+            .lock()
+            .expect("lock")
+            .iter()
+            .find(|(t, m)| *t >= pressed && velocity(m) == Some((0.0, 0.0, 0.0)))
+            .map(|(t, _)| *t);
+        if let Some(z) = z {
+            break z;
+        }
+        assert!(t2.elapsed() < Duration::from_secs(5), "no zero after Space");
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    eprintln!("zero {:?} after the frame that took Space", zero - pressed);
+    assert!(
+        zero - pressed < Duration::from_millis(250),
+        "{:?}",
+        zero - pressed
+    );
+    std::thread::sleep(Duration::from_millis(500));
+    h.run_steps(2);
+    let after = got
+        .lock()
+        .expect("lock")
+        .iter()
+        .filter(|(t, m)| *t > zero && velocity(m).is_some())
+        .count();
+    assert_eq!(after, 0, "set-points after the abort");
+    stop.store(true, Ordering::Relaxed);
+    drop(h);
+    let _ = drive.join();
+    let _ = heading.join();
+}
