@@ -335,7 +335,7 @@ fn no_parameter_set_the_table_accepts_crashes_the_engine_on_real_recordings() {
 #[test]
 #[cfg_attr(
     debug_assertions,
-    ignore = "140 closed-loop runs: scripts/test runs it with --profile checks"
+    ignore = "150 closed-loop runs: scripts/test runs it with --profile checks"
 )]
 fn wall_following_holds_over_twenty_seeds_per_scene_with_noise_and_a_cross_current() {
     use common::follow::{judge, scene};
@@ -392,6 +392,27 @@ fn wall_following_holds_over_twenty_seeds_per_scene_with_noise_and_a_cross_curre
             if !(end.ahead_at_end_m.is_some_and(|a| a >= 0.8) && end.closest_m >= 0.5) {
                 failed.push(format!("dead-end {side:?} seed {seed}: {end:?}"));
             }
+        }
+    }
+    // The same hold through MAVLink over loopback UDP to a fake ArduSub in GUIDED that flies
+    // the set-points it decodes.
+    for seed in 0..10u64 {
+        use sonarwall::control::wall_follow::FollowParams;
+        use sonarwall::runtime::closed_loop::FollowRun;
+        let mut run = FollowRun::new(
+            scene("bends", Side::Right, [0.0, 0.1]),
+            FollowParams::default(),
+        );
+        run.seed = 9300 + seed;
+        run.mavlink = Some(sonarwall::runtime::drive::DriveMode::Velocity);
+        let j = common::follow::judge_run(&run);
+        worst = (
+            worst.0.max(j.rms_m),
+            worst.1.max(j.max_m),
+            worst.2.min(j.closest_m),
+        );
+        if !(j.rms_m <= 0.10 && j.max_m <= 0.30 && j.closest_m >= 0.5 && j.travelled_m >= 95.0) {
+            failed.push(format!("bends over MAVLink seed {seed}: {j:?}"));
         }
     }
     eprintln!(

@@ -47,8 +47,8 @@ pub struct FollowRun {
     pub model: VehicleModel,
     /// Injected faults.
     pub faults: Faults,
-    /// Send the commands as MAVLink to a fake ArduSub (GUIDED velocities or ALT_HOLD sticks)
-    /// that flies what it decodes, instead of handing them to the vehicle directly.
+    /// Send the commands as MAVLink over loopback UDP to a fake ArduSub (GUIDED velocities or
+    /// ALT_HOLD sticks) that flies what it decodes, instead of handing them to the vehicle.
     pub mavlink: Option<crate::runtime::drive::DriveMode>,
 }
 
@@ -148,6 +148,68 @@ fn true_distances(
     (beside, any)
 }
 
+/// A fake ArduSub on loopback UDP for [`FollowRun::mavlink`]: the drive's link sends it real
+/// datagrams, it answers with HEARTBEATs in the mode the drive needs (armed) and decodes the
+/// set-points, which the simulated vehicle then flies.
+struct FakeArduSub {
+    link: crate::runtime::drive::DriveLink,
+    sock: std::net::UdpSocket,
+    config: crate::runtime::drive::DriveConfig,
+    /// The newest set-point decoded, not yet flown.
+    received: Option<Command>,
+}
+
+impl FakeArduSub {
+    fn open(mode: crate::runtime::drive::DriveMode, follow: FollowParams) -> Result<Self, String> {
+        let sock = std::net::UdpSocket::bind("127.0.0.1:0").map_err(|e| e.to_string())?;
+        let at = sock.local_addr().map_err(|e| e.to_string())?;
+        sock.set_read_timeout(Some(std::time::Duration::from_millis(200)))
+            .map_err(|e| e.to_string())?;
+        let config = crate::runtime::drive::DriveConfig {
+            mode,
+            follow,
+            ..Default::default()
+        };
+        let mut link =
+            crate::runtime::drive::DriveLink::open(&format!("mavlink:udpout:{at}"), config)?;
+        link.driver.engage();
+        Ok(Self {
+            link,
+            sock,
+            config,
+            received: None,
+        })
+    }
+
+    /// One tick of the drive at `t`: the autopilot's heartbeat in, the drive's frames out and
+    /// read back off the wire.
+    fn exchange(
+        &mut self,
+        t: f64,
+        input: &FollowInput,
+    ) -> Result<crate::runtime::drive::Tick, String> {
+        let to = self.link.local_addr()?;
+        let hb = crate::runtime::drive::ardusub_heartbeat(self.config.mode);
+        self.sock.send_to(&hb, to).map_err(|e| e.to_string())?;
+        // Let the heartbeat land before the drive reads (loopback delivers at once; a loaded
+        // machine may not).
+        self.link
+            .wait_readable(std::time::Duration::from_millis(200));
+        let tick = self.link.tick(t, input);
+        let mut buf = [0u8; 2048];
+        for _ in 0..tick.frames.len() {
+            let (n, _) = self
+                .sock
+                .recv_from(&mut buf)
+                .map_err(|e| format!("fake ArduSub: {e}"))?;
+            if let Some(c) = crate::runtime::drive::command_from_frame(&buf[..n], &self.config) {
+                self.received = Some(c);
+            }
+        }
+        Ok(tick)
+    }
+}
+
 /// Runs `run`; `on_step` sees every ping's events and step.
 pub fn run_follow(
     run: &FollowRun,
@@ -162,16 +224,7 @@ pub fn run_follow(
     let mut follower = WallFollower::new(run.follow)?;
     let mut driver = match run.mavlink {
         None => None,
-        Some(mode) => {
-            let cfg = crate::runtime::drive::DriveConfig {
-                mode,
-                follow: run.follow,
-                ..Default::default()
-            };
-            let mut d = crate::runtime::drive::Driver::new(cfg)?;
-            d.engage();
-            Some((d, cfg))
-        }
+        Some(mode) => Some(FakeArduSub::open(mode, run.follow)?),
     };
     let mut flown = Command::default();
     let scene = &run.scene;
@@ -284,15 +337,10 @@ pub fn run_follow(
         };
         let out = match driver.as_mut() {
             None => follower.step(&input),
-            Some((d, cfg)) => {
-                d.received(t, &crate::runtime::drive::ardusub_heartbeat(cfg.mode));
-                let tick = d.tick(t, &input);
+            Some(fake) => {
+                let tick = fake.exchange(t, &input)?;
                 // The autopilot flies the last set-point it decoded.
-                if let Some(c) = tick
-                    .frames
-                    .iter()
-                    .find_map(|f| crate::runtime::drive::command_from_frame(f, cfg))
-                {
+                if let Some(c) = fake.received.take() {
                     flown = c;
                 }
                 let mut out = tick.output.unwrap_or(FollowOutput {

@@ -460,6 +460,24 @@ impl DriveLink {
         })
     }
 
+    /// The local address the autopilot answers to.
+    pub fn local_addr(&self) -> Result<SocketAddr, String> {
+        self.sock.local_addr().map_err(|e| e.to_string())
+    }
+
+    /// Waits up to `timeout` for a datagram from the autopilot to be readable (for a fake
+    /// autopilot stepping in lock with the drive).
+    pub fn wait_readable(&self, timeout: std::time::Duration) {
+        let deadline = std::time::Instant::now() + timeout;
+        let mut buf = [0u8; 1];
+        while std::time::Instant::now() < deadline {
+            if self.sock.peek_from(&mut buf).is_ok() {
+                return;
+            }
+            std::thread::yield_now();
+        }
+    }
+
     /// Reads what the autopilot sent, runs one tick and sends its frames.
     pub fn tick(&mut self, now_s: f64, input: &FollowInput) -> Tick {
         let mut buf = [0u8; 2048];

@@ -80,7 +80,7 @@ fn a_target_a_revolution_late_or_with_alpha_flipped_fails_the_corner() {
 }
 
 #[test]
-fn through_mavlink_to_a_fake_ardusub_the_corner_is_turned_as_directly() {
+fn through_mavlink_over_loopback_udp_to_a_fake_ardusub_the_corner_is_turned_as_directly() {
     use sonarwall::control::wall_follow::FollowParams;
     use sonarwall::runtime::closed_loop::FollowRun;
     use sonarwall::runtime::drive::DriveMode;
