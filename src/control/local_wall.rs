@@ -91,9 +91,11 @@ mod tests {
                 [6.5 * a.sin(), -5.5 + 6.5 * a.cos()]
             })
             .collect();
-        // The chord of the revolution (0.8 m, normal 80° right) is off; the local line is not.
+        // The chord of the revolution (0.8 m, normal 80° right) is off; the local line is not:
+        // fitted over 2.5 m of the arc it lies inside the wall beside by the arc's sagitta
+        // there, x²/2R averaged (about 4 cm), and parallel to it.
         let (rho, alpha) = local_line(&pts, 0.0, 0.8, 80.0, 0.5, 1.0, 1.5, 8).expect("line");
-        assert!((rho - 1.0).abs() < 0.03, "{rho}");
+        assert!((rho - 0.965).abs() < 0.02, "{rho}");
         assert!((alpha - 90.0).abs() < 3.0, "{alpha}");
     }
 

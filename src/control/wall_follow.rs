@@ -623,8 +623,23 @@ mod tests {
     #[test]
     fn a_wall_ahead_as_the_next_target_turns_the_vehicle_on_the_spot_towards_the_open_side() {
         let mut f = WallFollower::new(FollowParams::default()).expect("params");
-        // Following the right wall, the wall ahead became the target: its normal is ahead.
-        let o = settle(&mut f, 1.0, 0.0, 3.0);
+        // Following the right wall (heading north), the wall ahead became the target: its
+        // normal is ahead, and it lies across the way 1 m north.
+        let mut ahead = Wall::on_line(1.0, 0.0, 7);
+        ahead.start_ne = [1.0, -2.0];
+        ahead.end_ne = [1.0, 2.0];
+        let walls = [ahead];
+        let mut o = None;
+        for k in 0..30 {
+            let t = k as f64 * 0.1;
+            let mut i = input(target(1.0, 0.0, t), t);
+            i.walls = &walls;
+            if let Some(tg) = i.target.as_mut() {
+                tg.wall = Some(0);
+            }
+            o = Some(f.step(&i));
+        }
+        let o = o.expect("ran");
         assert!(o.command.yaw_rate_dps <= -14.9, "{o:?}");
         assert!(o.command.surge_mps.abs() < 1e-9, "{o:?}");
     }
