@@ -164,7 +164,7 @@ fn the_console_feeds_the_controller_what_headless_sends_and_pauses_it() {
     // Headless on its own head: `live --headless --controller udp://…` for six seconds.
     let headless_rx = UdpSocket::bind("127.0.0.1:0").expect("bind");
     let head = TcpHead::start(pool_pings(), Duration::from_millis(3));
-    let status = std::process::Command::new(env!("CARGO_BIN_EXE_sonarwall"))
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_sonarwall"))
         .args([
             "live",
             "--headless",
@@ -178,10 +178,18 @@ fn the_console_feeds_the_controller_what_headless_sends_and_pauses_it() {
         .arg("--controller")
         .arg(format!("udp://{}", headless_rx.local_addr().expect("addr")))
         .stdout(std::process::Stdio::null())
-        .status()
+        .spawn()
         .expect("sonarwall live --headless");
+    // Read while it sends: a socket's buffer holds only a couple of hundred datagrams.
+    let reader = {
+        let sock = headless_rx.try_clone().expect("clone");
+        std::thread::spawn(move || datagrams(&sock, Duration::from_secs(5)))
+    };
+    let status = child.wait().expect("exit");
     assert!(status.success());
-    let headless: Vec<_> = datagrams(&headless_rx, Duration::from_millis(300))
+    let headless: Vec<_> = reader
+        .join()
+        .expect("reader")
         .into_iter()
         .map(content)
         .collect();
