@@ -71,6 +71,18 @@ fn in_data_section(op: u8) -> bool {
     matches!(op, 0x01..=0x07 | 0x09 | 0x0C | 0x0F)
 }
 
+/// Whether a record of opcode `op` and body length `len` may start at byte `start` of a file
+/// of `total` bytes: the Header only right after the leading magic, the Footer only right
+/// before the trailing one (damage elsewhere can read as either, and a false Header claiming
+/// 600 kB would swallow every record inside it).
+fn fits_place(op: u8, start: u64, len: u64, total: u64) -> bool {
+    match op {
+        0x01 => start == 8,
+        0x02 => start + 9 + len + 8 == total,
+        _ => true,
+    }
+}
+
 /// Whether a record starts at a place.
 enum Start {
     /// It does, and the next one after it (or the end).
@@ -171,7 +183,11 @@ impl McapReader {
                 return Ok(None);
             }
             let len = u64::from_le_bytes(head[1..9].try_into().unwrap_or([0; 8]));
-            if !in_data_section(head[0]) || len > left - 9 || len > MAX_RECORD {
+            if !in_data_section(head[0])
+                || len > left - 9
+                || len > MAX_RECORD
+                || !fits_place(head[0], start, len, self.total)
+            {
                 if self.resync(start, head)? {
                     continue;
                 }
@@ -249,7 +265,10 @@ impl McapReader {
         }
         let end = start + 9 + body.len() as u64;
         let len = u64::from_le_bytes(next[1..9].try_into().unwrap_or([0xFF; 8]));
-        if in_data_section(next[0]) && len <= self.total.saturating_sub(end + 9) {
+        if in_data_section(next[0])
+            && len <= self.total.saturating_sub(end + 9)
+            && fits_place(next[0], end, len, self.total)
+        {
             return true;
         }
         let window = [&head[1..], body, next].concat();
@@ -328,7 +347,11 @@ impl McapReader {
             };
             let len = u64::from_le_bytes(h[1..9].try_into().unwrap_or([0xFF; 8]));
             let room = self.total.saturating_sub(from + k as u64 + 9);
-            if !in_data_section(h[0]) || len > room || len > MAX_RECORD {
+            if !in_data_section(h[0])
+                || len > room
+                || len > MAX_RECORD
+                || !fits_place(h[0], from + k as u64, len, self.total)
+            {
                 return Start::No;
             }
             if h[0] == 0x05 {
