@@ -160,33 +160,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
             print!("{}", p.to_toml());
             Ok(())
         }
-        Some(Command::Follow {
-            scene,
-            distance,
-            speed,
-            side,
-            seconds,
-            out,
-            json,
-            seed,
-            current,
-            params,
-            motion,
-            plot,
-        }) => cli::follow::follow(&cli::follow::FollowArgs {
-            scene,
-            distance,
-            speed,
-            side,
-            seconds,
-            out,
-            json,
-            seed,
-            current,
-            params,
-            motion,
-            plot,
-        }),
+        Some(Command::Follow(a)) => cli::follow::follow(&a),
         Some(Command::Bench { reps, rss, latency }) => {
             sonarwall::perf::report::bench(reps, rss, latency).map_err(Failure::Input)
         }

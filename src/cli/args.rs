@@ -244,6 +244,52 @@ fn parse_current(s: &str) -> Result<[f64; 2], String> {
     }
 }
 
+/// What `follow` was asked.
+#[derive(Debug, Clone, Args)]
+pub struct FollowArgs {
+    /// A follow scene (bends, corner, opening, narrowing, boulders, dead-end, pool), a
+    /// shipped scene or a scene TOML file (the start pose is its first trajectory point).
+    #[arg(long)]
+    pub scene: String,
+    /// Distance to hold from the wall (m).
+    #[arg(long, default_value_t = 1.0)]
+    pub distance: f64,
+    /// Speed along the wall (m/s).
+    #[arg(long, default_value_t = 0.3)]
+    pub speed: f64,
+    /// The wall to follow (a follow scene is mirrored for the left, so the turns are the
+    /// same).
+    #[arg(long, value_parser = values::choice(values::SIDES), default_value = "right")]
+    pub side: sonarwall::control::wall_follow::Side,
+    /// Length of the run (s); the scene's own when absent.
+    #[arg(long)]
+    pub seconds: Option<f64>,
+    /// Record the run (MCAP: the sonar, headings, fixes and /follow with the commands and
+    /// the true track); never over an existing file.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print the summary as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+    /// Seed of the sonar and heading noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Water current, NORTH,EAST (m/s), in place of the scene's.
+    #[arg(long, value_parser = parse_current)]
+    pub current: Option<[f64; 2]>,
+    /// Engine parameters (TOML).
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    /// Where the engine's motion comes from: nav (the simulator's navigation; the
+    /// default), sweep (no navigation, the sweep's own estimate) or none.
+    #[arg(long, value_parser = values::choice(values::MOTIONS))]
+    pub motion: Option<MotionChoice>,
+    /// A picture of the run (PNG): the true track in the scene, and the distance error
+    /// along the distance travelled; never over an existing file.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+}
+
 /// Reads `WIDTHxHEIGHT`.
 fn parse_window(s: &str) -> Result<(f32, f32), String> {
     let (w, h) = s
@@ -485,49 +531,7 @@ pub enum Command {
     /// Wall following in a closed-loop simulation: the vehicle steers itself along a wall by
     /// the extracted target; prints how well it held the distance, how near it came to a wall
     /// and where it stopped.
-    Follow {
-        /// A follow scene (bends, corner, opening, narrowing, boulders, dead-end, pool), a
-        /// shipped scene or a scene TOML file (the start pose is its first trajectory point).
-        #[arg(long)]
-        scene: String,
-        /// Distance to hold from the wall (m).
-        #[arg(long, default_value_t = 1.0)]
-        distance: f64,
-        /// Speed along the wall (m/s).
-        #[arg(long, default_value_t = 0.3)]
-        speed: f64,
-        /// The wall to follow (a follow scene is mirrored for the left, so the turns are the
-        /// same).
-        #[arg(long, value_parser = values::choice(values::SIDES), default_value = "right")]
-        side: sonarwall::control::wall_follow::Side,
-        /// Length of the run (s); the scene's own when absent.
-        #[arg(long)]
-        seconds: Option<f64>,
-        /// Record the run (MCAP: the sonar, headings, fixes and /follow with the commands and
-        /// the true track); never over an existing file.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Print the summary as one JSON object.
-        #[arg(long)]
-        json: bool,
-        /// Seed of the sonar and heading noise.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Water current, NORTH,EAST (m/s), in place of the scene's.
-        #[arg(long, value_parser = parse_current)]
-        current: Option<[f64; 2]>,
-        /// Engine parameters (TOML).
-        #[arg(long)]
-        params: Option<PathBuf>,
-        /// Where the engine's motion comes from: nav (the simulator's navigation; the
-        /// default), sweep (no navigation, the sweep's own estimate) or none.
-        #[arg(long, value_parser = values::choice(values::MOTIONS))]
-        motion: Option<MotionChoice>,
-        /// A picture of the run (PNG): the true track in the scene, and the distance error
-        /// along the distance travelled; never over an existing file.
-        #[arg(long)]
-        plot: Option<PathBuf>,
-    },
+    Follow(FollowArgs),
     /// Time the engine on simulated scans of several sizes, and decoding; with --rss, measure
     /// the memory `extract` needs for a 100 MB recording.
     Bench {

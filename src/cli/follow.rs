@@ -2,7 +2,7 @@
 //! its summary as text or one JSON object, and the run recorded with its commands and the true
 //! track.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use sonarwall::control::wall_follow::{FollowParams, Side};
 use sonarwall::engine::params::MotionChoice;
@@ -14,36 +14,7 @@ use sonarwall::source::{Event, sim::Scene};
 use sonarwall::ui::follow_png::FollowPlot;
 
 use super::Failure;
-
-/// What `follow` was asked.
-#[derive(Debug, Clone)]
-pub struct FollowArgs {
-    /// A follow scene, a shipped scene or a scene file.
-    pub scene: String,
-    /// Distance to hold (m).
-    pub distance: f64,
-    /// Speed along the wall (m/s).
-    pub speed: f64,
-    /// The wall to follow.
-    pub side: Side,
-    /// Length of the run (s); the scene's own when absent.
-    pub seconds: Option<f64>,
-    /// The recording to write.
-    pub out: Option<PathBuf>,
-    /// The summary as one JSON object.
-    pub json: bool,
-    /// Seed of the noise.
-    pub seed: u64,
-    /// Water current (north, east; m/s), over the scene's.
-    pub current: Option<[f64; 2]>,
-    /// Engine parameters (TOML).
-    pub params: Option<PathBuf>,
-    /// Where the engine's motion comes from: nav (the simulator's navigation, the default),
-    /// sweep (no navigation: the sweep's own estimate) or none.
-    pub motion: Option<MotionChoice>,
-    /// A picture of the run: the track in the scene and the distance error along it.
-    pub plot: Option<PathBuf>,
-}
+pub use super::args::FollowArgs;
 
 /// The scene for `name`: a follow scene (mirrored for the left wall, so the same turns are
 /// made), else a shipped scene or a scene file.
