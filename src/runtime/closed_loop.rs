@@ -246,13 +246,7 @@ pub fn run_follow(
     let mut last_t = 0.0;
     let mut next_nav = 0.0;
     let nav_rng = &mut Rng::new(run.seed ^ 0x4E41_5600);
-    let side = run.follow.side.sign();
-    let (mut sum_sq, mut n_err, mut max_err) = (0.0, 0u64, 0.0_f64);
-    let (mut closest, mut travelled, mut turned) = (f64::INFINITY, 0.0, 0.0);
-    let mut stops = Vec::new();
-    let mut was_stopped: Option<StopReason> = None;
-    let mut started = false;
-    let mut pings = 0u64;
+    let mut tally = Tally::new(run.follow.side.sign(), run.follow.distance_m);
     let mut events = Vec::with_capacity(3);
     let mut points = Vec::new();
     while sim.time_s() <= run.seconds {
@@ -265,8 +259,7 @@ pub fn run_follow(
         };
         vehicle.step(&run.model, sp, scene.current_ne, t - last_t);
         last_t = t;
-        travelled += (vehicle.ne[0] - before.ne[0]).hypot(vehicle.ne[1] - before.ne[1]);
-        turned += wrap180(vehicle.heading_deg - before.heading_deg);
+        tally.moved(&before, &vehicle);
         events.clear();
         if run.nav && t >= next_nav {
             next_nav += 0.2;
@@ -287,7 +280,7 @@ pub fn run_follow(
         for ev in &events {
             ex.push(ev);
         }
-        pings += 1;
+        tally.pings += 1;
         let snap = ex.engine().snapshot();
         let seen = snap.target.map(|tg| TargetSeen {
             rho_m: tg.rho_m,
@@ -356,35 +349,7 @@ pub fn run_follow(
         };
         command = out.command;
         let ping_to_command_us = started_at.elapsed().as_secs_f64() * 1e6;
-        // Before the first revolution gives a target the vehicle waits: that is no stop.
-        started |= out.stopped.is_none();
-        let changed = match (out.stopped, was_stopped) {
-            (Some(s), Some(w)) => std::mem::discriminant(&s) != std::mem::discriminant(&w),
-            (s, _) => s.is_some(),
-        };
-        if let (true, true, Some(s)) = (started, changed, out.stopped) {
-            stops.push(StopEvent {
-                t_s: t,
-                why: s.to_string(),
-            });
-        }
-        was_stopped = out.stopped;
-        let (beside, any) = true_distances(&segs, vehicle.ne, vehicle.heading_deg, side);
-        closest = closest.min(any);
-        // The error is judged once the vehicle is under way, while it runs along a wall (not
-        // while it turns on the spot at a corner) and where there is a wall beside it to hold
-        // (not across an opening).
-        let err = beside
-            .filter(|b| *b <= run.follow.distance_m + 1.0)
-            .map(|b| b - run.follow.distance_m);
-        if let Some(e) = err
-            && started
-            && out.angle_error_deg.is_some_and(|a| a.abs() < 30.0)
-        {
-            sum_sq += e * e;
-            n_err += 1;
-            max_err = max_err.max(e.abs());
-        }
+        let err = tally.decided(t, &out, &segs, &vehicle);
         let step = FollowStep {
             t_s: t,
             true_ne: vehicle.ne,
@@ -395,25 +360,114 @@ pub fn run_follow(
         };
         on_step(&events, &step).map_err(|e| format!("writing the run: {e}"))?;
     }
-    let p = vehicle.pose();
-    let ahead = scene
-        .ray(&segs, p.north, p.east, p.heading_deg)
-        .map(|h| h.0)
-        .filter(|d| *d <= scene.sonar.range_m);
-    Ok(FollowSummary {
-        distance_error_rms_m: if n_err > 0 {
-            (sum_sq / n_err as f64).sqrt()
-        } else {
-            f64::NAN
-        },
-        distance_error_max_m: max_err,
-        closest_approach_m: closest,
-        travelled_m: travelled,
-        collided: closest < 0.25,
-        stops,
-        turned_deg: turned,
-        final_distance_ahead_m: ahead,
-        seconds: run.seconds,
-        pings,
-    })
+    Ok(tally.summary(run, &vehicle, &segs))
+}
+
+/// What a run did, counted step by step against the scene's geometry.
+struct Tally {
+    side: f64,
+    distance_m: f64,
+    sum_sq: f64,
+    judged: u64,
+    max_err: f64,
+    closest: f64,
+    travelled: f64,
+    turned: f64,
+    stops: Vec<StopEvent>,
+    was_stopped: Option<StopReason>,
+    /// A target has come: the wait before the first revolution is no stop.
+    started: bool,
+    pings: u64,
+}
+
+impl Tally {
+    fn new(side: f64, distance_m: f64) -> Self {
+        Self {
+            side,
+            distance_m,
+            sum_sq: 0.0,
+            judged: 0,
+            max_err: 0.0,
+            closest: f64::INFINITY,
+            travelled: 0.0,
+            turned: 0.0,
+            stops: Vec::new(),
+            was_stopped: None,
+            started: false,
+            pings: 0,
+        }
+    }
+
+    /// The vehicle went from `before` to `after`.
+    fn moved(&mut self, before: &VehicleState, after: &VehicleState) {
+        self.travelled += (after.ne[0] - before.ne[0]).hypot(after.ne[1] - before.ne[1]);
+        self.turned += wrap180(after.heading_deg - before.heading_deg);
+    }
+
+    /// The follower decided `out` at `t` with the vehicle at `v`: counts a stop when one
+    /// begins, the closest approach and the true distance error (returned when there is a wall
+    /// beside to judge it by).
+    fn decided(
+        &mut self,
+        t: f64,
+        out: &FollowOutput,
+        segs: &[Segment],
+        v: &VehicleState,
+    ) -> Option<f64> {
+        self.started |= out.stopped.is_none();
+        let changed = match (out.stopped, self.was_stopped) {
+            (Some(s), Some(w)) => std::mem::discriminant(&s) != std::mem::discriminant(&w),
+            (s, _) => s.is_some(),
+        };
+        if let (true, true, Some(s)) = (self.started, changed, out.stopped) {
+            self.stops.push(StopEvent {
+                t_s: t,
+                why: s.to_string(),
+            });
+        }
+        self.was_stopped = out.stopped;
+        let (beside, any) = true_distances(segs, v.ne, v.heading_deg, self.side);
+        self.closest = self.closest.min(any);
+        // The error is judged once the vehicle is under way, while it runs along a wall (not
+        // while it turns on the spot at a corner) and where there is a wall beside it to hold
+        // (not across an opening).
+        let err = beside
+            .filter(|b| *b <= self.distance_m + 1.0)
+            .map(|b| b - self.distance_m);
+        if let Some(e) = err
+            && self.started
+            && out.angle_error_deg.is_some_and(|a| a.abs() < 30.0)
+        {
+            self.sum_sq += e * e;
+            self.judged += 1;
+            self.max_err = self.max_err.max(e.abs());
+        }
+        err
+    }
+
+    /// The summary, with the vehicle where the run ended.
+    fn summary(self, run: &FollowRun, v: &VehicleState, segs: &[Segment]) -> FollowSummary {
+        let p = v.pose();
+        let scene = &run.scene;
+        let ahead = scene
+            .ray(segs, p.north, p.east, p.heading_deg)
+            .map(|h| h.0)
+            .filter(|d| *d <= scene.sonar.range_m);
+        FollowSummary {
+            distance_error_rms_m: if self.judged > 0 {
+                (self.sum_sq / self.judged as f64).sqrt()
+            } else {
+                f64::NAN
+            },
+            distance_error_max_m: self.max_err,
+            closest_approach_m: self.closest,
+            travelled_m: self.travelled,
+            collided: self.closest < 0.25,
+            stops: self.stops,
+            turned_deg: self.turned,
+            final_distance_ahead_m: ahead,
+            seconds: run.seconds,
+            pings: self.pings,
+        }
+    }
 }
