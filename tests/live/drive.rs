@@ -13,10 +13,9 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use common::tcp_head::TcpHead;
-use mavlink::dialects::ardupilotmega::{
-    ATTITUDE_DATA, HEARTBEAT_DATA, MavAutopilot, MavMessage, MavModeFlag, MavState, MavType,
-};
-use mavlink::{MavHeader, MavlinkReader};
+use mavlink::MavlinkReader;
+use mavlink::dialects::ardupilotmega::{ATTITUDE_DATA, MavMessage};
+use sonarwall::runtime::drive::DriveMode;
 use sonarwall::source::Event;
 use sonarwall::source::sim::{EchoModel, Scene, Simulator, SonarSetup, WallSpec, Waypoint};
 
@@ -50,10 +49,10 @@ fn scene() -> Scene {
 type Got = Arc<Mutex<Vec<(Instant, MavMessage)>>>;
 
 /// The fake ArduSub's drive side: answers every datagram from sonarwall with a HEARTBEAT in
-/// `mode` (armed) and keeps what came.
+/// the mode `mode` is for (GUIDED for velocities, ALT_HOLD for sticks; armed) and keeps what came.
 fn autopilot_drive_side(
     sock: UdpSocket,
-    mode: u32,
+    mode: DriveMode,
     got: Got,
     stop: Arc<AtomicBool>,
 ) -> std::thread::JoinHandle<()> {
@@ -70,22 +69,7 @@ fn autopilot_drive_side(
             while let Ok((_, m)) = r.read_any_message::<MavMessage>() {
                 got.lock().expect("lock").push((Instant::now(), m));
             }
-            let hb = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-                custom_mode: mode,
-                mavtype: MavType::MAV_TYPE_SUBMARINE,
-                autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
-                base_mode: MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED
-                    | MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
-                system_status: MavState::MAV_STATE_ACTIVE,
-                mavlink_version: 3,
-            });
-            let mut out = Vec::new();
-            let h = MavHeader {
-                system_id: 1,
-                component_id: 1,
-                sequence: 0,
-            };
-            let _ = mavlink::write_v2_msg(&mut out, h, &hb);
+            let out = sonarwall::runtime::drive::ardusub_heartbeat(mode);
             let _ = sock.send_to(&out, from);
         }
     })
@@ -119,7 +103,7 @@ fn autopilot_heading_side(
 /// goes quiet after `quiet_after`. Returns what the autopilot got, when the head went quiet,
 /// and stderr.
 fn drive_run(
-    mode: u32,
+    mode: DriveMode,
     quiet_after: Duration,
     record: &std::path::Path,
 ) -> (Vec<(Instant, MavMessage)>, Instant, String) {
@@ -186,7 +170,7 @@ fn in_guided_the_vehicle_is_driven_towards_the_wall_and_stopped_within_a_second_
 {
     let dir = common::temp_dir("drive-guided");
     let record = dir.join("dive.mcap");
-    let (got, quiet, stderr) = drive_run(4, Duration::from_millis(4500), &record);
+    let (got, quiet, stderr) = drive_run(DriveMode::Velocity, Duration::from_millis(4500), &record);
     let set_points: Vec<(Instant, (f32, f32, f32))> = got
         .iter()
         .filter_map(|(t, m)| velocity(m).map(|v| (*t, v)))
@@ -252,7 +236,11 @@ fn in_guided_the_vehicle_is_driven_towards_the_wall_and_stopped_within_a_second_
 #[test]
 fn in_alt_hold_a_velocity_drive_sends_only_heartbeats_and_says_why() {
     let dir = common::temp_dir("drive-alt-hold");
-    let (got, _, stderr) = drive_run(2, Duration::from_millis(4000), &dir.join("dive.mcap"));
+    let (got, _, stderr) = drive_run(
+        DriveMode::Sticks,
+        Duration::from_millis(4000),
+        &dir.join("dive.mcap"),
+    );
     assert!(
         got.iter().all(|(_, m)| velocity(m).is_none()),
         "a set-point went out"
@@ -283,7 +271,7 @@ fn in_the_console_engage_needs_its_confirmation_and_space_sends_the_zero_at_once
     let got: Got = Arc::default();
     let drive_sock = UdpSocket::bind("127.0.0.1:0").expect("drive socket");
     let drive_addr = drive_sock.local_addr().expect("addr");
-    let drive = autopilot_drive_side(drive_sock, 4, got.clone(), stop.clone());
+    let drive = autopilot_drive_side(drive_sock, DriveMode::Velocity, got.clone(), stop.clone());
     let probe = UdpSocket::bind("127.0.0.1:0").expect("probe");
     let listen = probe.local_addr().expect("addr");
     drop(probe);
